@@ -1,0 +1,673 @@
+//! The BVH reader: one pass over the bytes, no token vector, no recursion.
+//!
+//! The hierarchy is read token by token (names are the rest of their line, so they may contain
+//! spaces or colons); the MOTION section is read line by line with a fast float parser straight
+//! into one frame-major `Vec<f64>`.
+
+use super::error::{ParseError, ParseErrorKind};
+use super::{Bvh, BvhNode, Channel, NodeKind};
+
+/// What to do when `Frames:` disagrees with the number of frame lines present.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FrameCountPolicy {
+    /// Fewer lines than declared is [`ParseErrorKind::TooFewFrames`] (a truncated file); more
+    /// is [`ParseErrorKind::TooManyFrames`]. Blank lines are ignored either way.
+    #[default]
+    Strict,
+    /// Keep whatever complete frame lines are present, ignoring the declared count.
+    TrustLines,
+}
+
+/// Reader settings.
+#[derive(Clone, Debug)]
+pub struct ParseOptions {
+    pub frame_count: FrameCountPolicy,
+    /// Deepest allowed nesting of `{ }` blocks (protects against hostile input).
+    pub max_depth: usize,
+}
+
+impl Default for ParseOptions {
+    fn default() -> Self {
+        ParseOptions {
+            frame_count: FrameCountPolicy::Strict,
+            max_depth: 512,
+        }
+    }
+}
+
+struct Cursor<'a> {
+    s: &'a [u8],
+    pos: usize,
+    line: usize,
+    line_start: usize,
+}
+
+/// A token: byte range plus its position.
+#[derive(Clone, Copy)]
+struct Token {
+    start: usize,
+    end: usize,
+    line: usize,
+    column: usize,
+}
+
+fn is_space(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | 0x0b | 0x0c)
+}
+
+impl<'a> Cursor<'a> {
+    fn new(s: &'a [u8]) -> Self {
+        // Skip a UTF-8 byte order mark.
+        let pos = if s.starts_with(&[0xEF, 0xBB, 0xBF]) { 3 } else { 0 };
+        Cursor {
+            s,
+            pos,
+            line: 1,
+            line_start: 0,
+        }
+    }
+
+    fn column(&self) -> usize {
+        self.pos - self.line_start + 1
+    }
+
+    fn error_here(&self, kind: ParseErrorKind) -> ParseError {
+        ParseError {
+            line: self.line,
+            column: self.column(),
+            kind,
+        }
+    }
+
+    /// Consumes one line break (`\n`, `\r\n` or a lone `\r`) at the cursor, if any.
+    fn eat_newline(&mut self) -> bool {
+        match self.s.get(self.pos) {
+            Some(b'\n') => self.pos += 1,
+            Some(b'\r') => {
+                self.pos += 1;
+                if self.s.get(self.pos) == Some(&b'\n') {
+                    self.pos += 1;
+                }
+            }
+            _ => return false,
+        }
+        self.line += 1;
+        self.line_start = self.pos;
+        true
+    }
+
+    fn skip_spaces(&mut self) {
+        while self.pos < self.s.len() && is_space(self.s[self.pos]) {
+            self.pos += 1;
+        }
+    }
+
+    fn skip_whitespace(&mut self) {
+        loop {
+            self.skip_spaces();
+            if !self.eat_newline() {
+                break;
+            }
+        }
+    }
+
+    /// Next whitespace-delimited token; `{` and `}` at a token start are tokens of their own.
+    fn next_token(&mut self) -> Option<Token> {
+        self.skip_whitespace();
+        if self.pos >= self.s.len() {
+            return None;
+        }
+        let start = self.pos;
+        let column = self.column();
+        if matches!(self.s[start], b'{' | b'}') {
+            self.pos += 1;
+        } else {
+            while self.pos < self.s.len()
+                && !is_space(self.s[self.pos])
+                && !matches!(self.s[self.pos], b'\n' | b'\r' | b'{' | b'}')
+            {
+                self.pos += 1;
+            }
+        }
+        Some(Token {
+            start,
+            end: self.pos,
+            line: self.line,
+            column,
+        })
+    }
+
+    /// The rest of the current line, trimmed (used for names, which may contain spaces).
+    fn rest_of_line(&mut self) -> Token {
+        self.skip_spaces();
+        let start = self.pos;
+        let column = self.column();
+        while self.pos < self.s.len() && !matches!(self.s[self.pos], b'\n' | b'\r') {
+            self.pos += 1;
+        }
+        let mut end = self.pos;
+        while end > start && is_space(self.s[end - 1]) {
+            end -= 1;
+        }
+        Token {
+            start,
+            end,
+            line: self.line,
+            column,
+        }
+    }
+
+    fn text(&self, t: Token) -> &'a str {
+        std::str::from_utf8(&self.s[t.start..t.end]).unwrap_or("<invalid UTF-8>")
+    }
+
+    fn lossy(&self, t: Token) -> String {
+        String::from_utf8_lossy(&self.s[t.start..t.end]).into_owned()
+    }
+
+    fn is(&self, t: Token, keyword: &str) -> bool {
+        self.s[t.start..t.end].eq_ignore_ascii_case(keyword.as_bytes())
+    }
+
+    fn eof_error(&self, expected: &str) -> ParseError {
+        self.error_here(ParseErrorKind::UnexpectedEof {
+            expected: expected.to_string(),
+        })
+    }
+
+    fn unexpected(&self, t: Token, expected: &str) -> ParseError {
+        at(
+            t,
+            ParseErrorKind::UnexpectedToken {
+                expected: expected.to_string(),
+                found: truncate(&self.lossy(t)),
+            },
+        )
+    }
+
+    fn expect_token(&mut self, expected: &str) -> Result<Token, ParseError> {
+        self.next_token().ok_or_else(|| self.eof_error(expected))
+    }
+
+    fn expect_keyword(&mut self, keyword: &str) -> Result<Token, ParseError> {
+        let t = self.expect_token(&format!("`{keyword}`"))?;
+        if self.is(t, keyword) {
+            Ok(t)
+        } else {
+            Err(self.unexpected(t, &format!("`{keyword}`")))
+        }
+    }
+
+    fn number(&self, t: Token, expected: &str) -> Result<f64, ParseError> {
+        parse_f64(&self.s[t.start..t.end])
+            .ok_or_else(|| {
+                at(
+                    t,
+                    ParseErrorKind::InvalidNumber {
+                        text: truncate(&self.lossy(t)),
+                        expected: expected.to_string(),
+                    },
+                )
+            })
+            .and_then(|v| {
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(at(
+                        t,
+                        ParseErrorKind::NonFinite {
+                            text: truncate(&self.lossy(t)),
+                            expected: expected.to_string(),
+                        },
+                    ))
+                }
+            })
+    }
+
+    fn expect_number(&mut self, expected: &str) -> Result<f64, ParseError> {
+        let t = self.expect_token(expected)?;
+        self.number(t, expected)
+    }
+
+    fn count(&self, t: Token, expected: &str) -> Result<usize, ParseError> {
+        self.text(t).parse::<usize>().map_err(|_| {
+            at(
+                t,
+                ParseErrorKind::InvalidNumber {
+                    text: truncate(&self.lossy(t)),
+                    expected: expected.to_string(),
+                },
+            )
+        })
+    }
+}
+
+fn at(t: Token, kind: ParseErrorKind) -> ParseError {
+    ParseError {
+        line: t.line,
+        column: t.column,
+        kind,
+    }
+}
+
+fn truncate(s: &str) -> String {
+    const MAX: usize = 40;
+    if s.chars().count() > MAX {
+        let cut: String = s.chars().take(MAX).collect();
+        format!("{cut}…")
+    } else {
+        s.to_string()
+    }
+}
+
+fn parse_f64(bytes: &[u8]) -> Option<f64> {
+    fast_float2::parse::<f64, _>(bytes).ok()
+}
+
+/// An open `{` block.
+struct Open {
+    node: usize,
+    brace: Token,
+}
+
+pub(super) fn parse(bytes: &[u8], options: &ParseOptions) -> Result<Bvh, ParseError> {
+    let mut c = Cursor::new(bytes);
+    let first = c.next_token().ok_or(ParseError {
+        line: 1,
+        column: 1,
+        kind: ParseErrorKind::Empty,
+    })?;
+    if !c.is(first, "HIERARCHY") {
+        return Err(c.unexpected(first, "`HIERARCHY`"));
+    }
+    let mut nodes: Vec<BvhNode> = Vec::new();
+    let mut num_channels = 0usize;
+    let mut stack: Vec<Open> = Vec::new();
+
+    loop {
+        let Some(t) = c.next_token() else {
+            return Err(match stack.last() {
+                Some(open) => at(open.brace, ParseErrorKind::UnclosedBrace),
+                None if nodes.is_empty() => c.eof_error("`ROOT`"),
+                None => c.error_here(ParseErrorKind::MissingMotion),
+            });
+        };
+        let current = stack.last().map(|o| o.node);
+        if c.is(t, "ROOT") || c.is(t, "JOINT") {
+            let is_root = c.is(t, "ROOT");
+            if is_root && current.is_some() {
+                return Err(c.unexpected(t, "`JOINT`, `End Site`, `OFFSET`, `CHANNELS` or `}`"));
+            }
+            if !is_root && current.is_none() {
+                return Err(c.unexpected(t, "`ROOT` or `MOTION`"));
+            }
+            if let Some(p) = current
+                && nodes[p].kind == NodeKind::EndSite
+            {
+                return Err(c.unexpected(t, "`OFFSET` or `}` inside an End Site"));
+            }
+            let name_tok = c.rest_of_line();
+            let mut name = c.lossy(name_tok);
+            let mut brace_on_line = None;
+            if let Some(stripped) = name.strip_suffix('{') {
+                brace_on_line = Some(Token {
+                    start: name_tok.end - 1,
+                    end: name_tok.end,
+                    line: name_tok.line,
+                    column: name_tok.column + name.len() - 1,
+                });
+                name = stripped.trim_end().to_string();
+            }
+            if name.is_empty() {
+                return Err(at(
+                    name_tok,
+                    ParseErrorKind::MissingName {
+                        name: c.lossy(t),
+                    },
+                ));
+            }
+            let brace = match brace_on_line {
+                Some(b) => b,
+                None => open_brace(&mut c)?,
+            };
+            push_node(
+                &mut nodes,
+                &mut stack,
+                options,
+                BvhNode {
+                    name,
+                    kind: if is_root { NodeKind::Root } else { NodeKind::Joint },
+                    parent: current,
+                    offset: [0.0; 3],
+                    channels: Vec::new(),
+                    first_channel: num_channels,
+                    line: t.line,
+                },
+                brace,
+            )?;
+        } else if c.is(t, "End") {
+            let Some(p) = current else {
+                return Err(c.unexpected(t, "`ROOT` or `MOTION`"));
+            };
+            if nodes[p].kind == NodeKind::EndSite {
+                return Err(c.unexpected(t, "`OFFSET` or `}` inside an End Site"));
+            }
+            c.expect_keyword("Site")?;
+            let brace = open_brace(&mut c)?;
+            let name = format!("{} End", nodes[p].name);
+            push_node(
+                &mut nodes,
+                &mut stack,
+                options,
+                BvhNode {
+                    name,
+                    kind: NodeKind::EndSite,
+                    parent: Some(p),
+                    offset: [0.0; 3],
+                    channels: Vec::new(),
+                    first_channel: num_channels,
+                    line: t.line,
+                },
+                brace,
+            )?;
+        } else if c.is(t, "OFFSET") {
+            let Some(p) = current else {
+                return Err(c.unexpected(t, "`ROOT` or `MOTION`"));
+            };
+            for k in 0..3 {
+                nodes[p].offset[k] = c.expect_number("an OFFSET coordinate")?;
+            }
+        } else if c.is(t, "CHANNELS") {
+            let Some(p) = current else {
+                return Err(c.unexpected(t, "`ROOT` or `MOTION`"));
+            };
+            if nodes[p].kind == NodeKind::EndSite {
+                return Err(c.unexpected(t, "`OFFSET` or `}` inside an End Site"));
+            }
+            let count_tok = c.expect_token("a channel count")?;
+            let declared = c.count(count_tok, "a channel count")?;
+            let mut channels = Vec::with_capacity(declared.min(6));
+            for found in 0..declared {
+                let ct = c.expect_token("a channel name")?;
+                match Channel::from_name(c.text(ct)) {
+                    Some(ch) => channels.push(ch),
+                    None if is_structural(&c, ct) => {
+                        return Err(at(
+                            ct,
+                            ParseErrorKind::ChannelCountMismatch { declared, found },
+                        ));
+                    }
+                    None => {
+                        return Err(at(
+                            ct,
+                            ParseErrorKind::UnknownChannel {
+                                name: truncate(&c.lossy(ct)),
+                            },
+                        ));
+                    }
+                }
+            }
+            // A second CHANNELS line on one joint replaces the first.
+            let old = std::mem::replace(&mut nodes[p].channels, channels);
+            if !old.is_empty() || nodes[p].first_channel != num_channels {
+                return Err(c.unexpected(t, "one CHANNELS line per joint, before its children"));
+            }
+            num_channels += nodes[p].channels.len();
+        } else if c.is(t, "}") {
+            if stack.pop().is_none() {
+                return Err(at(t, ParseErrorKind::UnmatchedCloseBrace));
+            }
+        } else if c.is(t, "MOTION") {
+            if let Some(open) = stack.last() {
+                return Err(at(open.brace, ParseErrorKind::UnclosedBrace));
+            }
+            if nodes.is_empty() {
+                return Err(at(t, ParseErrorKind::NoRoot));
+            }
+            break;
+        } else {
+            let expected = match current {
+                None => "`ROOT` or `MOTION`",
+                Some(p) if nodes[p].kind == NodeKind::EndSite => "`OFFSET` or `}`",
+                Some(_) => "`JOINT`, `End Site`, `OFFSET`, `CHANNELS` or `}`",
+            };
+            return Err(c.unexpected(t, expected));
+        }
+    }
+
+    let declared = read_frames_header(&mut c)?;
+    let frame_time = read_frame_time(&mut c)?;
+    let (values, frames) = read_motion(&mut c, num_channels, declared, options.frame_count)?;
+    Ok(Bvh {
+        nodes,
+        frame_time,
+        num_channels,
+        frames,
+        values,
+    })
+}
+
+fn is_structural(c: &Cursor<'_>, t: Token) -> bool {
+    ["JOINT", "End", "OFFSET", "CHANNELS", "}", "{", "MOTION", "ROOT"]
+        .iter()
+        .any(|k| c.is(t, k))
+}
+
+fn open_brace(c: &mut Cursor<'_>) -> Result<Token, ParseError> {
+    let b = c.expect_token("`{`")?;
+    if c.is(b, "{") {
+        Ok(b)
+    } else {
+        Err(c.unexpected(b, "`{`"))
+    }
+}
+
+fn push_node(
+    nodes: &mut Vec<BvhNode>,
+    stack: &mut Vec<Open>,
+    options: &ParseOptions,
+    node: BvhNode,
+    brace: Token,
+) -> Result<(), ParseError> {
+    if stack.len() >= options.max_depth {
+        return Err(at(
+            brace,
+            ParseErrorKind::TooDeep {
+                limit: options.max_depth,
+            },
+        ));
+    }
+    stack.push(Open {
+        node: nodes.len(),
+        brace,
+    });
+    nodes.push(node);
+    Ok(())
+}
+
+/// `Frames: n`, also `Frames:n`, `Frames :n` and `Frames:<TAB>n`, any keyword case.
+fn read_frames_header(c: &mut Cursor<'_>) -> Result<usize, ParseError> {
+    let t = c.expect_token("`Frames:`")?;
+    let text = c.text(t);
+    let lower = text.to_ascii_lowercase();
+    let number_tok = if lower == "frames:" {
+        c.expect_token("a frame count")?
+    } else if lower == "frames" {
+        let colon = c.expect_token("`:`")?;
+        if c.is(colon, ":") {
+            c.expect_token("a frame count")?
+        } else if c.text(colon).starts_with(':') {
+            Token {
+                start: colon.start + 1,
+                column: colon.column + 1,
+                ..colon
+            }
+        } else {
+            return Err(c.unexpected(colon, "`:`"));
+        }
+    } else if lower.starts_with("frames:") {
+        Token {
+            start: t.start + 7,
+            column: t.column + 7,
+            ..t
+        }
+    } else {
+        return Err(c.unexpected(t, "`Frames:`"));
+    };
+    c.count(number_tok, "a frame count")
+}
+
+/// `Frame Time: t` (t finite and ≥ 0).
+fn read_frame_time(c: &mut Cursor<'_>) -> Result<f64, ParseError> {
+    c.expect_keyword("Frame")?;
+    let t = c.expect_token("`Time:`")?;
+    let lower = c.text(t).to_ascii_lowercase();
+    let number_tok = if lower == "time:" {
+        c.expect_token("a frame time")?
+    } else if lower == "time" {
+        let colon = c.expect_token("`:`")?;
+        if c.is(colon, ":") {
+            c.expect_token("a frame time")?
+        } else {
+            return Err(c.unexpected(colon, "`:`"));
+        }
+    } else if lower.starts_with("time:") {
+        Token {
+            start: t.start + 5,
+            column: t.column + 5,
+            ..t
+        }
+    } else {
+        return Err(c.unexpected(t, "`Time:`"));
+    };
+    let value = c.number(number_tok, "a frame time in seconds")?;
+    if value < 0.0 {
+        return Err(at(
+            number_tok,
+            ParseErrorKind::InvalidNumber {
+                text: c.lossy(number_tok),
+                expected: "a frame time ≥ 0".into(),
+            },
+        ));
+    }
+    // Nothing else may follow on this line.
+    c.skip_spaces();
+    if c.pos < c.s.len() && !matches!(c.s[c.pos], b'\n' | b'\r') {
+        let rest = c.rest_of_line();
+        return Err(c.unexpected(rest, "end of line after the frame time"));
+    }
+    Ok(value)
+}
+
+/// The hot loop: every non-blank line is one frame of exactly `nch` numbers.
+fn read_motion(
+    c: &mut Cursor<'_>,
+    nch: usize,
+    declared: usize,
+    policy: FrameCountPolicy,
+) -> Result<(Vec<f64>, usize), ParseError> {
+    let s = c.s;
+    let n = s.len();
+    let remaining = n.saturating_sub(c.pos);
+    // Never trust `Frames:` for the allocation: a value takes at least two bytes.
+    let capacity = declared.saturating_mul(nch).min(remaining / 2 + 1);
+    let mut values: Vec<f64> = Vec::with_capacity(capacity);
+    let mut frames = 0usize;
+    c.eat_newline();
+    while c.pos < n {
+        let mut k = 0usize;
+        let line_values_start = values.len();
+        loop {
+            let mut i = c.pos;
+            while i < n && is_space(s[i]) {
+                i += 1;
+            }
+            c.pos = i;
+            if i >= n || s[i] == b'\n' || s[i] == b'\r' {
+                break;
+            }
+            let (v, len) = match fast_float2::parse_partial::<f64, _>(&s[i..]) {
+                Ok((v, len)) if len > 0 && (i + len >= n || is_delimiter(s[i + len])) => (v, len),
+                _ => {
+                    let t = token_at(c);
+                    return Err(at(
+                        t,
+                        ParseErrorKind::InvalidNumber {
+                            text: truncate(&c.lossy(t)),
+                            expected: "a channel value".into(),
+                        },
+                    ));
+                }
+            };
+            if !v.is_finite() {
+                let t = token_at(c);
+                return Err(at(
+                    t,
+                    ParseErrorKind::NonFinite {
+                        text: truncate(&c.lossy(t)),
+                        expected: "a channel value".into(),
+                    },
+                ));
+            }
+            if k < nch {
+                values.push(v);
+            }
+            k += 1;
+            c.pos = i + len;
+        }
+        if k > 0 {
+            if frames == declared && policy == FrameCountPolicy::Strict {
+                return Err(ParseError {
+                    line: c.line,
+                    column: 1,
+                    kind: ParseErrorKind::TooManyFrames { declared },
+                });
+            }
+            if k != nch {
+                values.truncate(line_values_start);
+                return Err(ParseError {
+                    line: c.line,
+                    column: 1,
+                    kind: ParseErrorKind::WrongValueCount {
+                        expected: nch,
+                        found: k,
+                    },
+                });
+            }
+            frames += 1;
+        }
+        if !c.eat_newline() {
+            break;
+        }
+    }
+    if nch == 0 {
+        // No channels: frame lines are empty, so the declared count is all there is.
+        return Ok((values, declared));
+    }
+    if frames < declared && policy == FrameCountPolicy::Strict {
+        return Err(c.error_here(ParseErrorKind::TooFewFrames {
+            declared,
+            found: frames,
+        }));
+    }
+    Ok((values, frames))
+}
+
+fn is_delimiter(b: u8) -> bool {
+    is_space(b) || b == b'\n' || b == b'\r'
+}
+
+/// The whitespace-delimited token starting at the cursor (for error messages).
+fn token_at(c: &Cursor<'_>) -> Token {
+    let start = c.pos;
+    let mut end = start;
+    while end < c.s.len() && !is_delimiter(c.s[end]) {
+        end += 1;
+    }
+    Token {
+        start,
+        end,
+        line: c.line,
+        column: c.column(),
+    }
+}

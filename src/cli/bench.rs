@@ -1,0 +1,100 @@
+use std::path::PathBuf;
+use std::time::Instant;
+
+use super::CliResult;
+use crate::bvh::Bvh;
+use crate::motion::{Pose, Take};
+
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub what: BenchWhat,
+}
+
+#[derive(clap::Subcommand, Debug)]
+pub enum BenchWhat {
+    /// BVH parse throughput (MB/s) on the largest files, and parse + FK of a whole folder.
+    Parse {
+        /// Folder searched recursively for .bvh files.
+        #[arg(default_value = "../shared/mocap")]
+        dir: PathBuf,
+        /// Repetitions of the throughput measurement.
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
+}
+
+pub fn run(args: &BenchArgs) -> CliResult {
+    match &args.what {
+        BenchWhat::Parse { dir, repeat } => bench_parse(dir, *repeat),
+    }
+}
+
+/// All `.bvh` files under `dir`, sorted.
+pub fn find_bvh_files(dir: &std::path::Path) -> Vec<PathBuf> {
+    let pattern = format!("{}/**/*.bvh", glob::Pattern::escape(&dir.display().to_string()));
+    let mut files: Vec<PathBuf> = glob::glob(&pattern)
+        .map(|paths| paths.filter_map(Result::ok).collect())
+        .unwrap_or_default();
+    files.sort();
+    files
+}
+
+fn bench_parse(dir: &std::path::Path, repeat: usize) -> CliResult {
+    let files = find_bvh_files(dir);
+    if files.is_empty() {
+        return Err(format!("no .bvh files under {}", dir.display()).into());
+    }
+    let mut loaded: Vec<(PathBuf, Vec<u8>)> = files
+        .iter()
+        .map(|p| std::fs::read(p).map(|b| (p.clone(), b)))
+        .collect::<Result<_, _>>()?;
+    loaded.sort_by_key(|(_, b)| std::cmp::Reverse(b.len()));
+    let total_bytes: usize = loaded.iter().map(|(_, b)| b.len()).sum();
+
+    // 1. Throughput on the 5 largest files, one thread, best of `repeat`.
+    println!("parse throughput (one core, best of {repeat}):");
+    for (path, bytes) in loaded.iter().take(5) {
+        let mut best = f64::INFINITY;
+        for _ in 0..repeat.max(1) {
+            let t = Instant::now();
+            let bvh = Bvh::parse(bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+            std::hint::black_box(&bvh);
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        println!(
+            "  {:>8.1} MB/s  {:>7.2} ms  {:>6.2} MB  {}",
+            bytes.len() as f64 / 1e6 / best,
+            best * 1e3,
+            bytes.len() as f64 / 1e6,
+            path.display()
+        );
+    }
+
+    // 2. Parse + quaternions + FK of every frame of every file, one thread, from memory.
+    let t = Instant::now();
+    let mut joint_frames = 0usize;
+    let mut checksum = 0.0;
+    for (path, bytes) in &loaded {
+        let bvh = Bvh::parse(bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+        let take = Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut pose = Pose::new(&take.skeleton);
+        for f in 0..take.num_frames() {
+            pose.compute(&take, f);
+            checksum += pose.positions[pose.positions.len() - 1].x;
+            joint_frames += pose.positions.len();
+        }
+    }
+    let dt = t.elapsed().as_secs_f64();
+    std::hint::black_box(checksum);
+    println!(
+        "parse + FK of all {} files ({:.1} MB, {} joint-frames): {:.3} s ({:.1} MB/s, {:.1} M joint positions/s)",
+        loaded.len(),
+        total_bytes as f64 / 1e6,
+        joint_frames,
+        dt,
+        total_bytes as f64 / 1e6 / dt,
+        joint_frames as f64 / 1e6 / dt
+    );
+    Ok(())
+}

@@ -1,0 +1,10 @@
+//! Motion Atlas: build, compare and sample statistical models of human motion capture, after
+//! *Scaled Functional PCA for Human Motion Synthesis* (Du et al., MiG 2016).
+//!
+//! The modules follow the pipeline:
+//! [`bvh`] (file format) → [`motion`] (skeleton, forward kinematics, quaternions).
+
+pub mod bvh;
+pub mod cli;
+pub mod fsio;
+pub mod motion;

@@ -1,0 +1,184 @@
+//! Length units and up axis: guessed from the poses, overridable by the user.
+
+use glam::DVec3;
+
+use super::skeleton::Take;
+
+/// Length unit of a file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Units {
+    Metres,
+    Centimetres,
+    Millimetres,
+    Inches,
+    /// The CMU mocap database's unit (about 0.056444 m: standing height about 30 units).
+    CmuUnits,
+    Unknown,
+}
+
+impl Units {
+    /// Centimetres per file unit, when known.
+    pub fn cm_per_unit(self) -> Option<f64> {
+        match self {
+            Units::Metres => Some(100.0),
+            Units::Centimetres => Some(1.0),
+            Units::Millimetres => Some(0.1),
+            Units::Inches => Some(2.54),
+            Units::CmuUnits => Some(5.6444),
+            Units::Unknown => None,
+        }
+    }
+
+    /// Guess from a standing human height in file units (documented ranges: 0.3–3 m,
+    /// 10–45 CMU units, 45–100 inches, 100–300 cm, 1000–3000 mm).
+    pub fn guess_from_height(h: f64) -> Units {
+        match h {
+            h if (0.3..3.0).contains(&h) => Units::Metres,
+            h if (10.0..45.0).contains(&h) => Units::CmuUnits,
+            h if (45.0..100.0).contains(&h) => Units::Inches,
+            h if (100.0..300.0).contains(&h) => Units::Centimetres,
+            h if (1000.0..3000.0).contains(&h) => Units::Millimetres,
+            _ => Units::Unknown,
+        }
+    }
+
+    /// Short name used by the CLI (`m`, `cm`, `mm`, `in`, `cmu`, `unknown`).
+    pub fn short_name(self) -> &'static str {
+        match self {
+            Units::Metres => "m",
+            Units::Centimetres => "cm",
+            Units::Millimetres => "mm",
+            Units::Inches => "in",
+            Units::CmuUnits => "cmu",
+            Units::Unknown => "unknown",
+        }
+    }
+
+    pub fn from_short_name(s: &str) -> Option<Units> {
+        [
+            Units::Metres,
+            Units::Centimetres,
+            Units::Millimetres,
+            Units::Inches,
+            Units::CmuUnits,
+            Units::Unknown,
+        ]
+        .into_iter()
+        .find(|u| u.short_name().eq_ignore_ascii_case(s))
+    }
+}
+
+/// The world axis that points up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum UpAxis {
+    X,
+    Y,
+    Z,
+}
+
+impl UpAxis {
+    pub fn index(self) -> usize {
+        match self {
+            UpAxis::X => 0,
+            UpAxis::Y => 1,
+            UpAxis::Z => 2,
+        }
+    }
+
+    pub fn from_index(i: usize) -> UpAxis {
+        match i {
+            0 => UpAxis::X,
+            2 => UpAxis::Z,
+            _ => UpAxis::Y,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            UpAxis::X => "x",
+            UpAxis::Y => "y",
+            UpAxis::Z => "z",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<UpAxis> {
+        match s.to_ascii_lowercase().as_str() {
+            "x" => Some(UpAxis::X),
+            "y" => Some(UpAxis::Y),
+            "z" => Some(UpAxis::Z),
+            _ => None,
+        }
+    }
+
+    /// The unit vector of this axis.
+    pub fn vector(self) -> DVec3 {
+        let mut v = DVec3::ZERO;
+        v[self.index()] = 1.0;
+        v
+    }
+}
+
+/// Guesses the up axis and the standing height from up to 16 evenly spaced frames.
+///
+/// Up axis: the dominant axis of the vector from the feet (joints named foot/ankle/toe) to the
+/// head (a joint named head); without such names, the axis with the largest mean extent of the
+/// joint cloud. Height: the largest extent along the up axis over the sampled frames.
+pub fn detect_up_axis_and_height(take: &Take) -> (UpAxis, f64) {
+    let frames = take.num_frames();
+    if frames == 0 || take.skeleton.joints.is_empty() {
+        return (UpAxis::Y, 0.0);
+    }
+    let lower: Vec<String> = take
+        .skeleton
+        .joints
+        .iter()
+        .map(|j| j.name.to_ascii_lowercase())
+        .collect();
+    let head = lower.iter().position(|n| n.contains("head"));
+    let feet: Vec<usize> = lower
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.contains("foot") || n.contains("ankle") || n.contains("toe"))
+        .map(|(i, _)| i)
+        .collect();
+    let samples = frames.min(16);
+    let mut pose = super::Pose::new(&take.skeleton);
+    let mut head_minus_feet = DVec3::ZERO;
+    let mut mean_extent = DVec3::ZERO;
+    let mut extents = Vec::with_capacity(samples);
+    for s in 0..samples {
+        let f = s * (frames - 1) / samples.max(2).saturating_sub(1).max(1);
+        let f = f.min(frames - 1);
+        pose.compute(take, f);
+        let mut cloud = pose.positions.clone();
+        cloud.extend(pose.end_site_positions(&take.skeleton));
+        let lo = cloud.iter().fold(DVec3::splat(f64::INFINITY), |a, b| a.min(*b));
+        let hi = cloud
+            .iter()
+            .fold(DVec3::splat(f64::NEG_INFINITY), |a, b| a.max(*b));
+        extents.push(hi - lo);
+        mean_extent += hi - lo;
+        if let (Some(h), false) = (head, feet.is_empty()) {
+            let foot_mean =
+                feet.iter().map(|&i| pose.positions[i]).sum::<DVec3>() / feet.len() as f64;
+            head_minus_feet += pose.positions[h] - foot_mean;
+        }
+    }
+    let axis_of = |v: DVec3| {
+        let a = v.abs();
+        if a.x >= a.y && a.x >= a.z {
+            0
+        } else if a.y >= a.z {
+            1
+        } else {
+            2
+        }
+    };
+    let up = if head_minus_feet.length() > 0.0 {
+        axis_of(head_minus_feet)
+    } else {
+        axis_of(mean_extent)
+    };
+    let height = extents.iter().map(|e| e[up]).fold(0.0, f64::max);
+    (UpAxis::from_index(up), height)
+}
