@@ -1,7 +1,7 @@
 //! File-system helpers: atomic writes so that a crash never leaves a half-written file.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, synced, then
 /// renamed over the target.
@@ -26,3 +26,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
     result
 }
+
+/// All `.bvh` files under `dir`, sorted.
+pub fn find_bvh_files(dir: &Path) -> Vec<PathBuf> {
+    let pattern = format!("{}/**/*.bvh", glob::Pattern::escape(&dir.display().to_string()));
+    let mut files: Vec<PathBuf> = glob::glob(&pattern)
+        .map(|paths| paths.filter_map(Result::ok).collect())
+        .unwrap_or_default();
+    files.sort();
+    files
+}
+

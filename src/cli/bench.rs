@@ -30,18 +30,8 @@ pub fn run(args: &BenchArgs) -> CliResult {
     }
 }
 
-/// All `.bvh` files under `dir`, sorted.
-pub fn find_bvh_files(dir: &std::path::Path) -> Vec<PathBuf> {
-    let pattern = format!("{}/**/*.bvh", glob::Pattern::escape(&dir.display().to_string()));
-    let mut files: Vec<PathBuf> = glob::glob(&pattern)
-        .map(|paths| paths.filter_map(Result::ok).collect())
-        .unwrap_or_default();
-    files.sort();
-    files
-}
-
 fn bench_parse(dir: &std::path::Path, repeat: usize) -> CliResult {
-    let files = find_bvh_files(dir);
+    let files = crate::fsio::find_bvh_files(dir);
     if files.is_empty() {
         return Err(format!("no .bvh files under {}", dir.display()).into());
     }

@@ -176,8 +176,10 @@ pub fn detect_up_axis_and_height(take: &Take) -> (UpAxis, f64) {
     };
     let up = if head_minus_feet.length() > 0.0 {
         axis_of(head_minus_feet)
-    } else {
+    } else if mean_extent.max_element() > 0.0 {
         axis_of(mean_extent)
+    } else {
+        1 // a single point (a rigid object's root): keep the BVH convention, Y up
     };
     let height = extents.iter().map(|e| e[up]).fold(0.0, f64::max);
     (UpAxis::from_index(up), height)
