@@ -29,11 +29,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 
 /// All `.bvh` files under `dir`, sorted.
 pub fn find_bvh_files(dir: &Path) -> Vec<PathBuf> {
-    let pattern = format!("{}/**/*.bvh", glob::Pattern::escape(&dir.display().to_string()));
+    let pattern = format!(
+        "{}/**/*.bvh",
+        glob::Pattern::escape(&dir.display().to_string())
+    );
     let mut files: Vec<PathBuf> = glob::glob(&pattern)
         .map(|paths| paths.filter_map(Result::ok).collect())
         .unwrap_or_default();
     files.sort();
     files
 }
-

@@ -6,5 +6,7 @@
 
 pub mod bvh;
 pub mod cli;
+pub mod database;
 pub mod fsio;
+pub mod functional;
 pub mod motion;

@@ -29,7 +29,10 @@ fn each_bad_file_gives_its_error_kind_and_line() {
         assert_eq!(kind_name(&parse.kind), kind, "{file}: {message}");
         assert_eq!(parse.line, line, "{file}: {message}");
         assert!(parse.column >= 1);
-        assert!(message.contains(file), "the message names the file: {message}");
+        assert!(
+            message.contains(file),
+            "the message names the file: {message}"
+        );
         checked += 1;
     }
     assert!(checked >= 30, "only {checked} malformed files");

@@ -6,14 +6,27 @@ use motion_atlas::bvh::{Bvh, Channel, FrameCountPolicy, NodeKind, ParseErrorKind
 use motion_atlas::motion::Take;
 
 fn dialects() -> Vec<u8> {
-    std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/good/dialects.bvh")).unwrap()
+    std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/good/dialects.bvh"
+    ))
+    .unwrap()
 }
 
 #[test]
 fn mixed_dialects_parse() {
     let bvh = Bvh::parse(&dialects()).unwrap();
     let names: Vec<&str> = bvh.nodes.iter().map(|n| n.name.as_str()).collect();
-    assert_eq!(names, ["My Hips: main", "Left Leg:1", "childless toe", "Arm", "Arm End"]);
+    assert_eq!(
+        names,
+        [
+            "My Hips: main",
+            "Left Leg:1",
+            "childless toe",
+            "Arm",
+            "Arm End"
+        ]
+    );
     assert_eq!(bvh.nodes[2].kind, NodeKind::Joint);
     assert_eq!(bvh.nodes[4].kind, NodeKind::EndSite);
     assert_eq!(bvh.nodes[1].offset, [15.0, -0.2, 0.0]);
@@ -33,14 +46,27 @@ fn mixed_dialects_parse() {
 
 #[test]
 fn frame_count_policy() {
-    let text = String::from_utf8(dialects()).unwrap().replace("Frames:\t3", "Frames: 5");
+    let text = String::from_utf8(dialects())
+        .unwrap()
+        .replace("Frames:\t3", "Frames: 5");
     let err = Bvh::parse(text.as_bytes()).unwrap_err();
-    assert!(matches!(err.kind, ParseErrorKind::TooFewFrames { declared: 5, found: 3 }));
+    assert!(matches!(
+        err.kind,
+        ParseErrorKind::TooFewFrames {
+            declared: 5,
+            found: 3
+        }
+    ));
     let lenient = ParseOptions {
         frame_count: FrameCountPolicy::TrustLines,
         ..Default::default()
     };
-    assert_eq!(Bvh::parse_with(text.as_bytes(), &lenient).unwrap().num_frames(), 3);
+    assert_eq!(
+        Bvh::parse_with(text.as_bytes(), &lenient)
+            .unwrap()
+            .num_frames(),
+        3
+    );
 }
 
 #[test]
@@ -54,7 +80,13 @@ fn several_roots_parse_but_take_says_why_not() {
         root("B")
     );
     let bvh = Bvh::parse(text.as_bytes()).unwrap();
-    assert_eq!(bvh.nodes.iter().filter(|n| n.kind == NodeKind::Root).count(), 2);
+    assert_eq!(
+        bvh.nodes
+            .iter()
+            .filter(|n| n.kind == NodeKind::Root)
+            .count(),
+        2
+    );
     let err = Take::from_bvh(&bvh).unwrap_err();
     assert!(err.to_string().contains("2 ROOTs"), "{err}");
 }

@@ -17,7 +17,9 @@ fn load(path: &Path) -> (Bvh, Take) {
 
 #[test]
 fn every_shared_file_parses() {
-    let Some(shared) = common::shared_dir() else { return };
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
     let files = common::shared_bvh_files(&shared);
     assert!(files.len() >= 156, "found only {} BVH files", files.len());
     for path in &files {
@@ -26,18 +28,29 @@ fn every_shared_file_parses() {
         assert!(bvh.num_frames() >= 1, "{}", path.display());
         // Every file but a rigid object (one joint) has a body with extent.
         let h = take.skeleton.height;
-        assert!(h.is_finite() && (h > 0.0 || take.skeleton.num_joints() == 1), "{}", path.display());
+        assert!(
+            h.is_finite() && (h > 0.0 || take.skeleton.num_joints() == 1),
+            "{}",
+            path.display()
+        );
     }
 }
 
 /// Golden CSVs: `frame,joint,x,y,z` computed by an independent implementation.
 #[test]
 fn positions_match_golden_files() {
-    let Some(shared) = common::shared_dir() else { return };
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
     let files = common::shared_bvh_files(&shared);
     let by_stem: HashMap<String, PathBuf> = files
         .iter()
-        .map(|p| (p.file_stem().unwrap().to_string_lossy().into_owned(), p.clone()))
+        .map(|p| {
+            (
+                p.file_stem().unwrap().to_string_lossy().into_owned(),
+                p.clone(),
+            )
+        })
         .collect();
     let mut goldens: Vec<PathBuf> = std::fs::read_dir(shared.join("golden"))
         .unwrap()
@@ -97,7 +110,12 @@ fn max_position_difference(a: &Take, b: &Take) -> f64 {
         pb.compute(b, f);
         let ea = pa.end_site_positions(&a.skeleton);
         let eb = pb.end_site_positions(&b.skeleton);
-        for (x, y) in pa.positions.iter().chain(&ea).zip(pb.positions.iter().chain(&eb)) {
+        for (x, y) in pa
+            .positions
+            .iter()
+            .chain(&ea)
+            .zip(pb.positions.iter().chain(&eb))
+        {
             worst = worst.max((*x - *y).length());
         }
     }
@@ -106,7 +124,9 @@ fn max_position_difference(a: &Take, b: &Take) -> f64 {
 
 #[test]
 fn round_trip_every_shared_file() {
-    let Some(shared) = common::shared_dir() else { return };
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
     for path in common::shared_bvh_files(&shared) {
         let (bvh, take) = load(&path);
         let text = bvh.to_bvh_string();
@@ -120,7 +140,11 @@ fn round_trip_every_shared_file() {
         }
         assert_eq!(again.num_frames(), bvh.num_frames());
         for (x, y) in bvh.values.iter().zip(&again.values) {
-            assert!((x - y).abs() <= 1e-6 * x.abs().max(1e-300), "{}", path.display());
+            assert!(
+                (x - y).abs() <= 1e-6 * x.abs().max(1e-300),
+                "{}",
+                path.display()
+            );
         }
         let take2 = Take::from_bvh(&again).unwrap();
         let worst = max_position_difference(&take, &take2);
@@ -135,7 +159,9 @@ fn round_trip_every_shared_file() {
 /// Writing from quaternions (one rotation order for all joints) keeps every position.
 #[test]
 fn quaternion_round_trip_keeps_positions() {
-    let Some(shared) = common::shared_dir() else { return };
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
     let picks = [
         "cmu-bvh11/131_01.bvh",
         "bandai-namco/dataset-2/data/dataset-2_walk_normal_001.bvh",
@@ -149,7 +175,10 @@ fn quaternion_round_trip_keeps_positions() {
         for order in [RotationOrder::ZXY, RotationOrder::XYZ] {
             let written = take.to_bvh(order).to_bvh_string();
             let again = Take::from_bvh(&Bvh::parse(written.as_bytes()).unwrap()).unwrap();
-            assert!(again.skeleton.same_structure(&take.skeleton, 1e-12), "{pick}");
+            assert!(
+                again.skeleton.same_structure(&take.skeleton, 1e-12),
+                "{pick}"
+            );
             let worst = max_position_difference(&take, &again);
             assert!(
                 worst <= 1e-6 * take.skeleton.height,
@@ -161,18 +190,36 @@ fn quaternion_round_trip_keeps_positions() {
 
 #[test]
 fn units_and_up_axis_guesses() {
-    let Some(shared) = common::shared_dir() else { return };
-    use motion_atlas::motion::{UpAxis, Units};
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    use motion_atlas::motion::{Units, UpAxis};
     let cases = [
         ("cmu-bvh11/scaled_131_01.bvh", Units::Metres, UpAxis::Y),
         ("cmu-bvh11/131_01.bvh", Units::CmuUnits, UpAxis::Y),
-        ("bandai-namco/dataset-2/data/dataset-2_walk_normal_001.bvh", Units::Centimetres, UpAxis::Y),
-        ("pymo/AV_8Walk_Meredith_HVHA_Rep1.bvh", Units::Inches, UpAxis::Y),
+        (
+            "bandai-namco/dataset-2/data/dataset-2_walk_normal_001.bvh",
+            Units::Centimetres,
+            UpAxis::Y,
+        ),
+        (
+            "pymo/AV_8Walk_Meredith_HVHA_Rep1.bvh",
+            Units::Inches,
+            UpAxis::Y,
+        ),
         ("cmu-iclone/007_03.bvh", Units::Centimetres, UpAxis::Y),
-        ("bvhfiles-jl/Example_alaska_dynamicus.bvh", Units::CmuUnits, UpAxis::Z),
+        (
+            "bvhfiles-jl/Example_alaska_dynamicus.bvh",
+            Units::CmuUnits,
+            UpAxis::Z,
+        ),
     ];
     for (file, units, up) in cases {
         let (_, take) = load(&shared.join("mocap").join(file));
-        assert_eq!((take.skeleton.units, take.skeleton.up), (units, up), "{file}");
+        assert_eq!(
+            (take.skeleton.units, take.skeleton.up),
+            (units, up),
+            "{file}"
+        );
     }
 }

@@ -16,7 +16,9 @@ pub enum ParseErrorKind {
     InvalidNumber { text: String, expected: String },
     #[error("`{text}` is not a finite number ({expected})")]
     NonFinite { text: String, expected: String },
-    #[error("unknown channel `{name}` (expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)")]
+    #[error(
+        "unknown channel `{name}` (expected Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)"
+    )]
     UnknownChannel { name: String },
     #[error("CHANNELS declares {declared} channels but lists {found}")]
     ChannelCountMismatch { declared: usize, found: usize },
@@ -32,7 +34,9 @@ pub enum ParseErrorKind {
     MissingName { name: String },
     #[error("frame line has {found} values, expected {expected} (one per declared channel)")]
     WrongValueCount { expected: usize, found: usize },
-    #[error("file ends after {found} frame lines, but `Frames:` declares {declared} (truncated file?)")]
+    #[error(
+        "file ends after {found} frame lines, but `Frames:` declares {declared} (truncated file?)"
+    )]
     TooFewFrames { declared: usize, found: usize },
     #[error("more frame lines than the {declared} declared by `Frames:`")]
     TooManyFrames { declared: usize },
@@ -52,7 +56,11 @@ pub struct ParseError {
 
 impl fmt::Display for ParseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "line {}, column {}: {}", self.line, self.column, self.kind)
+        write!(
+            f,
+            "line {}, column {}: {}",
+            self.line, self.column, self.kind
+        )
     }
 }
 

@@ -58,7 +58,11 @@ fn is_space(b: u8) -> bool {
 impl<'a> Cursor<'a> {
     fn new(s: &'a [u8]) -> Self {
         // Skip a UTF-8 byte order mark.
-        let pos = if s.starts_with(&[0xEF, 0xBB, 0xBF]) { 3 } else { 0 };
+        let pos = if s.starts_with(&[0xEF, 0xBB, 0xBF]) {
+            3
+        } else {
+            0
+        };
         Cursor {
             s,
             pos,
@@ -321,9 +325,7 @@ pub(super) fn parse(bytes: &[u8], options: &ParseOptions) -> Result<Bvh, ParseEr
             if name.is_empty() {
                 return Err(at(
                     name_tok,
-                    ParseErrorKind::MissingName {
-                        name: c.lossy(t),
-                    },
+                    ParseErrorKind::MissingName { name: c.lossy(t) },
                 ));
             }
             let brace = match brace_on_line {
@@ -336,7 +338,11 @@ pub(super) fn parse(bytes: &[u8], options: &ParseOptions) -> Result<Bvh, ParseEr
                 options,
                 BvhNode {
                     name,
-                    kind: if is_root { NodeKind::Root } else { NodeKind::Joint },
+                    kind: if is_root {
+                        NodeKind::Root
+                    } else {
+                        NodeKind::Joint
+                    },
                     parent: current,
                     offset: [0.0; 3],
                     channels: Vec::new(),
@@ -448,9 +454,11 @@ pub(super) fn parse(bytes: &[u8], options: &ParseOptions) -> Result<Bvh, ParseEr
 }
 
 fn is_structural(c: &Cursor<'_>, t: Token) -> bool {
-    ["JOINT", "End", "OFFSET", "CHANNELS", "}", "{", "MOTION", "ROOT"]
-        .iter()
-        .any(|k| c.is(t, k))
+    [
+        "JOINT", "End", "OFFSET", "CHANNELS", "}", "{", "MOTION", "ROOT",
+    ]
+    .iter()
+    .any(|k| c.is(t, k))
 }
 
 fn open_brace(c: &mut Cursor<'_>) -> Result<Token, ParseError> {

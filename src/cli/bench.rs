@@ -22,11 +22,20 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
     },
+    /// Cold build of a database (no cache): best and mean wall time of several runs.
+    BuildDb {
+        /// A database description.
+        #[arg(default_value = "assets/bandai-walk.toml")]
+        db: PathBuf,
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+    },
 }
 
 pub fn run(args: &BenchArgs) -> CliResult {
     match &args.what {
         BenchWhat::Parse { dir, repeat } => bench_parse(dir, *repeat),
+        BenchWhat::BuildDb { db, repeat } => bench_build_db(db, *repeat),
     }
 }
 
@@ -85,6 +94,42 @@ fn bench_parse(dir: &std::path::Path, repeat: usize) -> CliResult {
         dt,
         total_bytes as f64 / 1e6 / dt,
         joint_frames as f64 / 1e6 / dt
+    );
+    Ok(())
+}
+
+fn bench_build_db(db: &std::path::Path, repeat: usize) -> CliResult {
+    let config = crate::database::DatabaseConfig::from_path(db)?;
+    let mut times = Vec::new();
+    let mut summary = String::new();
+    for _ in 0..repeat.max(1) {
+        let t = Instant::now();
+        let prepared = crate::database::build_database(&config, &crate::database::NoProgress)?;
+        times.push(t.elapsed().as_secs_f64());
+        summary = prepared
+            .primitives
+            .iter()
+            .map(|p| {
+                format!(
+                    "{} ({} clips, T={}, K={})",
+                    p.name,
+                    p.num_clips(),
+                    p.frames,
+                    p.basis_size
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ");
+    }
+    let best = times.iter().copied().fold(f64::INFINITY, f64::min);
+    let mean = times.iter().sum::<f64>() / times.len() as f64;
+    println!(
+        "cold build of {} ({} threads): best {:.3} s, mean {:.3} s over {} runs: {summary}",
+        db.display(),
+        rayon::current_num_threads(),
+        best,
+        mean,
+        times.len()
     );
     Ok(())
 }

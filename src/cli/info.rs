@@ -4,7 +4,7 @@ use serde::Serialize;
 
 use super::CliResult;
 use crate::bvh::Bvh;
-use crate::motion::{Take, UpAxis, Units};
+use crate::motion::{Take, Units, UpAxis};
 
 #[derive(clap::Args, Debug)]
 pub struct InfoArgs {
@@ -42,13 +42,16 @@ pub struct FileInfo {
 
 pub fn run(args: &InfoArgs) -> CliResult {
     let units = match &args.units {
-        Some(u) => Some(Units::from_short_name(u).ok_or_else(|| {
-            format!("--units: `{u}` is not one of m, cm, mm, in, cmu")
-        })?),
+        Some(u) => Some(
+            Units::from_short_name(u)
+                .ok_or_else(|| format!("--units: `{u}` is not one of m, cm, mm, in, cmu"))?,
+        ),
         None => None,
     };
     let up = match &args.up {
-        Some(u) => Some(UpAxis::from_name(u).ok_or_else(|| format!("--up: `{u}` is not x, y or z"))?),
+        Some(u) => {
+            Some(UpAxis::from_name(u).ok_or_else(|| format!("--up: `{u}` is not x, y or z"))?)
+        }
         None => None,
     };
     let mut infos = Vec::new();
@@ -86,7 +89,10 @@ pub fn run(args: &InfoArgs) -> CliResult {
             println!("  root          {}", i.root);
             println!("  joints        {} (+{} End Sites)", i.joints, i.end_sites);
             println!("  channels      {}", i.channels);
-            println!("  frames        {} at {:.3} fps ({:.2} s)", i.frames, i.fps, i.duration_s);
+            println!(
+                "  frames        {} at {:.3} fps ({:.2} s)",
+                i.frames, i.fps, i.duration_s
+            );
             let cm = i
                 .cm_per_unit
                 .map(|c| format!(", {:.1} cm", i.height * c))

@@ -2,8 +2,10 @@
 //! what the CLI does can be scripted and tested.
 
 mod bench;
+mod database;
 mod info;
 mod positions;
+mod segment;
 
 use std::process::ExitCode;
 
@@ -23,6 +25,12 @@ pub enum Command {
     Info(info::InfoArgs),
     /// Print world joint positions as CSV `frame,joint,x,y,z` (file units, End Sites excluded).
     Positions(positions::PositionsArgs),
+    /// Detect foot contacts and stance steps in a locomotion file.
+    Segment(segment::SegmentArgs),
+    /// Prepare a motion database (cut, align, fit splines); cached on disk.
+    BuildDb(database::BuildDbArgs),
+    /// Export one prepared primitive as a numpy .npz.
+    ExportNpz(database::ExportNpzArgs),
     /// Measure the hot paths and print figures.
     Bench(bench::BenchArgs),
 }
@@ -38,6 +46,9 @@ pub fn main() -> ExitCode {
         }
         Some(Command::Info(args)) => info::run(&args),
         Some(Command::Positions(args)) => positions::run(&args),
+        Some(Command::Segment(args)) => segment::run(&args),
+        Some(Command::BuildDb(args)) => database::build_db(&args),
+        Some(Command::ExportNpz(args)) => database::export_npz(&args),
         Some(Command::Bench(args)) => bench::run(&args),
     };
     match result {

@@ -37,7 +37,14 @@ pub fn run(args: &PositionsArgs) -> CliResult {
     for f in frames {
         pose.compute(&take, f);
         for (joint, p) in take.skeleton.joints.iter().zip(&pose.positions) {
-            writeln!(out, "{f},{},{:?},{:?},{:?}", csv_field(&joint.name), p.x, p.y, p.z)?;
+            writeln!(
+                out,
+                "{f},{},{:?},{:?},{:?}",
+                csv_field(&joint.name),
+                p.x,
+                p.y,
+                p.z
+            )?;
         }
     }
     out.flush()?;

@@ -10,13 +10,28 @@
 //! assert!((p[1] - glam::DVec3::new(1.0 - 10.0, 2.0, 3.0)).length() < 1e-12);
 //! ```
 
+mod clip;
+mod continuity;
+mod dtw;
+pub mod features;
 mod fk;
+mod names;
+mod normalize;
 mod rotation;
+mod segment;
 mod skeleton;
 mod to_bvh;
 mod units;
 
-pub use fk::{forward_kinematics, Pose};
-pub use rotation::{euler_to_quat, quat_to_euler, RotationOrder};
+pub use clip::Clip;
+pub use continuity::{align_across_clips, make_continuous};
+pub use dtw::{Alignment, align, resample};
+pub use fk::{Pose, forward_kinematics};
+pub use names::{Side, find_foot, find_upper_leg, words};
+pub use normalize::{Placement, canonical_forward, heading, normalize_root};
+pub use rotation::{RotationOrder, euler_to_quat, quat_to_euler};
+pub use segment::{
+    Interval, SegmentError, Segmentation, Step, StepKind, StepParams, segment_steps,
+};
 pub use skeleton::{EndSite, Joint, MotionError, Skeleton, Take, VaryingTranslation};
-pub use units::{detect_up_axis_and_height, UpAxis, Units};
+pub use units::{Units, UpAxis, detect_up_axis_and_height};

@@ -60,7 +60,9 @@ pub fn euler_to_quat(channels: impl IntoIterator<Item = (Channel, f64)>) -> DQua
     channels
         .into_iter()
         .filter(|(c, _)| c.is_rotation())
-        .fold(DQuat::IDENTITY, |q, (c, deg)| q * axis_rotation(c.axis(), deg))
+        .fold(DQuat::IDENTITY, |q, (c, deg)| {
+            q * axis_rotation(c.axis(), deg)
+        })
 }
 
 /// Decomposes a unit quaternion into three angles in degrees for `order` (intrinsic, listed
@@ -84,7 +86,11 @@ mod tests {
             RotationOrder::ZXY,
             RotationOrder::ZYX,
         ];
-        let angles = [(10.0, -35.0, 170.0), (-120.0, 80.0, 5.0), (0.5, -0.25, 45.0)];
+        let angles = [
+            (10.0, -35.0, 170.0),
+            (-120.0, 80.0, 5.0),
+            (0.5, -0.25, 45.0),
+        ];
         for order in orders {
             for &(a, b, c) in &angles {
                 let [c0, c1, c2] = order.channels();

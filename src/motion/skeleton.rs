@@ -3,7 +3,7 @@
 
 use glam::{DQuat, DVec3};
 
-use super::units::{detect_up_axis_and_height, UpAxis, Units};
+use super::units::{Units, UpAxis, detect_up_axis_and_height};
 use crate::bvh::{Bvh, Channel, NodeKind};
 
 /// A ROOT or JOINT node.

@@ -2,7 +2,7 @@
 
 use crate::bvh::{Bvh, BvhNode, Channel, NodeKind};
 
-use super::rotation::{quat_to_euler, RotationOrder};
+use super::rotation::{RotationOrder, quat_to_euler};
 use super::skeleton::Take;
 
 impl Take {

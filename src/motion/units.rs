@@ -152,7 +152,9 @@ pub fn detect_up_axis_and_height(take: &Take) -> (UpAxis, f64) {
         pose.compute(take, f);
         let mut cloud = pose.positions.clone();
         cloud.extend(pose.end_site_positions(&take.skeleton));
-        let lo = cloud.iter().fold(DVec3::splat(f64::INFINITY), |a, b| a.min(*b));
+        let lo = cloud
+            .iter()
+            .fold(DVec3::splat(f64::INFINITY), |a, b| a.min(*b));
         let hi = cloud
             .iter()
             .fold(DVec3::splat(f64::NEG_INFINITY), |a, b| a.max(*b));

@@ -14,7 +14,10 @@ pub fn shared_dir() -> Option<PathBuf> {
     if dir.join("mocap").is_dir() {
         Some(dir)
     } else {
-        eprintln!("note: {} not found; real-data checks not run", dir.display());
+        eprintln!(
+            "note: {} not found; real-data checks not run",
+            dir.display()
+        );
         None
     }
 }

@@ -1,0 +1,465 @@
+//! Preparing a primitive: load → cut → root-normalize → reference → DTW → resample →
+//! quaternion continuity → features → B-spline coefficients.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use glam::{DQuat, DVec3};
+use rayon::prelude::*;
+
+use super::config::{
+    BasisSetting, DatabaseConfig, PrimitiveConfig, ReferenceChoice, Rule, relative, side_name,
+};
+use super::segments::{Segment, read_annotations, read_segments_csv};
+use super::{DatabaseError, Progress};
+use crate::bvh::Bvh;
+use crate::functional::{BSplineBasis, KneeChoice, SplineFitter, choose_basis_size};
+use crate::motion::{
+    Clip, Placement, Skeleton, Take, Units, UpAxis, align, align_across_clips, features,
+    make_continuous, normalize_root, resample, segment_steps,
+};
+
+/// Where a clip came from and how it was aligned.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ClipInfo {
+    pub name: String,
+    pub source: String,
+    /// Source frames `start..end` (end exclusive).
+    pub start: usize,
+    pub end: usize,
+    /// The transform root normalization removed.
+    pub placement: Placement,
+    /// For each canonical frame, the source-frame time within the clip (0 = `start`).
+    pub warp: Vec<f64>,
+    /// Mean DTW cost per path step against the reference (squared file units summed over joints).
+    pub alignment_cost: f64,
+}
+
+/// A prepared primitive: aligned clips as features and as B-spline coefficients.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Primitive {
+    pub name: String,
+    pub skeleton: Skeleton,
+    pub frame_time: f64,
+    pub clips: Vec<ClipInfo>,
+    /// Index of the reference clip.
+    pub reference: usize,
+    pub reference_choice: ReferenceChoice,
+    /// Canonical frames T (the reference's length).
+    pub frames: usize,
+    /// Feature dimensions D = 3 + 4 J.
+    pub dims: usize,
+    /// Aligned features, N × T × D row-major.
+    pub features: Vec<f64>,
+    /// Basis functions K.
+    pub basis_size: usize,
+    /// The K-vs-RMSE curve when K was chosen automatically.
+    pub knee: Option<KneeChoice>,
+    /// Spline coefficients, N × K × D row-major (per clip, K rows of D).
+    pub coefficients: Vec<f64>,
+    /// Largest difference of a bone vector between a source file and the first one.
+    pub max_bone_difference: f64,
+    pub build_seconds: f64,
+}
+
+impl Primitive {
+    pub fn num_clips(&self) -> usize {
+        self.clips.len()
+    }
+
+    /// Features of clip `n` (T × D).
+    pub fn clip_features(&self, n: usize) -> &[f64] {
+        let s = self.frames * self.dims;
+        &self.features[n * s..(n + 1) * s]
+    }
+
+    /// Coefficients of clip `n` (K × D).
+    pub fn clip_coefficients(&self, n: usize) -> &[f64] {
+        let s = self.basis_size * self.dims;
+        &self.coefficients[n * s..(n + 1) * s]
+    }
+
+    pub fn basis(&self) -> BSplineBasis {
+        BSplineBasis::new(self.basis_size).expect("K ≥ 4 by construction")
+    }
+
+    /// The Gram matrix of the basis (paper eq. 5).
+    pub fn gram(&self) -> faer::Mat<f64> {
+        self.basis().gram()
+    }
+
+    pub fn fps(&self) -> f64 {
+        if self.frame_time > 0.0 {
+            1.0 / self.frame_time
+        } else {
+            0.0
+        }
+    }
+}
+
+/// All prepared primitives of a database.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PreparedDatabase {
+    pub name: String,
+    pub primitives: Vec<Primitive>,
+}
+
+impl PreparedDatabase {
+    pub fn primitive(&self, name: &str) -> Result<&Primitive, DatabaseError> {
+        self.primitives
+            .iter()
+            .find(|p| p.name == name)
+            .ok_or_else(|| DatabaseError::UnknownPrimitive(name.to_string()))
+    }
+}
+
+/// Builds every primitive of the database.
+pub fn build_database(
+    config: &DatabaseConfig,
+    progress: &dyn Progress,
+) -> Result<PreparedDatabase, DatabaseError> {
+    let mut primitives = Vec::with_capacity(config.primitives.len());
+    for p in &config.primitives {
+        primitives.push(build_primitive(config, p, progress)?);
+    }
+    Ok(PreparedDatabase {
+        name: config.display_name(),
+        primitives,
+    })
+}
+
+/// A source file and, for the `segments` rule, its annotated ranges.
+type Source = (PathBuf, Option<Vec<Segment>>);
+/// A loaded take with its clip ranges `(start, end, name)`.
+type Loaded = (PathBuf, Take, Vec<(usize, usize, String)>);
+/// A clip resampled to canonical frames: root, rotations, warp, DTW cost.
+type Aligned = (Vec<DVec3>, Vec<DQuat>, Vec<f64>, f64);
+
+/// The source files of a primitive and, for `segments`, their ranges.
+fn sources(config: &DatabaseConfig, p: &PrimitiveConfig) -> Result<Vec<Source>, DatabaseError> {
+    if p.rule != Rule::Segments {
+        return Ok(config
+            .resolve_files(p)?
+            .into_iter()
+            .map(|f| (f, None))
+            .collect());
+    }
+    let mut all = Vec::new();
+    if let Some(csv) = &p.segments {
+        all.extend(read_segments_csv(&relative(&config.base_dir, csv))?);
+    }
+    if let Some(txt) = &p.annotations {
+        all.extend(read_annotations(&relative(&config.base_dir, txt))?);
+    }
+    let label = p.select.as_deref().unwrap_or(&p.name);
+    let mut out: Vec<Source> = Vec::new();
+    for s in all.into_iter().filter(|s| s.label == label) {
+        match out.iter_mut().find(|(f, _)| *f == s.file) {
+            Some((_, Some(list))) => list.push(s),
+            _ => out.push((s.file.clone(), Some(vec![s]))),
+        }
+    }
+    if out.is_empty() {
+        return Err(DatabaseError::primitive(
+            &p.name,
+            format!("no annotated range is labelled `{label}`"),
+        ));
+    }
+    Ok(out)
+}
+
+/// Loads a take with the primitive's overrides, re-rooted when the root is static.
+fn load_take(path: &Path, p: &PrimitiveConfig) -> Result<Take, DatabaseError> {
+    let bvh = Bvh::from_path(path)?;
+    let mut take = Take::from_bvh(&bvh).map_err(|e| DatabaseError::Motion {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    if let Some(promoted) = take.promote_moving_child_root() {
+        take = promoted;
+    }
+    if let Some(u) = &p.units {
+        take.skeleton.units = Units::from_short_name(u).ok_or_else(|| {
+            DatabaseError::primitive(
+                &p.name,
+                format!("units = \"{u}\": expected m, cm, mm, in or cmu"),
+            )
+        })?;
+    }
+    if let Some(u) = &p.up {
+        take.skeleton.up = UpAxis::from_name(u).ok_or_else(|| {
+            DatabaseError::primitive(&p.name, format!("up = \"{u}\": expected x, y or z"))
+        })?;
+    }
+    Ok(take)
+}
+
+/// Cuts one take into (start, end, name) ranges.
+fn cut(
+    take: &Take,
+    path: &Path,
+    p: &PrimitiveConfig,
+    segments: &Option<Vec<Segment>>,
+) -> Result<Vec<(usize, usize, String)>, DatabaseError> {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let n = take.num_frames();
+    match p.rule {
+        Rule::Whole => Ok(vec![(0, n, stem)]),
+        Rule::Segments => {
+            let mut out = Vec::new();
+            for s in segments.iter().flatten() {
+                if s.end > n {
+                    return Err(DatabaseError::primitive(
+                        &p.name,
+                        format!(
+                            "annotation line {}: range {}..{} is past the end of {} ({n} frames)",
+                            s.line,
+                            s.start,
+                            s.end,
+                            path.display()
+                        ),
+                    ));
+                }
+                out.push((s.start, s.end, format!("{stem}@{}-{}", s.start, s.end)));
+            }
+            Ok(out)
+        }
+        Rule::Steps => {
+            let seg = segment_steps(take, &p.steps).map_err(|e| DatabaseError::Motion {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            })?;
+            Ok(seg
+                .steps
+                .iter()
+                .filter(|s| Some(s.side) == p.side && p.kinds.contains(&s.kind))
+                .map(|s| (s.start, s.end, format!("{stem}@{}-{}", s.start, s.end)))
+                .collect())
+        }
+    }
+}
+
+/// Why two skeletons cannot share a primitive, if they cannot.
+fn structure_mismatch(a: &Skeleton, b: &Skeleton) -> Option<String> {
+    if a.num_joints() != b.num_joints() {
+        return Some(format!("{} joints vs {}", b.num_joints(), a.num_joints()));
+    }
+    for (x, y) in a.joints.iter().zip(&b.joints) {
+        if x.name != y.name {
+            return Some(format!(
+                "joint `{}` where `{}` was expected",
+                y.name, x.name
+            ));
+        }
+        if x.parent != y.parent {
+            return Some(format!("joint `{}` has another parent", y.name));
+        }
+    }
+    None
+}
+
+/// Builds one primitive.
+pub fn build_primitive(
+    config: &DatabaseConfig,
+    p: &PrimitiveConfig,
+    progress: &dyn Progress,
+) -> Result<Primitive, DatabaseError> {
+    let started = Instant::now();
+    let sources = sources(config, p)?;
+    let total = sources.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    progress.report(&format!("{}: reading", p.name), 0, total);
+    // 1. Load and cut, in parallel.
+    let loaded: Vec<Loaded> = sources
+        .par_iter()
+        .map(|(path, segments)| {
+            if progress.is_cancelled() {
+                return Err(DatabaseError::Cancelled);
+            }
+            let take = load_take(path, p)?;
+            let ranges = cut(&take, path, p, segments)?;
+            let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress.report(&format!("{}: reading", p.name), d, total);
+            Ok((path.clone(), take, ranges))
+        })
+        .collect::<Result<_, DatabaseError>>()?;
+    // 2. One skeleton per primitive.
+    let (first_path, first_take, _) = loaded
+        .first()
+        .ok_or_else(|| DatabaseError::primitive(&p.name, "no source files"))?;
+    let skeleton = first_take.skeleton.clone();
+    let mut max_bone_difference: f64 = 0.0;
+    for (path, take, _) in &loaded[1..] {
+        if let Some(reason) = structure_mismatch(&skeleton, &take.skeleton) {
+            return Err(DatabaseError::MixedSkeletons {
+                primitive: p.name.clone(),
+                first: first_path.clone(),
+                file: path.clone(),
+                reason,
+            });
+        }
+        for (a, b) in skeleton.joints.iter().zip(&take.skeleton.joints).skip(1) {
+            max_bone_difference = max_bone_difference.max((a.bone - b.bone).length());
+        }
+    }
+    let nj = skeleton.num_joints();
+    // 3. Clips: continuity within, root normalization.
+    let mut clips: Vec<Clip> = Vec::new();
+    for (path, take, ranges) in &loaded {
+        for (s, e, name) in ranges {
+            if e - s < 2 {
+                continue;
+            }
+            let mut clip = Clip::from_take(take, *s, *e, name.clone(), path.display().to_string());
+            make_continuous(&mut clip.rotations, nj);
+            clip.placement = normalize_root(&skeleton, &mut clip.root, &mut clip.rotations);
+            clips.push(clip);
+        }
+    }
+    if clips.is_empty() {
+        let what = match p.rule {
+            Rule::Steps => format!("no {}-stance step was found", side_name(p.side)),
+            _ => "no clip".to_string(),
+        };
+        return Err(DatabaseError::primitive(
+            &p.name,
+            format!("{what} in {total} file(s)"),
+        ));
+    }
+    if progress.is_cancelled() {
+        return Err(DatabaseError::Cancelled);
+    }
+    // 4. Reference clip.
+    progress.report(&format!("{}: aligning", p.name), 0, clips.len());
+    let positions: Vec<Vec<DVec3>> = clips.par_iter().map(|c| c.positions(&skeleton)).collect();
+    let reference = choose_reference(&clips, &positions, nj, p.reference, progress)?;
+    let frames = clips[reference].num_frames();
+    if frames < 4 {
+        return Err(DatabaseError::primitive(
+            &p.name,
+            format!("the reference clip has {frames} frames; cubic B-splines need at least 4"),
+        ));
+    }
+    // 5. DTW onto the reference and resampling.
+    let aligned: Vec<Aligned> = clips
+        .par_iter()
+        .zip(&positions)
+        .map(|(clip, pos)| {
+            let a = align(&positions[reference], pos, nj);
+            let (root, rot) = resample(&clip.root, &clip.rotations, nj, &a.warp);
+            (root, rot, a.warp, a.cost)
+        })
+        .collect();
+    let mut rotations: Vec<Vec<DQuat>> = aligned.iter().map(|a| a.1.clone()).collect();
+    // 6. Continuity across clips, towards the mean.
+    align_across_clips(&mut rotations, nj, reference);
+    // 7. Features N × T × D.
+    let dims = features::dims(&skeleton);
+    let mut feature_data = vec![0.0; clips.len() * frames * dims];
+    for (n, (a, rot)) in aligned.iter().zip(&rotations).enumerate() {
+        for t in 0..frames {
+            let o = (n * frames + t) * dims;
+            features::write_frame(
+                a.0[t],
+                &rot[t * nj..(t + 1) * nj],
+                &mut feature_data[o..o + dims],
+            );
+        }
+    }
+    // 8. K and the fit.
+    progress.report(&format!("{}: fitting splines", p.name), 0, 1);
+    let per_clip: Vec<Vec<f64>> = feature_data
+        .chunks_exact(frames * dims)
+        .map(<[f64]>::to_vec)
+        .collect();
+    let (basis_size, knee) = match p.basis {
+        BasisSetting::Fixed(k) => (k, None),
+        BasisSetting::Auto => {
+            let choice = choose_basis_size(&skeleton, &per_clip, frames, p.max_basis)
+                .map_err(|e| DatabaseError::primitive(&p.name, e.to_string()))?;
+            (choice.chosen, Some(choice))
+        }
+    };
+    let fitter = SplineFitter::new(basis_size, frames)
+        .map_err(|e| DatabaseError::primitive(&p.name, e.to_string()))?;
+    let coefficients: Vec<f64> = per_clip
+        .par_iter()
+        .flat_map_iter(|c| fitter.fit(c, dims))
+        .collect();
+    let infos = clips
+        .iter()
+        .zip(aligned)
+        .map(|(c, (_, _, warp, cost))| ClipInfo {
+            name: c.name.clone(),
+            source: c.source.clone(),
+            start: c.start,
+            end: c.end,
+            placement: c.placement,
+            warp,
+            alignment_cost: cost,
+        })
+        .collect();
+    progress.report(&format!("{}: done", p.name), 1, 1);
+    Ok(Primitive {
+        name: p.name.clone(),
+        skeleton,
+        frame_time: first_take.frame_time,
+        clips: infos,
+        reference,
+        reference_choice: p.reference,
+        frames,
+        dims,
+        features: feature_data,
+        basis_size,
+        knee,
+        coefficients,
+        max_bone_difference,
+        build_seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The medoid under DTW cost (pairwise, in parallel), or the clip closest to the mean length.
+fn choose_reference(
+    clips: &[Clip],
+    positions: &[Vec<DVec3>],
+    nj: usize,
+    choice: ReferenceChoice,
+    progress: &dyn Progress,
+) -> Result<usize, DatabaseError> {
+    let n = clips.len();
+    match choice {
+        ReferenceChoice::MeanLength => {
+            let mean = clips.iter().map(|c| c.num_frames() as f64).sum::<f64>() / n as f64;
+            Ok((0..n)
+                .min_by(|&a, &b| {
+                    let da = (clips[a].num_frames() as f64 - mean).abs();
+                    let db = (clips[b].num_frames() as f64 - mean).abs();
+                    da.total_cmp(&db)
+                })
+                .unwrap_or(0))
+        }
+        ReferenceChoice::Medoid => {
+            let costs: Vec<f64> = (0..n)
+                .into_par_iter()
+                .map(|a| {
+                    if progress.is_cancelled() {
+                        return f64::INFINITY;
+                    }
+                    (0..n)
+                        .filter(|&b| b != a)
+                        .map(|b| align(&positions[a], &positions[b], nj).cost)
+                        .sum()
+                })
+                .collect();
+            if progress.is_cancelled() {
+                return Err(DatabaseError::Cancelled);
+            }
+            Ok((0..n)
+                .min_by(|&a, &b| costs[a].total_cmp(&costs[b]))
+                .unwrap_or(0))
+        }
+    }
+}

@@ -1,0 +1,178 @@
+//! The on-disk cache of a prepared database: a versioned, checksummed binary file, written
+//! atomically, reused while the description and every source file are unchanged.
+//!
+//! Layout: `b"MADB"`, format version (u32 LE), CRC-32 of the payload (u32 LE), fingerprint of
+//! the inputs (u64 LE), then the postcard-encoded [`PreparedDatabase`].
+
+use std::path::{Path, PathBuf};
+
+use super::build::{PreparedDatabase, build_database};
+use super::config::{DatabaseConfig, Rule, relative};
+use super::{DatabaseError, Progress};
+
+const MAGIC: &[u8; 4] = b"MADB";
+/// Bumped whenever the prepared data or the way it is computed changes.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Whether the cache was used.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CacheOutcome {
+    /// Loaded from this file.
+    Hit(PathBuf),
+    /// Built, and written to this file.
+    Built(PathBuf),
+    /// Built; the cache could not be written (the reason).
+    BuiltNotCached(String),
+    /// Built without looking at the cache.
+    Disabled,
+}
+
+/// `$MOTION_ATLAS_CACHE`, else `$XDG_CACHE_HOME/motion-atlas`, else `~/.cache/motion-atlas`.
+pub fn default_cache_dir() -> PathBuf {
+    if let Some(d) = std::env::var_os("MOTION_ATLAS_CACHE") {
+        return PathBuf::from(d);
+    }
+    if let Some(d) = std::env::var_os("XDG_CACHE_HOME") {
+        return PathBuf::from(d).join("motion-atlas");
+    }
+    match std::env::var_os("HOME") {
+        Some(h) => PathBuf::from(h).join(".cache/motion-atlas"),
+        None => PathBuf::from(".motion-atlas-cache"),
+    }
+}
+
+/// FNV-1a, 64 bit: stable across runs and platforms.
+fn fnv1a(hash: &mut u64, bytes: &[u8]) {
+    for b in bytes {
+        *hash ^= u64::from(*b);
+        *hash = hash.wrapping_mul(0x0100_0000_01b3);
+    }
+}
+
+/// Hash of everything the prepared data depends on: the format version, the description text
+/// and the path, size and modification time of every source file.
+fn fingerprint(config: &DatabaseConfig) -> Result<u64, DatabaseError> {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    fnv1a(&mut h, &FORMAT_VERSION.to_le_bytes());
+    fnv1a(&mut h, config.text.as_bytes());
+    let mut files: Vec<PathBuf> = Vec::new();
+    for p in &config.primitives {
+        if p.rule == Rule::Segments {
+            for f in p.segments.iter().chain(&p.annotations) {
+                files.push(relative(&config.base_dir, f));
+            }
+            // The annotated BVH files are listed inside; hash them too.
+            for s in p
+                .segments
+                .iter()
+                .map(|f| super::read_segments_csv(&relative(&config.base_dir, f)))
+                .chain(
+                    p.annotations
+                        .iter()
+                        .map(|f| super::read_annotations(&relative(&config.base_dir, f))),
+                )
+            {
+                files.extend(s?.into_iter().map(|s| s.file));
+            }
+        } else {
+            files.extend(config.resolve_files(p)?);
+        }
+    }
+    files.sort();
+    files.dedup();
+    for f in files {
+        let meta = std::fs::metadata(&f).map_err(|source| DatabaseError::Io {
+            path: f.clone(),
+            source,
+        })?;
+        fnv1a(&mut h, f.to_string_lossy().as_bytes());
+        fnv1a(&mut h, &meta.len().to_le_bytes());
+        if let Ok(m) = meta.modified()
+            && let Ok(d) = m.duration_since(std::time::UNIX_EPOCH)
+        {
+            fnv1a(&mut h, &d.as_nanos().to_le_bytes());
+        }
+    }
+    Ok(h)
+}
+
+/// The cache file of a description: named after the database and a hash of its absolute path.
+fn cache_file(config: &DatabaseConfig, dir: &Path) -> PathBuf {
+    let abs = std::fs::canonicalize(&config.path).unwrap_or_else(|_| config.path.clone());
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    fnv1a(&mut h, abs.to_string_lossy().as_bytes());
+    let name: String = config
+        .display_name()
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    dir.join(format!("{name}-{h:016x}.madb"))
+}
+
+/// Encodes a prepared database with header and checksum.
+pub fn encode(db: &PreparedDatabase, fingerprint: u64) -> Result<Vec<u8>, String> {
+    let payload = postcard::to_stdvec(db).map_err(|e| e.to_string())?;
+    let mut out = Vec::with_capacity(payload.len() + 20);
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    out.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+    out.extend_from_slice(&fingerprint.to_le_bytes());
+    out.extend_from_slice(&payload);
+    Ok(out)
+}
+
+/// Decodes a cache file; `Err` says why it cannot be used.
+pub fn decode(bytes: &[u8]) -> Result<(u64, PreparedDatabase), String> {
+    if bytes.len() < 20 || &bytes[..4] != MAGIC {
+        return Err("not a Motion Atlas database cache".into());
+    }
+    let version = u32::from_le_bytes(bytes[4..8].try_into().expect("4 bytes"));
+    if version != FORMAT_VERSION {
+        return Err(format!(
+            "cache format {version}, this build reads {FORMAT_VERSION}"
+        ));
+    }
+    let crc = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
+    let fingerprint = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
+    let payload = &bytes[20..];
+    if crc32fast::hash(payload) != crc {
+        return Err("checksum mismatch (corrupted cache)".into());
+    }
+    let db = postcard::from_bytes(payload).map_err(|e| format!("cannot decode: {e}"))?;
+    Ok((fingerprint, db))
+}
+
+/// Loads the prepared database from the cache when its inputs are unchanged, else builds it
+/// and writes the cache (atomically). `cache_dir = None` disables the cache.
+pub fn load_or_build(
+    config: &DatabaseConfig,
+    cache_dir: Option<&Path>,
+    progress: &dyn Progress,
+) -> Result<(PreparedDatabase, CacheOutcome), DatabaseError> {
+    let Some(dir) = cache_dir else {
+        return Ok((build_database(config, progress)?, CacheOutcome::Disabled));
+    };
+    let print = fingerprint(config)?;
+    let file = cache_file(config, dir);
+    if let Ok(bytes) = std::fs::read(&file)
+        && let Ok((stored, db)) = decode(&bytes)
+        && stored == print
+    {
+        return Ok((db, CacheOutcome::Hit(file)));
+    }
+    let db = build_database(config, progress)?;
+    let outcome = match encode(&db, print).and_then(|bytes| {
+        std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+        crate::fsio::write_atomic(&file, &bytes).map_err(|e| e.to_string())
+    }) {
+        Ok(()) => CacheOutcome::Built(file),
+        Err(e) => CacheOutcome::BuiltNotCached(e),
+    };
+    Ok((db, outcome))
+}

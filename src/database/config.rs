@@ -1,0 +1,231 @@
+//! The database description file (TOML).
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::DatabaseError;
+use crate::motion::{Side, StepKind, StepParams};
+
+/// How a primitive's files are cut into clips.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Rule {
+    /// Each file is one clip.
+    Whole,
+    /// Frame ranges from a CSV `file,primitive,start,end` or the authors' annotation format.
+    Segments,
+    /// Automatic stance steps (see [`crate::motion::segment_steps`]).
+    Steps,
+}
+
+/// The clip every other clip is aligned to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReferenceChoice {
+    /// The clip with the least summed DTW cost to all others.
+    #[default]
+    Medoid,
+    /// The clip whose length is closest to the mean length (the authors' choice).
+    MeanLength,
+}
+
+/// `basis = 12` or `basis = "auto"` (the knee of joint-space RMSE vs K).
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub enum BasisSetting {
+    #[default]
+    Auto,
+    Fixed(usize),
+}
+
+impl<'de> Deserialize<'de> for BasisSetting {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Number(i64),
+            Text(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Number(n) if n >= 4 => Ok(BasisSetting::Fixed(n as usize)),
+            Raw::Number(n) => Err(serde::de::Error::custom(format!(
+                "basis = {n}: a cubic B-spline needs at least 4 basis functions"
+            ))),
+            Raw::Text(t) if t == "auto" => Ok(BasisSetting::Auto),
+            Raw::Text(t) => Err(serde::de::Error::custom(format!(
+                "basis = \"{t}\": expected a number ≥ 4 or \"auto\""
+            ))),
+        }
+    }
+}
+
+fn default_kinds() -> Vec<StepKind> {
+    vec![StepKind::Cycle]
+}
+
+fn default_max_basis() -> usize {
+    40
+}
+
+/// One `[[primitive]]` table.
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrimitiveConfig {
+    pub name: String,
+    /// Glob patterns relative to the TOML file (rules `whole` and `steps`).
+    #[serde(default)]
+    pub files: Vec<String>,
+    pub rule: Rule,
+    /// `steps`: which stance foot.
+    pub side: Option<Side>,
+    /// `steps`: which step kinds (default `["cycle"]`).
+    #[serde(default = "default_kinds")]
+    pub kinds: Vec<StepKind>,
+    /// `steps`: detector thresholds.
+    #[serde(default)]
+    pub steps: StepParams,
+    /// `segments`: a CSV `file,primitive,start,end` (files relative to the CSV).
+    pub segments: Option<String>,
+    /// `segments`: the authors' format (a `.bvh` line, then `action primitive start end` lines).
+    pub annotations: Option<String>,
+    /// `segments`: the label to take (default: this primitive's name).
+    pub select: Option<String>,
+    #[serde(default)]
+    pub basis: BasisSetting,
+    /// Largest K tried by `basis = "auto"`.
+    #[serde(default = "default_max_basis")]
+    pub max_basis: usize,
+    #[serde(default)]
+    pub reference: ReferenceChoice,
+    /// Override of the detected units (m, cm, mm, in, cmu).
+    pub units: Option<String>,
+    /// Override of the detected up axis (x, y, z).
+    pub up: Option<String>,
+}
+
+/// A parsed database description, with the folder its paths are relative to.
+#[derive(Clone, Debug, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DatabaseConfig {
+    pub name: Option<String>,
+    #[serde(rename = "primitive", default)]
+    pub primitives: Vec<PrimitiveConfig>,
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+    #[serde(skip)]
+    pub path: PathBuf,
+    #[serde(skip)]
+    pub text: String,
+}
+
+impl DatabaseConfig {
+    /// Reads and validates a TOML file; errors name the file, line and column.
+    pub fn from_path(path: &Path) -> Result<DatabaseConfig, DatabaseError> {
+        let text = std::fs::read_to_string(path).map_err(|source| DatabaseError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut config = Self::from_str(&text, path)?;
+        config.path = path.to_path_buf();
+        config.base_dir = path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        Ok(config)
+    }
+
+    /// Parses TOML text; `path` is used in messages only.
+    pub fn from_str(text: &str, path: &Path) -> Result<DatabaseConfig, DatabaseError> {
+        let mut config: DatabaseConfig =
+            toml::from_str(text).map_err(|e| DatabaseError::Config {
+                path: path.to_path_buf(),
+                message: e.to_string().trim_end().to_string(),
+            })?;
+        config.text = text.to_string();
+        let err = |message: String| DatabaseError::Config {
+            path: path.to_path_buf(),
+            message,
+        };
+        if config.primitives.is_empty() {
+            return Err(err("no [[primitive]] tables".into()));
+        }
+        for (i, p) in config.primitives.iter().enumerate() {
+            if config.primitives[..i].iter().any(|q| q.name == p.name) {
+                return Err(err(format!("primitive `{}` is defined twice", p.name)));
+            }
+            match p.rule {
+                Rule::Steps if p.side.is_none() => {
+                    return Err(err(format!(
+                        "primitive `{}`: rule = \"steps\" needs side = \"left\" or \"right\"",
+                        p.name
+                    )));
+                }
+                Rule::Segments if p.segments.is_none() && p.annotations.is_none() => {
+                    return Err(err(format!(
+                        "primitive `{}`: rule = \"segments\" needs segments = \"FILE.csv\" or annotations = \"FILE.txt\"",
+                        p.name
+                    )));
+                }
+                Rule::Whole | Rule::Steps if p.files.is_empty() => {
+                    return Err(err(format!(
+                        "primitive `{}`: files = [...] is empty",
+                        p.name
+                    )));
+                }
+                _ => {}
+            }
+        }
+        Ok(config)
+    }
+
+    /// The database's name: `name`, or the file stem.
+    pub fn display_name(&self) -> String {
+        self.name.clone().unwrap_or_else(|| {
+            self.path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "database".into())
+        })
+    }
+
+    pub fn primitive(&self, name: &str) -> Option<&PrimitiveConfig> {
+        self.primitives.iter().find(|p| p.name == name)
+    }
+
+    /// Expands a primitive's glob patterns (sorted, deduplicated).
+    pub fn resolve_files(&self, p: &PrimitiveConfig) -> Result<Vec<PathBuf>, DatabaseError> {
+        let mut out = Vec::new();
+        for pattern in &p.files {
+            let full = self.base_dir.join(pattern);
+            let text = full.to_string_lossy().into_owned();
+            let paths = glob::glob(&text).map_err(|e| DatabaseError::Config {
+                path: self.path.clone(),
+                message: format!("primitive `{}`: bad pattern `{pattern}`: {e}", p.name),
+            })?;
+            let before = out.len();
+            out.extend(paths.filter_map(Result::ok));
+            if out.len() == before {
+                return Err(DatabaseError::Config {
+                    path: self.path.clone(),
+                    message: format!(
+                        "primitive `{}`: `{pattern}` matches no file (looked for {text})",
+                        p.name
+                    ),
+                });
+            }
+        }
+        out.sort();
+        out.dedup();
+        Ok(out)
+    }
+}
+
+/// Resolves a path relative to the database file.
+pub(super) fn relative(base: &Path, p: &str) -> PathBuf {
+    base.join(p)
+}
+
+/// Side of a step rule (for messages).
+pub(super) fn side_name(side: Option<Side>) -> &'static str {
+    side.map_or("?", Side::name)
+}

@@ -1,0 +1,86 @@
+//! Motion databases: a TOML description of primitives (which files, how to cut them) and the
+//! prepared, time-aligned functional data built from it (cached on disk).
+//!
+//! ```toml
+//! name = "bandai-walk"
+//!
+//! [[primitive]]
+//! name = "walk_leftStance"
+//! files = ["../../shared/mocap/bandai-namco/dataset-2/data/dataset-2_walk_*.bvh"]
+//! rule = "steps"      # whole | segments | steps
+//! side = "left"
+//! ```
+//!
+//! Paths are relative to the TOML file.
+
+mod build;
+mod cache;
+mod config;
+mod npz;
+mod segments;
+
+pub use build::{ClipInfo, PreparedDatabase, Primitive, build_database, build_primitive};
+pub use cache::{CacheOutcome, FORMAT_VERSION, default_cache_dir, load_or_build};
+pub use config::{BasisSetting, DatabaseConfig, PrimitiveConfig, ReferenceChoice, Rule};
+pub use npz::write_npz;
+pub use segments::{Segment, read_annotations, read_segments_csv};
+
+use std::path::PathBuf;
+
+/// Progress reports and cancellation for long builds (the CLI draws bars, the GUI shows them).
+pub trait Progress: Sync {
+    /// `done` of `total` units of `stage` are finished.
+    fn report(&self, _stage: &str, _done: usize, _total: usize) {}
+    /// Polled between units of work; `true` stops the build with [`DatabaseError::Cancelled`].
+    fn is_cancelled(&self) -> bool {
+        false
+    }
+}
+
+/// A [`Progress`] that ignores everything.
+pub struct NoProgress;
+impl Progress for NoProgress {}
+
+/// Why a database cannot be built.
+#[derive(Debug, thiserror::Error)]
+pub enum DatabaseError {
+    #[error("{}: cannot read: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: {message}", path.display())]
+    Config { path: PathBuf, message: String },
+    #[error(transparent)]
+    Bvh(#[from] crate::bvh::BvhError),
+    #[error("{}: {message}", path.display())]
+    Motion { path: PathBuf, message: String },
+    #[error("{}:{line}: {message}", path.display())]
+    Segments {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+    #[error("primitive `{primitive}`: {message}")]
+    Primitive { primitive: String, message: String },
+    #[error("primitive `{primitive}`: {} has a different skeleton than {}: {reason}", file.display(), first.display())]
+    MixedSkeletons {
+        primitive: String,
+        first: PathBuf,
+        file: PathBuf,
+        reason: String,
+    },
+    #[error("no primitive named `{0}` in the database")]
+    UnknownPrimitive(String),
+    #[error("cancelled")]
+    Cancelled,
+}
+
+impl DatabaseError {
+    fn primitive(name: &str, message: impl Into<String>) -> DatabaseError {
+        DatabaseError::Primitive {
+            primitive: name.to_string(),
+            message: message.into(),
+        }
+    }
+}

@@ -1,0 +1,61 @@
+//! The per-frame feature vector the models use (paper eq. 2): root translation (3), then one
+//! unit quaternion (w, x, y, z) per joint in skeleton order, so D = 3 + 4 J.
+
+use glam::{DQuat, DVec3};
+
+use super::fk::forward_kinematics;
+use super::skeleton::Skeleton;
+
+/// D = 3 + 4 J.
+pub fn dims(skeleton: &Skeleton) -> usize {
+    3 + 4 * skeleton.num_joints()
+}
+
+/// Writes one frame's features.
+pub fn write_frame(root: DVec3, rotations: &[DQuat], out: &mut [f64]) {
+    out[..3].copy_from_slice(&root.to_array());
+    for (j, q) in rotations.iter().enumerate() {
+        out[3 + 4 * j..7 + 4 * j].copy_from_slice(&[q.w, q.x, q.y, q.z]);
+    }
+}
+
+/// The quaternion of joint `j` in a feature frame (not normalized).
+pub fn quat(frame: &[f64], j: usize) -> DQuat {
+    let q = &frame[3 + 4 * j..7 + 4 * j];
+    DQuat::from_xyzw(q[1], q[2], q[3], q[0])
+}
+
+/// Joint positions of one feature frame; quaternions are normalized first (a reconstruction
+/// or a sample is not exactly unit length).
+pub fn frame_positions(skeleton: &Skeleton, frame: &[f64], out: &mut [DVec3]) {
+    let nj = skeleton.num_joints();
+    let mut rotations = [DQuat::IDENTITY; 64];
+    let mut heap;
+    let local: &mut [DQuat] = if nj <= 64 {
+        &mut rotations[..nj]
+    } else {
+        heap = vec![DQuat::IDENTITY; nj];
+        &mut heap
+    };
+    for (j, q) in local.iter_mut().enumerate() {
+        *q = quat(frame, j);
+    }
+    let root = DVec3::new(frame[0], frame[1], frame[2]);
+    let mut world = vec![DQuat::IDENTITY; nj];
+    forward_kinematics(skeleton, root, local, |_| None, out, &mut world);
+}
+
+/// Joint positions of all T frames of a clip (T × D row-major) → T × J.
+pub fn clip_positions(skeleton: &Skeleton, clip: &[f64], frames: usize) -> Vec<DVec3> {
+    let d = dims(skeleton);
+    let nj = skeleton.num_joints();
+    let mut out = vec![DVec3::ZERO; frames * nj];
+    for t in 0..frames {
+        frame_positions(
+            skeleton,
+            &clip[t * d..(t + 1) * d],
+            &mut out[t * nj..(t + 1) * nj],
+        );
+    }
+    out
+}
