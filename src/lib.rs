@@ -4,9 +4,11 @@
 //! The modules follow the pipeline:
 //! [`bvh`] (file format) → [`motion`] (skeleton, forward kinematics, quaternions).
 
+pub mod analysis;
 pub mod bvh;
 pub mod cli;
 pub mod database;
 pub mod fsio;
 pub mod functional;
 pub mod motion;
+pub mod reduce;

@@ -1,0 +1,255 @@
+//! Weighted functional PCA: the common core of every method.
+
+use faer::{Mat, Side};
+
+use super::Method;
+use super::data::FunctionalSet;
+
+/// Why a reduction cannot be fitted.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ReduceError {
+    #[error(
+        "{dims} dimensions requested, but {clips} clips span at most {rank} (dims must be ≤ clips − 1)"
+    )]
+    TooManyDims {
+        dims: usize,
+        clips: usize,
+        rank: usize,
+    },
+    #[error("at least 2 clips are needed, got {0}")]
+    TooFewClips(usize),
+    #[error("dims must be at least 1")]
+    ZeroDims,
+    #[error("{0} weights given for {1} feature dimensions")]
+    WeightCount(usize, usize),
+    #[error("weights must be finite and positive")]
+    BadWeights,
+    #[error("the eigen-decomposition failed")]
+    Eigen,
+    #[error("cancelled")]
+    Cancelled,
+    #[error("the optimizer failed: {0}")]
+    Optimizer(String),
+}
+
+/// A fitted reduction: weights, mean and principal components in weighted coordinates.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Reduction {
+    pub method: Method,
+    /// One positive weight per feature dimension (D).
+    pub weights: Vec<f64>,
+    pub basis_size: usize,
+    pub feature_dims: usize,
+    /// Lower Cholesky factor of the Gram matrix, K × K row-major (identity for plain PCA).
+    pub gram_factor: Vec<f64>,
+    /// Mean of the coordinates (M = K · D).
+    pub mean: Vec<f64>,
+    /// Principal directions, p vectors of length M (orthonormal).
+    pub components: Vec<Vec<f64>>,
+    /// Variance of the scores along each kept component.
+    pub variances: Vec<f64>,
+    /// Total variance of the coordinates (for explained-variance ratios).
+    pub total_variance: f64,
+}
+
+/// Row-major K × K copy of a faer matrix.
+fn to_rows(m: &Mat<f64>) -> Vec<f64> {
+    (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| (i, j)))
+        .map(|(i, j)| m[(i, j)])
+        .collect()
+}
+
+/// The weights a method starts from: ones, or the reciprocal pooled standard deviations.
+pub fn method_weights(set: &FunctionalSet, method: Method) -> Vec<f64> {
+    match method {
+        Method::Nfpca => set.pooled_std().iter().map(|s| 1.0 / s.max(1e-8)).collect(),
+        _ => vec![1.0; set.dims],
+    }
+}
+
+/// Coordinates `Lᵀ C W` of one clip (index l · D + d).
+pub fn coordinates(
+    l: &[f64],
+    k: usize,
+    d: usize,
+    coefficients: &[f64],
+    weights: &[f64],
+) -> Vec<f64> {
+    let mut x = vec![0.0; k * d];
+    // (Lᵀ C)[l, :] = Σ_k L[k, l] C[k, :]
+    for kk in 0..k {
+        for ll in 0..=kk {
+            let f = l[kk * k + ll];
+            if f == 0.0 {
+                continue;
+            }
+            for dd in 0..d {
+                x[ll * d + dd] += f * coefficients[kk * d + dd];
+            }
+        }
+    }
+    for (i, v) in x.iter_mut().enumerate() {
+        *v *= weights[i % d];
+    }
+    x
+}
+
+impl Reduction {
+    /// Fits `dims` components with the given method's fixed weights (FPCA, plain PCA, NFPCA).
+    /// For SFPCA see [`super::sfpca::fit_sfpca`].
+    pub fn fit(set: &FunctionalSet, method: Method, dims: usize) -> Result<Reduction, ReduceError> {
+        let weights = method_weights(set, method);
+        Self::fit_weighted(set, method, weights, dims)
+    }
+
+    /// Fits with explicit weights.
+    pub fn fit_weighted(
+        set: &FunctionalSet,
+        method: Method,
+        weights: Vec<f64>,
+        dims: usize,
+    ) -> Result<Reduction, ReduceError> {
+        let (n, k, d) = (set.len(), set.basis_size(), set.dims);
+        if n < 2 {
+            return Err(ReduceError::TooFewClips(n));
+        }
+        if dims == 0 {
+            return Err(ReduceError::ZeroDims);
+        }
+        if weights.len() != d {
+            return Err(ReduceError::WeightCount(weights.len(), d));
+        }
+        if weights.iter().any(|w| !w.is_finite() || *w <= 0.0) {
+            return Err(ReduceError::BadWeights);
+        }
+        let l = if method == Method::Pca {
+            to_rows(&Mat::<f64>::identity(k, k))
+        } else {
+            to_rows(&set.gram_factor())
+        };
+        let m = k * d;
+        let xs: Vec<Vec<f64>> = (0..n)
+            .map(|i| coordinates(&l, k, d, set.clip(i), &weights))
+            .collect();
+        let mut mean = vec![0.0; m];
+        for x in &xs {
+            for (a, b) in mean.iter_mut().zip(x) {
+                *a += b / n as f64;
+            }
+        }
+        let z = Mat::<f64>::from_fn(n, m, |i, j| xs[i][j] - mean[j]);
+        let (q, lambda) = top_eigen(&z)?;
+        let rank = lambda
+            .iter()
+            .filter(|&&v| v > 1e-12 * lambda[0].max(1e-300))
+            .count();
+        if dims > rank {
+            return Err(ReduceError::TooManyDims {
+                dims,
+                clips: n,
+                rank,
+            });
+        }
+        // V_p = Zᵀ Q_p Λ_p^{-1/2}
+        let components = (0..dims)
+            .map(|c| {
+                let s = lambda[c].sqrt();
+                (0..m)
+                    .map(|j| (0..n).map(|i| z[(i, j)] * q[(i, c)]).sum::<f64>() / s)
+                    .collect()
+            })
+            .collect();
+        let denom = (n - 1) as f64;
+        Ok(Reduction {
+            method,
+            weights,
+            basis_size: k,
+            feature_dims: d,
+            gram_factor: l,
+            mean,
+            components,
+            variances: lambda[..dims].iter().map(|v| v / denom).collect(),
+            total_variance: lambda.iter().sum::<f64>() / denom,
+        })
+    }
+
+    pub fn dims(&self) -> usize {
+        self.components.len()
+    }
+
+    /// Fraction of the total variance each component explains.
+    pub fn explained_variance_ratio(&self) -> Vec<f64> {
+        self.variances
+            .iter()
+            .map(|v| v / self.total_variance.max(1e-300))
+            .collect()
+    }
+
+    /// Latent scores of a clip's coefficients (K × D).
+    pub fn project(&self, coefficients: &[f64]) -> Vec<f64> {
+        let x = coordinates(
+            &self.gram_factor,
+            self.basis_size,
+            self.feature_dims,
+            coefficients,
+            &self.weights,
+        );
+        self.components
+            .iter()
+            .map(|v| {
+                v.iter()
+                    .zip(&x)
+                    .zip(&self.mean)
+                    .map(|((a, b), m)| a * (b - m))
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// Coefficients (K × D) from latent scores: `L⁻ᵀ (μ + V s) W⁻¹`.
+    pub fn back_project(&self, scores: &[f64]) -> Vec<f64> {
+        let (k, d) = (self.basis_size, self.feature_dims);
+        let mut x = self.mean.clone();
+        for (v, s) in self.components.iter().zip(scores) {
+            for (a, b) in x.iter_mut().zip(v) {
+                *a += s * b;
+            }
+        }
+        for (i, v) in x.iter_mut().enumerate() {
+            *v /= self.weights[i % d];
+        }
+        // Solve Lᵀ C = X (upper-triangular, back substitution).
+        let l = &self.gram_factor;
+        let mut c = vec![0.0; k * d];
+        for row in (0..k).rev() {
+            for dd in 0..d {
+                let mut s = x[row * d + dd];
+                for kk in row + 1..k {
+                    s -= l[kk * k + row] * c[kk * d + dd];
+                }
+                c[row * d + dd] = s / l[row * k + row];
+            }
+        }
+        c
+    }
+
+    /// The reconstruction of a clip through the latent space.
+    pub fn reconstruct(&self, coefficients: &[f64]) -> Vec<f64> {
+        self.back_project(&self.project(coefficients))
+    }
+}
+
+/// Eigenvectors (N × N, columns) and eigenvalues of `Z Zᵀ`, largest first.
+pub fn top_eigen(z: &Mat<f64>) -> Result<(Mat<f64>, Vec<f64>), ReduceError> {
+    let h = z * z.transpose();
+    let eig = h
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| ReduceError::Eigen)?;
+    let n = h.nrows();
+    let s = eig.S().column_vector();
+    let u = eig.U();
+    let lambda: Vec<f64> = (0..n).rev().map(|i| s[i].max(0.0)).collect();
+    let q = Mat::<f64>::from_fn(n, n, |i, j| u[(i, n - 1 - j)]);
+    Ok((q, lambda))
+}

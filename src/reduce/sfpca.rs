@@ -1,0 +1,398 @@
+//! Scaled FPCA (paper eq. 7): positive weights W that minimize the mean squared joint-position
+//! error of the rank-p reconstruction `W⁻¹ V′ V′ᵀ W Y`, found by L-BFGS-B with an analytic
+//! gradient (the derivative of the rank-p projection through the eigenvectors of `Z Zᵀ`, and
+//! the adjoint of forward kinematics), instead of d + 1 PCA solves per finite-difference gradient.
+
+use std::time::Instant;
+
+use faer::Mat;
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::Method;
+use super::data::FunctionalSet;
+use super::fk_adjoint::{FkScratch, frame_error};
+use super::pca::{ReduceError, Reduction, coordinates, method_weights, top_eigen};
+use crate::motion::features;
+
+/// How many weights SFPCA optimizes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WeightSharing {
+    /// One weight per feature dimension (3 + 4 J, the paper's choice).
+    #[default]
+    PerDimension,
+    /// One weight for the root translation and one per joint, shared by its 4 quaternion
+    /// components (1 + J, the authors' code).
+    PerJoint,
+}
+
+/// SFPCA settings.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SfpcaParams {
+    pub dims: usize,
+    pub sharing: WeightSharing,
+    /// Maximum L-BFGS-B iterations.
+    pub max_iterations: usize,
+    /// Relative reduction of the objective below which it stops (L-BFGS-B `factr` × ε).
+    pub factr: f64,
+    /// Projected-gradient tolerance.
+    pub pgtol: f64,
+    /// Lower bound of every weight (the authors use 1e-4).
+    pub lower_bound: f64,
+}
+
+impl SfpcaParams {
+    pub fn new(dims: usize) -> SfpcaParams {
+        SfpcaParams {
+            dims,
+            sharing: WeightSharing::PerDimension,
+            max_iterations: 200,
+            factr: 1e7,
+            pgtol: 1e-10,
+            lower_bound: 1e-4,
+        }
+    }
+}
+
+/// What an SFPCA fit did.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SfpcaReport {
+    pub dims: usize,
+    /// Eq. 7 objective at the initial weights (the better of ones and normalization weights).
+    pub objective_initial: f64,
+    pub objective: f64,
+    /// Gradient evaluations (≈ iterations).
+    pub iterations: usize,
+    /// Objective evaluations.
+    pub evaluations: usize,
+    pub seconds: f64,
+    /// `ones` or `normalization`.
+    pub initial: String,
+    pub message: String,
+}
+
+/// The eq. 7 objective on a fixed training set, with its analytic gradient.
+pub struct SfpcaObjective<'a> {
+    set: &'a FunctionalSet,
+    dims: usize,
+    /// Centered, unweighted coordinates `Lᵀ C − mean`, N × M.
+    a_bar: Mat<f64>,
+    /// Mean coefficients (K × D).
+    c_mean: Vec<f64>,
+    /// L⁻¹, K × K row-major.
+    l_inv: Vec<f64>,
+    /// FK positions of the functional data itself, per clip T × J.
+    targets: Vec<Vec<DVec3>>,
+}
+
+/// Builds the objective of `set` at `dims` components.
+pub fn sfpca_objective(set: &FunctionalSet, dims: usize) -> SfpcaObjective<'_> {
+    let (n, k, d) = (set.len(), set.basis_size(), set.dims);
+    let lmat = set.gram_factor();
+    let l: Vec<f64> = (0..k * k).map(|i| lmat[(i / k, i % k)]).collect();
+    let ones = vec![1.0; d];
+    let xs: Vec<Vec<f64>> = (0..n)
+        .map(|i| coordinates(&l, k, d, set.clip(i), &ones))
+        .collect();
+    let m = k * d;
+    let mean: Vec<f64> = (0..m)
+        .map(|j| xs.iter().map(|x| x[j]).sum::<f64>() / n as f64)
+        .collect();
+    let a_bar = Mat::<f64>::from_fn(n, m, |i, j| xs[i][j] - mean[j]);
+    let mut c_mean = vec![0.0; k * d];
+    for i in 0..n {
+        for (a, b) in c_mean.iter_mut().zip(set.clip(i)) {
+            *a += b / n as f64;
+        }
+    }
+    // L⁻¹ by forward substitution on the identity.
+    let mut l_inv = vec![0.0; k * k];
+    for col in 0..k {
+        for row in 0..k {
+            let mut s = if row == col { 1.0 } else { 0.0 };
+            for c in 0..row {
+                s -= l[row * k + c] * l_inv[c * k + col];
+            }
+            l_inv[row * k + col] = s / l[row * k + row];
+        }
+    }
+    let targets = (0..n)
+        .into_par_iter()
+        .map(|i| features::clip_positions(&set.skeleton, &set.curves(i), set.frames()))
+        .collect();
+    SfpcaObjective {
+        set,
+        dims,
+        a_bar,
+        c_mean,
+        l_inv,
+        targets,
+    }
+}
+
+impl SfpcaObjective<'_> {
+    /// The objective (mean squared joint distance) and, when asked, its gradient in `w`.
+    pub fn evaluate(
+        &self,
+        w: &[f64],
+        gradient: bool,
+    ) -> Result<(f64, Option<Vec<f64>>), ReduceError> {
+        let set = self.set;
+        let (n, k, d) = (set.len(), set.basis_size(), set.dims);
+        let (t, nj) = (set.frames(), set.skeleton.num_joints());
+        let p = self.dims;
+        let z = Mat::<f64>::from_fn(n, k * d, |i, j| self.a_bar[(i, j)] * w[j % d]);
+        let (q, lambda) = top_eigen(&z)?;
+        let rank = lambda
+            .iter()
+            .filter(|&&v| v > 1e-12 * lambda[0].max(1e-300))
+            .count();
+        if p > rank {
+            return Err(ReduceError::TooManyDims {
+                dims: p,
+                clips: n,
+                rank,
+            });
+        }
+        let qp = q.subcols(0, p);
+        let s = qp * (qp.transpose() * &z);
+        let scale = 1.0 / (n * t * nj) as f64;
+        // Per clip: reconstruction, FK, loss and dLoss/dR.
+        let per_clip: Vec<(f64, Vec<f64>)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut c_hat = self.c_mean.clone();
+                for kk in 0..k {
+                    for ll in kk..k {
+                        let f = self.l_inv[ll * k + kk];
+                        if f == 0.0 {
+                            continue;
+                        }
+                        for dd in 0..d {
+                            c_hat[kk * d + dd] += f * s[(i, ll * d + dd)] / w[dd];
+                        }
+                    }
+                }
+                let y_hat = set.fitter.evaluate(&c_hat, d);
+                let mut scratch = FkScratch::default();
+                let mut g_y = vec![0.0; t * d];
+                let mut loss = 0.0;
+                for f in 0..t {
+                    let grad = gradient.then(|| &mut g_y[f * d..(f + 1) * d]);
+                    loss += frame_error(
+                        &set.skeleton,
+                        &y_hat[f * d..(f + 1) * d],
+                        &self.targets[i][f * nj..(f + 1) * nj],
+                        &mut scratch,
+                        grad,
+                    );
+                }
+                if !gradient {
+                    return (loss, Vec::new());
+                }
+                // dL/dĈ = Bᵀ dL/dŶ, then dL/dR = L⁻¹ dL/dĈ.
+                let mut g_c = vec![0.0; k * d];
+                for f in 0..t {
+                    for kk in 0..k {
+                        let b = set.fitter.design[(f, kk)];
+                        if b == 0.0 {
+                            continue;
+                        }
+                        for dd in 0..d {
+                            g_c[kk * d + dd] += b * g_y[f * d + dd];
+                        }
+                    }
+                }
+                let mut g_r = vec![0.0; k * d];
+                for ll in 0..k {
+                    for kk in 0..=ll {
+                        let f = self.l_inv[ll * k + kk];
+                        for dd in 0..d {
+                            g_r[ll * d + dd] += f * g_c[kk * d + dd];
+                        }
+                    }
+                }
+                (loss, g_r)
+            })
+            .collect();
+        let loss = per_clip.iter().map(|(l, _)| l).sum::<f64>() * scale;
+        if !gradient {
+            return Ok((loss, None));
+        }
+        let mut grad = vec![0.0; d];
+        // R = S W⁻¹: explicit term and dL/dS.
+        let g_s = Mat::<f64>::from_fn(n, k * d, |i, j| per_clip[i].1[j] * scale / w[j % d]);
+        for i in 0..n {
+            for j in 0..k * d {
+                let dd = j % d;
+                grad[dd] -= per_clip[i].1[j] * scale * s[(i, j)] / (w[dd] * w[dd]);
+            }
+        }
+        // S = P_U Z with P_U the top-p eigenprojector of H = Z Zᵀ.
+        let e = &g_s * z.transpose();
+        let e_sym = &e + e.transpose();
+        let et = q.transpose() * &e_sym * &q;
+        let mut f_tilde = Mat::<f64>::zeros(n, n);
+        for i in 0..p {
+            for j in p..n {
+                let gap = lambda[i] - lambda[j];
+                if gap > 1e-14 * lambda[0] {
+                    f_tilde[(j, i)] = et[(j, i)] / gap;
+                }
+            }
+        }
+        let phi = &q * &f_tilde * q.transpose();
+        let g_z = qp * (qp.transpose() * &g_s) + (&phi + phi.transpose()) * &z;
+        for i in 0..n {
+            for j in 0..k * d {
+                grad[j % d] += g_z[(i, j)] * self.a_bar[(i, j)];
+            }
+        }
+        Ok((loss, Some(grad)))
+    }
+}
+
+/// Maps optimizer parameters to per-dimension weights.
+fn expand(theta: &[f64], sharing: WeightSharing, d: usize) -> Vec<f64> {
+    match sharing {
+        WeightSharing::PerDimension => theta.to_vec(),
+        WeightSharing::PerJoint => (0..d)
+            .map(|i| {
+                if i < 3 {
+                    theta[0]
+                } else {
+                    theta[1 + (i - 3) / 4]
+                }
+            })
+            .collect(),
+    }
+}
+
+fn reduce_gradient(g: &[f64], sharing: WeightSharing) -> Vec<f64> {
+    match sharing {
+        WeightSharing::PerDimension => g.to_vec(),
+        WeightSharing::PerJoint => {
+            let nj = (g.len() - 3) / 4;
+            let mut out = vec![0.0; 1 + nj];
+            for (i, v) in g.iter().enumerate() {
+                out[if i < 3 { 0 } else { 1 + (i - 3) / 4 }] += v;
+            }
+            out
+        }
+    }
+}
+
+fn compress(w: &[f64], sharing: WeightSharing) -> Vec<f64> {
+    match sharing {
+        WeightSharing::PerDimension => w.to_vec(),
+        WeightSharing::PerJoint => {
+            let nj = (w.len() - 3) / 4;
+            let mut out = vec![w[0]];
+            out.extend((0..nj).map(|j| w[3 + 4 * j]));
+            out
+        }
+    }
+}
+
+/// Fits SFPCA. `on_iteration(evaluations, objective)` is called after every gradient
+/// evaluation; returning `false` cancels.
+pub fn fit_sfpca(
+    set: &FunctionalSet,
+    params: &SfpcaParams,
+    mut on_iteration: impl FnMut(usize, f64) -> bool,
+) -> Result<(Reduction, SfpcaReport), ReduceError> {
+    let started = Instant::now();
+    let d = set.dims;
+    let objective = sfpca_objective(set, params.dims);
+    let ones = vec![1.0; d];
+    let norm = method_weights(set, Method::Nfpca);
+    let f_ones = objective.evaluate(&ones, false)?.0;
+    let f_norm = objective.evaluate(&norm, false)?.0;
+    let (w0, initial, f0) = if f_norm < f_ones {
+        (norm, "normalization", f_norm)
+    } else {
+        (ones, "ones", f_ones)
+    };
+    // Scale the objective so the optimizer's tolerances are relative.
+    let theta0 = compress(&w0, params.sharing);
+    let np = theta0.len();
+    let bounds = rcompat_lbfgsb::Bounds::new(vec![params.lower_bound; np], vec![f64::INFINITY; np])
+        .map_err(|e| ReduceError::Optimizer(format!("{e:?}")))?;
+    let mut control = rcompat_lbfgsb::OptimControl::default_for_dimension(np);
+    control.maxit = params.max_iterations;
+    control.factr = params.factr;
+    control.pgtol = params.pgtol;
+    let cancelled = std::cell::Cell::new(false);
+    let failure = std::cell::RefCell::new(None);
+    let evaluations = std::cell::Cell::new(0usize);
+    let gradients = std::cell::Cell::new(0usize);
+    let best = std::cell::RefCell::new((f0, w0.clone()));
+    let on_iter = std::cell::RefCell::new(&mut on_iteration);
+    let value = |theta: &[f64]| -> f64 {
+        if cancelled.get() {
+            return f64::NAN;
+        }
+        evaluations.set(evaluations.get() + 1);
+        let w = expand(theta, params.sharing, d);
+        match objective.evaluate(&w, false) {
+            Ok((f, _)) => {
+                let mut b = best.borrow_mut();
+                if f < b.0 {
+                    *b = (f, w);
+                }
+                f
+            }
+            Err(e) => {
+                *failure.borrow_mut() = Some(e);
+                f64::NAN
+            }
+        }
+    };
+    let grad = |theta: &[f64]| -> Vec<f64> {
+        if cancelled.get() {
+            return vec![f64::NAN; theta.len()];
+        }
+        gradients.set(gradients.get() + 1);
+        let w = expand(theta, params.sharing, d);
+        match objective.evaluate(&w, true) {
+            Ok((f, Some(g))) => {
+                if !(on_iter.borrow_mut())(gradients.get(), f) {
+                    cancelled.set(true);
+                }
+                reduce_gradient(&g, params.sharing)
+            }
+            Ok(_) => vec![0.0; theta.len()],
+            Err(e) => {
+                *failure.borrow_mut() = Some(e);
+                vec![f64::NAN; theta.len()]
+            }
+        }
+    };
+    let result = rcompat_lbfgsb::optim_lbfgsb_with_gradient(theta0, bounds, value, grad, control);
+    if cancelled.get() {
+        return Err(ReduceError::Cancelled);
+    }
+    if let Some(e) = failure.into_inner() {
+        return Err(e);
+    }
+    let message = match &result {
+        Ok(r) => r.message.clone(),
+        Err(e) => format!("{e:?}"),
+    };
+    let (f_best, w_best) = best.into_inner();
+    let reduction = Reduction::fit_weighted(set, Method::Sfpca, w_best, params.dims)?;
+    Ok((
+        reduction,
+        SfpcaReport {
+            dims: params.dims,
+            objective_initial: f0,
+            objective: f_best,
+            iterations: gradients.get(),
+            evaluations: evaluations.get(),
+            seconds: started.elapsed().as_secs_f64(),
+            initial: initial.to_string(),
+            message,
+        },
+    ))
+}
