@@ -143,3 +143,60 @@ fn full_rank_reconstruction_is_exact_and_degenerate_input_errs() {
             .all(|r| r.is_finite() && *r > 0.0)
     );
 }
+
+#[test]
+fn evaluate_npz_writes_the_documented_csv_and_json() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bandai-reach.toml");
+    let db = build_database(&DatabaseConfig::from_path(&path).unwrap(), &NoProgress).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let npz = dir.path().join("reach.npz");
+    motion_atlas::database::write_npz(db.primitive("reach_rightHand").unwrap(), &npz).unwrap();
+    let csv = dir.path().join("out.csv");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .arg("evaluate-npz")
+        .arg(&npz)
+        .args([
+            "--basis",
+            "8",
+            "--dims",
+            "1,3",
+            "--test-fraction",
+            "0.25",
+            "--seed",
+            "7",
+            "--max-iterations",
+            "20",
+            "--json",
+            "--csv",
+        ])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("method,dims,split,feature_error,euclidean_error,seconds")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3 * 2 * 2);
+    for r in &rows {
+        assert!(["fpca", "nfpca", "sfpca"].contains(&r[0]) && ["train", "test"].contains(&r[2]));
+        assert!(r[3..].iter().all(|v| v.parse::<f64>().unwrap().is_finite()));
+    }
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let sfpca = json["sfpca"].as_array().unwrap();
+    assert_eq!(sfpca.len(), 2);
+    for row in sfpca {
+        assert!(row["objective"].as_f64().unwrap() <= row["objective_initial"].as_f64().unwrap());
+        assert!(row["iterations"].as_u64().unwrap() >= 1);
+    }
+}

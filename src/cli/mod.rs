@@ -3,6 +3,7 @@
 
 mod bench;
 mod database;
+mod evaluate;
 mod info;
 mod positions;
 mod segment;
@@ -31,6 +32,8 @@ pub enum Command {
     BuildDb(database::BuildDbArgs),
     /// Export one prepared primitive as a numpy .npz.
     ExportNpz(database::ExportNpzArgs),
+    /// FPCA / normalized FPCA / SFPCA errors on an exported .npz (for side-by-side runs).
+    EvaluateNpz(evaluate::EvaluateNpzArgs),
     /// Measure the hot paths and print figures.
     Bench(bench::BenchArgs),
 }
@@ -49,6 +52,7 @@ pub fn main() -> ExitCode {
         Some(Command::Segment(args)) => segment::run(&args),
         Some(Command::BuildDb(args)) => database::build_db(&args),
         Some(Command::ExportNpz(args)) => database::export_npz(&args),
+        Some(Command::EvaluateNpz(args)) => evaluate::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
     };
     match result {
