@@ -34,6 +34,25 @@ fn frame(path: &Path, line: usize, text: &str, what: &str) -> Result<usize, Data
     })
 }
 
+/// Parses `start` and `end` frames and checks that the range is not empty.
+fn range(
+    path: &Path,
+    line: usize,
+    start: &str,
+    end: &str,
+) -> Result<(usize, usize), DatabaseError> {
+    let start = frame(path, line, start, "start")?;
+    let end = frame(path, line, end, "end")?;
+    if end <= start {
+        return Err(bad(
+            path,
+            line,
+            format!("end {end} is not after start {start}"),
+        ));
+    }
+    Ok((start, end))
+}
+
 /// Reads a CSV with header `file,primitive,start,end`; file paths are relative to the CSV.
 pub fn read_segments_csv(path: &Path) -> Result<Vec<Segment>, DatabaseError> {
     let text = std::fs::read_to_string(path).map_err(|source| DatabaseError::Io {
@@ -62,15 +81,7 @@ pub fn read_segments_csv(path: &Path) -> Result<Vec<Segment>, DatabaseError> {
                 ),
             ));
         }
-        let start = frame(path, line, cols[2], "start")?;
-        let end = frame(path, line, cols[3], "end")?;
-        if end <= start {
-            return Err(bad(
-                path,
-                line,
-                format!("end {end} is not after start {start}"),
-            ));
-        }
+        let (start, end) = range(path, line, cols[2], cols[3])?;
         out.push(Segment {
             file: base.join(cols[0]),
             label: cols[1].to_string(),
@@ -116,15 +127,7 @@ pub fn read_annotations(path: &Path) -> Result<Vec<Segment>, DatabaseError> {
                 ),
             ));
         }
-        let start = frame(path, line, cols[2], "start")?;
-        let end = frame(path, line, cols[3], "end")?;
-        if end <= start {
-            return Err(bad(
-                path,
-                line,
-                format!("end {end} is not after start {start}"),
-            ));
-        }
+        let (start, end) = range(path, line, cols[2], cols[3])?;
         out.push(Segment {
             file: file.clone(),
             label: format!("{}_{}", cols[0], cols[1]),

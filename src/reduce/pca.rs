@@ -140,10 +140,7 @@ impl Reduction {
         }
         let z = Mat::<f64>::from_fn(n, m, |i, j| xs[i][j] - mean[j]);
         let (q, lambda) = top_eigen(&z)?;
-        let rank = lambda
-            .iter()
-            .filter(|&&v| v > 1e-12 * lambda[0].max(1e-300))
-            .count();
+        let rank = numerical_rank(&lambda);
         if dims > rank {
             return Err(ReduceError::TooManyDims {
                 dims,
@@ -252,4 +249,10 @@ pub fn top_eigen(z: &Mat<f64>) -> Result<(Mat<f64>, Vec<f64>), ReduceError> {
     let lambda: Vec<f64> = (0..n).rev().map(|i| s[i].max(0.0)).collect();
     let q = Mat::<f64>::from_fn(n, n, |i, j| u[(i, n - 1 - j)]);
     Ok((q, lambda))
+}
+
+/// Number of eigenvalues above 1e-12 of the largest (the dimensions the clips really span).
+pub fn numerical_rank(lambda: &[f64]) -> usize {
+    let top = lambda.first().copied().unwrap_or(0.0).max(1e-300);
+    lambda.iter().filter(|&&v| v > 1e-12 * top).count()
 }

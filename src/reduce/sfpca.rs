@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use super::Method;
 use super::data::FunctionalSet;
 use super::fk_adjoint::{FkScratch, frame_error};
-use super::pca::{ReduceError, Reduction, coordinates, method_weights, top_eigen};
+use super::pca::{ReduceError, Reduction, coordinates, method_weights, numerical_rank, top_eigen};
 use crate::motion::features;
 
 /// How many weights SFPCA optimizes.
@@ -144,10 +144,7 @@ impl SfpcaObjective<'_> {
         let p = self.dims;
         let z = Mat::<f64>::from_fn(n, k * d, |i, j| self.a_bar[(i, j)] * w[j % d]);
         let (q, lambda) = top_eigen(&z)?;
-        let rank = lambda
-            .iter()
-            .filter(|&&v| v > 1e-12 * lambda[0].max(1e-300))
-            .count();
+        let rank = numerical_rank(&lambda);
         if p > rank {
             return Err(ReduceError::TooManyDims {
                 dims: p,
