@@ -29,20 +29,21 @@ pub fn quat(frame: &[f64], j: usize) -> DQuat {
 /// or a sample is not exactly unit length).
 pub fn frame_positions(skeleton: &Skeleton, frame: &[f64], out: &mut [DVec3]) {
     let nj = skeleton.num_joints();
-    let mut rotations = [DQuat::IDENTITY; 64];
+    // Local and world rotations on the stack for common rigs; the heap only for big ones.
+    let mut stack = [DQuat::IDENTITY; 128];
     let mut heap;
-    let local: &mut [DQuat] = if nj <= 64 {
-        &mut rotations[..nj]
+    let buffers: &mut [DQuat] = if 2 * nj <= stack.len() {
+        &mut stack[..2 * nj]
     } else {
-        heap = vec![DQuat::IDENTITY; nj];
+        heap = vec![DQuat::IDENTITY; 2 * nj];
         &mut heap
     };
+    let (local, world) = buffers.split_at_mut(nj);
     for (j, q) in local.iter_mut().enumerate() {
         *q = quat(frame, j);
     }
     let root = DVec3::new(frame[0], frame[1], frame[2]);
-    let mut world = vec![DQuat::IDENTITY; nj];
-    forward_kinematics(skeleton, root, local, |_| None, out, &mut world);
+    forward_kinematics(skeleton, root, local, |_| None, out, world);
 }
 
 /// Joint positions of all T frames of a clip (T × D row-major) → T × J.

@@ -4,7 +4,7 @@
 use glam::{DQuat, DVec3};
 
 use super::units::{Units, UpAxis, detect_up_axis_and_height};
-use crate::bvh::{Bvh, Channel, NodeKind};
+use crate::bvh::{Bvh, NodeKind};
 
 /// A ROOT or JOINT node.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -151,7 +151,7 @@ impl Take {
                 if j == 0 || has_position {
                     let mut t = joints[j].bone;
                     for (c, v) in pairs.filter(|(c, _)| !c.is_rotation()) {
-                        t[channel_axis(c)] = v;
+                        t[c.axis()] = v;
                     }
                     if j == 0 {
                         root_translation.push(t);
@@ -225,8 +225,4 @@ impl Take {
             .map(|v| self.skeleton.joints[v.joint].name.as_str())
             .collect()
     }
-}
-
-fn channel_axis(c: Channel) -> usize {
-    c.axis()
 }
