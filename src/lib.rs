@@ -11,4 +11,7 @@ pub mod database;
 pub mod fsio;
 pub mod functional;
 pub mod motion;
+pub mod plot;
+pub mod progress;
 pub mod reduce;
+pub mod stats;

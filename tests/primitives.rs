@@ -331,34 +331,12 @@ fn database_build_cache_and_npz_export() {
     let _ = shared;
 }
 
-/// Runs tests/python/check_npz.py with `$MOTION_ATLAS_PYTHON` (CI sets it; then it must work)
-/// or a `python3` that has numpy.
 fn run_numpy_check(npz: &Path, n: usize, t: usize, j: usize) {
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/python/check_npz.py");
-    let required = std::env::var_os("MOTION_ATLAS_PYTHON");
-    let python = required.clone().unwrap_or_else(|| "python3".into());
-    if required.is_none() {
-        let has_numpy = std::process::Command::new(&python)
-            .args(["-c", "import numpy"])
-            .stderr(std::process::Stdio::null())
-            .status()
-            .is_ok_and(|s| s.success());
-        if !has_numpy {
-            eprintln!("note: no python3 with numpy; set MOTION_ATLAS_PYTHON to run the npz check");
-            return;
-        }
-    }
-    let out = std::process::Command::new(&python)
-        .arg(&script)
-        .arg(npz)
-        .args([n.to_string(), t.to_string(), j.to_string()])
-        .output()
-        .expect("run python");
-    assert!(
-        out.status.success(),
-        "numpy check failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
+    let (n, t, j) = (n.to_string(), t.to_string(), j.to_string());
+    common::run_python_check(
+        "check_npz.py",
+        &[npz.as_os_str(), n.as_ref(), t.as_ref(), j.as_ref()],
+        &["numpy"],
     );
 }
 

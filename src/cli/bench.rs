@@ -30,12 +30,30 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 3)]
         repeat: usize,
     },
+    /// SFPCA on a primitive: time per objective evaluation (with and without gradient) and
+    /// per full fit, with iterations and objective.
+    Sfpca {
+        #[arg(default_value = "assets/bandai-walk.toml")]
+        db: PathBuf,
+        #[arg(long, default_value = "walk_leftStance")]
+        primitive: String,
+        #[arg(long, default_value = "5,10")]
+        dims: super::DimsList,
+        #[arg(long, default_value_t = 20)]
+        repeat: usize,
+    },
 }
 
 pub fn run(args: &BenchArgs) -> CliResult {
     match &args.what {
         BenchWhat::Parse { dir, repeat } => bench_parse(dir, *repeat),
         BenchWhat::BuildDb { db, repeat } => bench_build_db(db, *repeat),
+        BenchWhat::Sfpca {
+            db,
+            primitive,
+            dims,
+            repeat,
+        } => bench_sfpca(db, primitive, &dims.0, *repeat),
     }
 }
 
@@ -131,5 +149,52 @@ fn bench_build_db(db: &std::path::Path, repeat: usize) -> CliResult {
         mean,
         times.len()
     );
+    Ok(())
+}
+
+fn bench_sfpca(db: &std::path::Path, primitive: &str, dims: &[usize], repeat: usize) -> CliResult {
+    use crate::reduce::{FunctionalSet, SfpcaParams, fit_sfpca, sfpca_objective};
+    let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
+    let p = db.primitive(primitive)?;
+    let set = FunctionalSet::from_primitive(p, None);
+    println!(
+        "SFPCA on {} / {}: {} clips, T = {}, K = {}, D = {}, {} threads",
+        db.name,
+        p.name,
+        set.len(),
+        set.frames(),
+        set.basis_size(),
+        set.dims,
+        rayon::current_num_threads()
+    );
+    let w = vec![1.0; set.dims];
+    for &d in dims {
+        let objective = sfpca_objective(&set, d);
+        let time = |gradient: bool| -> Result<f64, Box<dyn std::error::Error>> {
+            let mut best = f64::INFINITY;
+            for _ in 0..repeat.max(1) {
+                let t = Instant::now();
+                objective.evaluate(&w, gradient)?;
+                best = best.min(t.elapsed().as_secs_f64());
+            }
+            Ok(best)
+        };
+        let value = time(false)?;
+        let with_gradient = time(true)?;
+        let (_, report) = fit_sfpca(&set, &SfpcaParams::new(d), |_, _| true)?;
+        println!(
+            "dims {d:>3}: objective {:.3} ms, objective + gradient {:.3} ms (best of {repeat}); \
+             fit {:.3} s, {} iterations, {} evaluations, objective {:.6} -> {:.6} ({}; kept {})",
+            value * 1e3,
+            with_gradient * 1e3,
+            report.seconds,
+            report.iterations,
+            report.evaluations,
+            report.objective_initial,
+            report.objective,
+            report.message,
+            report.chosen
+        );
+    }
     Ok(())
 }

@@ -11,7 +11,7 @@ use crate::database::{
     write_npz,
 };
 
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Debug, Default)]
 pub struct CacheArgs {
     /// Folder of the prepared-database cache (default: ~/.cache/motion-atlas).
     #[arg(long)]
@@ -56,6 +56,18 @@ impl BarProgress {
                 .expect("a valid template")
                 .progress_chars("=> "),
         );
+        BarProgress { bar }
+    }
+
+    /// A bar inside a group of bars drawn together (parallel builds), labelled `name`.
+    pub fn in_group(group: &indicatif::MultiProgress, name: &str) -> BarProgress {
+        let bar = group.add(ProgressBar::new(1));
+        bar.set_style(
+            ProgressStyle::with_template("{prefix:24} {msg:10} [{bar:30}] {pos}/{len} {elapsed}")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_prefix(name.to_string());
         BarProgress { bar }
     }
 

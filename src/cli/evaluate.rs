@@ -1,168 +1,141 @@
-//! `evaluate-npz`: FPCA, normalized FPCA and SFPCA errors on an exported primitive, so that any
-//! external implementation can be run on identical input.
+//! `evaluate`: paper Fig. 3 on a primitive of a database — reconstruction error against the
+//! number of dimensions for FPCA, normalized FPCA and SFPCA, on training and held-out clips.
 
-use std::fmt::Write as _;
 use std::path::PathBuf;
-use std::time::Instant;
 
-use glam::DVec3;
-
-use super::CliResult;
-use crate::analysis::reconstruction_errors;
-use crate::motion::{Joint, Skeleton, Units, UpAxis};
-use crate::reduce::{FunctionalSet, Method, Reduction, SfpcaParams, SfpcaReport, fit_sfpca};
+use super::database::{BarProgress, CacheArgs, prepare};
+use super::{CliResult, DimsList};
+use crate::analysis::{CurveParams, CurveRow, Split, curves_csv, error_curves, train_test_split};
+use crate::reduce::{FunctionalSet, Method};
 
 #[derive(clap::Args, Debug)]
-pub struct EvaluateNpzArgs {
-    /// An `.npz` with `frames` (N, T, D), `parents` (J,), `offsets` (J, 3).
-    pub npz: PathBuf,
-    /// Number of B-spline basis functions K.
+pub struct EvaluateArgs {
+    /// The database description (TOML).
+    pub db: PathBuf,
+    /// The primitive to evaluate.
     #[arg(long)]
-    pub basis: usize,
-    /// Comma-separated numbers of latent dimensions.
-    #[arg(long, value_delimiter = ',', default_value = "1,2,5,10")]
-    pub dims: Vec<usize>,
-    /// Fraction of clips held out for testing (0: all clips train).
-    #[arg(long, default_value_t = 0.0)]
+    pub primitive: String,
+    /// Numbers of latent dimensions: `1..30`, `1,2,5,10` or mixed. Values above the training
+    /// clips' rank are skipped.
+    #[arg(long, default_value = "1..30")]
+    pub dims: DimsList,
+    /// Fraction of clips held out for testing.
+    #[arg(long, default_value_t = 0.2)]
     pub test_fraction: f64,
     /// Seed of the train/test split.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Maximum SFPCA iterations.
+    /// Maximum SFPCA iterations per fit.
     #[arg(long, default_value_t = 200)]
     pub max_iterations: usize,
-    /// CSV output: method,dims,split,feature_error,euclidean_error,seconds.
+    /// CSV output: method,dims,split,feature_error,euclidean_error.
     #[arg(long)]
     pub csv: Option<PathBuf>,
-    /// Print a JSON summary on stdout.
+    /// PNG output: the four panels of Fig. 3.
     #[arg(long)]
-    pub json: bool,
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub cache: CacheArgs,
 }
 
-fn read_f64(
-    npz: &mut npyz::npz::NpzArchive<std::io::BufReader<std::fs::File>>,
-    name: &str,
-) -> Result<(Vec<u64>, Vec<f64>), String> {
-    let arr = npz
-        .by_name(name)
-        .map_err(|e| format!("{name}: {e}"))?
-        .ok_or_else(|| format!("no array `{name}`"))?;
-    let shape = arr.shape().to_vec();
-    let data = arr.into_vec::<f64>().map_err(|e| format!("{name}: {e}"))?;
-    Ok((shape, data))
-}
-
-/// A seeded shuffle (xorshift64*), so splits are reproducible without a random-number crate.
-pub fn split(n: usize, test_fraction: f64, seed: u64) -> (Vec<usize>, Vec<usize>) {
-    let mut idx: Vec<usize> = (0..n).collect();
-    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
-    for i in (1..n).rev() {
-        s ^= s >> 12;
-        s ^= s << 25;
-        s ^= s >> 27;
-        let j = (s.wrapping_mul(0x2545_F491_4F6C_DD1D) % (i as u64 + 1)) as usize;
-        idx.swap(i, j);
-    }
-    let test = ((n as f64) * test_fraction.clamp(0.0, 0.9)).round() as usize;
-    let (t, r) = idx.split_at(test);
-    let (mut train, mut test) = (r.to_vec(), t.to_vec());
-    train.sort_unstable();
-    test.sort_unstable();
-    (train, test)
-}
-
-pub fn run(args: &EvaluateNpzArgs) -> CliResult {
-    let path = &args.npz;
-    let mut npz =
-        npyz::npz::NpzArchive::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let (shape, frames) =
-        read_f64(&mut npz, "frames").map_err(|e| format!("{}: {e}", path.display()))?;
-    let (_, offsets) =
-        read_f64(&mut npz, "offsets").map_err(|e| format!("{}: {e}", path.display()))?;
-    let parents: Vec<i64> = npz
-        .by_name("parents")?
-        .ok_or_else(|| format!("{}: no array `parents`", path.display()))?
-        .into_vec::<i64>()?;
-    if shape.len() != 3
-        || shape[2] as usize != 3 + 4 * parents.len()
-        || offsets.len() != 3 * parents.len()
-    {
+pub fn run(args: &EvaluateArgs) -> CliResult {
+    if !(0.0..1.0).contains(&args.test_fraction) {
         return Err(format!(
-            "{}: frames must be (N, T, 3 + 4 J) with J = {} joints; got {shape:?}",
-            path.display(),
-            parents.len()
+            "--test-fraction must be in [0, 1), got {}",
+            args.test_fraction
         )
         .into());
     }
-    let (n, t) = (shape[0] as usize, shape[1] as usize);
-    let joints = parents
-        .iter()
-        .enumerate()
-        .map(|(j, &p)| Joint {
-            name: format!("j{j}"),
-            parent: usize::try_from(p).ok().filter(|&p| p < j),
-            bone: DVec3::new(offsets[3 * j], offsets[3 * j + 1], offsets[3 * j + 2]),
-        })
-        .collect();
-    let skeleton = Skeleton {
-        joints,
-        end_sites: Vec::new(),
-        units: Units::Unknown,
-        up: UpAxis::Y,
-        height: 1.0,
-    };
-    let names = (0..n).map(|i| format!("clip{i}")).collect();
-    let all = FunctionalSet::from_frames(skeleton, &frames, n, t, args.basis, names)?;
-    let (train_idx, test_idx) = split(n, args.test_fraction, args.seed);
+    let (db, _) = prepare(&args.db, &args.cache)?;
+    let primitive = db.primitive(&args.primitive)?;
+    let all = FunctionalSet::from_primitive(primitive, None);
+    let (train_idx, test_idx) = train_test_split(all.len(), args.test_fraction, args.seed);
     let train = all.subset(&train_idx);
     let test = all.subset(&test_idx);
-    let mut csv = String::from("method,dims,split,feature_error,euclidean_error,seconds\n");
-    let mut summary: serde_json::Map<String, serde_json::Value> = serde_json::Map::new();
-    for method in [Method::Fpca, Method::Nfpca, Method::Sfpca] {
-        let mut rows = Vec::new();
-        for &dims in &args.dims {
-            let started = Instant::now();
-            let (model, report): (Reduction, Option<SfpcaReport>) = if method == Method::Sfpca {
-                let mut params = SfpcaParams::new(dims);
-                params.max_iterations = args.max_iterations;
-                let (m, r) = fit_sfpca(&train, &params, |_, _| true)?;
-                (m, Some(r))
-            } else {
-                (Reduction::fit(&train, method, dims)?, None)
-            };
-            let seconds = started.elapsed().as_secs_f64();
-            for (split_name, set) in [("train", &train), ("test", &test)] {
-                if set.is_empty() {
-                    continue;
-                }
-                let e = reconstruction_errors(set, &model);
-                writeln!(
-                    csv,
-                    "{},{dims},{split_name},{:?},{:?},{seconds:?}",
-                    method.name(),
-                    e.feature_error,
-                    e.euclidean_error
-                )?;
-            }
-            let mut row = serde_json::json!({"dims": dims, "seconds": seconds});
-            if let Some(r) = report {
-                row["objective_initial"] = r.objective_initial.into();
-                row["objective"] = r.objective.into();
-                row["iterations"] = r.iterations.into();
-                row["evaluations"] = r.evaluations.into();
-            }
-            rows.push(row);
-        }
-        summary.insert(method.name().into(), rows.into());
+    let mut params = CurveParams::new(args.dims.0.clone());
+    params.sfpca.max_iterations = args.max_iterations;
+    let skipped: Vec<usize> = params
+        .dims
+        .iter()
+        .copied()
+        .filter(|&p| p > crate::analysis::max_dims(&train))
+        .collect();
+    if !skipped.is_empty() {
+        eprintln!(
+            "note: {} training clips span at most {} dims; skipping dims {skipped:?}",
+            train.len(),
+            crate::analysis::max_dims(&train)
+        );
     }
-    match &args.csv {
-        Some(out) => crate::fsio::write_atomic(out, csv.as_bytes())
-            .map_err(|e| format!("{}: {e}", out.display()))?,
-        None if !args.json => print!("{csv}"),
-        None => {}
+    let progress = BarProgress::new();
+    let rows = error_curves(&train, &test, &params, &progress);
+    progress.finish();
+    let rows = rows?;
+    let cm = primitive.skeleton.units.cm_per_unit();
+    print_table(&rows, cm);
+    if let Some(out) = &args.csv {
+        crate::fsio::write_atomic(out, curves_csv(&rows, false).as_bytes())
+            .map_err(|e| format!("{}: {e}", out.display()))?;
+        println!("wrote {}", out.display());
     }
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+    if let Some(out) = &args.plot {
+        let title = format!(
+            "{} / {}: {} training, {} held-out clips, K = {}",
+            db.name,
+            primitive.name,
+            train.len(),
+            test.len(),
+            primitive.basis_size
+        );
+        let (units, scale) = match cm {
+            Some(c) => ("cm", c),
+            None => ("file units", 1.0),
+        };
+        crate::plot::error_curves_png(&rows, &title, units, scale, out)?;
+        println!("wrote {}", out.display());
     }
     Ok(())
+}
+
+fn print_table(rows: &[CurveRow], cm: Option<f64>) {
+    println!(
+        "{:<6} {:>4} {:<5} {:>14} {:>16} {:>10} {:>9}",
+        "method", "dims", "split", "feature_error", "euclidean_error", "cm", "seconds"
+    );
+    for r in rows {
+        let cm = cm.map_or("-".to_string(), |c| {
+            format!("{:.3}", r.errors.euclidean_error * c)
+        });
+        println!(
+            "{:<6} {:>4} {:<5} {:>14.6} {:>16.6} {:>10} {:>9.3}",
+            r.method.name(),
+            r.dims,
+            r.split.name(),
+            r.errors.feature_error,
+            r.errors.euclidean_error,
+            cm,
+            r.seconds
+        );
+    }
+    // One line per method: where SFPCA wins in joint space.
+    let sfpca: Vec<&CurveRow> = rows.iter().filter(|r| r.method == Method::Sfpca).collect();
+    for split in [Split::Train, Split::Test] {
+        let mine: Vec<&&CurveRow> = sfpca.iter().filter(|r| r.split == split).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let wins = mine
+            .iter()
+            .filter(|s| {
+                rows.iter()
+                    .filter(|r| r.split == split && r.dims == s.dims && r.method != Method::Sfpca)
+                    .all(|r| s.errors.euclidean_error <= r.errors.euclidean_error)
+            })
+            .count();
+        println!(
+            "SFPCA has the lowest {} joint-space error at {wins} of {} dims",
+            split.name(),
+            mine.len()
+        );
+    }
 }

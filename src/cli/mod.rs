@@ -4,7 +4,9 @@
 mod bench;
 mod database;
 mod evaluate;
+mod evaluate_npz;
 mod info;
+mod model;
 mod positions;
 mod segment;
 
@@ -32,8 +34,14 @@ pub enum Command {
     BuildDb(database::BuildDbArgs),
     /// Export one prepared primitive as a numpy .npz.
     ExportNpz(database::ExportNpzArgs),
+    /// Reconstruction error vs dims per method on training and held-out clips (Fig. 3).
+    Evaluate(evaluate::EvaluateArgs),
     /// FPCA / normalized FPCA / SFPCA errors on an exported .npz (for side-by-side runs).
-    EvaluateNpz(evaluate::EvaluateNpzArgs),
+    EvaluateNpz(evaluate_npz::EvaluateNpzArgs),
+    /// Build a motion model (reduction, temporal model, GMM) per primitive into model files.
+    Build(model::BuildArgs),
+    /// Sample clips from a model file (random, explicit latent or constrained) as BVH.
+    Sample(model::SampleArgs),
     /// Measure the hot paths and print figures.
     Bench(bench::BenchArgs),
 }
@@ -52,7 +60,10 @@ pub fn main() -> ExitCode {
         Some(Command::Segment(args)) => segment::run(&args),
         Some(Command::BuildDb(args)) => database::build_db(&args),
         Some(Command::ExportNpz(args)) => database::export_npz(&args),
-        Some(Command::EvaluateNpz(args)) => evaluate::run(&args),
+        Some(Command::Evaluate(args)) => evaluate::run(&args),
+        Some(Command::EvaluateNpz(args)) => evaluate_npz::run(&args),
+        Some(Command::Build(args)) => model::build(&args),
+        Some(Command::Sample(args)) => model::sample(&args),
         Some(Command::Bench(args)) => bench::run(&args),
     };
     match result {
@@ -66,3 +77,41 @@ pub fn main() -> ExitCode {
 
 /// A CLI failure: a message for the user.
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
+
+/// A list of numbers of latent dimensions: `1,2,5,10`, `1..30` (inclusive) or both mixed,
+/// e.g. `1..5,10,20`. Sorted, without repeats.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DimsList(pub Vec<usize>);
+
+impl std::str::FromStr for DimsList {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<DimsList, String> {
+        let number = |t: &str| {
+            t.trim()
+                .parse::<usize>()
+                .ok()
+                .filter(|&n| n >= 1)
+                .ok_or_else(|| format!("`{t}` is not a number of dimensions ≥ 1"))
+        };
+        let mut dims = Vec::new();
+        for part in s.split(',').filter(|p| !p.trim().is_empty()) {
+            match part.split_once("..") {
+                Some((a, b)) => {
+                    let (a, b) = (number(a)?, number(b.trim_start_matches('='))?);
+                    if a > b {
+                        return Err(format!("empty range `{part}`"));
+                    }
+                    dims.extend(a..=b);
+                }
+                None => dims.push(number(part)?),
+            }
+        }
+        if dims.is_empty() {
+            return Err("no dimensions given".into());
+        }
+        dims.sort_unstable();
+        dims.dedup();
+        Ok(DimsList(dims))
+    }
+}

@@ -27,19 +27,7 @@ pub use segments::{Segment, read_annotations, read_segments_csv};
 
 use std::path::PathBuf;
 
-/// Progress reports and cancellation for long builds (the CLI draws bars, the GUI shows them).
-pub trait Progress: Sync {
-    /// `done` of `total` units of `stage` are finished.
-    fn report(&self, _stage: &str, _done: usize, _total: usize) {}
-    /// Polled between units of work; `true` stops the build with [`DatabaseError::Cancelled`].
-    fn is_cancelled(&self) -> bool {
-        false
-    }
-}
-
-/// A [`Progress`] that ignores everything.
-pub struct NoProgress;
-impl Progress for NoProgress {}
+pub use crate::progress::{NoProgress, Progress};
 
 /// Why a database cannot be built.
 #[derive(Debug, thiserror::Error)]

@@ -43,6 +43,16 @@ impl Method {
         }
     }
 
+    /// The name shown in figures and the GUI.
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::Fpca => "FPCA",
+            Method::Pca => "PCA",
+            Method::Nfpca => "normalized FPCA",
+            Method::Sfpca => "SFPCA",
+        }
+    }
+
     pub fn from_name(s: &str) -> Option<Method> {
         [Method::Fpca, Method::Pca, Method::Nfpca, Method::Sfpca]
             .into_iter()

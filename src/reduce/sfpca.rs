@@ -40,6 +40,9 @@ pub struct SfpcaParams {
     pub pgtol: f64,
     /// Lower bound of every weight (the authors use 1e-4).
     pub lower_bound: f64,
+    /// After optimizing eq. 7 (mean *squared* distance), keep whichever of the optimum, all-ones
+    /// and normalization weights has the lowest mean joint distance on the training clips.
+    pub select_by_distance: bool,
 }
 
 impl SfpcaParams {
@@ -51,6 +54,7 @@ impl SfpcaParams {
             factr: 1e7,
             pgtol: 1e-10,
             lower_bound: 1e-4,
+            select_by_distance: true,
         }
     }
 }
@@ -69,6 +73,9 @@ pub struct SfpcaReport {
     pub seconds: f64,
     /// `ones` or `normalization`.
     pub initial: String,
+    /// Which weights were kept: `optimum`, or the start point `ones` / `normalization` when it
+    /// has the lower mean joint distance (see [`SfpcaParams::select_by_distance`]).
+    pub chosen: String,
     pub message: String,
 }
 
@@ -142,36 +149,14 @@ impl SfpcaObjective<'_> {
         let (n, k, d) = (set.len(), set.basis_size(), set.dims);
         let (t, nj) = (set.frames(), set.skeleton.num_joints());
         let p = self.dims;
-        let z = Mat::<f64>::from_fn(n, k * d, |i, j| self.a_bar[(i, j)] * w[j % d]);
-        let (q, lambda) = top_eigen(&z)?;
-        let rank = numerical_rank(&lambda);
-        if p > rank {
-            return Err(ReduceError::TooManyDims {
-                dims: p,
-                clips: n,
-                rank,
-            });
-        }
+        let (z, q, lambda, s) = self.project(w)?;
         let qp = q.subcols(0, p);
-        let s = qp * (qp.transpose() * &z);
         let scale = 1.0 / (n * t * nj) as f64;
         // Per clip: reconstruction, FK, loss and dLoss/dR.
         let per_clip: Vec<(f64, Vec<f64>)> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let mut c_hat = self.c_mean.clone();
-                for kk in 0..k {
-                    for ll in kk..k {
-                        let f = self.l_inv[ll * k + kk];
-                        if f == 0.0 {
-                            continue;
-                        }
-                        for dd in 0..d {
-                            c_hat[kk * d + dd] += f * s[(i, ll * d + dd)] / w[dd];
-                        }
-                    }
-                }
-                let y_hat = set.fitter.evaluate(&c_hat, d);
+                let y_hat = self.reconstructed_curves(&s, i, w);
                 let mut scratch = FkScratch::default();
                 let mut g_y = vec![0.0; t * d];
                 let mut loss = 0.0;
@@ -248,6 +233,72 @@ impl SfpcaObjective<'_> {
         }
         Ok((loss, Some(grad)))
     }
+
+    /// The mean joint distance (not squared) of the reconstruction at weights `w`: the
+    /// *euclidean_error* of the training clips.
+    pub fn mean_distance(&self, w: &[f64]) -> Result<f64, ReduceError> {
+        let set = self.set;
+        let (n, d) = (set.len(), set.dims);
+        let (t, nj) = (set.frames(), set.skeleton.num_joints());
+        let (_, _, _, s) = self.project(w)?;
+        let total: f64 = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let y_hat = self.reconstructed_curves(&s, i, w);
+                let mut p = vec![DVec3::ZERO; nj];
+                let mut sum = 0.0;
+                for f in 0..t {
+                    features::frame_positions(&set.skeleton, &y_hat[f * d..(f + 1) * d], &mut p);
+                    let target = &self.targets[i][f * nj..(f + 1) * nj];
+                    sum += p
+                        .iter()
+                        .zip(target)
+                        .map(|(a, b)| a.distance(*b))
+                        .sum::<f64>();
+                }
+                sum
+            })
+            .sum();
+        Ok(total / (n * t * nj) as f64)
+    }
+
+    /// Weighted coordinates `Z`, the eigenvectors and -values of `Z Zᵀ`, and the rank-p
+    /// projection `S = Q_p Q_pᵀ Z`.
+    #[allow(clippy::type_complexity)]
+    fn project(&self, w: &[f64]) -> Result<(Mat<f64>, Mat<f64>, Vec<f64>, Mat<f64>), ReduceError> {
+        let (n, k, d) = (self.set.len(), self.set.basis_size(), self.set.dims);
+        let z = Mat::<f64>::from_fn(n, k * d, |i, j| self.a_bar[(i, j)] * w[j % d]);
+        let (q, lambda) = top_eigen(&z)?;
+        let rank = numerical_rank(&lambda);
+        if self.dims > rank {
+            return Err(ReduceError::TooManyDims {
+                dims: self.dims,
+                clips: n,
+                rank,
+            });
+        }
+        let qp = q.subcols(0, self.dims);
+        let s = qp * (qp.transpose() * &z);
+        Ok((z, q, lambda, s))
+    }
+
+    /// Clip `i`'s reconstructed curves (T × D) from its projected coordinates (eq. 6).
+    fn reconstructed_curves(&self, s: &Mat<f64>, i: usize, w: &[f64]) -> Vec<f64> {
+        let (k, d) = (self.set.basis_size(), self.set.dims);
+        let mut c_hat = self.c_mean.clone();
+        for kk in 0..k {
+            for ll in kk..k {
+                let f = self.l_inv[ll * k + kk];
+                if f == 0.0 {
+                    continue;
+                }
+                for dd in 0..d {
+                    c_hat[kk * d + dd] += f * s[(i, ll * d + dd)] / w[dd];
+                }
+            }
+        }
+        self.set.fitter.evaluate(&c_hat, d)
+    }
 }
 
 /// Maps optimizer parameters to per-dimension weights.
@@ -307,9 +358,9 @@ pub fn fit_sfpca(
     let f_ones = objective.evaluate(&ones, false)?.0;
     let f_norm = objective.evaluate(&norm, false)?.0;
     let (w0, initial, f0) = if f_norm < f_ones {
-        (norm, "normalization", f_norm)
+        (norm.clone(), "normalization", f_norm)
     } else {
-        (ones, "ones", f_ones)
+        (ones.clone(), "ones", f_ones)
     };
     // Scale the objective so the optimizer's tolerances are relative.
     let theta0 = compress(&w0, params.sharing);
@@ -325,6 +376,8 @@ pub fn fit_sfpca(
     let evaluations = std::cell::Cell::new(0usize);
     let gradients = std::cell::Cell::new(0usize);
     let best = std::cell::RefCell::new((f0, w0.clone()));
+    let cached: std::cell::RefCell<Option<(Vec<f64>, f64, Vec<f64>)>> =
+        std::cell::RefCell::new(None);
     let on_iter = std::cell::RefCell::new(&mut on_iteration);
     let value = |theta: &[f64]| -> f64 {
         if cancelled.get() {
@@ -332,8 +385,11 @@ pub fn fit_sfpca(
         }
         evaluations.set(evaluations.get() + 1);
         let w = expand(theta, params.sharing, d);
-        match objective.evaluate(&w, false) {
-            Ok((f, _)) => {
+        // The optimizer asks for the gradient at the same point right after the value: compute
+        // both at once (the gradient costs less than a second evaluation).
+        match objective.evaluate(&w, true) {
+            Ok((f, g)) => {
+                *cached.borrow_mut() = g.map(|g| (theta.to_vec(), f, g));
                 let mut b = best.borrow_mut();
                 if f < b.0 {
                     *b = (f, w);
@@ -351,6 +407,14 @@ pub fn fit_sfpca(
             return vec![f64::NAN; theta.len()];
         }
         gradients.set(gradients.get() + 1);
+        if let Some((x, f, g)) = cached.borrow_mut().take() {
+            if x == theta {
+                if !(on_iter.borrow_mut())(gradients.get(), f) {
+                    cancelled.set(true);
+                }
+                return reduce_gradient(&g, params.sharing);
+            }
+        }
         let w = expand(theta, params.sharing, d);
         match objective.evaluate(&w, true) {
             Ok((f, Some(g))) => {
@@ -378,6 +442,28 @@ pub fn fit_sfpca(
         Err(e) => format!("{e:?}"),
     };
     let (f_best, w_best) = best.into_inner();
+    // Eq. 7 minimizes the squared distance; the reported error is the plain mean distance. Keep
+    // the candidate (optimum or a start point) with the lowest mean distance on the training
+    // clips, so SFPCA is never worse than FPCA or normalized FPCA on what it reports.
+    let (w_best, chosen) = if params.select_by_distance {
+        let mut candidates = vec![(w_best, "optimum")];
+        candidates.push((ones, "ones"));
+        candidates.push((norm, "normalization"));
+        let mut scored = Vec::new();
+        for (w, name) in candidates {
+            scored.push((objective.mean_distance(&w)?, w, name));
+        }
+        scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (_, w, name) = scored.swap_remove(0);
+        (w, name)
+    } else {
+        (w_best, "optimum")
+    };
+    let f_best = if chosen == "optimum" {
+        f_best
+    } else {
+        objective.evaluate(&w_best, false)?.0
+    };
     let reduction = Reduction::fit_weighted(set, Method::Sfpca, w_best, params.dims)?;
     Ok((
         reduction,
@@ -389,6 +475,7 @@ pub fn fit_sfpca(
             evaluations: evaluations.get(),
             seconds: started.elapsed().as_secs_f64(),
             initial: initial.to_string(),
+            chosen: chosen.to_string(),
             message,
         },
     ))

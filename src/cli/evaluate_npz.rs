@@ -1,0 +1,131 @@
+//! `evaluate-npz`: FPCA, normalized FPCA and SFPCA errors on an exported primitive, so that any
+//! external implementation can be run on identical input.
+
+use std::path::PathBuf;
+
+use glam::DVec3;
+
+use super::CliResult;
+use crate::analysis::{CurveParams, Split, curves_csv, error_curves, train_test_split};
+use crate::database::NoProgress;
+use crate::motion::{Joint, Skeleton, Units, UpAxis};
+use crate::reduce::FunctionalSet;
+
+#[derive(clap::Args, Debug)]
+pub struct EvaluateNpzArgs {
+    /// An `.npz` with `frames` (N, T, D), `parents` (J,), `offsets` (J, 3).
+    pub npz: PathBuf,
+    /// Number of B-spline basis functions K.
+    #[arg(long)]
+    pub basis: usize,
+    /// Numbers of latent dimensions: a list and/or ranges, e.g. `1,2,5,10` or `1..30`.
+    #[arg(long, default_value = "1,2,5,10")]
+    pub dims: super::DimsList,
+    /// Fraction of clips held out for testing (0: all clips train).
+    #[arg(long, default_value_t = 0.0)]
+    pub test_fraction: f64,
+    /// Seed of the train/test split.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Maximum SFPCA iterations.
+    #[arg(long, default_value_t = 200)]
+    pub max_iterations: usize,
+    /// CSV output: method,dims,split,feature_error,euclidean_error,seconds.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Print a JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn read_f64(
+    npz: &mut npyz::npz::NpzArchive<std::io::BufReader<std::fs::File>>,
+    name: &str,
+) -> Result<(Vec<u64>, Vec<f64>), String> {
+    let arr = npz
+        .by_name(name)
+        .map_err(|e| format!("{name}: {e}"))?
+        .ok_or_else(|| format!("no array `{name}`"))?;
+    let shape = arr.shape().to_vec();
+    let data = arr.into_vec::<f64>().map_err(|e| format!("{name}: {e}"))?;
+    Ok((shape, data))
+}
+
+pub fn run(args: &EvaluateNpzArgs) -> CliResult {
+    let path = &args.npz;
+    let mut npz =
+        npyz::npz::NpzArchive::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (shape, frames) =
+        read_f64(&mut npz, "frames").map_err(|e| format!("{}: {e}", path.display()))?;
+    let (_, offsets) =
+        read_f64(&mut npz, "offsets").map_err(|e| format!("{}: {e}", path.display()))?;
+    let parents: Vec<i64> = npz
+        .by_name("parents")?
+        .ok_or_else(|| format!("{}: no array `parents`", path.display()))?
+        .into_vec::<i64>()?;
+    if shape.len() != 3
+        || shape[2] as usize != 3 + 4 * parents.len()
+        || offsets.len() != 3 * parents.len()
+    {
+        return Err(format!(
+            "{}: frames must be (N, T, 3 + 4 J) with J = {} joints; got {shape:?}",
+            path.display(),
+            parents.len()
+        )
+        .into());
+    }
+    let (n, t) = (shape[0] as usize, shape[1] as usize);
+    let joints = parents
+        .iter()
+        .enumerate()
+        .map(|(j, &p)| Joint {
+            name: format!("j{j}"),
+            parent: usize::try_from(p).ok().filter(|&p| p < j),
+            bone: DVec3::new(offsets[3 * j], offsets[3 * j + 1], offsets[3 * j + 2]),
+        })
+        .collect();
+    let skeleton = Skeleton {
+        joints,
+        end_sites: Vec::new(),
+        units: Units::Unknown,
+        up: UpAxis::Y,
+        height: 1.0,
+    };
+    let names = (0..n).map(|i| format!("clip{i}")).collect();
+    let all = FunctionalSet::from_frames(skeleton, &frames, n, t, args.basis, names)?;
+    let (train_idx, test_idx) = train_test_split(n, args.test_fraction, args.seed);
+    let train = all.subset(&train_idx);
+    let test = all.subset(&test_idx);
+    let mut params = CurveParams::new(args.dims.0.clone());
+    params.sfpca.max_iterations = args.max_iterations;
+    let rows = error_curves(&train, &test, &params, &NoProgress)?;
+    let csv = curves_csv(&rows, true);
+    let mut summary: serde_json::Map<String, serde_json::Value> = serde_json::Map::new();
+    for method in &params.methods {
+        let entries: Vec<serde_json::Value> = rows
+            .iter()
+            .filter(|r| r.method == *method && r.split == Split::Train)
+            .map(|r| {
+                let mut row = serde_json::json!({"dims": r.dims, "seconds": r.seconds});
+                if let Some(rep) = &r.sfpca {
+                    row["objective_initial"] = rep.objective_initial.into();
+                    row["objective"] = rep.objective.into();
+                    row["iterations"] = rep.iterations.into();
+                    row["evaluations"] = rep.evaluations.into();
+                }
+                row
+            })
+            .collect();
+        summary.insert(method.name().into(), entries.into());
+    }
+    match &args.csv {
+        Some(out) => crate::fsio::write_atomic(out, csv.as_bytes())
+            .map_err(|e| format!("{}: {e}", out.display()))?,
+        None if !args.json => print!("{csv}"),
+        None => {}
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    }
+    Ok(())
+}

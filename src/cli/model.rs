@@ -1,0 +1,223 @@
+//! `build` (one motion model file per primitive) and `sample` (random, explicit or
+//! constrained clips written as BVH).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rand::SeedableRng as _;
+
+use super::CliResult;
+use super::database::{BarProgress, CacheArgs, prepare};
+use crate::motion::RotationOrder;
+use crate::progress::Progress;
+use crate::reduce::Method;
+use crate::stats::{
+    Constraint, MODEL_EXTENSION, ModelParams, MotionModel, SampledClip, SynthesisParams,
+    build_models, export_model_json, load_model, save_model, synthesize,
+};
+
+#[derive(clap::Args, Debug)]
+pub struct BuildArgs {
+    /// The database description (TOML).
+    pub db: PathBuf,
+    /// Reduction: fpca, nfpca, sfpca (or pca).
+    #[arg(long, default_value = "sfpca", value_parser = parse_method)]
+    pub method: Method,
+    /// Spatial latent dimensions (capped at clips − 1).
+    #[arg(long, default_value_t = 20)]
+    pub dims: usize,
+    /// Output folder: one `<primitive>.mamodel` each.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write `<primitive>.json`.
+    #[arg(long)]
+    pub json: bool,
+    /// Only these primitives (comma-separated; default all).
+    #[arg(long, value_delimiter = ',')]
+    pub primitive: Vec<String>,
+    #[command(flatten)]
+    pub cache: CacheArgs,
+}
+
+fn parse_method(s: &str) -> Result<Method, String> {
+    Method::from_name(s).ok_or_else(|| format!("unknown method `{s}` (fpca, nfpca, sfpca, pca)"))
+}
+
+/// The model file of a primitive in a folder.
+pub fn model_path(dir: &Path, primitive: &str) -> PathBuf {
+    dir.join(format!("{primitive}.{MODEL_EXTENSION}"))
+}
+
+pub fn build(args: &BuildArgs) -> CliResult {
+    let started = Instant::now();
+    let (db, _) = prepare(&args.db, &args.cache)?;
+    let primitives: Vec<&crate::database::Primitive> = if args.primitive.is_empty() {
+        db.primitives.iter().collect()
+    } else {
+        args.primitive
+            .iter()
+            .map(|n| db.primitive(n))
+            .collect::<Result<_, _>>()?
+    };
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let group = indicatif::MultiProgress::new();
+    let bars: Vec<BarProgress> = primitives
+        .iter()
+        .map(|p| BarProgress::in_group(&group, &p.name))
+        .collect();
+    let progress: Vec<&dyn Progress> = bars.iter().map(|b| b as &dyn Progress).collect();
+    let params = ModelParams::new(args.method, args.dims);
+    let models = build_models(&primitives, &db.name, &params, &progress);
+    bars.iter().for_each(BarProgress::finish);
+    println!(
+        "{:<24} {:>5} {:>6} {:>5} {:>10} {:>11} {:>12} {:>7}  file",
+        "primitive",
+        "clips",
+        "latent",
+        "comps",
+        "mean logL",
+        "model bytes",
+        "source bytes",
+        "ratio"
+    );
+    let mut failures = Vec::new();
+    for (p, model) in primitives.iter().zip(models) {
+        let model = match model {
+            Ok(m) => m,
+            Err(e) => {
+                failures.push(format!("{}: {e}", p.name));
+                continue;
+            }
+        };
+        let path = model_path(&args.out, &p.name);
+        let bytes = save_model(&model, &path)?;
+        if args.json {
+            export_model_json(&model, &path.with_extension("json"))?;
+        }
+        let ll = model.training_log_likelihoods();
+        println!(
+            "{:<24} {:>5} {:>3}+{:<2} {:>5} {:>10.3} {:>11} {:>12} {:>6.0}×  {}",
+            p.name,
+            model.num_training_clips(),
+            model.spatial_dims(),
+            model.temporal.dims(),
+            model.gmm.components(),
+            ll.iter().sum::<f64>() / ll.len().max(1) as f64,
+            bytes,
+            model.source.bytes,
+            model.compression_ratio(bytes),
+            path.display()
+        );
+    }
+    println!("total {:.3} s", started.elapsed().as_secs_f64());
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(failures.join("\n").into())
+    }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SampleArgs {
+    /// A model file written by `build`.
+    pub model: PathBuf,
+    /// Number of clips.
+    #[arg(long, default_value_t = 1)]
+    pub n: usize,
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output folder for the BVH files.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Draw from this mixture component only.
+    #[arg(long)]
+    pub component: Option<usize>,
+    /// Explicit latent coordinates in standard deviations, e.g. "0.5,-1" (the rest are 0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub latent: Option<String>,
+    /// Constraints `JOINT@FRAME=X,Y,Z[,QW,QX,QY,QZ]` (FRAME a number or `last`); repeatable.
+    #[arg(long)]
+    pub constrain: Vec<String>,
+    /// Position tolerance of constraints in file units (default 0.5 cm).
+    #[arg(long)]
+    pub sigma: Option<f64>,
+}
+
+pub fn sample(args: &SampleArgs) -> CliResult {
+    let model = load_model(&args.model)?;
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    if let Some(c) = args.component
+        && c >= model.gmm.components()
+    {
+        return Err(format!(
+            "--component {c}: the model has {} components (0..{})",
+            model.gmm.components(),
+            model.gmm.components() - 1
+        )
+        .into());
+    }
+    let constraints: Vec<Constraint> = args
+        .constrain
+        .iter()
+        .map(|c| Constraint::parse(c, &model))
+        .collect::<Result<_, _>>()?;
+    for i in 0..args.n {
+        let seed = args.seed.wrapping_add(i as u64);
+        let (clip, extra) = if !constraints.is_empty() {
+            let params = SynthesisParams {
+                seed,
+                sigma_position: args.sigma,
+                ..SynthesisParams::default()
+            };
+            let s = synthesize(&model, &constraints, &params)?;
+            let errors: Vec<String> = s
+                .position_errors
+                .iter()
+                .map(|e| format!("{e:.3}"))
+                .collect();
+            let extra = format!(
+                "constraint error {} (file units), {} iterations, {:.3} s",
+                errors.join(", "),
+                s.iterations,
+                s.seconds
+            );
+            (s.clip, extra)
+        } else if let Some(text) = &args.latent {
+            let units: Vec<f64> = text
+                .split(',')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| format!("--latent `{text}`: expected comma-separated numbers"))?;
+            if units.len() > model.latent_dims() || units.iter().any(|u| !u.is_finite()) {
+                return Err(format!(
+                    "--latent: at most {} finite values (the model's latent dimensions)",
+                    model.latent_dims()
+                )
+                .into());
+            }
+            (model.decode(&model.latent_from_std(&units)), String::new())
+        } else {
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+            (model.sample(&mut rng, args.component), String::new())
+        };
+        let path = args.out.join(format!("{}_{seed}.bvh", model.name));
+        write_clip(&model, &clip, &path)?;
+        println!(
+            "wrote {}: {} frames, component {}, log-likelihood {:.3} {extra}",
+            path.display(),
+            clip.num_frames,
+            clip.component.map_or("-".to_string(), |c| c.to_string()),
+            model.log_likelihood(&clip.latent),
+        );
+    }
+    Ok(())
+}
+
+/// Writes a decoded clip as BVH (atomically).
+pub fn write_clip(model: &MotionModel, clip: &SampledClip, path: &Path) -> CliResult {
+    let bvh = model.to_take(clip).to_bvh(RotationOrder::ZXY);
+    let mut bytes = Vec::new();
+    crate::bvh::write_bvh(&bvh, &mut bytes)?;
+    crate::fsio::write_atomic(path, &bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(())
+}

@@ -1,0 +1,349 @@
+//! The motion model of one primitive (paper section 5): a reduction of the spatial curves, a
+//! temporal model of the warps and a Gaussian mixture over the joint latent vector.
+//!
+//! The latent vector of a clip is `x = [s_1 … s_p, λ t_1 … λ t_q]`: its `p` spatial scores
+//! (the reduction's coordinates) followed by its `q` temporal scores scaled by
+//! `λ = sqrt(mean spatial variance / mean temporal variance)`, so that a temporal coordinate
+//! varies as much as an average spatial one and neither block dominates the mixture.
+
+use glam::{DQuat, DVec3};
+use rand::Rng;
+
+use super::StatsError;
+use super::gmm::{Gmm, GmmParams};
+use super::select::{CandidateScore, default_component_range, select_by_bic};
+use super::temporal::{TemporalModel, TemporalParams, output_times};
+use crate::database::Primitive;
+use crate::functional::BSplineBasis;
+use crate::motion::{Skeleton, Take};
+use crate::progress::Progress;
+use crate::reduce::{FunctionalSet, Method, Reduction, SfpcaParams, SfpcaReport};
+
+/// How to build a model.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ModelParams {
+    pub method: Method,
+    /// Spatial latent dimensions (capped at clips − 1).
+    pub dims: usize,
+    pub sfpca: SfpcaParams,
+    pub temporal: TemporalParams,
+    pub gmm: GmmParams,
+    /// Candidate component counts; `None`: [`default_component_range`].
+    pub components: Option<(usize, usize)>,
+}
+
+impl ModelParams {
+    pub fn new(method: Method, dims: usize) -> ModelParams {
+        ModelParams {
+            method,
+            dims,
+            sfpca: SfpcaParams::new(dims),
+            temporal: TemporalParams::default(),
+            gmm: GmmParams::new(1),
+            components: None,
+        }
+    }
+}
+
+/// Where a model's training data came from.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SourceSummary {
+    pub database: String,
+    pub primitive: String,
+    pub files: Vec<String>,
+    /// Total size of the distinct source BVH files.
+    pub bytes: u64,
+    pub clips: Vec<String>,
+}
+
+/// A fitted motion model.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MotionModel {
+    pub name: String,
+    pub skeleton: Skeleton,
+    pub frame_time: f64,
+    /// Canonical frames T.
+    pub frames: usize,
+    /// B-spline basis size K (equally spaced knots on [0, 1]).
+    pub basis_size: usize,
+    pub knots: Vec<f64>,
+    pub reduction: Reduction,
+    pub temporal: TemporalModel,
+    /// λ of the module docs.
+    pub temporal_scale: f64,
+    pub gmm: Gmm,
+    pub gmm_scores: Vec<CandidateScore>,
+    pub params: ModelParams,
+    pub sfpca_report: Option<SfpcaReport>,
+    pub source: SourceSummary,
+    /// Latent vectors of the training clips (N × latent dims).
+    pub training_latent: Vec<f64>,
+}
+
+/// A decoded clip: root translation and unit quaternions per output frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampledClip {
+    pub latent: Vec<f64>,
+    /// The mixture component it was drawn from, if drawn.
+    pub component: Option<usize>,
+    /// Output frames × D features (root, then w, x, y, z per joint).
+    pub features: Vec<f64>,
+    pub num_frames: usize,
+}
+
+impl MotionModel {
+    /// Builds the model of a prepared primitive.
+    pub fn build(
+        primitive: &Primitive,
+        database: &str,
+        params: &ModelParams,
+        progress: &dyn Progress,
+    ) -> Result<MotionModel, StatsError> {
+        let set = FunctionalSet::from_primitive(primitive, None);
+        let n = set.len();
+        let dims = params.dims.min(n.saturating_sub(1)).max(1);
+        progress.report("reduce", 0, 3);
+        let (reduction, sfpca_report) =
+            crate::analysis::fit_method(&set, params.method, dims, &params.sfpca, progress)?;
+        progress.report("temporal", 1, 3);
+        let warps: Vec<Vec<f64>> = primitive.clips.iter().map(|c| c.warp.clone()).collect();
+        let temporal = TemporalModel::fit(&warps, &params.temporal)?;
+        let mean_spatial = reduction.variances.iter().sum::<f64>() / dims as f64;
+        let temporal_scale = if temporal.dims() > 0 {
+            let mean_t = temporal.variances.iter().sum::<f64>() / temporal.dims() as f64;
+            (mean_spatial / mean_t.max(1e-300)).sqrt()
+        } else {
+            1.0
+        };
+        let mut model = MotionModel {
+            name: primitive.name.clone(),
+            skeleton: primitive.skeleton.clone(),
+            frame_time: primitive.frame_time,
+            frames: primitive.frames,
+            basis_size: primitive.basis_size,
+            knots: BSplineBasis::new(primitive.basis_size)
+                .map(|b| b.knots().to_vec())
+                .unwrap_or_default(),
+            reduction,
+            temporal,
+            temporal_scale,
+            gmm: Gmm::new(vec![1.0], vec![vec![0.0]], vec![vec![1.0]])?,
+            gmm_scores: Vec::new(),
+            params: params.clone(),
+            sfpca_report,
+            source: source_summary(primitive, database),
+            training_latent: Vec::new(),
+        };
+        let mut latent = Vec::with_capacity(n * model.latent_dims());
+        for i in 0..n {
+            latent.extend(model.encode(set.clip(i), &primitive.clips[i].warp));
+        }
+        if progress.is_cancelled() {
+            return Err(StatsError::Cancelled);
+        }
+        progress.report("mixture", 2, 3);
+        let range = match params.components {
+            Some((a, b)) => a..=b,
+            None => default_component_range(n, model.latent_dims()),
+        };
+        let selection = select_by_bic(&latent, model.latent_dims(), range, &params.gmm)?;
+        model.gmm = selection.gmm;
+        model.gmm_scores = selection.scores;
+        model.training_latent = latent;
+        progress.report("done", 3, 3);
+        Ok(model)
+    }
+
+    pub fn spatial_dims(&self) -> usize {
+        self.reduction.dims()
+    }
+
+    pub fn latent_dims(&self) -> usize {
+        self.reduction.dims() + self.temporal.dims()
+    }
+
+    pub fn num_training_clips(&self) -> usize {
+        self.training_latent.len() / self.latent_dims().max(1)
+    }
+
+    /// The standard deviation of each latent coordinate over the training clips' PCA
+    /// (spatial: √variance; temporal: λ √variance). Sliders and `--latent` use these units.
+    pub fn latent_std(&self) -> Vec<f64> {
+        let mut s: Vec<f64> = self.reduction.variances.iter().map(|v| v.sqrt()).collect();
+        s.extend(
+            self.temporal
+                .variances
+                .iter()
+                .map(|v| v.sqrt() * self.temporal_scale),
+        );
+        s
+    }
+
+    /// Latent vector from coordinates in standard deviations (missing ones are 0).
+    pub fn latent_from_std(&self, units: &[f64]) -> Vec<f64> {
+        self.latent_std()
+            .iter()
+            .enumerate()
+            .map(|(i, s)| units.get(i).copied().unwrap_or(0.0) * s)
+            .collect()
+    }
+
+    /// The latent vector of a clip given by its coefficients (K × D) and warp.
+    pub fn encode(&self, coefficients: &[f64], warp: &[f64]) -> Vec<f64> {
+        let mut x = self.reduction.project(coefficients);
+        x.extend(
+            self.temporal
+                .project(warp)
+                .into_iter()
+                .map(|t| t * self.temporal_scale),
+        );
+        x
+    }
+
+    /// The warp of a latent vector.
+    pub fn warp(&self, latent: &[f64]) -> Vec<f64> {
+        let p = self.spatial_dims();
+        let t: Vec<f64> = latent[p.min(latent.len())..]
+            .iter()
+            .map(|v| v / self.temporal_scale)
+            .collect();
+        self.temporal.warp(&t)
+    }
+
+    /// Decodes a latent vector to a clip at the source frame rate: spatial curves by eq. 6,
+    /// output frames placed by the sampled warp, quaternions normalized.
+    pub fn decode(&self, latent: &[f64]) -> SampledClip {
+        let p = self.spatial_dims();
+        let coefficients = self.reduction.back_project(&latent[..p.min(latent.len())]);
+        let times = output_times(&self.warp(latent));
+        let features = self.curves_at(&coefficients, &times);
+        SampledClip {
+            latent: latent.to_vec(),
+            component: None,
+            num_frames: times.len(),
+            features,
+        }
+    }
+
+    /// Features at canonical times (in canonical frames), quaternions normalized.
+    pub fn curves_at(&self, coefficients: &[f64], times: &[f64]) -> Vec<f64> {
+        let d = self.reduction.feature_dims;
+        let basis = BSplineBasis::new(self.basis_size).expect("a model's basis is valid");
+        let denom = (self.frames.max(2) - 1) as f64;
+        let mut out = vec![0.0; times.len() * d];
+        for (f, tau) in times.iter().enumerate() {
+            let (span, values) = basis.nonzero((tau / denom).clamp(0.0, 1.0));
+            let row = &mut out[f * d..(f + 1) * d];
+            for (r, b) in values.iter().enumerate() {
+                let c = &coefficients[(span - 3 + r) * d..(span - 2 + r) * d];
+                for (o, v) in row.iter_mut().zip(c) {
+                    *o += b * v;
+                }
+            }
+            normalize_quaternions(row);
+        }
+        out
+    }
+
+    /// Draws a clip from the mixture (or from one component).
+    pub fn sample(&self, rng: &mut impl Rng, component: Option<usize>) -> SampledClip {
+        let mut x = vec![0.0; self.latent_dims()];
+        let c = match component {
+            Some(c) => {
+                self.gmm.sample_component(c, rng, &mut x);
+                c
+            }
+            None => self.gmm.sample(rng, &mut x),
+        };
+        let mut clip = self.decode(&x);
+        clip.component = Some(c);
+        clip
+    }
+
+    /// `log P(x)` under the mixture.
+    pub fn log_likelihood(&self, latent: &[f64]) -> f64 {
+        self.gmm.log_density(latent)
+    }
+
+    /// `log P(x)` of every training clip.
+    pub fn training_log_likelihoods(&self) -> Vec<f64> {
+        self.training_latent
+            .chunks(self.latent_dims())
+            .map(|x| self.gmm.log_density(x))
+            .collect()
+    }
+
+    /// A decoded clip as a [`Take`] on the model's skeleton (root at the origin, facing the
+    /// canonical direction).
+    pub fn to_take(&self, clip: &SampledClip) -> Take {
+        let d = self.reduction.feature_dims;
+        let nj = self.skeleton.num_joints();
+        let mut root = Vec::with_capacity(clip.num_frames);
+        let mut rotations = Vec::with_capacity(clip.num_frames * nj);
+        for f in 0..clip.num_frames {
+            let row = &clip.features[f * d..(f + 1) * d];
+            root.push(DVec3::new(row[0], row[1], row[2]));
+            for j in 0..nj {
+                let q = &row[3 + 4 * j..7 + 4 * j];
+                rotations.push(DQuat::from_xyzw(q[1], q[2], q[3], q[0]));
+            }
+        }
+        Take {
+            skeleton: self.skeleton.clone(),
+            frame_time: self.frame_time,
+            root_translation: root,
+            rotations,
+            varying: Vec::new(),
+        }
+    }
+
+    /// Bytes of the source BVH files per byte of `model_bytes`.
+    pub fn compression_ratio(&self, model_bytes: usize) -> f64 {
+        self.source.bytes as f64 / model_bytes.max(1) as f64
+    }
+}
+
+/// Normalizes each joint's quaternion of a feature row in place.
+pub fn normalize_quaternions(row: &mut [f64]) {
+    for q in row[3..].chunks_exact_mut(4) {
+        let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if n > 1e-12 {
+            q.iter_mut().for_each(|v| *v /= n);
+        } else {
+            q.copy_from_slice(&[1.0, 0.0, 0.0, 0.0]);
+        }
+    }
+}
+
+fn source_summary(p: &Primitive, database: &str) -> SourceSummary {
+    let mut files: Vec<String> = p.clips.iter().map(|c| c.source.clone()).collect();
+    files.sort();
+    files.dedup();
+    let bytes = files
+        .iter()
+        .filter_map(|f| std::fs::metadata(f).ok())
+        .map(|m| m.len())
+        .sum();
+    SourceSummary {
+        database: database.to_string(),
+        primitive: p.name.clone(),
+        files,
+        bytes,
+        clips: p.clips.iter().map(|c| c.name.clone()).collect(),
+    }
+}
+
+/// Builds several primitives' models in parallel.
+pub fn build_models(
+    primitives: &[&Primitive],
+    database: &str,
+    params: &ModelParams,
+    progress: &[&dyn Progress],
+) -> Vec<Result<MotionModel, StatsError>> {
+    use rayon::prelude::*;
+    primitives
+        .par_iter()
+        .zip(progress.par_iter())
+        .map(|(p, pr)| MotionModel::build(p, database, params, *pr))
+        .collect()
+}

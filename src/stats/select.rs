@@ -1,0 +1,91 @@
+//! Choosing the number of mixture components by BIC (AIC reported beside it).
+
+use rayon::prelude::*;
+
+use super::StatsError;
+use super::gmm::{Gmm, GmmParams};
+
+/// One candidate number of components.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CandidateScore {
+    pub components: usize,
+    pub mean_log_likelihood: f64,
+    pub bic: f64,
+    pub aic: f64,
+}
+
+/// The chosen mixture and the scores of every candidate.
+#[derive(Clone, Debug)]
+pub struct Selection {
+    pub gmm: Gmm,
+    pub scores: Vec<CandidateScore>,
+}
+
+/// The default candidates: `1..=min(20, n / 10, n / (d + 1))` (at least 1). The last bound
+/// keeps at least `d + 1` points per component on average: fewer cannot determine a full
+/// covariance, and the regularized fit would win BIC by collapsing onto a few points.
+pub fn default_component_range(points: usize, dims: usize) -> std::ops::RangeInclusive<usize> {
+    1..=(points / 10).min(points / (dims + 1)).clamp(1, 20)
+}
+
+/// Fits a mixture for every candidate count (in parallel) and keeps the lowest BIC.
+///
+/// ```
+/// use motion_atlas::stats::{GmmParams, select_by_bic};
+/// // Two tight, well-separated groups in 1-D.
+/// let data: Vec<f64> = (0..40).map(|i| if i < 20 { i as f64 * 0.01 } else { 50.0 + i as f64 * 0.01 }).collect();
+/// let s = select_by_bic(&data, 1, 1..=4, &GmmParams::new(1)).unwrap();
+/// assert_eq!(s.gmm.components(), 2);
+/// ```
+pub fn select_by_bic(
+    data: &[f64],
+    d: usize,
+    candidates: std::ops::RangeInclusive<usize>,
+    params: &GmmParams,
+) -> Result<Selection, StatsError> {
+    let n = if d == 0 { 0 } else { data.len() / d };
+    let ks: Vec<usize> = candidates.filter(|&k| k >= 1 && k <= n).collect();
+    if ks.is_empty() {
+        return Err(StatsError::Components {
+            components: 0,
+            points: n,
+        });
+    }
+    let fits: Vec<Result<(Gmm, CandidateScore), StatsError>> = ks
+        .par_iter()
+        .map(|&k| {
+            let mut p = params.clone();
+            p.components = k;
+            let gmm = Gmm::fit(data, d, &p)?;
+            let score = CandidateScore {
+                components: k,
+                mean_log_likelihood: gmm.mean_log_likelihood(data),
+                bic: gmm.bic(data),
+                aic: gmm.aic(data),
+            };
+            Ok((gmm, score))
+        })
+        .collect();
+    let mut best: Option<(f64, Gmm)> = None;
+    let mut scores = Vec::new();
+    let mut first_error = None;
+    for fit in fits {
+        match fit {
+            Ok((gmm, score)) => {
+                if best.as_ref().is_none_or(|(b, _)| score.bic < *b) {
+                    best = Some((score.bic, gmm));
+                }
+                scores.push(score);
+            }
+            // A candidate with too many components for the data (a singular covariance) is
+            // skipped; only if all fail is it an error.
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    match best {
+        Some((_, gmm)) => Ok(Selection { gmm, scores }),
+        None => Err(first_error.expect("no fit and no error")),
+    }
+}

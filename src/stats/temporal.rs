@@ -1,0 +1,224 @@
+//! The temporal model: a PCA of the time warps kept by the alignment (METHOD.md, "Time
+//! alignment"), in a representation that guarantees monotonic time.
+//!
+//! A warp `w` maps canonical frame `i` (0..T) to source time `w_i` (frames from the clip's
+//! start). It is stored as `[w_0, log(w_1 − w_0), …, log(w_{T−1} − w_{T−2})]`, with each
+//! difference floored at `epsilon` frames first; any vector of that form decodes to a strictly
+//! increasing warp, so sampled clips never run backwards. The PCA is plain (unweighted).
+
+use faer::{Mat, Side};
+
+use super::StatsError;
+
+/// A fitted temporal model.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TemporalModel {
+    /// Canonical frames T.
+    pub frames: usize,
+    /// Floor of a warp step, in source frames.
+    pub epsilon: f64,
+    pub mean: Vec<f64>,
+    /// Principal directions (unit length, T each).
+    pub components: Vec<Vec<f64>>,
+    pub variances: Vec<f64>,
+    /// Shortest and longest training clip, in source frames.
+    pub min_length: f64,
+    pub max_length: f64,
+}
+
+/// Temporal model settings.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TemporalParams {
+    /// Keep the fewest components explaining this fraction of the variance …
+    pub variance_fraction: f64,
+    /// … but at most this many.
+    pub max_dims: usize,
+    pub epsilon: f64,
+}
+
+impl Default for TemporalParams {
+    fn default() -> TemporalParams {
+        TemporalParams {
+            variance_fraction: 0.95,
+            max_dims: 5,
+            epsilon: 0.05,
+        }
+    }
+}
+
+impl TemporalModel {
+    /// Fits the model on the training warps (each of length T).
+    pub fn fit(warps: &[Vec<f64>], params: &TemporalParams) -> Result<TemporalModel, StatsError> {
+        let n = warps.len();
+        let t = warps.first().map_or(0, Vec::len);
+        if n < 2 || t < 2 || warps.iter().any(|w| w.len() != t) {
+            return Err(StatsError::BadData(
+                "the temporal model needs at least 2 warps of equal length ≥ 2".into(),
+            ));
+        }
+        let eps = params.epsilon.max(1e-9);
+        let rows: Vec<Vec<f64>> = warps.iter().map(|w| encode(w, eps)).collect();
+        if rows.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(StatsError::BadData(
+                "a warp has NaN or infinite values".into(),
+            ));
+        }
+        let mean: Vec<f64> = (0..t)
+            .map(|j| rows.iter().map(|r| r[j]).sum::<f64>() / n as f64)
+            .collect();
+        let cov = Mat::<f64>::from_fn(t, t, |a, b| {
+            rows.iter()
+                .map(|r| (r[a] - mean[a]) * (r[b] - mean[b]))
+                .sum::<f64>()
+                / (n - 1) as f64
+        });
+        let eig = cov
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|_| StatsError::BadData("temporal eigen-decomposition failed".into()))?;
+        let s = eig.S().column_vector();
+        let u = eig.U();
+        let order: Vec<usize> = (0..t).rev().collect();
+        let total: f64 = (0..t).map(|i| s[i].max(0.0)).sum();
+        let mut components = Vec::new();
+        let mut variances = Vec::new();
+        let mut explained = 0.0;
+        for &i in &order {
+            let v = s[i].max(0.0);
+            if components.len() >= params.max_dims
+                || v <= 1e-12 * total.max(1e-300)
+                || (total > 0.0 && explained / total >= params.variance_fraction)
+            {
+                break;
+            }
+            explained += v;
+            components.push((0..t).map(|r| u[(r, i)]).collect());
+            variances.push(v);
+        }
+        let lengths: Vec<f64> = warps.iter().map(|w| w[t - 1] - w[0] + 1.0).collect();
+        Ok(TemporalModel {
+            frames: t,
+            epsilon: eps,
+            mean,
+            components,
+            variances,
+            min_length: lengths.iter().copied().fold(f64::INFINITY, f64::min),
+            max_length: lengths.iter().copied().fold(0.0, f64::max),
+        })
+    }
+
+    pub fn dims(&self) -> usize {
+        self.components.len()
+    }
+
+    /// Scores of a warp.
+    pub fn project(&self, warp: &[f64]) -> Vec<f64> {
+        let r = encode(warp, self.epsilon);
+        self.components
+            .iter()
+            .map(|c| {
+                c.iter()
+                    .zip(&r)
+                    .zip(&self.mean)
+                    .map(|((c, r), m)| c * (r - m))
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// The strictly increasing warp of some scores (missing scores count as 0). Its length
+    /// is kept within the training clips' range by scaling time about the first frame.
+    pub fn warp(&self, scores: &[f64]) -> Vec<f64> {
+        let mut r = self.mean.clone();
+        for (c, s) in self.components.iter().zip(scores) {
+            for (v, cv) in r.iter_mut().zip(c) {
+                *v += s * cv;
+            }
+        }
+        let mut w = decode(&r);
+        let (first, last) = (w[0], w[w.len() - 1]);
+        let length = last - first + 1.0;
+        let wanted = length.clamp(self.min_length, self.max_length.max(self.min_length));
+        if length != wanted && length > 1.0 {
+            let scale = (wanted - 1.0) / (length - 1.0);
+            w.iter_mut().for_each(|v| *v = first + (*v - first) * scale);
+        }
+        w
+    }
+}
+
+fn encode(w: &[f64], eps: f64) -> Vec<f64> {
+    let mut r = Vec::with_capacity(w.len());
+    r.push(w[0]);
+    r.extend(w.windows(2).map(|p| (p[1] - p[0]).max(eps).ln()));
+    r
+}
+
+fn decode(r: &[f64]) -> Vec<f64> {
+    let mut w = Vec::with_capacity(r.len());
+    let mut acc = r[0];
+    w.push(acc);
+    for v in &r[1..] {
+        acc += v.clamp(-50.0, 50.0).exp();
+        w.push(acc);
+    }
+    w
+}
+
+/// Canonical time (in canonical frames, 0..T−1) of each output frame `0..=round(w_last − w_0)`
+/// of a warp: the inverse of the piecewise-linear warp.
+pub fn output_times(warp: &[f64]) -> Vec<f64> {
+    let t = warp.len();
+    let start = warp[0];
+    let length = (warp[t - 1] - start).round().max(0.0) as usize + 1;
+    let mut out = Vec::with_capacity(length);
+    let mut seg = 0;
+    for f in 0..length {
+        let s = start + f as f64;
+        while seg + 2 < t && warp[seg + 1] < s {
+            seg += 1;
+        }
+        let (a, b) = (warp[seg], warp[seg + 1]);
+        let u = if b > a {
+            ((s - a) / (b - a)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        out.push((seg as f64 + u).min((t - 1) as f64));
+    }
+    // The last output frame is the last canonical frame (rounding the length moves it by less
+    // than half a frame), so a constraint on the `last` frame means the same thing always.
+    if let Some(l) = out.last_mut() {
+        *l = (t - 1) as f64;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn warps_round_trip_and_stay_monotonic() {
+        let warps: Vec<Vec<f64>> = (0..12)
+            .map(|i| {
+                let speed = 1.0 + 0.05 * i as f64;
+                (0..16)
+                    .map(|f| speed * f as f64 + 0.01 * (f * i) as f64)
+                    .collect()
+            })
+            .collect();
+        let m = TemporalModel::fit(&warps, &TemporalParams::default()).unwrap();
+        assert!(m.dims() >= 1);
+        let w = m.warp(&m.project(&warps[3]));
+        for (a, b) in w.iter().zip(&warps[3]) {
+            assert!((a - b).abs() < 0.05, "{a} vs {b}");
+        }
+        // Extreme scores still give increasing time.
+        let w = m.warp(&[-40.0 * m.variances[0].sqrt()]);
+        assert!(w.windows(2).all(|p| p[1] > p[0]));
+        let times = output_times(&warps[0]);
+        assert_eq!(times.len(), 16);
+        assert!(times.windows(2).all(|p| p[1] >= p[0]));
+        assert!((times[15] - 15.0).abs() < 1e-9);
+    }
+}

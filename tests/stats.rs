@@ -1,0 +1,352 @@
+//! The statistical motion model: mixture selection, sampling to BVH, model files and
+//! constrained synthesis, on synthetic data and on the Bandai captures in `../shared`.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use motion_atlas::bvh::Bvh;
+use motion_atlas::database::{DatabaseConfig, NoProgress, Primitive, build_database};
+use motion_atlas::motion::{RotationOrder, Take, features};
+use motion_atlas::reduce::{FunctionalSet, Method};
+use motion_atlas::stats::{
+    Constraint, FrameRef, Gmm, GmmParams, ModelFileError, ModelParams, MotionModel,
+    SynthesisParams, decode_model, encode_model, load_model, save_model, select_by_bic, synthesize,
+};
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+
+fn rng(seed: u64) -> rand_xoshiro::Xoshiro256PlusPlus {
+    rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed)
+}
+
+/// `n` points per centre in 3-D, unit variance around each centre.
+fn clusters(centres: &[[f64; 3]], n: usize, seed: u64) -> Vec<f64> {
+    let mut r = rng(seed);
+    let mut data = Vec::new();
+    for c in centres {
+        for _ in 0..n {
+            for v in c {
+                data.push(v + r.sample::<f64, _>(StandardNormal));
+            }
+        }
+    }
+    data
+}
+
+#[test]
+fn bic_picks_three_separated_gaussians_and_one_for_one() {
+    let three = clusters(
+        &[[0.0, 0.0, 0.0], [12.0, 0.0, 0.0], [0.0, 12.0, 6.0]],
+        100,
+        1,
+    );
+    let s = select_by_bic(&three, 3, 1..=8, &GmmParams::new(1)).unwrap();
+    assert_eq!(s.gmm.components(), 3, "scores: {:?}", s.scores);
+    for w in &s.gmm.weights {
+        assert!((w - 1.0 / 3.0).abs() < 0.05, "weights {:?}", s.gmm.weights);
+    }
+    let one = clusters(&[[5.0, -2.0, 1.0]], 300, 2);
+    let s = select_by_bic(&one, 3, 1..=8, &GmmParams::new(1)).unwrap();
+    assert_eq!(s.gmm.components(), 1, "scores: {:?}", s.scores);
+    // The fitted single Gaussian has the data's mean and (unit) covariance.
+    let mean = &s.gmm.means[0];
+    assert!(
+        (mean[0] - 5.0).abs() < 0.2 && (mean[1] + 2.0).abs() < 0.2,
+        "{mean:?}"
+    );
+    assert!((s.gmm.covariances[0][0] - 1.0).abs() < 0.25);
+}
+
+#[test]
+fn gmm_rejects_bad_input_without_panicking() {
+    assert!(Gmm::fit(&[1.0, f64::NAN, 2.0, 3.0], 2, &GmmParams::new(1)).is_err());
+    assert!(Gmm::fit(&[1.0, 2.0], 2, &GmmParams::new(2)).is_err());
+    assert!(Gmm::fit(&[1.0, 2.0, 3.0], 2, &GmmParams::new(1)).is_err());
+    // Identical points: the regularizer keeps the covariance positive definite.
+    let same = vec![1.0; 20];
+    let g = Gmm::fit(&same, 2, &GmmParams::new(1)).unwrap();
+    assert!(g.mean_log_likelihood(&same).is_finite());
+}
+
+fn bandai(toml: &str) -> Option<Vec<Primitive>> {
+    common::shared_dir()?;
+    let config =
+        DatabaseConfig::from_path(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(toml)).unwrap();
+    Some(build_database(&config, &NoProgress).unwrap().primitives)
+}
+
+fn walk_model(method: Method, dims: usize) -> Option<(Primitive, MotionModel)> {
+    let p = bandai("assets/bandai-walk.toml")?.swap_remove(0);
+    let m = MotionModel::build(
+        &p,
+        "bandai-walk",
+        &ModelParams::new(method, dims),
+        &NoProgress,
+    )
+    .unwrap();
+    Some((p, m))
+}
+
+#[test]
+fn gmm_log_likelihood_matches_scikit_learn() {
+    let Some((_, model)) = walk_model(Method::Fpca, 8) else {
+        return;
+    };
+    let d = model.latent_dims();
+    let data = &model.training_latent;
+    let n = data.len() / d;
+    let mut params = GmmParams::new(3);
+    params.reg_covar_relative = 0.0;
+    params.runs = 40;
+    let ours = Gmm::fit(data, d, &params).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let npy = dir.path().join("latent.npy");
+    {
+        use npyz::WriterBuilder as _;
+        let mut w = npyz::WriteOptions::<f64>::new()
+            .default_dtype()
+            .shape(&[n as u64, d as u64])
+            .writer(std::io::BufWriter::new(
+                std::fs::File::create(&npy).unwrap(),
+            ))
+            .begin_nd()
+            .unwrap();
+        w.extend(data.iter().copied()).unwrap();
+        w.finish().unwrap();
+    }
+    let Some(out) = common::run_python_check(
+        "gmm_sklearn.py",
+        &[npy.as_os_str(), "3".as_ref(), "1e-6".as_ref()],
+        &["numpy", "sklearn"],
+    ) else {
+        return;
+    };
+    let sk: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let sk_ll = sk["mean_log_likelihood"].as_f64().unwrap();
+    let our_ll = ours.mean_log_likelihood(data);
+    eprintln!("mean log-likelihood, 3 components, {n} × {d}: ours {our_ll:.4}, sklearn {sk_ll:.4}");
+    assert!(
+        (our_ll - sk_ll).abs() <= 0.01 * sk_ll.abs(),
+        "ours {our_ll}, scikit-learn {sk_ll}"
+    );
+}
+
+/// Bone lengths of every frame of a take, compared to its skeleton's.
+fn max_bone_error(take: &Take) -> f64 {
+    let mut worst: f64 = 0.0;
+    for f in 0..take.num_frames() {
+        let p = take.positions(f);
+        for (j, joint) in take.skeleton.joints.iter().enumerate() {
+            if let Some(parent) = joint.parent {
+                worst = worst.max((p[j].distance(p[parent]) - joint.bone.length()).abs());
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn sampled_clips_are_valid_bvh_for_us_and_for_bvhio() {
+    let Some((_, model)) = walk_model(Method::Fpca, 20) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut r = rng(3);
+    let (lo, hi) = (model.temporal.min_length, model.temporal.max_length);
+    let mut files = Vec::new();
+    let mut lengths = std::collections::BTreeSet::new();
+    for i in 0..20 {
+        let clip = model.sample(&mut r, None);
+        let d = model.reduction.feature_dims;
+        assert!(clip.features.iter().all(|v| v.is_finite()));
+        for f in 0..clip.num_frames {
+            for j in 0..model.skeleton.num_joints() {
+                let q = features::quat(&clip.features[f * d..(f + 1) * d], j);
+                assert!((q.length() - 1.0).abs() < 1e-12);
+            }
+        }
+        let n = clip.num_frames as f64;
+        assert!(
+            n >= lo.round() - 1.0 && n <= hi.round() + 1.0,
+            "{n} frames, range {lo}..{hi}"
+        );
+        lengths.insert(clip.num_frames);
+        let bvh = model.to_take(&clip).to_bvh(RotationOrder::ZXY);
+        let mut bytes = Vec::new();
+        motion_atlas::bvh::write_bvh(&bvh, &mut bytes).unwrap();
+        let path = dir.path().join(format!("sample_{i}.bvh"));
+        std::fs::write(&path, &bytes).unwrap();
+        let back = Take::from_bvh(&Bvh::parse(&bytes).unwrap()).unwrap();
+        assert_eq!(back.num_frames(), clip.num_frames);
+        assert_eq!(back.skeleton.num_joints(), model.skeleton.num_joints());
+        let err = max_bone_error(&back);
+        assert!(err < 1e-6, "bone length error {err}");
+        // The written file shows the pose that was sampled.
+        let mut expected = vec![DVec3::ZERO; model.skeleton.num_joints()];
+        let last = clip.num_frames - 1;
+        features::frame_positions(&model.skeleton, &clip.features[last * d..], &mut expected);
+        for (a, b) in back.positions(last).iter().zip(&expected) {
+            assert!(a.distance(*b) < 1e-6);
+        }
+        files.push((path, back));
+    }
+    assert!(
+        lengths.len() > 1,
+        "sampled clips should vary in length: {lengths:?}"
+    );
+    let args: Vec<&std::ffi::OsStr> = files.iter().take(5).map(|(p, _)| p.as_os_str()).collect();
+    let Some(out) = common::run_python_check("check_bvh.py", &args, &["bvhio"]) else {
+        return;
+    };
+    let report: serde_json::Value = serde_json::from_str(&out).unwrap();
+    for (path, take) in files.iter().take(5) {
+        let r = &report[path.to_str().unwrap()];
+        assert_eq!(r["frames"].as_u64().unwrap() as usize, take.num_frames());
+        assert!(r["bone_length_error"].as_f64().unwrap() < 0.01, "{r}");
+        let ours = take.positions(take.num_frames() - 1);
+        for (j, joint) in take.skeleton.joints.iter().enumerate() {
+            let p = &r["last"][&joint.name];
+            let theirs = DVec3::new(
+                p[0].as_f64().unwrap(),
+                p[1].as_f64().unwrap(),
+                p[2].as_f64().unwrap(),
+            );
+            assert!(
+                ours[j].distance(theirs) < 0.01,
+                "{}: ours {} bvhio {theirs}",
+                joint.name,
+                ours[j]
+            );
+        }
+    }
+}
+
+#[test]
+fn model_files_round_trip_and_reject_damage() {
+    let Some((_, model)) = walk_model(Method::Nfpca, 6) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("walk.mamodel");
+    let size = save_model(&model, &path).unwrap();
+    assert_eq!(std::fs::metadata(&path).unwrap().len() as usize, size);
+    let loaded = load_model(&path).unwrap();
+    assert_eq!(loaded, model);
+    let (a, b) = (
+        model.sample(&mut rng(9), None),
+        loaded.sample(&mut rng(9), None),
+    );
+    assert_eq!(a, b, "the same seed must give the same clip after a reload");
+    assert_ne!(a, model.sample(&mut rng(10), None));
+
+    let bytes = encode_model(&model).unwrap();
+    let p = Path::new("m.mamodel");
+    for cut in [0, 3, 10, 19, 20, bytes.len() / 2, bytes.len() - 1] {
+        let e = decode_model(&bytes[..cut], p).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ModelFileError::Truncated { .. } | ModelFileError::NotAModel { .. }
+            ),
+            "cut at {cut}: {e}"
+        );
+    }
+    let mut r = rng(4);
+    for _ in 0..200 {
+        let mut damaged = bytes.clone();
+        let i = r.gen_range(20..damaged.len());
+        damaged[i] ^= 1 << r.gen_range(0..8);
+        let e = decode_model(&damaged, p).unwrap_err();
+        assert!(matches!(e, ModelFileError::Checksum { .. }), "{e}");
+    }
+    let mut future = bytes.clone();
+    future[4] = 99;
+    let e = decode_model(&future, p).unwrap_err();
+    assert!(e.to_string().contains("newer"), "{e}");
+    assert!(matches!(
+        decode_model(b"BVH HIERARCHY", p).unwrap_err(),
+        ModelFileError::NotAModel { .. }
+    ));
+}
+
+#[test]
+fn constrained_synthesis_reaches_training_hand_targets() {
+    let Some(mut prims) = bandai("assets/bandai-reach.toml") else {
+        return;
+    };
+    let p = prims.swap_remove(0);
+    let model = MotionModel::build(
+        &p,
+        "bandai-reach",
+        &ModelParams::new(Method::Sfpca, 10),
+        &NoProgress,
+    )
+    .unwrap();
+    let hand = model.skeleton.joint_index("Hand_R").unwrap();
+    let cm = model.skeleton.units.cm_per_unit().unwrap();
+    let set = FunctionalSet::from_primitive(&p, None);
+    let (d, t, nj) = (set.dims, set.frames(), model.skeleton.num_joints());
+    let mut training = model.training_log_likelihoods();
+    training.sort_by(f64::total_cmp);
+    let p10 = training[training.len() / 10];
+    let mut worst: f64 = 0.0;
+    let mut seconds = Vec::new();
+    for i in 0..20.min(set.len()) {
+        let curves = set.curves(i);
+        let mut pos = vec![DVec3::ZERO; nj];
+        features::frame_positions(&model.skeleton, &curves[(t - 1) * d..], &mut pos);
+        let target = Constraint {
+            joint: hand,
+            frame: FrameRef::Last,
+            position: pos[hand],
+            orientation: None,
+        };
+        let s = synthesize(&model, &[target], &SynthesisParams::default()).unwrap();
+        let err_cm = s.position_errors[0] * cm;
+        worst = worst.max(err_cm);
+        seconds.push(s.seconds);
+        // The clip itself ends there.
+        let last = s.clip.num_frames - 1;
+        let mut end = vec![DVec3::ZERO; nj];
+        features::frame_positions(&model.skeleton, &s.clip.features[last * d..], &mut end);
+        assert!((end[hand].distance(pos[hand]) * cm - err_cm).abs() < 1e-6);
+        assert!(
+            err_cm < 2.0,
+            "clip {i}: hand ends {err_cm:.3} cm from its target"
+        );
+        assert!(
+            s.log_likelihood > p10,
+            "clip {i}: log-likelihood {} below the training 10th percentile {p10}",
+            s.log_likelihood
+        );
+    }
+    seconds.sort_by(f64::total_cmp);
+    eprintln!(
+        "synthesis: worst hand error {worst:.3} cm, median {:.3} s per clip",
+        seconds[seconds.len() / 2]
+    );
+}
+
+#[test]
+fn constraint_syntax_errors_are_clear() {
+    let Some((_, model)) = walk_model(Method::Fpca, 3) else {
+        return;
+    };
+    let ok = Constraint::parse("Hand_R@last=10,140,30", &model).unwrap();
+    assert_eq!(ok.frame, FrameRef::Last);
+    let ok = Constraint::parse("Hand_R@4=1,2,3,1,0,0,0", &model).unwrap();
+    assert_eq!(ok.frame, FrameRef::Index(4));
+    assert!(ok.orientation.is_some());
+    for (bad, says) in [
+        ("RightHand@last=1,2,3", "no joint `RightHand`"),
+        ("Hand_R@soon=1,2,3", "frame `soon`"),
+        ("Hand_R@last=1,2", "expected JOINT@FRAME"),
+        ("Hand_R=1,2,3", "expected JOINT@FRAME"),
+        ("Hand_R@last=1,2,nan", "expected JOINT@FRAME"),
+    ] {
+        let e = Constraint::parse(bad, &model).unwrap_err();
+        assert!(e.contains(says), "{bad}: {e}");
+    }
+}
