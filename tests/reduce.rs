@@ -79,24 +79,26 @@ fn sfpca_wins_in_joint_space_fpca_in_feature_space() {
             params.max_iterations = 60;
             let (sfpca_model, report) = fit_sfpca(&set, &params, |_, _| true).unwrap();
             assert!(report.objective <= report.objective_initial);
-            // SFPCA's own objective, the mean squared joint distance, is the lowest at every dims.
+            // SFPCA's own objective (eq. 7, the mean squared joint distance) is the lowest at
+            // every dims when the optimum is kept.
             let sq =
                 [&fpca_model, &nfpca_model, &sfpca_model].map(|m| squared_joint_error(&set, m));
-            assert!(
-                sq[2] <= sq[0] && sq[2] <= sq[1],
-                "{name} dims {dims}: squared joint errors {sq:?}"
-            );
-            let [fpca, nfpca, sfpca] =
-                [&fpca_model, &nfpca_model, &sfpca_model].map(|m| reconstruction_errors(&set, m));
-            // The mean distance (euclidean_error) follows from 5 dims on; at 1–2 dims on the walk
-            // steps minimizing squared distances costs a little mean distance (see the note).
-            if dims >= 5 {
+            if report.chosen == "optimum" {
                 assert!(
-                    sfpca.euclidean_error <= fpca.euclidean_error
-                        && sfpca.euclidean_error <= nfpca.euclidean_error,
-                    "{name} dims {dims}: sfpca {sfpca:?} fpca {fpca:?} nfpca {nfpca:?}"
+                    sq[2] <= sq[0] && sq[2] <= sq[1],
+                    "{name} dims {dims}: squared joint errors {sq:?}"
                 );
             }
+            let [fpca, nfpca, sfpca] =
+                [&fpca_model, &nfpca_model, &sfpca_model].map(|m| reconstruction_errors(&set, m));
+            // The reported mean distance (euclidean_error) is the lowest at every dims: where the
+            // eq. 7 optimum costs mean distance (walk, 1–2 dims) the start weights are kept.
+            assert!(
+                sfpca.euclidean_error <= fpca.euclidean_error
+                    && sfpca.euclidean_error <= nfpca.euclidean_error,
+                "{name} dims {dims}: sfpca {sfpca:?} fpca {fpca:?} nfpca {nfpca:?} ({})",
+                report.chosen
+            );
             assert!(
                 fpca.feature_error <= nfpca.feature_error
                     && fpca.feature_error <= sfpca.feature_error + 1e-12,
@@ -199,4 +201,54 @@ fn evaluate_npz_writes_the_documented_csv_and_json() {
         assert!(row["objective"].as_f64().unwrap() <= row["objective_initial"].as_f64().unwrap());
         assert!(row["iterations"].as_u64().unwrap() >= 1);
     }
+}
+
+#[test]
+fn evaluate_writes_fig3_csv_and_plot() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, png) = (dir.path().join("fig3.csv"), dir.path().join("fig3.png"));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .arg("evaluate")
+        .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bandai-reach.toml"))
+        .args(["--primitive", "reach_rightHand", "--dims", "1..3,40"])
+        .args([
+            "--test-fraction",
+            "0.2",
+            "--seed",
+            "3",
+            "--max-iterations",
+            "20",
+        ])
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--plot")
+        .arg(&png)
+        .arg("--no-cache")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    // 24 clips, 19 train: 40 dims is skipped with a note.
+    assert!(stderr.contains("skipping dims [40]"), "{stderr}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("method,dims,split,feature_error,euclidean_error")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3 * 3 * 2);
+    for r in &rows {
+        assert_eq!(r.len(), 5);
+        assert!(r[3].parse::<f64>().unwrap() > 0.0 && r[4].parse::<f64>().unwrap() > 0.0);
+    }
+    let image = image::open(&png).unwrap();
+    assert_eq!((image.width(), image.height()), (1200, 900));
+    // Not a blank canvas: curves in several colours.
+    let rgb = image.to_rgb8();
+    let coloured = rgb.pixels().filter(|p| p[0].abs_diff(p[2]) > 60).count();
+    assert!(coloured > 500, "{coloured} coloured pixels");
 }

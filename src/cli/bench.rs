@@ -42,6 +42,30 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 20)]
         repeat: usize,
     },
+    /// Sampling throughput of an SFPCA model (no file output) and its held-out log-likelihood.
+    Sample {
+        #[arg(default_value = "assets/bandai-walk.toml")]
+        db: PathBuf,
+        #[arg(long, default_value = "walk_leftStance")]
+        primitive: String,
+        #[arg(long, default_value_t = 20)]
+        dims: usize,
+        #[arg(long, default_value_t = 20000)]
+        n: usize,
+    },
+    /// Constrained synthesis time and accuracy, targets = training clips' end positions.
+    Synthesis {
+        #[arg(default_value = "assets/bandai-reach.toml")]
+        db: PathBuf,
+        #[arg(long, default_value = "reach_rightHand")]
+        primitive: String,
+        #[arg(long, default_value = "Hand_R")]
+        joint: String,
+        #[arg(long, default_value_t = 10)]
+        dims: usize,
+        #[arg(long, default_value_t = 20)]
+        count: usize,
+    },
 }
 
 pub fn run(args: &BenchArgs) -> CliResult {
@@ -54,6 +78,19 @@ pub fn run(args: &BenchArgs) -> CliResult {
             dims,
             repeat,
         } => bench_sfpca(db, primitive, &dims.0, *repeat),
+        BenchWhat::Sample {
+            db,
+            primitive,
+            dims,
+            n,
+        } => super::bench_model::bench_sample(db, primitive, *dims, *n),
+        BenchWhat::Synthesis {
+            db,
+            primitive,
+            joint,
+            dims,
+            count,
+        } => super::bench_model::bench_synthesis(db, primitive, joint, *dims, *count),
     }
 }
 

@@ -2,6 +2,7 @@
 //! what the CLI does can be scripted and tested.
 
 mod bench;
+mod bench_model;
 mod database;
 mod evaluate;
 mod evaluate_npz;

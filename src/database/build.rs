@@ -79,6 +79,27 @@ impl Primitive {
         &self.coefficients[n * s..(n + 1) * s]
     }
 
+    /// The primitive restricted to some clips (in the given order), e.g. a training split.
+    /// The canonical time axis stays the one of the full primitive's reference.
+    pub fn subset(&self, indices: &[usize]) -> Primitive {
+        Primitive {
+            clips: indices.iter().map(|&i| self.clips[i].clone()).collect(),
+            reference: indices
+                .iter()
+                .position(|&i| i == self.reference)
+                .unwrap_or(0),
+            features: indices
+                .iter()
+                .flat_map(|&i| self.clip_features(i).iter().copied())
+                .collect(),
+            coefficients: indices
+                .iter()
+                .flat_map(|&i| self.clip_coefficients(i).iter().copied())
+                .collect(),
+            ..self.clone()
+        }
+    }
+
     pub fn basis(&self) -> BSplineBasis {
         BSplineBasis::new(self.basis_size).expect("K ≥ 4 by construction")
     }

@@ -376,8 +376,9 @@ pub fn fit_sfpca(
     let evaluations = std::cell::Cell::new(0usize);
     let gradients = std::cell::Cell::new(0usize);
     let best = std::cell::RefCell::new((f0, w0.clone()));
-    let cached: std::cell::RefCell<Option<(Vec<f64>, f64, Vec<f64>)>> =
-        std::cell::RefCell::new(None);
+    // (parameters, objective, gradient) of the last value evaluation.
+    type Evaluated = (Vec<f64>, f64, Vec<f64>);
+    let cached: std::cell::RefCell<Option<Evaluated>> = std::cell::RefCell::new(None);
     let on_iter = std::cell::RefCell::new(&mut on_iteration);
     let value = |theta: &[f64]| -> f64 {
         if cancelled.get() {
@@ -407,13 +408,12 @@ pub fn fit_sfpca(
             return vec![f64::NAN; theta.len()];
         }
         gradients.set(gradients.get() + 1);
-        if let Some((x, f, g)) = cached.borrow_mut().take() {
-            if x == theta {
-                if !(on_iter.borrow_mut())(gradients.get(), f) {
-                    cancelled.set(true);
-                }
-                return reduce_gradient(&g, params.sharing);
+        let hit = cached.borrow_mut().take().filter(|(x, _, _)| x == theta);
+        if let Some((_, f, g)) = hit {
+            if !(on_iter.borrow_mut())(gradients.get(), f) {
+                cancelled.set(true);
             }
+            return reduce_gradient(&g, params.sharing);
         }
         let w = expand(theta, params.sharing, d);
         match objective.evaluate(&w, true) {

@@ -74,7 +74,9 @@ impl Gmm {
             ));
         }
         let total: f64 = weights.iter().sum();
-        if !(total > 0.0) || weights.iter().any(|w| !(*w >= 0.0)) {
+        if total.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+            || weights.iter().any(|w| w.is_nan() || *w < 0.0)
+        {
             return Err(StatsError::BadData(
                 "mixture weights must be non-negative".into(),
             ));
@@ -142,8 +144,8 @@ impl Gmm {
         let lp = log_sum_exp(&v);
         grad.iter_mut().for_each(|g| *g = 0.0);
         let mut y = vec![0.0; d];
-        for c in 0..k {
-            let gamma = (v[c] - lp).exp();
+        for (c, vc) in v.iter().enumerate() {
+            let gamma = (vc - lp).exp();
             if gamma < 1e-300 {
                 continue;
             }
@@ -220,7 +222,7 @@ impl Gmm {
     /// Fits by EM: k-means++ labels start each run, then E and M steps until the mean
     /// log-likelihood stops improving. Covariances get `reg` on the diagonal.
     pub fn fit(data: &[f64], d: usize, params: &GmmParams) -> Result<Gmm, StatsError> {
-        if d == 0 || data.len() % d != 0 {
+        if d == 0 || !data.len().is_multiple_of(d) {
             return Err(StatsError::BadData("data is not n × d".into()));
         }
         let n = data.len() / d;

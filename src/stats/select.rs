@@ -43,7 +43,7 @@ pub fn select_by_bic(
     candidates: std::ops::RangeInclusive<usize>,
     params: &GmmParams,
 ) -> Result<Selection, StatsError> {
-    let n = if d == 0 { 0 } else { data.len() / d };
+    let n = data.len().checked_div(d).unwrap_or(0);
     let ks: Vec<usize> = candidates.filter(|&k| k >= 1 && k <= n).collect();
     if ks.is_empty() {
         return Err(StatsError::Components {

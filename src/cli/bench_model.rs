@@ -1,0 +1,130 @@
+//! Benchmarks of the statistical model: sampling throughput, constrained synthesis time, and
+//! the held-out log-likelihood of the chosen mixture.
+
+use std::path::Path;
+use std::time::Instant;
+
+use glam::DVec3;
+use rand::SeedableRng as _;
+
+use super::CliResult;
+use super::database::{CacheArgs, prepare};
+use crate::analysis::train_test_split;
+use crate::motion::features;
+use crate::progress::NoProgress;
+use crate::reduce::{FunctionalSet, Method};
+use crate::stats::{Constraint, FrameRef, ModelParams, MotionModel, SynthesisParams, synthesize};
+
+/// Sampling throughput (no file output) and held-out log-likelihood on a primitive.
+pub fn bench_sample(db: &Path, primitive: &str, dims: usize, n: usize) -> CliResult {
+    let (db, _) = prepare(db, &CacheArgs::default())?;
+    let p = db.primitive(primitive)?;
+    let t = Instant::now();
+    let model = MotionModel::build(
+        p,
+        &db.name,
+        &ModelParams::new(Method::Sfpca, dims),
+        &NoProgress,
+    )?;
+    println!(
+        "model {} ({} clips): SFPCA {} + temporal {} dims, {} components, built in {:.2} s",
+        p.name,
+        p.num_clips(),
+        model.spatial_dims(),
+        model.temporal.dims(),
+        model.gmm.components(),
+        t.elapsed().as_secs_f64()
+    );
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
+    let mut frames = 0usize;
+    let t = Instant::now();
+    for _ in 0..n {
+        frames += model.sample(&mut rng, None).num_frames;
+    }
+    let s = t.elapsed().as_secs_f64();
+    println!(
+        "sampling: {n} clips in {s:.3} s on one thread: {:.0} clips/s ({:.1} µs per clip, {:.1} frames mean)",
+        n as f64 / s,
+        1e6 * s / n as f64,
+        frames as f64 / n as f64
+    );
+    // Held-out likelihood: the whole model (reduction, warps, mixture) fitted on 80 %.
+    let (train, test) = train_test_split(p.num_clips(), 0.2, 0);
+    let held = MotionModel::build(
+        &p.subset(&train),
+        &db.name,
+        &ModelParams::new(Method::Sfpca, dims),
+        &NoProgress,
+    )?;
+    let test_set = FunctionalSet::from_primitive(p, Some(&test));
+    let lls: Vec<f64> = test
+        .iter()
+        .enumerate()
+        .map(|(j, &i)| held.log_likelihood(&held.encode(test_set.clip(j), &p.clips[i].warp)))
+        .collect();
+    let train_ll = held.training_log_likelihoods();
+    println!(
+        "held-out: {} components by BIC on {} training clips; mean log-likelihood {:.3} on {} held-out clips (training {:.3})",
+        held.gmm.components(),
+        train.len(),
+        lls.iter().sum::<f64>() / lls.len().max(1) as f64,
+        test.len(),
+        train_ll.iter().sum::<f64>() / train_ll.len().max(1) as f64
+    );
+    Ok(())
+}
+
+/// Constrained synthesis: the right hand's end position of each training clip as a target.
+pub fn bench_synthesis(
+    db: &Path,
+    primitive: &str,
+    joint: &str,
+    dims: usize,
+    count: usize,
+) -> CliResult {
+    let (db, _) = prepare(db, &CacheArgs::default())?;
+    let p = db.primitive(primitive)?;
+    let model = MotionModel::build(
+        p,
+        &db.name,
+        &ModelParams::new(Method::Sfpca, dims),
+        &NoProgress,
+    )?;
+    let j = model
+        .skeleton
+        .joint_index(joint)
+        .ok_or_else(|| format!("no joint `{joint}`"))?;
+    let set = FunctionalSet::from_primitive(p, None);
+    let (d, t, nj) = (set.dims, set.frames(), model.skeleton.num_joints());
+    let cm = model.skeleton.units.cm_per_unit().unwrap_or(1.0);
+    let mut times = Vec::new();
+    let mut errors = Vec::new();
+    for i in 0..count.min(set.len()) {
+        let curves = set.curves(i);
+        let mut pos = vec![DVec3::ZERO; nj];
+        features::frame_positions(&model.skeleton, &curves[(t - 1) * d..], &mut pos);
+        let c = Constraint {
+            joint: j,
+            frame: FrameRef::Last,
+            position: pos[j],
+            orientation: None,
+        };
+        let s = synthesize(&model, &[c], &SynthesisParams::default())?;
+        times.push(s.seconds);
+        errors.push(s.position_errors[0] * cm);
+    }
+    times.sort_by(f64::total_cmp);
+    errors.sort_by(f64::total_cmp);
+    let mean = times.iter().sum::<f64>() / times.len().max(1) as f64;
+    println!(
+        "constrained synthesis ({joint}@last, {} targets, {} latent dims): mean {:.3} s, median {:.3} s, max {:.3} s per clip; error median {:.3} cm, max {:.3} cm",
+        times.len(),
+        model.latent_dims(),
+        mean,
+        times[times.len() / 2],
+        times[times.len() - 1],
+        errors[errors.len() / 2],
+        errors[errors.len() - 1]
+    );
+    Ok(())
+}
