@@ -1,10 +1,16 @@
 //! Evaluation of the reductions (paper section 6): reconstruction errors in feature space and
-//! in joint space, and their curves against the number of dimensions (Fig. 3).
+//! in joint space, their curves against the number of dimensions (Fig. 3), and latent-space
+//! maps with structure scores (Fig. 4).
 
 mod curves;
 mod errors;
+mod latent;
 
 pub use curves::{
     CurveParams, CurveRow, Split, curves_csv, error_curves, fit_method, max_dims, train_test_split,
 };
 pub use errors::{ReconstructionErrors, reconstruction_errors};
+pub use latent::{
+    LatentError, LatentMap, LatentParams, LatentReport, clip_labels, joint_position_curves,
+    knn_agreement, latent_maps, trustworthiness, tsne, tsne_cached,
+};

@@ -53,6 +53,20 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 20000)]
         n: usize,
     },
+    /// t-SNE of clustered points (10 Gaussian clusters); `--npy` also saves them for
+    /// running another implementation on the same input.
+    Tsne {
+        #[arg(long, default_value_t = 1000)]
+        points: usize,
+        #[arg(long, default_value_t = 20)]
+        dims: usize,
+        #[arg(long, default_value_t = 30.0)]
+        perplexity: f64,
+        #[arg(long, default_value_t = 1000)]
+        iterations: usize,
+        #[arg(long)]
+        npy: Option<PathBuf>,
+    },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
         #[arg(default_value = "assets/bandai-reach.toml")]
@@ -84,6 +98,15 @@ pub fn run(args: &BenchArgs) -> CliResult {
             dims,
             n,
         } => super::bench_model::bench_sample(db, primitive, *dims, *n),
+        BenchWhat::Tsne {
+            points,
+            dims,
+            perplexity,
+            iterations,
+            npy,
+        } => {
+            super::bench_model::bench_tsne(*points, *dims, *perplexity, *iterations, npy.as_deref())
+        }
         BenchWhat::Synthesis {
             db,
             primitive,

@@ -128,3 +128,55 @@ pub fn bench_synthesis(
     );
     Ok(())
 }
+
+/// t-SNE on `points` clustered points in `dims` dimensions.
+pub fn bench_tsne(
+    points: usize,
+    dims: usize,
+    perplexity: f64,
+    iterations: usize,
+    npy: Option<&Path>,
+) -> CliResult {
+    use rand::Rng as _;
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+    let centres: Vec<Vec<f64>> = (0..10)
+        .map(|_| {
+            (0..dims)
+                .map(|_| 8.0 * rng.sample::<f64, _>(rand_distr::StandardNormal))
+                .collect()
+        })
+        .collect();
+    let mut x = Vec::with_capacity(points * dims);
+    let mut labels = Vec::with_capacity(points);
+    for i in 0..points {
+        let c = i % centres.len();
+        labels.push(c);
+        x.extend(
+            centres[c]
+                .iter()
+                .map(|m| m + rng.sample::<f64, _>(rand_distr::StandardNormal)),
+        );
+    }
+    if let Some(path) = npy {
+        use npyz::WriterBuilder as _;
+        let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut w = npyz::WriteOptions::<f64>::new()
+            .default_dtype()
+            .shape(&[points as u64, dims as u64])
+            .writer(std::io::BufWriter::new(file))
+            .begin_nd()?;
+        w.extend(x.iter().copied())?;
+        w.finish()?;
+    }
+    let t = Instant::now();
+    let e = crate::analysis::tsne(&x, points, dims, perplexity, iterations, 0)?;
+    let s = t.elapsed().as_secs_f64();
+    let flat: Vec<f64> = e.iter().flatten().copied().collect();
+    println!(
+        "t-SNE of {points} points in {dims} dims (perplexity {perplexity}, {iterations} iterations, {} threads): {s:.3} s; k-NN agreement in 2-D {:.3}, trustworthiness {:.3}",
+        rayon::current_num_threads(),
+        crate::analysis::knn_agreement(&flat, points, 2, &labels, 5),
+        crate::analysis::trustworthiness(&x, dims, &flat, 2, points, 5)
+    );
+    Ok(())
+}

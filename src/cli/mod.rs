@@ -7,6 +7,7 @@ mod database;
 mod evaluate;
 mod evaluate_npz;
 mod info;
+mod latent;
 mod model;
 mod positions;
 mod segment;
@@ -39,6 +40,8 @@ pub enum Command {
     Evaluate(evaluate::EvaluateArgs),
     /// FPCA / normalized FPCA / SFPCA errors on an exported .npz (for side-by-side runs).
     EvaluateNpz(evaluate_npz::EvaluateNpzArgs),
+    /// t-SNE maps of each method's latent space with k-NN agreement and trustworthiness (Fig. 4).
+    Latent(latent::LatentArgs),
     /// Build a motion model (reduction, temporal model, GMM) per primitive into model files.
     Build(model::BuildArgs),
     /// Sample clips from a model file (random, explicit latent or constrained) as BVH.
@@ -63,6 +66,7 @@ pub fn main() -> ExitCode {
         Some(Command::ExportNpz(args)) => database::export_npz(&args),
         Some(Command::Evaluate(args)) => evaluate::run(&args),
         Some(Command::EvaluateNpz(args)) => evaluate_npz::run(&args),
+        Some(Command::Latent(args)) => latent::run(&args),
         Some(Command::Build(args)) => model::build(&args),
         Some(Command::Sample(args)) => model::sample(&args),
         Some(Command::Bench(args)) => bench::run(&args),

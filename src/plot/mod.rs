@@ -2,8 +2,10 @@
 //! Fig. 4. Fonts come from egui's bundled set, so nothing depends on system fonts.
 
 mod curves;
+mod latent;
 
 pub use curves::error_curves_png;
+pub use latent::latent_maps_png;
 
 use std::path::Path;
 use std::sync::Once;

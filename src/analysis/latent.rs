@@ -1,0 +1,338 @@
+//! Latent-space analysis (paper section 6.3, Fig. 4): clips labelled by k-means++ on their
+//! joint-position curves, each method's latent scores embedded in 2-D by t-SNE, and two
+//! numbers for "keeps local structure": the k-nearest-neighbour label agreement in the latent
+//! space and the trustworthiness of the embedding.
+
+use std::time::Instant;
+
+use glam::DVec3;
+use linfa::traits::Transformer;
+use rand::SeedableRng as _;
+
+use crate::motion::features;
+use crate::progress::Progress;
+use crate::reduce::{FunctionalSet, Method, ReduceError, SfpcaParams};
+use crate::stats::{KMeansParams, StatsError, kmeans_labels};
+
+/// Settings of a latent analysis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LatentParams {
+    pub methods: Vec<Method>,
+    /// Latent dimensions of each reduction (capped at clips − 1).
+    pub dims: usize,
+    /// k-means++ clusters for the labels.
+    pub clusters: usize,
+    /// Labels given by the caller (e.g. the source take's style) instead of k-means++.
+    pub labels: Option<Vec<usize>>,
+    /// t-SNE perplexity (capped at (N − 1) / 3).
+    pub perplexity: f64,
+    pub tsne_iterations: usize,
+    pub seed: u64,
+    /// Neighbours for the agreement and trustworthiness scores.
+    pub neighbours: usize,
+    pub sfpca: SfpcaParams,
+    /// Where embeddings are cached, keyed by the exact latent scores they came from (so a
+    /// rebuilt model with other scores never reuses a stale map). `None`: no cache.
+    pub cache_dir: Option<std::path::PathBuf>,
+}
+
+impl LatentParams {
+    pub fn new(dims: usize, clusters: usize) -> LatentParams {
+        LatentParams {
+            methods: vec![Method::Fpca, Method::Nfpca, Method::Sfpca],
+            dims,
+            clusters,
+            labels: None,
+            perplexity: 30.0,
+            tsne_iterations: 1000,
+            seed: 0,
+            neighbours: 5,
+            sfpca: SfpcaParams::new(dims),
+            cache_dir: None,
+        }
+    }
+}
+
+/// One method's latent map.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LatentMap {
+    pub method: Method,
+    pub dims: usize,
+    /// N × dims latent scores.
+    pub scores: Vec<f64>,
+    /// N 2-D t-SNE positions.
+    pub embedding: Vec<[f64; 2]>,
+    /// Mean fraction of each clip's k nearest latent neighbours that share its label.
+    pub knn_agreement: f64,
+    /// Trustworthiness of the embedding with respect to the latent space, in [0, 1].
+    pub trustworthiness: f64,
+    pub seconds: f64,
+}
+
+/// Labels and one map per method.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LatentReport {
+    pub clips: Vec<String>,
+    pub labels: Vec<usize>,
+    pub maps: Vec<LatentMap>,
+    pub perplexity: f64,
+    pub neighbours: usize,
+}
+
+/// Why a latent analysis failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LatentError {
+    #[error(transparent)]
+    Reduce(#[from] ReduceError),
+    #[error(transparent)]
+    Stats(#[from] StatsError),
+    #[error("t-SNE: {0}")]
+    Tsne(String),
+    #[error("at least {needed} clips are needed, got {got}")]
+    TooFewClips { needed: usize, got: usize },
+    #[error("cancelled")]
+    Cancelled,
+}
+
+/// Root-normalized joint-position curves of every clip (N × T·J·3), the space the labels
+/// are computed in.
+pub fn joint_position_curves(set: &FunctionalSet) -> Vec<f64> {
+    let (t, nj, d) = (set.frames(), set.skeleton.num_joints(), set.dims);
+    let mut out = Vec::with_capacity(set.len() * t * nj * 3);
+    let mut p = vec![DVec3::ZERO; nj];
+    for i in 0..set.len() {
+        let curves = set.curves(i);
+        for f in 0..t {
+            features::frame_positions(&set.skeleton, &curves[f * d..(f + 1) * d], &mut p);
+            out.extend(p.iter().flat_map(|v| v.to_array()));
+        }
+    }
+    out
+}
+
+/// k-means++ labels of the clips' joint-position curves.
+pub fn clip_labels(
+    set: &FunctionalSet,
+    clusters: usize,
+    seed: u64,
+) -> Result<Vec<usize>, StatsError> {
+    let curves = joint_position_curves(set);
+    let width = curves.len() / set.len().max(1);
+    kmeans_labels(
+        &curves,
+        set.len(),
+        width,
+        &KMeansParams::new(clusters, seed),
+    )
+}
+
+/// Squared Euclidean distances between all rows of `x` (n × d).
+fn distances(x: &[f64], n: usize, d: usize) -> Vec<f64> {
+    let mut out = vec![0.0; n * n];
+    for i in 0..n {
+        for j in i + 1..n {
+            let s: f64 = (0..d).map(|c| (x[i * d + c] - x[j * d + c]).powi(2)).sum();
+            out[i * n + j] = s;
+            out[j * n + i] = s;
+        }
+    }
+    out
+}
+
+/// For each point, the other points ordered by distance (nearest first).
+fn neighbour_order(dist: &[f64], n: usize) -> Vec<Vec<usize>> {
+    (0..n)
+        .map(|i| {
+            let mut others: Vec<usize> = (0..n).filter(|&j| j != i).collect();
+            others.sort_by(|&a, &b| dist[i * n + a].total_cmp(&dist[i * n + b]).then(a.cmp(&b)));
+            others
+        })
+        .collect()
+}
+
+/// Mean fraction of each point's `k` nearest neighbours (in `x`, n × d) with the same label.
+///
+/// ```
+/// use motion_atlas::analysis::knn_agreement;
+/// let x = [0.0, 0.1, 0.2, 10.0, 10.1, 10.2];
+/// assert_eq!(knn_agreement(&x, 6, 1, &[0, 0, 0, 1, 1, 1], 2), 1.0);
+/// ```
+pub fn knn_agreement(x: &[f64], n: usize, d: usize, labels: &[usize], k: usize) -> f64 {
+    let k = k.min(n.saturating_sub(1));
+    if k == 0 {
+        return 0.0;
+    }
+    let order = neighbour_order(&distances(x, n, d), n);
+    let total: usize = (0..n)
+        .map(|i| {
+            order[i][..k]
+                .iter()
+                .filter(|&&j| labels[j] == labels[i])
+                .count()
+        })
+        .sum();
+    total as f64 / (n * k) as f64
+}
+
+/// Trustworthiness of a low-dimensional embedding `low` (n × dl) of `high` (n × dh) with `k`
+/// neighbours (Venna & Kaski): 1 − 2/(n k (2n − 3k − 1)) Σ_i Σ_{j ∈ U_k(i)} (r(i, j) − k), where
+/// U_k(i) are the embedding's k nearest neighbours of i that are not among its k nearest in
+/// `high`, and r(i, j) is j's rank among i's neighbours in `high`.
+pub fn trustworthiness(high: &[f64], dh: usize, low: &[f64], dl: usize, n: usize, k: usize) -> f64 {
+    let k = k.min(n.saturating_sub(1));
+    if k == 0 || 2 * n < 3 * k + 2 {
+        return 1.0;
+    }
+    let high_order = neighbour_order(&distances(high, n, dh), n);
+    let low_order = neighbour_order(&distances(low, n, dl), n);
+    let mut penalty = 0.0;
+    let mut rank = vec![0usize; n];
+    for i in 0..n {
+        for (r, &j) in high_order[i].iter().enumerate() {
+            rank[j] = r + 1;
+        }
+        for &j in &low_order[i][..k] {
+            if rank[j] > k {
+                penalty += (rank[j] - k) as f64;
+            }
+        }
+    }
+    1.0 - 2.0 / (n * k * (2 * n - 3 * k - 1)) as f64 * penalty
+}
+
+/// A 2-D t-SNE embedding of `x` (n × d), Barnes–Hut (linfa-tsne), seeded.
+pub fn tsne(
+    x: &[f64],
+    n: usize,
+    d: usize,
+    perplexity: f64,
+    iterations: usize,
+    seed: u64,
+) -> Result<Vec<[f64; 2]>, LatentError> {
+    if n < 4 {
+        return Err(LatentError::TooFewClips { needed: 4, got: n });
+    }
+    let perplexity = perplexity.min((n - 1) as f64 / 3.0).max(1.0);
+    let data = ndarray::Array2::from_shape_vec((n, d), x.to_vec())
+        .map_err(|e| LatentError::Tsne(e.to_string()))?;
+    let rng = rand_xoshiro::Xoshiro256Plus::seed_from_u64(seed);
+    let out = linfa_tsne::TSneParams::embedding_size_with_rng(2, rng)
+        .perplexity(perplexity)
+        .approx_threshold(0.5)
+        .max_iter(iterations)
+        .transform(data)
+        .map_err(|e| LatentError::Tsne(e.to_string()))?;
+    Ok(out.rows().into_iter().map(|r| [r[0], r[1]]).collect())
+}
+
+/// [`tsne`] through a cache folder: the file name hashes the input and the settings.
+pub fn tsne_cached(
+    x: &[f64],
+    n: usize,
+    d: usize,
+    perplexity: f64,
+    iterations: usize,
+    seed: u64,
+    cache_dir: Option<&std::path::Path>,
+) -> Result<Vec<[f64; 2]>, LatentError> {
+    let Some(dir) = cache_dir else {
+        return tsne(x, n, d, perplexity, iterations, seed);
+    };
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    eat(b"tsne-v1");
+    for v in x {
+        eat(&v.to_le_bytes());
+    }
+    for v in [
+        n as u64,
+        d as u64,
+        perplexity.to_bits(),
+        iterations as u64,
+        seed,
+    ] {
+        eat(&v.to_le_bytes());
+    }
+    let file = dir.join(format!("tsne-{h:016x}.bin"));
+    if let Ok(bytes) = std::fs::read(&file)
+        && let Ok(e) = postcard::from_bytes::<Vec<[f64; 2]>>(&bytes)
+        && e.len() == n
+    {
+        return Ok(e);
+    }
+    let e = tsne(x, n, d, perplexity, iterations, seed)?;
+    // A cache that cannot be written only costs time next run.
+    if let Ok(bytes) = postcard::to_stdvec(&e) {
+        let _ = std::fs::create_dir_all(dir);
+        let _ = crate::fsio::write_atomic(&file, &bytes);
+    }
+    Ok(e)
+}
+
+/// Labels, then per method: fit, latent scores, t-SNE and both scores. `progress` gets one
+/// unit per method (stage `"latent"`) and is polled between methods.
+pub fn latent_maps(
+    set: &FunctionalSet,
+    params: &LatentParams,
+    progress: &dyn Progress,
+) -> Result<LatentReport, LatentError> {
+    let n = set.len();
+    if n < 4 {
+        return Err(LatentError::TooFewClips { needed: 4, got: n });
+    }
+    let labels = match &params.labels {
+        Some(l) if l.len() == n => l.clone(),
+        Some(l) => {
+            return Err(LatentError::Stats(StatsError::BadData(format!(
+                "{} labels for {n} clips",
+                l.len()
+            ))));
+        }
+        None => clip_labels(set, params.clusters, params.seed)?,
+    };
+    let dims = params.dims.min(n - 1).max(1);
+    let perplexity = params.perplexity.min((n - 1) as f64 / 3.0).max(1.0);
+    let mut maps = Vec::new();
+    for (m, &method) in params.methods.iter().enumerate() {
+        if progress.is_cancelled() {
+            return Err(LatentError::Cancelled);
+        }
+        progress.report("latent", m, params.methods.len());
+        let started = Instant::now();
+        let (model, _) = super::fit_method(set, method, dims, &params.sfpca, progress)?;
+        let scores: Vec<f64> = (0..n).flat_map(|i| model.project(set.clip(i))).collect();
+        let d = model.dims();
+        let embedding = tsne_cached(
+            &scores,
+            n,
+            d,
+            perplexity,
+            params.tsne_iterations,
+            params.seed,
+            params.cache_dir.as_deref(),
+        )?;
+        let flat: Vec<f64> = embedding.iter().flatten().copied().collect();
+        maps.push(LatentMap {
+            method,
+            dims: d,
+            knn_agreement: knn_agreement(&scores, n, d, &labels, params.neighbours),
+            trustworthiness: trustworthiness(&scores, d, &flat, 2, n, params.neighbours),
+            scores,
+            embedding,
+            seconds: started.elapsed().as_secs_f64(),
+        });
+    }
+    progress.report("latent", params.methods.len(), params.methods.len());
+    Ok(LatentReport {
+        clips: set.names.clone(),
+        labels,
+        maps,
+        perplexity,
+        neighbours: params.neighbours,
+    })
+}
