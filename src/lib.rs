@@ -5,9 +5,11 @@
 //! [`bvh`] (file format) → [`motion`] (skeleton, forward kinematics, quaternions).
 
 pub mod analysis;
+pub mod app;
 pub mod bvh;
 pub mod cli;
 pub mod database;
+pub mod demo;
 pub mod fsio;
 pub mod functional;
 pub mod motion;

@@ -14,7 +14,7 @@ mod segment;
 
 use std::process::ExitCode;
 
-use clap::{CommandFactory, Parser, Subcommand};
+use clap::{Parser, Subcommand};
 
 /// Build, compare and sample statistical models of human motion capture.
 #[derive(Parser, Debug)]
@@ -46,6 +46,10 @@ pub enum Command {
     Build(model::BuildArgs),
     /// Sample clips from a model file (random, explicit latent or constrained) as BVH.
     Sample(model::SampleArgs),
+    /// Write the built-in demo database (procedural BVH files + demo.toml) into a folder.
+    Demo(DemoArgs),
+    /// Open the desktop explorer on a database (TOML), a folder or BVH files (default: the demo).
+    Gui(GuiArgs),
     /// Measure the hot paths and print figures.
     Bench(bench::BenchArgs),
 }
@@ -54,11 +58,9 @@ pub enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => {
-            // Until the desktop explorer lands, the bare command prints the help.
-            let _ = Cli::command().print_long_help();
-            Ok(())
-        }
+        None => crate::app::run(crate::app::DataSource::Demo).map_err(Into::into),
+        Some(Command::Gui(args)) => gui(&args),
+        Some(Command::Demo(args)) => demo(&args),
         Some(Command::Info(args)) => info::run(&args),
         Some(Command::Positions(args)) => positions::run(&args),
         Some(Command::Segment(args)) => segment::run(&args),
@@ -78,6 +80,40 @@ pub fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+#[derive(clap::Args, Debug)]
+pub struct GuiArgs {
+    /// A database description (.toml), a folder of BVH files, or BVH files.
+    pub paths: Vec<std::path::PathBuf>,
+}
+
+fn gui(args: &GuiArgs) -> CliResult {
+    use crate::app::DataSource;
+    let source = match args.paths.as_slice() {
+        [] => DataSource::Demo,
+        [one] if one.extension().is_some_and(|e| e == "toml") => DataSource::Database(one.clone()),
+        paths => DataSource::Files(paths.to_vec()),
+    };
+    crate::app::run(source).map_err(Into::into)
+}
+
+#[derive(clap::Args, Debug)]
+pub struct DemoArgs {
+    /// Output folder (default: the cache's demo folder, which the app uses).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+}
+
+fn demo(args: &DemoArgs) -> CliResult {
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(crate::demo::default_demo_dir);
+    let toml =
+        crate::demo::write_demo_database(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    println!("wrote {}", toml.display());
+    Ok(())
 }
 
 /// A CLI failure: a message for the user.

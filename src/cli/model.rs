@@ -8,7 +8,6 @@ use rand::SeedableRng as _;
 
 use super::CliResult;
 use super::database::{BarProgress, CacheArgs, prepare};
-use crate::motion::RotationOrder;
 use crate::progress::Progress;
 use crate::reduce::Method;
 use crate::stats::{
@@ -215,9 +214,8 @@ pub fn sample(args: &SampleArgs) -> CliResult {
 
 /// Writes a decoded clip as BVH (atomically).
 pub fn write_clip(model: &MotionModel, clip: &SampledClip, path: &Path) -> CliResult {
-    let bvh = model.to_take(clip).to_bvh(RotationOrder::ZXY);
-    let mut bytes = Vec::new();
-    crate::bvh::write_bvh(&bvh, &mut bytes)?;
-    crate::fsio::write_atomic(path, &bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    model
+        .write_bvh(clip, path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(())
 }

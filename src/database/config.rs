@@ -179,6 +179,39 @@ impl DatabaseConfig {
     }
 
     /// The database's name: `name`, or the file stem.
+    /// The description as TOML (what `save` writes).
+    pub fn to_toml(&self) -> Result<String, String> {
+        toml::to_string_pretty(self).map_err(|e| e.to_string())
+    }
+
+    /// After editing fields: regenerates `text`, which the cache fingerprints, so an edited
+    /// description never reuses a cache of the old one.
+    pub fn refresh_text(&mut self) {
+        if let Ok(t) = self.to_toml() {
+            self.text = t;
+        }
+    }
+
+    /// A copy whose relative paths are made absolute (for saving it elsewhere).
+    pub fn with_absolute_paths(&self) -> DatabaseConfig {
+        let mut c = self.clone();
+        let abs = |s: &String| {
+            let p = Path::new(s);
+            if p.is_absolute() {
+                s.clone()
+            } else {
+                self.base_dir.join(p).display().to_string()
+            }
+        };
+        for p in &mut c.primitives {
+            p.files = p.files.iter().map(abs).collect();
+            p.segments = p.segments.as_ref().map(abs);
+            p.annotations = p.annotations.as_ref().map(abs);
+        }
+        c.refresh_text();
+        c
+    }
+
     pub fn display_name(&self) -> String {
         self.name.clone().unwrap_or_else(|| {
             self.path

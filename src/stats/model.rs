@@ -297,6 +297,14 @@ impl MotionModel {
         }
     }
 
+    /// Writes a decoded clip as BVH (ZXY rotations, atomically).
+    pub fn write_bvh(&self, clip: &SampledClip, path: &std::path::Path) -> std::io::Result<()> {
+        let bvh = self.to_take(clip).to_bvh(crate::motion::RotationOrder::ZXY);
+        let mut bytes = Vec::new();
+        crate::bvh::write_bvh(&bvh, &mut bytes)?;
+        crate::fsio::write_atomic(path, &bytes)
+    }
+
     /// Bytes of the source BVH files per byte of `model_bytes`.
     pub fn compression_ratio(&self, model_bytes: usize) -> f64 {
         self.source.bytes as f64 / model_bytes.max(1) as f64

@@ -1,0 +1,64 @@
+//! Native file dialogs (rfd, through the desktop portal) on a background thread, so the UI
+//! keeps drawing while one is open.
+
+use std::path::PathBuf;
+
+use super::jobs::Job;
+
+/// What the picked paths are for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DialogAction {
+    OpenFiles,
+    OpenFolder,
+    OpenDatabase,
+    SaveDatabase,
+    ExportSample,
+    ExportRandom,
+    SaveModel,
+    LoadModel,
+}
+
+/// Opens the dialog for `action`; the job yields the chosen paths (empty if cancelled).
+pub fn open(action: DialogAction, ctx: &egui::Context) -> Job<Vec<PathBuf>> {
+    Job::spawn("file dialog", Some(ctx), move |_| {
+        let d = rfd::FileDialog::new();
+        let paths = match action {
+            DialogAction::OpenFiles => d
+                .add_filter("BVH", &["bvh"])
+                .pick_files()
+                .unwrap_or_default(),
+            DialogAction::OpenFolder | DialogAction::ExportRandom => {
+                d.pick_folder().into_iter().collect()
+            }
+            DialogAction::OpenDatabase => d
+                .add_filter("database description", &["toml"])
+                .pick_file()
+                .into_iter()
+                .collect(),
+            DialogAction::SaveDatabase => d
+                .add_filter("database description", &["toml"])
+                .set_file_name("database.toml")
+                .save_file()
+                .into_iter()
+                .collect(),
+            DialogAction::ExportSample => d
+                .add_filter("BVH", &["bvh"])
+                .set_file_name("sample.bvh")
+                .save_file()
+                .into_iter()
+                .collect(),
+            DialogAction::SaveModel => d
+                .add_filter("motion model", &[crate::stats::MODEL_EXTENSION])
+                .set_file_name(format!("model.{}", crate::stats::MODEL_EXTENSION))
+                .save_file()
+                .into_iter()
+                .collect(),
+            DialogAction::LoadModel => d
+                .add_filter("motion model", &[crate::stats::MODEL_EXTENSION])
+                .pick_file()
+                .into_iter()
+                .collect(),
+        };
+        Ok(paths)
+    })
+}

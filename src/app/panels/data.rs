@@ -1,0 +1,170 @@
+//! The left panel: the data source, primitives with their cutting rule, and clips.
+
+use crate::app::state::{AppState, DataSource};
+use crate::database::Rule;
+
+pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
+    ui.heading("Data");
+    ui.label(format!("source: {}", state.source.describe()));
+    if let Some(job) = &state.db_job {
+        ui.horizontal(|ui| {
+            ui.spinner();
+            ui.label(format!("{}: {}", job.name, job.progress.stage()));
+        });
+        ui.add(egui::ProgressBar::new(job.progress.fraction()).show_percentage());
+    }
+    let Some(db) = state.db.clone() else {
+        ui.label("No database loaded.");
+        return;
+    };
+    ui.separator();
+    ui.label(egui::RichText::new(format!("{} — primitives", db.name)).strong());
+    for (i, p) in db.primitives.iter().enumerate() {
+        let text = format!(
+            "{} ({} clips, T = {}, K = {})",
+            p.name,
+            p.num_clips(),
+            p.frames,
+            p.basis_size
+        );
+        if ui.selectable_label(state.primitive == i, text).clicked() {
+            state.select_primitive(i);
+        }
+    }
+    let Some(p) = db.primitives.get(state.primitive) else {
+        return;
+    };
+    ui.separator();
+    if let Some(pc) = state
+        .config
+        .as_ref()
+        .and_then(|c| c.primitives.get(state.primitive))
+        .cloned()
+    {
+        let current = pc.rule;
+        ui.horizontal(|ui| {
+            ui.label("cutting rule");
+            for (rule, name) in [
+                (Rule::Whole, "whole"),
+                (Rule::Segments, "segments"),
+                (Rule::Steps, "steps"),
+            ] {
+                let enabled =
+                    rule != Rule::Segments || pc.segments.is_some() || pc.annotations.is_some();
+                if ui
+                    .add_enabled(enabled, egui::Button::selectable(current == rule, name))
+                    .on_disabled_hover_text("needs a segments CSV or annotation file")
+                    .clicked()
+                    && rule != current
+                {
+                    state.set_rule(rule);
+                }
+            }
+        });
+    }
+    timeline(ui, state, p);
+    ui.separator();
+    ui.horizontal(|ui| {
+        ui.label("filter");
+        ui.text_edit_singleline(&mut state.filter);
+    });
+    let filter = state.filter.to_lowercase();
+    let rows: Vec<usize> = (0..p.num_clips())
+        .filter(|&i| filter.is_empty() || p.clips[i].name.to_lowercase().contains(&filter))
+        .collect();
+    ui.horizontal(|ui| {
+        ui.label(format!("{} of {} clips", rows.len(), p.num_clips()));
+        if ui.button("show all (≤ 50)").clicked() {
+            state.selected = rows.iter().copied().take(50).collect();
+            state.invalidate();
+        }
+    });
+    let fps = p.fps();
+    egui::ScrollArea::vertical()
+        .auto_shrink([false, false])
+        .show_rows(ui, 18.0, rows.len(), |ui, range| {
+            for &i in &rows[range] {
+                let c = &p.clips[i];
+                let frames = c.end - c.start;
+                let source = std::path::Path::new(&c.source)
+                    .file_name()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let text = format!(
+                    "{}  {} f, {:.2} s  {source}",
+                    c.name,
+                    frames,
+                    frames as f64 / fps.max(1e-9)
+                );
+                let r = ui.selectable_label(state.selected.contains(&i), text);
+                if r.clicked() {
+                    let add = ui.input(|i| i.modifiers.command || i.modifiers.shift);
+                    state.select_clip(i, add);
+                }
+            }
+        });
+}
+
+/// The clips cut from the first selected clip's source take, on a timeline of that take.
+fn timeline(ui: &mut egui::Ui, state: &AppState, p: &crate::database::Primitive) {
+    let Some(&first) = state.selected.iter().next() else {
+        return;
+    };
+    let source = &p.clips[first].source;
+    let clips: Vec<(usize, &crate::database::ClipInfo)> = p
+        .clips
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| &c.source == source)
+        .collect();
+    let end = clips.iter().map(|(_, c)| c.end).max().unwrap_or(1).max(1) as f32;
+    let name = std::path::Path::new(source)
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    ui.label(format!(
+        "{name}: {} clips on the take's timeline",
+        clips.len()
+    ));
+    let (rect, _) =
+        ui.allocate_exact_size(egui::vec2(ui.available_width(), 16.0), egui::Sense::hover());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 2.0, egui::Color32::from_gray(45));
+    for (i, c) in clips {
+        let x0 = rect.left() + rect.width() * c.start as f32 / end;
+        let x1 = rect.left() + rect.width() * c.end as f32 / end;
+        let color = if state.selected.contains(&i) {
+            egui::Color32::from_rgb(255, 180, 60)
+        } else {
+            egui::Color32::from_rgb(80, 140, 220)
+        };
+        painter.rect_filled(
+            egui::Rect::from_min_max(
+                egui::pos2(x0 + 0.5, rect.top() + 2.0),
+                egui::pos2(x1 - 0.5, rect.bottom() - 2.0),
+            ),
+            1.0,
+            color,
+        );
+    }
+}
+
+/// Opens paths dropped on the window.
+pub fn handle_drops(ctx: &egui::Context, state: &mut AppState) {
+    let dropped: Vec<std::path::PathBuf> = ctx.input(|i| {
+        i.raw
+            .dropped_files
+            .iter()
+            .map(|f| f.path().to_path_buf())
+            .filter(|p| !p.as_os_str().is_empty())
+            .collect()
+    });
+    if dropped.is_empty() {
+        return;
+    }
+    if dropped.len() == 1 && dropped[0].extension().is_some_and(|e| e == "toml") {
+        state.open(DataSource::Database(dropped[0].clone()));
+    } else {
+        state.open(DataSource::Files(dropped));
+    }
+}

@@ -1,0 +1,141 @@
+//! The latent panel: one t-SNE scatter per method (Fig. 4) coloured by k-means label; hover
+//! names the clip, click selects it; the structure scores per method.
+
+use egui_plot::{Plot, PlotPoint, Points};
+
+use crate::app::scene::ACTOR_COLORS;
+use crate::app::state::AppState;
+
+/// Screen positions of the points drawn last frame (method index, clip, position), so
+/// clicks can be resolved and tests can find points.
+#[derive(Clone, Debug, Default)]
+pub struct ScatterHits {
+    pub points: Vec<(usize, usize, egui::Pos2)>,
+    /// Each map's plot area.
+    pub rects: Vec<egui::Rect>,
+}
+
+pub fn ui(ui: &mut egui::Ui, state: &mut AppState, hits: &mut ScatterHits) {
+    hits.points.clear();
+    hits.rects.clear();
+    let key = (state.primitive, state.dims);
+    ui.horizontal(|ui| {
+        let busy = state.latent_job.is_some();
+        if ui
+            .add_enabled(
+                !busy && state.db.is_some(),
+                egui::Button::new("Compute latent maps"),
+            )
+            .on_hover_text("k-means++ labels, then t-SNE of FPCA, normalized FPCA and SFPCA scores")
+            .clicked()
+        {
+            state.compute_latent();
+        }
+        ui.label(format!("{} dims, 3 clusters, perplexity 30", state.dims));
+        if let Some((_, job)) = &state.latent_job {
+            ui.add(egui::ProgressBar::new(job.progress.fraction()).show_percentage());
+        }
+    });
+    let Some(report) = state.latent.get(&key).cloned() else {
+        return;
+    };
+    let names = state
+        .current_primitive()
+        .map(|p| p.clips.iter().map(|c| c.name.clone()).collect::<Vec<_>>())
+        .unwrap_or_default();
+    let width = (ui.available_width() / report.maps.len().max(1) as f32 - 8.0).max(120.0);
+    let mut clicked = None;
+    ui.horizontal(|ui| {
+        for (m, map) in report.maps.iter().enumerate() {
+            ui.vertical(|ui| {
+                ui.label(format!(
+                    "{}: k-NN {:.2}, trust {:.2}",
+                    map.method.label(),
+                    map.knn_agreement,
+                    map.trustworthiness
+                ));
+                let response = Plot::new(("latent", m))
+                    .width(width)
+                    .height(width)
+                    .show_axes(false)
+                    .data_aspect(1.0)
+                    .allow_scroll(false)
+                    .label_formatter(|hover| {
+                        let p = match hover {
+                            egui_plot::HoverPosition::NearDataPoint { position, .. } => *position,
+                            egui_plot::HoverPosition::Elsewhere { position } => *position,
+                        };
+                        nearest(&map.embedding, &p).and_then(|i| names.get(i).cloned())
+                    })
+                    .show(ui, |plot| {
+                        for label in 0..=report.labels.iter().copied().max().unwrap_or(0) {
+                            let pts: Vec<[f64; 2]> = map
+                                .embedding
+                                .iter()
+                                .zip(&report.labels)
+                                .filter(|(_, l)| **l == label)
+                                .map(|(e, _)| *e)
+                                .collect();
+                            plot.points(
+                                Points::new(format!("cluster {label}"), pts)
+                                    .radius(3.0)
+                                    .color(ACTOR_COLORS[label % ACTOR_COLORS.len()]),
+                            );
+                        }
+                        let selected: Vec<[f64; 2]> = state
+                            .selected
+                            .iter()
+                            .filter_map(|&i| map.embedding.get(i).copied())
+                            .collect();
+                        plot.points(
+                            Points::new("selected", selected)
+                                .radius(6.0)
+                                .filled(false)
+                                .color(egui::Color32::WHITE),
+                        );
+                    });
+                let screen: Vec<egui::Pos2> = map
+                    .embedding
+                    .iter()
+                    .map(|e| {
+                        response
+                            .transform
+                            .position_from_point(&PlotPoint::new(e[0], e[1]))
+                    })
+                    .collect();
+                if response.response.clicked()
+                    && let Some(at) = response.response.interact_pointer_pos()
+                {
+                    // The nearest point on screen, if within a few pixels.
+                    clicked = screen
+                        .iter()
+                        .enumerate()
+                        .map(|(i, p)| (i, p.distance(at)))
+                        .filter(|(_, d)| *d < 12.0)
+                        .min_by(|a, b| a.1.total_cmp(&b.1))
+                        .map(|(i, _)| i);
+                }
+                hits.rects.push(response.response.rect);
+                hits.points
+                    .extend(screen.into_iter().enumerate().map(|(i, p)| (m, i, p)));
+            });
+        }
+    });
+    if let Some(i) = clicked {
+        state.select_clip(i, false);
+        state.playback.home();
+        state.playback.playing = true;
+    }
+}
+
+fn nearest(points: &[[f64; 2]], p: &PlotPoint) -> Option<usize> {
+    points
+        .iter()
+        .enumerate()
+        .min_by(|a, b| {
+            let da = (a.1[0] - p.x).powi(2) + (a.1[1] - p.y).powi(2);
+            let db = (b.1[0] - p.x).powi(2) + (b.1[1] - p.y).powi(2);
+            da.total_cmp(&db)
+        })
+        .map(|(i, _)| i)
+}

@@ -1,0 +1,8 @@
+//! The explorer's panels: each reads [`AppState`](super::AppState) and calls its actions.
+
+pub mod data;
+pub mod latent;
+pub mod log;
+pub mod model;
+pub mod playback;
+pub mod sampling;

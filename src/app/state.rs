@@ -1,0 +1,781 @@
+//! The explorer's state and the actions on it. Nothing here draws; panels read this state and
+//! call these actions, and heavy work goes to background [`Job`]s.
+
+use std::collections::{BTreeSet, HashMap};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use glam::DVec3;
+
+use super::jobs::{Job, poll};
+use super::log::Log;
+use super::playback::Playback;
+use super::scene::{ACTOR_COLORS, Actor, Scene};
+use crate::analysis::{CurveParams, CurveRow, LatentParams, LatentReport, train_test_split};
+use crate::database::{DatabaseConfig, PreparedDatabase, Primitive};
+use crate::motion::features;
+use crate::reduce::{FunctionalSet, Method};
+use crate::stats::{
+    Constraint, FrameRef, ModelParams, MotionModel, SampledClip, SynthesisParams, synthesize,
+};
+
+/// Where the data came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DataSource {
+    /// The built-in procedural database.
+    Demo,
+    /// A database description (TOML).
+    Database(PathBuf),
+    /// BVH files (or every BVH file in a folder), one primitive of whole takes.
+    Files(Vec<PathBuf>),
+}
+
+impl DataSource {
+    pub fn describe(&self) -> String {
+        match self {
+            DataSource::Demo => "built-in demo".into(),
+            DataSource::Database(p) => p.display().to_string(),
+            DataSource::Files(f) if f.len() == 1 => f[0].display().to_string(),
+            DataSource::Files(f) => format!("{} files", f.len()),
+        }
+    }
+}
+
+/// A database description for loose BVH files: one primitive, the given rule.
+pub fn files_config(files: &[PathBuf], rule: &str) -> Result<DatabaseConfig, String> {
+    let list: Vec<String> = files
+        .iter()
+        .map(|f| {
+            let abs = std::fs::canonicalize(f).unwrap_or_else(|_| f.clone());
+            format!("{:?}", abs.display().to_string())
+        })
+        .collect();
+    let extra = if rule == "steps" {
+        "side = \"left\"\n"
+    } else {
+        ""
+    };
+    let text = format!(
+        "name = \"files\"\n\n[[primitive]]\nname = \"clips\"\nfiles = [{}]\nrule = \"{rule}\"\n{extra}",
+        list.join(", ")
+    );
+    DatabaseConfig::from_str(&text, Path::new("files.toml")).map_err(|e| e.to_string())
+}
+
+/// What the model panel builds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ModelKey {
+    pub primitive: usize,
+    pub method: Method,
+    pub dims: usize,
+}
+
+/// Original vs reconstruction layout.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Compare {
+    Off,
+    Overlay,
+    SideBySide,
+}
+
+/// View options.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewSettings {
+    pub compare: Compare,
+    pub color_by_error: bool,
+    pub follow_root: bool,
+    pub show_sample: bool,
+}
+
+/// The sampling panel's state.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Sampler {
+    pub component: Option<usize>,
+    /// Latent coordinates in standard deviations.
+    pub units: Vec<f64>,
+    pub seed: u64,
+    pub sample: Option<SampledClip>,
+    pub count: usize,
+    /// Constraint input.
+    pub joint: usize,
+    pub last_frame: bool,
+    pub frame: usize,
+    pub target: [f64; 3],
+}
+
+/// The whole explorer state.
+pub struct AppState {
+    pub ctx: Option<egui::Context>,
+    pub source: DataSource,
+    pub config: Option<DatabaseConfig>,
+    pub db: Option<Arc<PreparedDatabase>>,
+    pub db_job: Option<Job<(DatabaseConfig, PreparedDatabase)>>,
+    pub primitive: usize,
+    pub selected: BTreeSet<usize>,
+    pub filter: String,
+    pub playback: Playback,
+    pub method: Method,
+    pub dims: usize,
+    pub models: HashMap<ModelKey, Arc<MotionModel>>,
+    pub model_job: Option<(ModelKey, Job<MotionModel>)>,
+    pub curves: HashMap<usize, Vec<CurveRow>>,
+    pub curves_job: Option<(usize, Job<Vec<CurveRow>>)>,
+    pub latent: HashMap<(usize, usize), LatentReport>,
+    pub latent_job: Option<((usize, usize), Job<LatentReport>)>,
+    pub sampler: Sampler,
+    pub synth_job: Option<Job<SampledClip>>,
+    pub view: ViewSettings,
+    pub log: Log,
+    pub scene: Scene,
+    scene_dirty: bool,
+    /// Frames drawn, and frames drawn while a job was running.
+    pub frames: u64,
+    pub frames_during_jobs: u64,
+    pub export_dir: String,
+    pub recent: Vec<PathBuf>,
+}
+
+impl AppState {
+    pub fn new(ctx: Option<egui::Context>) -> AppState {
+        AppState {
+            ctx,
+            source: DataSource::Demo,
+            config: None,
+            db: None,
+            db_job: None,
+            primitive: 0,
+            selected: BTreeSet::new(),
+            filter: String::new(),
+            playback: Playback::default(),
+            method: Method::Sfpca,
+            dims: 10,
+            models: HashMap::new(),
+            model_job: None,
+            curves: HashMap::new(),
+            curves_job: None,
+            latent: HashMap::new(),
+            latent_job: None,
+            sampler: Sampler {
+                count: 10,
+                last_frame: true,
+                ..Sampler::default()
+            },
+            synth_job: None,
+            view: ViewSettings {
+                compare: Compare::Overlay,
+                color_by_error: true,
+                follow_root: false,
+                show_sample: true,
+            },
+            log: Log::default(),
+            scene: Scene::default(),
+            scene_dirty: true,
+            frames: 0,
+            frames_during_jobs: 0,
+            export_dir: std::env::temp_dir()
+                .join("motion-atlas-export")
+                .display()
+                .to_string(),
+            recent: load_recent(),
+        }
+    }
+
+    pub fn any_job_running(&self) -> bool {
+        self.db_job.is_some()
+            || self.model_job.is_some()
+            || self.curves_job.is_some()
+            || self.latent_job.is_some()
+            || self.synth_job.is_some()
+    }
+
+    /// Marks the scene for a rebuild (selection, model or view changed).
+    pub fn invalidate(&mut self) {
+        self.scene_dirty = true;
+    }
+
+    pub fn current_primitive(&self) -> Option<&Primitive> {
+        self.db.as_ref()?.primitives.get(self.primitive)
+    }
+
+    pub fn model_key(&self) -> ModelKey {
+        ModelKey {
+            primitive: self.primitive,
+            method: self.method,
+            dims: self.dims,
+        }
+    }
+
+    /// The model for the current settings, if built.
+    pub fn current_model(&self) -> Option<Arc<MotionModel>> {
+        self.models.get(&self.model_key()).cloned()
+    }
+
+    // ---- data -------------------------------------------------------------------------
+
+    /// Loads a data source in the background (the current data stays until it is ready).
+    pub fn open(&mut self, source: DataSource) {
+        let config = match &source {
+            DataSource::Demo => crate::demo::write_demo_database(&crate::demo::default_demo_dir())
+                .map_err(|e| format!("cannot write the demo data: {e}"))
+                .and_then(|p| DatabaseConfig::from_path(&p).map_err(|e| e.to_string())),
+            DataSource::Database(p) => DatabaseConfig::from_path(p).map_err(|e| e.to_string()),
+            DataSource::Files(files) => {
+                let mut bvh = Vec::new();
+                for f in files {
+                    if f.is_dir() {
+                        bvh.extend(crate::fsio::find_bvh_files(f));
+                    } else {
+                        bvh.push(f.clone());
+                    }
+                }
+                if bvh.is_empty() {
+                    Err("no .bvh files to open".to_string())
+                } else {
+                    files_config(&bvh, "whole")
+                }
+            }
+        };
+        match config {
+            Ok(c) => {
+                match &source {
+                    DataSource::Database(p) => self.remember(p.clone()),
+                    DataSource::Files(f) => self.remember(f[0].clone()),
+                    DataSource::Demo => {}
+                }
+                self.source = source;
+                self.build_database(c);
+            }
+            Err(e) => self.log.error(e),
+        }
+    }
+
+    /// Builds (or loads from the cache) a database description in the background.
+    pub fn build_database(&mut self, config: DatabaseConfig) {
+        let name = config.display_name();
+        self.log.info(format!("loading {name}…"));
+        let dir = crate::database::default_cache_dir();
+        self.db_job = Some(Job::spawn(
+            format!("load {name}"),
+            self.ctx.as_ref(),
+            move |progress| {
+                crate::database::load_or_build(&config, Some(&dir), progress)
+                    .map(|(db, _)| (config, db))
+                    .map_err(|e| e.to_string())
+            },
+        ));
+    }
+
+    /// Changes the cutting rule of the current primitive and rebuilds.
+    pub fn set_rule(&mut self, rule: crate::database::Rule) {
+        let Some(mut config) = self.config.clone() else {
+            return;
+        };
+        let Some(p) = config.primitives.get_mut(self.primitive) else {
+            return;
+        };
+        p.rule = rule;
+        if rule == crate::database::Rule::Steps && p.side.is_none() {
+            p.side = Some(crate::motion::Side::Left);
+        }
+        config.refresh_text();
+        self.build_database(config);
+    }
+
+    /// Writes the current database description (atomically).
+    pub fn save_config(&mut self, path: &Path) {
+        let Some(config) = &self.config else {
+            self.log.error("no database to save");
+            return;
+        };
+        match config
+            .with_absolute_paths()
+            .to_toml()
+            .and_then(|t| crate::fsio::write_atomic(path, t.as_bytes()).map_err(|e| e.to_string()))
+        {
+            Ok(()) => self.log.info(format!("saved {}", path.display())),
+            Err(e) => self.log.error(format!("{}: {e}", path.display())),
+        }
+    }
+
+    fn remember(&mut self, path: PathBuf) {
+        self.recent.retain(|p| p != &path);
+        self.recent.insert(0, path);
+        self.recent.truncate(10);
+        save_recent(&self.recent);
+    }
+
+    pub fn select_primitive(&mut self, index: usize) {
+        if index == self.primitive && !self.selected.is_empty() {
+            return;
+        }
+        self.primitive = index;
+        self.selected.clear();
+        if let Some(p) = self.current_primitive() {
+            let (frames, fps, clips) = (p.frames, p.fps(), p.num_clips());
+            if clips > 0 {
+                self.selected.insert(0);
+            }
+            self.playback.set_frames(frames, fps);
+            self.dims = self.dims.min(clips.saturating_sub(1)).max(1);
+        }
+        self.sampler.sample = None;
+        self.sampler.units.clear();
+        self.invalidate();
+    }
+
+    /// Selects one clip (or toggles it into the selection with `add`).
+    pub fn select_clip(&mut self, clip: usize, add: bool) {
+        if add {
+            if !self.selected.remove(&clip) {
+                self.selected.insert(clip);
+            }
+        } else {
+            self.selected.clear();
+            self.selected.insert(clip);
+        }
+        self.invalidate();
+    }
+
+    // ---- models -----------------------------------------------------------------------
+
+    /// Builds the model for the current settings in the background.
+    pub fn build_model(&mut self) {
+        let Some(db) = self.db.clone() else { return };
+        let key = self.model_key();
+        if self.models.contains_key(&key) || self.model_job.is_some() {
+            return;
+        }
+        let params = ModelParams::new(key.method, key.dims);
+        let name = format!(
+            "{} {} ({} dims)",
+            key.method.label(),
+            db.primitives[key.primitive].name,
+            key.dims
+        );
+        self.log.info(format!("building {name}…"));
+        let job = Job::spawn(name, self.ctx.as_ref(), move |progress| {
+            MotionModel::build(&db.primitives[key.primitive], &db.name, &params, progress)
+                .map_err(|e| e.to_string())
+        });
+        self.model_job = Some((key, job));
+    }
+
+    pub fn cancel_jobs(&mut self) {
+        for p in [
+            self.model_job.as_ref().map(|j| j.1.progress.clone()),
+            self.curves_job.as_ref().map(|j| j.1.progress.clone()),
+            self.latent_job.as_ref().map(|j| j.1.progress.clone()),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            p.cancel();
+        }
+    }
+
+    /// Fig. 3 curves for the current primitive: 80 / 20 split, dims up to 15.
+    pub fn compute_curves(&mut self) {
+        let Some(db) = self.db.clone() else { return };
+        let index = self.primitive;
+        if self.curves_job.is_some() {
+            return;
+        }
+        let job = Job::spawn("error curves", self.ctx.as_ref(), move |progress| {
+            let p = &db.primitives[index];
+            let all = FunctionalSet::from_primitive(p, None);
+            let (train, test) = train_test_split(all.len(), 0.2, 0);
+            let (train, test) = (all.subset(&train), all.subset(&test));
+            let max = crate::analysis::max_dims(&train).min(15);
+            let mut params = CurveParams::new((1..=max).collect());
+            params.sfpca.max_iterations = 100;
+            crate::analysis::error_curves(&train, &test, &params, progress)
+                .map_err(|e| e.to_string())
+        });
+        self.curves_job = Some((index, job));
+    }
+
+    /// t-SNE maps of the current primitive at the current dims.
+    pub fn compute_latent(&mut self) {
+        let Some(db) = self.db.clone() else { return };
+        let key = (self.primitive, self.dims);
+        if self.latent_job.is_some() {
+            return;
+        }
+        let job = Job::spawn("latent maps", self.ctx.as_ref(), move |progress| {
+            let set = FunctionalSet::from_primitive(&db.primitives[key.0], None);
+            let mut params = LatentParams::new(key.1, 3);
+            params.cache_dir = Some(crate::database::default_cache_dir());
+            params.sfpca.max_iterations = 100;
+            crate::analysis::latent_maps(&set, &params, progress).map_err(|e| e.to_string())
+        });
+        self.latent_job = Some((key, job));
+    }
+
+    // ---- sampling -----------------------------------------------------------------------
+
+    /// Decodes the sliders' latent vector.
+    pub fn update_sample(&mut self) {
+        let Some(model) = self.current_model() else {
+            return;
+        };
+        self.sampler.units.resize(model.latent_dims(), 0.0);
+        let mut clip = model.decode(&model.latent_from_std(&self.sampler.units));
+        clip.component = self.sampler.component;
+        self.sampler.sample = Some(clip);
+        self.invalidate();
+    }
+
+    /// Draws a random sample (from the chosen component) and moves the sliders there.
+    pub fn random_sample(&mut self) {
+        use rand::SeedableRng as _;
+        let Some(model) = self.current_model() else {
+            return;
+        };
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(self.sampler.seed);
+        self.sampler.seed = self.sampler.seed.wrapping_add(1);
+        let clip = model.sample(&mut rng, self.sampler.component);
+        let std = model.latent_std();
+        self.sampler.units = clip
+            .latent
+            .iter()
+            .zip(&std)
+            .map(|(x, s)| if *s > 0.0 { x / s } else { 0.0 })
+            .collect();
+        self.sampler.sample = Some(clip);
+        self.invalidate();
+    }
+
+    pub fn reset_sample(&mut self) {
+        self.sampler.units.iter_mut().for_each(|u| *u = 0.0);
+        self.update_sample();
+    }
+
+    /// Constrained synthesis (eq. 8) in the background.
+    pub fn synthesize(&mut self) {
+        let Some(model) = self.current_model() else {
+            return;
+        };
+        let s = &self.sampler;
+        let constraint = Constraint {
+            joint: s.joint.min(model.skeleton.num_joints() - 1),
+            frame: if s.last_frame {
+                FrameRef::Last
+            } else {
+                FrameRef::Index(s.frame)
+            },
+            position: DVec3::from_array(s.target),
+            orientation: None,
+        };
+        let seed = s.seed;
+        self.synth_job = Some(Job::spawn(
+            "constrained synthesis",
+            self.ctx.as_ref(),
+            move |_| {
+                let params = SynthesisParams {
+                    seed,
+                    ..SynthesisParams::default()
+                };
+                synthesize(&model, &[constraint], &params)
+                    .map(|s| s.clip)
+                    .map_err(|e| e.to_string())
+            },
+        ));
+    }
+
+    /// Writes the current sample as BVH into `dir`; returns the file.
+    pub fn export_sample(&mut self, dir: &Path) -> Option<PathBuf> {
+        let model = self.current_model()?;
+        let Some(clip) = self.sampler.sample.clone() else {
+            self.log
+                .error("no sample to export: build a model and sample first");
+            return None;
+        };
+        let path = dir.join(format!("{}_sample_{}.bvh", model.name, self.sampler.seed));
+        match std::fs::create_dir_all(dir)
+            .map_err(|e| e.to_string())
+            .and_then(|_| model.write_bvh(&clip, &path).map_err(|e| e.to_string()))
+        {
+            Ok(()) => {
+                self.log.info(format!("exported {}", path.display()));
+                Some(path)
+            }
+            Err(e) => {
+                self.log.error(format!("{}: {e}", path.display()));
+                None
+            }
+        }
+    }
+
+    /// Writes `count` random samples into `dir`.
+    pub fn export_random(&mut self, dir: &Path, count: usize) {
+        use rand::SeedableRng as _;
+        let Some(model) = self.current_model() else {
+            return;
+        };
+        let mut written = 0;
+        for i in 0..count {
+            let seed = self.sampler.seed.wrapping_add(i as u64);
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+            let clip = model.sample(&mut rng, self.sampler.component);
+            let path = dir.join(format!("{}_{seed}.bvh", model.name));
+            match std::fs::create_dir_all(dir)
+                .map_err(|e| e.to_string())
+                .and_then(|_| model.write_bvh(&clip, &path).map_err(|e| e.to_string()))
+            {
+                Ok(()) => written += 1,
+                Err(e) => {
+                    self.log.error(format!("{}: {e}", path.display()));
+                    return;
+                }
+            }
+        }
+        self.log
+            .info(format!("exported {written} samples into {}", dir.display()));
+    }
+
+    /// Loads a model file; it becomes the model of its primitive (by name) when one matches.
+    pub fn load_model_file(&mut self, path: &Path) {
+        match crate::stats::load_model(path) {
+            Ok(model) => {
+                let index = self
+                    .db
+                    .as_ref()
+                    .and_then(|db| db.primitives.iter().position(|p| p.name == model.name));
+                match index {
+                    Some(i) => {
+                        self.select_primitive(i);
+                        self.method = model.params.method;
+                        self.dims = model.spatial_dims();
+                        self.models.insert(self.model_key(), Arc::new(model));
+                        self.log.info(format!("loaded {}", path.display()));
+                        self.reset_sample();
+                    }
+                    None => self.log.error(format!(
+                        "{}: model of `{}`, which is not a primitive of the open database",
+                        path.display(),
+                        model.name
+                    )),
+                }
+            }
+            Err(e) => self.log.error(e.to_string()),
+        }
+    }
+
+    pub fn save_model_file(&mut self, path: &Path) {
+        let Some(model) = self.current_model() else {
+            self.log.error("no model to save: build one first");
+            return;
+        };
+        match crate::stats::save_model(&model, path) {
+            Ok(bytes) => self
+                .log
+                .info(format!("saved {} ({bytes} bytes)", path.display())),
+            Err(e) => self.log.error(e.to_string()),
+        }
+    }
+
+    // ---- per frame --------------------------------------------------------------------
+
+    /// Collects finished jobs, advances playback and rebuilds the scene if needed.
+    pub fn tick(&mut self, dt: f64) {
+        self.frames += 1;
+        if self.any_job_running() {
+            self.frames_during_jobs += 1;
+        }
+        if let Some((name, seconds, result)) = poll(&mut self.db_job) {
+            match result {
+                Ok((config, db)) => {
+                    self.log.info(format!(
+                        "{name}: {} primitives in {seconds:.1} s",
+                        db.primitives.len()
+                    ));
+                    let keep = self
+                        .db
+                        .as_ref()
+                        .and_then(|old| old.primitives.get(self.primitive))
+                        .map(|p| p.name.clone());
+                    self.config = Some(config);
+                    self.db = Some(Arc::new(db));
+                    self.models.clear();
+                    self.curves.clear();
+                    self.latent.clear();
+                    let index = keep
+                        .and_then(|n| {
+                            self.db
+                                .as_ref()
+                                .and_then(|d| d.primitives.iter().position(|p| p.name == n))
+                        })
+                        .unwrap_or(0);
+                    self.primitive = usize::MAX;
+                    self.select_primitive(index);
+                }
+                Err(e) => self.log.error(format!("{name}: {e}")),
+            }
+        }
+        if let Some((key, job)) = &self.model_job
+            && job.is_finished()
+        {
+            let key = *key;
+            let mut slot = self.model_job.take().map(|(_, j)| j);
+            if let Some((name, seconds, result)) = poll(&mut slot) {
+                match result {
+                    Ok(model) => {
+                        self.log.info(format!(
+                            "{name}: built in {seconds:.1} s, {} mixture components",
+                            model.gmm.components()
+                        ));
+                        self.models.insert(key, Arc::new(model));
+                        if key == self.model_key() {
+                            self.reset_sample();
+                        }
+                    }
+                    Err(e) => self.log.error(format!("{name}: {e}")),
+                }
+            }
+            self.invalidate();
+        }
+        if let Some((key, job)) = &self.curves_job
+            && job.is_finished()
+        {
+            let key = *key;
+            let mut slot = self.curves_job.take().map(|(_, j)| j);
+            if let Some((name, _, result)) = poll(&mut slot) {
+                match result {
+                    Ok(rows) => {
+                        self.curves.insert(key, rows);
+                    }
+                    Err(e) => self.log.error(format!("{name}: {e}")),
+                }
+            }
+        }
+        if let Some((key, job)) = &self.latent_job
+            && job.is_finished()
+        {
+            let key = *key;
+            let mut slot = self.latent_job.take().map(|(_, j)| j);
+            if let Some((name, _, result)) = poll(&mut slot) {
+                match result {
+                    Ok(report) => {
+                        self.latent.insert(key, report);
+                    }
+                    Err(e) => self.log.error(format!("{name}: {e}")),
+                }
+            }
+        }
+        if let Some((name, seconds, result)) = poll(&mut self.synth_job) {
+            match result {
+                Ok(clip) => {
+                    if let Some(model) = self.current_model() {
+                        let std = model.latent_std();
+                        self.sampler.units = clip
+                            .latent
+                            .iter()
+                            .zip(&std)
+                            .map(|(x, s)| if *s > 0.0 { x / s } else { 0.0 })
+                            .collect();
+                    }
+                    self.sampler.sample = Some(clip);
+                    self.log.info(format!("{name}: {seconds:.2} s"));
+                    self.invalidate();
+                }
+                Err(e) => self.log.error(format!("{name}: {e}")),
+            }
+        }
+        self.playback.advance(dt);
+        if self.scene_dirty {
+            self.scene = self.build_scene();
+            self.scene_dirty = false;
+        }
+    }
+
+    /// The actors for the current selection, model and view settings.
+    pub fn build_scene(&self) -> Scene {
+        let Some(p) = self.current_primitive() else {
+            return Scene::default();
+        };
+        let sk = &p.skeleton;
+        let nj = sk.num_joints();
+        let model = self.current_model();
+        let mut scene = Scene {
+            skeleton: Some(sk.clone()),
+            actors: Vec::new(),
+            max_error: sk.units.cm_per_unit().map_or(0.05 * sk.height, |c| 5.0 / c),
+        };
+        let side = DVec3::X * 0.6 * sk.height;
+        for (n, &i) in self.selected.iter().take(50).enumerate() {
+            let color = ACTOR_COLORS[n % ACTOR_COLORS.len()];
+            let mut original =
+                Actor::from_features(sk, p.clips[i].name.clone(), p.clip_features(i), color);
+            if let (Some(model), true) = (&model, self.view.compare != Compare::Off) {
+                let set = FunctionalSet::from_primitive(p, Some(&[i]));
+                let truth = set.curves(0);
+                let rec = set
+                    .fitter
+                    .evaluate(&model.reduction.reconstruct(set.clip(0)), set.dims);
+                let mut actor = Actor::from_features(
+                    sk,
+                    format!("{} ({})", p.clips[i].name, model.params.method.label()),
+                    &rec,
+                    egui::Color32::from_gray(230),
+                );
+                let target = features::clip_positions(sk, &truth, set.frames());
+                if self.view.color_by_error {
+                    actor.joint_error = Some(
+                        actor
+                            .positions
+                            .iter()
+                            .zip(&target)
+                            .map(|(a, b)| a.distance(*b))
+                            .collect(),
+                    );
+                }
+                if self.view.compare == Compare::SideBySide {
+                    actor.offset = side * (1 + n) as f64;
+                    original.offset = DVec3::ZERO;
+                }
+                scene.actors.push(original);
+                scene.actors.push(actor);
+            } else {
+                scene.actors.push(original);
+            }
+        }
+        if self.view.show_sample
+            && let (Some(model), Some(sample)) = (&model, &self.sampler.sample)
+        {
+            let mut actor = Actor::from_features(
+                sk,
+                "sample".into(),
+                &sample.features,
+                egui::Color32::from_rgb(255, 90, 200),
+            );
+            actor.offset = -side;
+            let _ = model;
+            scene.actors.push(actor);
+        }
+        debug_assert!(
+            scene
+                .actors
+                .iter()
+                .all(|a| a.positions.len() == a.frames * nj)
+        );
+        scene
+    }
+}
+
+fn recent_file() -> PathBuf {
+    crate::database::default_cache_dir().join("recent.json")
+}
+
+fn load_recent() -> Vec<PathBuf> {
+    std::fs::read(recent_file())
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok())
+        .unwrap_or_default()
+}
+
+fn save_recent(recent: &[PathBuf]) {
+    if let Ok(text) = serde_json::to_vec(recent) {
+        let _ = std::fs::create_dir_all(crate::database::default_cache_dir());
+        let _ = crate::fsio::write_atomic(&recent_file(), &text);
+    }
+}

@@ -1,0 +1,206 @@
+//! The 3-D viewport: skeletons as bones and joints over a ground grid with axes, an orbit /
+//! pan / zoom camera, drawn by wgpu through an egui-wgpu paint callback (or, without a wgpu
+//! renderer, by egui's painter with the same projection).
+
+pub mod camera;
+pub mod lines;
+
+use egui::{Color32, Pos2, Rect, Sense, Stroke};
+use glam::DVec3;
+
+use super::scene::{Scene, build_lines, error_color};
+use camera::OrbitCamera;
+use lines::{LineVertex, LinesCallback};
+
+/// Viewport state kept between frames.
+pub struct Viewport {
+    pub camera: Option<OrbitCamera>,
+    /// Whether the wgpu pipeline was installed (else the painter draws).
+    pub wgpu: bool,
+    vertices: Vec<LineVertex>,
+}
+
+impl Viewport {
+    pub fn new(wgpu: bool) -> Viewport {
+        Viewport {
+            camera: None,
+            wgpu,
+            vertices: Vec::new(),
+        }
+    }
+
+    /// Draws `scene` at `fraction` of the clip into the remaining space of `ui`.
+    pub fn ui(&mut self, ui: &mut egui::Ui, scene: &Scene, fraction: f64, follow_root: bool) {
+        let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
+        let painter = ui.painter_at(rect);
+        painter.rect_filled(rect, 0.0, Color32::from_rgb(24, 26, 30));
+        let Some(sk) = &scene.skeleton else {
+            painter.text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "no data loaded",
+                egui::FontId::proportional(16.0),
+                Color32::GRAY,
+            );
+            return;
+        };
+        let up = sk.up.vector();
+        let camera = self
+            .camera
+            .get_or_insert_with(|| OrbitCamera::framing(sk.height.max(1e-6), up));
+        camera.up = up;
+        if response.dragged_by(egui::PointerButton::Primary) && !ui.input(|i| i.modifiers.shift) {
+            let d = response.drag_delta();
+            camera.orbit(d.x as f64, d.y as f64);
+        }
+        if response.dragged_by(egui::PointerButton::Secondary)
+            || response.dragged_by(egui::PointerButton::Middle)
+            || (response.dragged_by(egui::PointerButton::Primary)
+                && ui.input(|i| i.modifiers.shift))
+        {
+            let d = response.drag_delta();
+            camera.pan(d.x as f64, d.y as f64, rect.height() as f64);
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                camera.zoom((-scroll as f64 * 0.002).exp());
+            }
+        }
+        if response.double_clicked() {
+            *camera = OrbitCamera::framing(sk.height.max(1e-6), up);
+        }
+        let root = scene.actors.first().map(|a| {
+            let mut pose = Vec::new();
+            a.pose_at(fraction, sk.num_joints(), &mut pose);
+            pose[0]
+        });
+        if follow_root && let Some(r) = root {
+            let height = camera.target.dot(up);
+            camera.target = r - up * r.dot(up) + up * height;
+        }
+        let grid = grid_spacing(sk);
+        build_lines(scene, fraction, grid, camera.target, &mut self.vertices);
+        let aspect = (rect.width() / rect.height().max(1.0)) as f64;
+        let view_proj = camera.view_projection(aspect);
+        if self.wgpu {
+            painter.add(eframe::egui_wgpu::Callback::new_paint_callback(
+                rect,
+                LinesCallback {
+                    view_proj: view_proj.as_mat4().to_cols_array_2d(),
+                    vertices: self.vertices.clone(),
+                },
+            ));
+        } else {
+            paint_lines(&painter, rect, view_proj, &self.vertices);
+        }
+        self.overlay(&painter, rect, scene, sk, grid);
+    }
+
+    fn overlay(
+        &self,
+        painter: &egui::Painter,
+        rect: Rect,
+        scene: &Scene,
+        sk: &crate::motion::Skeleton,
+        grid: f64,
+    ) {
+        let font = egui::FontId::proportional(12.0);
+        let units = sk.units.cm_per_unit();
+        let grid_label = match units {
+            Some(c) => format!("grid {:.0} cm", grid * c),
+            None => format!("grid {grid:.3} units"),
+        };
+        painter.text(
+            rect.left_bottom() + egui::vec2(8.0, -8.0),
+            egui::Align2::LEFT_BOTTOM,
+            format!("{grid_label} · drag: orbit · shift/right-drag: pan · wheel: zoom"),
+            font.clone(),
+            Color32::GRAY,
+        );
+        for (i, a) in scene.actors.iter().take(12).enumerate() {
+            painter.text(
+                rect.left_top() + egui::vec2(8.0, 8.0 + 15.0 * i as f32),
+                egui::Align2::LEFT_TOP,
+                &a.label,
+                font.clone(),
+                if a.joint_error.is_some() {
+                    Color32::from_gray(220)
+                } else {
+                    a.color
+                },
+            );
+        }
+        if scene.actors.iter().any(|a| a.joint_error.is_some()) {
+            // Legend of the error colours.
+            let w = 140.0;
+            let origin = rect.right_top() + egui::vec2(-w - 12.0, 12.0);
+            for k in 0..28 {
+                let t = k as f64 / 27.0;
+                let x = origin.x + w * k as f32 / 28.0;
+                painter.rect_filled(
+                    Rect::from_min_size(Pos2::new(x, origin.y), egui::vec2(w / 28.0 + 0.5, 10.0)),
+                    0.0,
+                    error_color(t * scene.max_error, scene.max_error),
+                );
+            }
+            let max = match units {
+                Some(c) => format!("{:.1} cm", scene.max_error * c),
+                None => format!("{:.3}", scene.max_error),
+            };
+            painter.text(
+                origin + egui::vec2(0.0, 12.0),
+                egui::Align2::LEFT_TOP,
+                "joint error 0",
+                font.clone(),
+                Color32::GRAY,
+            );
+            painter.text(
+                origin + egui::vec2(w, 12.0),
+                egui::Align2::RIGHT_TOP,
+                format!("≥ {max}"),
+                font,
+                Color32::GRAY,
+            );
+        }
+    }
+}
+
+/// Grid spacing: 50 cm where the units are known, else a quarter of the height.
+pub fn grid_spacing(sk: &crate::motion::Skeleton) -> f64 {
+    sk.units
+        .cm_per_unit()
+        .map_or(sk.height.max(1e-6) / 4.0, |c| 50.0 / c)
+}
+
+/// The painter fallback: projects each line and draws it as a segment.
+fn paint_lines(
+    painter: &egui::Painter,
+    rect: Rect,
+    view_proj: glam::DMat4,
+    vertices: &[LineVertex],
+) {
+    let project = |p: [f32; 3]| -> Option<Pos2> {
+        let c = view_proj * DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64).extend(1.0);
+        if c.w <= 1e-9 {
+            return None;
+        }
+        let (x, y) = (c.x / c.w, c.y / c.w);
+        Some(Pos2::new(
+            rect.left() + (x as f32 + 1.0) * 0.5 * rect.width(),
+            rect.top() + (1.0 - y as f32) * 0.5 * rect.height(),
+        ))
+    };
+    for pair in vertices.chunks_exact(2) {
+        if let (Some(a), Some(b)) = (project(pair[0].position), project(pair[1].position)) {
+            let [r, g, bl, al] = pair[0].color;
+            let color = Color32::from_rgba_unmultiplied(
+                (r * 255.0) as u8,
+                (g * 255.0) as u8,
+                (bl * 255.0) as u8,
+                (al * 255.0) as u8,
+            );
+            painter.line_segment([a, b], Stroke::new(1.5, color));
+        }
+    }
+}

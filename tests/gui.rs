@@ -1,0 +1,248 @@
+//! The desktop explorer driven headless through egui_kittest: the demo database, a model
+//! build, sampling sliders, the latent scatter, export, and a malformed file.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use motion_atlas::app::{DataSource, MotionAtlasApp};
+use motion_atlas::reduce::Method;
+
+fn demo_toml() -> PathBuf {
+    // One demo folder per test binary run; the generator is deterministic.
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("gui-demo");
+    motion_atlas::demo::write_demo_database(&dir).unwrap()
+}
+
+fn harness(source: DataSource) -> Harness<'static, MotionAtlasApp> {
+    Harness::builder()
+        .with_size([1440.0, 900.0])
+        .build_eframe(move |cc| MotionAtlasApp::new(cc, source))
+}
+
+/// Steps frames (sleeping between them, as a real frame loop would) until `done` holds.
+fn step_until(
+    h: &mut Harness<'_, MotionAtlasApp>,
+    what: &str,
+    mut done: impl FnMut(&MotionAtlasApp) -> bool,
+) -> usize {
+    for frame in 0..6000 {
+        h.step();
+        if done(h.state()) {
+            return frame;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!(
+        "timed out waiting for {what}; log: {:?}",
+        h.state().state.log.messages
+    );
+}
+
+fn click_at(h: &Harness<'_, MotionAtlasApp>, pos: egui::Pos2) {
+    h.event(egui::Event::PointerMoved(pos));
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+    }
+}
+
+#[test]
+fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
+    let mut h = harness(DataSource::Database(demo_toml()));
+    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
+    let clips = h.state().state.current_primitive().unwrap().num_clips();
+    assert!(clips > 50, "{clips} demo clips");
+
+    // Build an FPCA model from the Model tab.
+    h.state_mut().state.method = Method::Fpca;
+    h.state_mut().state.dims = 6;
+    h.step();
+    h.get_by_label("Build").click();
+    step_until(&mut h, "the model", |a| !a.state.models.is_empty());
+    assert!(h.state().state.current_model().is_some());
+
+    // Sampling: moving a slider changes the sample.
+    h.get_by_label("Sampling").click();
+    h.step();
+    h.step();
+    let before = h
+        .state()
+        .state
+        .sampler
+        .sample
+        .clone()
+        .expect("a sample at the mean");
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "latent 1")
+        .set_value_accesskit(2.0);
+    h.step();
+    h.step();
+    let after = h.state().state.sampler.sample.clone().unwrap();
+    assert!((h.state().state.sampler.units[0] - 2.0).abs() < 1e-9);
+    assert_ne!(
+        before.features, after.features,
+        "the slider must change the sample"
+    );
+
+    // Export the sample into a temporary folder and read it back.
+    let out = tempfile::tempdir().unwrap();
+    h.state_mut().state.export_dir = out.path().display().to_string();
+    h.step();
+    h.get_by_label("Export sample to folder").click();
+    h.step();
+    let files: Vec<PathBuf> = std::fs::read_dir(out.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "bvh"))
+        .collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    let bvh = motion_atlas::bvh::Bvh::parse(&std::fs::read(&files[0]).unwrap()).unwrap();
+    let take = motion_atlas::motion::Take::from_bvh(&bvh).unwrap();
+    assert_eq!(take.num_frames(), after.num_frames);
+    assert_eq!(take.skeleton.num_joints(), 21);
+
+    // Latent maps: clicking a point selects its clip.
+    h.get_by_label("Latent").click();
+    h.step();
+    h.get_by_label("Compute latent maps").click();
+    step_until(&mut h, "the latent maps", |a| !a.state.latent.is_empty());
+    // Let the plots settle their bounds.
+    for _ in 0..20 {
+        h.step();
+    }
+    // The most isolated point of the first map (so the click is unambiguous).
+    let points: Vec<(usize, egui::Pos2)> = h
+        .state()
+        .scatter
+        .points
+        .iter()
+        .filter(|(m, _, _)| *m == 0)
+        .map(|(_, c, p)| (*c, *p))
+        .collect();
+    assert_eq!(points.len(), clips);
+    let isolation = |i: usize| {
+        points
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != i)
+            .map(|(_, q)| q.1.distance(points[i].1))
+            .fold(f32::INFINITY, f32::min)
+    };
+    let best = (0..points.len())
+        .filter(|&i| !h.state().state.selected.contains(&points[i].0))
+        .max_by(|&a, &b| isolation(a).total_cmp(&isolation(b)))
+        .unwrap();
+    let (clip, pos) = points[best];
+    let rect = h.state().scatter.rects[0];
+    assert!(rect.contains(pos), "{pos:?} outside the plot {rect:?}");
+    click_at(&h, pos);
+    h.step();
+    h.step();
+    let selected: Vec<usize> = h.state().state.selected.iter().copied().collect();
+    assert_eq!(
+        selected,
+        vec![clip],
+        "clicking the point must select clip {clip}"
+    );
+
+    // A malformed BVH: the error names the file and the line, in the log on screen.
+    let bad = out.path().join("broken.bvh");
+    std::fs::write(&bad, "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n").unwrap();
+    h.state_mut()
+        .state
+        .open(DataSource::Files(vec![bad.clone()]));
+    step_until(&mut h, "the error", |a| a.state.db_job.is_none());
+    let error = h
+        .state()
+        .state
+        .log
+        .messages
+        .iter()
+        .rev()
+        .find(|m| m.level == motion_atlas::app::log::Level::Error)
+        .expect("an error message")
+        .text
+        .clone();
+    assert!(
+        error.contains("broken.bvh:5:1") && error.contains("OFFSET"),
+        "{error}"
+    );
+    h.step();
+    let _ = h
+        .get_all_by_label_contains("broken.bvh")
+        .next()
+        .expect("the error is on screen");
+    // The previous data stays loaded.
+    assert_eq!(
+        h.state().state.current_primitive().unwrap().num_clips(),
+        clips
+    );
+}
+
+#[test]
+fn ui_keeps_drawing_while_sfpca_builds() {
+    let mut h = harness(DataSource::Database(demo_toml()));
+    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
+    h.state_mut().state.method = Method::Sfpca;
+    h.state_mut().state.dims = 12;
+    h.step();
+    h.get_by_label("Build").click();
+    h.step();
+    assert!(
+        h.state().state.model_job.is_some(),
+        "the build runs as a job"
+    );
+    let mut frames_during = 0;
+    let mut iterations_seen = std::collections::BTreeSet::new();
+    while h.state().state.model_job.is_some() {
+        h.step();
+        frames_during += 1;
+        if let Some((_, job)) = &h.state().state.model_job
+            && let Some((it, _)) = job.progress.optimizer()
+        {
+            iterations_seen.insert(it);
+        }
+        std::thread::sleep(Duration::from_millis(5));
+        assert!(frames_during < 200_000, "the build never finished");
+    }
+    assert!(
+        !h.state().state.models.is_empty(),
+        "{:?}",
+        h.state().state.log.messages
+    );
+    // Frames kept coming while the optimizer ran, and they showed its progress live.
+    assert!(
+        frames_during >= 5,
+        "only {frames_during} frames during the build"
+    );
+    assert!(
+        iterations_seen.len() >= 2,
+        "the UI saw SFPCA iterations {iterations_seen:?}"
+    );
+    assert!(h.state().state.frames_during_jobs as usize >= frames_during);
+}
+
+#[test]
+fn playback_keys_move_the_playhead() {
+    let mut h = harness(DataSource::Database(demo_toml()));
+    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
+    h.key_press(egui::Key::Space);
+    h.step();
+    let playing = h.state().state.playback.playing;
+    h.key_press(egui::Key::End);
+    h.step();
+    let end = h.state().state.playback.last_frame();
+    assert_eq!(h.state().state.playback.time, end);
+    h.key_press(egui::Key::ArrowLeft);
+    h.step();
+    assert_eq!(h.state().state.playback.time, end - 1.0);
+    h.key_press(egui::Key::Home);
+    h.step();
+    assert_eq!(h.state().state.playback.time, 0.0);
+    assert!(!playing, "space pauses the initially playing clip");
+}
