@@ -42,15 +42,7 @@ impl MotionAtlasApp {
         };
         let mut state = AppState::new(Some(cc.egui_ctx.clone()));
         state.open(source);
-        MotionAtlasApp {
-            state,
-            viewport: Viewport::new(wgpu),
-            tab: Tab::Model,
-            scatter: ScatterHits::default(),
-            dialog: None,
-            last_frame: None,
-            show_log: true,
-        }
+        MotionAtlasApp::headless(state, wgpu)
     }
 
     fn handle_dialog(&mut self, ctx: &egui::Context, request: Option<DialogAction>) {
@@ -152,6 +144,27 @@ impl MotionAtlasApp {
 
 impl eframe::App for MotionAtlasApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.draw(ui);
+    }
+}
+
+impl MotionAtlasApp {
+    /// An app around an existing state, without a window (benchmarks). `wgpu` says whether
+    /// the viewport emits wgpu paint callbacks (as with a wgpu renderer) or painter lines.
+    pub fn headless(state: AppState, wgpu: bool) -> MotionAtlasApp {
+        MotionAtlasApp {
+            state,
+            viewport: Viewport::new(wgpu),
+            tab: Tab::Model,
+            scatter: ScatterHits::default(),
+            dialog: None,
+            last_frame: None,
+            show_log: true,
+        }
+    }
+
+    /// One frame of the whole UI.
+    pub fn draw(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         let now = std::time::Instant::now();
         let dt = self

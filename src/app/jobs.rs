@@ -54,10 +54,10 @@ impl JobProgress {
 
 impl Progress for JobProgress {
     fn report(&self, stage: &str, done: usize, total: usize) {
-        if let Ok(mut s) = self.stage.lock() {
-            if s.as_str() != stage {
-                *s = stage.to_string();
-            }
+        if let Ok(mut s) = self.stage.lock()
+            && s.as_str() != stage
+        {
+            *s = stage.to_string();
         }
         self.done.store(done, Ordering::Relaxed);
         self.total.store(total, Ordering::Relaxed);

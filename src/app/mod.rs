@@ -5,6 +5,7 @@
 
 #[allow(clippy::module_inception)]
 mod app;
+pub mod bench;
 pub mod dialogs;
 pub mod jobs;
 pub mod log;
@@ -15,7 +16,7 @@ pub mod state;
 pub mod viewport;
 
 pub use app::{MotionAtlasApp, Tab};
-pub use state::{AppState, DataSource};
+pub use state::{AppState, Compare, DataSource};
 
 /// Opens the explorer window on `source` (blocks until it is closed).
 pub fn run(source: DataSource) -> Result<(), String> {

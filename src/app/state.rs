@@ -120,6 +120,8 @@ pub struct AppState {
     pub model_job: Option<(ModelKey, Job<MotionModel>)>,
     pub curves: HashMap<usize, Vec<CurveRow>>,
     pub curves_job: Option<(usize, Job<Vec<CurveRow>>)>,
+    /// Largest dims of the error curves.
+    pub curves_max_dims: usize,
     pub latent: HashMap<(usize, usize), LatentReport>,
     pub latent_job: Option<((usize, usize), Job<LatentReport>)>,
     pub sampler: Sampler,
@@ -153,6 +155,7 @@ impl AppState {
             model_job: None,
             curves: HashMap::new(),
             curves_job: None,
+            curves_max_dims: 15,
             latent: HashMap::new(),
             latent_job: None,
             sampler: Sampler {
@@ -377,6 +380,7 @@ impl AppState {
     pub fn compute_curves(&mut self) {
         let Some(db) = self.db.clone() else { return };
         let index = self.primitive;
+        let max_dims = self.curves_max_dims;
         if self.curves_job.is_some() {
             return;
         }
@@ -385,7 +389,7 @@ impl AppState {
             let all = FunctionalSet::from_primitive(p, None);
             let (train, test) = train_test_split(all.len(), 0.2, 0);
             let (train, test) = (all.subset(&train), all.subset(&test));
-            let max = crate::analysis::max_dims(&train).min(15);
+            let max = crate::analysis::max_dims(&train).min(max_dims);
             let mut params = CurveParams::new((1..=max).collect());
             params.sfpca.max_iterations = 100;
             crate::analysis::error_curves(&train, &test, &params, progress)
@@ -704,7 +708,7 @@ impl AppState {
         let side = DVec3::X * 0.6 * sk.height;
         for (n, &i) in self.selected.iter().take(50).enumerate() {
             let color = ACTOR_COLORS[n % ACTOR_COLORS.len()];
-            let mut original =
+            let original =
                 Actor::from_features(sk, p.clips[i].name.clone(), p.clip_features(i), color);
             if let (Some(model), true) = (&model, self.view.compare != Compare::Off) {
                 let set = FunctionalSet::from_primitive(p, Some(&[i]));
@@ -730,8 +734,7 @@ impl AppState {
                     );
                 }
                 if self.view.compare == Compare::SideBySide {
-                    actor.offset = side * (1 + n) as f64;
-                    original.offset = DVec3::ZERO;
+                    actor.offset = side;
                 }
                 scene.actors.push(original);
                 scene.actors.push(actor);
@@ -740,7 +743,7 @@ impl AppState {
             }
         }
         if self.view.show_sample
-            && let (Some(model), Some(sample)) = (&model, &self.sampler.sample)
+            && let (Some(_), Some(sample)) = (&model, &self.sampler.sample)
         {
             let mut actor = Actor::from_features(
                 sk,
@@ -748,8 +751,13 @@ impl AppState {
                 &sample.features,
                 egui::Color32::from_rgb(255, 90, 200),
             );
-            actor.offset = -side;
-            let _ = model;
+            // Beside the clips (and their reconstructions when side by side).
+            let slots = if self.view.compare == Compare::SideBySide {
+                2.0
+            } else {
+                1.0
+            };
+            actor.offset = side * slots;
             scene.actors.push(actor);
         }
         debug_assert!(

@@ -67,6 +67,13 @@ pub enum BenchWhat {
         #[arg(long)]
         npy: Option<PathBuf>,
     },
+    /// CPU time per UI frame (panels + viewport) with N animated skeletons of the demo.
+    Gui {
+        #[arg(long, default_value_t = 50)]
+        skeletons: usize,
+        #[arg(long, default_value_t = 300)]
+        frames: usize,
+    },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
         #[arg(default_value = "assets/bandai-reach.toml")]
@@ -106,6 +113,26 @@ pub fn run(args: &BenchArgs) -> CliResult {
             npy,
         } => {
             super::bench_model::bench_tsne(*points, *dims, *perplexity, *iterations, npy.as_deref())
+        }
+        BenchWhat::Gui { skeletons, frames } => {
+            for reconstruction in [false, true] {
+                let t = crate::app::bench::frame_times(*skeletons, reconstruction, *frames)?;
+                println!(
+                    "UI frame with {} animated skeletons ({}): mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames, {} line vertices (CPU: egui pass + viewport lines + tessellation)",
+                    t.skeletons,
+                    if reconstruction {
+                        "clips + reconstructions"
+                    } else {
+                        "clips"
+                    },
+                    t.mean_ms,
+                    t.p95_ms,
+                    t.max_ms,
+                    t.frames,
+                    t.line_vertices
+                );
+            }
+            Ok(())
         }
         BenchWhat::Synthesis {
             db,

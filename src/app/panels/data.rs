@@ -83,6 +83,7 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
         .show_rows(ui, 18.0, rows.len(), |ui, range| {
+            ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Truncate);
             for &i in &rows[range] {
                 let c = &p.clips[i];
                 let frames = c.end - c.start;

@@ -17,6 +17,8 @@ pub struct Viewport {
     pub camera: Option<OrbitCamera>,
     /// Whether the wgpu pipeline was installed (else the painter draws).
     pub wgpu: bool,
+    /// Where the viewport was drawn last frame.
+    pub last_rect: Option<Rect>,
     vertices: Vec<LineVertex>,
 }
 
@@ -25,13 +27,20 @@ impl Viewport {
         Viewport {
             camera: None,
             wgpu,
+            last_rect: None,
             vertices: Vec::new(),
         }
+    }
+
+    /// Line vertices built in the last frame.
+    pub fn vertex_count(&self) -> usize {
+        self.vertices.len()
     }
 
     /// Draws `scene` at `fraction` of the clip into the remaining space of `ui`.
     pub fn ui(&mut self, ui: &mut egui::Ui, scene: &Scene, fraction: f64, follow_root: bool) {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
+        self.last_rect = Some(rect);
         let painter = ui.painter_at(rect);
         painter.rect_filled(rect, 0.0, Color32::from_rgb(24, 26, 30));
         let Some(sk) = &scene.skeleton else {

@@ -1,0 +1,91 @@
+//! CPU time per frame of the whole UI (panels + viewport) with many animated skeletons,
+//! headless: egui's pass and tessellation, without a GPU.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use super::{AppState, Compare, DataSource, MotionAtlasApp};
+use crate::progress::NoProgress;
+use crate::reduce::Method;
+use crate::stats::{ModelParams, MotionModel};
+
+/// Frame-time figures in milliseconds.
+#[derive(Clone, Debug)]
+pub struct FrameTimes {
+    pub skeletons: usize,
+    pub frames: usize,
+    pub mean_ms: f64,
+    pub p95_ms: f64,
+    pub max_ms: f64,
+    /// Line vertices the viewport sent in the last frame.
+    pub line_vertices: usize,
+}
+
+/// Runs `frames` UI frames of the demo's walk steps with `clips` clips shown (and their
+/// reconstructions when `reconstruction`), the viewport in wgpu mode (its vertex building is
+/// counted; the GPU upload is not).
+pub fn frame_times(
+    clips: usize,
+    reconstruction: bool,
+    frames: usize,
+) -> Result<FrameTimes, String> {
+    let toml = crate::demo::write_demo_database(&crate::demo::default_demo_dir())
+        .map_err(|e| e.to_string())?;
+    let config = crate::database::DatabaseConfig::from_path(&toml).map_err(|e| e.to_string())?;
+    let db = crate::database::build_database(&config, &NoProgress).map_err(|e| e.to_string())?;
+    let ctx = egui::Context::default();
+    let mut state = AppState::new(Some(ctx.clone()));
+    state.source = DataSource::Demo;
+    state.config = Some(config);
+    state.db = Some(Arc::new(db));
+    state.primitive = usize::MAX;
+    state.select_primitive(0);
+    state.method = Method::Fpca;
+    state.dims = 10;
+    let p = state.current_primitive().ok_or("no primitive")?.clone();
+    let model = MotionModel::build(&p, "demo", &ModelParams::new(Method::Fpca, 10), &NoProgress)
+        .map_err(|e| e.to_string())?;
+    state.models.insert(state.model_key(), Arc::new(model));
+    state.selected = (0..clips.min(p.num_clips())).collect();
+    state.view.compare = if reconstruction {
+        Compare::Overlay
+    } else {
+        Compare::Off
+    };
+    state.invalidate();
+    let mut app = MotionAtlasApp::headless(state, true);
+    let skeletons = {
+        app.state.tick(0.0);
+        app.state.scene.actors.len()
+    };
+    let mut times = Vec::with_capacity(frames);
+    let mut input = egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(1440.0, 900.0),
+        )),
+        ..Default::default()
+    };
+    for f in 0..frames + 10 {
+        input.time = Some(f as f64 / 60.0);
+        let started = Instant::now();
+        let output = ctx.run_ui(input.take(), |ui| app.draw(ui));
+        let _ = ctx.tessellate(output.shapes, output.pixels_per_point);
+        if f >= 10 {
+            times.push(started.elapsed().as_secs_f64() * 1e3);
+        }
+        input.screen_rect = Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(1440.0, 900.0),
+        ));
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(FrameTimes {
+        skeletons,
+        frames,
+        mean_ms: times.iter().sum::<f64>() / times.len().max(1) as f64,
+        p95_ms: times[(times.len() * 95 / 100).min(times.len() - 1)],
+        max_ms: times[times.len() - 1],
+        line_vertices: app.viewport.vertex_count(),
+    })
+}

@@ -1,0 +1,150 @@
+//! Headless renders of the explorer through wgpu (lavapipe on CI).
+//!
+//! `cargo test --test screenshots` checks that the wgpu viewport really draws skeletons.
+//! `UPDATE_SCREENSHOTS=1 cargo test --test screenshots -- --ignored` re-renders the committed
+//! `screenshots/*.png` on the Bandai captures in `../shared` (about a minute).
+
+mod common;
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use motion_atlas::app::{Compare, DataSource, MotionAtlasApp, Tab};
+use motion_atlas::reduce::Method;
+
+fn harness(source: DataSource) -> Harness<'static, MotionAtlasApp> {
+    Harness::builder()
+        .with_size([1440.0, 900.0])
+        .wgpu()
+        .build_eframe(move |cc| MotionAtlasApp::new(cc, source))
+}
+
+fn step_until(
+    h: &mut Harness<'_, MotionAtlasApp>,
+    what: &str,
+    done: impl Fn(&MotionAtlasApp) -> bool,
+) {
+    for _ in 0..60_000 {
+        h.step();
+        if done(h.state()) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!("timed out waiting for {what}");
+}
+
+/// Pixels of the viewport area that differ from its background.
+fn drawn_pixels(image: &image::RgbaImage, rect: egui::Rect) -> usize {
+    let bg = [24u8, 26, 30];
+    let mut n = 0;
+    for y in rect.top() as u32 + 30..rect.bottom() as u32 - 30 {
+        for x in rect.left() as u32 + 10..rect.right() as u32 - 10 {
+            let p = image.get_pixel(x, y);
+            if (0..3).any(|c| p[c].abs_diff(bg[c]) > 40) {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+#[test]
+fn wgpu_viewport_draws_the_skeleton() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("shot-demo");
+    let toml = motion_atlas::demo::write_demo_database(&dir).unwrap();
+    let mut h = harness(DataSource::Database(toml));
+    step_until(&mut h, "the demo", |a| a.state.db.is_some());
+    assert!(
+        h.state().viewport.wgpu,
+        "the app must use the wgpu line pipeline here"
+    );
+    h.state_mut().state.playback.playing = false;
+    h.step();
+    h.step();
+    let rect = h
+        .state()
+        .viewport
+        .last_rect
+        .expect("the viewport was laid out");
+    let with = drawn_pixels(&h.render().unwrap(), rect);
+    // Hide the skeleton: the grid alone draws far fewer bright pixels.
+    h.state_mut().state.selected.clear();
+    h.state_mut().state.invalidate();
+    h.step();
+    h.step();
+    let without = drawn_pixels(&h.render().unwrap(), rect);
+    assert!(
+        with > without + 200,
+        "skeleton pixels: {with} with, {without} without"
+    );
+}
+
+#[test]
+#[ignore = "renders screenshots/ on ../shared data; run with UPDATE_SCREENSHOTS=1"]
+fn render_screenshots() {
+    let Some(_) = common::shared_dir() else {
+        panic!("the screenshots need ../shared");
+    };
+    let out = if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("screenshots")
+    } else {
+        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("screenshots")
+    };
+    std::fs::create_dir_all(&out).unwrap();
+    let db = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bandai-walk.toml");
+    let mut h = harness(DataSource::Database(db));
+    step_until(&mut h, "the Bandai walks", |a| a.state.db.is_some());
+    {
+        let s = &mut h.state_mut().state;
+        s.method = Method::Sfpca;
+        s.dims = 5;
+        s.curves_max_dims = 10;
+        s.selected = [0, 40, 120].into_iter().collect();
+        s.view.compare = Compare::SideBySide;
+        s.invalidate();
+    }
+    h.step();
+    h.get_by_label("Build").click();
+    step_until(&mut h, "the SFPCA model", |a| !a.state.models.is_empty());
+    h.get_by_label("Compute error curves").click();
+    step_until(&mut h, "the error curves", |a| !a.state.curves.is_empty());
+    h.state_mut().state.playback.playing = false;
+    h.state_mut().state.playback.time = 6.0;
+    for _ in 0..10 {
+        h.step();
+    }
+    h.render()
+        .unwrap()
+        .save(out.join("model-reconstruction.png"))
+        .unwrap();
+
+    h.state_mut().tab = Tab::Latent;
+    h.step();
+    h.get_by_label("Compute latent maps").click();
+    step_until(&mut h, "the latent maps", |a| !a.state.latent.is_empty());
+    for _ in 0..20 {
+        h.step();
+    }
+    h.render()
+        .unwrap()
+        .save(out.join("latent-maps.png"))
+        .unwrap();
+
+    {
+        let s = &mut h.state_mut().state;
+        s.view.compare = Compare::Off;
+        s.selected = [3].into_iter().collect();
+        s.sampler.seed = 4;
+        s.invalidate();
+    }
+    h.state_mut().tab = Tab::Sampling;
+    h.step();
+    h.get_by_label("Random sample").click();
+    for _ in 0..10 {
+        h.step();
+    }
+    h.render().unwrap().save(out.join("sampling.png")).unwrap();
+}
