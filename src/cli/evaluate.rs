@@ -124,12 +124,18 @@ fn print_table(rows: &[CurveRow], cm: Option<f64>) {
         if mine.is_empty() {
             continue;
         }
+        // At full rank every error is 0 up to rounding (~1e-13): ties within 1e-9 of the
+        // largest error count as ties, not losses.
+        let scale = rows
+            .iter()
+            .map(|r| r.errors.euclidean_error)
+            .fold(0.0, f64::max);
         let wins = mine
             .iter()
             .filter(|s| {
                 rows.iter()
                     .filter(|r| r.split == split && r.dims == s.dims && r.method != Method::Sfpca)
-                    .all(|r| s.errors.euclidean_error <= r.errors.euclidean_error)
+                    .all(|r| s.errors.euclidean_error <= r.errors.euclidean_error + 1e-9 * scale)
             })
             .count();
         println!(
