@@ -246,3 +246,26 @@ fn playback_keys_move_the_playhead() {
     assert_eq!(h.state().state.playback.time, 0.0);
     assert!(!playing, "space pauses the initially playing clip");
 }
+
+#[test]
+fn cancel_stops_an_sfpca_build() {
+    let mut h = harness(DataSource::Database(demo_toml()));
+    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
+    h.state_mut().state.method = Method::Sfpca;
+    h.state_mut().state.dims = 15;
+    h.step();
+    h.get_by_label("Build").click();
+    h.step();
+    h.step();
+    assert!(h.state().state.model_job.is_some());
+    h.get_by_label("Cancel").click();
+    step_until(&mut h, "the cancelled job to end", |a| {
+        a.state.model_job.is_none()
+    });
+    assert!(
+        h.state().state.models.is_empty(),
+        "a cancelled build must not leave a model"
+    );
+    let last = h.state().state.log.last().unwrap();
+    assert!(last.text.contains("cancelled"), "{}", last.text);
+}

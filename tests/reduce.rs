@@ -252,3 +252,21 @@ fn evaluate_writes_fig3_csv_and_plot() {
     let coloured = rgb.pixels().filter(|p| p[0].abs_diff(p[2]) > 60).count();
     assert!(coloured > 500, "{coloured} coloured pixels");
 }
+
+#[test]
+fn sfpca_can_be_cancelled_from_its_callback() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let set = primitive_set("bandai-reach.toml", "reach_rightHand");
+    let mut calls = 0;
+    let result = fit_sfpca(&set, &SfpcaParams::new(5), |_, _| {
+        calls += 1;
+        calls < 3
+    });
+    assert!(
+        matches!(result, Err(motion_atlas::reduce::ReduceError::Cancelled)),
+        "{result:?}"
+    );
+    assert_eq!(calls, 3, "the optimizer stops at the first refusal");
+}

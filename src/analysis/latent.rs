@@ -200,7 +200,9 @@ pub fn trustworthiness(high: &[f64], dh: usize, low: &[f64], dl: usize, n: usize
     1.0 - 2.0 / (n * k * (2 * n - 3 * k - 1)) as f64 * penalty
 }
 
-/// A 2-D t-SNE embedding of `x` (n × d), Barnes–Hut (linfa-tsne), seeded.
+/// A 2-D t-SNE embedding of `x` (n × d), Barnes–Hut (linfa-tsne). The initial map is seeded;
+/// the neighbour search inside bhtsne uses the thread RNG, so runs differ by rounding (the
+/// structure does not). [`tsne_cached`] makes a map stable for given scores.
 pub fn tsne(
     x: &[f64],
     n: usize,
@@ -297,7 +299,9 @@ pub fn latent_maps(
     };
     let dims = params.dims.min(n - 1).max(1);
     let perplexity = params.perplexity.min((n - 1) as f64 / 3.0).max(1.0);
-    let mut maps = Vec::new();
+    // Fits one after the other (SFPCA is parallel inside), then the t-SNE maps in parallel
+    // (each Barnes-Hut run is single-threaded).
+    let mut fitted = Vec::new();
     for (m, &method) in params.methods.iter().enumerate() {
         if progress.is_cancelled() {
             return Err(LatentError::Cancelled);
@@ -306,27 +310,42 @@ pub fn latent_maps(
         let started = Instant::now();
         let (model, _) = super::fit_method(set, method, dims, &params.sfpca, progress)?;
         let scores: Vec<f64> = (0..n).flat_map(|i| model.project(set.clip(i))).collect();
-        let d = model.dims();
-        let embedding = tsne_cached(
-            &scores,
-            n,
-            d,
-            perplexity,
-            params.tsne_iterations,
-            params.seed,
-            params.cache_dir.as_deref(),
-        )?;
-        let flat: Vec<f64> = embedding.iter().flatten().copied().collect();
-        maps.push(LatentMap {
+        fitted.push((
             method,
-            dims: d,
-            knn_agreement: knn_agreement(&scores, n, d, &labels, params.neighbours),
-            trustworthiness: trustworthiness(&scores, d, &flat, 2, n, params.neighbours),
+            model.dims(),
             scores,
-            embedding,
-            seconds: started.elapsed().as_secs_f64(),
-        });
+            started.elapsed().as_secs_f64(),
+        ));
     }
+    if progress.is_cancelled() {
+        return Err(LatentError::Cancelled);
+    }
+    use rayon::prelude::*;
+    let maps = fitted
+        .into_par_iter()
+        .map(|(method, d, scores, fit_seconds)| {
+            let started = Instant::now();
+            let embedding = tsne_cached(
+                &scores,
+                n,
+                d,
+                perplexity,
+                params.tsne_iterations,
+                params.seed,
+                params.cache_dir.as_deref(),
+            )?;
+            let flat: Vec<f64> = embedding.iter().flatten().copied().collect();
+            Ok(LatentMap {
+                method,
+                dims: d,
+                knn_agreement: knn_agreement(&scores, n, d, &labels, params.neighbours),
+                trustworthiness: trustworthiness(&scores, d, &flat, 2, n, params.neighbours),
+                scores,
+                embedding,
+                seconds: fit_seconds + started.elapsed().as_secs_f64(),
+            })
+        })
+        .collect::<Result<Vec<_>, LatentError>>()?;
     progress.report("latent", params.methods.len(), params.methods.len());
     Ok(LatentReport {
         clips: set.names.clone(),

@@ -33,7 +33,11 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, hits: &mut ScatterHits) {
         }
         ui.label(format!("{} dims, 3 clusters, perplexity 30", state.dims));
         if let Some((_, job)) = &state.latent_job {
-            ui.add(egui::ProgressBar::new(job.progress.fraction()).show_percentage());
+            let progress = job.progress.clone();
+            ui.add(egui::ProgressBar::new(progress.fraction()).show_percentage());
+            if ui.button("Cancel").clicked() {
+                progress.cancel();
+            }
         }
     });
     let Some(report) = state.latent.get(&key).cloned() else {

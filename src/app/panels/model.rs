@@ -124,7 +124,11 @@ fn curves(ui: &mut egui::Ui, state: &mut AppState) {
             state.compute_curves();
         }
         if let Some((_, job)) = &state.curves_job {
-            ui.add(egui::ProgressBar::new(job.progress.fraction()).show_percentage());
+            let progress = job.progress.clone();
+            ui.add(egui::ProgressBar::new(progress.fraction()).show_percentage());
+            if ui.button("Cancel").clicked() {
+                progress.cancel();
+            }
         }
     });
     let Some(rows) = state.curves.get(&index) else {
