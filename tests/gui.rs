@@ -89,6 +89,27 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
         "the slider must change the sample"
     );
 
+    // Ctrl-click in the viewport moves the constraint target there.
+    let before_target = h.state().state.sampler.target;
+    let rect = h.state().viewport.last_rect.unwrap();
+    let at = rect.center() + egui::vec2(rect.width() * 0.2, -rect.height() * 0.2);
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::COMMAND));
+    h.event(egui::Event::PointerMoved(at));
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::COMMAND,
+        });
+    }
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    h.step();
+    h.step();
+    let target = h.state().state.sampler.target;
+    assert_ne!(target, before_target, "ctrl-click must move the target");
+    assert!(target.iter().all(|v| v.is_finite()));
+
     // Export the sample into a temporary folder and read it back.
     let out = tempfile::tempdir().unwrap();
     h.state_mut().state.export_dir = out.path().display().to_string();

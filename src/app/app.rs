@@ -186,13 +186,17 @@ impl MotionAtlasApp {
                     panels::log::ui(ui, &self.state);
                 }
             });
+        // Bounded panels: wide content (plots, long names) must not push the viewport away.
+        let width = ctx.content_rect().width();
         egui::Panel::left("data")
             .resizable(true)
             .default_size(320.0)
+            .size_range(200.0..=(0.3 * width).max(200.0))
             .show(ui, |ui| panels::data::ui(ui, &mut self.state));
         egui::Panel::right("tools")
             .resizable(true)
             .default_size(440.0)
+            .size_range(320.0..=(0.45 * width).max(320.0))
             .show(ui, |ui| {
                 ui.horizontal(|ui| {
                     for (tab, name) in [
@@ -214,8 +218,16 @@ impl MotionAtlasApp {
             });
         egui::CentralPanel::no_frame().show(ui, |ui| {
             let fraction = self.state.playback.fraction();
-            self.viewport
-                .ui(ui, &self.state.scene, fraction, self.state.view.follow_root);
+            // On the Sampling tab the constraint target is shown and ctrl-drag moves it.
+            let marker = (self.tab == Tab::Sampling && self.state.current_model().is_some())
+                .then(|| glam::DVec3::from_array(self.state.sampler.target));
+            let follow = self.state.view.follow_root;
+            if let Some(p) = self
+                .viewport
+                .ui(ui, &self.state.scene, fraction, follow, marker)
+            {
+                self.state.sampler.target = p.to_array();
+            }
         });
         panels::log::toasts(&ctx, &self.state);
         self.handle_dialog(&ctx, request);

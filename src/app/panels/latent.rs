@@ -47,11 +47,14 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, hits: &mut ScatterHits) {
         .current_primitive()
         .map(|p| p.clips.iter().map(|c| c.name.clone()).collect::<Vec<_>>())
         .unwrap_or_default();
-    let width = (ui.available_width() / report.maps.len().max(1) as f32 - 8.0).max(120.0);
+    let n = report.maps.len().max(1) as f32;
+    let gap = ui.spacing().item_spacing.x;
+    let width = ((ui.available_width() - gap * (n - 1.0)) / n).max(100.0);
     let mut clicked = None;
     ui.horizontal(|ui| {
         for (m, map) in report.maps.iter().enumerate() {
             ui.vertical(|ui| {
+                ui.set_max_width(width);
                 ui.label(format!(
                     "{}: k-NN {:.2}, trust {:.2}",
                     map.method.label(),

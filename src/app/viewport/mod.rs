@@ -38,7 +38,17 @@ impl Viewport {
     }
 
     /// Draws `scene` at `fraction` of the clip into the remaining space of `ui`.
-    pub fn ui(&mut self, ui: &mut egui::Ui, scene: &Scene, fraction: f64, follow_root: bool) {
+    ///
+    /// `marker` (a constraint target) is drawn as a cross; when given, ctrl-click or ctrl-drag
+    /// moves it in the plane through it facing the camera, and the new position is returned.
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        scene: &Scene,
+        fraction: f64,
+        follow_root: bool,
+        marker: Option<DVec3>,
+    ) -> Option<DVec3> {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
         self.last_rect = Some(rect);
         let painter = ui.painter_at(rect);
@@ -51,14 +61,18 @@ impl Viewport {
                 egui::FontId::proportional(16.0),
                 Color32::GRAY,
             );
-            return;
+            return None;
         };
         let up = sk.up.vector();
         let camera = self
             .camera
             .get_or_insert_with(|| OrbitCamera::framing(sk.height.max(1e-6), up));
         camera.up = up;
-        if response.dragged_by(egui::PointerButton::Primary) && !ui.input(|i| i.modifiers.shift) {
+        let ctrl = ui.input(|i| i.modifiers.command);
+        if response.dragged_by(egui::PointerButton::Primary)
+            && !ui.input(|i| i.modifiers.shift)
+            && !(ctrl && marker.is_some())
+        {
             let d = response.drag_delta();
             camera.orbit(d.x as f64, d.y as f64);
         }
@@ -92,6 +106,26 @@ impl Viewport {
         build_lines(scene, fraction, grid, camera.target, &mut self.vertices);
         let aspect = (rect.width() / rect.height().max(1.0)) as f64;
         let view_proj = camera.view_projection(aspect);
+        let mut moved = None;
+        if let Some(m) = marker {
+            if ctrl
+                && (response.clicked() || response.dragged_by(egui::PointerButton::Primary))
+                && let Some(at) = response.interact_pointer_pos()
+            {
+                moved = unproject_on_plane(view_proj, rect, at, m, camera.eye());
+            }
+            let m = moved.unwrap_or(m);
+            let r = 0.04 * sk.height.max(1e-9);
+            let color = [1.0, 0.3, 0.9, 1.0];
+            for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+                for p in [m - axis * r, m + axis * r] {
+                    self.vertices.push(LineVertex {
+                        position: p.as_vec3().to_array(),
+                        color,
+                    });
+                }
+            }
+        }
         if self.wgpu {
             painter.add(eframe::egui_wgpu::Callback::new_paint_callback(
                 rect,
@@ -104,6 +138,7 @@ impl Viewport {
             paint_lines(&painter, rect, view_proj, &self.vertices);
         }
         self.overlay(&painter, rect, scene, sk, grid);
+        moved
     }
 
     fn overlay(
@@ -123,7 +158,7 @@ impl Viewport {
         painter.text(
             rect.left_bottom() + egui::vec2(8.0, -8.0),
             egui::Align2::LEFT_BOTTOM,
-            format!("{grid_label} · drag: orbit · shift/right-drag: pan · wheel: zoom"),
+            format!("{grid_label} · drag: orbit · shift/right-drag: pan · wheel: zoom · ctrl-drag: move the target"),
             font.clone(),
             Color32::GRAY,
         );
@@ -173,6 +208,27 @@ impl Viewport {
             );
         }
     }
+}
+
+/// The point under `at` (screen) on the plane through `anchor` facing the camera at `eye`.
+fn unproject_on_plane(
+    view_proj: glam::DMat4,
+    rect: Rect,
+    at: Pos2,
+    anchor: DVec3,
+    eye: DVec3,
+) -> Option<DVec3> {
+    let x = 2.0 * ((at.x - rect.left()) / rect.width()) as f64 - 1.0;
+    let y = 1.0 - 2.0 * ((at.y - rect.top()) / rect.height()) as f64;
+    let far = view_proj.inverse().project_point3(DVec3::new(x, y, 1.0));
+    let dir = (far - eye).normalize_or_zero();
+    let normal = (anchor - eye).normalize_or_zero();
+    let denom = dir.dot(normal);
+    if denom.abs() < 1e-9 {
+        return None;
+    }
+    let t = (anchor - eye).dot(normal) / denom;
+    (t > 0.0).then(|| eye + dir * t)
 }
 
 /// Grid spacing: 50 cm where the units are known, else a quarter of the height.
