@@ -1,0 +1,204 @@
+//! Per-frame bookkeeping: finished jobs, playback, and the scene rebuilt when it changed.
+
+use std::sync::Arc;
+
+use glam::DVec3;
+
+use super::{AppState, Compare};
+use crate::app::jobs::poll;
+use crate::app::scene::{ACTOR_COLORS, Actor, Scene};
+use crate::motion::features;
+use crate::reduce::FunctionalSet;
+
+impl AppState {
+    // ---- per frame --------------------------------------------------------------------
+
+    /// Collects finished jobs, advances playback and rebuilds the scene if needed.
+    pub fn tick(&mut self, dt: f64) {
+        self.frames += 1;
+        if self.any_job_running() {
+            self.frames_during_jobs += 1;
+        }
+        if let Some((name, seconds, result)) = poll(&mut self.db_job) {
+            match result {
+                Ok((config, db)) => {
+                    self.log.info(format!(
+                        "{name}: {} primitives in {seconds:.1} s",
+                        db.primitives.len()
+                    ));
+                    let keep = self
+                        .db
+                        .as_ref()
+                        .and_then(|old| old.primitives.get(self.primitive))
+                        .map(|p| p.name.clone());
+                    self.config = Some(config);
+                    self.db = Some(Arc::new(db));
+                    self.models.clear();
+                    self.curves.clear();
+                    self.latent.clear();
+                    let index = keep
+                        .and_then(|n| {
+                            self.db
+                                .as_ref()
+                                .and_then(|d| d.primitives.iter().position(|p| p.name == n))
+                        })
+                        .unwrap_or(0);
+                    self.primitive = usize::MAX;
+                    self.select_primitive(index);
+                }
+                Err(e) => self.log.error(format!("{name}: {e}")),
+            }
+        }
+        if let Some((key, job)) = &self.model_job
+            && job.is_finished()
+        {
+            let key = *key;
+            let mut slot = self.model_job.take().map(|(_, j)| j);
+            if let Some((name, seconds, result)) = poll(&mut slot) {
+                match result {
+                    Ok(model) => {
+                        self.log.info(format!(
+                            "{name}: built in {seconds:.1} s, {} mixture components",
+                            model.gmm.components()
+                        ));
+                        self.models.insert(key, Arc::new(model));
+                        if key == self.model_key() {
+                            self.reset_sample();
+                        }
+                    }
+                    Err(e) => self.log.error(format!("{name}: {e}")),
+                }
+            }
+            self.invalidate();
+        }
+        if let Some((key, job)) = &self.curves_job
+            && job.is_finished()
+        {
+            let key = *key;
+            let mut slot = self.curves_job.take().map(|(_, j)| j);
+            if let Some((name, _, result)) = poll(&mut slot) {
+                match result {
+                    Ok(rows) => {
+                        self.curves.insert(key, rows);
+                    }
+                    Err(e) => self.log.error(format!("{name}: {e}")),
+                }
+            }
+        }
+        if let Some((key, job)) = &self.latent_job
+            && job.is_finished()
+        {
+            let key = *key;
+            let mut slot = self.latent_job.take().map(|(_, j)| j);
+            if let Some((name, _, result)) = poll(&mut slot) {
+                match result {
+                    Ok(report) => {
+                        self.latent.insert(key, report);
+                    }
+                    Err(e) => self.log.error(format!("{name}: {e}")),
+                }
+            }
+        }
+        if let Some((name, seconds, result)) = poll(&mut self.synth_job) {
+            match result {
+                Ok(clip) => {
+                    if let Some(model) = self.current_model() {
+                        let std = model.latent_std();
+                        self.sampler.units = clip
+                            .latent
+                            .iter()
+                            .zip(&std)
+                            .map(|(x, s)| if *s > 0.0 { x / s } else { 0.0 })
+                            .collect();
+                    }
+                    self.sampler.sample = Some(clip);
+                    self.log.info(format!("{name}: {seconds:.2} s"));
+                    self.invalidate();
+                }
+                Err(e) => self.log.error(format!("{name}: {e}")),
+            }
+        }
+        self.playback.advance(dt);
+        if self.scene_dirty {
+            self.scene = self.build_scene();
+            self.scene_dirty = false;
+        }
+    }
+
+    /// The actors for the current selection, model and view settings.
+    pub fn build_scene(&self) -> Scene {
+        let Some(p) = self.current_primitive() else {
+            return Scene::default();
+        };
+        let sk = &p.skeleton;
+        let nj = sk.num_joints();
+        let model = self.current_model();
+        let mut scene = Scene {
+            skeleton: Some(sk.clone()),
+            actors: Vec::new(),
+            max_error: sk.units.cm_per_unit().map_or(0.05 * sk.height, |c| 5.0 / c),
+        };
+        let side = DVec3::X * 0.6 * sk.height;
+        for (n, &i) in self.selected.iter().take(50).enumerate() {
+            let color = ACTOR_COLORS[n % ACTOR_COLORS.len()];
+            let original =
+                Actor::from_features(sk, p.clips[i].name.clone(), p.clip_features(i), color);
+            if let (Some(model), true) = (&model, self.view.compare != Compare::Off) {
+                let set = FunctionalSet::from_primitive(p, Some(&[i]));
+                let truth = set.curves(0);
+                let rec = set
+                    .fitter
+                    .evaluate(&model.reduction.reconstruct(set.clip(0)), set.dims);
+                let mut actor = Actor::from_features(
+                    sk,
+                    format!("{} ({})", p.clips[i].name, model.params.method.label()),
+                    &rec,
+                    egui::Color32::from_gray(230),
+                );
+                let target = features::clip_positions(sk, &truth, set.frames());
+                if self.view.color_by_error {
+                    actor.joint_error = Some(
+                        actor
+                            .positions
+                            .iter()
+                            .zip(&target)
+                            .map(|(a, b)| a.distance(*b))
+                            .collect(),
+                    );
+                }
+                if self.view.compare == Compare::SideBySide {
+                    actor.offset = side;
+                }
+                scene.actors.push(original);
+                scene.actors.push(actor);
+            } else {
+                scene.actors.push(original);
+            }
+        }
+        if self.view.show_sample
+            && let (Some(_), Some(sample)) = (&model, &self.sampler.sample)
+        {
+            let mut actor = Actor::from_features(
+                sk,
+                "sample".into(),
+                &sample.features,
+                egui::Color32::from_rgb(255, 90, 200),
+            );
+            // Beside the clips (and their reconstructions when side by side).
+            let slots = if self.view.compare == Compare::SideBySide {
+                2.0
+            } else {
+                1.0
+            };
+            actor.offset = side * slots;
+            scene.actors.push(actor);
+        }
+        debug_assert!(
+            scene
+                .actors
+                .iter()
+                .all(|a| a.positions.len() == a.frames * nj)
+        );
+        scene
+    }
+}
