@@ -74,14 +74,17 @@ fn tsne_keeps_clusters_apart() {
     assert!(flat.iter().all(|v| v.is_finite()));
     assert!(knn_agreement(&flat, n, 2, &labels, 5) > 0.95);
     assert!(trustworthiness(&x, 20, &flat, 2, n, 5) > 0.9);
-    // The initial map is seeded, but bhtsne's neighbour search draws from the thread RNG, so
-    // two runs differ in rounding; both must keep the structure.
-    let again: Vec<f64> = tsne(&x, n, 20, 20.0, 500, 0)
-        .unwrap()
-        .into_iter()
-        .flatten()
-        .collect();
-    assert!(knn_agreement(&again, n, 2, &labels, 5) > 0.95);
+    // Seeded: the same seed gives the same map, whatever the number of threads.
+    assert_eq!(e, tsne(&x, n, 20, 20.0, 500, 0).unwrap());
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    assert_eq!(
+        e,
+        one_thread.install(|| tsne(&x, n, 20, 20.0, 500, 0).unwrap())
+    );
+    assert_ne!(e, tsne(&x, n, 20, 20.0, 500, 1).unwrap());
     assert!(tsne(&x[..3 * 20], 3, 20, 5.0, 100, 0).is_err());
 }
 

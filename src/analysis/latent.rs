@@ -6,8 +6,6 @@
 use std::time::Instant;
 
 use glam::DVec3;
-use linfa::traits::Transformer;
-use rand::SeedableRng as _;
 
 use crate::motion::features;
 use crate::progress::Progress;
@@ -200,9 +198,8 @@ pub fn trustworthiness(high: &[f64], dh: usize, low: &[f64], dl: usize, n: usize
     1.0 - 2.0 / (n * k * (2 * n - 3 * k - 1)) as f64 * penalty
 }
 
-/// A 2-D t-SNE embedding of `x` (n × d), Barnes–Hut (linfa-tsne). The initial map is seeded;
-/// the neighbour search inside bhtsne uses the thread RNG, so runs differ by rounding (the
-/// structure does not). [`tsne_cached`] makes a map stable for given scores.
+/// A 2-D t-SNE embedding of `x` (n × d): Barnes–Hut, parallel, deterministic for `seed`
+/// whatever the number of threads (`tsne.rs`).
 pub fn tsne(
     x: &[f64],
     n: usize,
@@ -215,16 +212,12 @@ pub fn tsne(
         return Err(LatentError::TooFewClips { needed: 4, got: n });
     }
     let perplexity = perplexity.min((n - 1) as f64 / 3.0).max(1.0);
-    let data = ndarray::Array2::from_shape_vec((n, d), x.to_vec())
-        .map_err(|e| LatentError::Tsne(e.to_string()))?;
-    let rng = rand_xoshiro::Xoshiro256Plus::seed_from_u64(seed);
-    let out = linfa_tsne::TSneParams::embedding_size_with_rng(2, rng)
-        .perplexity(perplexity)
-        .approx_threshold(0.5)
-        .max_iter(iterations)
-        .transform(data)
-        .map_err(|e| LatentError::Tsne(e.to_string()))?;
-    Ok(out.rows().into_iter().map(|r| [r[0], r[1]]).collect())
+    if x.len() != n * d || x.iter().any(|v| !v.is_finite()) {
+        return Err(LatentError::Tsne("t-SNE needs n × d finite values".into()));
+    }
+    Ok(super::tsne::barnes_hut_tsne(
+        x, n, d, perplexity, iterations, seed,
+    ))
 }
 
 /// [`tsne`] through a cache folder: the file name hashes the input and the settings.
@@ -247,7 +240,7 @@ pub fn tsne_cached(
             h = h.wrapping_mul(0x0100_0000_01b3);
         }
     };
-    eat(b"tsne-v1");
+    eat(b"tsne-v2");
     for v in x {
         eat(&v.to_le_bytes());
     }

@@ -5,6 +5,7 @@
 mod curves;
 mod errors;
 mod latent;
+mod tsne;
 
 pub use curves::{
     CurveParams, CurveRow, Split, curves_csv, error_curves, fit_method, max_dims, train_test_split,
