@@ -294,9 +294,7 @@ fn constrained_synthesis_reaches_training_hand_targets() {
     let mut worst: f64 = 0.0;
     let mut seconds = Vec::new();
     for i in 0..20.min(set.len()) {
-        let curves = set.curves(i);
-        let mut pos = vec![DVec3::ZERO; nj];
-        features::frame_positions(&model.skeleton, &curves[(t - 1) * d..], &mut pos);
+        let pos = set.joint_positions(i, t - 1);
         let target = Constraint {
             joint: hand,
             frame: FrameRef::Last,
@@ -349,4 +347,60 @@ fn constraint_syntax_errors_are_clear() {
         let e = Constraint::parse(bad, &model).unwrap_err();
         assert!(e.contains(says), "{bad}: {e}");
     }
+}
+
+#[test]
+fn sample_command_rejects_bad_model_files_and_arguments() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&std::ffi::OsStr]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+            .arg("sample")
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        stderr
+    };
+    let out = dir.path().as_os_str();
+    let missing = dir.path().join("missing.mamodel");
+    let e = run(&[missing.as_os_str(), "--out".as_ref(), out]);
+    assert!(e.contains("missing.mamodel"), "{e}");
+    let junk = dir.path().join("junk.mamodel");
+    std::fs::write(&junk, b"MAMM\x01\x00\x00\x00short").unwrap();
+    let e = run(&[junk.as_os_str(), "--out".as_ref(), out]);
+    assert!(e.contains("junk.mamodel") && e.contains("truncated"), "{e}");
+    let Some((_, model)) = walk_model(Method::Fpca, 3) else {
+        return;
+    };
+    let good = dir.path().join("walk.mamodel");
+    save_model(&model, &good).unwrap();
+    let e = run(&[
+        good.as_os_str(),
+        "--out".as_ref(),
+        out,
+        "--latent".as_ref(),
+        "1,x".as_ref(),
+    ]);
+    assert!(
+        e.contains("--latent") && e.contains("comma-separated numbers"),
+        "{e}"
+    );
+    let e = run(&[
+        good.as_os_str(),
+        "--out".as_ref(),
+        out,
+        "--component".as_ref(),
+        "99".as_ref(),
+    ]);
+    assert!(e.contains("--component 99"), "{e}");
+    let e = run(&[
+        good.as_os_str(),
+        "--out".as_ref(),
+        out,
+        "--constrain".as_ref(),
+        "Nose@last=1,2,3".as_ref(),
+    ]);
+    assert!(e.contains("no joint `Nose`"), "{e}");
 }

@@ -131,6 +131,18 @@ impl<T: Send + 'static> Job<T> {
     }
 }
 
+/// [`poll`] for a job kept with a key (what it was started for).
+pub fn poll_keyed<K: Copy, T: Send + 'static>(
+    slot: &mut Option<(K, Job<T>)>,
+) -> Option<(K, String, f64, Result<T, String>)> {
+    let (key, job) = slot.as_ref()?;
+    let key = *key;
+    let result = job.take_result()?;
+    let (name, seconds) = (job.name.clone(), job.seconds());
+    *slot = None;
+    Some((key, name, seconds, result))
+}
+
 /// Polls `slot`: when its job has finished, clears the slot and returns the result.
 pub fn poll<T: Send + 'static>(
     slot: &mut Option<Job<T>>,

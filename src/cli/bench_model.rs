@@ -4,13 +4,11 @@
 use std::path::Path;
 use std::time::Instant;
 
-use glam::DVec3;
 use rand::SeedableRng as _;
 
 use super::CliResult;
 use super::database::{CacheArgs, prepare};
 use crate::analysis::train_test_split;
-use crate::motion::features;
 use crate::progress::NoProgress;
 use crate::reduce::{FunctionalSet, Method};
 use crate::stats::{Constraint, FrameRef, ModelParams, MotionModel, SynthesisParams, synthesize};
@@ -95,14 +93,12 @@ pub fn bench_synthesis(
         .joint_index(joint)
         .ok_or_else(|| format!("no joint `{joint}`"))?;
     let set = FunctionalSet::from_primitive(p, None);
-    let (d, t, nj) = (set.dims, set.frames(), model.skeleton.num_joints());
+    let last = set.frames() - 1;
     let cm = model.skeleton.units.cm_per_unit().unwrap_or(1.0);
     let mut times = Vec::new();
     let mut errors = Vec::new();
     for i in 0..count.min(set.len()) {
-        let curves = set.curves(i);
-        let mut pos = vec![DVec3::ZERO; nj];
-        features::frame_positions(&model.skeleton, &curves[(t - 1) * d..], &mut pos);
+        let pos = set.joint_positions(i, last);
         let c = Constraint {
             joint: j,
             frame: FrameRef::Last,

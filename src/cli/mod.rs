@@ -156,3 +156,24 @@ impl std::str::FromStr for DimsList {
         Ok(DimsList(dims))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::DimsList;
+
+    #[test]
+    fn dims_lists_and_ranges_parse_and_bad_ones_say_why() {
+        let p = |s: &str| s.parse::<DimsList>().map(|d| d.0);
+        assert_eq!(p("1..4").unwrap(), vec![1, 2, 3, 4]);
+        assert_eq!(p("10,2,1..3").unwrap(), vec![1, 2, 3, 10]);
+        assert_eq!(p("5").unwrap(), vec![5]);
+        assert!(
+            p("0")
+                .unwrap_err()
+                .contains("`0` is not a number of dimensions")
+        );
+        assert!(p("3..1").unwrap_err().contains("empty range"));
+        assert!(p("a,2").unwrap_err().contains("`a`"));
+        assert!(p("").unwrap_err().contains("no dimensions"));
+    }
+}

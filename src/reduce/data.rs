@@ -64,6 +64,19 @@ impl FunctionalSet {
         }
     }
 
+    /// Joint positions (FK of the fitted curves) of clip `n` at canonical frame `frame`.
+    pub fn joint_positions(&self, n: usize, frame: usize) -> Vec<glam::DVec3> {
+        let d = self.dims;
+        let curves = self.curves(n);
+        let mut p = vec![glam::DVec3::ZERO; self.skeleton.num_joints()];
+        crate::motion::features::frame_positions(
+            &self.skeleton,
+            &curves[frame * d..(frame + 1) * d],
+            &mut p,
+        );
+        p
+    }
+
     /// A subset of the clips.
     pub fn subset(&self, indices: &[usize]) -> FunctionalSet {
         let s = self.basis_size() * self.dims;

@@ -188,6 +188,15 @@ impl MotionModel {
             .collect()
     }
 
+    /// The inverse of [`MotionModel::latent_from_std`]: coordinates in standard deviations.
+    pub fn std_units(&self, latent: &[f64]) -> Vec<f64> {
+        latent
+            .iter()
+            .zip(self.latent_std())
+            .map(|(x, s)| if s > 0.0 { x / s } else { 0.0 })
+            .collect()
+    }
+
     /// The latent vector of a clip given by its coefficients (K × D) and warp.
     pub fn encode(&self, coefficients: &[f64], warp: &[f64]) -> Vec<f64> {
         let mut x = self.reduction.project(coefficients);

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use glam::DVec3;
 
 use super::{AppState, Compare};
-use crate::app::jobs::poll;
+use crate::app::jobs::{poll, poll_keyed};
 use crate::app::scene::{ACTOR_COLORS, Actor, Scene};
 use crate::motion::features;
 use crate::reduce::FunctionalSet;
@@ -49,67 +49,41 @@ impl AppState {
                 Err(e) => self.log.error(format!("{name}: {e}")),
             }
         }
-        if let Some((key, job)) = &self.model_job
-            && job.is_finished()
-        {
-            let key = *key;
-            let mut slot = self.model_job.take().map(|(_, j)| j);
-            if let Some((name, seconds, result)) = poll(&mut slot) {
-                match result {
-                    Ok(model) => {
-                        self.log.info(format!(
-                            "{name}: built in {seconds:.1} s, {} mixture components",
-                            model.gmm.components()
-                        ));
-                        self.models.insert(key, Arc::new(model));
-                        if key == self.model_key() {
-                            self.reset_sample();
-                        }
+        if let Some((key, name, seconds, result)) = poll_keyed(&mut self.model_job) {
+            match result {
+                Ok(model) => {
+                    self.log.info(format!(
+                        "{name}: built in {seconds:.1} s, {} mixture components",
+                        model.gmm.components()
+                    ));
+                    self.models.insert(key, Arc::new(model));
+                    if key == self.model_key() {
+                        self.reset_sample();
                     }
-                    Err(e) => self.log.error(format!("{name}: {e}")),
                 }
+                Err(e) => self.log.error(format!("{name}: {e}")),
             }
             self.invalidate();
         }
-        if let Some((key, job)) = &self.curves_job
-            && job.is_finished()
-        {
-            let key = *key;
-            let mut slot = self.curves_job.take().map(|(_, j)| j);
-            if let Some((name, _, result)) = poll(&mut slot) {
-                match result {
-                    Ok(rows) => {
-                        self.curves.insert(key, rows);
-                    }
-                    Err(e) => self.log.error(format!("{name}: {e}")),
-                }
+        match poll_keyed(&mut self.curves_job) {
+            Some((key, _, _, Ok(rows))) => {
+                self.curves.insert(key, rows);
             }
+            Some((_, name, _, Err(e))) => self.log.error(format!("{name}: {e}")),
+            None => {}
         }
-        if let Some((key, job)) = &self.latent_job
-            && job.is_finished()
-        {
-            let key = *key;
-            let mut slot = self.latent_job.take().map(|(_, j)| j);
-            if let Some((name, _, result)) = poll(&mut slot) {
-                match result {
-                    Ok(report) => {
-                        self.latent.insert(key, report);
-                    }
-                    Err(e) => self.log.error(format!("{name}: {e}")),
-                }
+        match poll_keyed(&mut self.latent_job) {
+            Some((key, _, _, Ok(report))) => {
+                self.latent.insert(key, report);
             }
+            Some((_, name, _, Err(e))) => self.log.error(format!("{name}: {e}")),
+            None => {}
         }
         if let Some((name, seconds, result)) = poll(&mut self.synth_job) {
             match result {
                 Ok(clip) => {
                     if let Some(model) = self.current_model() {
-                        let std = model.latent_std();
-                        self.sampler.units = clip
-                            .latent
-                            .iter()
-                            .zip(&std)
-                            .map(|(x, s)| if *s > 0.0 { x / s } else { 0.0 })
-                            .collect();
+                        self.sampler.units = model.std_units(&clip.latent);
                     }
                     self.sampler.sample = Some(clip);
                     self.log.info(format!("{name}: {seconds:.2} s"));

@@ -34,13 +34,7 @@ impl AppState {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(self.sampler.seed);
         self.sampler.seed = self.sampler.seed.wrapping_add(1);
         let clip = model.sample(&mut rng, self.sampler.component);
-        let std = model.latent_std();
-        self.sampler.units = clip
-            .latent
-            .iter()
-            .zip(&std)
-            .map(|(x, s)| if *s > 0.0 { x / s } else { 0.0 })
-            .collect();
+        self.sampler.units = model.std_units(&clip.latent);
         self.sampler.sample = Some(clip);
         self.invalidate();
     }

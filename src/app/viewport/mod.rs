@@ -93,12 +93,10 @@ impl Viewport {
         if response.double_clicked() {
             *camera = OrbitCamera::framing(sk.height.max(1e-6), up);
         }
-        let root = scene.actors.first().map(|a| {
+        if follow_root && let Some(a) = scene.actors.first() {
             let mut pose = Vec::new();
             a.pose_at(fraction, sk.num_joints(), &mut pose);
-            pose[0]
-        });
-        if follow_root && let Some(r) = root {
+            let r = pose[0];
             let height = camera.target.dot(up);
             camera.target = r - up * r.dot(up) + up * height;
         }
