@@ -5,6 +5,7 @@
 //! [`bvh`] (file format) → [`motion`] (skeleton, forward kinematics, quaternions).
 
 pub mod analysis;
+#[cfg(feature = "gui")]
 pub mod app;
 pub mod bvh;
 pub mod cli;

@@ -290,3 +290,46 @@ fn cancel_stops_an_sfpca_build() {
     let last = h.state().state.log.last().unwrap();
     assert!(last.text.contains("cancelled"), "{}", last.text);
 }
+
+#[test]
+fn researcher_views_show_weights_variance_and_mixture() {
+    let mut h = harness(DataSource::Database(demo_toml()));
+    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
+    h.state_mut().state.method = Method::Sfpca;
+    h.state_mut().state.dims = 4;
+    h.step();
+    h.get_by_label("Build").click();
+    step_until(&mut h, "the SFPCA model", |a| !a.state.models.is_empty());
+    let key = h.state().state.model_key();
+    let model = h.state().state.current_model().unwrap();
+    let insight = h.state().state.insights.get(&key).unwrap().clone();
+    // The model panel says which weights the model uses: the eq. 7 optimum.
+    h.step();
+    h.get_by_label_contains("weights: optimum");
+    // Weights: the SFPCA weights beside the normalization weights, one per feature.
+    assert_eq!(
+        insight.normalization_weights.len(),
+        model.reduction.weights().unwrap().len()
+    );
+    h.get_by_label("Weights").click();
+    h.step();
+    h.get_by_label_contains("SFPCA weights: optimum");
+    // Explained variance of every method at the model's dims, SFPCA's from the model.
+    let methods: Vec<Method> = insight.explained.iter().map(|(m, _)| *m).collect();
+    assert_eq!(
+        methods,
+        vec![Method::Fpca, Method::Nfpca, Method::Sfpca, Method::Pca]
+    );
+    for (m, ratios) in &insight.explained {
+        assert_eq!(ratios.len(), 4, "{m:?}");
+        assert!(ratios.windows(2).all(|w| w[0] >= w[1]), "{m:?} {ratios:?}");
+        assert!(ratios.iter().sum::<f64>() < 1.0 + 1e-9);
+    }
+    h.get_by_label("Explained variance").click();
+    h.step();
+    assert_eq!(h.query_all_by_label_contains("% in 4 dims").count(), 4);
+    // Mixture: the BIC / AIC table with the chosen count marked.
+    h.get_by_label("Mixture").click();
+    h.step();
+    h.get_by_label(&format!("{} (chosen)", model.gmm.components()));
+}

@@ -5,10 +5,15 @@ mod common;
 
 use std::path::PathBuf;
 
-use motion_atlas::analysis::reconstruction_errors;
+use motion_atlas::analysis::{
+    CurveParams, CurveSummary, Split, error_curves, kfold_splits, make_folds, max_dims,
+    reconstruction_errors, summarize,
+};
 use motion_atlas::database::{DatabaseConfig, NoProgress, build_database};
+use motion_atlas::progress::Progress;
 use motion_atlas::reduce::{
-    FunctionalSet, Method, ReduceError, Reduction, SfpcaParams, fit_sfpca, sfpca_objective,
+    FittedReduction, FunctionalSet, Method, ReduceError, ReductionParams, SfpcaSelection,
+    WeightSource, sfpca_objective,
 };
 
 fn primitive_set(toml: &str, name: &str) -> FunctionalSet {
@@ -54,15 +59,21 @@ fn analytic_gradient_matches_central_differences_on_real_data() {
 }
 
 /// Mean squared joint distance (the eq. 7 objective) of a fitted model on its training set.
-fn squared_joint_error(set: &FunctionalSet, model: &Reduction) -> f64 {
+fn squared_joint_error(set: &FunctionalSet, model: &FittedReduction) -> f64 {
     sfpca_objective(set, model.dims())
-        .evaluate(&model.weights, false)
+        .evaluate(model.weights().unwrap(), false)
         .unwrap()
         .0
 }
 
+fn fit(set: &FunctionalSet, method: Method, dims: usize) -> FittedReduction {
+    ReductionParams::new(method, dims)
+        .fit(set, &NoProgress)
+        .unwrap()
+}
+
 #[test]
-fn sfpca_wins_in_joint_space_fpca_in_feature_space() {
+fn sfpca_is_the_eq7_optimum_and_its_report_matches_the_model() {
     let Some(_) = common::shared_dir() else {
         return;
     };
@@ -71,46 +82,152 @@ fn sfpca_wins_in_joint_space_fpca_in_feature_space() {
         ("bandai-reach.toml", "reach_rightHand"),
     ] {
         let set = primitive_set(toml, name);
-        let mut previous_fpca = f64::INFINITY;
-        for dims in [1, 2, 5, 10] {
-            let fpca_model = Reduction::fit(&set, Method::Fpca, dims).unwrap();
-            let nfpca_model = Reduction::fit(&set, Method::Nfpca, dims).unwrap();
-            let mut params = SfpcaParams::new(dims);
-            params.max_iterations = 60;
-            let (sfpca_model, report) = fit_sfpca(&set, &params, |_, _| true).unwrap();
-            assert!(report.objective <= report.objective_initial);
-            // SFPCA's own objective (eq. 7, the mean squared joint distance) is the lowest at
-            // every dims when the optimum is kept.
-            let sq =
-                [&fpca_model, &nfpca_model, &sfpca_model].map(|m| squared_joint_error(&set, m));
-            if report.chosen == "optimum" {
-                assert!(
-                    sq[2] <= sq[0] && sq[2] <= sq[1],
-                    "{name} dims {dims}: squared joint errors {sq:?}"
-                );
-            }
-            let [fpca, nfpca, sfpca] =
-                [&fpca_model, &nfpca_model, &sfpca_model].map(|m| reconstruction_errors(&set, m));
-            // The reported mean distance (euclidean_error) is the lowest at every dims: where the
-            // eq. 7 optimum costs mean distance (walk, 1–2 dims) the start weights are kept.
+        for dims in [1, 5] {
+            let sfpca = fit(&set, Method::Sfpca, dims);
+            let report = sfpca.sfpca_report().unwrap();
+            // The default keeps the optimum: no selection by the reported error.
+            assert_eq!(sfpca.weight_source(), WeightSource::Optimum);
+            assert_eq!(report.kept, WeightSource::Optimum);
+            assert_eq!(sfpca.name(), "sfpca");
+            // The optimizer moved off its start point and the model is the one it reports.
             assert!(
-                sfpca.euclidean_error <= fpca.euclidean_error
-                    && sfpca.euclidean_error <= nfpca.euclidean_error,
-                "{name} dims {dims}: sfpca {sfpca:?} fpca {fpca:?} nfpca {nfpca:?} ({})",
-                report.chosen
+                report.objective < report.objective_initial,
+                "{name} dims {dims}: {report:?}"
             );
+            let sq = squared_joint_error(&set, &sfpca);
             assert!(
-                fpca.feature_error <= nfpca.feature_error
-                    && fpca.feature_error <= sfpca.feature_error + 1e-12,
-                "{name} dims {dims}: fpca {fpca:?} nfpca {nfpca:?} sfpca {sfpca:?}"
+                (sq - report.objective).abs() <= 1e-9 * report.objective,
+                "{name} dims {dims}: model {sq}, report {}",
+                report.objective
             );
-            assert!(
-                fpca.euclidean_error < previous_fpca,
-                "{name}: FPCA error must fall with dims"
-            );
-            previous_fpca = fpca.euclidean_error;
+            let start = match report.start {
+                WeightSource::Ones => Method::Fpca,
+                WeightSource::Normalization => Method::Nfpca,
+                other => panic!("start point {other:?}"),
+            };
+            let initial = squared_joint_error(&set, &fit(&set, start, dims));
+            assert!((initial - report.objective_initial).abs() <= 1e-9 * initial);
         }
     }
+}
+
+#[test]
+fn best_of_selection_is_explicit_and_labelled() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let set = primitive_set("bandai-reach.toml", "reach_rightHand");
+    let params = ReductionParams::new(Method::Sfpca, 2).map_method(|m| {
+        m.with_sfpca(|s| {
+            s.selection = SfpcaSelection::BestOf;
+            s.max_iterations = 30;
+        })
+    });
+    let fitted = params.fit(&set, &NoProgress).unwrap();
+    assert_eq!(fitted.name(), "sfpca-best");
+    assert_eq!(params.method.name(), "sfpca-best");
+    let report = fitted.sfpca_report().unwrap();
+    assert_eq!(report.selection, SfpcaSelection::BestOf);
+    assert_eq!(fitted.weight_source(), report.kept);
+}
+
+/// Paper Fig. 3 by 5-fold cross-validation, every method fitted on the training folds only.
+/// Returns the summaries at `dims`.
+fn five_fold(toml: &str, name: &str, dims: &[usize]) -> Vec<CurveSummary> {
+    let set = primitive_set(toml, name);
+    let folds = make_folds(&set, &kfold_splits(set.len(), 5, 0));
+    let dims: Vec<usize> = dims
+        .iter()
+        .copied()
+        .filter(|&p| p <= max_dims(&folds))
+        .collect();
+    let rows = error_curves(&folds, &CurveParams::new(dims), &NoProgress).unwrap();
+    summarize(&rows)
+}
+
+fn mean(rows: &[CurveSummary], method: &str, dims: usize, split: Split) -> (f64, f64) {
+    let r = rows
+        .iter()
+        .find(|r| r.name == method && r.dims == dims && r.split == split)
+        .unwrap_or_else(|| panic!("no {method} {dims} {split:?} row"));
+    (r.feature_error.mean, r.euclidean_error.mean)
+}
+
+/// The paper's claims, measured honestly: SFPCA (the eq. 7 optimum) has the lower mean held-out
+/// joint error than FPCA at dims 5, 10 and 20, and FPCA the lowest training feature error.
+fn check_paper_orderings(toml: &str, name: &str) {
+    let rows = five_fold(toml, name, &[5, 10, 20]);
+    let mut dims: Vec<usize> = rows.iter().map(|r| r.dims).collect();
+    dims.dedup();
+    assert!(dims.len() >= 2, "{name}: dims {dims:?}");
+    for &p in &dims {
+        let (_, fpca_test) = mean(&rows, "fpca", p, Split::Test);
+        let (_, sfpca_test) = mean(&rows, "sfpca", p, Split::Test);
+        assert!(
+            sfpca_test < fpca_test,
+            "{name} dims {p}: held-out joint error SFPCA {sfpca_test} vs FPCA {fpca_test}"
+        );
+        let train: Vec<f64> = ["fpca", "nfpca", "sfpca"]
+            .map(|m| mean(&rows, m, p, Split::Train).0)
+            .to_vec();
+        assert!(
+            train[0] <= train[1] && train[0] <= train[2],
+            "{name} dims {p}: training feature errors FPCA/NFPCA/SFPCA {train:?}"
+        );
+    }
+}
+
+#[test]
+fn five_fold_walk_sfpca_beats_fpca_held_out_and_fpca_wins_features() {
+    if common::shared_dir().is_none() {
+        return;
+    }
+    check_paper_orderings("bandai-walk.toml", "walk_leftStance");
+}
+
+#[test]
+fn five_fold_reach_sfpca_beats_fpca_held_out_and_fpca_wins_features() {
+    if common::shared_dir().is_none() {
+        return;
+    }
+    check_paper_orderings("bandai-reach.toml", "reach_rightHand");
+}
+
+#[test]
+fn fpca_training_error_falls_with_dims() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    for (toml, name) in [
+        ("bandai-walk.toml", "walk_leftStance"),
+        ("bandai-reach.toml", "reach_rightHand"),
+    ] {
+        let set = primitive_set(toml, name);
+        let mut previous = f64::INFINITY;
+        for dims in [1, 2, 5, 10] {
+            let e = reconstruction_errors(&set, &fit(&set, Method::Fpca, dims));
+            assert!(
+                e.euclidean_error < previous,
+                "{name}: FPCA error must fall with dims"
+            );
+            previous = e.euclidean_error;
+        }
+    }
+}
+
+#[test]
+fn kfold_holds_every_clip_out_once() {
+    let splits = kfold_splits(23, 5, 4);
+    assert_eq!(splits.len(), 5);
+    let mut held: Vec<usize> = splits.iter().flat_map(|(_, t)| t.clone()).collect();
+    held.sort_unstable();
+    assert_eq!(held, (0..23).collect::<Vec<_>>());
+    for (train, test) in &splits {
+        assert!(test.len() == 4 || test.len() == 5, "{}", test.len());
+        assert_eq!(train.len() + test.len(), 23);
+        assert!(train.iter().all(|i| !test.contains(i)));
+    }
+    assert_ne!(kfold_splits(23, 5, 4), kfold_splits(23, 5, 5));
 }
 
 #[test]
@@ -120,20 +237,20 @@ fn full_rank_reconstruction_is_exact_and_degenerate_input_errs() {
     };
     let set = primitive_set("bandai-reach.toml", "reach_rightHand");
     let n = set.len();
-    let full = Reduction::fit(&set, Method::Fpca, n - 1).unwrap();
+    let full = fit(&set, Method::Fpca, n - 1);
     let e = reconstruction_errors(&set, &full);
     assert!(e.euclidean_error < 1e-8 && e.feature_error < 1e-8, "{e:?}");
     assert!(matches!(
-        Reduction::fit(&set, Method::Fpca, n),
+        ReductionParams::new(Method::Fpca, n).fit(&set, &NoProgress),
         Err(ReduceError::TooManyDims { .. })
     ));
     let one = set.subset(&[0]);
     assert!(matches!(
-        Reduction::fit(&one, Method::Fpca, 1),
+        ReductionParams::new(Method::Fpca, 1).fit(&one, &NoProgress),
         Err(ReduceError::TooFewClips(1))
     ));
     // Projection and back-projection are inverse on the latent space.
-    let m = Reduction::fit(&set, Method::Nfpca, 5).unwrap();
+    let m = fit(&set, Method::Nfpca, 5);
     let s = m.project(set.clip(3));
     let s2 = m.project(&m.back_project(&s));
     for (a, b) in s.iter().zip(&s2) {
@@ -186,13 +303,15 @@ fn evaluate_npz_writes_the_documented_csv_and_json() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("method,dims,split,feature_error,euclidean_error,seconds")
+        Some("method,weights,dims,split,feature_error,euclidean_error,seconds")
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 3 * 2 * 2);
     for r in &rows {
-        assert!(["fpca", "nfpca", "sfpca"].contains(&r[0]) && ["train", "test"].contains(&r[2]));
-        assert!(r[3..].iter().all(|v| v.parse::<f64>().unwrap().is_finite()));
+        assert!(["fpca", "nfpca", "sfpca"].contains(&r[0]) && ["train", "test"].contains(&r[3]));
+        let weights = if r[0] == "sfpca" { "optimum" } else { "fixed" };
+        assert_eq!(r[1], weights, "{r:?}");
+        assert!(r[4..].iter().all(|v| v.parse::<f64>().unwrap().is_finite()));
     }
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let sfpca = json["sfpca"].as_array().unwrap();
@@ -200,7 +319,9 @@ fn evaluate_npz_writes_the_documented_csv_and_json() {
     for row in sfpca {
         assert!(row["objective"].as_f64().unwrap() <= row["objective_initial"].as_f64().unwrap());
         assert!(row["iterations"].as_u64().unwrap() >= 1);
+        assert_eq!(row["weights"], "optimum");
     }
+    assert_eq!(json["fpca"][0]["weights"], "fixed");
 }
 
 #[test]
@@ -237,13 +358,14 @@ fn evaluate_writes_fig3_csv_and_plot() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("method,dims,split,feature_error,euclidean_error")
+        Some("method,weights,dims,split,fold,feature_error,euclidean_error")
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 3 * 3 * 2);
     for r in &rows {
-        assert_eq!(r.len(), 5);
-        assert!(r[3].parse::<f64>().unwrap() > 0.0 && r[4].parse::<f64>().unwrap() > 0.0);
+        assert_eq!(r.len(), 7);
+        assert_eq!(r[4], "0", "a single split is fold 0");
+        assert!(r[5].parse::<f64>().unwrap() > 0.0 && r[6].parse::<f64>().unwrap() > 0.0);
     }
     let image = image::open(&png).unwrap();
     assert_eq!((image.width(), image.height()), (1200, 900));
@@ -254,19 +376,99 @@ fn evaluate_writes_fig3_csv_and_plot() {
 }
 
 #[test]
-fn sfpca_can_be_cancelled_from_its_callback() {
+fn evaluate_with_folds_writes_one_row_per_fold_and_prints_mean_and_sd() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("cv.csv");
+    let reach = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bandai-reach.toml");
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+            .arg("evaluate")
+            .arg(&reach)
+            .args(["--primitive", "reach_rightHand", "--dims", "2,4"])
+            .args(["--max-iterations", "15", "--no-cache"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let out = run(&[
+        "--folds",
+        "4",
+        "--methods",
+        "fpca,sfpca,pca",
+        "--sfpca-select",
+        "best",
+    ]);
+    let out = {
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        stdout
+    };
+    assert!(out.contains(" ± "), "{out}");
+    assert!(out.contains("(mean ± sd over 4 folds)"), "{out}");
+    assert!(out.contains("sfpca-best"), "{out}");
+    let out = run(&["--folds", "4", "--csv", csv.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    // 3 methods × 2 dims × 2 splits × 4 folds, no aggregate rows.
+    assert_eq!(rows.len(), 3 * 2 * 2 * 4);
+    for fold in 0..4 {
+        let f = fold.to_string();
+        assert_eq!(rows.iter().filter(|r| r[4] == f).count(), 12);
+    }
+    // --folds with an explicit --test-fraction is an error.
+    let out = run(&["--folds", "4", "--test-fraction", "0.2"]);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--folds and --test-fraction"), "{stderr}");
+}
+
+/// Cancels after `limit` optimizer reports.
+struct CancelAfter {
+    limit: usize,
+    calls: std::sync::atomic::AtomicUsize,
+}
+
+impl Progress for CancelAfter {
+    fn objective(&self, _: usize, _: f64) {
+        self.calls
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    }
+    fn is_cancelled(&self) -> bool {
+        self.calls.load(std::sync::atomic::Ordering::Relaxed) >= self.limit
+    }
+}
+
+#[test]
+fn sfpca_can_be_cancelled_through_its_progress() {
     let Some(_) = common::shared_dir() else {
         return;
     };
     let set = primitive_set("bandai-reach.toml", "reach_rightHand");
-    let mut calls = 0;
-    let result = fit_sfpca(&set, &SfpcaParams::new(5), |_, _| {
-        calls += 1;
-        calls < 3
-    });
-    assert!(
-        matches!(result, Err(motion_atlas::reduce::ReduceError::Cancelled)),
-        "{result:?}"
+    let progress = CancelAfter {
+        limit: 3,
+        calls: Default::default(),
+    };
+    let result = ReductionParams::new(Method::Sfpca, 5).fit(&set, &progress);
+    assert!(matches!(result, Err(ReduceError::Cancelled)), "{result:?}");
+    assert_eq!(
+        progress.calls.load(std::sync::atomic::Ordering::Relaxed),
+        3,
+        "the optimizer stops at the first refusal"
     );
-    assert_eq!(calls, 3, "the optimizer stops at the first refusal");
 }

@@ -11,6 +11,7 @@ use std::time::Duration;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
+use motion_atlas::app::panels::model::ModelView;
 use motion_atlas::app::{Compare, DataSource, MotionAtlasApp, Tab};
 use motion_atlas::reduce::Method;
 
@@ -120,6 +121,17 @@ fn render_screenshots() {
         .unwrap()
         .save(out.join("model-reconstruction.png"))
         .unwrap();
+
+    // The researcher's view: SFPCA weights beside the normalization weights.
+    h.state_mut().model_panel.view = ModelView::Weights;
+    for _ in 0..5 {
+        h.step();
+    }
+    h.render()
+        .unwrap()
+        .save(out.join("model-weights.png"))
+        .unwrap();
+    h.state_mut().model_panel.view = ModelView::Curves;
 
     h.state_mut().tab = Tab::Latent;
     h.step();

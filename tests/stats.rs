@@ -159,7 +159,7 @@ fn sampled_clips_are_valid_bvh_for_us_and_for_bvhio() {
     let mut lengths = std::collections::BTreeSet::new();
     for i in 0..20 {
         let clip = model.sample(&mut r, None);
-        let d = model.reduction.feature_dims;
+        let d = model.reduction.feature_dims();
         assert!(clip.features.iter().all(|v| v.is_finite()));
         for f in 0..clip.num_frames {
             for j in 0..model.skeleton.num_joints() {

@@ -12,7 +12,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::motion::features;
-use crate::reduce::{FunctionalSet, Reduction};
+use crate::reduce::{FittedReduction, FunctionalSet};
 
 /// Mean reconstruction errors of a set of clips through a fitted reduction.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -22,7 +22,7 @@ pub struct ReconstructionErrors {
 }
 
 /// Reconstructs every clip of `set` through `model` and measures both errors.
-pub fn reconstruction_errors(set: &FunctionalSet, model: &Reduction) -> ReconstructionErrors {
+pub fn reconstruction_errors(set: &FunctionalSet, model: &FittedReduction) -> ReconstructionErrors {
     let (d, t, nj) = (set.dims, set.frames(), set.skeleton.num_joints());
     let sums: Vec<(f64, f64)> = (0..set.len())
         .into_par_iter()

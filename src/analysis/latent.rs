@@ -9,13 +9,14 @@ use glam::DVec3;
 
 use crate::motion::features;
 use crate::progress::Progress;
-use crate::reduce::{FunctionalSet, Method, ReduceError, SfpcaParams};
+use crate::reduce::{FunctionalSet, Method, MethodParams, ReduceError, ReductionParams};
 use crate::stats::{KMeansParams, StatsError, kmeans_labels};
 
 /// Settings of a latent analysis.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LatentParams {
-    pub methods: Vec<Method>,
+    /// The methods with their settings.
+    pub methods: Vec<MethodParams>,
     /// Latent dimensions of each reduction (capped at clips − 1).
     pub dims: usize,
     /// k-means++ clusters for the labels.
@@ -28,7 +29,6 @@ pub struct LatentParams {
     pub seed: u64,
     /// Neighbours for the agreement and trustworthiness scores.
     pub neighbours: usize,
-    pub sfpca: SfpcaParams,
     /// Where embeddings are cached, keyed by the exact latent scores they came from (so a
     /// rebuilt model with other scores never reuses a stale map). `None`: no cache.
     pub cache_dir: Option<std::path::PathBuf>,
@@ -37,7 +37,9 @@ pub struct LatentParams {
 impl LatentParams {
     pub fn new(dims: usize, clusters: usize) -> LatentParams {
         LatentParams {
-            methods: vec![Method::Fpca, Method::Nfpca, Method::Sfpca],
+            methods: [Method::Fpca, Method::Nfpca, Method::Sfpca]
+                .map(MethodParams::new)
+                .to_vec(),
             dims,
             clusters,
             labels: None,
@@ -45,7 +47,6 @@ impl LatentParams {
             tsne_iterations: 1000,
             seed: 0,
             neighbours: 5,
-            sfpca: SfpcaParams::new(dims),
             cache_dir: None,
         }
     }
@@ -295,16 +296,20 @@ pub fn latent_maps(
     // Fits one after the other (SFPCA is parallel inside), then the t-SNE maps in parallel
     // (each Barnes-Hut run is single-threaded).
     let mut fitted = Vec::new();
-    for (m, &method) in params.methods.iter().enumerate() {
+    for (m, method) in params.methods.iter().enumerate() {
         if progress.is_cancelled() {
             return Err(LatentError::Cancelled);
         }
         progress.report("latent", m, params.methods.len());
         let started = Instant::now();
-        let (model, _) = super::fit_method(set, method, dims, &params.sfpca, progress)?;
+        let reduction = ReductionParams {
+            method: method.clone(),
+            dims,
+        };
+        let model = reduction.fit(set, progress)?;
         let scores: Vec<f64> = (0..n).flat_map(|i| model.project(set.clip(i))).collect();
         fitted.push((
-            method,
+            model.method(),
             model.dims(),
             scores,
             started.elapsed().as_secs_f64(),

@@ -8,7 +8,8 @@ mod latent;
 mod tsne;
 
 pub use curves::{
-    CurveParams, CurveRow, Split, curves_csv, error_curves, fit_method, max_dims, train_test_split,
+    CsvColumns, CurveParams, CurveRow, CurveSummary, Fold, MeanSd, Split, curves_csv, error_curves,
+    kfold_splits, make_folds, max_dims, summarize, train_test_split,
 };
 pub use errors::{ReconstructionErrors, reconstruction_errors};
 pub use latent::{

@@ -7,6 +7,7 @@ use super::dialogs::{self, DialogAction};
 use super::jobs::{Job, poll};
 use super::panels;
 use super::panels::latent::ScatterHits;
+use super::panels::model::ModelPanel;
 use super::state::{AppState, DataSource};
 use super::viewport::Viewport;
 
@@ -24,6 +25,7 @@ pub struct MotionAtlasApp {
     pub viewport: Viewport,
     pub tab: Tab,
     pub scatter: ScatterHits,
+    pub model_panel: ModelPanel,
     dialog: Option<(DialogAction, Job<Vec<PathBuf>>)>,
     last_frame: Option<std::time::Instant>,
     show_log: bool,
@@ -157,6 +159,7 @@ impl MotionAtlasApp {
             viewport: Viewport::new(wgpu),
             tab: Tab::Model,
             scatter: ScatterHits::default(),
+            model_panel: ModelPanel::default(),
             dialog: None,
             last_frame: None,
             show_log: true,
@@ -211,7 +214,7 @@ impl MotionAtlasApp {
                 });
                 ui.separator();
                 match self.tab {
-                    Tab::Model => panels::model::ui(ui, &mut self.state),
+                    Tab::Model => panels::model::ui(ui, &mut self.state, &mut self.model_panel),
                     Tab::Latent => panels::latent::ui(ui, &mut self.state, &mut self.scatter),
                     Tab::Sampling => panels::sampling::ui(ui, &mut self.state, &mut request),
                 }

@@ -114,6 +114,11 @@ pub fn run(args: &BenchArgs) -> CliResult {
         } => {
             super::bench_model::bench_tsne(*points, *dims, *perplexity, *iterations, npy.as_deref())
         }
+        #[cfg(not(feature = "gui"))]
+        BenchWhat::Gui { .. } => {
+            Err("bench gui needs the `gui` feature (a build with default features)".into())
+        }
+        #[cfg(feature = "gui")]
         BenchWhat::Gui { skeletons, frames } => {
             for reconstruction in [false, true] {
                 let t = crate::app::bench::frame_times(*skeletons, reconstruction, *frames)?;
@@ -240,7 +245,8 @@ fn bench_build_db(db: &std::path::Path, repeat: usize) -> CliResult {
 }
 
 fn bench_sfpca(db: &std::path::Path, primitive: &str, dims: &[usize], repeat: usize) -> CliResult {
-    use crate::reduce::{FunctionalSet, SfpcaParams, fit_sfpca, sfpca_objective};
+    use crate::progress::NoProgress;
+    use crate::reduce::{FunctionalSet, Method, ReductionParams, sfpca_objective};
     let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
     let p = db.primitive(primitive)?;
     let set = FunctionalSet::from_primitive(p, None);
@@ -268,10 +274,11 @@ fn bench_sfpca(db: &std::path::Path, primitive: &str, dims: &[usize], repeat: us
         };
         let value = time(false)?;
         let with_gradient = time(true)?;
-        let (_, report) = fit_sfpca(&set, &SfpcaParams::new(d), |_, _| true)?;
+        let fitted = ReductionParams::new(Method::Sfpca, d).fit(&set, &NoProgress)?;
+        let report = fitted.sfpca_report().ok_or("SFPCA fits report")?;
         println!(
             "dims {d:>3}: objective {:.3} ms, objective + gradient {:.3} ms (best of {repeat}); \
-             fit {:.3} s, {} iterations, {} evaluations, objective {:.6} -> {:.6} ({}; kept {})",
+             fit {:.3} s, {} iterations, {} evaluations, objective {:.6} -> {:.6} ({}; from {}, kept {})",
             value * 1e3,
             with_gradient * 1e3,
             report.seconds,
@@ -280,7 +287,8 @@ fn bench_sfpca(db: &std::path::Path, primitive: &str, dims: &[usize], repeat: us
             report.objective_initial,
             report.objective,
             report.message,
-            report.chosen
+            report.start.name(),
+            report.kept.name()
         );
     }
     Ok(())

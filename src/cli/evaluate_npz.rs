@@ -6,7 +6,10 @@ use std::path::PathBuf;
 use glam::DVec3;
 
 use super::CliResult;
-use crate::analysis::{CurveParams, Split, curves_csv, error_curves, train_test_split};
+use super::reduction_args::ReductionArgs;
+use crate::analysis::{
+    CsvColumns, CurveParams, Fold, Split, curves_csv, error_curves, train_test_split,
+};
 use crate::database::NoProgress;
 use crate::motion::{Joint, Skeleton, Units, UpAxis};
 use crate::reduce::FunctionalSet;
@@ -27,10 +30,9 @@ pub struct EvaluateNpzArgs {
     /// Seed of the train/test split.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Maximum SFPCA iterations.
-    #[arg(long, default_value_t = 200)]
-    pub max_iterations: usize,
-    /// CSV output: method,dims,split,feature_error,euclidean_error,seconds.
+    #[command(flatten)]
+    pub reduction: ReductionArgs,
+    /// CSV output: method,weights,dims,split,feature_error,euclidean_error,seconds.
     #[arg(long)]
     pub csv: Option<PathBuf>,
     /// Print a JSON summary on stdout.
@@ -94,19 +96,31 @@ pub fn run(args: &EvaluateNpzArgs) -> CliResult {
     let names = (0..n).map(|i| format!("clip{i}")).collect();
     let all = FunctionalSet::from_frames(skeleton, &frames, n, t, args.basis, names)?;
     let (train_idx, test_idx) = train_test_split(n, args.test_fraction, args.seed);
-    let train = all.subset(&train_idx);
-    let test = all.subset(&test_idx);
-    let mut params = CurveParams::new(args.dims.0.clone());
-    params.sfpca.max_iterations = args.max_iterations;
-    let rows = error_curves(&train, &test, &params, &NoProgress)?;
-    let csv = curves_csv(&rows, true);
+    let folds = [Fold {
+        train: all.subset(&train_idx),
+        test: all.subset(&test_idx),
+    }];
+    let params = CurveParams {
+        methods: args.reduction.method_params(),
+        dims: args.dims.0.clone(),
+    };
+    let rows = error_curves(&folds, &params, &NoProgress)?;
+    let columns = CsvColumns {
+        fold: false,
+        seconds: true,
+    };
+    let csv = curves_csv(&rows, columns);
     let mut summary: serde_json::Map<String, serde_json::Value> = serde_json::Map::new();
     for method in &params.methods {
         let entries: Vec<serde_json::Value> = rows
             .iter()
-            .filter(|r| r.method == *method && r.split == Split::Train)
+            .filter(|r| r.name == method.name() && r.split == Split::Train)
             .map(|r| {
-                let mut row = serde_json::json!({"dims": r.dims, "seconds": r.seconds});
+                let mut row = serde_json::json!({
+                    "dims": r.dims,
+                    "weights": r.weights.name(),
+                    "seconds": r.seconds,
+                });
                 if let Some(rep) = &r.sfpca {
                     row["objective_initial"] = rep.objective_initial.into();
                     row["objective"] = rep.objective.into();

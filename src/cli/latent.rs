@@ -39,6 +39,8 @@ pub struct LatentArgs {
     #[arg(long)]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
+    pub reduction: super::reduction_args::ReductionArgs,
+    #[command(flatten)]
     pub cache: CacheArgs,
 }
 
@@ -60,6 +62,7 @@ pub fn run(args: &LatentArgs) -> CliResult {
     let p = db.primitive(&args.primitive)?;
     let set = FunctionalSet::from_primitive(p, None);
     let mut params = LatentParams::new(args.dims, args.clusters);
+    params.methods = args.reduction.method_params();
     params.perplexity = args.perplexity;
     params.neighbours = args.k;
     params.seed = args.seed;

@@ -10,6 +10,7 @@ mod info;
 mod latent;
 mod model;
 mod positions;
+mod reduction_args;
 mod segment;
 
 use std::process::ExitCode;
@@ -58,7 +59,7 @@ pub enum Command {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => crate::app::run(crate::app::DataSource::Demo).map_err(Into::into),
+        None => gui(&GuiArgs { paths: Vec::new() }),
         Some(Command::Gui(args)) => gui(&args),
         Some(Command::Demo(args)) => demo(&args),
         Some(Command::Info(args)) => info::run(&args),
@@ -88,6 +89,16 @@ pub struct GuiArgs {
     pub paths: Vec<std::path::PathBuf>,
 }
 
+#[cfg(not(feature = "gui"))]
+fn gui(_: &GuiArgs) -> CliResult {
+    Err(
+        "this build has no explorer window (built without the `gui` feature); \
+         rebuild with default features"
+            .into(),
+    )
+}
+
+#[cfg(feature = "gui")]
 fn gui(args: &GuiArgs) -> CliResult {
     use crate::app::DataSource;
     let source = match args.paths.as_slice() {

@@ -9,7 +9,7 @@ use rand::SeedableRng as _;
 use super::CliResult;
 use super::database::{BarProgress, CacheArgs, prepare};
 use crate::progress::Progress;
-use crate::reduce::Method;
+use crate::reduce::{Method, SfpcaSelection};
 use crate::stats::{
     Constraint, MODEL_EXTENSION, ModelParams, MotionModel, SampledClip, SynthesisParams,
     build_models, export_model_json, load_model, save_model, synthesize,
@@ -25,6 +25,11 @@ pub struct BuildArgs {
     /// Spatial latent dimensions (capped at clips − 1).
     #[arg(long, default_value_t = 20)]
     pub dims: usize,
+    /// SFPCA weights: `optimum` (the eq. 7 optimum, the paper's method) or `best` (best-of:
+    /// whichever of the optimum, all-ones and normalization weights has the lowest mean joint
+    /// distance on the training clips; labelled `sfpca-best`).
+    #[arg(long, default_value = "optimum", value_parser = parse_selection)]
+    pub sfpca_select: SfpcaSelection,
     /// Output folder: one `<primitive>.mamodel` each.
     #[arg(long)]
     pub out: PathBuf,
@@ -38,8 +43,13 @@ pub struct BuildArgs {
     pub cache: CacheArgs,
 }
 
-fn parse_method(s: &str) -> Result<Method, String> {
+pub(super) fn parse_method(s: &str) -> Result<Method, String> {
     Method::from_name(s).ok_or_else(|| format!("unknown method `{s}` (fpca, nfpca, sfpca, pca)"))
+}
+
+pub(super) fn parse_selection(s: &str) -> Result<SfpcaSelection, String> {
+    SfpcaSelection::from_name(s)
+        .ok_or_else(|| format!("unknown SFPCA selection `{s}` (optimum, best)"))
 }
 
 /// The model file of a primitive in a folder.
@@ -65,15 +75,23 @@ pub fn build(args: &BuildArgs) -> CliResult {
         .map(|p| BarProgress::in_group(&group, &p.name))
         .collect();
     let progress: Vec<&dyn Progress> = bars.iter().map(|b| b as &dyn Progress).collect();
-    let params = ModelParams::new(args.method, args.dims);
+    let mut params = ModelParams::new(args.method, args.dims);
+    params.reduction.method = params
+        .reduction
+        .method
+        .with_sfpca(|s| s.selection = args.sfpca_select);
     let models = build_models(&primitives, &db.name, &params, &progress);
     bars.iter().for_each(BarProgress::finish);
     println!(
-        "{:<24} {:>5} {:>6} {:>5} {:>10} {:>11} {:>12} {:>7}  file",
+        "{:<24} {:<10} {:<13} {:>5} {:>6} {:>5} {:>10} {:>10} {:>10} {:>11} {:>12} {:>7}  file",
         "primitive",
+        "method",
+        "weights",
         "clips",
         "latent",
         "comps",
+        "BIC",
+        "AIC",
         "mean logL",
         "model bytes",
         "source bytes",
@@ -94,13 +112,22 @@ pub fn build(args: &BuildArgs) -> CliResult {
             export_model_json(&model, &path.with_extension("json"))?;
         }
         let ll = model.training_log_likelihoods();
+        let chosen = model
+            .gmm_scores
+            .iter()
+            .find(|s| s.components == model.gmm.components());
+        let (bic, aic) = chosen.map_or((f64::NAN, f64::NAN), |s| (s.bic, s.aic));
         println!(
-            "{:<24} {:>5} {:>3}+{:<2} {:>5} {:>10.3} {:>11} {:>12} {:>6.0}×  {}",
+            "{:<24} {:<10} {:<13} {:>5} {:>3}+{:<2} {:>5} {:>10.1} {:>10.1} {:>10.3} {:>11} {:>12} {:>6.0}×  {}",
             p.name,
+            model.reduction.name(),
+            model.reduction.weight_source().name(),
             model.num_training_clips(),
             model.spatial_dims(),
             model.temporal.dims(),
             model.gmm.components(),
+            bic,
+            aic,
             ll.iter().sum::<f64>() / ll.len().max(1) as f64,
             bytes,
             model.source.bytes,

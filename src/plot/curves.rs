@@ -1,20 +1,21 @@
 //! The four panels of paper Fig. 3: feature-space and joint-space reconstruction error against
-//! the number of dimensions, on training and held-out clips, one curve per method.
+//! the number of dimensions, on training and held-out clips, one curve per method: the mean
+//! over folds with a ±1 sd band (no band for a single split).
 
 use std::path::Path;
 
 use plotters::prelude::*;
 
 use super::{FONT, PALETTE, PlotError, register_fonts, save_png};
-use crate::analysis::{CurveRow, Split};
+use crate::analysis::{CurveSummary, MeanSd, Split};
 
 const WIDTH: u32 = 1200;
 const HEIGHT: u32 = 900;
 
-/// Draws the error curves of `rows` into a PNG at `path`. `units` labels the joint-space axis
+/// Draws the summarized error curves of `rows` into a PNG at `path`. `units` labels the joint-space axis
 /// (e.g. `"cm"`); `scale` multiplies joint-space errors (file units to `units`).
 pub fn error_curves_png(
-    rows: &[CurveRow],
+    rows: &[CurveSummary],
     title: &str,
     units: &str,
     scale: f64,
@@ -24,10 +25,10 @@ pub fn error_curves_png(
         return Err(PlotError::Empty("no error rows"));
     }
     register_fonts();
-    let mut methods = Vec::new();
+    let mut methods: Vec<(&str, &str)> = Vec::new();
     for r in rows {
-        if !methods.contains(&r.method) {
-            methods.push(r.method);
+        if !methods.iter().any(|(n, _)| *n == r.name) {
+            methods.push((r.name, r.label));
         }
     }
     let max_dims = rows.iter().map(|r| r.dims).max().unwrap_or(1) as f64;
@@ -45,15 +46,21 @@ pub fn error_curves_png(
             (Split::Test, true, "joint space, held-out clips"),
         ];
         for (area, (split, joint, caption)) in panels.iter().zip(specs) {
-            let value = |r: &CurveRow| {
+            let value = |r: &CurveSummary| -> MeanSd {
                 if joint {
-                    r.errors.euclidean_error * scale
+                    MeanSd {
+                        mean: r.euclidean_error.mean * scale,
+                        sd: r.euclidean_error.sd * scale,
+                    }
                 } else {
-                    r.errors.feature_error
+                    r.feature_error
                 }
             };
-            let mine: Vec<&CurveRow> = rows.iter().filter(|r| r.split == split).collect();
-            let y_max = mine.iter().map(|r| value(r)).fold(0.0f64, f64::max);
+            let mine: Vec<&CurveSummary> = rows.iter().filter(|r| r.split == split).collect();
+            let y_max = mine
+                .iter()
+                .map(|r| value(r).mean + value(r).sd)
+                .fold(0.0f64, f64::max);
             let mut chart = ChartBuilder::on(area)
                 .caption(caption, (FONT, 20))
                 .margin(12)
@@ -74,16 +81,31 @@ pub fn error_curves_png(
             if mine.is_empty() {
                 continue;
             }
-            for (i, method) in methods.iter().enumerate() {
+            for (i, (name, label)) in methods.iter().enumerate() {
                 let color = PALETTE[i % PALETTE.len()];
-                let points: Vec<(f64, f64)> = mine
+                let values: Vec<(f64, MeanSd)> = mine
                     .iter()
-                    .filter(|r| r.method == *method)
+                    .filter(|r| r.name == *name)
                     .map(|r| (r.dims as f64, value(r)))
                     .collect();
+                if values.iter().any(|(_, v)| v.sd > 0.0) {
+                    // The ±1 sd band: upper edge left to right, lower edge back.
+                    let band: Vec<(f64, f64)> = values
+                        .iter()
+                        .map(|(x, v)| (*x, v.mean + v.sd))
+                        .chain(
+                            values
+                                .iter()
+                                .rev()
+                                .map(|(x, v)| (*x, (v.mean - v.sd).max(0.0))),
+                        )
+                        .collect();
+                    chart.draw_series(std::iter::once(Polygon::new(band, color.mix(0.18))))?;
+                }
+                let points: Vec<(f64, f64)> = values.iter().map(|(x, v)| (*x, v.mean)).collect();
                 chart
                     .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))?
-                    .label(method.label())
+                    .label(*label)
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
                     });

@@ -1,21 +1,39 @@
 //! Dimension reduction of functional motion data (paper section 4): FPCA with the functional
 //! inner product, normalized FPCA, scaled FPCA (eq. 6–7), and the plain PCA of raw
-//! coefficients for comparison. All share one fitted type, [`Reduction`]: a per-dimension
-//! weight vector plus a PCA in weighted, Gram-orthonormalized coordinates.
+//! coefficients for comparison.
+//!
+//! One way in, one type out: [`ReductionParams::fit`] returns a [`FittedReduction`]. Today
+//! every method is linear ([`Reduction`]: a per-dimension weight vector plus a PCA in weighted,
+//! Gram-orthonormalized coordinates); a nonlinear method adds a variant.
+//!
+//! ```
+//! use motion_atlas::progress::NoProgress;
+//! use motion_atlas::reduce::{FunctionalSet, Method, ReductionParams};
+//! # fn demo(set: &FunctionalSet) -> Result<(), motion_atlas::reduce::ReduceError> {
+//! let fitted = ReductionParams::new(Method::Sfpca, 5).fit(set, &NoProgress)?;
+//! println!("{} kept the {} weights", fitted.name(), fitted.weight_source().name());
+//! let scores = fitted.project(set.clip(0));
+//! let coefficients = fitted.back_project(&scores);
+//! # let _ = coefficients; Ok(()) }
+//! ```
 //!
 //! Coordinates of a clip: `X = Lᵀ C W` where `C` (K × D) are its spline coefficients, `G = L Lᵀ`
 //! the basis Gram matrix (identity for plain PCA) and `W = diag(w)`. A reconstruction is
 //! `Ĉ = L⁻ᵀ (μ + (X − μ) V Vᵀ) W⁻¹` (eq. 6).
 
 mod data;
+mod fitted;
 mod fk_adjoint;
+mod params;
 mod pca;
 mod sfpca;
 
 pub use data::FunctionalSet;
-pub use pca::{ReduceError, Reduction};
+pub use fitted::FittedReduction;
+pub use params::{MethodParams, ReductionParams};
+pub use pca::{ReduceError, Reduction, normalization_weights};
 pub use sfpca::{
-    SfpcaObjective, SfpcaParams, SfpcaReport, WeightSharing, fit_sfpca, sfpca_objective,
+    SfpcaObjective, SfpcaParams, SfpcaReport, SfpcaSelection, WeightSharing, sfpca_objective,
 };
 
 /// The reduction methods.
@@ -54,8 +72,35 @@ impl Method {
     }
 
     pub fn from_name(s: &str) -> Option<Method> {
-        [Method::Fpca, Method::Pca, Method::Nfpca, Method::Sfpca]
-            .into_iter()
-            .find(|m| m.name() == s)
+        Method::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// Every method, in the order figures list them.
+    pub const ALL: [Method; 4] = [Method::Fpca, Method::Nfpca, Method::Sfpca, Method::Pca];
+}
+
+/// Where a reduction's feature weights came from: the `weights` column of `evaluate`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WeightSource {
+    /// Fixed by the method (FPCA and plain PCA: ones; NFPCA: normalization).
+    Fixed,
+    /// All ones (an SFPCA start point).
+    Ones,
+    /// Reciprocal pooled standard deviations (an SFPCA start point).
+    Normalization,
+    /// The eq. 7 optimum found by L-BFGS-B.
+    Optimum,
+}
+
+impl WeightSource {
+    /// `fixed`, `ones`, `normalization` or `optimum`.
+    pub fn name(self) -> &'static str {
+        match self {
+            WeightSource::Fixed => "fixed",
+            WeightSource::Ones => "ones",
+            WeightSource::Normalization => "normalization",
+            WeightSource::Optimum => "optimum",
+        }
     }
 }

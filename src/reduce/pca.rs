@@ -2,8 +2,9 @@
 
 use faer::{Mat, Side};
 
-use super::Method;
 use super::data::FunctionalSet;
+use super::sfpca::SfpcaReport;
+use super::{Method, WeightSource};
 
 /// Why a reduction cannot be fitted.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -32,24 +33,29 @@ pub enum ReduceError {
     Optimizer(String),
 }
 
-/// A fitted reduction: weights, mean and principal components in weighted coordinates.
+/// A fitted linear reduction: weights, mean and principal components in weighted coordinates
+/// (eq. 6). Built by [`super::ReductionParams::fit`]; read through its accessors.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Reduction {
-    pub method: Method,
+    method: Method,
     /// One positive weight per feature dimension (D).
-    pub weights: Vec<f64>,
-    pub basis_size: usize,
-    pub feature_dims: usize,
+    weights: Vec<f64>,
+    /// Where the weights came from.
+    weight_source: WeightSource,
+    basis_size: usize,
+    feature_dims: usize,
     /// Lower Cholesky factor of the Gram matrix, K × K row-major (identity for plain PCA).
-    pub gram_factor: Vec<f64>,
+    gram_factor: Vec<f64>,
     /// Mean of the coordinates (M = K · D).
-    pub mean: Vec<f64>,
+    mean: Vec<f64>,
     /// Principal directions, p vectors of length M (orthonormal).
-    pub components: Vec<Vec<f64>>,
+    components: Vec<Vec<f64>>,
     /// Variance of the scores along each kept component.
-    pub variances: Vec<f64>,
+    variances: Vec<f64>,
     /// Total variance of the coordinates (for explained-variance ratios).
-    pub total_variance: f64,
+    total_variance: f64,
+    /// What the SFPCA optimizer did (SFPCA only).
+    sfpca: Option<SfpcaReport>,
 }
 
 /// Row-major K × K copy of a faer matrix.
@@ -60,12 +66,18 @@ fn to_rows(m: &Mat<f64>) -> Vec<f64> {
         .collect()
 }
 
-/// The weights a method starts from: ones, or the reciprocal pooled standard deviations.
+/// The weights a method starts from: ones, or the normalization weights.
 pub fn method_weights(set: &FunctionalSet, method: Method) -> Vec<f64> {
     match method {
-        Method::Nfpca => set.pooled_std().iter().map(|s| 1.0 / s.max(1e-8)).collect(),
+        Method::Nfpca => normalization_weights(set),
         _ => vec![1.0; set.dims],
     }
+}
+
+/// Normalized FPCA's weights: the reciprocal standard deviation of each feature dimension's
+/// coefficients, pooled over clips and basis functions.
+pub fn normalization_weights(set: &FunctionalSet) -> Vec<f64> {
+    set.pooled_std().iter().map(|s| 1.0 / s.max(1e-8)).collect()
 }
 
 /// Coordinates `Lᵀ C W` of one clip (index l · D + d).
@@ -97,17 +109,21 @@ pub fn coordinates(
 
 impl Reduction {
     /// Fits `dims` components with the given method's fixed weights (FPCA, plain PCA, NFPCA).
-    /// For SFPCA see [`super::sfpca::fit_sfpca`].
-    pub fn fit(set: &FunctionalSet, method: Method, dims: usize) -> Result<Reduction, ReduceError> {
+    pub(crate) fn fit_fixed(
+        set: &FunctionalSet,
+        method: Method,
+        dims: usize,
+    ) -> Result<Reduction, ReduceError> {
         let weights = method_weights(set, method);
-        Self::fit_weighted(set, method, weights, dims)
+        Self::fit_weighted(set, method, weights, WeightSource::Fixed, dims)
     }
 
     /// Fits with explicit weights.
-    pub fn fit_weighted(
+    pub(crate) fn fit_weighted(
         set: &FunctionalSet,
         method: Method,
         weights: Vec<f64>,
+        weight_source: WeightSource,
         dims: usize,
     ) -> Result<Reduction, ReduceError> {
         let (n, k, d) = (set.len(), set.basis_size(), set.dims);
@@ -161,6 +177,7 @@ impl Reduction {
         Ok(Reduction {
             method,
             weights,
+            weight_source,
             basis_size: k,
             feature_dims: d,
             gram_factor: l,
@@ -168,11 +185,54 @@ impl Reduction {
             components,
             variances: lambda[..dims].iter().map(|v| v / denom).collect(),
             total_variance: lambda.iter().sum::<f64>() / denom,
+            sfpca: None,
         })
     }
 
+    /// Attaches the optimizer's report (SFPCA).
+    pub(crate) fn with_report(mut self, report: SfpcaReport) -> Reduction {
+        self.sfpca = Some(report);
+        self
+    }
+
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// The feature weights `w` (one per feature dimension; ones for FPCA and plain PCA).
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// Where the weights came from: `Fixed` for FPCA, NFPCA and PCA; for SFPCA the eq. 7
+    /// optimum, or (best-of selection only) the start point it kept.
+    pub fn weight_source(&self) -> WeightSource {
+        self.weight_source
+    }
+
+    /// The SFPCA optimizer's report (SFPCA only).
+    pub fn sfpca_report(&self) -> Option<&SfpcaReport> {
+        self.sfpca.as_ref()
+    }
+
+    /// Latent dimensions p.
     pub fn dims(&self) -> usize {
         self.components.len()
+    }
+
+    /// Feature dimensions D (3 + 4 J).
+    pub fn feature_dims(&self) -> usize {
+        self.feature_dims
+    }
+
+    /// B-spline basis size K.
+    pub fn basis_size(&self) -> usize {
+        self.basis_size
+    }
+
+    /// Variance of the training scores along each kept component.
+    pub fn variances(&self) -> &[f64] {
+        &self.variances
     }
 
     /// Fraction of the total variance each component explains.

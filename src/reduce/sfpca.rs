@@ -9,11 +9,12 @@ use faer::Mat;
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::Method;
 use super::data::FunctionalSet;
 use super::fk_adjoint::{FkScratch, frame_error};
 use super::pca::{ReduceError, Reduction, coordinates, method_weights, numerical_rank, top_eigen};
+use super::{Method, WeightSource};
 use crate::motion::features;
+use crate::progress::Progress;
 
 /// How many weights SFPCA optimizes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -27,10 +28,55 @@ pub enum WeightSharing {
     PerJoint,
 }
 
-/// SFPCA settings.
+/// Which weights an SFPCA fit keeps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SfpcaSelection {
+    /// The eq. 7 optimum found by L-BFGS-B (the paper's method).
+    #[default]
+    Optimum,
+    /// Best-of: whichever of the optimum and its two start points (all-ones, normalization)
+    /// has the lowest mean joint distance on the training clips. Eq. 7 minimizes the *squared*
+    /// distance, so a start point can have a lower *mean* distance; rows fitted this way are
+    /// named `sfpca-best`.
+    BestOf,
+}
+
+impl SfpcaSelection {
+    /// The name used by `--sfpca-select`: `optimum` or `best`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SfpcaSelection::Optimum => "optimum",
+            SfpcaSelection::BestOf => "best",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<SfpcaSelection> {
+        [SfpcaSelection::Optimum, SfpcaSelection::BestOf]
+            .into_iter()
+            .find(|m| m.name() == s)
+    }
+
+    /// The method name of rows fitted this way: `sfpca` or `sfpca-best`.
+    pub fn method_name(self) -> &'static str {
+        match self {
+            SfpcaSelection::Optimum => "sfpca",
+            SfpcaSelection::BestOf => "sfpca-best",
+        }
+    }
+
+    /// The label of figures and the GUI: `SFPCA` or `SFPCA best-of`.
+    pub fn method_label(self) -> &'static str {
+        match self {
+            SfpcaSelection::Optimum => "SFPCA",
+            SfpcaSelection::BestOf => "SFPCA best-of",
+        }
+    }
+}
+
+/// SFPCA settings (the number of dims is [`super::ReductionParams::dims`]).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SfpcaParams {
-    pub dims: usize,
     pub sharing: WeightSharing,
     /// Maximum L-BFGS-B iterations.
     pub max_iterations: usize,
@@ -40,21 +86,19 @@ pub struct SfpcaParams {
     pub pgtol: f64,
     /// Lower bound of every weight (the authors use 1e-4).
     pub lower_bound: f64,
-    /// After optimizing eq. 7 (mean *squared* distance), keep whichever of the optimum, all-ones
-    /// and normalization weights has the lowest mean joint distance on the training clips.
-    pub select_by_distance: bool,
+    /// The eq. 7 optimum (default) or the best-of selection.
+    pub selection: SfpcaSelection,
 }
 
-impl SfpcaParams {
-    pub fn new(dims: usize) -> SfpcaParams {
+impl Default for SfpcaParams {
+    fn default() -> SfpcaParams {
         SfpcaParams {
-            dims,
             sharing: WeightSharing::PerDimension,
             max_iterations: 200,
             factr: 1e7,
             pgtol: 1e-10,
             lower_bound: 1e-4,
-            select_by_distance: true,
+            selection: SfpcaSelection::Optimum,
         }
     }
 }
@@ -63,19 +107,22 @@ impl SfpcaParams {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SfpcaReport {
     pub dims: usize,
-    /// Eq. 7 objective at the initial weights (the better of ones and normalization weights).
+    /// Eq. 7 objective at the start point (the better of ones and normalization weights).
     pub objective_initial: f64,
+    /// Eq. 7 objective at the kept weights.
     pub objective: f64,
     /// Gradient evaluations (≈ iterations).
     pub iterations: usize,
     /// Objective evaluations.
     pub evaluations: usize,
     pub seconds: f64,
-    /// `ones` or `normalization`.
-    pub initial: String,
-    /// Which weights were kept: `optimum`, or the start point `ones` / `normalization` when it
-    /// has the lower mean joint distance (see [`SfpcaParams::select_by_distance`]).
-    pub chosen: String,
+    /// The start point: [`WeightSource::Ones`] or [`WeightSource::Normalization`].
+    pub start: WeightSource,
+    /// The kept weights: [`WeightSource::Optimum`], or with [`SfpcaSelection::BestOf`] possibly
+    /// a start point.
+    pub kept: WeightSource,
+    pub selection: SfpcaSelection,
+    /// The optimizer's stopping message.
     pub message: String,
 }
 
@@ -343,26 +390,27 @@ fn compress(w: &[f64], sharing: WeightSharing) -> Vec<f64> {
     }
 }
 
-/// Fits SFPCA. `on_iteration(evaluations, objective)` is called after every gradient
-/// evaluation; returning `false` cancels.
-pub fn fit_sfpca(
+/// Fits SFPCA at `dims` (eq. 7), started from the better of the all-ones and normalization
+/// weights. `progress` gets the objective after every gradient evaluation and is polled for
+/// cancellation.
+pub(crate) fn fit_sfpca(
     set: &FunctionalSet,
+    dims: usize,
     params: &SfpcaParams,
-    mut on_iteration: impl FnMut(usize, f64) -> bool,
-) -> Result<(Reduction, SfpcaReport), ReduceError> {
+    progress: &dyn Progress,
+) -> Result<Reduction, ReduceError> {
     let started = Instant::now();
     let d = set.dims;
-    let objective = sfpca_objective(set, params.dims);
+    let objective = sfpca_objective(set, dims);
     let ones = vec![1.0; d];
     let norm = method_weights(set, Method::Nfpca);
     let f_ones = objective.evaluate(&ones, false)?.0;
     let f_norm = objective.evaluate(&norm, false)?.0;
-    let (w0, initial, f0) = if f_norm < f_ones {
-        (norm.clone(), "normalization", f_norm)
+    let (w0, start, f0) = if f_norm < f_ones {
+        (norm.clone(), WeightSource::Normalization, f_norm)
     } else {
-        (ones.clone(), "ones", f_ones)
+        (ones.clone(), WeightSource::Ones, f_ones)
     };
-    // Scale the objective so the optimizer's tolerances are relative.
     let theta0 = compress(&w0, params.sharing);
     let np = theta0.len();
     let bounds = rcompat_lbfgsb::Bounds::new(vec![params.lower_bound; np], vec![f64::INFINITY; np])
@@ -379,7 +427,11 @@ pub fn fit_sfpca(
     // (parameters, objective, gradient) of the last value evaluation.
     type Evaluated = (Vec<f64>, f64, Vec<f64>);
     let cached: std::cell::RefCell<Option<Evaluated>> = std::cell::RefCell::new(None);
-    let on_iter = std::cell::RefCell::new(&mut on_iteration);
+    // Reports an iteration; `false` when the caller asked to stop.
+    let on_iter = |iteration: usize, f: f64| {
+        progress.objective(iteration, f);
+        !progress.is_cancelled()
+    };
     let value = |theta: &[f64]| -> f64 {
         if cancelled.get() {
             return f64::NAN;
@@ -410,7 +462,7 @@ pub fn fit_sfpca(
         gradients.set(gradients.get() + 1);
         let hit = cached.borrow_mut().take().filter(|(x, _, _)| x == theta);
         if let Some((_, f, g)) = hit {
-            if !(on_iter.borrow_mut())(gradients.get(), f) {
+            if !on_iter(gradients.get(), f) {
                 cancelled.set(true);
             }
             return reduce_gradient(&g, params.sharing);
@@ -418,7 +470,7 @@ pub fn fit_sfpca(
         let w = expand(theta, params.sharing, d);
         match objective.evaluate(&w, true) {
             Ok((f, Some(g))) => {
-                if !(on_iter.borrow_mut())(gradients.get(), f) {
+                if !on_iter(gradients.get(), f) {
                     cancelled.set(true);
                 }
                 reduce_gradient(&g, params.sharing)
@@ -442,41 +494,40 @@ pub fn fit_sfpca(
         Err(e) => format!("{e:?}"),
     };
     let (f_best, w_best) = best.into_inner();
-    // Eq. 7 minimizes the squared distance; the reported error is the plain mean distance. Keep
-    // the candidate (optimum or a start point) with the lowest mean distance on the training
-    // clips, so SFPCA is never worse than FPCA or normalized FPCA on what it reports.
-    let (w_best, chosen) = if params.select_by_distance {
-        let mut candidates = vec![(w_best, "optimum")];
-        candidates.push((ones, "ones"));
-        candidates.push((norm, "normalization"));
-        let mut scored = Vec::new();
-        for (w, name) in candidates {
-            scored.push((objective.mean_distance(&w)?, w, name));
+    let (w_kept, kept) = match params.selection {
+        SfpcaSelection::Optimum => (w_best, WeightSource::Optimum),
+        SfpcaSelection::BestOf => {
+            // Eq. 7 minimizes the squared distance; the reported error is the plain mean
+            // distance. Keep the candidate with the lowest mean distance on the training clips.
+            let mut scored = Vec::new();
+            for (w, source) in [
+                (w_best, WeightSource::Optimum),
+                (ones, WeightSource::Ones),
+                (norm, WeightSource::Normalization),
+            ] {
+                scored.push((objective.mean_distance(&w)?, w, source));
+            }
+            scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (_, w, source) = scored.swap_remove(0);
+            (w, source)
         }
-        scored.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let (_, w, name) = scored.swap_remove(0);
-        (w, name)
-    } else {
-        (w_best, "optimum")
     };
-    let f_best = if chosen == "optimum" {
+    let f_kept = if kept == WeightSource::Optimum {
         f_best
     } else {
-        objective.evaluate(&w_best, false)?.0
+        objective.evaluate(&w_kept, false)?.0
     };
-    let reduction = Reduction::fit_weighted(set, Method::Sfpca, w_best, params.dims)?;
-    Ok((
-        reduction,
-        SfpcaReport {
-            dims: params.dims,
-            objective_initial: f0,
-            objective: f_best,
-            iterations: gradients.get(),
-            evaluations: evaluations.get(),
-            seconds: started.elapsed().as_secs_f64(),
-            initial: initial.to_string(),
-            chosen: chosen.to_string(),
-            message,
-        },
-    ))
+    let report = SfpcaReport {
+        dims,
+        objective_initial: f0,
+        objective: f_kept,
+        iterations: gradients.get(),
+        evaluations: evaluations.get(),
+        seconds: started.elapsed().as_secs_f64(),
+        start,
+        kept,
+        selection: params.selection,
+        message,
+    };
+    Ok(Reduction::fit_weighted(set, Method::Sfpca, w_kept, kept, dims)?.with_report(report))
 }

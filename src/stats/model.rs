@@ -17,15 +17,13 @@ use crate::database::Primitive;
 use crate::functional::BSplineBasis;
 use crate::motion::{Skeleton, Take};
 use crate::progress::Progress;
-use crate::reduce::{FunctionalSet, Method, Reduction, SfpcaParams, SfpcaReport};
+use crate::reduce::{FittedReduction, FunctionalSet, Method, ReductionParams, SfpcaReport};
 
 /// How to build a model.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ModelParams {
-    pub method: Method,
-    /// Spatial latent dimensions (capped at clips − 1).
-    pub dims: usize,
-    pub sfpca: SfpcaParams,
+    /// The spatial reduction: method, its settings and dims (dims capped at clips − 1).
+    pub reduction: ReductionParams,
     pub temporal: TemporalParams,
     pub gmm: GmmParams,
     /// Candidate component counts; `None`: [`default_component_range`].
@@ -35,9 +33,7 @@ pub struct ModelParams {
 impl ModelParams {
     pub fn new(method: Method, dims: usize) -> ModelParams {
         ModelParams {
-            method,
-            dims,
-            sfpca: SfpcaParams::new(dims),
+            reduction: ReductionParams::new(method, dims),
             temporal: TemporalParams::default(),
             gmm: GmmParams::new(1),
             components: None,
@@ -67,14 +63,13 @@ pub struct MotionModel {
     /// B-spline basis size K (equally spaced knots on [0, 1]).
     pub basis_size: usize,
     pub knots: Vec<f64>,
-    pub reduction: Reduction,
+    pub reduction: FittedReduction,
     pub temporal: TemporalModel,
     /// λ of the module docs.
     pub temporal_scale: f64,
     pub gmm: Gmm,
     pub gmm_scores: Vec<CandidateScore>,
     pub params: ModelParams,
-    pub sfpca_report: Option<SfpcaReport>,
     pub source: SourceSummary,
     /// Latent vectors of the training clips (N × latent dims).
     pub training_latent: Vec<f64>,
@@ -101,14 +96,13 @@ impl MotionModel {
     ) -> Result<MotionModel, StatsError> {
         let set = FunctionalSet::from_primitive(primitive, None);
         let n = set.len();
-        let dims = params.dims.min(n.saturating_sub(1)).max(1);
+        let dims = params.reduction.dims.min(n.saturating_sub(1)).max(1);
         progress.report("reduce", 0, 3);
-        let (reduction, sfpca_report) =
-            crate::analysis::fit_method(&set, params.method, dims, &params.sfpca, progress)?;
+        let reduction = params.reduction.with_dims(dims).fit(&set, progress)?;
         progress.report("temporal", 1, 3);
         let warps: Vec<Vec<f64>> = primitive.clips.iter().map(|c| c.warp.clone()).collect();
         let temporal = TemporalModel::fit(&warps, &params.temporal)?;
-        let mean_spatial = reduction.variances.iter().sum::<f64>() / dims as f64;
+        let mean_spatial = reduction.variances().iter().sum::<f64>() / dims as f64;
         let temporal_scale = if temporal.dims() > 0 {
             let mean_t = temporal.variances.iter().sum::<f64>() / temporal.dims() as f64;
             (mean_spatial / mean_t.max(1e-300)).sqrt()
@@ -130,7 +124,6 @@ impl MotionModel {
             gmm: Gmm::new(vec![1.0], vec![vec![0.0]], vec![vec![1.0]])?,
             gmm_scores: Vec::new(),
             params: params.clone(),
-            sfpca_report,
             source: source_summary(primitive, database),
             training_latent: Vec::new(),
         };
@@ -154,6 +147,11 @@ impl MotionModel {
         Ok(model)
     }
 
+    /// What the SFPCA optimizer did (SFPCA models only).
+    pub fn sfpca_report(&self) -> Option<&SfpcaReport> {
+        self.reduction.sfpca_report()
+    }
+
     pub fn spatial_dims(&self) -> usize {
         self.reduction.dims()
     }
@@ -169,7 +167,12 @@ impl MotionModel {
     /// The standard deviation of each latent coordinate over the training clips' PCA
     /// (spatial: √variance; temporal: λ √variance). Sliders and `--latent` use these units.
     pub fn latent_std(&self) -> Vec<f64> {
-        let mut s: Vec<f64> = self.reduction.variances.iter().map(|v| v.sqrt()).collect();
+        let mut s: Vec<f64> = self
+            .reduction
+            .variances()
+            .iter()
+            .map(|v| v.sqrt())
+            .collect();
         s.extend(
             self.temporal
                 .variances
@@ -236,7 +239,7 @@ impl MotionModel {
 
     /// Features at canonical times (in canonical frames), quaternions normalized.
     pub fn curves_at(&self, coefficients: &[f64], times: &[f64]) -> Vec<f64> {
-        let d = self.reduction.feature_dims;
+        let d = self.reduction.feature_dims();
         let basis = BSplineBasis::new(self.basis_size).expect("a model's basis is valid");
         let denom = (self.frames.max(2) - 1) as f64;
         let mut out = vec![0.0; times.len() * d];
@@ -285,7 +288,7 @@ impl MotionModel {
     /// A decoded clip as a [`Take`] on the model's skeleton (root at the origin, facing the
     /// canonical direction).
     pub fn to_take(&self, clip: &SampledClip) -> Take {
-        let d = self.reduction.feature_dims;
+        let d = self.reduction.feature_dims();
         let nj = self.skeleton.num_joints();
         let mut root = Vec::with_capacity(clip.num_frames);
         let mut rotations = Vec::with_capacity(clip.num_frames * nj);

@@ -6,13 +6,19 @@ use std::path::PathBuf;
 /// The `shared/` folder beside the repository (or `$MOTION_ATLAS_SHARED`), when present.
 ///
 /// Tests that read real data call this and return early (printing why) only when the folder
-/// is absent; when it is present every check must pass.
+/// is absent outside CI; when it is present every check must pass, and under `CI=true` a
+/// missing folder fails the test instead of skipping it.
 pub fn shared_dir() -> Option<PathBuf> {
     let dir = std::env::var_os("MOTION_ATLAS_SHARED")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared"));
     if dir.join("mocap").is_dir() {
         Some(dir)
+    } else if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!(
+            "CI=true but {} is missing: real-data checks must run in CI",
+            dir.join("mocap").display()
+        );
     } else {
         eprintln!(
             "note: {} not found; real-data checks not run",

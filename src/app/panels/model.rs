@@ -1,15 +1,36 @@
-//! The model panel: method, dims and K; Build / Cancel with live progress; the Fig. 3 error
-//! curves as plots.
+//! The model panel: method, dims and K; Build / Cancel with live progress; then the
+//! researcher's views of the model shown: Fig. 3 error curves, feature weights, explained
+//! variance and the mixture's BIC / AIC table.
 
-use egui_plot::{Legend, Line, LineStyle, Plot, PlotPoints};
-
-use crate::analysis::Split;
 use crate::app::state::{AppState, Compare};
 use crate::reduce::Method;
 
-pub const METHODS: [Method; 3] = [Method::Fpca, Method::Nfpca, Method::Sfpca];
+use super::{curves, research};
 
-pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
+/// The methods the GUI offers: FPCA, normalized FPCA, SFPCA (the eq. 7 optimum), plain PCA.
+pub const METHODS: [Method; 4] = Method::ALL;
+
+/// Which researcher's view the panel shows below the model controls.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ModelView {
+    /// Fig. 3: error vs dims, mean ± sd over folds, training and held-out.
+    #[default]
+    Curves,
+    /// SFPCA weights beside the normalization weights, grouped by joint.
+    Weights,
+    /// Explained variance per component, per method.
+    Variance,
+    /// The mixture's BIC / AIC table.
+    Mixture,
+}
+
+/// The panel's own state.
+#[derive(Clone, Debug, Default)]
+pub struct ModelPanel {
+    pub view: ModelView,
+}
+
+pub fn ui(ui: &mut egui::Ui, state: &mut AppState, panel: &mut ModelPanel) {
     let Some(p) = state.current_primitive() else {
         ui.label("Load data first.");
         return;
@@ -34,6 +55,31 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
         state.invalidate();
         state.update_sample();
     }
+    build_controls(ui, state);
+    ui.separator();
+    view_controls(ui, state);
+    ui.separator();
+    ui.horizontal(|ui| {
+        for (view, label) in [
+            (ModelView::Curves, "Error vs dims"),
+            (ModelView::Weights, "Weights"),
+            (ModelView::Variance, "Explained variance"),
+            (ModelView::Mixture, "Mixture"),
+        ] {
+            if ui.selectable_label(panel.view == view, label).clicked() {
+                panel.view = view;
+            }
+        }
+    });
+    match panel.view {
+        ModelView::Curves => curves::ui(ui, state),
+        ModelView::Weights => research::weights(ui, state),
+        ModelView::Variance => research::explained_variance(ui, state),
+        ModelView::Mixture => research::mixture(ui, state),
+    }
+}
+
+fn build_controls(ui: &mut egui::Ui, state: &mut AppState) {
     let key = state.model_key();
     ui.horizontal(|ui| {
         let built = state.models.contains_key(&key);
@@ -68,23 +114,28 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
     }
     if let Some(model) = state.current_model() {
         let report = model
-            .sfpca_report
-            .as_ref()
+            .sfpca_report()
             .map(|r| {
                 format!(
-                    ", SFPCA {} iterations, objective {:.4} -> {:.4}",
-                    r.iterations, r.objective_initial, r.objective
+                    ", {} iterations from the {} weights, objective {:.4} -> {:.4}",
+                    r.iterations,
+                    r.start.name(),
+                    r.objective_initial,
+                    r.objective
                 )
             })
             .unwrap_or_default();
         ui.label(format!(
-            "latent {} + {} temporal dims, {} mixture components{report}",
+            "latent {} + {} temporal dims, {} mixture components; weights: {}{report}",
             model.spatial_dims(),
             model.temporal.dims(),
-            model.gmm.components()
+            model.gmm.components(),
+            model.reduction.weight_source().name(),
         ));
     }
-    ui.separator();
+}
+
+fn view_controls(ui: &mut egui::Ui, state: &mut AppState) {
     ui.horizontal(|ui| {
         ui.label("original vs reconstruction");
         for (c, n) in [
@@ -106,86 +157,5 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
         .changed()
     {
         state.invalidate();
-    }
-    ui.separator();
-    curves(ui, state);
-}
-
-fn curves(ui: &mut egui::Ui, state: &mut AppState) {
-    let index = state.primitive;
-    ui.horizontal(|ui| {
-        ui.strong("Error vs dims (Fig. 3)");
-        let busy = state.curves_job.is_some();
-        if ui
-            .add_enabled(!busy, egui::Button::new("Compute error curves"))
-            .on_hover_text("80 / 20 split, dims 1..15, each method fitted on the training clips")
-            .clicked()
-        {
-            state.compute_curves();
-        }
-        if let Some((_, job)) = &state.curves_job {
-            let progress = job.progress.clone();
-            ui.add(egui::ProgressBar::new(progress.fraction()).show_percentage());
-            if ui.button("Cancel").clicked() {
-                progress.cancel();
-            }
-        }
-    });
-    let Some(rows) = state.curves.get(&index) else {
-        return;
-    };
-    let cm = state
-        .current_primitive()
-        .and_then(|p| p.skeleton.units.cm_per_unit());
-    let colors = [
-        egui::Color32::from_rgb(90, 170, 255),
-        egui::Color32::from_rgb(255, 160, 60),
-        egui::Color32::from_rgb(110, 220, 120),
-    ];
-    let height = ((ui.available_height() - 40.0) / 2.0).clamp(120.0, 260.0);
-    for (joint, title) in [(false, "feature space"), (true, "joint space")] {
-        ui.label(if joint {
-            format!(
-                "{title} ({})",
-                if cm.is_some() { "cm" } else { "file units" }
-            )
-        } else {
-            title.to_string()
-        });
-        Plot::new(("curves", joint))
-            .height(height)
-            .legend(Legend::default())
-            .x_axis_label("dims")
-            .show(ui, |plot| {
-                for (m, method) in METHODS.iter().enumerate() {
-                    for split in [Split::Train, Split::Test] {
-                        let pts: Vec<[f64; 2]> = rows
-                            .iter()
-                            .filter(|r| r.method == *method && r.split == split)
-                            .map(|r| {
-                                let v = if joint {
-                                    r.errors.euclidean_error * cm.unwrap_or(1.0)
-                                } else {
-                                    r.errors.feature_error
-                                };
-                                [r.dims as f64, v]
-                            })
-                            .collect();
-                        let style = if split == Split::Train {
-                            LineStyle::Solid
-                        } else {
-                            LineStyle::dashed_loose()
-                        };
-                        plot.line(
-                            Line::new(
-                                format!("{} {}", method.label(), split.name()),
-                                PlotPoints::from(pts),
-                            )
-                            .color(colors[m])
-                            .style(style),
-                        );
-                    }
-                }
-            });
     }
 }

@@ -111,7 +111,7 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, dialog: &mut Option<DialogAct
             .clicked()
             && let Some(s) = &state.sampler.sample
         {
-            let d = model.reduction.feature_dims;
+            let d = model.reduction.feature_dims();
             let f = if state.sampler.last_frame {
                 s.num_frames - 1
             } else {

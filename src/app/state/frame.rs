@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use glam::DVec3;
 
-use super::{AppState, Compare};
+use super::{AppState, BuiltModel, Compare};
 use crate::app::jobs::{poll, poll_keyed};
 use crate::app::scene::{ACTOR_COLORS, Actor, Scene};
 use crate::motion::features;
@@ -34,6 +34,7 @@ impl AppState {
                     self.config = Some(config);
                     self.db = Some(Arc::new(db));
                     self.models.clear();
+                    self.insights.clear();
                     self.curves.clear();
                     self.latent.clear();
                     let index = keep
@@ -51,12 +52,14 @@ impl AppState {
         }
         if let Some((key, name, seconds, result)) = poll_keyed(&mut self.model_job) {
             match result {
-                Ok(model) => {
+                Ok(BuiltModel { model, insight }) => {
                     self.log.info(format!(
-                        "{name}: built in {seconds:.1} s, {} mixture components",
+                        "{name}: built in {seconds:.1} s, {} weights, {} mixture components",
+                        model.reduction.weight_source().name(),
                         model.gmm.components()
                     ));
                     self.models.insert(key, Arc::new(model));
+                    self.insights.insert(key, insight);
                     if key == self.model_key() {
                         self.reset_sample();
                     }
@@ -125,7 +128,7 @@ impl AppState {
                     .evaluate(&model.reduction.reconstruct(set.clip(0)), set.dims);
                 let mut actor = Actor::from_features(
                     sk,
-                    format!("{} ({})", p.clips[i].name, model.params.method.label()),
+                    format!("{} ({})", p.clips[i].name, model.reduction.label()),
                     &rec,
                     egui::Color32::from_gray(230),
                 );

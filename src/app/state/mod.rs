@@ -12,9 +12,11 @@ use super::jobs::Job;
 use super::log::Log;
 use super::playback::Playback;
 use super::scene::Scene;
-use crate::analysis::{CurveParams, CurveRow, LatentParams, LatentReport, train_test_split};
+use crate::analysis::{
+    CurveParams, CurveSummary, LatentParams, LatentReport, kfold_splits, make_folds, summarize,
+};
 use crate::database::{DatabaseConfig, PreparedDatabase, Primitive};
-use crate::reduce::{FunctionalSet, Method};
+use crate::reduce::{FunctionalSet, Method, MethodParams, ReductionParams};
 use crate::stats::{ModelParams, MotionModel, SampledClip};
 
 /// Where the data came from.
@@ -68,6 +70,25 @@ pub struct ModelKey {
     pub dims: usize,
 }
 
+/// What the researcher's view shows of a built model, computed beside it in the build job.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelInsight {
+    /// Normalized FPCA's weights on the same clips (the SFPCA weights are in the model).
+    pub normalization_weights: Vec<f64>,
+    /// Explained-variance ratio per latent dimension of each method at the model's dims (the
+    /// fixed-weight methods are fitted in the job; the model's own method comes from it).
+    pub explained: Vec<(Method, Vec<f64>)>,
+}
+
+/// A model and its insight, as the build job returns them.
+pub struct BuiltModel {
+    pub model: MotionModel,
+    pub insight: ModelInsight,
+}
+
+/// Folds of the GUI's error curves.
+pub const CURVE_FOLDS: usize = 5;
+
 /// Original vs reconstruction layout.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Compare {
@@ -115,9 +136,11 @@ pub struct AppState {
     pub method: Method,
     pub dims: usize,
     pub models: HashMap<ModelKey, Arc<MotionModel>>,
-    pub model_job: Option<(ModelKey, Job<MotionModel>)>,
-    pub curves: HashMap<usize, Vec<CurveRow>>,
-    pub curves_job: Option<(usize, Job<Vec<CurveRow>>)>,
+    pub insights: HashMap<ModelKey, ModelInsight>,
+    pub model_job: Option<(ModelKey, Job<BuiltModel>)>,
+    /// Fig. 3 per primitive: mean ± sd over [`CURVE_FOLDS`] folds.
+    pub curves: HashMap<usize, Vec<CurveSummary>>,
+    pub curves_job: Option<(usize, Job<Vec<CurveSummary>>)>,
     /// Largest dims of the error curves.
     pub curves_max_dims: usize,
     pub latent: HashMap<(usize, usize), LatentReport>,
@@ -150,6 +173,7 @@ impl AppState {
             method: Method::Sfpca,
             dims: 10,
             models: HashMap::new(),
+            insights: HashMap::new(),
             model_job: None,
             curves: HashMap::new(),
             curves_job: None,
@@ -355,8 +379,11 @@ impl AppState {
         );
         self.log.info(format!("building {name}…"));
         let job = Job::spawn(name, self.ctx.as_ref(), move |progress| {
-            MotionModel::build(&db.primitives[key.primitive], &db.name, &params, progress)
-                .map_err(|e| e.to_string())
+            let primitive = &db.primitives[key.primitive];
+            let model = MotionModel::build(primitive, &db.name, &params, progress)
+                .map_err(|e| e.to_string())?;
+            let insight = model_insight(primitive, &model);
+            Ok(BuiltModel { model, insight })
         });
         self.model_job = Some((key, job));
     }
@@ -374,7 +401,8 @@ impl AppState {
         }
     }
 
-    /// Fig. 3 curves for the current primitive: 80 / 20 split, dims up to 15.
+    /// Fig. 3 curves for the current primitive: 5-fold cross-validation of FPCA, normalized
+    /// FPCA, SFPCA and plain PCA, dims up to [`AppState::curves_max_dims`].
     pub fn compute_curves(&mut self) {
         let Some(db) = self.db.clone() else { return };
         let index = self.primitive;
@@ -385,12 +413,18 @@ impl AppState {
         let job = Job::spawn("error curves", self.ctx.as_ref(), move |progress| {
             let p = &db.primitives[index];
             let all = FunctionalSet::from_primitive(p, None);
-            let (train, test) = train_test_split(all.len(), 0.2, 0);
-            let (train, test) = (all.subset(&train), all.subset(&test));
-            let max = crate::analysis::max_dims(&train).min(max_dims);
-            let mut params = CurveParams::new((1..=max).collect());
-            params.sfpca.max_iterations = 100;
-            crate::analysis::error_curves(&train, &test, &params, progress)
+            let folds = all.len().min(CURVE_FOLDS);
+            if folds < 2 {
+                return Err(format!("{} clips are too few for error curves", all.len()));
+            }
+            let folds = make_folds(&all, &kfold_splits(all.len(), folds, 0));
+            let max = crate::analysis::max_dims(&folds).min(max_dims);
+            let params = CurveParams {
+                methods: gui_methods(),
+                dims: (1..=max).collect(),
+            };
+            crate::analysis::error_curves(&folds, &params, progress)
+                .map(|rows| summarize(&rows))
                 .map_err(|e| e.to_string())
         });
         self.curves_job = Some((index, job));
@@ -407,10 +441,50 @@ impl AppState {
             let set = FunctionalSet::from_primitive(&db.primitives[key.0], None);
             let mut params = LatentParams::new(key.1, 3);
             params.cache_dir = Some(crate::database::default_cache_dir());
-            params.sfpca.max_iterations = 100;
+            params.methods = params
+                .methods
+                .into_iter()
+                .map(|m| m.with_sfpca(|s| s.max_iterations = GUI_SFPCA_ITERATIONS))
+                .collect();
             crate::analysis::latent_maps(&set, &params, progress).map_err(|e| e.to_string())
         });
         self.latent_job = Some((key, job));
+    }
+}
+
+/// SFPCA iterations of the GUI's curves and maps (fewer than the CLI's 200, to stay quick).
+const GUI_SFPCA_ITERATIONS: usize = 100;
+
+/// The methods of the GUI's Fig. 3: FPCA, normalized FPCA, SFPCA (eq. 7 optimum), plain PCA.
+fn gui_methods() -> Vec<MethodParams> {
+    Method::ALL
+        .map(|m| MethodParams::new(m).with_sfpca(|s| s.max_iterations = GUI_SFPCA_ITERATIONS))
+        .to_vec()
+}
+
+/// The researcher's view of `model`: normalization weights and every method's explained
+/// variance at the model's dims (runs in the build job).
+fn model_insight(primitive: &Primitive, model: &MotionModel) -> ModelInsight {
+    let set = FunctionalSet::from_primitive(primitive, None);
+    let dims = model.spatial_dims();
+    let explained = Method::ALL
+        .into_iter()
+        .filter_map(|m| {
+            if m == model.reduction.method() {
+                return Some((m, model.reduction.explained_variance_ratio()));
+            }
+            if m == Method::Sfpca {
+                return None; // only the built model has SFPCA weights
+            }
+            let fitted = ReductionParams::new(m, dims)
+                .fit(&set, &crate::progress::NoProgress)
+                .ok()?;
+            Some((m, fitted.explained_variance_ratio()))
+        })
+        .collect();
+    ModelInsight {
+        normalization_weights: crate::reduce::normalization_weights(&set),
+        explained,
     }
 }
 

@@ -138,7 +138,7 @@ impl AppState {
                 match index {
                     Some(i) => {
                         self.select_primitive(i);
-                        self.method = model.params.method;
+                        self.method = model.reduction.method();
                         self.dims = model.spatial_dims();
                         self.models.insert(self.model_key(), Arc::new(model));
                         self.log.info(format!("loaded {}", path.display()));
