@@ -333,3 +333,67 @@ fn researcher_views_show_weights_variance_and_mixture() {
     h.step();
     h.get_by_label(&format!("{} (chosen)", model.gmm.components()));
 }
+
+#[test]
+fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
+    let mut h = harness(DataSource::Database(demo_toml()));
+    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
+    h.state_mut().state.method = Method::Fpca;
+    h.state_mut().state.dims = 4;
+    h.get_by_label("Walk").click();
+    h.step();
+    h.get_by_label("Path mode").click();
+    h.step();
+    assert!(h.state().state.walk.path_mode);
+    h.step();
+    // Click three ground points around the viewport's centre: three waypoints on the floor.
+    let rect = h
+        .state()
+        .viewport
+        .last_rect
+        .expect("the viewport was laid out");
+    let c = rect.center();
+    for dx in [-120.0, 0.0, 120.0] {
+        click_at(&h, c + egui::vec2(dx, 60.0 - dx.abs() * 0.3));
+        h.step();
+        h.step();
+    }
+    let up = glam::DVec3::Y;
+    let waypoints = h.state().state.walk.waypoints.clone();
+    assert_eq!(waypoints.len(), 3, "{waypoints:?}");
+    assert!(
+        waypoints.iter().all(|w| w.dot(up).abs() < 1e-6),
+        "on the ground: {waypoints:?}"
+    );
+    // A right-click on a waypoint deletes it.
+    let p = h.state().viewport.screen_of(waypoints[2]).unwrap();
+    h.event(egui::Event::PointerMoved(p));
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: p,
+            button: egui::PointerButton::Secondary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+    }
+    h.step();
+    h.step();
+    assert_eq!(h.state().state.walk.waypoints.len(), 2);
+    // Make the path long enough to walk, then synthesize in the background.
+    {
+        let w = &mut h.state_mut().state.walk.waypoints;
+        w[0] = glam::DVec3::ZERO;
+        w[1] = glam::DVec3::new(0.0, 0.0, 300.0);
+    }
+    h.get_by_label("Synthesize walk").click();
+    h.step();
+    assert!(h.state().state.walk.job.is_some(), "the walk runs as a job");
+    step_until(&mut h, "the walk", |a| a.state.walk.job.is_none());
+    let walk = h.state().state.walk.result.clone().expect("a walk");
+    assert!(walk.steps.len() >= 3, "{} steps", walk.steps.len());
+    // It plays in the viewport with its footprints, on its own time axis.
+    assert_eq!(h.state().state.playback.frames, walk.take.num_frames());
+    h.step();
+    assert!(!h.state().state.scene.footprints.is_empty());
+    assert!(h.state().state.scene.actors[0].label.starts_with("walk"));
+}

@@ -5,6 +5,7 @@
 mod curves;
 mod errors;
 mod latent;
+mod skate;
 mod tsne;
 
 pub use curves::{
@@ -15,4 +16,8 @@ pub use errors::{ReconstructionErrors, reconstruction_errors};
 pub use latent::{
     LatentError, LatentMap, LatentParams, LatentReport, clip_labels, joint_position_curves,
     knn_agreement, latent_maps, trustworthiness, tsne, tsne_cached,
+};
+pub use skate::{
+    CapturedSteps, FootSkate, SkateParams, captured_steps, foot_skate, joint_tracks,
+    max_joint_displacements,
 };

@@ -17,6 +17,7 @@ pub enum Tab {
     Model,
     Latent,
     Sampling,
+    Walk,
 }
 
 /// The Motion Atlas explorer.
@@ -75,7 +76,12 @@ impl MotionAtlasApp {
             DialogAction::ExportSample => {
                 let dir = first.parent().map(PathBuf::from).unwrap_or_default();
                 if let (Some(model), Some(clip)) = (s.current_model(), s.sampler.sample.clone()) {
-                    match model.write_bvh(&clip, &first) {
+                    let take = if s.sampler.foot_lock {
+                        model.foot_locked_take(&clip)
+                    } else {
+                        model.to_take(&clip)
+                    };
+                    match crate::stats::write_take(&take, &first) {
                         Ok(()) => s.log.info(format!("exported {}", first.display())),
                         Err(e) => s.log.error(format!("{}: {e}", first.display())),
                     }
@@ -86,6 +92,7 @@ impl MotionAtlasApp {
                 let n = s.sampler.count;
                 s.export_random(&first, n);
             }
+            DialogAction::ExportWalk => s.export_walk(&first),
             DialogAction::SaveModel => s.save_model_file(&first),
             DialogAction::LoadModel => s.load_model_file(&first),
         }
@@ -206,6 +213,7 @@ impl MotionAtlasApp {
                         (Tab::Model, "Model"),
                         (Tab::Latent, "Latent"),
                         (Tab::Sampling, "Sampling"),
+                        (Tab::Walk, "Walk"),
                     ] {
                         if ui.selectable_label(self.tab == tab, name).clicked() {
                             self.tab = tab;
@@ -217,6 +225,7 @@ impl MotionAtlasApp {
                     Tab::Model => panels::model::ui(ui, &mut self.state, &mut self.model_panel),
                     Tab::Latent => panels::latent::ui(ui, &mut self.state, &mut self.scatter),
                     Tab::Sampling => panels::sampling::ui(ui, &mut self.state, &mut request),
+                    Tab::Walk => panels::walk::ui(ui, &mut self.state, &mut request),
                 }
             });
         egui::CentralPanel::no_frame().show(ui, |ui| {
@@ -225,11 +234,16 @@ impl MotionAtlasApp {
             let marker = (self.tab == Tab::Sampling && self.state.current_model().is_some())
                 .then(|| glam::DVec3::from_array(self.state.sampler.target));
             let follow = self.state.view.follow_root;
-            if let Some(p) = self
+            let state = &mut self.state;
+            let path = state.walk.path_mode.then_some(&mut state.walk.waypoints);
+            let r = self
                 .viewport
-                .ui(ui, &self.state.scene, fraction, follow, marker)
-            {
-                self.state.sampler.target = p.to_array();
+                .ui(ui, &state.scene, fraction, follow, marker, path);
+            if let Some(p) = r.marker {
+                state.sampler.target = p.to_array();
+            }
+            if r.path_changed {
+                state.invalidate();
             }
         });
         panels::log::toasts(&ctx, &self.state);

@@ -14,6 +14,7 @@ pub enum DialogAction {
     SaveDatabase,
     ExportSample,
     ExportRandom,
+    ExportWalk,
     SaveModel,
     LoadModel,
 }
@@ -44,6 +45,12 @@ pub fn open(action: DialogAction, ctx: &egui::Context) -> Job<Vec<PathBuf>> {
             DialogAction::ExportSample => d
                 .add_filter("BVH", &["bvh"])
                 .set_file_name("sample.bvh")
+                .save_file()
+                .into_iter()
+                .collect(),
+            DialogAction::ExportWalk => d
+                .add_filter("BVH", &["bvh"])
+                .set_file_name("walk.bvh")
                 .save_file()
                 .into_iter()
                 .collect(),

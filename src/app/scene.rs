@@ -42,6 +42,24 @@ impl Actor {
         }
     }
 
+    /// An actor from a take's forward kinematics.
+    pub fn from_take(take: &crate::motion::Take, label: String, color: Color32) -> Actor {
+        let mut pose = crate::motion::Pose::new(&take.skeleton);
+        let mut positions = Vec::with_capacity(take.num_frames() * take.skeleton.num_joints());
+        for f in 0..take.num_frames() {
+            pose.compute(take, f);
+            positions.extend_from_slice(&pose.positions);
+        }
+        Actor {
+            label,
+            frames: take.num_frames(),
+            positions,
+            color,
+            joint_error: None,
+            offset: DVec3::ZERO,
+        }
+    }
+
     /// Positions at a fraction 0..=1 of the clip (linear between frames).
     pub fn pose_at(&self, fraction: f64, joints: usize, out: &mut Vec<DVec3>) {
         out.clear();
@@ -72,6 +90,10 @@ pub struct Scene {
     pub actors: Vec<Actor>,
     /// Error that maps to the hottest colour (file units).
     pub max_error: f64,
+    /// A walk's ground waypoints (drawn as a polyline with marks).
+    pub path: Vec<DVec3>,
+    /// A walk's footprints: the pinned ground positions of its locked contacts.
+    pub footprints: Vec<DVec3>,
 }
 
 /// Distinct actor colours.
@@ -167,6 +189,24 @@ pub fn build_lines(
         (DVec3::Z, [0.2, 0.4, 1.0, 1.0]),
     ] {
         line(DVec3::ZERO, axis * 2.0 * s, c, out);
+    }
+    // The walk's path and footprints on the ground.
+    let path_color = [1.0, 0.85, 0.3, 1.0];
+    let mark = 0.03 * sk.height.max(1e-9);
+    for w in scene.path.windows(2) {
+        line(w[0], w[1], path_color, out);
+    }
+    for p in &scene.path {
+        line(*p - a * mark, *p + a * mark, path_color, out);
+        line(*p - b * mark, *p + b * mark, path_color, out);
+    }
+    let foot = [0.55, 0.9, 1.0, 0.9];
+    for p in &scene.footprints {
+        let (u, v) = (a * 0.6 * mark, b * 0.6 * mark);
+        line(*p - u - v, *p + u - v, foot, out);
+        line(*p + u - v, *p + u + v, foot, out);
+        line(*p + u + v, *p - u + v, foot, out);
+        line(*p - u + v, *p - u - v, foot, out);
     }
     let nj = sk.num_joints();
     let mut pose = Vec::with_capacity(nj);

@@ -74,6 +74,19 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 300)]
         frames: usize,
     },
+    /// A 10 m walk with a 90° turn on SFPCA stance-step models: time per step and per walk on
+    /// one core, foot skating captured / unlocked / locked, waypoint errors.
+    Walk {
+        #[arg(default_value = "assets/bandai-walk-turn.toml")]
+        db: PathBuf,
+        /// Use these model files instead of building SFPCA models.
+        #[arg(long)]
+        models: Option<PathBuf>,
+        #[arg(long, default_value_t = 10)]
+        dims: usize,
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
         #[arg(default_value = "assets/bandai-reach.toml")]
@@ -99,6 +112,12 @@ pub fn run(args: &BenchArgs) -> CliResult {
             dims,
             repeat,
         } => bench_sfpca(db, primitive, &dims.0, *repeat),
+        BenchWhat::Walk {
+            db,
+            models,
+            dims,
+            repeat,
+        } => super::bench_walk::bench_walk(db, models.as_deref(), *dims, *repeat),
         BenchWhat::Sample {
             db,
             primitive,

@@ -3,6 +3,7 @@
 
 mod bench;
 mod bench_model;
+mod bench_walk;
 mod database;
 mod evaluate;
 mod evaluate_npz;
@@ -12,6 +13,7 @@ mod model;
 mod positions;
 mod reduction_args;
 mod segment;
+mod walk;
 
 use std::process::ExitCode;
 
@@ -47,6 +49,8 @@ pub enum Command {
     Build(model::BuildArgs),
     /// Sample clips from a model file (random, explicit latent or constrained) as BVH.
     Sample(model::SampleArgs),
+    /// A walk along a ground path from the stance-step models of a folder, as one BVH.
+    Synthesize(walk::SynthesizeArgs),
     /// Write the built-in demo database (procedural BVH files + demo.toml) into a folder.
     Demo(DemoArgs),
     /// Open the desktop explorer on a database (TOML), a folder or BVH files (default: the demo).
@@ -72,6 +76,7 @@ pub fn main() -> ExitCode {
         Some(Command::Latent(args)) => latent::run(&args),
         Some(Command::Build(args)) => model::build(&args),
         Some(Command::Sample(args)) => model::sample(&args),
+        Some(Command::Synthesize(args)) => walk::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
     };
     match result {

@@ -11,8 +11,8 @@ use super::database::{BarProgress, CacheArgs, prepare};
 use crate::progress::Progress;
 use crate::reduce::{Method, SfpcaSelection};
 use crate::stats::{
-    Constraint, MODEL_EXTENSION, ModelParams, MotionModel, SampledClip, SynthesisParams,
-    build_models, export_model_json, load_model, save_model, synthesize,
+    Constraint, MODEL_EXTENSION, ModelParams, SynthesisParams, build_models, export_model_json,
+    load_model, save_model, synthesize,
 };
 
 #[derive(clap::Args, Debug)]
@@ -167,6 +167,18 @@ pub struct SampleArgs {
     /// Position tolerance of constraints in file units (default 0.5 cm).
     #[arg(long)]
     pub sigma: Option<f64>,
+    /// Pin the stance foot (and any contact found on the clip) with two-bone IK.
+    #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set)]
+    pub foot_lock: bool,
+}
+
+/// `on` / `off`.
+pub(super) fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        other => Err(format!("`{other}`: expected on or off")),
+    }
 }
 
 pub fn sample(args: &SampleArgs) -> CliResult {
@@ -227,7 +239,12 @@ pub fn sample(args: &SampleArgs) -> CliResult {
             (model.sample(&mut rng, args.component), String::new())
         };
         let path = args.out.join(format!("{}_{seed}.bvh", model.name));
-        write_clip(&model, &clip, &path)?;
+        let take = if args.foot_lock {
+            model.foot_locked_take(&clip)
+        } else {
+            model.to_take(&clip)
+        };
+        crate::stats::write_take(&take, &path).map_err(|e| format!("{}: {e}", path.display()))?;
         println!(
             "wrote {}: {} frames, component {}, log-likelihood {:.3} {extra}",
             path.display(),
@@ -236,13 +253,5 @@ pub fn sample(args: &SampleArgs) -> CliResult {
             model.log_likelihood(&clip.latent),
         );
     }
-    Ok(())
-}
-
-/// Writes a decoded clip as BVH (atomically).
-pub fn write_clip(model: &MotionModel, clip: &SampledClip, path: &Path) -> CliResult {
-    model
-        .write_bvh(clip, path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(())
 }

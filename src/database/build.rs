@@ -60,6 +60,16 @@ pub struct Primitive {
     /// Largest difference of a bone vector between a source file and the first one.
     pub max_bone_difference: f64,
     pub build_seconds: f64,
+    /// For stance steps: the stance foot and the step kinds kept (start / cycle / end).
+    pub steps: Option<StepInfo>,
+}
+
+/// What a primitive of stance steps is made of (walk synthesis and foot locking need it).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StepInfo {
+    /// The stance foot.
+    pub stance: crate::motion::Side,
+    pub kinds: Vec<crate::motion::StepKind>,
 }
 
 impl Primitive {
@@ -439,6 +449,13 @@ pub fn build_primitive(
         coefficients,
         max_bone_difference,
         build_seconds: started.elapsed().as_secs_f64(),
+        steps: match (p.rule, p.side) {
+            (Rule::Steps, Some(stance)) => Some(StepInfo {
+                stance,
+                kinds: p.kinds.clone(),
+            }),
+            _ => None,
+        },
     })
 }
 

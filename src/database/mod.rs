@@ -19,7 +19,7 @@ mod config;
 mod npz;
 mod segments;
 
-pub use build::{ClipInfo, PreparedDatabase, Primitive, build_database, build_primitive};
+pub use build::{ClipInfo, PreparedDatabase, Primitive, StepInfo, build_database, build_primitive};
 pub use cache::{CacheOutcome, FORMAT_VERSION, default_cache_dir, load_or_build};
 pub use config::{BasisSetting, DatabaseConfig, PrimitiveConfig, ReferenceChoice, Rule};
 pub use npz::write_npz;

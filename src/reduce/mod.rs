@@ -30,6 +30,7 @@ mod sfpca;
 
 pub use data::FunctionalSet;
 pub use fitted::FittedReduction;
+pub(crate) use fk_adjoint::{FkScratch, frame_error};
 pub use params::{MethodParams, ReductionParams};
 pub use pca::{ReduceError, Reduction, normalization_weights};
 pub use sfpca::{

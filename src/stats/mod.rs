@@ -21,6 +21,7 @@ mod model;
 mod select;
 mod synthesis;
 mod temporal;
+mod walk;
 
 pub use file::{
     MODEL_EXTENSION, MODEL_FORMAT_VERSION, ModelFileError, decode_model, encode_model,
@@ -30,10 +31,14 @@ pub use gmm::{Gmm, GmmParams};
 pub use kmeans::{KMeansParams, kmeans_labels};
 pub use model::{
     ModelParams, MotionModel, SampledClip, SourceSummary, build_models, normalize_quaternions,
+    write_take,
 };
 pub use select::{CandidateScore, Selection, default_component_range, select_by_bic};
 pub use synthesis::{Constraint, FrameRef, Synthesis, SynthesisParams, synthesize};
 pub use temporal::{TemporalModel, TemporalParams, output_times};
+pub use walk::{
+    Walk, WalkError, WalkModels, WalkParams, WalkStep, ground_axes, ground_point, synthesize_walk,
+};
 
 /// Why a statistical model cannot be fitted or used.
 #[derive(Debug, thiserror::Error)]

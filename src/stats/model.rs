@@ -73,6 +73,9 @@ pub struct MotionModel {
     pub source: SourceSummary,
     /// Latent vectors of the training clips (N × latent dims).
     pub training_latent: Vec<f64>,
+    /// For a primitive of stance steps: its stance foot and step kinds (walk synthesis and
+    /// foot locking use them).
+    pub steps: Option<crate::database::StepInfo>,
 }
 
 /// A decoded clip: root translation and unit quaternions per output frame.
@@ -126,6 +129,7 @@ impl MotionModel {
             params: params.clone(),
             source: source_summary(primitive, database),
             training_latent: Vec::new(),
+            steps: primitive.steps.clone(),
         };
         let mut latent = Vec::with_capacity(n * model.latent_dims());
         for i in 0..n {
@@ -241,20 +245,33 @@ impl MotionModel {
     pub fn curves_at(&self, coefficients: &[f64], times: &[f64]) -> Vec<f64> {
         let d = self.reduction.feature_dims();
         let basis = BSplineBasis::new(self.basis_size).expect("a model's basis is valid");
-        let denom = (self.frames.max(2) - 1) as f64;
         let mut out = vec![0.0; times.len() * d];
-        for (f, tau) in times.iter().enumerate() {
-            let (span, values) = basis.nonzero((tau / denom).clamp(0.0, 1.0));
-            let row = &mut out[f * d..(f + 1) * d];
-            for (r, b) in values.iter().enumerate() {
-                let c = &coefficients[(span - 3 + r) * d..(span - 2 + r) * d];
-                for (o, v) in row.iter_mut().zip(c) {
-                    *o += b * v;
-                }
-            }
+        for (row, tau) in out.chunks_exact_mut(d).zip(times) {
+            self.raw_row_into(&basis, coefficients, *tau, row);
             normalize_quaternions(row);
         }
         out
+    }
+
+    /// The spline curves of `coefficients` at canonical time `tau` (in canonical frames),
+    /// quaternions *not* normalized: linear in the coefficients.
+    pub fn raw_row_into(
+        &self,
+        basis: &BSplineBasis,
+        coefficients: &[f64],
+        tau: f64,
+        row: &mut [f64],
+    ) {
+        let d = row.len();
+        let denom = (self.frames.max(2) - 1) as f64;
+        row.iter_mut().for_each(|v| *v = 0.0);
+        let (span, values) = basis.nonzero((tau / denom).clamp(0.0, 1.0));
+        for (r, b) in values.iter().enumerate() {
+            let c = &coefficients[(span - 3 + r) * d..(span - 2 + r) * d];
+            for (o, v) in row.iter_mut().zip(c) {
+                *o += b * v;
+            }
+        }
     }
 
     /// Draws a clip from the mixture (or from one component).
@@ -311,16 +328,44 @@ impl MotionModel {
 
     /// Writes a decoded clip as BVH (ZXY rotations, atomically).
     pub fn write_bvh(&self, clip: &SampledClip, path: &std::path::Path) -> std::io::Result<()> {
-        let bvh = self.to_take(clip).to_bvh(crate::motion::RotationOrder::ZXY);
-        let mut bytes = Vec::new();
-        crate::bvh::write_bvh(&bvh, &mut bytes)?;
-        crate::fsio::write_atomic(path, &bytes)
+        write_take(&self.to_take(clip), path)
+    }
+
+    /// A decoded clip as a take with its stance foot pinned (foot locking,
+    /// [`crate::motion::lock_feet`]); without a known stance side only the contacts found on
+    /// the clip are locked.
+    pub fn foot_locked_take(&self, clip: &SampledClip) -> Take {
+        let mut take = self.to_take(clip);
+        let stance = vec![self.steps.as_ref().map(|s| s.stance); take.num_frames()];
+        crate::motion::lock_feet(
+            &mut take,
+            &stance,
+            &crate::motion::FootLockParams::default(),
+        );
+        take
     }
 
     /// Bytes of the source BVH files per byte of `model_bytes`.
     pub fn compression_ratio(&self, model_bytes: usize) -> f64 {
         self.source.bytes as f64 / model_bytes.max(1) as f64
     }
+}
+
+/// Writes a take as BVH (ZXY rotations, atomically); refuses non-finite values, so no file
+/// with `NaN` or `inf` is ever written.
+pub fn write_take(take: &Take, path: &std::path::Path) -> std::io::Result<()> {
+    let finite = take.root_translation.iter().all(|v| v.is_finite())
+        && take.rotations.iter().all(|q| q.is_finite());
+    if !finite {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "the motion has non-finite values; nothing was written",
+        ));
+    }
+    let bvh = take.to_bvh(crate::motion::RotationOrder::ZXY);
+    let mut bytes = Vec::new();
+    crate::bvh::write_bvh(&bvh, &mut bytes)?;
+    crate::fsio::write_atomic(path, &bytes)
 }
 
 /// Normalizes each joint's quaternion of a feature row in place.

@@ -8,3 +8,4 @@ pub mod model;
 pub mod playback;
 pub mod research;
 pub mod sampling;
+pub mod walk;

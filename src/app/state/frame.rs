@@ -95,6 +95,7 @@ impl AppState {
                 Err(e) => self.log.error(format!("{name}: {e}")),
             }
         }
+        self.poll_walk();
         self.playback.advance(dt);
         if self.scene_dirty {
             self.scene = self.build_scene();
@@ -114,7 +115,20 @@ impl AppState {
             skeleton: Some(sk.clone()),
             actors: Vec::new(),
             max_error: sk.units.cm_per_unit().map_or(0.05 * sk.height, |c| 5.0 / c),
+            path: self.walk.waypoints.clone(),
+            footprints: Vec::new(),
         };
+        if let (true, Some(walk)) = (self.walk.show, &self.walk.result)
+            && walk.take.skeleton.num_joints() == nj
+        {
+            scene.footprints = footprints(walk);
+            scene.actors.push(Actor::from_take(
+                &walk.take,
+                format!("walk: {} steps", walk.steps.len()),
+                egui::Color32::from_rgb(255, 200, 80),
+            ));
+            return scene;
+        }
         let side = DVec3::X * 0.6 * sk.height;
         for (n, &i) in self.selected.iter().take(50).enumerate() {
             let color = ACTOR_COLORS[n % ACTOR_COLORS.len()];
@@ -153,14 +167,18 @@ impl AppState {
             }
         }
         if self.view.show_sample
-            && let (Some(_), Some(sample)) = (&model, &self.sampler.sample)
+            && let (Some(model), Some(sample)) = (&model, &self.sampler.sample)
         {
-            let mut actor = Actor::from_features(
-                sk,
-                "sample".into(),
-                &sample.features,
-                egui::Color32::from_rgb(255, 90, 200),
-            );
+            let color = egui::Color32::from_rgb(255, 90, 200);
+            let mut actor = if self.sampler.foot_lock {
+                Actor::from_take(
+                    &model.foot_locked_take(sample),
+                    "sample (feet locked)".into(),
+                    color,
+                )
+            } else {
+                Actor::from_features(sk, "sample".into(), &sample.features, color)
+            };
             // Beside the clips (and their reconstructions when side by side).
             let slots = if self.view.compare == Compare::SideBySide {
                 2.0
@@ -178,4 +196,36 @@ impl AppState {
         );
         scene
     }
+}
+
+/// The pinned ground position of each locked contact of a walk (mean ankle position over the
+/// run, on the floor).
+fn footprints(walk: &crate::stats::Walk) -> Vec<DVec3> {
+    let sk = &walk.take.skeleton;
+    let up = sk.up.vector();
+    let mut out = Vec::new();
+    for side in [crate::motion::Side::Left, crate::motion::Side::Right] {
+        let Some(foot) = crate::motion::find_foot(sk, side) else {
+            continue;
+        };
+        let track = &crate::analysis::joint_tracks(&walk.take, &[foot])[0];
+        let floor = track
+            .iter()
+            .map(|p| p.dot(up))
+            .fold(f64::INFINITY, f64::min);
+        let mut f = 0;
+        while f < walk.stance.len() {
+            if walk.stance[f] != Some(side) {
+                f += 1;
+                continue;
+            }
+            let start = f;
+            while f < walk.stance.len() && walk.stance[f] == Some(side) {
+                f += 1;
+            }
+            let mid = track[(start + f) / 2];
+            out.push(mid - up * (mid.dot(up) - floor));
+        }
+    }
+    out
 }

@@ -3,6 +3,9 @@
 
 mod frame;
 mod sampling;
+mod walk;
+
+pub use walk::WalkState;
 
 use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
@@ -120,6 +123,8 @@ pub struct Sampler {
     pub last_frame: bool,
     pub frame: usize,
     pub target: [f64; 3],
+    /// Pin the stance foot of samples and walks (shown and exported).
+    pub foot_lock: bool,
 }
 
 /// The whole explorer state.
@@ -147,6 +152,7 @@ pub struct AppState {
     pub latent_job: Option<((usize, usize), Job<LatentReport>)>,
     pub sampler: Sampler,
     pub synth_job: Option<Job<SampledClip>>,
+    pub walk: WalkState,
     pub view: ViewSettings,
     pub log: Log,
     pub scene: Scene,
@@ -183,9 +189,11 @@ impl AppState {
             sampler: Sampler {
                 count: 10,
                 last_frame: true,
+                foot_lock: true,
                 ..Sampler::default()
             },
             synth_job: None,
+            walk: WalkState::default(),
             view: ViewSettings {
                 compare: Compare::Overlay,
                 color_by_error: true,
@@ -211,6 +219,7 @@ impl AppState {
             || self.curves_job.is_some()
             || self.latent_job.is_some()
             || self.synth_job.is_some()
+            || self.walk.job.is_some()
     }
 
     /// Marks the scene for a rebuild (selection, model or view changed).
@@ -393,6 +402,7 @@ impl AppState {
             self.model_job.as_ref().map(|j| j.1.progress.clone()),
             self.curves_job.as_ref().map(|j| j.1.progress.clone()),
             self.latent_job.as_ref().map(|j| j.1.progress.clone()),
+            self.walk.job.as_ref().map(|j| j.progress.clone()),
         ]
         .into_iter()
         .flatten()

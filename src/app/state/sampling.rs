@@ -87,7 +87,7 @@ impl AppState {
         let path = dir.join(format!("{}_sample_{}.bvh", model.name, self.sampler.seed));
         match std::fs::create_dir_all(dir)
             .map_err(|e| e.to_string())
-            .and_then(|_| model.write_bvh(&clip, &path).map_err(|e| e.to_string()))
+            .and_then(|_| self.write_clip(&model, &clip, &path))
         {
             Ok(()) => {
                 self.log.info(format!("exported {}", path.display()));
@@ -98,6 +98,21 @@ impl AppState {
                 None
             }
         }
+    }
+
+    /// Writes a clip as BVH, its stance foot locked when foot lock is on.
+    fn write_clip(
+        &self,
+        model: &crate::stats::MotionModel,
+        clip: &crate::stats::SampledClip,
+        path: &Path,
+    ) -> Result<(), String> {
+        let take = if self.sampler.foot_lock {
+            model.foot_locked_take(clip)
+        } else {
+            model.to_take(clip)
+        };
+        crate::stats::write_take(&take, path).map_err(|e| e.to_string())
     }
 
     /// Writes `count` random samples into `dir`.
@@ -114,7 +129,7 @@ impl AppState {
             let path = dir.join(format!("{}_{seed}.bvh", model.name));
             match std::fs::create_dir_all(dir)
                 .map_err(|e| e.to_string())
-                .and_then(|_| model.write_bvh(&clip, &path).map_err(|e| e.to_string()))
+                .and_then(|_| self.write_clip(&model, &clip, &path))
             {
                 Ok(()) => written += 1,
                 Err(e) => {

@@ -20,7 +20,23 @@ pub struct Viewport {
     /// Where the viewport was drawn last frame.
     pub last_rect: Option<Rect>,
     vertices: Vec<LineVertex>,
+    /// The waypoint being dragged in path mode.
+    dragging: Option<usize>,
+    /// The projection of the last frame (for picking).
+    last_view_proj: Option<(glam::DMat4, DVec3)>,
 }
+
+/// What the user did in the viewport this frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ViewportResponse {
+    /// The constraint marker's new position, when it was moved.
+    pub marker: Option<DVec3>,
+    /// Whether a waypoint was added, moved or deleted.
+    pub path_changed: bool,
+}
+
+/// Pixels within which a click picks a waypoint.
+const PICK_PIXELS: f32 = 12.0;
 
 impl Viewport {
     pub fn new(wgpu: bool) -> Viewport {
@@ -29,7 +45,21 @@ impl Viewport {
             wgpu,
             last_rect: None,
             vertices: Vec::new(),
+            dragging: None,
+            last_view_proj: None,
         }
+    }
+
+    /// The screen position of a world point in the last drawn frame.
+    pub fn screen_of(&self, p: DVec3) -> Option<Pos2> {
+        let (rect, (vp, _)) = (self.last_rect?, self.last_view_proj?);
+        project(vp, rect, p)
+    }
+
+    /// The ground point (height 0 on the up axis) under a screen position in the last frame.
+    pub fn ground_at(&self, at: Pos2, up: DVec3) -> Option<DVec3> {
+        let (rect, (vp, eye)) = (self.last_rect?, self.last_view_proj?);
+        unproject_on_ground(vp, rect, at, eye, up)
     }
 
     /// Line vertices built in the last frame.
@@ -41,6 +71,8 @@ impl Viewport {
     ///
     /// `marker` (a constraint target) is drawn as a cross; when given, ctrl-click or ctrl-drag
     /// moves it in the plane through it facing the camera, and the new position is returned.
+    /// With `path` (path mode), a click on the ground adds a waypoint, dragging one moves it
+    /// and a right-click deletes it; orbiting then needs no primary drag.
     pub fn ui(
         &mut self,
         ui: &mut egui::Ui,
@@ -48,7 +80,8 @@ impl Viewport {
         fraction: f64,
         follow_root: bool,
         marker: Option<DVec3>,
-    ) -> Option<DVec3> {
+        path: Option<&mut Vec<DVec3>>,
+    ) -> ViewportResponse {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
         self.last_rect = Some(rect);
         let painter = ui.painter_at(rect);
@@ -61,9 +94,14 @@ impl Viewport {
                 egui::FontId::proportional(16.0),
                 Color32::GRAY,
             );
-            return None;
+            return ViewportResponse::default();
         };
         let up = sk.up.vector();
+        let path_mode = path.is_some();
+        let path_changed = match path {
+            Some(waypoints) => self.edit_path(&response, waypoints, up),
+            None => false,
+        };
         let camera = self
             .camera
             .get_or_insert_with(|| OrbitCamera::framing(sk.height.max(1e-6), up));
@@ -72,6 +110,7 @@ impl Viewport {
         if response.dragged_by(egui::PointerButton::Primary)
             && !ui.input(|i| i.modifiers.shift)
             && !(ctrl && marker.is_some())
+            && !path_mode
         {
             let d = response.drag_delta();
             camera.orbit(d.x as f64, d.y as f64);
@@ -104,6 +143,7 @@ impl Viewport {
         build_lines(scene, fraction, grid, camera.target, &mut self.vertices);
         let aspect = (rect.width() / rect.height().max(1.0)) as f64;
         let view_proj = camera.view_projection(aspect);
+        self.last_view_proj = Some((view_proj, camera.eye()));
         let mut moved = None;
         if let Some(m) = marker {
             if ctrl
@@ -136,7 +176,57 @@ impl Viewport {
             paint_lines(&painter, rect, view_proj, &self.vertices);
         }
         self.overlay(&painter, rect, scene, sk, grid);
-        moved
+        ViewportResponse {
+            marker: moved,
+            path_changed,
+        }
+    }
+
+    /// Path mode: click adds, drag moves, right-click deletes a waypoint. Returns whether the
+    /// path changed.
+    fn edit_path(
+        &mut self,
+        response: &egui::Response,
+        waypoints: &mut Vec<DVec3>,
+        up: DVec3,
+    ) -> bool {
+        let Some(at) = response.interact_pointer_pos().or(response.hover_pos()) else {
+            return false;
+        };
+        let nearest = waypoints
+            .iter()
+            .enumerate()
+            .filter_map(|(i, w)| Some((i, self.screen_of(*w)?.distance(at))))
+            .filter(|(_, d)| *d <= PICK_PIXELS)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i);
+        if response.drag_started_by(egui::PointerButton::Primary) {
+            self.dragging = nearest;
+        }
+        if !response.dragged() {
+            self.dragging = None;
+        }
+        if let Some(i) = self.dragging
+            && let Some(g) = self.ground_at(at, up)
+        {
+            waypoints[i] = g;
+            return true;
+        }
+        if response.secondary_clicked() {
+            if let Some(i) = nearest {
+                waypoints.remove(i);
+                return true;
+            }
+            return false;
+        }
+        if response.clicked()
+            && nearest.is_none()
+            && let Some(g) = self.ground_at(at, up)
+        {
+            waypoints.push(g);
+            return true;
+        }
+        false
     }
 
     fn overlay(
@@ -229,6 +319,39 @@ fn unproject_on_plane(
     (t > 0.0).then(|| eye + dir * t)
 }
 
+/// The point under `at` on the ground plane (through the origin, normal `up`).
+fn unproject_on_ground(
+    view_proj: glam::DMat4,
+    rect: Rect,
+    at: Pos2,
+    eye: DVec3,
+    up: DVec3,
+) -> Option<DVec3> {
+    let x = 2.0 * ((at.x - rect.left()) / rect.width()) as f64 - 1.0;
+    let y = 1.0 - 2.0 * ((at.y - rect.top()) / rect.height()) as f64;
+    let far = view_proj.inverse().project_point3(DVec3::new(x, y, 1.0));
+    let dir = (far - eye).normalize_or_zero();
+    let denom = dir.dot(up);
+    if denom.abs() < 1e-9 {
+        return None;
+    }
+    let t = -eye.dot(up) / denom;
+    (t > 0.0).then(|| eye + dir * t)
+}
+
+/// The screen position of a world point.
+fn project(view_proj: glam::DMat4, rect: Rect, p: DVec3) -> Option<Pos2> {
+    let c = view_proj * p.extend(1.0);
+    if c.w <= 1e-9 {
+        return None;
+    }
+    let (x, y) = (c.x / c.w, c.y / c.w);
+    Some(Pos2::new(
+        rect.left() + (x as f32 + 1.0) * 0.5 * rect.width(),
+        rect.top() + (1.0 - y as f32) * 0.5 * rect.height(),
+    ))
+}
+
 /// Grid spacing: 50 cm where the units are known, else a quarter of the height.
 pub fn grid_spacing(sk: &crate::motion::Skeleton) -> f64 {
     sk.units
@@ -243,16 +366,12 @@ fn paint_lines(
     view_proj: glam::DMat4,
     vertices: &[LineVertex],
 ) {
-    let project = |p: [f32; 3]| -> Option<Pos2> {
-        let c = view_proj * DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64).extend(1.0);
-        if c.w <= 1e-9 {
-            return None;
-        }
-        let (x, y) = (c.x / c.w, c.y / c.w);
-        Some(Pos2::new(
-            rect.left() + (x as f32 + 1.0) * 0.5 * rect.width(),
-            rect.top() + (1.0 - y as f32) * 0.5 * rect.height(),
-        ))
+    let project = |p: [f32; 3]| {
+        project(
+            view_proj,
+            rect,
+            DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64),
+        )
     };
     for pair in vertices.chunks_exact(2) {
         if let (Some(a), Some(b)) = (project(pair[0].position), project(pair[1].position)) {

@@ -1,0 +1,345 @@
+//! Foot locking: a foot in contact is pinned to one ground position with two-bone IK
+//! (hip–knee–ankle, the knee's bend plane kept), blended in and out; the root never moves.
+//!
+//! Which frames are locked, per foot: the frames the segmenter's contact rule finds on the
+//! motion itself ([`super::segment_steps`]), plus the frames where the caller says the foot
+//! carries the body (the stance foot of a step) and the ankle is within the contact height
+//! band. Each run of locked frames is pinned to the mean ground position of the ankle over the
+//! run; its vertical motion is kept. The toes are kept above the floor (the lowest toe height
+//! of the unlocked motion).
+
+use glam::{DQuat, DVec3};
+
+use super::fk::Pose;
+use super::names::{Side, find_foot};
+use super::segment::{StepParams, segment_steps};
+use super::skeleton::{Skeleton, Take};
+
+/// Foot-lock settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FootLockParams {
+    /// The contact rule (height band and speed as fractions of the standing height).
+    pub contacts: StepParams,
+    /// Seconds over which a lock is blended in before a contact and out after it.
+    pub blend_seconds: f64,
+}
+
+impl Default for FootLockParams {
+    fn default() -> FootLockParams {
+        FootLockParams {
+            contacts: StepParams::default(),
+            blend_seconds: 0.12,
+        }
+    }
+}
+
+/// The joints of one leg.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Leg {
+    pub hip: usize,
+    pub knee: usize,
+    pub ankle: usize,
+    /// The ankle's first child (the toes), if any.
+    pub toe: Option<usize>,
+}
+
+/// The leg of one side: the foot (ankle) found by name, its parent (knee) and grandparent
+/// (hip).
+pub fn find_leg(skeleton: &Skeleton, side: Side) -> Option<Leg> {
+    let ankle = find_foot(skeleton, side)?;
+    let knee = skeleton.joints[ankle].parent?;
+    let hip = skeleton.joints[knee].parent?;
+    skeleton.joints[hip].parent?;
+    let toe = skeleton.joints.iter().position(|j| j.parent == Some(ankle));
+    Some(Leg {
+        hip,
+        knee,
+        ankle,
+        toe,
+    })
+}
+
+/// What a lock did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FootLockReport {
+    /// Locked frame runs per foot (left, right), `start..end`.
+    pub locked: [Vec<(usize, usize)>; 2],
+    /// Largest distance between an IK target and the ankle reached (file units; > 0 only where
+    /// the leg cannot reach).
+    pub max_residual: f64,
+}
+
+/// Locks the feet of `take` in place. `stance[f]` says which foot carries the body on frame
+/// `f` (`None`: no prior knowledge, only detected contacts are locked).
+pub fn lock_feet(
+    take: &mut Take,
+    stance: &[Option<Side>],
+    params: &FootLockParams,
+) -> FootLockReport {
+    let n = take.num_frames();
+    let sk = take.skeleton.clone();
+    let legs = [find_leg(&sk, Side::Left), find_leg(&sk, Side::Right)];
+    let mut report = FootLockReport::default();
+    if n < 2 || legs.iter().any(Option::is_none) || take.frame_time <= 0.0 {
+        return report;
+    }
+    let legs = legs.map(|l| l.expect("checked"));
+    let up = sk.up.vector();
+    let flat = |v: DVec3| v - up * v.dot(up);
+    // World ankle and toe tracks of the unlocked motion.
+    let mut pose = Pose::new(&sk);
+    let mut ankles = [Vec::with_capacity(n), Vec::with_capacity(n)];
+    let mut floor_toe = f64::INFINITY;
+    for f in 0..n {
+        pose.compute(take, f);
+        for (side, leg) in legs.iter().enumerate() {
+            ankles[side].push(pose.positions[leg.ankle]);
+            let toe = leg
+                .toe
+                .map_or(pose.positions[leg.ankle], |t| pose.positions[t]);
+            floor_toe = floor_toe.min(toe.dot(up));
+        }
+    }
+    let floor = ankles
+        .iter()
+        .flatten()
+        .map(|p| p.dot(up))
+        .fold(f64::INFINITY, f64::min);
+    let band = params.contacts.height_fraction * sk.height.max(f64::EPSILON);
+    let detected = segment_steps(take, &params.contacts).ok();
+    let fps = 1.0 / take.frame_time;
+    let blend = ((params.blend_seconds * fps).round() as usize).max(1);
+    // Per foot and frame: (weight, pinned ground position).
+    let mut targets: [Vec<(f64, DVec3)>; 2] =
+        [vec![(0.0, DVec3::ZERO); n], vec![(0.0, DVec3::ZERO); n]];
+    for side in 0..2 {
+        let this = if side == 0 { Side::Left } else { Side::Right };
+        let mut on = vec![false; n];
+        if let Some(seg) = &detected {
+            let contacts = if side == 0 {
+                &seg.left_contacts
+            } else {
+                &seg.right_contacts
+            };
+            for &(a, b) in contacts {
+                on[a..b.min(n)].iter_mut().for_each(|v| *v = true);
+            }
+        }
+        for f in 0..n {
+            if stance.get(f).copied().flatten() == Some(this)
+                && ankles[side][f].dot(up) - floor < band
+            {
+                on[f] = true;
+            }
+        }
+        let runs = runs_of(&on);
+        for &(a, b) in &runs {
+            let pin = ankles[side][a..b].iter().map(|p| flat(*p)).sum::<DVec3>() / (b - a) as f64;
+            for (f, target) in targets[side].iter_mut().enumerate() {
+                let w = if f >= a && f < b {
+                    1.0
+                } else if f < a && a - f <= blend {
+                    smoothstep(1.0 - (a - f) as f64 / (blend + 1) as f64)
+                } else if f >= b && f + 1 - b <= blend {
+                    smoothstep(1.0 - (f + 1 - b) as f64 / (blend + 1) as f64)
+                } else {
+                    0.0
+                };
+                if w > target.0 {
+                    *target = (w, pin);
+                }
+            }
+        }
+        report.locked[side] = runs;
+    }
+    let nj = sk.num_joints();
+    let mut last_normal = [None, None];
+    for f in 0..n {
+        for side in 0..2 {
+            let (w, pin) = targets[side][f];
+            if w <= 0.0 {
+                continue;
+            }
+            let leg = legs[side];
+            let a = ankles[side][f];
+            let mut goal = a + (pin - flat(a)) * w;
+            for _ in 0..2 {
+                pose.compute(take, f);
+                let rotations = &mut take.rotations[f * nj..(f + 1) * nj];
+                let normal = two_bone_ik(&sk, leg, &pose, goal, rotations, last_normal[side]);
+                last_normal[side] = Some(normal);
+                // Toes above the floor: raise the ankle by what the toes lack, once.
+                pose.compute(take, f);
+                let reached = pose.positions[leg.ankle];
+                report.max_residual = report.max_residual.max(reached.distance(goal));
+                let toe = leg.toe.map_or(reached, |t| pose.positions[t]).dot(up);
+                if toe >= floor_toe - 1e-9 {
+                    break;
+                }
+                goal += up * (floor_toe - toe);
+            }
+        }
+    }
+    report
+}
+
+fn smoothstep(t: f64) -> f64 {
+    let t = t.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// Runs of `true`, `start..end`.
+fn runs_of(on: &[bool]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, &v) in on.iter().enumerate() {
+        match (v, start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                out.push((s, i));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(s) = start {
+        out.push((s, on.len()));
+    }
+    out
+}
+
+/// Two-bone IK on one frame: bends the knee in its current plane so the hip–ankle distance
+/// is the goal's, swings the hip onto the goal, and keeps the ankle's world orientation.
+/// Updates the local rotations of hip, knee and ankle; returns the bend-plane normal used.
+fn two_bone_ik(
+    sk: &Skeleton,
+    leg: Leg,
+    pose: &Pose,
+    goal: DVec3,
+    local: &mut [DQuat],
+    previous_normal: Option<DVec3>,
+) -> DVec3 {
+    let (h, k, a) = (
+        pose.positions[leg.hip],
+        pose.positions[leg.knee],
+        pose.positions[leg.ankle],
+    );
+    let (wh, wk, wa) = (
+        pose.rotations[leg.hip],
+        pose.rotations[leg.knee],
+        pose.rotations[leg.ankle],
+    );
+    let parent = sk.joints[leg.hip]
+        .parent
+        .map_or(DQuat::IDENTITY, |p| pose.rotations[p]);
+    let (l1, l2) = ((k - h).length(), (a - k).length());
+    let reach = (goal - h).length();
+    let c = reach.clamp((l1 - l2).abs() + 1e-6 * (l1 + l2), (l1 + l2) * (1.0 - 1e-6));
+    let angle = |u: DVec3, v: DVec3| u.angle_between(v);
+    let beta0 = angle(h - k, a - k);
+    let beta = ((l1 * l1 + l2 * l2 - c * c) / (2.0 * l1 * l2))
+        .clamp(-1.0, 1.0)
+        .acos();
+    let mut normal = (h - k).cross(a - k);
+    if normal.length() < 1e-6 * l1 * l2 {
+        // A straight leg has no bend plane: keep the last one (or the hips' left-right axis).
+        normal = previous_normal.unwrap_or_else(|| wh * DVec3::X);
+    }
+    let normal = normal.normalize();
+    let bend = DQuat::from_axis_angle(normal, beta - beta0);
+    let wk1 = bend * wk;
+    let a1 = k + bend * (a - k);
+    let swing = DQuat::from_rotation_arc((a1 - h).normalize(), (goal - h).normalize());
+    let wh2 = swing * wh;
+    let wk2 = swing * wk1;
+    local[leg.hip] = (parent.inverse() * wh2).normalize();
+    local[leg.knee] = (wh2.inverse() * wk2).normalize();
+    local[leg.ankle] = (wk2.inverse() * wa).normalize();
+    normal
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motion::{Joint, Units, UpAxis};
+
+    fn leg_skeleton() -> Skeleton {
+        let j = |name: &str, parent: Option<usize>, bone: DVec3| Joint {
+            name: name.into(),
+            parent,
+            bone,
+        };
+        Skeleton {
+            joints: vec![
+                j("Hips", None, DVec3::ZERO),
+                j("LeftUpLeg", Some(0), DVec3::new(10.0, 0.0, 0.0)),
+                j("LeftLeg", Some(1), DVec3::new(0.0, -45.0, 8.0)),
+                j("LeftFoot", Some(2), DVec3::new(0.0, -45.0, -8.0)),
+                j("LeftToe", Some(3), DVec3::new(0.0, -5.0, 12.0)),
+                j("RightUpLeg", Some(0), DVec3::new(-10.0, 0.0, 0.0)),
+                j("RightLeg", Some(5), DVec3::new(0.0, -45.0, 8.0)),
+                j("RightFoot", Some(6), DVec3::new(0.0, -45.0, -8.0)),
+                j("RightToe", Some(7), DVec3::new(0.0, -5.0, 12.0)),
+            ],
+            end_sites: Vec::new(),
+            units: Units::Centimetres,
+            up: UpAxis::Y,
+            height: 170.0,
+        }
+    }
+
+    #[test]
+    fn ik_reaches_a_goal_and_keeps_the_foot_orientation() {
+        let sk = leg_skeleton();
+        let leg = find_leg(&sk, Side::Left).unwrap();
+        assert_eq!((leg.hip, leg.knee, leg.ankle, leg.toe), (1, 2, 3, Some(4)));
+        let mut take = Take {
+            skeleton: sk.clone(),
+            frame_time: 1.0 / 30.0,
+            root_translation: vec![DVec3::new(0.0, 95.0, 0.0)],
+            rotations: vec![DQuat::IDENTITY; 9],
+            varying: Vec::new(),
+        };
+        let mut pose = Pose::new(&sk);
+        pose.compute(&take, 0);
+        let foot = pose.rotations[leg.ankle];
+        let goal = pose.positions[leg.ankle] + DVec3::new(3.0, 8.0, 12.0);
+        let root = take.root_translation[0];
+        two_bone_ik(&sk, leg, &pose, goal, &mut take.rotations, None);
+        pose.compute(&take, 0);
+        assert!(pose.positions[leg.ankle].distance(goal) < 1e-9);
+        assert!(pose.rotations[leg.ankle].dot(foot).abs() > 1.0 - 1e-12);
+        assert_eq!(take.root_translation[0], root);
+        // Bone lengths are rotations only: unchanged.
+        let thigh = pose.positions[leg.knee].distance(pose.positions[leg.hip]);
+        assert!((thigh - (45.0f64 * 45.0 + 64.0).sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_sliding_stance_foot_is_pinned_and_the_root_stays() {
+        let sk = leg_skeleton();
+        let n = 20;
+        // The body moves forward 1 cm per frame with the legs straight: both feet slide.
+        let mut take = Take {
+            skeleton: sk.clone(),
+            frame_time: 1.0 / 30.0,
+            root_translation: (0..n).map(|f| DVec3::new(0.0, 95.0, f as f64)).collect(),
+            rotations: vec![DQuat::IDENTITY; 9 * n],
+            varying: Vec::new(),
+        };
+        let root = take.root_translation.clone();
+        let stance = vec![Some(Side::Left); n];
+        let report = lock_feet(&mut take, &stance, &FootLockParams::default());
+        assert_eq!(report.locked[0], vec![(0, n)]);
+        assert_eq!(take.root_translation, root);
+        let leg = find_leg(&sk, Side::Left).unwrap();
+        let mut pose = Pose::new(&sk);
+        let mut zs = Vec::new();
+        for f in 0..n {
+            pose.compute(&take, f);
+            zs.push(pose.positions[leg.ankle].z);
+        }
+        let spread = zs.iter().fold(0.0f64, |m, z| m.max((z - zs[0]).abs()));
+        assert!(spread < 1e-6, "the pinned ankle moved {spread} cm: {zs:?}");
+    }
+}
