@@ -159,4 +159,30 @@ fn render_screenshots() {
         h.step();
     }
     h.render().unwrap().save(out.join("sampling.png")).unwrap();
+
+    // A walk with a turn along three waypoints, with its path and footprints.
+    {
+        let s = &mut h.state_mut().state;
+        s.walk.waypoints = vec![
+            glam::DVec3::ZERO,
+            glam::DVec3::new(0.0, 0.0, 300.0),
+            glam::DVec3::new(250.0, 0.0, 300.0),
+        ];
+        s.invalidate();
+    }
+    h.state_mut().tab = Tab::Walk;
+    h.step();
+    h.get_by_label("Synthesize walk").click();
+    step_until(&mut h, "the walk", |a| a.state.walk.result.is_some());
+    h.state_mut().viewport.camera = None;
+    {
+        let s = &mut h.state_mut().state;
+        s.playback.playing = false;
+        s.playback.time = 0.55 * s.playback.last_frame();
+        s.view.follow_root = true;
+    }
+    for _ in 0..10 {
+        h.step();
+    }
+    h.render().unwrap().save(out.join("walk.png")).unwrap();
 }

@@ -255,7 +255,7 @@ fn synthesize_rejects_bad_input_and_leaves_no_file() {
     let out = out_dir.path().join("bad.bvh");
     let fail = |extra: &[&str], expected: &str| {
         let mut args: Vec<&std::ffi::OsStr> = vec!["synthesize".as_ref(), dir.as_os_str()];
-        args.extend(extra.iter().map(|a| std::ffi::OsStr::new(a)));
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
         args.extend(["--out".as_ref(), out.as_os_str()]);
         let run = cli(&args);
         let stderr = String::from_utf8_lossy(&run.stderr);

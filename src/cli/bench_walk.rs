@@ -229,33 +229,6 @@ pub fn bench_walk(db: &Path, models_dir: Option<&Path>, dims: usize, repeat: usi
             })
             .fold(0.0, f64::max)
     };
-    if std::env::var_os("WALK_DEBUG").is_some() {
-        for (name, take) in [("unlocked", &walk.unlocked), ("locked", &walk.take)] {
-            let n = take.num_frames();
-            let mut worst = (0.0, 0, 0);
-            let mut prev = take.positions(0);
-            for f in 1..n {
-                let p = take.positions(f);
-                for j in 0..p.len() {
-                    let d = p[j].distance(prev[j]);
-                    if d > worst.0 {
-                        worst = (d, f, j);
-                    }
-                }
-                prev = p;
-            }
-            eprintln!(
-                "{name}: worst {:.2} at frame {} joint {} ({})",
-                worst.0, worst.1, worst.2, take.skeleton.joints[worst.2].name
-            );
-        }
-        for s in &walk.steps {
-            eprintln!(
-                "step {} {:?} {}..{} ll {:.1} err {:.2}",
-                s.primitive, s.stance, s.start_frame, s.end_frame, s.log_likelihood, s.target_error
-            );
-        }
-    }
     let inside = crate::analysis::max_joint_displacements(&walk.take, 0, walk.take.num_frames())
         .into_iter()
         .fold(0.0, f64::max);

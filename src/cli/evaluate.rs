@@ -51,8 +51,11 @@ pub struct EvaluateArgs {
     pub cache: CacheArgs,
 }
 
+/// Training and held-out clip indices.
+type IndexSplit = (Vec<usize>, Vec<usize>);
+
 /// The index pairs of a single split or of k folds, checked against `n` clips.
-fn splits(args: &EvaluateArgs, n: usize) -> Result<Vec<(Vec<usize>, Vec<usize>)>, String> {
+fn splits(args: &EvaluateArgs, n: usize) -> Result<Vec<IndexSplit>, String> {
     match (args.folds, args.test_fraction) {
         (Some(k), _) => {
             if k < 2 || k > n {

@@ -459,7 +459,10 @@ fn solve_step(
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut best: Option<(f64, Vec<f64>)> = None;
     for (_, x0) in scored.into_iter().take(params.optimized_starts.max(1)) {
-        let cache: std::cell::RefCell<Option<(Vec<f64>, f64, Vec<f64>)>> = Default::default();
+        // (point, energy, gradient) of the last evaluation: L-BFGS-B asks for the value and
+        // then the gradient at the same point.
+        type Evaluated = (Vec<f64>, f64, Vec<f64>);
+        let cache: std::cell::RefCell<Option<Evaluated>> = Default::default();
         let eval = |x: &[f64]| -> (f64, Vec<f64>) {
             if let Some((cx, e, g)) = cache.borrow().as_ref()
                 && cx == x

@@ -11,6 +11,9 @@ use super::{AppState, ModelKey};
 use crate::app::jobs::Job;
 use crate::stats::{ModelParams, MotionModel, Walk, WalkModels, WalkParams, synthesize_walk};
 
+/// What a walk job returns: the walk and the models it had to build (cached afterwards).
+pub type WalkOutcome = (Walk, Vec<(ModelKey, MotionModel)>);
+
 /// The walk section's state.
 #[derive(Default)]
 pub struct WalkState {
@@ -18,7 +21,7 @@ pub struct WalkState {
     pub path_mode: bool,
     /// Ground waypoints in file units.
     pub waypoints: Vec<DVec3>,
-    pub job: Option<Job<(Walk, Vec<(ModelKey, MotionModel)>)>>,
+    pub job: Option<Job<WalkOutcome>>,
     pub result: Option<Arc<Walk>>,
     /// Show the walk (instead of the selected clips) while there is one.
     pub show: bool,

@@ -109,8 +109,7 @@ impl Viewport {
         let ctrl = ui.input(|i| i.modifiers.command);
         if response.dragged_by(egui::PointerButton::Primary)
             && !ui.input(|i| i.modifiers.shift)
-            && !(ctrl && marker.is_some())
-            && !path_mode
+            && !(ctrl && marker.is_some() || path_mode)
         {
             let d = response.drag_delta();
             camera.orbit(d.x as f64, d.y as f64);
