@@ -160,13 +160,14 @@ fn render_screenshots() {
     }
     h.render().unwrap().save(out.join("sampling.png")).unwrap();
 
-    // A walk with a turn along three waypoints, with its path and footprints.
+    // A walk along three waypoints with a gentle turn (these are straight walks), with its
+    // path and footprints.
     {
         let s = &mut h.state_mut().state;
         s.walk.waypoints = vec![
             glam::DVec3::ZERO,
             glam::DVec3::new(0.0, 0.0, 300.0),
-            glam::DVec3::new(250.0, 0.0, 300.0),
+            glam::DVec3::new(90.0, 0.0, 520.0),
         ];
         s.invalidate();
     }

@@ -115,7 +115,9 @@ pub fn run(args: &EvaluateArgs) -> CliResult {
     if let Some(out) = &args.plot {
         let (train, test) = (folds[0].train.len(), folds[0].test.len());
         let split = match args.folds {
-            Some(k) => format!("{k}-fold cross-validation, ~{train} training / {test} held-out"),
+            Some(k) => format!(
+                "{k}-fold cross-validation (mean ± 1 sd), ~{train} training / {test} held-out"
+            ),
             None => format!("{train} training, {test} held-out clips"),
         };
         let title = format!(

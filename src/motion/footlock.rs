@@ -12,7 +12,7 @@ use glam::{DQuat, DVec3};
 
 use super::fk::Pose;
 use super::names::{Side, find_foot};
-use super::segment::{StepParams, segment_steps};
+use super::segment::{StepParams, intervals, segment_steps};
 use super::skeleton::{Skeleton, Take};
 
 /// Foot-lock settings.
@@ -132,7 +132,7 @@ pub fn lock_feet(
                 on[f] = true;
             }
         }
-        let runs = runs_of(&on);
+        let runs = intervals(&on);
         for &(a, b) in &runs {
             let pin = ankles[side][a..b].iter().map(|p| flat(*p)).sum::<DVec3>() / (b - a) as f64;
             for (f, target) in targets[side].iter_mut().enumerate() {
@@ -186,26 +186,6 @@ pub fn lock_feet(
 fn smoothstep(t: f64) -> f64 {
     let t = t.clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
-}
-
-/// Runs of `true`, `start..end`.
-fn runs_of(on: &[bool]) -> Vec<(usize, usize)> {
-    let mut out = Vec::new();
-    let mut start = None;
-    for (i, &v) in on.iter().enumerate() {
-        match (v, start) {
-            (true, None) => start = Some(i),
-            (false, Some(s)) => {
-                out.push((s, i));
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    if let Some(s) = start {
-        out.push((s, on.len()));
-    }
-    out
 }
 
 /// Two-bone IK on one frame: bends the knee in its current plane so the hip–ankle distance

@@ -176,8 +176,8 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
     })
 }
 
-/// Runs of `true`.
-fn intervals(on: &[bool]) -> Vec<Interval> {
+/// Runs of `true`, `start..end`.
+pub(crate) fn intervals(on: &[bool]) -> Vec<Interval> {
     let mut out = Vec::new();
     let mut start = None;
     for (i, &v) in on.iter().enumerate() {

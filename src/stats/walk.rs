@@ -437,6 +437,9 @@ fn pullback(
     frame_error(sk, row, &targets, scratch, Some(g_row));
 }
 
+/// How many standard deviations of each latent coordinate a step may go.
+const LATENT_BOX: f64 = 5.0;
+
 /// Best latent vector of one step under its goal (eq. 8 MAP), from the best starting points.
 fn solve_step(
     energy: &StepEnergy<'_, '_>,
@@ -457,8 +460,20 @@ fn solve_step(
         .filter(|(e, _)| e.is_finite())
         .collect();
     scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The search stays within ±LATENT_BOX standard deviations of the data: a path the data
+    // cannot follow then misses its targets (and says so) instead of leaving the motion space.
+    let std = model.latent_std();
+    let lower: Vec<f64> = std.iter().map(|s| -LATENT_BOX * s).collect();
+    let upper: Vec<f64> = std.iter().map(|s| LATENT_BOX * s).collect();
+    let bounds = rcompat_lbfgsb::Bounds::new(lower.clone(), upper.clone())
+        .map_err(|e| StatsError::Optimizer(format!("{e:?}")))?;
     let mut best: Option<(f64, Vec<f64>)> = None;
     for (_, x0) in scored.into_iter().take(params.optimized_starts.max(1)) {
+        let x0: Vec<f64> = x0
+            .iter()
+            .zip(lower.iter().zip(&upper))
+            .map(|(v, (lo, hi))| v.clamp(*lo, *hi))
+            .collect();
         // (point, energy, gradient) of the last evaluation: L-BFGS-B asks for the value and
         // then the gradient at the same point.
         type Evaluated = (Vec<f64>, f64, Vec<f64>);
@@ -480,7 +495,7 @@ fn solve_step(
         control.pgtol = 0.0;
         let result = rcompat_lbfgsb::optim_lbfgsb_with_gradient(
             x0,
-            rcompat_lbfgsb::Bounds::unbounded(dims),
+            bounds.clone(),
             |x| eval(x).0,
             |x| eval(x).1,
             control,

@@ -297,7 +297,29 @@ impl Viewport {
     }
 }
 
-/// The point under `at` (screen) on the plane through `anchor` facing the camera at `eye`.
+/// The point under `at` (screen) on the plane through `point` with `normal`, seen from the
+/// camera at `eye`.
+fn unproject_on(
+    view_proj: glam::DMat4,
+    rect: Rect,
+    at: Pos2,
+    eye: DVec3,
+    point: DVec3,
+    normal: DVec3,
+) -> Option<DVec3> {
+    let x = 2.0 * ((at.x - rect.left()) / rect.width()) as f64 - 1.0;
+    let y = 1.0 - 2.0 * ((at.y - rect.top()) / rect.height()) as f64;
+    let far = view_proj.inverse().project_point3(DVec3::new(x, y, 1.0));
+    let dir = (far - eye).normalize_or_zero();
+    let denom = dir.dot(normal);
+    if denom.abs() < 1e-9 {
+        return None;
+    }
+    let t = (point - eye).dot(normal) / denom;
+    (t > 0.0).then(|| eye + dir * t)
+}
+
+/// The point under `at` on the plane through `anchor` facing the camera at `eye`.
 fn unproject_on_plane(
     view_proj: glam::DMat4,
     rect: Rect,
@@ -305,17 +327,14 @@ fn unproject_on_plane(
     anchor: DVec3,
     eye: DVec3,
 ) -> Option<DVec3> {
-    let x = 2.0 * ((at.x - rect.left()) / rect.width()) as f64 - 1.0;
-    let y = 1.0 - 2.0 * ((at.y - rect.top()) / rect.height()) as f64;
-    let far = view_proj.inverse().project_point3(DVec3::new(x, y, 1.0));
-    let dir = (far - eye).normalize_or_zero();
-    let normal = (anchor - eye).normalize_or_zero();
-    let denom = dir.dot(normal);
-    if denom.abs() < 1e-9 {
-        return None;
-    }
-    let t = (anchor - eye).dot(normal) / denom;
-    (t > 0.0).then(|| eye + dir * t)
+    unproject_on(
+        view_proj,
+        rect,
+        at,
+        eye,
+        anchor,
+        (anchor - eye).normalize_or_zero(),
+    )
 }
 
 /// The point under `at` on the ground plane (through the origin, normal `up`).
@@ -326,16 +345,7 @@ fn unproject_on_ground(
     eye: DVec3,
     up: DVec3,
 ) -> Option<DVec3> {
-    let x = 2.0 * ((at.x - rect.left()) / rect.width()) as f64 - 1.0;
-    let y = 1.0 - 2.0 * ((at.y - rect.top()) / rect.height()) as f64;
-    let far = view_proj.inverse().project_point3(DVec3::new(x, y, 1.0));
-    let dir = (far - eye).normalize_or_zero();
-    let denom = dir.dot(up);
-    if denom.abs() < 1e-9 {
-        return None;
-    }
-    let t = -eye.dot(up) / denom;
-    (t > 0.0).then(|| eye + dir * t)
+    unproject_on(view_proj, rect, at, eye, DVec3::ZERO, up)
 }
 
 /// The screen position of a world point.
