@@ -403,4 +403,143 @@ fn sample_command_rejects_bad_model_files_and_arguments() {
         "Nose@last=1,2,3".as_ref(),
     ]);
     assert!(e.contains("no joint `Nose`"), "{e}");
+    // Conflicting, ignored or out-of-range options are errors.
+    let with = |extra: &[&str]| {
+        let mut args: Vec<&std::ffi::OsStr> = vec![good.as_os_str(), "--out".as_ref(), out];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
+        run(&args)
+    };
+    let e = with(&["--n", "5", "--latent", "0.5"]);
+    assert!(e.contains("--n must be 1"), "{e}");
+    let e = with(&["--component", "0", "--constrain", "Hips@last=0,90,40"]);
+    assert!(
+        e.contains("does not apply to --latent or --constrain"),
+        "{e}"
+    );
+    let e = with(&["--n", "0"]);
+    assert!(e.contains("--n must be between 1 and"), "{e}");
+    let e = with(&["--constrain", "Hips@400=0,90,40"]);
+    assert!(e.contains("frame 400 is past the longest clip"), "{e}");
+}
+
+#[test]
+fn a_closed_pipe_ends_the_cli_quietly() {
+    use std::io::BufRead as _;
+    let dir = tempfile::tempdir().unwrap();
+    let toml = motion_atlas::demo::write_demo_database(dir.path()).unwrap();
+    let bvh = motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
+        .into_iter()
+        .next()
+        .unwrap();
+    // `positions` prints thousands of lines; the reader takes one and closes the pipe.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .arg("positions")
+        .arg(&bvh)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert_eq!(first.trim(), "frame,joint,x,y,z");
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+    assert!(stderr.is_empty(), "{stderr}");
+}
+
+#[test]
+fn a_closed_pipe_ends_println_output_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = motion_atlas::demo::write_demo_database(dir.path()).unwrap();
+    let bvh = motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
+        .into_iter()
+        .next()
+        .unwrap();
+    // `segment` prints with println!. The read end is closed before it has loaded the file, so
+    // its first line meets a closed pipe.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .arg("segment")
+        .arg(&bvh)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+}
+
+#[test]
+fn a_thousand_altered_model_files_never_panic_or_write_non_finite_motion() {
+    use rand::SeedableRng as _;
+    let dir = tempfile::tempdir().unwrap();
+    let toml = motion_atlas::demo::write_demo_database(&dir.path().join("demo")).unwrap();
+    let db = build_database(&DatabaseConfig::from_path(&toml).unwrap(), &NoProgress).unwrap();
+    let model = MotionModel::build(
+        &db.primitives[0],
+        &db.name,
+        &ModelParams::new(Method::Fpca, 4),
+        &NoProgress,
+    )
+    .unwrap();
+    let bytes = motion_atlas::stats::encode_model(&model).unwrap();
+    let (header, payload) = bytes.split_at(20);
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2026);
+    let (mut rejected, mut sampled, mut refused) = (0, 0, 0);
+    let out = dir.path().join("clip.bvh");
+    for case in 0..1000 {
+        let mut altered = payload.to_vec();
+        for _ in 0..rng.gen_range(1..=4) {
+            let i = rng.gen_range(0..altered.len());
+            altered[i] = rng.r#gen();
+        }
+        let mut file = header.to_vec();
+        file[16..20].copy_from_slice(&crc32fast::hash(&altered).to_le_bytes());
+        file.extend_from_slice(&altered);
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let Ok(m) = motion_atlas::stats::decode_model(&file, Path::new("altered.mamodel"))
+            else {
+                return 0;
+            };
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(case);
+            let clip = m.sample(&mut rng, None);
+            let take = m.foot_locked_take(&clip);
+            match motion_atlas::stats::write_take(&take, &out) {
+                Ok(()) => {
+                    let text = std::fs::read_to_string(&out).unwrap();
+                    let bad = text.find("NaN").or_else(|| text.find("inf"));
+                    assert!(
+                        bad.is_none(),
+                        "case {case} wrote non-finite values: …{}…",
+                        &text[bad.unwrap_or(0).saturating_sub(80)
+                            ..(bad.unwrap_or(0) + 20).min(text.len())]
+                    );
+                    1
+                }
+                Err(e) => {
+                    assert!(e.to_string().contains("non-finite"), "case {case}: {e}");
+                    2
+                }
+            }
+        }));
+        match outcome {
+            Ok(0) => rejected += 1,
+            Ok(1) => sampled += 1,
+            Ok(_) => refused += 1,
+            Err(_) => panic!("altered model file {case} panicked"),
+        }
+    }
+    eprintln!(
+        "1000 altered files: {rejected} rejected, {sampled} sampled, {refused} refused to write"
+    );
+    assert_eq!(rejected + sampled + refused, 1000);
+    assert!(
+        rejected > 0 && sampled > 0,
+        "{rejected} rejected, {sampled} sampled"
+    );
 }

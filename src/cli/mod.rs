@@ -61,6 +61,7 @@ pub enum Command {
 
 /// Runs the CLI with the process arguments.
 pub fn main() -> ExitCode {
+    quiet_on_closed_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         None => gui(&GuiArgs { paths: Vec::new() }),
@@ -81,11 +82,37 @@ pub fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of our output went away (`… | head`): nothing left to say.
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
     }
+}
+
+/// `motion-atlas segment FILE | head`: when the reader closes the pipe, `println!` panics with
+/// a broken pipe; exit quietly (status 0) instead of printing the panic. (Commands that write
+/// through `writeln!` return the error instead, and `main` ends quietly on it.)
+fn quiet_on_closed_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| payload.downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") && message.contains("Broken pipe") {
+            std::process::exit(0);
+        }
+        default(info);
+    }));
 }
 
 #[derive(clap::Args, Debug)]
@@ -135,6 +162,9 @@ fn demo(args: &DemoArgs) -> CliResult {
 /// A CLI failure: a message for the user.
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
+/// The largest number of latent dimensions a list may name.
+pub const MAX_DIMS: usize = 10_000;
+
 /// A list of numbers of latent dimensions: `1,2,5,10`, `1..30` (inclusive) or both mixed,
 /// e.g. `1..5,10,20`. Sorted, without repeats.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -159,6 +189,11 @@ impl std::str::FromStr for DimsList {
                     if a > b {
                         return Err(format!("empty range `{part}`"));
                     }
+                    if b > MAX_DIMS {
+                        return Err(format!(
+                            "range `{part}`: at most {MAX_DIMS} dimensions are supported"
+                        ));
+                    }
                     dims.extend(a..=b);
                 }
                 None => dims.push(number(part)?),
@@ -166,6 +201,13 @@ impl std::str::FromStr for DimsList {
         }
         if dims.is_empty() {
             return Err("no dimensions given".into());
+        }
+        if let Some(&big) = dims.iter().max()
+            && big > MAX_DIMS
+        {
+            return Err(format!(
+                "{big} dimensions: at most {MAX_DIMS} are supported"
+            ));
         }
         dims.sort_unstable();
         dims.dedup();
@@ -191,5 +233,8 @@ mod tests {
         assert!(p("3..1").unwrap_err().contains("empty range"));
         assert!(p("a,2").unwrap_err().contains("`a`"));
         assert!(p("").unwrap_err().contains("no dimensions"));
+        // Bounded before anything is allocated.
+        assert!(p("1..4000000000").unwrap_err().contains("at most 10000"));
+        assert!(p("20000").unwrap_err().contains("at most 10000"));
     }
 }

@@ -181,7 +181,28 @@ pub(super) fn parse_on_off(s: &str) -> Result<bool, String> {
     }
 }
 
+/// Most clips one `sample` call writes.
+const MAX_SAMPLES: usize = 100_000;
+
 pub fn sample(args: &SampleArgs) -> CliResult {
+    if args.n == 0 || args.n > MAX_SAMPLES {
+        return Err(format!("--n must be between 1 and {MAX_SAMPLES}, got {}", args.n).into());
+    }
+    if args.latent.is_some() && args.n > 1 {
+        return Err(
+            "--latent gives one clip; --n must be 1 with it (vary --latent instead)".into(),
+        );
+    }
+    if args.latent.is_some() && !args.constrain.is_empty() {
+        return Err("--latent and --constrain exclude each other (constrained synthesis chooses the latent)".into());
+    }
+    if args.component.is_some() && (args.latent.is_some() || !args.constrain.is_empty()) {
+        return Err(
+            "--component picks the mixture component of random samples; it does not apply to \
+             --latent or --constrain"
+                .into(),
+        );
+    }
     let model = load_model(&args.model)?;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     if let Some(c) = args.component

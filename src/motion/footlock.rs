@@ -214,7 +214,14 @@ fn two_bone_ik(
         .map_or(DQuat::IDENTITY, |p| pose.rotations[p]);
     let (l1, l2) = ((k - h).length(), (a - k).length());
     let reach = (goal - h).length();
-    let c = reach.clamp((l1 - l2).abs() + 1e-6 * (l1 + l2), (l1 + l2) * (1.0 - 1e-6));
+    let fallback = previous_normal.unwrap_or(DVec3::X);
+    // A leg with a zero-length bone, or a non-finite pose, cannot be solved: leave it.
+    if !(l1 > 0.0 && l2 > 0.0 && l1.is_finite() && l2.is_finite() && reach.is_finite()) {
+        return fallback;
+    }
+    let c = reach
+        .max((l1 - l2).abs() + 1e-6 * (l1 + l2))
+        .min((l1 + l2) * (1.0 - 1e-6));
     let angle = |u: DVec3, v: DVec3| u.angle_between(v);
     let beta0 = angle(h - k, a - k);
     let beta = ((l1 * l1 + l2 * l2 - c * c) / (2.0 * l1 * l2))
@@ -229,7 +236,12 @@ fn two_bone_ik(
     let bend = DQuat::from_axis_angle(normal, beta - beta0);
     let wk1 = bend * wk;
     let a1 = k + bend * (a - k);
-    let swing = DQuat::from_rotation_arc((a1 - h).normalize(), (goal - h).normalize());
+    let (from, to) = ((a1 - h).normalize_or_zero(), (goal - h).normalize_or_zero());
+    let swing = if from == DVec3::ZERO || to == DVec3::ZERO {
+        DQuat::IDENTITY
+    } else {
+        DQuat::from_rotation_arc(from, to)
+    };
     let wh2 = swing * wh;
     let wk2 = swing * wk1;
     local[leg.hip] = (parent.inverse() * wh2).normalize();

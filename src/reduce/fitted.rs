@@ -60,6 +60,14 @@ impl FittedReduction {
         self.linear().and_then(Reduction::sfpca_report)
     }
 
+    /// Checks that every field is consistent with `k` basis functions and `d` feature
+    /// dimensions, and finite.
+    pub fn validate(&self, k: usize, d: usize) -> Result<(), String> {
+        match self {
+            FittedReduction::Linear(r) => r.validate(k, d),
+        }
+    }
+
     /// Latent dimensions p.
     pub fn dims(&self) -> usize {
         match self {

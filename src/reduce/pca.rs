@@ -189,6 +189,44 @@ impl Reduction {
         })
     }
 
+    /// Checks that every field is consistent and finite (a decoded file is never trusted):
+    /// `k` basis functions and `d` feature dimensions expected.
+    pub fn validate(&self, k: usize, d: usize) -> Result<(), String> {
+        let m = k * d;
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if self.basis_size != k || self.feature_dims != d {
+            return Err(format!(
+                "reduction of K = {}, D = {} for a model of K = {k}, D = {d}",
+                self.basis_size, self.feature_dims
+            ));
+        }
+        if self.weights.len() != d || self.weights.iter().any(|w| !w.is_finite() || *w <= 0.0) {
+            return Err("feature weights must be D finite positive numbers".into());
+        }
+        if self.gram_factor.len() != k * k
+            || !finite(&self.gram_factor)
+            || (0..k).any(|i| self.gram_factor[i * k + i] <= 0.0)
+        {
+            return Err(
+                "the Gram factor must be a K × K lower factor with a positive diagonal".into(),
+            );
+        }
+        if self.mean.len() != m || !finite(&self.mean) {
+            return Err("the reduction's mean must have K · D finite numbers".into());
+        }
+        if self.components.is_empty() || self.components.iter().any(|c| c.len() != m || !finite(c))
+        {
+            return Err("principal directions must be K · D finite numbers each".into());
+        }
+        if self.variances.len() != self.components.len()
+            || self.variances.iter().any(|v| !v.is_finite() || *v < 0.0)
+            || !self.total_variance.is_finite()
+        {
+            return Err("component variances must be finite, one per direction".into());
+        }
+        Ok(())
+    }
+
     /// Attaches the optimizer's report (SFPCA).
     pub(crate) fn with_report(mut self, report: SfpcaReport) -> Reduction {
         self.sfpca = Some(report);

@@ -40,6 +40,8 @@ pub enum ModelFileError {
     Checksum { path: PathBuf },
     #[error("{}: cannot decode the model: {message}", path.display())]
     Decode { path: PathBuf, message: String },
+    #[error("{}: invalid model: {message}", path.display())]
+    Invalid { path: PathBuf, message: String },
 }
 
 /// The model as bytes (header + payload).
@@ -84,10 +86,15 @@ pub fn decode_model(bytes: &[u8], path: &Path) -> Result<MotionModel, ModelFileE
     if crc32fast::hash(payload) != word(16) {
         return Err(ModelFileError::Checksum { path });
     }
-    postcard::from_bytes(payload).map_err(|e| ModelFileError::Decode {
-        path,
-        message: e.to_string(),
-    })
+    let mut model: MotionModel =
+        postcard::from_bytes(payload).map_err(|e| ModelFileError::Decode {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+    model
+        .validate()
+        .map_err(|message| ModelFileError::Invalid { path, message })?;
+    Ok(model)
 }
 
 /// Writes a model file atomically; returns its size in bytes.

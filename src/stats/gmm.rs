@@ -105,6 +105,33 @@ impl Gmm {
         })
     }
 
+    /// The same mixture rebuilt from its weights, means and covariances, with every number
+    /// checked finite (a decoded file's Cholesky factors are never trusted).
+    pub fn revalidated(&self) -> Result<Gmm, StatsError> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&self.weights)
+            || !self.means.iter().all(|m| finite(m))
+            || !self.covariances.iter().all(|c| finite(c))
+        {
+            return Err(StatsError::BadData(
+                "mixture parameters are not finite".into(),
+            ));
+        }
+        let mut g = Gmm::new(
+            self.weights.clone(),
+            self.means.clone(),
+            self.covariances.clone(),
+        )?;
+        if g.dims != self.dims {
+            return Err(StatsError::BadData(format!(
+                "mixture of {} dims with {}-dim means",
+                self.dims, g.dims
+            )));
+        }
+        g.iterations = self.iterations;
+        Ok(g)
+    }
+
     pub fn components(&self) -> usize {
         self.weights.len()
     }

@@ -156,6 +156,66 @@ impl MotionModel {
         self.reduction.sfpca_report()
     }
 
+    /// Checks that every field is consistent and finite: what [`super::decode_model`] runs on
+    /// every file, so a corrupted model is a clear error, never NaN output. The mixture is
+    /// rebuilt from its parameters (its Cholesky factors are not trusted).
+    pub fn validate(&mut self) -> Result<(), String> {
+        let sk = &self.skeleton;
+        let nj = sk.num_joints();
+        if nj == 0
+            || sk.joints.iter().enumerate().any(|(j, joint)| {
+                joint.parent.is_some_and(|p| p >= j)
+                    || (j > 0 && joint.parent.is_none())
+                    || !joint.bone.is_finite()
+            })
+            || sk
+                .end_sites
+                .iter()
+                .any(|e| e.parent >= nj || !e.offset.is_finite())
+            || !(sk.height.is_finite() && sk.height > 0.0)
+        {
+            return Err("the skeleton is malformed (parents, bone vectors or height)".into());
+        }
+        let d = crate::motion::features::dims(sk);
+        if !(self.frame_time.is_finite() && self.frame_time > 0.0) {
+            return Err("the frame time must be a positive number".into());
+        }
+        if self.frames < 2
+            || self.frames < self.basis_size
+            || BSplineBasis::new(self.basis_size).is_none()
+        {
+            return Err(format!(
+                "{} canonical frames and K = {} do not make a spline basis",
+                self.frames, self.basis_size
+            ));
+        }
+        self.reduction.validate(self.basis_size, d)?;
+        self.temporal.validate(self.frames)?;
+        if !(self.temporal_scale.is_finite() && self.temporal_scale > 0.0) {
+            return Err("the temporal scale must be a positive number".into());
+        }
+        self.gmm = self.gmm.revalidated().map_err(|e| e.to_string())?;
+        let dims = self.latent_dims();
+        if self.gmm.dims != dims {
+            return Err(format!(
+                "a mixture of {} dims for {dims} latent dims",
+                self.gmm.dims
+            ));
+        }
+        if !self.training_latent.len().is_multiple_of(dims)
+            || self.training_latent.iter().any(|v| !v.is_finite())
+        {
+            return Err("the training latent vectors are malformed".into());
+        }
+        Ok(())
+    }
+
+    /// Output frames of the longest clip the temporal model decodes.
+    pub fn longest_clip_frames(&self) -> usize {
+        let t = &self.temporal;
+        ((t.max_length.max(t.min_length) - 1.0).round().max(0.0) as usize) + 1
+    }
+
     pub fn spatial_dims(&self) -> usize {
         self.reduction.dims()
     }
@@ -351,18 +411,22 @@ impl MotionModel {
     }
 }
 
-/// Writes a take as BVH (ZXY rotations, atomically); refuses non-finite values, so no file
-/// with `NaN` or `inf` is ever written.
+/// Writes a take as BVH (ZXY rotations, atomically); refuses non-finite values (in the take or
+/// in the Euler angles made from it), so no file with `NaN` or `inf` is ever written.
 pub fn write_take(take: &Take, path: &std::path::Path) -> std::io::Result<()> {
-    let finite = take.root_translation.iter().all(|v| v.is_finite())
-        && take.rotations.iter().all(|q| q.is_finite());
+    let bvh = take.to_bvh(crate::motion::RotationOrder::ZXY);
+    let finite = bvh.values.iter().all(|v| v.is_finite())
+        && bvh
+            .nodes
+            .iter()
+            .all(|n| n.offset.iter().all(|v| v.is_finite()))
+        && bvh.frame_time.is_finite();
     if !finite {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidData,
             "the motion has non-finite values; nothing was written",
         ));
     }
-    let bvh = take.to_bvh(crate::motion::RotationOrder::ZXY);
     let mut bytes = Vec::new();
     crate::bvh::write_bvh(&bvh, &mut bytes)?;
     crate::fsio::write_atomic(path, &bytes)

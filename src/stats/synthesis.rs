@@ -58,10 +58,20 @@ impl Constraint {
         })?;
         let frame = match frame.trim() {
             "last" => FrameRef::Last,
-            f => FrameRef::Index(
-                f.parse()
-                    .map_err(|_| format!("`{text}`: frame `{f}` is not a number or `last`"))?,
-            ),
+            f => {
+                let i: usize = f
+                    .parse()
+                    .map_err(|_| format!("`{text}`: frame `{f}` is not a number or `last`"))?;
+                let longest = model.longest_clip_frames();
+                if i >= longest {
+                    return Err(format!(
+                        "`{text}`: frame {i} is past the longest clip the model makes \
+                         ({longest} frames, 0..{}); use `last` for the last frame",
+                        longest - 1
+                    ));
+                }
+                FrameRef::Index(i)
+            }
         };
         let v: Vec<f64> = values
             .split(',')

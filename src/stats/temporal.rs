@@ -26,6 +26,9 @@ pub struct TemporalModel {
     pub max_length: f64,
 }
 
+/// The longest clip a model may decode (source frames).
+pub const MAX_CLIP_FRAMES: f64 = 100_000.0;
+
 /// Temporal model settings.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TemporalParams {
@@ -123,6 +126,37 @@ impl TemporalModel {
                     .sum()
             })
             .collect()
+    }
+
+    /// Checks sizes and finiteness, and bounds the clip lengths (a decoded file is never
+    /// trusted: a sample's frame count comes from these).
+    pub fn validate(&self, frames: usize) -> Result<(), String> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if self.frames != frames || self.mean.len() != frames || !finite(&self.mean) {
+            return Err(format!(
+                "the temporal model must have {frames} finite mean values"
+            ));
+        }
+        if self
+            .components
+            .iter()
+            .any(|c| c.len() != frames || !finite(c))
+            || self.variances.len() != self.components.len()
+            || self.variances.iter().any(|v| !v.is_finite() || *v < 0.0)
+        {
+            return Err("temporal components must be T finite numbers each, with variances".into());
+        }
+        let lengths_ok = self.min_length.is_finite()
+            && self.max_length.is_finite()
+            && self.min_length >= 1.0
+            && self.min_length <= self.max_length
+            && self.max_length <= MAX_CLIP_FRAMES;
+        if !(lengths_ok && self.epsilon.is_finite() && self.epsilon > 0.0) {
+            return Err(format!(
+                "clip lengths must satisfy 1 ≤ shortest ≤ longest ≤ {MAX_CLIP_FRAMES} frames"
+            ));
+        }
+        Ok(())
     }
 
     /// The strictly increasing warp of some scores (missing scores count as 0). Its length
