@@ -116,6 +116,8 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     h.step();
     h.get_by_label("Export sample to folder").click();
     h.step();
+    // The export runs as a background job: the UI keeps drawing until it is done.
+    step_until(&mut h, "the export", |a| a.state.file_job.is_none());
     let files: Vec<PathBuf> = std::fs::read_dir(out.path())
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -396,4 +398,42 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
     h.step();
     assert!(!h.state().state.scene.footprints.is_empty());
     assert!(h.state().state.scene.actors[0].label.starts_with("walk"));
+}
+
+#[test]
+fn file_operations_run_in_the_background_and_can_be_cancelled() {
+    let mut h = harness(DataSource::Database(demo_toml()));
+    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
+    h.state_mut().state.method = Method::Fpca;
+    h.state_mut().state.dims = 4;
+    h.step();
+    h.get_by_label("Build").click();
+    step_until(&mut h, "the model", |a| !a.state.models.is_empty());
+    let out = tempfile::tempdir().unwrap();
+    // 10,000 random samples: a job; the frame returns at once, and Cancel stops it.
+    h.state_mut().state.export_random(out.path(), 10_000);
+    assert!(h.state().state.file_job.is_some(), "the export is a job");
+    h.step();
+    h.state_mut().state.cancel_jobs();
+    step_until(&mut h, "the cancelled export", |a| {
+        a.state.file_job.is_none()
+    });
+    let written = std::fs::read_dir(out.path()).unwrap().count();
+    assert!(written < 10_000, "{written} files after cancelling");
+    let last = h.state().state.log.last().unwrap().text.clone();
+    assert!(last.contains("cancelled after"), "{last}");
+    // Save and load a model file, both as jobs.
+    let file = out.path().join("m.mamodel");
+    h.state_mut().state.save_model_file(&file);
+    step_until(&mut h, "the save", |a| a.state.file_job.is_none());
+    assert!(file.exists());
+    h.state_mut().state.models.clear();
+    h.state_mut().state.load_model_file(&file);
+    assert!(h.state().state.file_job.is_some());
+    step_until(&mut h, "the load", |a| a.state.file_job.is_none());
+    assert!(
+        h.state().state.current_model().is_some(),
+        "{:?}",
+        h.state().state.log.messages
+    );
 }

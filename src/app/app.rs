@@ -73,21 +73,7 @@ impl MotionAtlasApp {
             DialogAction::OpenFiles | DialogAction::OpenFolder => s.open(DataSource::Files(paths)),
             DialogAction::OpenDatabase => s.open(DataSource::Database(first)),
             DialogAction::SaveDatabase => s.save_config(&first),
-            DialogAction::ExportSample => {
-                let dir = first.parent().map(PathBuf::from).unwrap_or_default();
-                if let (Some(model), Some(clip)) = (s.current_model(), s.sampler.sample.clone()) {
-                    let take = if s.sampler.foot_lock {
-                        model.foot_locked_take(&clip)
-                    } else {
-                        model.to_take(&clip)
-                    };
-                    match crate::stats::write_take(&take, &first) {
-                        Ok(()) => s.log.info(format!("exported {}", first.display())),
-                        Err(e) => s.log.error(format!("{}: {e}", first.display())),
-                    }
-                }
-                s.export_dir = dir.display().to_string();
-            }
+            DialogAction::ExportSample => s.export_sample_to(&first),
             DialogAction::ExportRandom => {
                 let n = s.sampler.count;
                 s.export_random(&first, n);

@@ -160,6 +160,19 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, dialog: &mut Option<DialogAct
             state.export_random(&dir, n);
         }
     });
+    if let Some(job) = &state.file_job {
+        let progress = job.progress.clone();
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::ProgressBar::new(progress.fraction().max(0.02))
+                    .text(job.name.clone())
+                    .animate(true),
+            );
+            if ui.button("Cancel").clicked() {
+                progress.cancel();
+            }
+        });
+    }
     ui.horizontal(|ui| {
         if ui.button("Export sample as…").clicked() {
             *dialog = Some(DialogAction::ExportSample);

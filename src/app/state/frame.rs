@@ -96,6 +96,7 @@ impl AppState {
             }
         }
         self.poll_walk();
+        self.poll_files();
         self.playback.advance(dt);
         if self.scene_dirty {
             self.scene = self.build_scene();

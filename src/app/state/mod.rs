@@ -1,9 +1,12 @@
 //! The explorer's state and the actions on it. Nothing here draws; panels read this state and
 //! call these actions, and heavy work goes to background [`Job`]s.
 
+mod files;
 mod frame;
 mod sampling;
 mod walk;
+
+pub use files::FileOutcome;
 
 pub use walk::WalkState;
 
@@ -153,6 +156,8 @@ pub struct AppState {
     pub sampler: Sampler,
     pub synth_job: Option<Job<SampledClip>>,
     pub walk: WalkState,
+    /// The file operation running (export, model file, database description).
+    pub file_job: Option<Job<FileOutcome>>,
     pub view: ViewSettings,
     pub log: Log,
     pub scene: Scene,
@@ -194,6 +199,7 @@ impl AppState {
             },
             synth_job: None,
             walk: WalkState::default(),
+            file_job: None,
             view: ViewSettings {
                 compare: Compare::Overlay,
                 color_by_error: true,
@@ -220,6 +226,7 @@ impl AppState {
             || self.latent_job.is_some()
             || self.synth_job.is_some()
             || self.walk.job.is_some()
+            || self.file_job.is_some()
     }
 
     /// Marks the scene for a rebuild (selection, model or view changed).
@@ -315,22 +322,6 @@ impl AppState {
         self.build_database(config);
     }
 
-    /// Writes the current database description (atomically).
-    pub fn save_config(&mut self, path: &Path) {
-        let Some(config) = &self.config else {
-            self.log.error("no database to save");
-            return;
-        };
-        match config
-            .with_absolute_paths()
-            .to_toml()
-            .and_then(|t| crate::fsio::write_atomic(path, t.as_bytes()).map_err(|e| e.to_string()))
-        {
-            Ok(()) => self.log.info(format!("saved {}", path.display())),
-            Err(e) => self.log.error(format!("{}: {e}", path.display())),
-        }
-    }
-
     fn remember(&mut self, path: PathBuf) {
         self.recent.retain(|p| p != &path);
         self.recent.insert(0, path);
@@ -403,6 +394,7 @@ impl AppState {
             self.curves_job.as_ref().map(|j| j.1.progress.clone()),
             self.latent_job.as_ref().map(|j| j.1.progress.clone()),
             self.walk.job.as_ref().map(|j| j.progress.clone()),
+            self.file_job.as_ref().map(|j| j.progress.clone()),
         ]
         .into_iter()
         .flatten()

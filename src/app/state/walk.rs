@@ -2,7 +2,6 @@
 //! database's stance-step primitives in the background (their models built on the way, at the
 //! current method and dims), its playback, and its export.
 
-use std::path::Path;
 use std::sync::Arc;
 
 use glam::DVec3;
@@ -106,20 +105,6 @@ impl AppState {
                 .map_err(|e| e.to_string())?;
             Ok((walk, built))
         }));
-    }
-
-    /// Writes the walk as BVH (atomically).
-    pub fn export_walk(&mut self, path: &Path) {
-        let Some(walk) = self.walk.result.clone() else {
-            self.log.error("no walk to export: synthesize one first");
-            return;
-        };
-        match crate::stats::write_take(&walk.take, path) {
-            Ok(()) => self
-                .log
-                .info(format!("exported the walk to {}", path.display())),
-            Err(e) => self.log.error(format!("{}: {e}", path.display())),
-        }
     }
 
     /// Collects a finished walk job (called every frame).
