@@ -543,3 +543,27 @@ fn a_thousand_altered_model_files_never_panic_or_write_non_finite_motion() {
         "{rejected} rejected, {sampled} sampled"
     );
 }
+
+#[test]
+fn a_model_only_fits_the_primitive_it_was_built_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = motion_atlas::demo::write_demo_database(&dir.path().join("demo")).unwrap();
+    let db = build_database(&DatabaseConfig::from_path(&toml).unwrap(), &NoProgress).unwrap();
+    let p = &db.primitives[0];
+    let model =
+        MotionModel::build(p, &db.name, &ModelParams::new(Method::Fpca, 3), &NoProgress).unwrap();
+    assert_eq!(model.mismatch(p), None);
+    let mut other = p.clone();
+    other.basis_size += 1;
+    assert!(model.mismatch(&other).unwrap().contains("K = "));
+    let mut other = p.clone();
+    other.frames += 2;
+    assert!(model.mismatch(&other).unwrap().contains("T = "));
+    let mut other = p.clone();
+    other.skeleton.joints[3].name = "Elsewhere".into();
+    let why = model.mismatch(&other).unwrap();
+    assert!(
+        why.contains("another skeleton") && why.contains("Elsewhere"),
+        "{why}"
+    );
+}

@@ -57,10 +57,29 @@ impl Skeleton {
 
     /// True when both skeletons have the same joints, hierarchy and bones (to `tol`).
     pub fn same_structure(&self, other: &Skeleton, tol: f64) -> bool {
-        self.joints.len() == other.joints.len()
-            && self.joints.iter().zip(&other.joints).all(|(a, b)| {
-                a.name == b.name && a.parent == b.parent && (a.bone - b.bone).length() <= tol
-            })
+        self.structure_difference(other, tol).is_none()
+    }
+
+    /// What differs between two skeletons' joints, hierarchy and bones (to `tol`), if anything.
+    pub fn structure_difference(&self, other: &Skeleton, tol: f64) -> Option<String> {
+        if self.joints.len() != other.joints.len() {
+            return Some(format!(
+                "{} joints vs {}",
+                self.joints.len(),
+                other.joints.len()
+            ));
+        }
+        self.joints.iter().zip(&other.joints).find_map(|(a, b)| {
+            if a.name != b.name {
+                Some(format!("joint `{}` where `{}` is", a.name, b.name))
+            } else if a.parent != b.parent {
+                Some(format!("joint `{}` has another parent", a.name))
+            } else if (a.bone - b.bone).length() > tol {
+                Some(format!("joint `{}` has another bone vector", a.name))
+            } else {
+                None
+            }
+        })
     }
 }
 

@@ -210,6 +210,28 @@ impl MotionModel {
         Ok(())
     }
 
+    /// Why this model does not fit `primitive` (its skeleton, K or T), if it does not: a model
+    /// is only attached to a primitive it was built for.
+    pub fn mismatch(&self, primitive: &Primitive) -> Option<String> {
+        let tol = 1e-6 * self.skeleton.height.max(1.0);
+        if let Some(d) = self.skeleton.structure_difference(&primitive.skeleton, tol) {
+            return Some(format!("another skeleton: {d}"));
+        }
+        if self.basis_size != primitive.basis_size {
+            return Some(format!(
+                "K = {} basis functions, the primitive has K = {}",
+                self.basis_size, primitive.basis_size
+            ));
+        }
+        if self.frames != primitive.frames {
+            return Some(format!(
+                "T = {} canonical frames, the primitive has T = {}",
+                self.frames, primitive.frames
+            ));
+        }
+        None
+    }
+
     /// Output frames of the longest clip the temporal model decodes.
     pub fn longest_clip_frames(&self) -> usize {
         let t = &self.temporal;

@@ -194,26 +194,36 @@ impl AppState {
         }
     }
 
-    /// Makes a loaded model the model of its primitive (by name).
+    /// Makes a loaded model the model of its primitive: same name, skeleton, K and T.
     fn attach_model(&mut self, path: &Path, model: MotionModel) {
-        let index = self
-            .db
-            .as_ref()
-            .and_then(|db| db.primitives.iter().position(|p| p.name == model.name));
-        match index {
-            Some(i) => {
-                self.select_primitive(i);
-                self.method = model.reduction.method();
-                self.dims = model.spatial_dims();
-                self.models.insert(self.model_key(), Arc::new(model));
-                self.log.info(format!("loaded {}", path.display()));
-                self.reset_sample();
-            }
-            None => self.log.error(format!(
+        let Some(db) = self.db.clone() else {
+            self.log.error(format!(
+                "{}: open the database it was built from first",
+                path.display()
+            ));
+            return;
+        };
+        let Some(i) = db.primitives.iter().position(|p| p.name == model.name) else {
+            self.log.error(format!(
                 "{}: model of `{}`, which is not a primitive of the open database",
                 path.display(),
                 model.name
-            )),
+            ));
+            return;
+        };
+        if let Some(why) = model.mismatch(&db.primitives[i]) {
+            self.log.error(format!(
+                "{}: model of `{}` does not fit the open primitive: {why}",
+                path.display(),
+                model.name
+            ));
+            return;
         }
+        self.select_primitive(i);
+        self.method = model.reduction.method();
+        self.dims = model.spatial_dims();
+        self.models.insert(self.model_key(), Arc::new(model));
+        self.log.info(format!("loaded {}", path.display()));
+        self.reset_sample();
     }
 }
