@@ -1,0 +1,322 @@
+//! One step of a walk: its model with what the walk needs precomputed, the eq. 8 energy of a
+//! step under its goal (root target, hips heading, continuity) with its analytic gradient,
+//! and the bounded L-BFGS search.
+
+use glam::DVec3;
+
+use super::{WalkError, WalkParams, flat, signed_angle};
+use crate::functional::BSplineBasis;
+use crate::motion::{Side, Skeleton, canonical_forward, features, find_upper_leg, heading};
+use crate::reduce::{FkScratch, frame_error};
+use crate::stats::StatsError;
+use crate::stats::model::MotionModel;
+
+/// A step model with what the walk needs precomputed.
+pub(super) struct StepModel<'a> {
+    pub(super) model: &'a MotionModel,
+    pub(super) stance: Option<Side>,
+    pub(super) hips: [usize; 2],
+    /// Raw (unnormalized) features at canonical frames 0 and T − 1: `f0 + J s`, J is D × p
+    /// row-major by feature.
+    pub(super) first: (Vec<f64>, Vec<f64>),
+    pub(super) last: (Vec<f64>, Vec<f64>),
+    /// Median ground displacement of a step (frame 0 to the frame after the last).
+    pub(super) stride: f64,
+    /// Mean signed angle from the step's travel direction to its hips' heading at the last
+    /// frame.
+    pub(super) end_heading_offset: f64,
+    /// Mean signed angle from the canonical direction to the travel direction.
+    pub(super) travel_angle: f64,
+    /// The 1st percentile of the training clips' log-likelihoods.
+    pub(super) unlikely_below: f64,
+}
+
+impl<'a> StepModel<'a> {
+    pub(super) fn new(model: &'a MotionModel) -> Result<StepModel<'a>, WalkError> {
+        let linear = model
+            .reduction
+            .linear()
+            .ok_or_else(|| WalkError::NotLinear(model.name.clone()))?;
+        let sk = &model.skeleton;
+        let hips = match (
+            find_upper_leg(sk, Side::Left),
+            find_upper_leg(sk, Side::Right),
+        ) {
+            (Some(l), Some(r)) => [l, r],
+            _ => return Err(WalkError::NoHips(model.name.clone())),
+        };
+        let basis = BSplineBasis::new(model.basis_size)
+            .ok_or_else(|| StatsError::BadData(format!("{}: basis size", model.name)))?;
+        let p = linear.dims();
+        let d = linear.feature_dims();
+        let affine = |tau: f64| {
+            let mut f0 = vec![0.0; d];
+            model.raw_row_into(&basis, &linear.back_project(&vec![0.0; p]), tau, &mut f0);
+            let mut jac = vec![0.0; d * p];
+            let mut row = vec![0.0; d];
+            for i in 0..p {
+                let mut e = vec![0.0; p];
+                e[i] = 1.0;
+                model.raw_row_into(&basis, &linear.back_project(&e), tau, &mut row);
+                for f in 0..d {
+                    jac[f * p + i] = row[f] - f0[f];
+                }
+            }
+            (f0, jac)
+        };
+        let first = affine(0.0);
+        let last = affine((model.frames.max(1) - 1) as f64);
+        let up = sk.up.vector();
+        let forward = canonical_forward(sk.up);
+        // Typical stride and headings from the training clips' decoded latents.
+        let (mut strides, mut offsets, mut travels) = (Vec::new(), Vec::new(), Vec::new());
+        let mut positions = vec![DVec3::ZERO; sk.num_joints()];
+        for x in model.training_latent.chunks(model.latent_dims().max(1)) {
+            let clip = model.decode(x);
+            let n = clip.num_frames;
+            if n < 2 {
+                continue;
+            }
+            let row = |f: usize| &clip.features[f * d..(f + 1) * d];
+            let root = |f: usize| DVec3::new(row(f)[0], row(f)[1], row(f)[2]);
+            let next = root(n - 1) * 2.0 - root(n - 2);
+            let travel = flat(next - root(0), up);
+            if travel.length() < 1e-9 {
+                continue;
+            }
+            features::frame_positions(sk, row(n - 1), &mut positions);
+            let hips_heading = heading(sk, &positions, features::quat(row(n - 1), 0));
+            strides.push(travel.length());
+            offsets.push(signed_angle(travel, hips_heading, up));
+            travels.push(signed_angle(forward, travel, up));
+        }
+        if strides.is_empty() {
+            return Err(
+                StatsError::BadData(format!("{}: its steps do not travel", model.name)).into(),
+            );
+        }
+        strides.sort_by(f64::total_cmp);
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let mut ll = model.training_log_likelihoods();
+        ll.sort_by(f64::total_cmp);
+        let unlikely_below = ll.get(ll.len() / 100).copied().unwrap_or(f64::NEG_INFINITY);
+        Ok(StepModel {
+            model,
+            stance: model.steps.as_ref().map(|s| s.stance),
+            hips,
+            first,
+            last,
+            stride: strides[strides.len() / 2],
+            end_heading_offset: mean(&offsets),
+            travel_angle: mean(&travels),
+            unlikely_below,
+        })
+    }
+}
+
+/// `f0 + J s` for a D × p row-major J.
+fn affine_row(a: &(Vec<f64>, Vec<f64>), s: &[f64], out: &mut [f64]) {
+    let p = s.len();
+    for (f, o) in out.iter_mut().enumerate() {
+        *o = a.0[f]
+            + a.1[f * p..(f + 1) * p]
+                .iter()
+                .zip(s)
+                .map(|(j, v)| j * v)
+                .sum::<f64>();
+    }
+}
+
+/// `Jᵀ g` added into `out` (length p).
+fn affine_pullback(a: &(Vec<f64>, Vec<f64>), g: &[f64], out: &mut [f64]) {
+    let p = out.len();
+    for (f, gf) in g.iter().enumerate() {
+        if *gf == 0.0 {
+            continue;
+        }
+        for (o, j) in out.iter_mut().zip(&a.1[f * p..(f + 1) * p]) {
+            *o += j * gf;
+        }
+    }
+}
+
+/// The constraints of one step, in its local (root-normalized) frame.
+pub(super) struct StepGoal {
+    /// Root ground position at the last frame.
+    pub(super) target: DVec3,
+    /// Wanted hips heading (unit, on the floor) at the last frame.
+    pub(super) heading: DVec3,
+    /// Joint positions wanted at the first frame (continuity), if any.
+    pub(super) first_pose: Option<Vec<DVec3>>,
+}
+
+pub(super) struct StepEnergy<'a, 'b> {
+    pub(super) step: &'b StepModel<'a>,
+    pub(super) goal: &'b StepGoal,
+    pub(super) inv_var_target: f64,
+    pub(super) inv_var_heading: f64,
+    pub(super) inv_var_pose: f64,
+}
+
+impl StepEnergy<'_, '_> {
+    /// Negative log posterior of eq. 8 and (when asked) its gradient.
+    fn evaluate(&self, x: &[f64], grad: Option<&mut [f64]>) -> f64 {
+        let model = self.step.model;
+        let sk = &model.skeleton;
+        let up = sk.up.vector();
+        let nj = sk.num_joints();
+        let p = model.spatial_dims();
+        let d = model.reduction.feature_dims();
+        let s = &x[..p];
+        let mut g_x = vec![0.0; x.len()];
+        let log_p = if grad.is_some() {
+            let lp = model.gmm.log_density_gradient(x, &mut g_x);
+            g_x.iter_mut().for_each(|v| *v = -*v);
+            lp
+        } else {
+            model.log_likelihood(x)
+        };
+        let mut energy = -log_p;
+        let mut scratch = FkScratch::default();
+        let mut positions = vec![DVec3::ZERO; nj];
+        let mut g_pos = vec![DVec3::ZERO; nj];
+        let mut row = vec![0.0; d];
+        let mut g_row = vec![0.0; d];
+        let want_grad = grad.is_some();
+        // Last frame: root ground position and hips heading.
+        affine_row(&self.step.last, s, &mut row);
+        let root = DVec3::new(row[0], row[1], row[2]);
+        let miss = flat(root - self.goal.target, up);
+        energy += 0.5 * self.inv_var_target * miss.length_squared();
+        features::frame_positions(sk, &row, &mut positions);
+        let [l, r] = self.step.hips;
+        let forward = flat((positions[l] - positions[r]).cross(up), up);
+        let len = forward.length().max(1e-12);
+        let cos = forward.dot(self.goal.heading) / len;
+        energy += self.inv_var_heading * (1.0 - cos);
+        if want_grad {
+            g_row.iter_mut().for_each(|v| *v = 0.0);
+            for k in 0..3 {
+                g_row[k] += self.inv_var_target * miss[k];
+            }
+            // dE/dforward, then forward = flat(d × up), d = p_l − p_r.
+            let g_f =
+                -(self.goal.heading / len - forward * (cos / (len * len))) * self.inv_var_heading;
+            let g_d = up.cross(flat(g_f, up));
+            g_pos.iter_mut().for_each(|v| *v = DVec3::ZERO);
+            g_pos[l] = g_d;
+            g_pos[r] = -g_d;
+            pullback(sk, &row, &positions, &g_pos, &mut scratch, &mut g_row);
+            affine_pullback(&self.step.last, &g_row, &mut g_x[..p]);
+        }
+        // First frame: continuity with the previous step.
+        if let Some(pose) = &self.goal.first_pose {
+            affine_row(&self.step.first, s, &mut row);
+            features::frame_positions(sk, &row, &mut positions);
+            for j in 0..nj {
+                let e = positions[j] - pose[j];
+                energy += 0.5 * self.inv_var_pose * e.length_squared();
+                g_pos[j] = e * self.inv_var_pose;
+            }
+            if want_grad {
+                g_row.iter_mut().for_each(|v| *v = 0.0);
+                pullback(sk, &row, &positions, &g_pos, &mut scratch, &mut g_row);
+                affine_pullback(&self.step.first, &g_row, &mut g_x[..p]);
+            }
+        }
+        if let Some(g) = grad {
+            g.copy_from_slice(&g_x);
+        }
+        energy
+    }
+}
+
+/// Adds `(∂p/∂row)ᵀ g_pos` to `g_row` through the FK adjoint: with targets `p − g/2`,
+/// `Σ |p − t|²` has gradient `Σ (∂p/∂row)ᵀ g` at `row`.
+fn pullback(
+    sk: &Skeleton,
+    row: &[f64],
+    positions: &[DVec3],
+    g_pos: &[DVec3],
+    scratch: &mut FkScratch,
+    g_row: &mut [f64],
+) {
+    let targets: Vec<DVec3> = positions
+        .iter()
+        .zip(g_pos)
+        .map(|(p, g)| *p - *g * 0.5)
+        .collect();
+    frame_error(sk, row, &targets, scratch, Some(g_row));
+}
+
+/// How many standard deviations of each latent coordinate a step may go.
+const LATENT_BOX: f64 = 5.0;
+
+/// Best latent vector of one step under its goal (eq. 8 MAP), from the best starting points.
+pub(super) fn solve_step(
+    energy: &StepEnergy<'_, '_>,
+    params: &WalkParams,
+    rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+) -> Result<Vec<f64>, WalkError> {
+    let model = energy.step.model;
+    let dims = model.latent_dims();
+    let mut starts: Vec<Vec<f64>> = model.gmm.means.clone();
+    for _ in 0..params.starts {
+        let mut x = vec![0.0; dims];
+        model.gmm.sample(rng, &mut x);
+        starts.push(x);
+    }
+    let mut scored: Vec<(f64, Vec<f64>)> = starts
+        .into_iter()
+        .map(|x| (energy.evaluate(&x, None), x))
+        .filter(|(e, _)| e.is_finite())
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The search stays within ±LATENT_BOX standard deviations of the data: a path the data
+    // cannot follow then misses its targets (and says so) instead of leaving the motion space.
+    let std = model.latent_std();
+    let lower: Vec<f64> = std.iter().map(|s| -LATENT_BOX * s).collect();
+    let upper: Vec<f64> = std.iter().map(|s| LATENT_BOX * s).collect();
+    let bounds = rcompat_lbfgsb::Bounds::new(lower.clone(), upper.clone())
+        .map_err(|e| StatsError::Optimizer(format!("{e:?}")))?;
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for (_, x0) in scored.into_iter().take(params.optimized_starts.max(1)) {
+        let x0: Vec<f64> = x0
+            .iter()
+            .zip(lower.iter().zip(&upper))
+            .map(|(v, (lo, hi))| v.clamp(*lo, *hi))
+            .collect();
+        // (point, energy, gradient) of the last evaluation: L-BFGS-B asks for the value and
+        // then the gradient at the same point.
+        type Evaluated = (Vec<f64>, f64, Vec<f64>);
+        let cache: std::cell::RefCell<Option<Evaluated>> = Default::default();
+        let eval = |x: &[f64]| -> (f64, Vec<f64>) {
+            if let Some((cx, e, g)) = cache.borrow().as_ref()
+                && cx == x
+            {
+                return (*e, g.clone());
+            }
+            let mut g = vec![0.0; x.len()];
+            let e = energy.evaluate(x, Some(&mut g));
+            *cache.borrow_mut() = Some((x.to_vec(), e, g.clone()));
+            (e, g)
+        };
+        let mut control = rcompat_lbfgsb::OptimControl::default_for_dimension(dims);
+        control.maxit = params.max_iterations;
+        control.factr = 1e5;
+        control.pgtol = 0.0;
+        let result = rcompat_lbfgsb::optim_lbfgsb_with_gradient(
+            x0,
+            bounds.clone(),
+            |x| eval(x).0,
+            |x| eval(x).1,
+            control,
+        )
+        .map_err(|e| StatsError::Optimizer(format!("{e:?}")))?;
+        if result.value.is_finite() && best.as_ref().is_none_or(|(b, _)| result.value < *b) {
+            best = Some((result.value, result.par));
+        }
+    }
+    best.map(|(_, x)| x)
+        .ok_or_else(|| StatsError::Optimizer("no finite optimum".into()).into())
+}
