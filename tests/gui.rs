@@ -437,3 +437,33 @@ fn file_operations_run_in_the_background_and_can_be_cancelled() {
         h.state().state.log.messages
     );
 }
+
+#[test]
+fn opened_files_cut_into_steps_give_both_stance_sides() {
+    let toml = demo_toml();
+    let files: Vec<PathBuf> = motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains("walk"))
+        .take(3)
+        .collect();
+    assert!(!files.is_empty());
+    let mut h = harness(DataSource::Files(files));
+    step_until(&mut h, "the files", |a| a.state.db.is_some());
+    h.state_mut()
+        .state
+        .set_rule(motion_atlas::database::Rule::Steps);
+    step_until(&mut h, "the steps", |a| {
+        a.state.db_job.is_none() && a.state.db.as_ref().is_some_and(|d| d.primitives.len() == 2)
+    });
+    let names: Vec<String> = h
+        .state()
+        .state
+        .db
+        .as_ref()
+        .unwrap()
+        .primitives
+        .iter()
+        .map(|p| p.name.clone())
+        .collect();
+    assert_eq!(names, ["walk_leftStance", "walk_rightStance"]);
+}

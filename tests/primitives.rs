@@ -467,3 +467,69 @@ fn segment_command_prints_the_documented_json() {
         assert!(s["start"].as_u64().unwrap() < s["end"].as_u64().unwrap());
     }
 }
+
+/// The take played backwards in time.
+fn reversed(take: &Take) -> Take {
+    let nj = take.skeleton.num_joints();
+    let n = take.num_frames();
+    let mut out = take.clone();
+    out.root_translation.reverse();
+    out.rotations = (0..n)
+        .rev()
+        .flat_map(|f| take.rotations[f * nj..(f + 1) * nj].to_vec())
+        .collect();
+    for v in &mut out.varying {
+        v.values.reverse();
+    }
+    out
+}
+
+#[test]
+fn steps_are_labelled_by_direction_and_a_reversed_walk_walks_backwards() {
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    use motion_atlas::motion::StepDirection;
+    let file = &bandai_walks(&shared)[0];
+    let mut forward = take(file);
+    if let Some(p) = forward.promote_moving_child_root() {
+        forward = p;
+    }
+    let count = |t: &Take, d: StepDirection| {
+        let seg = segment_steps(t, &StepParams::default()).unwrap();
+        (
+            seg.steps.iter().filter(|s| s.direction == d).count(),
+            seg.steps.len(),
+        )
+    };
+    let (ahead, all) = count(&forward, StepDirection::Forward);
+    assert!(all >= 4 && ahead == all, "{ahead} of {all} steps forward");
+    let (back, all) = count(&reversed(&forward), StepDirection::Backward);
+    assert!(
+        all >= 4 && back == all,
+        "{back} of {all} reversed steps backward"
+    );
+    // `segment --json` reports the direction of every step.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .args(["segment", "--json"])
+        .arg(file)
+        .output()
+        .unwrap();
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let steps = json["steps"].as_array().unwrap();
+    assert!(
+        !steps.is_empty() && steps.iter().all(|s| s["direction"] == "forward"),
+        "{json}"
+    );
+    // A database keeps the directions it asks for.
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "name = \"d\"\n[[primitive]]\nname = \"back\"\nfiles = [{:?}]\nrule = \"steps\"\nside = \"left\"\ndirections = [\"backward\"]\n",
+        file.display().to_string()
+    );
+    let config = DatabaseConfig::from_path(&write_config(dir.path(), &text)).unwrap();
+    let err = build_database(&config, &NoProgress)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("no left-stance step"), "{err}");
+}

@@ -40,15 +40,16 @@ pub fn run(args: &SegmentArgs) -> CliResult {
         let list: Vec<String> = contacts.iter().map(|(s, e)| format!("{s}..{e}")).collect();
         println!("  {name} contacts ({foot}): {}", list.join(" "));
     }
-    println!("  steps (side, start..end exclusive, seconds, kind):");
+    println!("  steps (side, start..end exclusive, seconds, kind, direction):");
     for s in &seg.steps {
         println!(
-            "    {:<5} {:>5}..{:<5} {:.2} s  {:?}",
+            "    {:<5} {:>5}..{:<5} {:.2} s  {:?}  {:?}",
             s.side.name(),
             s.start,
             s.end,
             (s.end - s.start) as f64 / seg.fps,
-            s.kind
+            s.kind,
+            s.direction
         );
     }
     Ok(())

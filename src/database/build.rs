@@ -266,7 +266,11 @@ fn cut(
             Ok(seg
                 .steps
                 .iter()
-                .filter(|s| Some(s.side) == p.side && p.kinds.contains(&s.kind))
+                .filter(|s| {
+                    Some(s.side) == p.side
+                        && p.kinds.contains(&s.kind)
+                        && p.directions.contains(&s.direction)
+                })
                 .map(|s| (s.start, s.end, format!("{stem}@{}-{}", s.start, s.end)))
                 .collect())
         }

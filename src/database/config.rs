@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::DatabaseError;
-use crate::motion::{Side, StepKind, StepParams};
+use crate::motion::{Side, StepDirection, StepKind, StepParams};
 
 /// How a primitive's files are cut into clips.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize)]
@@ -63,6 +63,10 @@ fn default_kinds() -> Vec<StepKind> {
     vec![StepKind::Cycle]
 }
 
+fn default_directions() -> Vec<StepDirection> {
+    StepDirection::ALL.to_vec()
+}
+
 fn default_max_basis() -> usize {
     40
 }
@@ -81,6 +85,9 @@ pub struct PrimitiveConfig {
     /// `steps`: which step kinds (default `["cycle"]`).
     #[serde(default = "default_kinds")]
     pub kinds: Vec<StepKind>,
+    /// `steps`: which travel directions (forward / backward / left / right; default all).
+    #[serde(default = "default_directions")]
+    pub directions: Vec<StepDirection>,
     /// `steps`: detector thresholds.
     #[serde(default)]
     pub steps: StepParams,

@@ -33,7 +33,7 @@ pub use names::{Side, find_foot, find_upper_leg, words};
 pub use normalize::{Placement, canonical_forward, heading, normalize_root};
 pub use rotation::{RotationOrder, euler_to_quat, quat_to_euler};
 pub use segment::{
-    Interval, SegmentError, Segmentation, Step, StepKind, StepParams, segment_steps,
+    Interval, SegmentError, Segmentation, Step, StepDirection, StepKind, StepParams, segment_steps,
 };
 pub use skeleton::{EndSite, Joint, MotionError, Skeleton, Take, VaryingTranslation};
 pub use units::{Units, UpAxis, detect_up_axis_and_height};

@@ -60,6 +60,45 @@ pub enum StepKind {
     End,
 }
 
+/// Which way a step travels, from the root's ground travel over the step against the facing
+/// (the hips' heading) at its start: within 45° of the facing `forward`, within 45° of its
+/// back `backward`, else `left` / `right` (a step that barely travels counts as forward).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StepDirection {
+    Forward,
+    Backward,
+    Left,
+    Right,
+}
+
+impl StepDirection {
+    /// Every direction.
+    pub const ALL: [StepDirection; 4] = [
+        StepDirection::Forward,
+        StepDirection::Backward,
+        StepDirection::Left,
+        StepDirection::Right,
+    ];
+
+    /// The direction of a ground travel `travel` for a body facing `facing` (`up` the up axis).
+    pub fn of(travel: DVec3, facing: DVec3, up: DVec3, min_travel: f64) -> StepDirection {
+        let flat = |v: DVec3| v - up * v.dot(up);
+        let (t, f) = (flat(travel), flat(facing));
+        if t.length() < min_travel || f.length() < 1e-12 {
+            return StepDirection::Forward;
+        }
+        // Signed angle from the facing to the travel about `up`: positive is to the left.
+        let angle = f.cross(t).dot(up).atan2(f.dot(t)).to_degrees();
+        match angle {
+            a if a.abs() <= 45.0 => StepDirection::Forward,
+            a if a.abs() >= 135.0 => StepDirection::Backward,
+            a if a > 0.0 => StepDirection::Left,
+            _ => StepDirection::Right,
+        }
+    }
+}
+
 /// One stance step: frames `start..end` (end exclusive), `side` = the stance foot.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Step {
@@ -67,6 +106,7 @@ pub struct Step {
     pub start: usize,
     pub end: usize,
     pub kind: StepKind,
+    pub direction: StepDirection,
 }
 
 /// A contact interval `start..end` (end exclusive).
@@ -163,7 +203,18 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
             frames_of(params.min_contact_s).max(1),
         );
     }
-    let steps = steps_from_contacts(&contacts, n, fps, params);
+    let mut steps = steps_from_contacts(&contacts, n, fps, params);
+    for step in &mut steps {
+        pose.compute(take, step.start);
+        let facing = super::normalize::heading(
+            sk,
+            &pose.positions,
+            take.rotations[step.start * sk.num_joints()],
+        );
+        let start = take.root_translation[step.start];
+        let end = take.root_translation[(step.end - 1).max(step.start)];
+        step.direction = StepDirection::of(end - start, facing, up, 0.01 * h);
+    }
     Ok(Segmentation {
         fps,
         left_foot: sk.joints[feet[0]].name.clone(),
@@ -246,6 +297,7 @@ fn steps_from_contacts(
                 start,
                 end,
                 kind: StepKind::Cycle,
+                direction: StepDirection::Forward,
             })
         })
         .collect();

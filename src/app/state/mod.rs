@@ -47,7 +47,8 @@ impl DataSource {
     }
 }
 
-/// A database description for loose BVH files: one primitive, the given rule.
+/// A database description for loose BVH files: one primitive `clips` of the given rule, or
+/// for `steps` both stance sides, `walk_leftStance` / `walk_rightStance` (forward steps).
 pub fn files_config(files: &[PathBuf], rule: &str) -> Result<DatabaseConfig, String> {
     let list: Vec<String> = files
         .iter()
@@ -56,15 +57,20 @@ pub fn files_config(files: &[PathBuf], rule: &str) -> Result<DatabaseConfig, Str
             format!("{:?}", abs.display().to_string())
         })
         .collect();
-    let extra = if rule == "steps" {
-        "side = \"left\"\n"
+    let files = list.join(", ");
+    let primitives = if rule == "steps" {
+        ["left", "right"]
+            .map(|side| {
+                format!(
+                    "[[primitive]]\nname = \"walk_{side}Stance\"\nfiles = [{files}]\nrule = \"steps\"\n\
+                     side = \"{side}\"\ndirections = [\"forward\"]\n"
+                )
+            })
+            .join("\n")
     } else {
-        ""
+        format!("[[primitive]]\nname = \"clips\"\nfiles = [{files}]\nrule = \"{rule}\"\n")
     };
-    let text = format!(
-        "name = \"files\"\n\n[[primitive]]\nname = \"clips\"\nfiles = [{}]\nrule = \"{rule}\"\n{extra}",
-        list.join(", ")
-    );
+    let text = format!("name = \"files\"\n\n{primitives}");
     DatabaseConfig::from_str(&text, Path::new("files.toml")).map_err(|e| e.to_string())
 }
 
@@ -308,6 +314,22 @@ impl AppState {
 
     /// Changes the cutting rule of the current primitive and rebuilds.
     pub fn set_rule(&mut self, rule: crate::database::Rule) {
+        // Opened files cut into steps: both stance sides, each its own primitive.
+        if let (DataSource::Files(files), crate::database::Rule::Steps) = (&self.source, rule) {
+            let mut bvh = Vec::new();
+            for f in files {
+                if f.is_dir() {
+                    bvh.extend(crate::fsio::find_bvh_files(f));
+                } else {
+                    bvh.push(f.clone());
+                }
+            }
+            match files_config(&bvh, "steps") {
+                Ok(config) => self.build_database(config),
+                Err(e) => self.log.error(e),
+            }
+            return;
+        }
         let Some(mut config) = self.config.clone() else {
             return;
         };
