@@ -422,15 +422,20 @@ fn sample_command_rejects_bad_model_files_and_arguments() {
     assert!(e.contains("frame 400 is past the longest clip"), "{e}");
 }
 
+/// One BVH file of the demo database, written into `dir`.
+fn demo_bvh(dir: &Path) -> PathBuf {
+    let toml = motion_atlas::demo::write_demo_database(dir).unwrap();
+    motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
+        .into_iter()
+        .next()
+        .unwrap()
+}
+
 #[test]
 fn a_closed_pipe_ends_the_cli_quietly() {
     use std::io::BufRead as _;
     let dir = tempfile::tempdir().unwrap();
-    let toml = motion_atlas::demo::write_demo_database(dir.path()).unwrap();
-    let bvh = motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
-        .into_iter()
-        .next()
-        .unwrap();
+    let bvh = demo_bvh(dir.path());
     // `positions` prints thousands of lines; the reader takes one and closes the pipe.
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
         .arg("positions")
@@ -453,11 +458,7 @@ fn a_closed_pipe_ends_the_cli_quietly() {
 #[test]
 fn a_closed_pipe_ends_println_output_quietly() {
     let dir = tempfile::tempdir().unwrap();
-    let toml = motion_atlas::demo::write_demo_database(dir.path()).unwrap();
-    let bvh = motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
-        .into_iter()
-        .next()
-        .unwrap();
+    let bvh = demo_bvh(dir.path());
     // `segment` prints with println!. The read end is closed before it has loaded the file, so
     // its first line meets a closed pipe.
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))

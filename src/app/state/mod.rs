@@ -47,6 +47,19 @@ impl DataSource {
     }
 }
 
+/// The BVH files of a list of files and folders (folders searched recursively).
+fn bvh_files(paths: &[PathBuf]) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            out.extend(crate::fsio::find_bvh_files(p));
+        } else {
+            out.push(p.clone());
+        }
+    }
+    out
+}
+
 /// A database description for loose BVH files: one primitive `clips` of the given rule, or
 /// for `steps` both stance sides, `walk_leftStance` / `walk_rightStance` (forward steps).
 pub fn files_config(files: &[PathBuf], rule: &str) -> Result<DatabaseConfig, String> {
@@ -267,14 +280,7 @@ impl AppState {
                 .and_then(|p| DatabaseConfig::from_path(&p).map_err(|e| e.to_string())),
             DataSource::Database(p) => DatabaseConfig::from_path(p).map_err(|e| e.to_string()),
             DataSource::Files(files) => {
-                let mut bvh = Vec::new();
-                for f in files {
-                    if f.is_dir() {
-                        bvh.extend(crate::fsio::find_bvh_files(f));
-                    } else {
-                        bvh.push(f.clone());
-                    }
-                }
+                let bvh = bvh_files(files);
                 if bvh.is_empty() {
                     Err("no .bvh files to open".to_string())
                 } else {
@@ -316,15 +322,7 @@ impl AppState {
     pub fn set_rule(&mut self, rule: crate::database::Rule) {
         // Opened files cut into steps: both stance sides, each its own primitive.
         if let (DataSource::Files(files), crate::database::Rule::Steps) = (&self.source, rule) {
-            let mut bvh = Vec::new();
-            for f in files {
-                if f.is_dir() {
-                    bvh.extend(crate::fsio::find_bvh_files(f));
-                } else {
-                    bvh.push(f.clone());
-                }
-            }
-            match files_config(&bvh, "steps") {
+            match files_config(&bvh_files(files), "steps") {
                 Ok(config) => self.build_database(config),
                 Err(e) => self.log.error(e),
             }
