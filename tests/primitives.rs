@@ -532,4 +532,8 @@ fn steps_are_labelled_by_direction_and_a_reversed_walk_walks_backwards() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("no left-stance step"), "{err}");
+    // An unknown direction is a clear error naming the file and the value.
+    let bad = write_config(dir.path(), &text.replace("backward", "upward"));
+    let err = DatabaseConfig::from_path(&bad).unwrap_err().to_string();
+    assert!(err.contains("upward") && err.contains(".toml"), "{err}");
 }
