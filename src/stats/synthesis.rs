@@ -209,6 +209,34 @@ impl Posterior<'_> {
     }
 }
 
+/// The starting points of an eq. 8 search: the mixture's component means and `samples`
+/// draws from it, the `keep` (at least 1) of lowest finite `energy`, best first.
+pub(crate) fn best_starts(
+    model: &MotionModel,
+    samples: usize,
+    keep: usize,
+    rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+    energy: impl Fn(&[f64]) -> f64,
+) -> Vec<Vec<f64>> {
+    let mut starts: Vec<Vec<f64>> = model.gmm.means.clone();
+    for _ in 0..samples {
+        let mut x = vec![0.0; model.latent_dims()];
+        model.gmm.sample(rng, &mut x);
+        starts.push(x);
+    }
+    let mut scored: Vec<(f64, Vec<f64>)> = starts
+        .into_iter()
+        .map(|x| (energy(&x), x))
+        .filter(|(e, _)| e.is_finite())
+        .collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    scored
+        .into_iter()
+        .take(keep.max(1))
+        .map(|(_, x)| x)
+        .collect()
+}
+
 /// Finds the most probable clip meeting the constraints (eq. 8).
 pub fn synthesize(
     model: &MotionModel,
@@ -232,20 +260,16 @@ pub fn synthesize(
     let dims = model.latent_dims();
     let std = model.latent_std();
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(params.seed);
-    let mut starts: Vec<Vec<f64>> = model.gmm.means.clone();
-    for _ in 0..params.starts {
-        let mut x = vec![0.0; dims];
-        model.gmm.sample(&mut rng, &mut x);
-        starts.push(x);
-    }
-    let mut scored: Vec<(f64, Vec<f64>)> = starts
-        .into_iter()
-        .map(|x| (posterior.energy(&x), x))
-        .collect();
-    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let starts = best_starts(
+        model,
+        params.starts,
+        params.optimized_starts,
+        &mut rng,
+        |x| posterior.energy(x),
+    );
     let mut best: Option<(f64, Vec<f64>)> = None;
     let mut iterations = 0;
-    for (_, x0) in scored.into_iter().take(params.optimized_starts.max(1)) {
+    for x0 in starts {
         let bounds = rcompat_lbfgsb::Bounds::unbounded(dims);
         let mut control = rcompat_lbfgsb::OptimControl::default_for_dimension(dims);
         control.maxit = params.max_iterations;

@@ -283,12 +283,13 @@ pub fn synthesize_walk(
         }
         progress.report("walk", m, total);
         let cyc = &cycle[m % cycle.len()];
-        let pick = |list: &'_ [StepModel<'_>]| list.iter().position(|s| s.stance == cyc.stance);
-        let step = match (m, m + 1 == total) {
-            (0, _) if pick(&starts).is_some() => &starts[pick(&starts).expect("found")],
-            (_, true) if m > 0 && pick(&ends).is_some() => &ends[pick(&ends).expect("found")],
-            _ => cyc,
+        // A start (end) step of the same stance side replaces the first (last) cycle step.
+        let special = match (m == 0, m + 1 == total && m > 0) {
+            (true, _) => starts.iter().find(|s| s.stance == cyc.stance),
+            (_, true) => ends.iter().find(|s| s.stance == cyc.stance),
+            _ => None,
         };
+        let step = special.unwrap_or(cyc);
         let model = step.model;
         let inv = rotation.inverse();
         let wanted = DQuat::from_axis_angle(up, step.end_heading_offset) * *path_dir;

@@ -10,6 +10,7 @@ use crate::motion::{Side, Skeleton, canonical_forward, features, find_upper_leg,
 use crate::reduce::{FkScratch, frame_error};
 use crate::stats::StatsError;
 use crate::stats::model::MotionModel;
+use crate::stats::synthesis::best_starts;
 
 /// A step model with what the walk needs precomputed.
 pub(super) struct StepModel<'a> {
@@ -260,18 +261,9 @@ pub(super) fn solve_step(
 ) -> Result<Vec<f64>, WalkError> {
     let model = energy.step.model;
     let dims = model.latent_dims();
-    let mut starts: Vec<Vec<f64>> = model.gmm.means.clone();
-    for _ in 0..params.starts {
-        let mut x = vec![0.0; dims];
-        model.gmm.sample(rng, &mut x);
-        starts.push(x);
-    }
-    let mut scored: Vec<(f64, Vec<f64>)> = starts
-        .into_iter()
-        .map(|x| (energy.evaluate(&x, None), x))
-        .filter(|(e, _)| e.is_finite())
-        .collect();
-    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let starts = best_starts(model, params.starts, params.optimized_starts, rng, |x| {
+        energy.evaluate(x, None)
+    });
     // The search stays within ±LATENT_BOX standard deviations of the data: a path the data
     // cannot follow then misses its targets (and says so) instead of leaving the motion space.
     let std = model.latent_std();
@@ -280,7 +272,7 @@ pub(super) fn solve_step(
     let bounds = rcompat_lbfgsb::Bounds::new(lower.clone(), upper.clone())
         .map_err(|e| StatsError::Optimizer(format!("{e:?}")))?;
     let mut best: Option<(f64, Vec<f64>)> = None;
-    for (_, x0) in scored.into_iter().take(params.optimized_starts.max(1)) {
+    for x0 in starts {
         let x0: Vec<f64> = x0
             .iter()
             .zip(lower.iter().zip(&upper))
