@@ -13,6 +13,7 @@ pub mod database;
 pub mod demo;
 pub mod fsio;
 pub mod functional;
+pub mod fuzzing;
 pub mod motion;
 pub mod plot;
 pub mod progress;

@@ -7,8 +7,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::CliResult;
 use crate::database::{
-    CacheOutcome, DatabaseConfig, PreparedDatabase, Progress, default_cache_dir, load_or_build,
-    write_npz,
+    CacheOutcome, DatabaseConfig, FolderParams, PreparedDatabase, Primitive, Progress, Rule,
+    build_folder, default_cache_dir, load_or_build, write_npz,
 };
 
 #[derive(clap::Args, Debug, Default)]
@@ -23,8 +23,15 @@ pub struct CacheArgs {
 
 #[derive(clap::Args, Debug)]
 pub struct BuildDbArgs {
-    /// A database description (TOML).
+    /// A database description (TOML), or a folder of BVH files (grouped by skeleton).
     pub db: PathBuf,
+    /// How a folder's files are cut: `whole` (each file one clip) or `steps` (stance steps by
+    /// side and direction). Folders only [default: whole].
+    #[arg(long, value_parser = ["whole", "steps"])]
+    pub rule: Option<String>,
+    /// Print the result as JSON (groups, files and reasons for a folder).
+    #[arg(long)]
+    pub json: bool,
     #[command(flatten)]
     pub cache: CacheArgs,
 }
@@ -98,8 +105,145 @@ pub fn prepare(
 }
 
 pub fn build_db(args: &BuildDbArgs) -> CliResult {
+    if args.db.is_dir() {
+        return build_folder_db(args);
+    }
+    if args.rule.is_some() {
+        return Err(format!(
+            "{}: --rule applies to folders; a database description sets `rule` per primitive",
+            args.db.display()
+        )
+        .into());
+    }
     let started = Instant::now();
     let (db, outcome) = prepare(&args.db, &args.cache)?;
+    if args.json {
+        let json = serde_json::json!({
+            "database": db.name,
+            "primitives": db.primitives.iter().map(primitive_json).collect::<Vec<_>>(),
+            "cache": cache_line(&outcome),
+            "seconds": started.elapsed().as_secs_f64(),
+        });
+        println!("{}", serde_json::to_string_pretty(&json)?);
+        return Ok(());
+    }
+    print_primitives(&db);
+    println!("{}", cache_line(&outcome));
+    println!("total {:.3} s", started.elapsed().as_secs_f64());
+    Ok(())
+}
+
+fn cache_line(outcome: &CacheOutcome) -> String {
+    match outcome {
+        CacheOutcome::Hit(f) => format!("loaded from cache {}", f.display()),
+        CacheOutcome::Built(f) => format!("built and cached in {}", f.display()),
+        CacheOutcome::BuiltNotCached(why) => format!("built (cache not written: {why})"),
+        CacheOutcome::Disabled => "built (cache disabled)".to_string(),
+    }
+}
+
+fn primitive_json(p: &Primitive) -> serde_json::Value {
+    serde_json::json!({
+        "name": p.name,
+        "clips": p.num_clips(),
+        "frames": p.frames,
+        "basis": p.basis_size,
+        "joints": p.skeleton.num_joints(),
+        "units": p.skeleton.units.short_name(),
+        "fps": p.fps(),
+        "seconds": p.build_seconds,
+    })
+}
+
+/// `build-db FOLDER`: groups by skeleton, one set of primitives per group.
+fn build_folder_db(args: &BuildDbArgs) -> CliResult {
+    let started = Instant::now();
+    let rule = match args.rule.as_deref() {
+        Some("steps") => Rule::Steps,
+        _ => Rule::Whole,
+    };
+    let params = FolderParams {
+        rule,
+        cache_dir: (!args.cache.no_cache).then(|| {
+            args.cache
+                .cache_dir
+                .clone()
+                .unwrap_or_else(default_cache_dir)
+        }),
+        ..FolderParams::default()
+    };
+    let progress = BarProgress::new();
+    let result = build_folder(std::slice::from_ref(&args.db), &params, &progress);
+    progress.finish();
+    let folder = result?;
+    let report = &folder.report;
+    let groups: Vec<serde_json::Value> = report
+        .scan
+        .groups
+        .iter()
+        .enumerate()
+        .map(|(g, group)| {
+            let prims: Vec<&Primitive> = report
+                .group_primitives(g)
+                .into_iter()
+                .map(|p| &folder.db.primitives[p])
+                .collect();
+            let files: Vec<serde_json::Value> = group
+                .files
+                .iter()
+                .zip(&report.file_clips[g])
+                .map(|(f, clips)| serde_json::json!({ "file": f.display().to_string(), "clips": clips }))
+                .collect();
+            serde_json::json!({
+                "name": group.name,
+                "root": group.root,
+                "joints": group.joints,
+                "units": group.units.short_name(),
+                "names": group.family,
+                "files": files,
+                "primitives": prims.iter().map(|p| primitive_json(p)).collect::<Vec<_>>(),
+                "empty_primitives": report.empty_primitives[g],
+            })
+        })
+        .collect();
+    let unplaced: Vec<serde_json::Value> = report
+        .scan
+        .unplaced
+        .iter()
+        .map(|u| serde_json::json!({ "file": u.file.display().to_string(), "reason": u.reason }))
+        .collect();
+    if args.json {
+        let json = serde_json::json!({
+            "folder": args.db.display().to_string(),
+            "rule": args.rule.as_deref().unwrap_or("whole"),
+            "groups": groups,
+            "unplaced": unplaced,
+            "seconds": started.elapsed().as_secs_f64(),
+        });
+        println!("{}", serde_json::to_string_pretty(&json)?);
+        return Ok(());
+    }
+    println!("folder {}", args.db.display());
+    for group in &report.scan.groups {
+        println!(
+            "group {:<24} {:>4} files, {} joints, root {}, units {}, {} names",
+            group.name,
+            group.files.len(),
+            group.joints,
+            group.root,
+            group.units.short_name(),
+            group.family
+        );
+    }
+    print_primitives(&folder.db);
+    for u in &report.scan.unplaced {
+        println!("not used: {}: {}", u.file.display(), u.reason);
+    }
+    println!("total {:.3} s", started.elapsed().as_secs_f64());
+    Ok(())
+}
+
+fn print_primitives(db: &PreparedDatabase) {
     println!("database {}", db.name);
     println!(
         "{:<24} {:>6} {:>7} {:>4} {:>7}  skeleton",
@@ -121,14 +265,6 @@ pub fn build_db(args: &BuildDbArgs) -> CliResult {
             p.fps()
         );
     }
-    match outcome {
-        CacheOutcome::Hit(f) => println!("loaded from cache {}", f.display()),
-        CacheOutcome::Built(f) => println!("built and cached in {}", f.display()),
-        CacheOutcome::BuiltNotCached(why) => println!("built (cache not written: {why})"),
-        CacheOutcome::Disabled => println!("built (cache disabled)"),
-    }
-    println!("total {:.3} s", started.elapsed().as_secs_f64());
-    Ok(())
 }
 
 pub fn export_npz(args: &ExportNpzArgs) -> CliResult {

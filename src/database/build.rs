@@ -151,7 +151,16 @@ pub fn build_database(
 ) -> Result<PreparedDatabase, DatabaseError> {
     let mut primitives = Vec::with_capacity(config.primitives.len());
     for p in &config.primitives {
-        primitives.push(build_primitive(config, p, progress)?);
+        match build_primitive(config, p, progress) {
+            Ok(built) => primitives.push(built),
+            Err(DatabaseError::NoClips { .. }) if p.optional => {}
+            Err(e) => return Err(e),
+        }
+    }
+    if primitives.is_empty() {
+        return Err(DatabaseError::Empty {
+            path: config.path.clone(),
+        });
     }
     Ok(PreparedDatabase {
         name: config.display_name(),
@@ -277,25 +286,6 @@ fn cut(
     }
 }
 
-/// Why two skeletons cannot share a primitive, if they cannot.
-fn structure_mismatch(a: &Skeleton, b: &Skeleton) -> Option<String> {
-    if a.num_joints() != b.num_joints() {
-        return Some(format!("{} joints vs {}", b.num_joints(), a.num_joints()));
-    }
-    for (x, y) in a.joints.iter().zip(&b.joints) {
-        if x.name != y.name {
-            return Some(format!(
-                "joint `{}` where `{}` was expected",
-                y.name, x.name
-            ));
-        }
-        if x.parent != y.parent {
-            return Some(format!("joint `{}` has another parent", y.name));
-        }
-    }
-    None
-}
-
 /// Builds one primitive.
 pub fn build_primitive(
     config: &DatabaseConfig,
@@ -325,10 +315,19 @@ pub fn build_primitive(
     let (first_path, first_take, _) = loaded
         .first()
         .ok_or_else(|| DatabaseError::primitive(&p.name, "no source files"))?;
-    let skeleton = first_take.skeleton.clone();
+    let (first_path, skeleton, frame_time) = (
+        first_path.clone(),
+        first_take.skeleton.clone(),
+        first_take.frame_time,
+    );
+    let names = config.name_map();
     let mut max_bone_difference: f64 = 0.0;
-    for (path, take, _) in &loaded[1..] {
-        if let Some(reason) = structure_mismatch(&skeleton, &take.skeleton) {
+    let mut loaded = loaded;
+    for (path, take, _) in &mut loaded[1..] {
+        let mismatch = names
+            .topology_difference(&skeleton, &take.skeleton)
+            .map_or_else(|| take.convert_units(skeleton.units).err(), Some);
+        if let Some(reason) = mismatch {
             return Err(DatabaseError::MixedSkeletons {
                 primitive: p.name.clone(),
                 first: first_path.clone(),
@@ -359,10 +358,10 @@ pub fn build_primitive(
             Rule::Steps => format!("no {}-stance step was found", side_name(p.side)),
             _ => "no clip".to_string(),
         };
-        return Err(DatabaseError::primitive(
-            &p.name,
-            format!("{what} in {total} file(s)"),
-        ));
+        return Err(DatabaseError::NoClips {
+            primitive: p.name.clone(),
+            message: format!("{what} in {total} file(s)"),
+        });
     }
     if progress.is_cancelled() {
         return Err(DatabaseError::Cancelled);
@@ -441,7 +440,7 @@ pub fn build_primitive(
     Ok(Primitive {
         name: p.name.clone(),
         skeleton,
-        frame_time: first_take.frame_time,
+        frame_time,
         clips: infos,
         reference,
         reference_choice: p.reference,

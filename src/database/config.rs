@@ -31,11 +31,21 @@ pub enum ReferenceChoice {
 }
 
 /// `basis = 12` or `basis = "auto"` (the knee of joint-space RMSE vs K).
-#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub enum BasisSetting {
     #[default]
     Auto,
     Fixed(usize),
+}
+
+/// Written as it is read: a number, or `"auto"`.
+impl serde::Serialize for BasisSetting {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            BasisSetting::Auto => s.serialize_str("auto"),
+            BasisSetting::Fixed(k) => s.serialize_u64(*k as u64),
+        }
+    }
 }
 
 impl<'de> Deserialize<'de> for BasisSetting {
@@ -108,6 +118,10 @@ pub struct PrimitiveConfig {
     pub units: Option<String>,
     /// Override of the detected up axis (x, y, z).
     pub up: Option<String>,
+    /// When no file gives a clip (no step of the asked side and direction), leave the
+    /// primitive out of the database instead of failing the build.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub optional: bool,
 }
 
 /// A parsed database description, with the folder its paths are relative to.
@@ -115,6 +129,11 @@ pub struct PrimitiveConfig {
 #[serde(deny_unknown_fields)]
 pub struct DatabaseConfig {
     pub name: Option<String>,
+    /// Joint-name mapping applied before the built-in families (exact name → canonical name),
+    /// so captures with the same topology but other names share a primitive:
+    /// `[joint_names]` then `"pelvis" = "Hips"` lines.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub joint_names: std::collections::BTreeMap<String, String>,
     #[serde(rename = "primitive", default)]
     pub primitives: Vec<PrimitiveConfig>,
     #[serde(skip)]
@@ -226,6 +245,11 @@ impl DatabaseConfig {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "database".into())
         })
+    }
+
+    /// The joint-name mapping of this database (built-in families plus `[joint_names]`).
+    pub fn name_map(&self) -> crate::motion::NameMap {
+        crate::motion::NameMap::new(self.joint_names.clone())
     }
 
     pub fn primitive(&self, name: &str) -> Option<&PrimitiveConfig> {

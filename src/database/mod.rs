@@ -16,12 +16,17 @@
 mod build;
 mod cache;
 mod config;
+mod folder;
 mod npz;
 mod segments;
 
 pub use build::{ClipInfo, PreparedDatabase, Primitive, StepInfo, build_database, build_primitive};
 pub use cache::{CacheOutcome, FORMAT_VERSION, default_cache_dir, load_or_build};
 pub use config::{BasisSetting, DatabaseConfig, PrimitiveConfig, ReferenceChoice, Rule};
+pub use folder::{
+    FolderDatabase, FolderParams, FolderReport, FolderScan, SkeletonGroup, UnplacedFile,
+    build_folder, bvh_files, scan_files,
+};
 pub use npz::write_npz;
 pub use segments::{Segment, read_annotations, read_segments_csv};
 
@@ -58,6 +63,10 @@ pub enum DatabaseError {
         file: PathBuf,
         reason: String,
     },
+    #[error("primitive `{primitive}`: {message}")]
+    NoClips { primitive: String, message: String },
+    #[error("{}: no primitive found a clip", path.display())]
+    Empty { path: PathBuf },
     #[error("no primitive named `{0}` in the database")]
     UnknownPrimitive(String),
     #[error("cancelled")]

@@ -186,3 +186,42 @@ pub fn detect_up_axis_and_height(take: &Take) -> (UpAxis, f64) {
     let height = extents.iter().map(|e| e[up]).fold(0.0, f64::max);
     (UpAxis::from_index(up), height)
 }
+
+impl Take {
+    /// Rescales every length of the take (bones, End Sites, root and varying translations,
+    /// height) from its units to `to`. Both units must be known: files in unknown units are
+    /// never mixed with others unconverted.
+    ///
+    /// ```
+    /// use motion_atlas::{bvh::Bvh, motion::{Take, Units}};
+    /// let text = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0.9 0\n";
+    /// let mut take = Take::from_bvh(&Bvh::parse(text.as_bytes()).unwrap()).unwrap();
+    /// take.skeleton.units = Units::Metres;
+    /// take.convert_units(Units::Centimetres).unwrap();
+    /// assert!((take.root_translation[0].y - 90.0).abs() < 1e-9);
+    /// ```
+    pub fn convert_units(&mut self, to: Units) -> Result<(), String> {
+        let from = self.skeleton.units;
+        if from == to {
+            return Ok(());
+        }
+        let (Some(a), Some(b)) = (from.cm_per_unit(), to.cm_per_unit()) else {
+            return Err(format!(
+                "cannot convert from {} to {}: the units are unknown (set `units` in a database description)",
+                from.short_name(),
+                to.short_name()
+            ));
+        };
+        let s = a / b;
+        let sk = &mut self.skeleton;
+        sk.joints.iter_mut().for_each(|j| j.bone *= s);
+        sk.end_sites.iter_mut().for_each(|e| e.offset *= s);
+        sk.height *= s;
+        sk.units = to;
+        self.root_translation.iter_mut().for_each(|t| *t *= s);
+        for v in &mut self.varying {
+            v.values.iter_mut().for_each(|t| *t *= s);
+        }
+        Ok(())
+    }
+}

@@ -31,7 +31,7 @@ pub use gmm::{Gmm, GmmParams};
 pub use kmeans::{KMeansParams, kmeans_labels};
 pub use model::{
     ModelParams, MotionModel, SampledClip, SourceSummary, build_models, normalize_quaternions,
-    write_take,
+    take_bvh_bytes, write_take,
 };
 pub use select::{CandidateScore, Selection, default_component_range, select_by_bic};
 pub use synthesis::{Constraint, FrameRef, Synthesis, SynthesisParams, synthesize};

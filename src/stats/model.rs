@@ -436,6 +436,13 @@ impl MotionModel {
 /// Writes a take as BVH (ZXY rotations, atomically); refuses non-finite values (in the take or
 /// in the Euler angles made from it), so no file with `NaN` or `inf` is ever written.
 pub fn write_take(take: &Take, path: &std::path::Path) -> std::io::Result<()> {
+    let bytes = take_bvh_bytes(take)?;
+    crate::fsio::write_atomic(path, &bytes)
+}
+
+/// A take as BVH text (ZXY rotations), refused with `InvalidData` when any value is
+/// non-finite: nothing non-finite ever reaches a BVH file.
+pub fn take_bvh_bytes(take: &Take) -> std::io::Result<Vec<u8>> {
     let bvh = take.to_bvh(crate::motion::RotationOrder::ZXY);
     let finite = bvh.values.iter().all(|v| v.is_finite())
         && bvh
@@ -451,7 +458,7 @@ pub fn write_take(take: &Take, path: &std::path::Path) -> std::io::Result<()> {
     }
     let mut bytes = Vec::new();
     crate::bvh::write_bvh(&bvh, &mut bytes)?;
-    crate::fsio::write_atomic(path, &bytes)
+    Ok(bytes)
 }
 
 /// Normalizes each joint's quaternion of a feature row in place.

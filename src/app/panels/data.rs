@@ -1,7 +1,67 @@
 //! The left panel: the data source, primitives with their cutting rule, and clips.
 
 use crate::app::state::{AppState, DataSource};
-use crate::database::Rule;
+use crate::database::{FolderReport, PreparedDatabase, Rule};
+
+fn primitive_row(ui: &mut egui::Ui, state: &mut AppState, db: &PreparedDatabase, i: usize) {
+    let p = &db.primitives[i];
+    let text = format!(
+        "{} ({} clips, T = {}, K = {})",
+        p.name,
+        p.num_clips(),
+        p.frames,
+        p.basis_size
+    );
+    if ui.selectable_label(state.primitive == i, text).clicked() {
+        state.select_primitive(i);
+    }
+}
+
+/// Opened files and folders: one section per skeleton group with its primitives and files,
+/// then the files not used, each with its reason.
+fn groups(ui: &mut egui::Ui, state: &mut AppState, db: &PreparedDatabase, folder: &FolderReport) {
+    for (g, group) in folder.scan.groups.iter().enumerate() {
+        ui.label(
+            egui::RichText::new(format!(
+                "group {} · {} files · {} joints · {} · {} names",
+                group.name,
+                group.files.len(),
+                group.joints,
+                group.units.short_name(),
+                group.family
+            ))
+            .color(ui.visuals().strong_text_color()),
+        );
+        ui.indent(("group", g), |ui| {
+            for i in folder.group_primitives(g) {
+                primitive_row(ui, state, db, i);
+            }
+            egui::CollapsingHeader::new(format!("files of {}", group.name))
+                .id_salt(("group files", g))
+                .show(ui, |ui| {
+                    for (f, clips) in group.files.iter().zip(&folder.file_clips[g]) {
+                        let name = f.file_name().unwrap_or_default().to_string_lossy();
+                        ui.label(format!("{name}: {clips} clips"))
+                            .on_hover_text(f.display().to_string());
+                    }
+                });
+        });
+    }
+    if !folder.scan.unplaced.is_empty() {
+        egui::CollapsingHeader::new(format!("{} file(s) not used", folder.scan.unplaced.len()))
+            .id_salt("unplaced files")
+            .show(ui, |ui| {
+                for u in &folder.scan.unplaced {
+                    let name = u.file.file_name().unwrap_or_default().to_string_lossy();
+                    ui.label(
+                        egui::RichText::new(format!("{name}: {}", u.reason))
+                            .color(ui.visuals().warn_fg_color),
+                    )
+                    .on_hover_text(u.file.display().to_string());
+                }
+            });
+    }
+}
 
 pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
     ui.heading("Data");
@@ -19,16 +79,12 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
     };
     ui.separator();
     ui.label(egui::RichText::new(format!("{} — primitives", db.name)).strong());
-    for (i, p) in db.primitives.iter().enumerate() {
-        let text = format!(
-            "{} ({} clips, T = {}, K = {})",
-            p.name,
-            p.num_clips(),
-            p.frames,
-            p.basis_size
-        );
-        if ui.selectable_label(state.primitive == i, text).clicked() {
-            state.select_primitive(i);
+    match state.folder.clone() {
+        Some(folder) => groups(ui, state, &db, &folder),
+        None => {
+            for i in 0..db.primitives.len() {
+                primitive_row(ui, state, &db, i);
+            }
         }
     }
     let Some(p) = db.primitives.get(state.primitive) else {

@@ -21,7 +21,7 @@ impl AppState {
         }
         if let Some((name, seconds, result)) = poll(&mut self.db_job) {
             match result {
-                Ok((config, db)) => {
+                Ok(super::LoadedData { config, db, folder }) => {
                     self.log.info(format!(
                         "{name}: {} primitives in {seconds:.1} s",
                         db.primitives.len()
@@ -31,7 +31,16 @@ impl AppState {
                         .as_ref()
                         .and_then(|old| old.primitives.get(self.primitive))
                         .map(|p| p.name.clone());
+                    if let Some(f) = &folder
+                        && !f.scan.unplaced.is_empty()
+                    {
+                        self.log.info(format!(
+                            "{name}: {} file(s) not used (see the data panel)",
+                            f.scan.unplaced.len()
+                        ));
+                    }
                     self.config = Some(config);
+                    self.folder = folder;
                     self.db = Some(Arc::new(db));
                     self.models.clear();
                     self.insights.clear();

@@ -11,7 +11,7 @@ pub use files::FileOutcome;
 pub use walk::WalkState;
 
 use std::collections::{BTreeSet, HashMap};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use super::jobs::Job;
@@ -21,7 +21,9 @@ use super::scene::Scene;
 use crate::analysis::{
     CurveParams, CurveSummary, LatentParams, LatentReport, kfold_splits, make_folds, summarize,
 };
-use crate::database::{DatabaseConfig, PreparedDatabase, Primitive};
+use crate::database::{
+    DatabaseConfig, FolderParams, FolderReport, PreparedDatabase, Primitive, Rule, bvh_files,
+};
 use crate::reduce::{FunctionalSet, Method, MethodParams, ReductionParams};
 use crate::stats::{ModelParams, MotionModel, SampledClip};
 
@@ -47,44 +49,12 @@ impl DataSource {
     }
 }
 
-/// The BVH files of a list of files and folders (folders searched recursively).
-fn bvh_files(paths: &[PathBuf]) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    for p in paths {
-        if p.is_dir() {
-            out.extend(crate::fsio::find_bvh_files(p));
-        } else {
-            out.push(p.clone());
-        }
-    }
-    out
-}
-
-/// A database description for loose BVH files: one primitive `clips` of the given rule, or
-/// for `steps` both stance sides, `walk_leftStance` / `walk_rightStance` (forward steps).
-pub fn files_config(files: &[PathBuf], rule: &str) -> Result<DatabaseConfig, String> {
-    let list: Vec<String> = files
-        .iter()
-        .map(|f| {
-            let abs = std::fs::canonicalize(f).unwrap_or_else(|_| f.clone());
-            format!("{:?}", abs.display().to_string())
-        })
-        .collect();
-    let files = list.join(", ");
-    let primitives = if rule == "steps" {
-        ["left", "right"]
-            .map(|side| {
-                format!(
-                    "[[primitive]]\nname = \"walk_{side}Stance\"\nfiles = [{files}]\nrule = \"steps\"\n\
-                     side = \"{side}\"\ndirections = [\"forward\"]\n"
-                )
-            })
-            .join("\n")
-    } else {
-        format!("[[primitive]]\nname = \"clips\"\nfiles = [{files}]\nrule = \"{rule}\"\n")
-    };
-    let text = format!("name = \"files\"\n\n{primitives}");
-    DatabaseConfig::from_str(&text, Path::new("files.toml")).map_err(|e| e.to_string())
+/// What a data job returns: the description, the prepared data and, for opened files and
+/// folders, the skeleton groups found in them.
+pub struct LoadedData {
+    pub config: DatabaseConfig,
+    pub db: PreparedDatabase,
+    pub folder: Option<FolderReport>,
 }
 
 /// What the model panel builds.
@@ -155,7 +125,9 @@ pub struct AppState {
     pub source: DataSource,
     pub config: Option<DatabaseConfig>,
     pub db: Option<Arc<PreparedDatabase>>,
-    pub db_job: Option<Job<(DatabaseConfig, PreparedDatabase)>>,
+    pub db_job: Option<Job<LoadedData>>,
+    /// Opened files and folders: their skeleton groups, files not used and why.
+    pub folder: Option<FolderReport>,
     pub primitive: usize,
     pub selected: BTreeSet<usize>,
     pub filter: String,
@@ -196,6 +168,7 @@ impl AppState {
             config: None,
             db: None,
             db_job: None,
+            folder: None,
             primitive: 0,
             selected: BTreeSet::new(),
             filter: String::new(),
@@ -274,32 +247,61 @@ impl AppState {
 
     /// Loads a data source in the background (the current data stays until it is ready).
     pub fn open(&mut self, source: DataSource) {
+        if let DataSource::Files(files) = &source {
+            if bvh_files(files).is_empty() {
+                self.log.error("no .bvh files to open");
+                return;
+            }
+            self.remember(files[0].clone());
+            self.source = source.clone();
+            self.open_files(Rule::Whole);
+            return;
+        }
         let config = match &source {
-            DataSource::Demo => crate::demo::write_demo_database(&crate::demo::default_demo_dir())
+            DataSource::Database(p) => DatabaseConfig::from_path(p).map_err(|e| e.to_string()),
+            _ => crate::demo::write_demo_database(&crate::demo::default_demo_dir())
                 .map_err(|e| format!("cannot write the demo data: {e}"))
                 .and_then(|p| DatabaseConfig::from_path(&p).map_err(|e| e.to_string())),
-            DataSource::Database(p) => DatabaseConfig::from_path(p).map_err(|e| e.to_string()),
-            DataSource::Files(files) => {
-                let bvh = bvh_files(files);
-                if bvh.is_empty() {
-                    Err("no .bvh files to open".to_string())
-                } else {
-                    files_config(&bvh, "whole")
-                }
-            }
         };
         match config {
             Ok(c) => {
-                match &source {
-                    DataSource::Database(p) => self.remember(p.clone()),
-                    DataSource::Files(f) => self.remember(f[0].clone()),
-                    DataSource::Demo => {}
+                if let DataSource::Database(p) = &source {
+                    self.remember(p.clone());
                 }
                 self.source = source;
                 self.build_database(c);
             }
             Err(e) => self.log.error(e),
         }
+    }
+
+    /// Opened files and folders: grouped by skeleton, cut by `rule` (`whole`, or `steps` by
+    /// side and direction), each group built in the background.
+    fn open_files(&mut self, rule: Rule) {
+        let DataSource::Files(files) = &self.source else {
+            return;
+        };
+        let files = files.clone();
+        let name = self.source.describe();
+        self.log.info(format!("loading {name}…"));
+        let params = FolderParams {
+            rule,
+            cache_dir: Some(crate::database::default_cache_dir()),
+            ..FolderParams::default()
+        };
+        self.db_job = Some(Job::spawn(
+            format!("load {name}"),
+            self.ctx.as_ref(),
+            move |progress| {
+                crate::database::build_folder(&files, &params, progress)
+                    .map(|f| LoadedData {
+                        config: f.config,
+                        db: f.db,
+                        folder: Some(f.report),
+                    })
+                    .map_err(|e| e.to_string())
+            },
+        ));
     }
 
     /// Builds (or loads from the cache) a database description in the background.
@@ -312,20 +314,22 @@ impl AppState {
             self.ctx.as_ref(),
             move |progress| {
                 crate::database::load_or_build(&config, Some(&dir), progress)
-                    .map(|(db, _)| (config, db))
+                    .map(|(db, _)| LoadedData {
+                        config,
+                        db,
+                        folder: None,
+                    })
                     .map_err(|e| e.to_string())
             },
         ));
     }
 
     /// Changes the cutting rule of the current primitive and rebuilds.
-    pub fn set_rule(&mut self, rule: crate::database::Rule) {
-        // Opened files cut into steps: both stance sides, each its own primitive.
-        if let (DataSource::Files(files), crate::database::Rule::Steps) = (&self.source, rule) {
-            match files_config(&bvh_files(files), "steps") {
-                Ok(config) => self.build_database(config),
-                Err(e) => self.log.error(e),
-            }
+    pub fn set_rule(&mut self, rule: Rule) {
+        // Opened files and folders: every group cut by the rule (steps: both stance sides,
+        // each direction its own primitive).
+        if matches!(self.source, DataSource::Files(_)) && rule != Rule::Segments {
+            self.open_files(rule);
             return;
         }
         let Some(mut config) = self.config.clone() else {
@@ -335,7 +339,7 @@ impl AppState {
             return;
         };
         p.rule = rule;
-        if rule == crate::database::Rule::Steps && p.side.is_none() {
+        if rule == Rule::Steps && p.side.is_none() {
             p.side = Some(crate::motion::Side::Left);
         }
         config.refresh_text();

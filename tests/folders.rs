@@ -1,0 +1,305 @@
+//! Folders of captures from several sources: grouped by skeleton, name-mapped, converted to
+//! one unit per group, every file in a group or listed with its reason.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use motion_atlas::bvh::{Bvh, NodeKind};
+use motion_atlas::database::{FolderParams, NoProgress, Rule, build_folder};
+
+fn demo_walks(dir: &Path) -> Vec<PathBuf> {
+    let toml = motion_atlas::demo::write_demo_database(&dir.join("demo")).unwrap();
+    motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
+        .into_iter()
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("walk"))
+        .collect()
+}
+
+/// The same capture as a Mixamo export would name it (`mixamorig:` prefixes), in metres.
+fn mixamo_in_metres(source: &Path, out: &Path) {
+    let mut bvh = Bvh::from_path(source).unwrap();
+    for n in &mut bvh.nodes {
+        if n.kind != NodeKind::EndSite {
+            n.name = format!("mixamorig:{}", n.name);
+        }
+        n.offset = n.offset.map(|v| v / 100.0);
+    }
+    let positions: Vec<usize> = bvh
+        .nodes
+        .iter()
+        .flat_map(|n| {
+            n.channels
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| !c.is_rotation())
+                .map(|(i, _)| n.first_channel + i)
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    for f in 0..bvh.frames {
+        for &c in &positions {
+            bvh.values[f * bvh.num_channels + c] /= 100.0;
+        }
+    }
+    std::fs::write(out, bvh.to_bvh_string()).unwrap();
+}
+
+/// The capture played backwards in time.
+fn reversed(source: &Path, out: &Path) {
+    let mut bvh = Bvh::from_path(source).unwrap();
+    let rows: Vec<Vec<f64>> = bvh
+        .values
+        .chunks_exact(bvh.num_channels)
+        .rev()
+        .map(<[f64]>::to_vec)
+        .collect();
+    bvh.values = rows.concat();
+    std::fs::write(out, bvh.to_bvh_string()).unwrap();
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().unwrap().to_string_lossy().into_owned()
+}
+
+#[test]
+fn a_folder_of_two_skeletons_and_a_renamed_third_in_metres_groups_by_skeleton() {
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let walks = demo_walks(tmp.path());
+    let root = tmp.path().join("captures");
+    for sub in ["demo", "cmu", "mixamo"] {
+        std::fs::create_dir_all(root.join(sub)).unwrap();
+    }
+    for w in walks.iter().take(3) {
+        std::fs::copy(w, root.join("demo").join(file_name(w))).unwrap();
+    }
+    mixamo_in_metres(&walks[0], &root.join("mixamo/walk_metres.bvh"));
+    let cmu = shared.join("mocap/cmu-cgspeed/01_01.bvh");
+    std::fs::copy(&cmu, root.join("cmu/01_01.bvh")).unwrap();
+    std::fs::write(
+        root.join("broken.bvh"),
+        "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n",
+    )
+    .unwrap();
+
+    let folder = build_folder(
+        std::slice::from_ref(&root),
+        &FolderParams::default(),
+        &NoProgress,
+    )
+    .unwrap();
+    let scan = &folder.report.scan;
+    let names: Vec<&str> = scan.groups.iter().map(|g| g.name.as_str()).collect();
+    assert_eq!(scan.groups.len(), 2, "{names:?}");
+    assert_eq!(scan.groups[0].name, "cmu");
+    assert_eq!(scan.groups[0].joints, 31);
+    // The demo files and the renamed copy span two folders: named by root joint and count.
+    let demo = &scan.groups[1];
+    assert_eq!(demo.name, format!("{}-{}", demo.root, demo.joints));
+    assert_eq!(demo.files.len(), 4, "{:?}", demo.files);
+    assert_eq!(demo.units.short_name(), "cm");
+    let primitive_names: Vec<&str> = folder
+        .db
+        .primitives
+        .iter()
+        .map(|p| p.name.as_str())
+        .collect();
+    assert_eq!(
+        primitive_names,
+        ["cmu-clips".to_string(), format!("{}-clips", demo.name)]
+    );
+    assert_eq!(scan.unplaced.len(), 1);
+    assert_eq!(file_name(&scan.unplaced[0].file), "broken.bvh");
+    assert!(
+        scan.unplaced[0].reason.contains("broken.bvh:5:1"),
+        "{}",
+        scan.unplaced[0].reason
+    );
+
+    // The renamed copy in metres was converted to centimetres: its aligned features equal
+    // those of the file it was made from.
+    let p = &folder.db.primitives[1];
+    let clip_of = |stem: &str| {
+        p.clips
+            .iter()
+            .position(|c| c.source.ends_with(stem))
+            .unwrap_or_else(|| panic!("no clip from {stem}"))
+    };
+    let (a, b) = (
+        p.clip_features(clip_of(&file_name(&walks[0]))),
+        p.clip_features(clip_of("walk_metres.bvh")),
+    );
+    let worst = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-3, "converted copy differs by {worst}");
+
+    // The CLI lists every file exactly once, in a group or with a reason.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .args(["build-db", "--json", "--no-cache"])
+        .arg(&root)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mut listed: Vec<String> = json["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|g| g["files"].as_array().unwrap().clone())
+        .map(|f| f["file"].as_str().unwrap().to_string())
+        .chain(
+            json["unplaced"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|u| u["file"].as_str().unwrap().to_string()),
+        )
+        .collect();
+    listed.sort();
+    let mut all: Vec<String> = motion_atlas::fsio::find_bvh_files(&root)
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    all.sort();
+    assert_eq!(listed, all);
+    assert_eq!(json["groups"][0]["files"][0]["clips"], 1);
+}
+
+#[test]
+fn opened_walks_cut_into_steps_split_by_direction() {
+    let tmp = tempfile::tempdir().unwrap();
+    let walks = demo_walks(tmp.path());
+    let root = tmp.path().join("walks");
+    std::fs::create_dir_all(&root).unwrap();
+    std::fs::copy(&walks[0], root.join("forward.bvh")).unwrap();
+    reversed(&walks[0], &root.join("backward.bvh"));
+    let folder = build_folder(
+        std::slice::from_ref(&root),
+        &FolderParams {
+            rule: Rule::Steps,
+            ..FolderParams::default()
+        },
+        &NoProgress,
+    )
+    .unwrap();
+    let names: Vec<&str> = folder
+        .db
+        .primitives
+        .iter()
+        .map(|p| p.name.as_str())
+        .collect();
+    for expected in [
+        "walk_leftStance",
+        "walk_rightStance",
+        "walkBack_leftStance",
+        "walkBack_rightStance",
+    ] {
+        assert!(
+            names.contains(&expected),
+            "{expected} missing from {names:?}"
+        );
+    }
+    for p in &folder.db.primitives {
+        let back = p.name.starts_with("walkBack");
+        for c in &p.clips {
+            assert_eq!(
+                c.source.ends_with("backward.bvh"),
+                back,
+                "{} in {}",
+                c.name,
+                p.name
+            );
+        }
+    }
+    // The description it made is a valid database of the same primitives.
+    let text = folder.config.to_toml().unwrap();
+    let again =
+        motion_atlas::database::DatabaseConfig::from_str(&text, Path::new("x.toml")).unwrap();
+    assert_eq!(again.primitives.len(), folder.db.primitives.len());
+}
+
+#[test]
+fn the_shared_captures_build_as_a_folder_with_every_file_listed_once() {
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let cache = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .args(["build-db", "--json", "--cache-dir"])
+        .arg(cache.path())
+        .arg(shared.join("mocap"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let groups = json["groups"].as_array().unwrap();
+    let mut listed: Vec<String> = groups
+        .iter()
+        .flat_map(|g| g["files"].as_array().unwrap().clone())
+        .map(|f| f["file"].as_str().unwrap().to_string())
+        .chain(
+            json["unplaced"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|u| u["file"].as_str().unwrap().to_string()),
+        )
+        .collect();
+    let count = listed.len();
+    listed.sort();
+    listed.dedup();
+    assert_eq!(listed.len(), count, "a file is listed twice");
+    assert_eq!(count, common::shared_bvh_files(&shared).len());
+    // One group per skeleton: the 21-joint Bandai rig (dataset 1 and 2 together) and the
+    // CMU-family rigs under one name-mapped group.
+    let find = |name: &str| groups.iter().find(|g| g["name"] == name);
+    let bandai = find("bandai-namco").expect("a bandai-namco group");
+    assert_eq!(bandai["files"].as_array().unwrap().len(), 113);
+    let cmu = groups
+        .iter()
+        .find(|g| g["joints"] == 31 && g["root"] == "Hips")
+        .expect("a CMU group");
+    let cmu_files: Vec<&str> = cmu["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["file"].as_str().unwrap())
+        .collect();
+    for source in ["cmu-bvh11", "cmu-cgspeed", "xia-style", "pfnn-edinburgh"] {
+        assert!(
+            cmu_files.iter().any(|f| f.contains(source)),
+            "{source} not in the CMU group: {cmu_files:?}"
+        );
+    }
+    for u in json["unplaced"].as_array().unwrap() {
+        assert!(!u["reason"].as_str().unwrap().is_empty());
+    }
+}
+
+#[test]
+fn build_db_rule_applies_to_folders_only() {
+    let tmp = tempfile::tempdir().unwrap();
+    let toml = motion_atlas::demo::write_demo_database(&tmp.path().join("demo")).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .args(["build-db", "--rule", "steps", "--no-cache"])
+        .arg(&toml)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--rule applies to folders"), "{err}");
+}
