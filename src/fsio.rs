@@ -3,8 +3,20 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+/// Fault injection for the crash-safety tests: with `MOTION_ATLAS_WRITE_DELAY_MS=n`, writes go
+/// out in 4 KiB pieces with an `n` ms pause after each, so a test can kill a process while it
+/// is writing.
+fn write_delay() -> Option<std::time::Duration> {
+    let ms: u64 = std::env::var("MOTION_ATLAS_WRITE_DELAY_MS")
+        .ok()?
+        .parse()
+        .ok()?;
+    Some(std::time::Duration::from_millis(ms))
+}
+
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, synced, then
-/// renamed over the target.
+/// renamed over the target. A process killed at any moment leaves the old file (or none),
+/// never a torn one; at worst a hidden `.NAME.tmp…` file stays behind.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
@@ -21,7 +33,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let tmp = dir.join(format!(".{name}.tmp{}-{n}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
+        match write_delay() {
+            Some(pause) => {
+                for piece in bytes.chunks(4096) {
+                    f.write_all(piece)?;
+                    f.flush()?;
+                    std::thread::sleep(pause);
+                }
+            }
+            None => f.write_all(bytes)?,
+        }
         f.sync_all()?;
         std::fs::rename(&tmp, path)
     })();

@@ -467,3 +467,98 @@ fn opened_files_cut_into_steps_give_both_stance_sides() {
         .collect();
     assert_eq!(names, ["walk_leftStance", "walk_rightStance"]);
 }
+
+#[test]
+fn an_opened_folder_of_two_skeletons_shows_both_groups_and_the_files_not_used() {
+    let toml = demo_toml();
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("mixed");
+    std::fs::create_dir_all(root.join("demo")).unwrap();
+    std::fs::create_dir_all(root.join("other")).unwrap();
+    for f in motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains("walk"))
+        .take(2)
+    {
+        std::fs::copy(&f, root.join("demo").join(f.file_name().unwrap())).unwrap();
+    }
+    // A second skeleton: a two-joint rig.
+    std::fs::write(
+        root.join("other/tiny.bvh"),
+        "HIERARCHY\nROOT Base\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n JOINT Tip\n {\n  OFFSET 0 10 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {\n   OFFSET 0 5 0\n  }\n }\n}\nMOTION\nFrames: 5\nFrame Time: 0.033333\n0 0 0 0 0 0 0 0 0\n1 0 0 0 0 0 5 0 0\n2 0 0 0 0 0 10 0 0\n3 0 0 0 0 0 15 0 0\n4 0 0 0 0 0 20 0 0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        root.join("broken.bvh"),
+        "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n",
+    )
+    .unwrap();
+    let mut h = harness(DataSource::Files(vec![root.clone()]));
+    step_until(&mut h, "the folder", |a| {
+        a.state.db_job.is_none() && a.state.folder.is_some()
+    });
+    let folder = h.state().state.folder.clone().unwrap();
+    assert_eq!(
+        folder.scan.groups.len(),
+        2,
+        "{:?}",
+        h.state().state.log.messages
+    );
+    assert_eq!(folder.scan.unplaced.len(), 1);
+    h.step();
+    for g in &folder.scan.groups {
+        let _ = h.get_by_label_contains(&format!("group {} ·", g.name));
+    }
+    let _ = h.get_by_label("1 file(s) not used");
+    let _ = h.get_by_label_contains("other-clips");
+}
+
+#[test]
+fn a_model_opened_without_its_database_is_browsable_sampled_and_exported() {
+    use motion_atlas::database::{DatabaseConfig, NoProgress, build_database};
+    use motion_atlas::stats::{ModelParams, MotionModel, save_model};
+    let toml = demo_toml();
+    let db = build_database(&DatabaseConfig::from_path(&toml).unwrap(), &NoProgress).unwrap();
+    let model = MotionModel::build(
+        &db.primitives[2],
+        &db.name,
+        &ModelParams::new(Method::Fpca, 4),
+        &NoProgress,
+    )
+    .unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let file = out.path().join("reach.mamodel");
+    save_model(&model, &file).unwrap();
+    let mut h = harness(DataSource::Model(file.clone()));
+    step_until(&mut h, "the model", |a| a.state.current_model().is_some());
+    let state = &h.state().state;
+    let p = state
+        .current_primitive()
+        .expect("a primitive made from the model");
+    assert_eq!(p.name, model.name);
+    assert_eq!(p.num_clips(), model.num_training_clips());
+    assert!(model.mismatch(p).is_none());
+    // Its clips are the model's reconstructions: equal to the database's reconstructions.
+    let original = &db.primitives[2];
+    let coefficients = original.clip_coefficients(1);
+    let reconstructed = model.reduction.reconstruct(coefficients);
+    let worst = reconstructed
+        .iter()
+        .zip(p.clip_coefficients(1))
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "reconstruction differs by {worst}");
+    // Sampling and export work on it.
+    h.state_mut().state.random_sample();
+    h.step();
+    assert!(h.state().state.sampler.sample.is_some());
+    h.state_mut().state.export_sample(out.path());
+    step_until(&mut h, "the export", |a| a.state.file_job.is_none());
+    let written: Vec<_> = std::fs::read_dir(out.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().extension().is_some_and(|x| x == "bvh"))
+        .collect();
+    assert_eq!(written.len(), 1, "{:?}", h.state().state.log.messages);
+    let _ = h.get_by_label_contains("model reach");
+}

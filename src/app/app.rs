@@ -105,12 +105,7 @@ impl MotionAtlasApp {
                 ui.menu_button("Recent", |ui| {
                     for p in self.state.recent.clone() {
                         if ui.button(p.display().to_string()).clicked() {
-                            let source = if p.extension().is_some_and(|e| e == "toml") {
-                                DataSource::Database(p)
-                            } else {
-                                DataSource::Files(vec![p])
-                            };
-                            self.state.open(source);
+                            self.state.open(DataSource::from_paths(&[p]));
                         }
                     }
                 });

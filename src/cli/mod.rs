@@ -53,7 +53,7 @@ pub enum Command {
     Synthesize(walk::SynthesizeArgs),
     /// Write the built-in demo database (procedural BVH files + demo.toml) into a folder.
     Demo(DemoArgs),
-    /// Open the desktop explorer on a database (TOML), a folder or BVH files (default: the demo).
+    /// Open the desktop explorer on a database (TOML), a folder or BVH files, or a model file (default: the demo).
     Gui(GuiArgs),
     /// Measure the hot paths and print figures.
     Bench(bench::BenchArgs),
@@ -133,11 +133,7 @@ fn gui(_: &GuiArgs) -> CliResult {
 #[cfg(feature = "gui")]
 fn gui(args: &GuiArgs) -> CliResult {
     use crate::app::DataSource;
-    let source = match args.paths.as_slice() {
-        [] => DataSource::Demo,
-        [one] if one.extension().is_some_and(|e| e == "toml") => DataSource::Database(one.clone()),
-        paths => DataSource::Files(paths.to_vec()),
-    };
+    let source = DataSource::from_paths(&args.paths);
     crate::app::run(source).map_err(Into::into)
 }
 

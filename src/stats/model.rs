@@ -232,6 +232,61 @@ impl MotionModel {
         None
     }
 
+    /// A primitive made from the model alone, so a model opened without its database can be
+    /// browsed, sampled and exported: its training clips as the model reconstructs them (the
+    /// latent vectors back-projected by eq. 6, at the canonical frames, with their warps).
+    /// Clip names say they are reconstructions.
+    pub fn training_primitive(&self, source: &str) -> Primitive {
+        let n = self.num_training_clips();
+        let (p, l, d) = (
+            self.spatial_dims(),
+            self.latent_dims(),
+            self.reduction.feature_dims(),
+        );
+        let times: Vec<f64> = (0..self.frames).map(|t| t as f64).collect();
+        let mut features = Vec::with_capacity(n * self.frames * d);
+        let mut coefficients = Vec::with_capacity(n * self.basis_size * d);
+        let mut clips = Vec::with_capacity(n);
+        for (i, latent) in self
+            .training_latent
+            .chunks_exact(l.max(1))
+            .take(n)
+            .enumerate()
+        {
+            let c = self.reduction.back_project(&latent[..p]);
+            features.extend(self.curves_at(&c, &times));
+            coefficients.extend(c);
+            let warp = self.warp(latent);
+            let end = warp.last().map_or(0.0, |w| w.ceil().max(0.0)) as usize + 1;
+            clips.push(crate::database::ClipInfo {
+                name: format!("training clip {i} (reconstructed)"),
+                source: source.to_string(),
+                start: 0,
+                end,
+                placement: crate::motion::Placement::identity(),
+                warp,
+                alignment_cost: 0.0,
+            });
+        }
+        Primitive {
+            name: self.name.clone(),
+            skeleton: self.skeleton.clone(),
+            frame_time: self.frame_time,
+            clips,
+            reference: 0,
+            reference_choice: crate::database::ReferenceChoice::default(),
+            frames: self.frames,
+            dims: d,
+            features,
+            basis_size: self.basis_size,
+            knee: None,
+            coefficients,
+            max_bone_difference: 0.0,
+            build_seconds: 0.0,
+            steps: self.steps.clone(),
+        }
+    }
+
     /// Output frames of the longest clip the temporal model decodes.
     pub fn longest_clip_frames(&self) -> usize {
         let t = &self.temporal;

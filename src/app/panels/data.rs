@@ -219,9 +219,5 @@ pub fn handle_drops(ctx: &egui::Context, state: &mut AppState) {
     if dropped.is_empty() {
         return;
     }
-    if dropped.len() == 1 && dropped[0].extension().is_some_and(|e| e == "toml") {
-        state.open(DataSource::Database(dropped[0].clone()));
-    } else {
-        state.open(DataSource::Files(dropped));
-    }
+    state.open(DataSource::from_paths(&dropped));
 }

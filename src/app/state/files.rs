@@ -194,36 +194,67 @@ impl AppState {
         }
     }
 
-    /// Makes a loaded model the model of its primitive: same name, skeleton, K and T.
+    /// Makes a loaded model the model of its primitive (same name, skeleton, K and T); when
+    /// none fits, or the model was opened on its own, the model is shown by itself.
     fn attach_model(&mut self, path: &Path, model: MotionModel) {
-        let Some(db) = self.db.clone() else {
-            self.log.error(format!(
-                "{}: open the database it was built from first",
-                path.display()
-            ));
-            return;
-        };
-        let Some(i) = db.primitives.iter().position(|p| p.name == model.name) else {
-            self.log.error(format!(
-                "{}: model of `{}`, which is not a primitive of the open database",
-                path.display(),
-                model.name
-            ));
-            return;
-        };
-        if let Some(why) = model.mismatch(&db.primitives[i]) {
-            self.log.error(format!(
-                "{}: model of `{}` does not fit the open primitive: {why}",
-                path.display(),
-                model.name
-            ));
-            return;
+        let standalone = matches!(&self.source, super::DataSource::Model(p) if p == path);
+        let found = self.db.as_ref().filter(|_| !standalone).map(|db| {
+            match db.primitives.iter().position(|p| p.name == model.name) {
+                None => Err(format!(
+                    "`{}` is not a primitive of the open database",
+                    model.name
+                )),
+                Some(i) => match model.mismatch(&db.primitives[i]) {
+                    Some(why) => Err(format!("it does not fit the open `{}`: {why}", model.name)),
+                    None => Ok(i),
+                },
+            }
+        });
+        match found {
+            Some(Ok(i)) => {
+                self.select_primitive(i);
+                self.method = model.reduction.method();
+                self.dims = model.spatial_dims();
+                self.models.insert(self.model_key(), Arc::new(model));
+                self.log.info(format!("loaded {}", path.display()));
+                self.reset_sample();
+            }
+            Some(Err(why)) => {
+                self.log.info(format!(
+                    "{}: opened on its own ({why}); its training clips are shown as it \
+                     reconstructs them",
+                    path.display()
+                ));
+                self.show_model_alone(path, model);
+            }
+            None => self.show_model_alone(path, model),
         }
-        self.select_primitive(i);
+    }
+
+    /// Replaces the data by the model alone: one primitive of its reconstructed training
+    /// clips, the model attached to it.
+    fn show_model_alone(&mut self, path: &Path, model: MotionModel) {
+        let primitive = model.training_primitive(&path.display().to_string());
+        let name = path
+            .file_stem()
+            .map_or("model".to_string(), |s| s.to_string_lossy().into_owned());
+        self.source = super::DataSource::Model(path.to_path_buf());
+        self.config = None;
+        self.folder = None;
+        self.db = Some(Arc::new(crate::database::PreparedDatabase {
+            name: format!("model {name}"),
+            primitives: vec![primitive],
+        }));
+        self.models.clear();
+        self.insights.clear();
+        self.curves.clear();
+        self.latent.clear();
+        self.primitive = usize::MAX;
+        self.select_primitive(0);
         self.method = model.reduction.method();
         self.dims = model.spatial_dims();
         self.models.insert(self.model_key(), Arc::new(model));
-        self.log.info(format!("loaded {}", path.display()));
+        self.log.info(format!("opened model {}", path.display()));
         self.reset_sample();
     }
 }

@@ -34,17 +34,32 @@ pub enum DataSource {
     Demo,
     /// A database description (TOML).
     Database(PathBuf),
-    /// BVH files (or every BVH file in a folder), one primitive of whole takes.
+    /// BVH files and folders, grouped by skeleton.
     Files(Vec<PathBuf>),
+    /// A model file on its own: its training clips as it reconstructs them.
+    Model(PathBuf),
 }
 
 impl DataSource {
+    /// What a list of paths opens: one `.toml` a database, one model file the model alone,
+    /// no path the demo, anything else BVH files and folders.
+    pub fn from_paths(paths: &[PathBuf]) -> DataSource {
+        let ext = |p: &PathBuf, e: &str| p.extension().is_some_and(|x| x == e);
+        match paths {
+            [] => DataSource::Demo,
+            [one] if ext(one, "toml") => DataSource::Database(one.clone()),
+            [one] if ext(one, crate::stats::MODEL_EXTENSION) => DataSource::Model(one.clone()),
+            paths => DataSource::Files(paths.to_vec()),
+        }
+    }
+
     pub fn describe(&self) -> String {
         match self {
             DataSource::Demo => "built-in demo".into(),
             DataSource::Database(p) => p.display().to_string(),
             DataSource::Files(f) if f.len() == 1 => f[0].display().to_string(),
             DataSource::Files(f) => format!("{} files", f.len()),
+            DataSource::Model(p) => format!("model {}", p.display()),
         }
     }
 }
@@ -255,6 +270,12 @@ impl AppState {
             self.remember(files[0].clone());
             self.source = source.clone();
             self.open_files(Rule::Whole);
+            return;
+        }
+        if let DataSource::Model(path) = &source {
+            self.remember(path.clone());
+            self.source = source.clone();
+            self.load_model_file(path);
             return;
         }
         let config = match &source {
