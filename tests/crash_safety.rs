@@ -49,6 +49,7 @@ fn kill_while_writing(mut cmd: Command, dir: &Path, stem: &str) -> bool {
         std::thread::sleep(Duration::from_millis(2));
     }
     child.kill().unwrap();
+    child.wait().unwrap();
     panic!("no write of {stem} started within two minutes");
 }
 
