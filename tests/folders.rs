@@ -303,3 +303,33 @@ fn build_db_rule_applies_to_folders_only() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--rule applies to folders"), "{err}");
 }
+
+#[test]
+fn a_joint_name_table_in_the_database_lets_renamed_rigs_share_a_primitive() {
+    let tmp = tempfile::tempdir().unwrap();
+    let walks = demo_walks(tmp.path());
+    let root = tmp.path().join("rigs");
+    std::fs::create_dir_all(&root).unwrap();
+    std::fs::copy(&walks[0], root.join("a.bvh")).unwrap();
+    let mut bvh = Bvh::from_path(&walks[1]).unwrap();
+    let spine = bvh.nodes.iter().position(|n| n.name == "Spine").unwrap();
+    bvh.nodes[spine].name = "Torso".into();
+    std::fs::write(root.join("b.bvh"), bvh.to_bvh_string()).unwrap();
+    let text = |table: &str| {
+        format!(
+            "name = \"rigs\"\n{table}\n[[primitive]]\nname = \"walk\"\nfiles = [\"*.bvh\"]\nrule = \"whole\"\n"
+        )
+    };
+    let build = |t: &str| {
+        let path = root.join("rigs.toml");
+        std::fs::write(&path, t).unwrap();
+        let config = motion_atlas::database::DatabaseConfig::from_path(&path).unwrap();
+        motion_atlas::database::build_database(&config, &NoProgress)
+    };
+    let err = build(&text(""))
+        .err()
+        .expect("different names are two skeletons");
+    assert!(err.to_string().contains("`Torso`"), "{err}");
+    let db = build(&text("\n[joint_names]\nTorso = \"Spine\"\n")).unwrap();
+    assert_eq!(db.primitives[0].num_clips(), 2);
+}
