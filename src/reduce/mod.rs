@@ -24,6 +24,7 @@
 mod data;
 mod fitted;
 mod fk_adjoint;
+pub mod gplvm;
 mod params;
 mod pca;
 mod sfpca;

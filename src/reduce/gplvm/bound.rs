@@ -1,0 +1,432 @@
+//! The variational lower bound of the Bayesian GPLVM (Titsias & Lawrence 2010) for a Gaussian
+//! likelihood, an RBF-ARD plus white-noise kernel and M inducing inputs, with its gradient
+//! with respect to every parameter in closed form (the psi statistics of the RBF kernel).
+//!
+//! With β the noise precision, Kmm = K_rbf(Z, Z) + (σ_w² + jitter) I, Σ = Kmm + β Ψ2,
+//! B = Ψ1ᵀ Y and C = Σ⁻¹ B, the bound is
+//!
+//! F = −ND/2 log 2π + ND/2 log β + D/2 log|Kmm| − D/2 log|Σ| − β/2 tr(YᵀY)
+//!     + β²/2 tr(Bᵀ C) − βD/2 ψ0 + βD/2 tr(Kmm⁻¹ Ψ2) − KL(q(X) ‖ N(0, I)),
+//!
+//! the same quantity GPy's `VarDTC` computes (as `log_likelihood`) less the KL term GPy adds.
+
+use faer::linalg::solvers::Solve as _;
+use faer::{Mat, Side};
+
+/// GPy's `VarDTC.const_jitter`, added to the diagonal of Kmm.
+pub const KMM_JITTER: f64 = 1e-6;
+
+/// Every parameter of the model, in natural (untransformed) units.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GplvmParameters {
+    /// Latent dims Q.
+    pub dims: usize,
+    /// Variational means μ, N × Q row-major.
+    pub mean: Vec<f64>,
+    /// Variational variances S, N × Q (diagonal covariances), all > 0.
+    pub variance: Vec<f64>,
+    /// Inducing inputs Z, M × Q.
+    pub inducing: Vec<f64>,
+    /// RBF variance σ_f².
+    pub rbf_variance: f64,
+    /// RBF lengthscales ℓ_q (ARD), Q.
+    pub lengthscale: Vec<f64>,
+    /// White-noise kernel variance σ_w².
+    pub white_variance: f64,
+    /// Gaussian likelihood variance σ² = 1/β.
+    pub noise_variance: f64,
+}
+
+impl GplvmParameters {
+    pub fn num_points(&self) -> usize {
+        self.mean.len() / self.dims.max(1)
+    }
+
+    pub fn num_inducing(&self) -> usize {
+        self.inducing.len() / self.dims.max(1)
+    }
+
+    /// The parameters as one vector: μ, S, Z, σ_f², ℓ, σ_w², σ² (GPy's order).
+    pub fn to_vector(&self) -> Vec<f64> {
+        let mut v = Vec::with_capacity(self.len());
+        v.extend(&self.mean);
+        v.extend(&self.variance);
+        v.extend(&self.inducing);
+        v.push(self.rbf_variance);
+        v.extend(&self.lengthscale);
+        v.push(self.white_variance);
+        v.push(self.noise_variance);
+        v
+    }
+
+    /// The length of [`GplvmParameters::to_vector`].
+    pub fn len(&self) -> usize {
+        self.mean.len() + self.variance.len() + self.inducing.len() + self.lengthscale.len() + 3
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Reads a vector in the order of [`GplvmParameters::to_vector`] (same shapes as `self`).
+    pub fn from_vector(&self, v: &[f64]) -> GplvmParameters {
+        let (nq, mq, q) = (self.mean.len(), self.inducing.len(), self.dims);
+        let mut at = 0;
+        let mut take = |n: usize| {
+            let s = v[at..at + n].to_vec();
+            at += n;
+            s
+        };
+        let mean = take(nq);
+        let variance = take(nq);
+        let inducing = take(mq);
+        let rbf_variance = take(1)[0];
+        let lengthscale = take(q);
+        let white_variance = take(1)[0];
+        let noise_variance = take(1)[0];
+        GplvmParameters {
+            dims: q,
+            mean,
+            variance,
+            inducing,
+            rbf_variance,
+            lengthscale,
+            white_variance,
+            noise_variance,
+        }
+    }
+
+    /// Which entries of the vector must stay positive (all but μ and Z).
+    pub fn positive_mask(&self) -> Vec<bool> {
+        let mut m = Vec::with_capacity(self.len());
+        m.extend(std::iter::repeat_n(false, self.mean.len()));
+        m.extend(std::iter::repeat_n(true, self.variance.len()));
+        m.extend(std::iter::repeat_n(false, self.inducing.len()));
+        m.extend(std::iter::repeat_n(true, self.lengthscale.len() + 3));
+        m
+    }
+}
+
+/// Centred observations Y (N × P) with their squared norm.
+#[derive(Clone, Debug)]
+pub struct Observations {
+    pub y: Mat<f64>,
+    pub trace_yty: f64,
+}
+
+impl Observations {
+    pub fn new(rows: &[f64], n: usize, p: usize) -> Observations {
+        let y = Mat::from_fn(n, p, |i, j| rows[i * p + j]);
+        let trace_yty = rows.iter().map(|v| v * v).sum();
+        Observations { y, trace_yty }
+    }
+
+    pub fn num_points(&self) -> usize {
+        self.y.nrows()
+    }
+
+    pub fn dims(&self) -> usize {
+        self.y.ncols()
+    }
+}
+
+/// Why the bound cannot be evaluated.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum BoundError {
+    #[error("Kmm is not positive definite (inducing inputs too close for the lengthscales)")]
+    KmmNotPositiveDefinite,
+    #[error("Kmm + βΨ2 is not positive definite")]
+    SigmaNotPositiveDefinite,
+    #[error("a parameter is not finite or not positive where it must be")]
+    BadParameter,
+}
+
+/// The RBF part of Kmm, M × M.
+pub(super) fn rbf_kmm(p: &GplvmParameters) -> Mat<f64> {
+    let (m, q) = (p.num_inducing(), p.dims);
+    let z = &p.inducing;
+    Mat::from_fn(m, m, |a, b| {
+        let r2: f64 = (0..q)
+            .map(|k| {
+                let d = z[a * q + k] - z[b * q + k];
+                d * d / (p.lengthscale[k] * p.lengthscale[k])
+            })
+            .sum();
+        p.rbf_variance * (-0.5 * r2).exp()
+    })
+}
+
+/// The RBF cross covariance K(X, Z) at deterministic inputs, rows × M.
+pub(super) fn rbf_cross(p: &GplvmParameters, x: &[f64]) -> Mat<f64> {
+    let (m, q) = (p.num_inducing(), p.dims);
+    let rows = x.len() / q;
+    Mat::from_fn(rows, m, |i, b| {
+        let r2: f64 = (0..q)
+            .map(|k| {
+                let d = x[i * q + k] - p.inducing[b * q + k];
+                d * d / (p.lengthscale[k] * p.lengthscale[k])
+            })
+            .sum();
+        p.rbf_variance * (-0.5 * r2).exp()
+    })
+}
+
+/// Ψ1 (N × M) of the RBF kernel under q(X).
+pub(super) fn psi1(p: &GplvmParameters) -> Mat<f64> {
+    let (m, q) = (p.num_inducing(), p.dims);
+    let n = p.num_points();
+    let l2: Vec<f64> = p.lengthscale.iter().map(|l| l * l).collect();
+    Mat::from_fn(n, m, |i, b| {
+        let mut log = p.rbf_variance.ln();
+        for k in 0..q {
+            let a = l2[k] + p.variance[i * q + k];
+            let d = p.mean[i * q + k] - p.inducing[b * q + k];
+            log += 0.5 * (l2[k] / a).ln() - 0.5 * d * d / a;
+        }
+        log.exp()
+    })
+}
+
+/// Ψ2 = Σ_n E[k(Z, x_n) k(x_n, Z)] (M × M) of the RBF kernel.
+pub(super) fn psi2(p: &GplvmParameters) -> Mat<f64> {
+    let (m, q) = (p.num_inducing(), p.dims);
+    let n = p.num_points();
+    let l2: Vec<f64> = p.lengthscale.iter().map(|l| l * l).collect();
+    let mut out = Mat::<f64>::zeros(m, m);
+    let log_var2 = 2.0 * p.rbf_variance.ln();
+    for a in 0..m {
+        for b in 0..=a {
+            let mut zpart = log_var2;
+            for k in 0..q {
+                let d = p.inducing[a * q + k] - p.inducing[b * q + k];
+                zpart -= d * d / (4.0 * l2[k]);
+            }
+            let mut s = 0.0;
+            for i in 0..n {
+                let mut log = zpart;
+                for k in 0..q {
+                    let bb = l2[k] + 2.0 * p.variance[i * q + k];
+                    let zbar = 0.5 * (p.inducing[a * q + k] + p.inducing[b * q + k]);
+                    let d = p.mean[i * q + k] - zbar;
+                    log += 0.5 * (l2[k] / bb).ln() - d * d / bb;
+                }
+                s += log.exp();
+            }
+            out[(a, b)] = s;
+            out[(b, a)] = s;
+        }
+    }
+    out
+}
+
+fn inverse_and_logdet(a: &Mat<f64>) -> Option<(Mat<f64>, f64)> {
+    let llt = a.llt(Side::Lower).ok()?;
+    let l = llt.L();
+    let logdet = 2.0 * (0..a.nrows()).map(|i| l[(i, i)].ln()).sum::<f64>();
+    let inv = llt.solve(Mat::<f64>::identity(a.nrows(), a.nrows()));
+    logdet.is_finite().then_some((inv, logdet))
+}
+
+/// The pieces of the bound that prediction reuses.
+pub(super) struct Posterior {
+    /// β Σ⁻¹ Ψ1ᵀ Y (M × P): the predictive mean at x* is K_rbf(x*, Z) times this.
+    pub woodbury_vector: Mat<f64>,
+}
+
+/// The bound F and, when `gradient` is given, ∂F/∂θ in the order of
+/// [`GplvmParameters::to_vector`] (natural units).
+pub fn bound(
+    obs: &Observations,
+    p: &GplvmParameters,
+    gradient: Option<&mut [f64]>,
+) -> Result<f64, BoundError> {
+    bound_with_posterior(obs, p, gradient).map(|(f, _)| f)
+}
+
+pub(super) fn bound_with_posterior(
+    obs: &Observations,
+    p: &GplvmParameters,
+    gradient: Option<&mut [f64]>,
+) -> Result<(f64, Posterior), BoundError> {
+    let finite = p.to_vector().iter().all(|v| v.is_finite());
+    let positive = p.variance.iter().chain(&p.lengthscale).all(|v| *v > 0.0)
+        && p.rbf_variance > 0.0
+        && p.white_variance >= 0.0
+        && p.noise_variance > 0.0;
+    if !finite || !positive {
+        return Err(BoundError::BadParameter);
+    }
+    let (n, dd, q, m) = (obs.num_points(), obs.dims(), p.dims, p.num_inducing());
+    let (nf, df) = (n as f64, dd as f64);
+    let beta = 1.0 / p.noise_variance;
+    let psi0 = nf * (p.rbf_variance + p.white_variance);
+    let psi1 = psi1(p);
+    let psi2 = psi2(p);
+    let rbf = rbf_kmm(p);
+    let mut kmm = rbf.clone();
+    for i in 0..m {
+        kmm[(i, i)] += p.white_variance + KMM_JITTER;
+    }
+    let (kinv, logdet_k) = inverse_and_logdet(&kmm).ok_or(BoundError::KmmNotPositiveDefinite)?;
+    let sigma = &kmm + &psi2 * faer::Scale(beta);
+    let (sinv, logdet_s) =
+        inverse_and_logdet(&sigma).ok_or(BoundError::SigmaNotPositiveDefinite)?;
+    let b = psi1.transpose() * &obs.y; // M × P
+    let c = &sinv * &b; // M × P
+    let tr_btc: f64 = (0..m)
+        .map(|i| (0..dd).map(|j| b[(i, j)] * c[(i, j)]).sum::<f64>())
+        .sum();
+    let tr_kinv_psi2: f64 = (0..m)
+        .map(|i| (0..m).map(|j| kinv[(i, j)] * psi2[(j, i)]).sum::<f64>())
+        .sum();
+    let kl: f64 = p
+        .mean
+        .iter()
+        .zip(&p.variance)
+        .map(|(mu, s)| 0.5 * (mu * mu + s - s.ln() - 1.0))
+        .sum();
+    let f = -0.5 * nf * df * (2.0 * std::f64::consts::PI).ln()
+        + 0.5 * nf * df * beta.ln()
+        + 0.5 * df * logdet_k
+        - 0.5 * df * logdet_s
+        - 0.5 * beta * obs.trace_yty
+        + 0.5 * beta * beta * tr_btc
+        - 0.5 * beta * df * psi0
+        + 0.5 * beta * df * tr_kinv_psi2
+        - kl;
+    let posterior = Posterior {
+        woodbury_vector: &c * faer::Scale(beta),
+    };
+    let Some(grad) = gradient else {
+        return Ok((f, posterior));
+    };
+    // ∂F with respect to the statistics.
+    let cct = &c * c.transpose(); // M × M
+    let g_psi1 = &obs.y * c.transpose() * faer::Scale(beta * beta); // N × M
+    let g_psi2 = Mat::from_fn(m, m, |i, j| {
+        -0.5 * df * beta * sinv[(i, j)] - 0.5 * beta.powi(3) * cct[(i, j)]
+            + 0.5 * beta * df * kinv[(i, j)]
+    });
+    let kpk = &kinv * &psi2 * &kinv;
+    let g_kmm = Mat::from_fn(m, m, |i, j| {
+        0.5 * df * kinv[(i, j)]
+            - 0.5 * df * sinv[(i, j)]
+            - 0.5 * beta * beta * cct[(i, j)]
+            - 0.5 * beta * df * kpk[(i, j)]
+    });
+    let ctpc: f64 = {
+        let pc = &psi2 * &c;
+        (0..m)
+            .map(|i| (0..dd).map(|j| c[(i, j)] * pc[(i, j)]).sum::<f64>())
+            .sum()
+    };
+    let tr_sinv_psi2: f64 = (0..m)
+        .map(|i| (0..m).map(|j| sinv[(i, j)] * psi2[(j, i)]).sum::<f64>())
+        .sum();
+    let g_beta = 0.5 * nf * df / beta - 0.5 * obs.trace_yty + beta * tr_btc
+        - 0.5 * beta * beta * ctpc
+        - 0.5 * df * tr_sinv_psi2
+        - 0.5 * df * psi0
+        + 0.5 * df * tr_kinv_psi2;
+    let g_psi0 = -0.5 * beta * df;
+
+    grad.iter_mut().for_each(|g| *g = 0.0);
+    let (o_var, o_z) = (n * q, 2 * n * q);
+    let o_rbf = o_z + m * q;
+    let o_len = o_rbf + 1;
+    let o_white = o_len + q;
+    let o_noise = o_white + 1;
+    let l2: Vec<f64> = p.lengthscale.iter().map(|l| l * l).collect();
+    let mut g_l2 = vec![0.0; q];
+    let mut g_rbf = g_psi0 * nf;
+    // KL.
+    for i in 0..n * q {
+        grad[i] -= p.mean[i];
+        grad[o_var + i] -= 0.5 * (1.0 - 1.0 / p.variance[i]);
+    }
+    // Ψ1.
+    for i in 0..n {
+        for b in 0..m {
+            let w = g_psi1[(i, b)] * psi1[(i, b)];
+            if w == 0.0 {
+                continue;
+            }
+            g_rbf += w / p.rbf_variance;
+            for k in 0..q {
+                let a = l2[k] + p.variance[i * q + k];
+                let d = p.mean[i * q + k] - p.inducing[b * q + k];
+                grad[i * q + k] -= w * d / a;
+                grad[o_z + b * q + k] += w * d / a;
+                let ds = -0.5 / a + 0.5 * d * d / (a * a);
+                grad[o_var + i * q + k] += w * ds;
+                g_l2[k] += w * (0.5 / l2[k] + ds);
+            }
+        }
+    }
+    // Ψ2 (symmetric: the (a, b) and (b, a) entries count together).
+    for a in 0..m {
+        for b in 0..=a {
+            let g = if a == b {
+                g_psi2[(a, a)]
+            } else {
+                g_psi2[(a, b)] + g_psi2[(b, a)]
+            };
+            if g == 0.0 {
+                continue;
+            }
+            let mut zpart = 2.0 * p.rbf_variance.ln();
+            for k in 0..q {
+                let d = p.inducing[a * q + k] - p.inducing[b * q + k];
+                zpart -= d * d / (4.0 * l2[k]);
+            }
+            for i in 0..n {
+                let mut log = zpart;
+                for k in 0..q {
+                    let bb = l2[k] + 2.0 * p.variance[i * q + k];
+                    let zbar = 0.5 * (p.inducing[a * q + k] + p.inducing[b * q + k]);
+                    let d = p.mean[i * q + k] - zbar;
+                    log += 0.5 * (l2[k] / bb).ln() - d * d / bb;
+                }
+                let w = g * log.exp();
+                g_rbf += 2.0 * w / p.rbf_variance;
+                for k in 0..q {
+                    let bb = l2[k] + 2.0 * p.variance[i * q + k];
+                    let zbar = 0.5 * (p.inducing[a * q + k] + p.inducing[b * q + k]);
+                    let d = p.mean[i * q + k] - zbar;
+                    let dz = p.inducing[a * q + k] - p.inducing[b * q + k];
+                    grad[i * q + k] -= w * 2.0 * d / bb;
+                    grad[o_var + i * q + k] += w * (-1.0 / bb + 2.0 * d * d / (bb * bb));
+                    grad[o_z + a * q + k] += w * (-dz / (2.0 * l2[k]) + d / bb);
+                    grad[o_z + b * q + k] += w * (dz / (2.0 * l2[k]) + d / bb);
+                    g_l2[k] += w
+                        * (0.5 / l2[k] - 0.5 / bb
+                            + dz * dz / (4.0 * l2[k] * l2[k])
+                            + d * d / (bb * bb));
+                }
+            }
+        }
+    }
+    // Kmm.
+    let mut g_white = g_psi0 * nf;
+    for a in 0..m {
+        g_white += g_kmm[(a, a)];
+        for b in 0..m {
+            let w = g_kmm[(a, b)] * rbf[(a, b)];
+            g_rbf += w / p.rbf_variance;
+            for k in 0..q {
+                let d = p.inducing[a * q + k] - p.inducing[b * q + k];
+                // ∂K_ab/∂z_a = −K d/ℓ², ∂K_ab/∂z_b = +K d/ℓ².
+                grad[o_z + a * q + k] -= w * d / l2[k];
+                grad[o_z + b * q + k] += w * d / l2[k];
+                g_l2[k] += w * 0.5 * d * d / (l2[k] * l2[k]);
+            }
+        }
+    }
+    grad[o_rbf] = g_rbf;
+    for k in 0..q {
+        grad[o_len + k] = g_l2[k] * 2.0 * p.lengthscale[k];
+    }
+    grad[o_white] = g_white;
+    grad[o_noise] = -g_beta * beta * beta;
+    Ok((f, posterior))
+}
