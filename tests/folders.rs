@@ -326,9 +326,7 @@ fn a_joint_name_table_in_the_database_lets_renamed_rigs_share_a_primitive() {
         let config = motion_atlas::database::DatabaseConfig::from_path(&path).unwrap();
         motion_atlas::database::build_database(&config, &NoProgress)
     };
-    let err = build(&text(""))
-        .err()
-        .expect("different names are two skeletons");
+    let err = build(&text("")).expect_err("different names are two skeletons");
     assert!(err.to_string().contains("`Torso`"), "{err}");
     let db = build(&text("\n[joint_names]\nTorso = \"Spine\"\n")).unwrap();
     assert_eq!(db.primitives[0].num_clips(), 2);

@@ -76,6 +76,8 @@ pub struct CurveRow {
     pub seconds: f64,
     /// The optimizer's report, for SFPCA rows.
     pub sfpca: Option<SfpcaReport>,
+    /// The optimizer's report, for GPLVM rows.
+    pub gplvm: Option<crate::reduce::gplvm::GplvmReport>,
 }
 
 /// A seeded random split of `n` clips: `(train, test)` indices, each sorted. The test set has
@@ -189,6 +191,7 @@ pub fn error_curves(
                         errors: reconstruction_errors(set, &model),
                         seconds,
                         sfpca: model.sfpca_report().cloned(),
+                        gplvm: model.gplvm().map(|g| g.report()),
                     });
                 }
                 done += 1;

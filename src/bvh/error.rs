@@ -32,6 +32,10 @@ pub enum ParseErrorKind {
     NoRoot,
     #[error("joint `{name}` has no name")]
     MissingName { name: String },
+    #[error(
+        "joint name `{name}` contains a brace (a name is the rest of its line, up to one `{{`)"
+    )]
+    BraceInName { name: String },
     #[error("frame line has {found} values, expected {expected} (one per declared channel)")]
     WrongValueCount { expected: usize, found: usize },
     #[error(

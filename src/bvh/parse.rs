@@ -328,6 +328,15 @@ pub(super) fn parse(bytes: &[u8], options: &ParseOptions) -> Result<Bvh, ParseEr
                     ParseErrorKind::MissingName { name: c.lossy(t) },
                 ));
             }
+            // A brace left in the name would be written back as the node's own brace.
+            if name.contains(['{', '}']) {
+                return Err(at(
+                    name_tok,
+                    ParseErrorKind::BraceInName {
+                        name: truncate(&name),
+                    },
+                ));
+            }
             let brace = match brace_on_line {
                 Some(b) => b,
                 None => open_brace(&mut c)?,

@@ -87,6 +87,19 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
     },
+    /// DP-Bayesian GPLVM fits (the paper's baseline): objective, iterations, seconds and
+    /// training joint error per dims.
+    Gplvm {
+        #[arg(default_value = "assets/bandai-walk.toml")]
+        db: PathBuf,
+        #[arg(long, default_value = "walk_leftStance")]
+        primitive: String,
+        #[arg(long, default_value = "2,5,10")]
+        dims: super::DimsList,
+        /// L-BFGS-B evaluations at most (GPy's peer: 1000).
+        #[arg(long, default_value_t = 1000)]
+        max_iterations: usize,
+    },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
         #[arg(default_value = "assets/bandai-reach.toml")]
@@ -112,6 +125,12 @@ pub fn run(args: &BenchArgs) -> CliResult {
             dims,
             repeat,
         } => bench_sfpca(db, primitive, &dims.0, *repeat),
+        BenchWhat::Gplvm {
+            db,
+            primitive,
+            dims,
+            max_iterations,
+        } => super::gplvm::bench_gplvm(db, primitive, &dims.0, *max_iterations),
         BenchWhat::Walk {
             db,
             models,

@@ -38,6 +38,10 @@ pub struct EvaluateNpzArgs {
     /// Print a JSON summary on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Parameters saved by `gplvm_peer.py --save-params`: print our DP-Bayesian GPLVM
+    /// objective at them beside GPy's (no spline fit, no other method).
+    #[arg(long)]
+    pub gplvm_params: Option<PathBuf>,
 }
 
 fn read_f64(
@@ -54,6 +58,9 @@ fn read_f64(
 }
 
 pub fn run(args: &EvaluateNpzArgs) -> CliResult {
+    if let Some(saved) = &args.gplvm_params {
+        return super::gplvm::compare_at_saved_parameters(saved);
+    }
     let path = &args.npz;
     let mut npz =
         npyz::npz::NpzArchive::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -121,6 +128,12 @@ pub fn run(args: &EvaluateNpzArgs) -> CliResult {
                     "weights": r.weights.name(),
                     "seconds": r.seconds,
                 });
+                if let Some(rep) = &r.gplvm {
+                    row["objective_initial"] = rep.objective_initial.into();
+                    row["objective"] = rep.objective.into();
+                    row["iterations"] = rep.iterations.into();
+                    row["evaluations"] = rep.evaluations.into();
+                }
                 if let Some(rep) = &r.sfpca {
                     row["objective_initial"] = rep.objective_initial.into();
                     row["objective"] = rep.objective.into();

@@ -7,6 +7,7 @@ mod bench_walk;
 mod database;
 mod evaluate;
 mod evaluate_npz;
+mod gplvm;
 mod info;
 mod latent;
 mod model;

@@ -44,7 +44,8 @@ pub struct BuildArgs {
 }
 
 pub(super) fn parse_method(s: &str) -> Result<Method, String> {
-    Method::from_name(s).ok_or_else(|| format!("unknown method `{s}` (fpca, nfpca, sfpca, pca)"))
+    Method::from_name(s)
+        .ok_or_else(|| format!("unknown method `{s}` (fpca, nfpca, sfpca, pca, gplvm)"))
 }
 
 pub(super) fn parse_selection(s: &str) -> Result<SfpcaSelection, String> {

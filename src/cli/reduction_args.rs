@@ -4,7 +4,7 @@ use crate::reduce::{Method, MethodParams, SfpcaSelection};
 
 #[derive(clap::Args, Debug)]
 pub struct ReductionArgs {
-    /// Methods to fit: fpca, nfpca, sfpca, pca (comma-separated).
+    /// Methods to fit: fpca, nfpca, sfpca, pca, gplvm (comma-separated).
     #[arg(long, value_delimiter = ',', default_value = "fpca,nfpca,sfpca",
           value_parser = super::model::parse_method)]
     pub methods: Vec<Method>,
@@ -13,7 +13,7 @@ pub struct ReductionArgs {
     /// distance on the training clips; its rows are named `sfpca-best`).
     #[arg(long, default_value = "optimum", value_parser = super::model::parse_selection)]
     pub sfpca_select: SfpcaSelection,
-    /// Maximum SFPCA iterations per fit.
+    /// Maximum SFPCA iterations per fit (the GPLVM: 1000 evaluations, as the peer).
     #[arg(long, default_value_t = 200)]
     pub max_iterations: usize,
 }

@@ -1,22 +1,27 @@
 //! The fitted type of every reduction.
 
+use super::gplvm::FittedGplvm;
 use super::pca::Reduction;
 use super::sfpca::SfpcaReport;
 use super::{Method, WeightSource};
 
-/// A fitted reduction: what [`super::ReductionParams::fit`] returns. Every method today is
-/// linear; a nonlinear one (the GPLVM) adds a variant with the same interface.
+/// A fitted reduction: what [`super::ReductionParams::fit`] returns, linear (the FPCA family)
+/// or not (the GPLVM), with one interface: project, back-project, dims, variances.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[allow(clippy::large_enum_variant)] // the common, linear case stays unboxed
 pub enum FittedReduction {
     /// Weighted FPCA in Gram-orthonormal coordinates (FPCA, NFPCA, SFPCA, plain PCA).
     Linear(Reduction),
+    /// The discriminative-prior Bayesian GPLVM on the same coordinates.
+    Gplvm(Box<FittedGplvm>),
 }
 
 impl FittedReduction {
     pub fn method(&self) -> Method {
         match self {
             FittedReduction::Linear(r) => r.method(),
+            FittedReduction::Gplvm(_) => Method::Gplvm,
         }
     }
 
@@ -36,10 +41,19 @@ impl FittedReduction {
         }
     }
 
+    /// The GPLVM, if this is one.
+    pub fn gplvm(&self) -> Option<&FittedGplvm> {
+        match self {
+            FittedReduction::Gplvm(g) => Some(g),
+            FittedReduction::Linear(_) => None,
+        }
+    }
+
     /// The linear reduction, if this is one.
     pub fn linear(&self) -> Option<&Reduction> {
         match self {
             FittedReduction::Linear(r) => Some(r),
+            FittedReduction::Gplvm(_) => None,
         }
     }
 
@@ -52,6 +66,7 @@ impl FittedReduction {
     pub fn weight_source(&self) -> WeightSource {
         match self {
             FittedReduction::Linear(r) => r.weight_source(),
+            FittedReduction::Gplvm(_) => WeightSource::None,
         }
     }
 
@@ -65,6 +80,7 @@ impl FittedReduction {
     pub fn validate(&self, k: usize, d: usize) -> Result<(), String> {
         match self {
             FittedReduction::Linear(r) => r.validate(k, d),
+            FittedReduction::Gplvm(g) => g.validate(k, d),
         }
     }
 
@@ -72,6 +88,7 @@ impl FittedReduction {
     pub fn dims(&self) -> usize {
         match self {
             FittedReduction::Linear(r) => r.dims(),
+            FittedReduction::Gplvm(g) => g.dims(),
         }
     }
 
@@ -79,6 +96,7 @@ impl FittedReduction {
     pub fn feature_dims(&self) -> usize {
         match self {
             FittedReduction::Linear(r) => r.feature_dims(),
+            FittedReduction::Gplvm(g) => g.feature_dims,
         }
     }
 
@@ -86,6 +104,7 @@ impl FittedReduction {
     pub fn variances(&self) -> &[f64] {
         match self {
             FittedReduction::Linear(r) => r.variances(),
+            FittedReduction::Gplvm(g) => &g.variances,
         }
     }
 
@@ -93,6 +112,10 @@ impl FittedReduction {
     pub fn explained_variance_ratio(&self) -> Vec<f64> {
         match self {
             FittedReduction::Linear(r) => r.explained_variance_ratio(),
+            FittedReduction::Gplvm(g) => {
+                let total: f64 = g.variances.iter().sum();
+                g.variances.iter().map(|v| v / total.max(1e-300)).collect()
+            }
         }
     }
 
@@ -100,6 +123,7 @@ impl FittedReduction {
     pub fn project(&self, coefficients: &[f64]) -> Vec<f64> {
         match self {
             FittedReduction::Linear(r) => r.project(coefficients),
+            FittedReduction::Gplvm(g) => g.project(coefficients),
         }
     }
 
@@ -107,6 +131,7 @@ impl FittedReduction {
     pub fn back_project(&self, scores: &[f64]) -> Vec<f64> {
         match self {
             FittedReduction::Linear(r) => r.back_project(scores),
+            FittedReduction::Gplvm(g) => g.back_project(scores),
         }
     }
 

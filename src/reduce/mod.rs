@@ -51,6 +51,8 @@ pub enum Method {
     Nfpca,
     /// Scaled FPCA: weights optimized for joint-space reconstruction (eq. 7).
     Sfpca,
+    /// The paper's nonlinear baseline: the Bayesian GPLVM with a discriminative prior.
+    Gplvm,
 }
 
 impl Method {
@@ -60,6 +62,7 @@ impl Method {
             Method::Pca => "pca",
             Method::Nfpca => "nfpca",
             Method::Sfpca => "sfpca",
+            Method::Gplvm => "gplvm",
         }
     }
 
@@ -70,14 +73,19 @@ impl Method {
             Method::Pca => "PCA",
             Method::Nfpca => "normalized FPCA",
             Method::Sfpca => "SFPCA",
+            Method::Gplvm => "DP-BGPLVM",
         }
     }
 
     pub fn from_name(s: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == s)
+        Method::ALL
+            .into_iter()
+            .chain([Method::Gplvm])
+            .find(|m| m.name() == s)
     }
 
-    /// Every method, in the order figures list them.
+    /// The linear methods, in the order figures list them (the GPLVM, much costlier to fit, is
+    /// asked for by name).
     pub const ALL: [Method; 4] = [Method::Fpca, Method::Nfpca, Method::Sfpca, Method::Pca];
 }
 
@@ -93,6 +101,8 @@ pub enum WeightSource {
     Normalization,
     /// The eq. 7 optimum found by L-BFGS-B.
     Optimum,
+    /// The method has no feature weights (the GPLVM).
+    None,
 }
 
 impl WeightSource {
@@ -103,6 +113,7 @@ impl WeightSource {
             WeightSource::Ones => "ones",
             WeightSource::Normalization => "normalization",
             WeightSource::Optimum => "optimum",
+            WeightSource::None => "none",
         }
     }
 }

@@ -3,6 +3,7 @@
 use super::Method;
 use super::data::FunctionalSet;
 use super::fitted::FittedReduction;
+use super::gplvm::{GplvmParams, fit_gplvm};
 use super::pca::{ReduceError, Reduction};
 use super::sfpca::{SfpcaParams, fit_sfpca};
 use crate::progress::Progress;
@@ -19,6 +20,8 @@ pub enum MethodParams {
     Nfpca,
     /// Scaled FPCA (eq. 7).
     Sfpca(SfpcaParams),
+    /// The discriminative-prior Bayesian GPLVM.
+    Gplvm(GplvmParams),
 }
 
 impl MethodParams {
@@ -29,6 +32,7 @@ impl MethodParams {
             Method::Fpca => MethodParams::Fpca,
             Method::Nfpca => MethodParams::Nfpca,
             Method::Sfpca => MethodParams::Sfpca(SfpcaParams::default()),
+            Method::Gplvm => MethodParams::Gplvm(GplvmParams::default()),
         }
     }
 
@@ -38,6 +42,7 @@ impl MethodParams {
             MethodParams::Fpca => Method::Fpca,
             MethodParams::Nfpca => Method::Nfpca,
             MethodParams::Sfpca(_) => Method::Sfpca,
+            MethodParams::Gplvm(_) => Method::Gplvm,
         }
     }
 
@@ -112,6 +117,11 @@ impl ReductionParams {
             return Err(ReduceError::Cancelled);
         }
         let linear = match &self.method {
+            MethodParams::Gplvm(p) => {
+                return Ok(FittedReduction::Gplvm(Box::new(fit_gplvm(
+                    set, self.dims, p, progress,
+                )?)));
+            }
             MethodParams::Sfpca(p) => fit_sfpca(set, self.dims, p, progress)?,
             fixed => Reduction::fit_fixed(set, fixed.method(), self.dims)?,
         };

@@ -10,11 +10,13 @@
 //!
 //! the same quantity GPy's `VarDTC` computes (as `log_likelihood`) less the KL term GPy adds.
 
+#![allow(clippy::needless_range_loop)] // index arithmetic mirrors the formulas
+
 use faer::linalg::solvers::Solve as _;
 use faer::{Mat, Side};
 
 /// GPy's `VarDTC.const_jitter`, added to the diagonal of Kmm.
-pub const KMM_JITTER: f64 = 1e-6;
+pub const KMM_JITTER: f64 = 1e-8;
 
 /// Every parameter of the model, in natural (untransformed) units.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -107,18 +109,22 @@ impl GplvmParameters {
     }
 }
 
-/// Centred observations Y (N × P) with their squared norm.
+/// Centred observations Y (N × P) with their squared norm and Gram matrix Y Yᵀ (N × N): the
+/// bound and its gradient need Y only through Y Yᵀ, so an evaluation costs O(N² M), not
+/// O(N P M), whatever the number of observed dims P.
 #[derive(Clone, Debug)]
 pub struct Observations {
     pub y: Mat<f64>,
+    pub yyt: Mat<f64>,
     pub trace_yty: f64,
 }
 
 impl Observations {
     pub fn new(rows: &[f64], n: usize, p: usize) -> Observations {
         let y = Mat::from_fn(n, p, |i, j| rows[i * p + j]);
+        let yyt = &y * y.transpose();
         let trace_yty = rows.iter().map(|v| v * v).sum();
-        Observations { y, trace_yty }
+        Observations { y, yyt, trace_yty }
     }
 
     pub fn num_points(&self) -> usize {
@@ -187,28 +193,51 @@ pub(super) fn psi1(p: &GplvmParameters) -> Mat<f64> {
     })
 }
 
+/// Per point: 1/(ℓ² + 2S) per dimension (N × Q) and Σ_q ½ ln(ℓ²/(ℓ² + 2S)) (N), the parts of
+/// Ψ2 that do not depend on Z.
+fn psi2_point_terms(p: &GplvmParameters) -> (Vec<f64>, Vec<f64>) {
+    let (n, q) = (p.num_points(), p.dims);
+    let mut inv_b = vec![0.0; n * q];
+    let mut half_log = vec![0.0; n];
+    for i in 0..n {
+        for k in 0..q {
+            let l2 = p.lengthscale[k] * p.lengthscale[k];
+            let b = l2 + 2.0 * p.variance[i * q + k];
+            inv_b[i * q + k] = 1.0 / b;
+            half_log[i] += 0.5 * (l2 / b).ln();
+        }
+    }
+    (inv_b, half_log)
+}
+
+/// The Z part of the (a, b) entry of Ψ2: ln σ_f⁴ − Σ_q (z_a − z_b)²/(4ℓ²), and z̄ = (z_a + z_b)/2.
+fn psi2_pair_terms(p: &GplvmParameters, a: usize, b: usize, zbar: &mut [f64]) -> f64 {
+    let q = p.dims;
+    let mut zpart = 2.0 * p.rbf_variance.ln();
+    for k in 0..q {
+        let d = p.inducing[a * q + k] - p.inducing[b * q + k];
+        zpart -= d * d / (4.0 * p.lengthscale[k] * p.lengthscale[k]);
+        zbar[k] = 0.5 * (p.inducing[a * q + k] + p.inducing[b * q + k]);
+    }
+    zpart
+}
+
 /// Ψ2 = Σ_n E[k(Z, x_n) k(x_n, Z)] (M × M) of the RBF kernel.
 pub(super) fn psi2(p: &GplvmParameters) -> Mat<f64> {
     let (m, q) = (p.num_inducing(), p.dims);
     let n = p.num_points();
-    let l2: Vec<f64> = p.lengthscale.iter().map(|l| l * l).collect();
+    let (inv_b, half_log) = psi2_point_terms(p);
     let mut out = Mat::<f64>::zeros(m, m);
-    let log_var2 = 2.0 * p.rbf_variance.ln();
+    let mut zbar = vec![0.0; q];
     for a in 0..m {
         for b in 0..=a {
-            let mut zpart = log_var2;
-            for k in 0..q {
-                let d = p.inducing[a * q + k] - p.inducing[b * q + k];
-                zpart -= d * d / (4.0 * l2[k]);
-            }
+            let zpart = psi2_pair_terms(p, a, b, &mut zbar);
             let mut s = 0.0;
             for i in 0..n {
-                let mut log = zpart;
+                let mut log = zpart + half_log[i];
                 for k in 0..q {
-                    let bb = l2[k] + 2.0 * p.variance[i * q + k];
-                    let zbar = 0.5 * (p.inducing[a * q + k] + p.inducing[b * q + k]);
-                    let d = p.mean[i * q + k] - zbar;
-                    log += 0.5 * (l2[k] / bb).ln() - d * d / bb;
+                    let d = p.mean[i * q + k] - zbar[k];
+                    log -= d * d * inv_b[i * q + k];
                 }
                 s += log.exp();
             }
@@ -219,12 +248,41 @@ pub(super) fn psi2(p: &GplvmParameters) -> Mat<f64> {
     out
 }
 
-fn inverse_and_logdet(a: &Mat<f64>) -> Option<(Mat<f64>, f64)> {
-    let llt = a.llt(Side::Lower).ok()?;
-    let l = llt.L();
-    let logdet = 2.0 * (0..a.nrows()).map(|i| l[(i, i)].ln()).sum::<f64>();
-    let inv = llt.solve(Mat::<f64>::identity(a.nrows(), a.nrows()));
-    logdet.is_finite().then_some((inv, logdet))
+/// GPy's `jitchol`: when the Cholesky factorization fails, adds mean(diag)·1e-6 to the
+/// diagonal, ten times more on each retry, at most five times. Returns the jitter added.
+fn jittered(a: &mut Mat<f64>) -> Option<f64> {
+    if a.llt(Side::Lower).is_ok() {
+        return Some(0.0);
+    }
+    let n = a.nrows();
+    let mean = (0..n).map(|i| a[(i, i)]).sum::<f64>() / n.max(1) as f64;
+    let mut jitter = mean.abs() * 1e-6;
+    let mut added = 0.0;
+    for _ in 0..5 {
+        for i in 0..n {
+            a[(i, i)] += jitter - added;
+        }
+        added = jitter;
+        if a.llt(Side::Lower).is_ok() {
+            return Some(added);
+        }
+        jitter *= 10.0;
+    }
+    None
+}
+
+/// The inverse of a lower-triangular matrix.
+fn lower_inverse(l: &Mat<f64>) -> Mat<f64> {
+    let n = l.nrows();
+    let mut inv = Mat::<f64>::zeros(n, n);
+    for j in 0..n {
+        inv[(j, j)] = 1.0 / l[(j, j)];
+        for i in j + 1..n {
+            let s: f64 = (j..i).map(|k| l[(i, k)] * inv[(k, j)]).sum();
+            inv[(i, j)] = -s / l[(i, i)];
+        }
+    }
+    inv
 }
 
 /// The pieces of the bound that prediction reuses.
@@ -240,14 +298,20 @@ pub fn bound(
     p: &GplvmParameters,
     gradient: Option<&mut [f64]>,
 ) -> Result<f64, BoundError> {
-    bound_with_posterior(obs, p, gradient).map(|(f, _)| f)
+    evaluate(obs, p, gradient, false).map(|(f, _)| f)
 }
 
-pub(super) fn bound_with_posterior(
+/// The posterior's predictive weights at the parameters.
+pub(super) fn posterior(obs: &Observations, p: &GplvmParameters) -> Result<Posterior, BoundError> {
+    evaluate(obs, p, None, true).map(|(_, post)| post.expect("asked for"))
+}
+
+fn evaluate(
     obs: &Observations,
     p: &GplvmParameters,
     gradient: Option<&mut [f64]>,
-) -> Result<(f64, Posterior), BoundError> {
+    want_posterior: bool,
+) -> Result<(f64, Option<Posterior>), BoundError> {
     let finite = p.to_vector().iter().all(|v| v.is_finite());
     let positive = p.variance.iter().chain(&p.lengthscale).all(|v| *v > 0.0)
         && p.rbf_variance > 0.0
@@ -258,7 +322,8 @@ pub(super) fn bound_with_posterior(
     }
     let (n, dd, q, m) = (obs.num_points(), obs.dims(), p.dims, p.num_inducing());
     let (nf, df) = (n as f64, dd as f64);
-    let beta = 1.0 / p.noise_variance;
+    // GPy floors the noise variance at 1e-8.
+    let beta = 1.0 / p.noise_variance.max(1e-8);
     let psi0 = nf * (p.rbf_variance + p.white_variance);
     let psi1 = psi1(p);
     let psi2 = psi2(p);
@@ -267,14 +332,36 @@ pub(super) fn bound_with_posterior(
     for i in 0..m {
         kmm[(i, i)] += p.white_variance + KMM_JITTER;
     }
-    let (kinv, logdet_k) = inverse_and_logdet(&kmm).ok_or(BoundError::KmmNotPositiveDefinite)?;
-    let sigma = &kmm + &psi2 * faer::Scale(beta);
-    let (sinv, logdet_s) =
-        inverse_and_logdet(&sigma).ok_or(BoundError::SigmaNotPositiveDefinite)?;
-    let b = psi1.transpose() * &obs.y; // M × P
-    let c = &sinv * &b; // M × P
+    jittered(&mut kmm).ok_or(BoundError::KmmNotPositiveDefinite)?;
+    // As GPy's VarDTC: Kmm = Lm Lmᵀ, B = I + β Lm⁻¹ Ψ2 Lm⁻ᵀ = LB LBᵀ, so that
+    // Σ = Kmm + βΨ2 = Lm B Lmᵀ, log|Σ| − log|Kmm| = log|B| and Σ⁻¹ = Lm⁻ᵀ B⁻¹ Lm⁻¹ stay
+    // accurate when β is large.
+    let lm = kmm
+        .llt(Side::Lower)
+        .map_err(|_| BoundError::KmmNotPositiveDefinite)?;
+    let lm_l = lm.L().to_owned();
+    let kinv = lm.solve(Mat::<f64>::identity(m, m));
+    let lm_inv = lower_inverse(&lm_l);
+    let mut bmat = &lm_inv * &psi2 * lm_inv.transpose() * faer::Scale(beta);
+    for i in 0..m {
+        bmat[(i, i)] += 1.0;
+    }
+    jittered(&mut bmat).ok_or(BoundError::SigmaNotPositiveDefinite)?;
+    let lb = bmat
+        .llt(Side::Lower)
+        .map_err(|_| BoundError::SigmaNotPositiveDefinite)?;
+    let lb_l = lb.L().to_owned();
+    let logdet_b = 2.0 * (0..m).map(|i| lb_l[(i, i)].ln()).sum::<f64>();
+    // T = LB⁻¹ Lm⁻¹: Σ⁻¹ = Tᵀ T, and the data fit is β² tr(T H Tᵀ) (triangular factors only,
+    // so the error grows with √cond(B), not cond(B), as in GPy).
+    let t = lower_inverse(&lb_l) * &lm_inv;
+    let sinv = t.transpose() * &t;
+    // With B = Ψ1ᵀ Y and C = Σ⁻¹ B: H = B Bᵀ = Ψ1ᵀ (Y Yᵀ) Ψ1, tr(Bᵀ C) = tr(Σ⁻¹ H).
+    let yy_psi1 = &obs.yyt * &psi1; // N × M
+    let h = psi1.transpose() * &yy_psi1; // M × M
+    let th = &t * &h;
     let tr_btc: f64 = (0..m)
-        .map(|i| (0..dd).map(|j| b[(i, j)] * c[(i, j)]).sum::<f64>())
+        .map(|i| (0..m).map(|j| th[(i, j)] * t[(i, j)]).sum::<f64>())
         .sum();
     let tr_kinv_psi2: f64 = (0..m)
         .map(|i| (0..m).map(|j| kinv[(i, j)] * psi2[(j, i)]).sum::<f64>())
@@ -285,24 +372,25 @@ pub(super) fn bound_with_posterior(
         .zip(&p.variance)
         .map(|(mu, s)| 0.5 * (mu * mu + s - s.ln() - 1.0))
         .sum();
-    let f = -0.5 * nf * df * (2.0 * std::f64::consts::PI).ln()
-        + 0.5 * nf * df * beta.ln()
-        + 0.5 * df * logdet_k
-        - 0.5 * df * logdet_s
+    let f = -0.5 * nf * df * (2.0 * std::f64::consts::PI).ln() + 0.5 * nf * df * beta.ln()
+        - 0.5 * df * logdet_b
         - 0.5 * beta * obs.trace_yty
         + 0.5 * beta * beta * tr_btc
         - 0.5 * beta * df * psi0
         + 0.5 * beta * df * tr_kinv_psi2
         - kl;
-    let posterior = Posterior {
-        woodbury_vector: &c * faer::Scale(beta),
-    };
+    if !f.is_finite() {
+        return Err(BoundError::BadParameter);
+    }
+    let posterior = want_posterior.then(|| Posterior {
+        woodbury_vector: &sinv * (psi1.transpose() * &obs.y) * faer::Scale(beta),
+    });
     let Some(grad) = gradient else {
         return Ok((f, posterior));
     };
-    // ∂F with respect to the statistics.
-    let cct = &c * c.transpose(); // M × M
-    let g_psi1 = &obs.y * c.transpose() * faer::Scale(beta * beta); // N × M
+    // ∂F with respect to the statistics: C Cᵀ = Σ⁻¹ H Σ⁻¹, β² Y Cᵀ = β² (Y Yᵀ Ψ1) Σ⁻¹.
+    let cct = &sinv * &h * &sinv; // M × M
+    let g_psi1 = &yy_psi1 * &sinv * faer::Scale(beta * beta); // N × M
     let g_psi2 = Mat::from_fn(m, m, |i, j| {
         -0.5 * df * beta * sinv[(i, j)] - 0.5 * beta.powi(3) * cct[(i, j)]
             + 0.5 * beta * df * kinv[(i, j)]
@@ -314,12 +402,9 @@ pub(super) fn bound_with_posterior(
             - 0.5 * beta * beta * cct[(i, j)]
             - 0.5 * beta * df * kpk[(i, j)]
     });
-    let ctpc: f64 = {
-        let pc = &psi2 * &c;
-        (0..m)
-            .map(|i| (0..dd).map(|j| c[(i, j)] * pc[(i, j)]).sum::<f64>())
-            .sum()
-    };
+    let ctpc: f64 = (0..m)
+        .map(|i| (0..m).map(|j| psi2[(i, j)] * cct[(j, i)]).sum::<f64>())
+        .sum();
     let tr_sinv_psi2: f64 = (0..m)
         .map(|i| (0..m).map(|j| sinv[(i, j)] * psi2[(j, i)]).sum::<f64>())
         .sum();
@@ -364,6 +449,9 @@ pub(super) fn bound_with_posterior(
         }
     }
     // Ψ2 (symmetric: the (a, b) and (b, a) entries count together).
+    let (inv_b, half_log) = psi2_point_terms(p);
+    let mut zbar = vec![0.0; q];
+    let mut d = vec![0.0; q];
     for a in 0..m {
         for b in 0..=a {
             let g = if a == b {
@@ -374,34 +462,27 @@ pub(super) fn bound_with_posterior(
             if g == 0.0 {
                 continue;
             }
-            let mut zpart = 2.0 * p.rbf_variance.ln();
-            for k in 0..q {
-                let d = p.inducing[a * q + k] - p.inducing[b * q + k];
-                zpart -= d * d / (4.0 * l2[k]);
-            }
+            let zpart = psi2_pair_terms(p, a, b, &mut zbar);
             for i in 0..n {
-                let mut log = zpart;
+                let mut log = zpart + half_log[i];
                 for k in 0..q {
-                    let bb = l2[k] + 2.0 * p.variance[i * q + k];
-                    let zbar = 0.5 * (p.inducing[a * q + k] + p.inducing[b * q + k]);
-                    let d = p.mean[i * q + k] - zbar;
-                    log += 0.5 * (l2[k] / bb).ln() - d * d / bb;
+                    d[k] = p.mean[i * q + k] - zbar[k];
+                    log -= d[k] * d[k] * inv_b[i * q + k];
                 }
                 let w = g * log.exp();
                 g_rbf += 2.0 * w / p.rbf_variance;
                 for k in 0..q {
-                    let bb = l2[k] + 2.0 * p.variance[i * q + k];
-                    let zbar = 0.5 * (p.inducing[a * q + k] + p.inducing[b * q + k]);
-                    let d = p.mean[i * q + k] - zbar;
+                    let ib = inv_b[i * q + k];
+                    let dk = d[k];
                     let dz = p.inducing[a * q + k] - p.inducing[b * q + k];
-                    grad[i * q + k] -= w * 2.0 * d / bb;
-                    grad[o_var + i * q + k] += w * (-1.0 / bb + 2.0 * d * d / (bb * bb));
-                    grad[o_z + a * q + k] += w * (-dz / (2.0 * l2[k]) + d / bb);
-                    grad[o_z + b * q + k] += w * (dz / (2.0 * l2[k]) + d / bb);
+                    grad[i * q + k] -= w * 2.0 * dk * ib;
+                    grad[o_var + i * q + k] += w * (-ib + 2.0 * dk * dk * ib * ib);
+                    grad[o_z + a * q + k] += w * (-dz / (2.0 * l2[k]) + dk * ib);
+                    grad[o_z + b * q + k] += w * (dz / (2.0 * l2[k]) + dk * ib);
                     g_l2[k] += w
-                        * (0.5 / l2[k] - 0.5 / bb
+                        * (0.5 / l2[k] - 0.5 * ib
                             + dz * dz / (4.0 * l2[k] * l2[k])
-                            + d * d / (bb * bb));
+                            + dk * dk * ib * ib);
                 }
             }
         }
@@ -427,6 +508,10 @@ pub(super) fn bound_with_posterior(
         grad[o_len + k] = g_l2[k] * 2.0 * p.lengthscale[k];
     }
     grad[o_white] = g_white;
-    grad[o_noise] = -g_beta * beta * beta;
+    grad[o_noise] = if p.noise_variance > 1e-8 {
+        -g_beta * beta * beta
+    } else {
+        0.0
+    };
     Ok((f, posterior))
 }

@@ -6,8 +6,15 @@
 //! closed form.
 
 mod bound;
+mod fit;
+mod prior;
 
 pub use bound::{BoundError, GplvmParameters, KMM_JITTER, Observations, bound};
+pub use fit::{
+    FittedGplvm, GplvmParams, GplvmReport, coordinates, fit_gplvm, initial_parameters,
+    numpy_permutation, objective, optimize, prior_labels,
+};
+pub use prior::DiscriminativePrior;
 
 #[cfg(test)]
 mod tests {
@@ -55,6 +62,13 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_permutation_is_numpys() {
+        // numpy: np.random.RandomState(0).permutation(10) and (20)[:5].
+        assert_eq!(numpy_permutation(10, 0), [2, 8, 4, 9, 1, 6, 7, 3, 0, 5]);
+        assert_eq!(numpy_permutation(20, 0)[..5], [18, 1, 19, 8, 10]);
     }
 
     #[test]

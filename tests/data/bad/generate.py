@@ -91,6 +91,7 @@ CASES = [
     ("offset_non_numeric.bvh", replace(4, "\tOFFSET 0 zero 0"), "InvalidNumber", 4),
     ("offset_infinite.bvh", replace(12, "\t\t\tOFFSET 0 inf 0"), "NonFinite", 12),
     ("joint_without_name.bvh", replace(6, "\tJOINT"), "MissingName", 6),
+    ("brace_in_name.bvh", replace(6, "\tJOINT Spine{ {"), "BraceInName", 6),
     ("joint_without_brace.bvh", delete(7), "UnexpectedToken", 7),
     ("end_without_site.bvh", replace(10, "\t\tEnd"), "UnexpectedToken", 11),
     ("channels_in_end_site.bvh", insert_before(13, "\t\t\tCHANNELS 1 Xrotation"), "UnexpectedToken", 13),

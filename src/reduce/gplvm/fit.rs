@@ -1,0 +1,673 @@
+//! Fitting the DP-Bayesian GPLVM with L-BFGS-B, back-projection by the GP predictive mean, and
+//! projection of new clips.
+
+use faer::Mat;
+
+use super::bound::{GplvmParameters, Observations, bound, posterior, rbf_cross};
+use super::prior::DiscriminativePrior;
+use crate::progress::Progress;
+use crate::reduce::{FunctionalSet, ReduceError};
+
+/// Settings of a DP-Bayesian GPLVM fit (defaults: the peer's).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GplvmParams {
+    /// Inducing inputs M (at most the clips).
+    pub inducing: usize,
+    /// k-means++ classes of the discriminative prior.
+    pub clusters: usize,
+    /// σ² of the prior (GPy's constant).
+    pub sigma2: f64,
+    /// `false`: the plain Bayesian GPLVM.
+    pub prior: bool,
+    /// L-BFGS-B iterations (and objective evaluations) at most.
+    pub max_iterations: usize,
+    /// Seed of the inducing-input permutation and of k-means++.
+    pub seed: u64,
+}
+
+impl Default for GplvmParams {
+    fn default() -> GplvmParams {
+        GplvmParams {
+            inducing: 20,
+            clusters: 3,
+            sigma2: 100.0,
+            prior: true,
+            max_iterations: 1000,
+            seed: 0,
+        }
+    }
+}
+
+/// The objective GPy minimizes: minus the bound, minus the log prior of the latent means.
+pub fn objective(
+    obs: &Observations,
+    params: &GplvmParameters,
+    prior: Option<(&DiscriminativePrior, &[f64])>,
+    gradient: Option<(&mut [f64], &mut [f64])>,
+) -> Result<f64, ReduceError> {
+    let bad = |e: super::BoundError| ReduceError::Optimizer(e.to_string());
+    match gradient {
+        None => {
+            let f = bound(obs, params, None).map_err(bad)?;
+            let lp = match prior {
+                Some((p, lamda)) => p
+                    .log_density(&params.mean, lamda, None)
+                    .ok_or_else(|| ReduceError::Optimizer("the prior's S_b is singular".into()))?,
+                None => 0.0,
+            };
+            Ok(-(f + lp))
+        }
+        Some((g, gl)) => {
+            let f = bound(obs, params, Some(g)).map_err(bad)?;
+            gl.iter_mut().for_each(|v| *v = 0.0);
+            let lp = match prior {
+                Some((p, lamda)) => {
+                    let nq = params.mean.len();
+                    p.log_density(&params.mean, lamda, Some((&mut g[..nq], gl)))
+                        .ok_or_else(|| {
+                            ReduceError::Optimizer("the prior's S_b is singular".into())
+                        })?
+                }
+                None => 0.0,
+            };
+            g.iter_mut().for_each(|v| *v = -*v);
+            gl.iter_mut().for_each(|v| *v = -*v);
+            Ok(-(f + lp))
+        }
+    }
+}
+
+/// GPy's `Logexp` transform of positive parameters: x = ln(1 + eᶿ).
+fn logexp(t: f64) -> f64 {
+    if t > 36.0 { t } else { t.exp().ln_1p() }
+}
+
+fn logexp_inverse(x: f64) -> f64 {
+    if x > 36.0 { x } else { x.exp_m1().ln() }
+}
+
+fn logexp_slope(t: f64) -> f64 {
+    1.0 / (1.0 + (-t).exp())
+}
+
+/// What the optimizer did (the `gplvm` entries of `evaluate-npz --json`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct GplvmReport {
+    pub objective_initial: f64,
+    pub objective: f64,
+    pub iterations: usize,
+    pub evaluations: usize,
+}
+
+/// A fitted DP-Bayesian GPLVM.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FittedGplvm {
+    pub params: GplvmParameters,
+    /// The prior's per-dimension weights λ (empty without the prior).
+    pub lamda: Vec<f64>,
+    pub labels: Vec<usize>,
+    /// Mean of the observations (P), added back on prediction.
+    pub y_mean: Vec<f64>,
+    /// β Σ⁻¹ Ψ1ᵀ Y (M × P row-major).
+    pub woodbury: Vec<f64>,
+    /// Lower Cholesky factor of the basis Gram matrix (K × K row-major).
+    pub gram_factor: Vec<f64>,
+    pub basis_size: usize,
+    pub feature_dims: usize,
+    /// Variance of the latent means along each latent dimension.
+    pub variances: Vec<f64>,
+    /// The training clips' coordinates (N × P, uncentred): a training clip projects to its
+    /// own variational mean, as the peer's training errors use.
+    pub training: Vec<f64>,
+    pub objective_initial: f64,
+    pub objective: f64,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub seconds: f64,
+}
+
+/// Gram-orthonormal coordinates of every clip (N × K·D, row-major per clip: Lᵀ C).
+pub fn coordinates(set: &FunctionalSet) -> (Vec<f64>, Mat<f64>) {
+    let l = set.gram_factor();
+    let (k, d) = (set.basis_size(), set.dims);
+    let mut out = Vec::with_capacity(set.len() * k * d);
+    for n in 0..set.len() {
+        let c = set.clip(n);
+        for a in 0..k {
+            for j in 0..d {
+                out.push((0..k).map(|b| l[(b, a)] * c[b * d + j]).sum::<f64>());
+            }
+        }
+    }
+    (out, l)
+}
+
+/// Class labels by the peer's rule: k-means++ (10 starts) on the root-relative joint positions
+/// of the spline-fitted curves, flattened per clip.
+pub fn prior_labels(
+    set: &FunctionalSet,
+    clusters: usize,
+    seed: u64,
+) -> Result<Vec<usize>, ReduceError> {
+    let (t, j) = (set.frames(), set.skeleton.num_joints());
+    let mut data = Vec::with_capacity(set.len() * t * j * 3);
+    for n in 0..set.len() {
+        let curves = set.curves(n);
+        let mut p = vec![glam::DVec3::ZERO; j];
+        for f in 0..t {
+            crate::motion::features::frame_positions(
+                &set.skeleton,
+                &curves[f * set.dims..(f + 1) * set.dims],
+                &mut p,
+            );
+            for x in &p {
+                let r = *x - p[0];
+                data.extend([r.x, r.y, r.z]);
+            }
+        }
+    }
+    let mut params = crate::stats::KMeansParams::new(clusters, seed);
+    params.runs = 10;
+    crate::stats::kmeans_labels(&data, set.len(), t * j * 3, &params)
+        .map_err(|e| ReduceError::Optimizer(format!("prior labels: {e}")))
+}
+
+/// The peer's start: the centred observations' scores on their leading q principal directions,
+/// variances 0.1, inducing inputs = the means of M clips of a seeded permutation, kernel and
+/// noise at GPy's defaults (all 1).
+pub fn initial_parameters(
+    y: &[f64],
+    n: usize,
+    p: usize,
+    q: usize,
+    m: usize,
+    seed: u64,
+) -> Result<GplvmParameters, ReduceError> {
+    let ym = Mat::from_fn(n, p, |i, j| y[i * p + j]);
+    let svd = ym
+        .thin_svd()
+        .map_err(|e| ReduceError::Optimizer(format!("SVD: {e:?}")))?;
+    let (u, s) = (svd.U(), svd.S());
+    let mut mean = vec![0.0; n * q];
+    for i in 0..n {
+        for k in 0..q {
+            mean[i * q + k] = u[(i, k)] * s[k];
+        }
+    }
+    let order = numpy_permutation(n, seed as u32);
+    let inducing = order[..m]
+        .iter()
+        .flat_map(|&i| mean[i * q..(i + 1) * q].to_vec())
+        .collect();
+    Ok(GplvmParameters {
+        dims: q,
+        mean,
+        variance: vec![0.1; n * q],
+        inducing,
+        rbf_variance: 1.0,
+        lengthscale: vec![1.0; q],
+        white_variance: 1.0,
+        noise_variance: 1.0,
+    })
+}
+
+/// numpy's legacy `RandomState(seed).permutation(n)` (MT19937, Fisher–Yates from the end with
+/// masked rejection sampling), so that the inducing inputs are the peer's.
+pub fn numpy_permutation(n: usize, seed: u32) -> Vec<usize> {
+    let mut mt = [0u32; 624];
+    mt[0] = seed;
+    for i in 1..624 {
+        mt[i] = 1_812_433_253u32
+            .wrapping_mul(mt[i - 1] ^ (mt[i - 1] >> 30))
+            .wrapping_add(i as u32);
+    }
+    let mut index = 624;
+    let mut next = || -> u32 {
+        if index >= 624 {
+            for i in 0..624 {
+                let y = (mt[i] & 0x8000_0000) | (mt[(i + 1) % 624] & 0x7fff_ffff);
+                mt[i] = mt[(i + 397) % 624] ^ (y >> 1) ^ if y & 1 == 1 { 0x9908_b0df } else { 0 };
+            }
+            index = 0;
+        }
+        let mut y = mt[index];
+        index += 1;
+        y ^= y >> 11;
+        y ^= (y << 7) & 0x9d2c_5680;
+        y ^= (y << 15) & 0xefc6_0000;
+        y ^ (y >> 18)
+    };
+    let mut out: Vec<usize> = (0..n).collect();
+    for i in (1..n).rev() {
+        let max = i as u32;
+        let mut mask = max;
+        for shift in [1, 2, 4, 8, 16] {
+            mask |= mask >> shift;
+        }
+        let j = loop {
+            let v = next() & mask;
+            if v <= max {
+                break v as usize;
+            }
+        };
+        out.swap(i, j);
+    }
+    out
+}
+
+/// Fits the model on the clips of `set` at `dims` latent dimensions.
+pub fn fit_gplvm(
+    set: &FunctionalSet,
+    dims: usize,
+    settings: &GplvmParams,
+    progress: &dyn Progress,
+) -> Result<FittedGplvm, ReduceError> {
+    let started = std::time::Instant::now();
+    let n = set.len();
+    if dims == 0 || dims >= n {
+        return Err(ReduceError::Optimizer(format!(
+            "GPLVM: {dims} latent dims for {n} clips; it needs 1 ≤ dims < clips"
+        )));
+    }
+    let (raw, l) = coordinates(set);
+    let p = raw.len() / n;
+    let mut y_mean = vec![0.0; p];
+    for row in raw.chunks_exact(p) {
+        for (m, v) in y_mean.iter_mut().zip(row) {
+            *m += v / n as f64;
+        }
+    }
+    let y: Vec<f64> = raw
+        .chunks_exact(p)
+        .flat_map(|row| {
+            row.iter()
+                .zip(&y_mean)
+                .map(|(v, m)| v - m)
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    if y.iter().all(|v| v.abs() < 1e-12) {
+        return Err(ReduceError::Optimizer(
+            "GPLVM: the clips are identical (constant data)".into(),
+        ));
+    }
+    let obs = Observations::new(&y, n, p);
+    let m = settings.inducing.min(n).max(1);
+    let start = initial_parameters(&y, n, p, dims, m, settings.seed)?;
+    let labels = if settings.prior {
+        prior_labels(set, settings.clusters, settings.seed)?
+    } else {
+        Vec::new()
+    };
+    let prior = DiscriminativePrior {
+        labels: labels.clone(),
+        sigma2: settings.sigma2,
+    };
+    let (fitted, lamda, f0, f, iterations, evaluations) = optimize(
+        &obs,
+        start,
+        settings.prior.then_some(&prior),
+        settings.max_iterations,
+        progress,
+    )?;
+    let w = posterior(&obs, &fitted)
+        .map_err(|e| ReduceError::Optimizer(e.to_string()))?
+        .woodbury_vector;
+    let k = set.basis_size();
+    let variances = (0..dims)
+        .map(|j| {
+            let m = (0..n).map(|i| fitted.mean[i * dims + j]).sum::<f64>() / n as f64;
+            (0..n)
+                .map(|i| (fitted.mean[i * dims + j] - m).powi(2))
+                .sum::<f64>()
+                / (n as f64 - 1.0).max(1.0)
+        })
+        .collect();
+    Ok(FittedGplvm {
+        variances,
+        training: raw,
+        woodbury: (0..w.nrows())
+            .flat_map(|i| (0..w.ncols()).map(move |j| (i, j)))
+            .map(|(i, j)| w[(i, j)])
+            .collect(),
+        gram_factor: (0..k)
+            .flat_map(|i| (0..k).map(move |j| (i, j)))
+            .map(|(i, j)| l[(i, j)])
+            .collect(),
+        params: fitted,
+        lamda,
+        labels,
+        y_mean,
+        basis_size: k,
+        feature_dims: set.dims,
+        objective_initial: f0,
+        objective: f,
+        iterations,
+        evaluations,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+type Optimized = (GplvmParameters, Vec<f64>, f64, f64, usize, usize);
+
+/// L-BFGS-B on the objective, positive parameters through GPy's Logexp transform.
+pub fn optimize(
+    obs: &Observations,
+    start: GplvmParameters,
+    prior: Option<&DiscriminativePrior>,
+    max_iterations: usize,
+    progress: &dyn Progress,
+) -> Result<Optimized, ReduceError> {
+    let q = start.dims;
+    let positive = start.positive_mask();
+    let np = positive.len();
+    let with_prior = prior.is_some();
+    let to_theta = |x: &[f64], lamda: &[f64]| -> Vec<f64> {
+        let mut t: Vec<f64> = x
+            .iter()
+            .zip(&positive)
+            .map(|(v, pos)| if *pos { logexp_inverse(*v) } else { *v })
+            .collect();
+        t.extend(lamda);
+        t
+    };
+    let split = |t: &[f64]| -> (GplvmParameters, Vec<f64>) {
+        let x: Vec<f64> = t[..np]
+            .iter()
+            .zip(&positive)
+            // Logexp underflows to 0 far below zero: keep positive values representable.
+            .map(|(v, pos)| {
+                if *pos {
+                    logexp(*v).max(f64::MIN_POSITIVE)
+                } else {
+                    *v
+                }
+            })
+            .collect();
+        (start.from_vector(&x), t[np..].to_vec())
+    };
+    let lamda0 = if with_prior { vec![1.0; q] } else { Vec::new() };
+    let theta0 = to_theta(&start.to_vector(), &lamda0);
+    let eval = |t: &[f64], want: bool| -> Result<(f64, Vec<f64>), ReduceError> {
+        let (params, lamda) = split(t);
+        let pr = prior.map(|p| (p, lamda.as_slice()));
+        if !want {
+            return Ok((objective(obs, &params, pr, None)?, Vec::new()));
+        }
+        let mut g = vec![0.0; np];
+        let mut gl = vec![0.0; lamda.len()];
+        let f = objective(obs, &params, pr, Some((&mut g, &mut gl)))?;
+        for i in 0..np {
+            if positive[i] {
+                g[i] *= logexp_slope(t[i]);
+            }
+        }
+        g.extend(gl);
+        Ok((f, g))
+    };
+    let f0 = eval(&theta0, false)?.0;
+    let total = theta0.len();
+    let bounds =
+        rcompat_lbfgsb::Bounds::new(vec![f64::NEG_INFINITY; total], vec![f64::INFINITY; total])
+            .map_err(|e| ReduceError::Optimizer(format!("{e:?}")))?;
+    let mut control = rcompat_lbfgsb::OptimControl::default_for_dimension(total);
+    control.maxit = max_iterations;
+    // scipy's memory (10) and gradient tolerance; no relative-reduction stop, since the
+    // objective is only accurate to about 1e-9 relative (the bound subtracts terms of order
+    // β tr(YᵀY)): the evaluation budget ends the run, as it does GPy's.
+    control.lmm = 10;
+    control.pgtol = 1e-5;
+    control.factr = 0.0;
+    let cancelled = std::cell::Cell::new(false);
+    let evaluations = std::cell::Cell::new(0usize);
+    let iterations = std::cell::Cell::new(0usize);
+    let best = std::cell::RefCell::new((f0, theta0.clone()));
+    let cached: std::cell::RefCell<Option<(Vec<f64>, Vec<f64>)>> = std::cell::RefCell::new(None);
+    let value = |t: &[f64]| -> f64 {
+        if cancelled.get() || evaluations.get() >= max_iterations {
+            cancelled.set(true);
+            return f64::NAN;
+        }
+        evaluations.set(evaluations.get() + 1);
+        match eval(t, true) {
+            Ok((f, g)) => {
+                *cached.borrow_mut() = Some((t.to_vec(), g));
+                let mut b = best.borrow_mut();
+                if f < b.0 {
+                    *b = (f, t.to_vec());
+                }
+                f
+            }
+            // Outside the domain (a factorization failed): a large finite value makes the
+            // line search step back instead of stopping the optimizer.
+            Err(_) => best.borrow().0.abs() * 10.0 + 1e10,
+        }
+    };
+    let grad = |t: &[f64]| -> Vec<f64> {
+        iterations.set(iterations.get() + 1);
+        progress.objective(iterations.get(), best.borrow().0);
+        if progress.is_cancelled() {
+            cancelled.set(true);
+        }
+        let g = match cached.borrow_mut().take() {
+            Some((x, g)) if x == t => g,
+            _ => eval(t, true)
+                .map(|(_, g)| g)
+                .unwrap_or_else(|_| vec![0.0; t.len()]),
+        };
+        // A non-finite entry (an overflow at the edge of the domain) reads as flat.
+        g.into_iter()
+            .map(|v| if v.is_finite() { v } else { 0.0 })
+            .collect()
+    };
+    // L-BFGS-B; when it stops early (a line search that cannot make progress), it starts again
+    // from the best point with a fresh memory, until the evaluations are spent or a restart
+    // gains nothing.
+    let mut from = theta0;
+    loop {
+        let before = best.borrow().0;
+        let result = rcompat_lbfgsb::optim_lbfgsb_with_gradient(
+            from,
+            bounds.clone(),
+            &value,
+            &grad,
+            control.clone(),
+        );
+        if std::env::var_os("MOTION_ATLAS_DEBUG_GPLVM").is_some() {
+            eprintln!(
+                "gplvm optimizer after {} evaluations: {:?}",
+                evaluations.get(),
+                result.as_ref().map(|r| r.message.clone())
+            );
+        }
+        let after = best.borrow().0;
+        let converged = result
+            .as_ref()
+            .is_ok_and(|r| r.message.starts_with("CONVERGENCE"));
+        if converged
+            || cancelled.get()
+            || progress.is_cancelled()
+            || evaluations.get() + 2 >= max_iterations
+            || after >= before - 1e-9 * before.abs()
+        {
+            break;
+        }
+        from = best.borrow().1.clone();
+    }
+    if progress.is_cancelled() {
+        return Err(ReduceError::Cancelled);
+    }
+    let (f, t) = best.into_inner();
+    let (params, lamda) = split(&t);
+    Ok((params, lamda, f0, f, iterations.get(), evaluations.get()))
+}
+
+impl FittedGplvm {
+    pub fn dims(&self) -> usize {
+        self.params.dims
+    }
+
+    pub fn report(&self) -> GplvmReport {
+        GplvmReport {
+            objective_initial: self.objective_initial,
+            objective: self.objective,
+            iterations: self.iterations,
+            evaluations: self.evaluations,
+        }
+    }
+
+    /// Checks sizes against `k` basis functions and `d` feature dims, and that every number
+    /// is finite and every variance positive (model files).
+    pub fn validate(&self, k: usize, d: usize) -> Result<(), String> {
+        let p = &self.params;
+        let (q, m, n) = (p.dims, p.num_inducing(), p.num_points());
+        let obs = k * d;
+        let ok = q > 0
+            && self.basis_size == k
+            && self.feature_dims == d
+            && p.mean.len() == n * q
+            && p.variance.len() == n * q
+            && p.inducing.len() == m * q
+            && p.lengthscale.len() == q
+            && self.y_mean.len() == obs
+            && self.woodbury.len() == m * obs
+            && self.gram_factor.len() == k * k
+            && self.variances.len() == q
+            && self.training.len() == n * obs;
+        if !ok {
+            return Err("GPLVM: inconsistent sizes".into());
+        }
+        let finite = p
+            .to_vector()
+            .iter()
+            .chain(&self.y_mean)
+            .chain(&self.woodbury)
+            .chain(&self.gram_factor)
+            .chain(&self.variances)
+            .chain(&self.training)
+            .all(|v| v.is_finite());
+        let positive = p.lengthscale.iter().all(|l| *l > 0.0)
+            && p.rbf_variance > 0.0
+            && p.noise_variance > 0.0
+            && (0..k).all(|i| self.gram_factor[i * k + i] > 0.0);
+        if !finite || !positive {
+            return Err("GPLVM: a value is not finite or not positive".into());
+        }
+        Ok(())
+    }
+
+    /// The GP predictive mean at latent points (rows × Q) in observation coordinates
+    /// (rows × P), the mean added back.
+    pub fn predict(&self, x: &[f64]) -> Vec<f64> {
+        let kx = rbf_cross(&self.params, x);
+        let p = self.y_mean.len();
+        let m = self.params.num_inducing();
+        let mut out = Vec::with_capacity(kx.nrows() * p);
+        for i in 0..kx.nrows() {
+            for j in 0..p {
+                let v: f64 = (0..m).map(|b| kx[(i, b)] * self.woodbury[b * p + j]).sum();
+                out.push(v + self.y_mean[j]);
+            }
+        }
+        out
+    }
+
+    /// Spline coefficients (K × D) of the predictive mean at one latent point.
+    pub fn back_project(&self, x: &[f64]) -> Vec<f64> {
+        let y = self.predict(&x[..self.dims()]);
+        let (k, d) = (self.basis_size, self.feature_dims);
+        // Y = Lᵀ C: solve the upper-triangular system Lᵀ C = Y per feature column.
+        let mut c = vec![0.0; k * d];
+        for j in 0..d {
+            for a in (0..k).rev() {
+                let mut s = y[a * d + j];
+                for b in a + 1..k {
+                    s -= self.gram_factor[b * k + a] * c[b * d + j];
+                }
+                c[a * d + j] = s / self.gram_factor[a * k + a];
+            }
+        }
+        c
+    }
+
+    /// The latent point of new coefficients: the MAP of x* under the fitted GP (predictive
+    /// mean, noise σ²) and the N(0, I) prior, by L-BFGS from the latent mean of the training
+    /// clip whose prediction is closest.
+    pub fn project(&self, coefficients: &[f64]) -> Vec<f64> {
+        let (k, d, q) = (self.basis_size, self.feature_dims, self.dims());
+        let mut y = vec![0.0; k * d]; // uncentred, as `predict` returns
+        for a in 0..k {
+            for j in 0..d {
+                y[a * d + j] = (0..k)
+                    .map(|b| self.gram_factor[b * k + a] * coefficients[b * d + j])
+                    .sum();
+            }
+        }
+        let p = y.len();
+        if let Some(i) = self
+            .training
+            .chunks_exact(p)
+            .position(|row| row == y.as_slice())
+        {
+            return self.params.mean[i * q..(i + 1) * q].to_vec();
+        }
+        let beta = 1.0 / self.params.noise_variance.max(1e-8);
+        let loss = |x: &[f64], grad: Option<&mut [f64]>| -> f64 {
+            let pred = self.predict(x);
+            let kx = rbf_cross(&self.params, x);
+            let r: Vec<f64> = (0..p).map(|j| pred[j] - y[j]).collect();
+            let f = 0.5 * beta * r.iter().map(|v| v * v).sum::<f64>()
+                + 0.5 * x.iter().map(|v| v * v).sum::<f64>();
+            if let Some(g) = grad {
+                g.copy_from_slice(x);
+                let m = self.params.num_inducing();
+                for b in 0..m {
+                    let dot: f64 = (0..p).map(|j| r[j] * self.woodbury[b * p + j]).sum();
+                    for kq in 0..q {
+                        let l2 = self.params.lengthscale[kq].powi(2);
+                        let dk = -kx[(0, b)] * (x[kq] - self.params.inducing[b * q + kq]) / l2;
+                        g[kq] += beta * dot * dk;
+                    }
+                }
+            }
+            f
+        };
+        let n = self.params.num_points();
+        let start = (0..n)
+            .min_by(|&a, &b| {
+                let fa = loss(&self.params.mean[a * q..(a + 1) * q], None);
+                let fb = loss(&self.params.mean[b * q..(b + 1) * q], None);
+                fa.total_cmp(&fb)
+            })
+            .map(|i| self.params.mean[i * q..(i + 1) * q].to_vec())
+            .unwrap_or_else(|| vec![0.0; q]);
+        let Ok(bounds) =
+            rcompat_lbfgsb::Bounds::new(vec![f64::NEG_INFINITY; q], vec![f64::INFINITY; q])
+        else {
+            return start;
+        };
+        let mut control = rcompat_lbfgsb::OptimControl::default_for_dimension(q);
+        control.maxit = 200;
+        let value = |x: &[f64]| loss(x, None);
+        let grad = |x: &[f64]| {
+            let mut g = vec![0.0; q];
+            loss(x, Some(&mut g));
+            g
+        };
+        match rcompat_lbfgsb::optim_lbfgsb_with_gradient(
+            start.clone(),
+            bounds,
+            value,
+            grad,
+            control,
+        ) {
+            Ok(r)
+                if r.par.iter().all(|v| v.is_finite())
+                    && loss(&r.par, None) <= loss(&start, None) =>
+            {
+                r.par
+            }
+            _ => start,
+        }
+    }
+}
