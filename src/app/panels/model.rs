@@ -41,7 +41,8 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, panel: &mut ModelPanel) {
     ));
     ui.horizontal(|ui| {
         ui.label("method");
-        for m in METHODS {
+        // The linear methods, then the GPLVM (not in the error curves: a fit takes seconds).
+        for m in METHODS.into_iter().chain([Method::Gplvm]) {
             if ui.selectable_label(state.method == m, m.label()).clicked() {
                 state.method = m;
                 state.invalidate();

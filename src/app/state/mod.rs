@@ -491,6 +491,7 @@ impl AppState {
             params.methods = params
                 .methods
                 .into_iter()
+                .chain([MethodParams::new(Method::Gplvm)])
                 .map(|m| m.with_sfpca(|s| s.max_iterations = GUI_SFPCA_ITERATIONS))
                 .collect();
             crate::analysis::latent_maps(&set, &params, progress).map_err(|e| e.to_string())
