@@ -134,8 +134,15 @@ pub fn bench_gplvm(db: &Path, primitive: &str, dims: &[usize], max_iterations: u
         set.basis_size() * set.dims
     );
     println!(
-        "{:>5} {:>16} {:>16} {:>6} {:>6} {:>9} {:>12}",
-        "dims", "objective_start", "objective", "iters", "evals", "seconds", "joint_error"
+        "{:>5} {:>16} {:>16} {:>6} {:>6} {:>9} {:>8} {:>12}",
+        "dims",
+        "objective_start",
+        "objective",
+        "iters",
+        "evals",
+        "seconds",
+        "ms/eval",
+        "joint_error"
     );
     let settings = crate::reduce::gplvm::GplvmParams {
         max_iterations,
@@ -145,100 +152,15 @@ pub fn bench_gplvm(db: &Path, primitive: &str, dims: &[usize], max_iterations: u
         let fitted =
             crate::reduce::gplvm::fit_gplvm(&set, q, &settings, &crate::progress::NoProgress)?;
         println!(
-            "{q:>5} {:>16.3} {:>16.3} {:>6} {:>6} {:>9.2} {:>12.3}",
+            "{q:>5} {:>16.3} {:>16.3} {:>6} {:>6} {:>9.2} {:>8.2} {:>12.3}",
             fitted.objective_initial,
             fitted.objective,
             fitted.iterations,
             fitted.evaluations,
             fitted.seconds,
+            1000.0 * fitted.seconds / fitted.evaluations.max(1) as f64,
             training_joint_error(&set, &fitted)
         );
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod timing {
-    #[test]
-    #[ignore]
-    fn time_one_evaluation() {
-        use crate::reduce::gplvm::*;
-        let (n, p, q, m) = (176, 522, 2, 20);
-        let y: Vec<f64> = (0..n * p)
-            .map(|i| ((i * 7919) % 1000) as f64 / 100.0 - 5.0)
-            .collect();
-        let obs = Observations::new(&y, n, p);
-        let start = initial_parameters(&y, n, p, q, m, 0).unwrap();
-        let mut g = vec![0.0; start.len()];
-        let t = std::time::Instant::now();
-        for _ in 0..20 {
-            bound(&obs, &start, Some(&mut g)).unwrap();
-        }
-        eprintln!(
-            "bound+grad: {:.2} ms",
-            t.elapsed().as_secs_f64() * 1000.0 / 20.0
-        );
-        let t = std::time::Instant::now();
-        for _ in 0..20 {
-            bound(&obs, &start, None).unwrap();
-        }
-        eprintln!("bound: {:.2} ms", t.elapsed().as_secs_f64() * 1000.0 / 20.0);
-    }
-}
-
-#[cfg(test)]
-mod walk_gradient {
-    #[test]
-    #[ignore]
-    fn objective_gradient_at_gpy_walk_optimum() {
-        use crate::reduce::gplvm::*;
-        let path = std::path::Path::new("/tmp/gpy_walk_2.npz");
-        let mut npz = super::Npz::open(path).unwrap();
-        let (ys, y) = super::array(&mut npz, path, "Y").unwrap();
-        let (_, mean) = super::array(&mut npz, path, "X_mean").unwrap();
-        let (_, variance) = super::array(&mut npz, path, "X_variance").unwrap();
-        let (_, inducing) = super::array(&mut npz, path, "Z").unwrap();
-        let (_, lengthscale) = super::array(&mut npz, path, "lengthscale").unwrap();
-        let (_, labels) = super::array(&mut npz, path, "labels").unwrap();
-        let (_, lamda) = super::array(&mut npz, path, "lamda").unwrap();
-        let p = GplvmParameters {
-            dims: 2,
-            mean,
-            variance,
-            inducing,
-            rbf_variance: super::scalar(&mut npz, path, "rbf_variance").unwrap(),
-            lengthscale,
-            white_variance: 0.01,
-            noise_variance: super::scalar(&mut npz, path, "noise_variance").unwrap(),
-        };
-        let (n, pp) = (ys[0] as usize, ys[1] as usize);
-        let obs = Observations::new(&y, n, pp);
-        let prior = DiscriminativePrior {
-            labels: labels.iter().map(|&l| l as usize).collect(),
-            sigma2: 100.0,
-        };
-        let mut g = vec![0.0; p.len()];
-        let mut gl = vec![0.0; 2];
-        objective(&obs, &p, Some((&prior, &lamda)), Some((&mut g, &mut gl))).unwrap();
-        let theta = p.to_vector();
-        let mut worst: f64 = 0.0;
-        for i in (0..theta.len())
-            .step_by(7)
-            .chain(theta.len() - 5..theta.len())
-        {
-            let h = 1e-4 * theta[i].abs().max(1e-2);
-            let at = |d: f64| {
-                let mut t = theta.clone();
-                t[i] += d;
-                objective(&obs, &p.from_vector(&t), Some((&prior, &lamda)), None).unwrap()
-            };
-            let num = (at(h) - at(-h)) / (2.0 * h);
-            let rel = (num - g[i]).abs() / num.abs().max(g[i].abs()).max(1.0);
-            if rel > 1e-4 {
-                eprintln!("param {i}: analytic {} numeric {num}", g[i]);
-            }
-            worst = worst.max(rel);
-        }
-        eprintln!("worst relative gradient error {worst:e}");
-    }
 }

@@ -473,13 +473,6 @@ pub fn optimize(
             &grad,
             control.clone(),
         );
-        if std::env::var_os("MOTION_ATLAS_DEBUG_GPLVM").is_some() {
-            eprintln!(
-                "gplvm optimizer after {} evaluations: {:?}",
-                evaluations.get(),
-                result.as_ref().map(|r| r.message.clone())
-            );
-        }
         let after = best.borrow().0;
         let converged = result
             .as_ref()
