@@ -58,6 +58,39 @@ fn reversed(source: &Path, out: &Path) {
     std::fs::write(out, bvh.to_bvh_string()).unwrap();
 }
 
+/// `build-db --json ARGS…`, which must succeed, as JSON.
+fn build_db_json(args: &[&std::ffi::OsStr]) -> serde_json::Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .args(["build-db", "--json"])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Every file `build-db --json` lists, in a group or with a reason, in its order.
+fn listed_files(json: &serde_json::Value) -> Vec<String> {
+    json["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|g| g["files"].as_array().unwrap().clone())
+        .map(|f| f["file"].as_str().unwrap().to_string())
+        .chain(
+            json["unplaced"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|u| u["file"].as_str().unwrap().to_string()),
+        )
+        .collect()
+}
+
 fn file_name(p: &Path) -> String {
     p.file_name().unwrap().to_string_lossy().into_owned()
 }
@@ -140,31 +173,8 @@ fn a_folder_of_two_skeletons_and_a_renamed_third_in_metres_groups_by_skeleton() 
     assert!(worst < 1e-3, "converted copy differs by {worst}");
 
     // The CLI lists every file exactly once, in a group or with a reason.
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
-        .args(["build-db", "--json", "--no-cache"])
-        .arg(&root)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let mut listed: Vec<String> = json["groups"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .flat_map(|g| g["files"].as_array().unwrap().clone())
-        .map(|f| f["file"].as_str().unwrap().to_string())
-        .chain(
-            json["unplaced"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|u| u["file"].as_str().unwrap().to_string()),
-        )
-        .collect();
+    let json = build_db_json(&["--no-cache".as_ref(), root.as_os_str()]);
+    let mut listed = listed_files(&json);
     listed.sort();
     let mut all: Vec<String> = motion_atlas::fsio::find_bvh_files(&root)
         .iter()
@@ -234,31 +244,14 @@ fn the_shared_captures_build_as_a_folder_with_every_file_listed_once() {
         return;
     };
     let cache = tempfile::tempdir().unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
-        .args(["build-db", "--json", "--cache-dir"])
-        .arg(cache.path())
-        .arg(shared.join("mocap"))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let mocap = shared.join("mocap");
+    let json = build_db_json(&[
+        "--cache-dir".as_ref(),
+        cache.path().as_os_str(),
+        mocap.as_os_str(),
+    ]);
     let groups = json["groups"].as_array().unwrap();
-    let mut listed: Vec<String> = groups
-        .iter()
-        .flat_map(|g| g["files"].as_array().unwrap().clone())
-        .map(|f| f["file"].as_str().unwrap().to_string())
-        .chain(
-            json["unplaced"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|u| u["file"].as_str().unwrap().to_string()),
-        )
-        .collect();
+    let mut listed = listed_files(&json);
     let count = listed.len();
     listed.sort();
     listed.dedup();

@@ -5,9 +5,6 @@
 
 use std::time::Instant;
 
-use glam::DVec3;
-
-use crate::motion::features;
 use crate::progress::Progress;
 use crate::reduce::{FunctionalSet, Method, MethodParams, ReduceError, ReductionParams};
 use crate::stats::{KMeansParams, StatsError, kmeans_labels};
@@ -93,29 +90,13 @@ pub enum LatentError {
     Cancelled,
 }
 
-/// Root-normalized joint-position curves of every clip (N × T·J·3), the space the labels
-/// are computed in.
-pub fn joint_position_curves(set: &FunctionalSet) -> Vec<f64> {
-    let (t, nj, d) = (set.frames(), set.skeleton.num_joints(), set.dims);
-    let mut out = Vec::with_capacity(set.len() * t * nj * 3);
-    let mut p = vec![DVec3::ZERO; nj];
-    for i in 0..set.len() {
-        let curves = set.curves(i);
-        for f in 0..t {
-            features::frame_positions(&set.skeleton, &curves[f * d..(f + 1) * d], &mut p);
-            out.extend(p.iter().flat_map(|v| v.to_array()));
-        }
-    }
-    out
-}
-
 /// k-means++ labels of the clips' joint-position curves.
 pub fn clip_labels(
     set: &FunctionalSet,
     clusters: usize,
     seed: u64,
 ) -> Result<Vec<usize>, StatsError> {
-    let curves = joint_position_curves(set);
+    let curves = set.joint_position_curves();
     let width = curves.len() / set.len().max(1);
     kmeans_labels(
         &curves,

@@ -14,8 +14,8 @@ pub use curves::{
 };
 pub use errors::{ReconstructionErrors, reconstruction_errors};
 pub use latent::{
-    LatentError, LatentMap, LatentParams, LatentReport, clip_labels, joint_position_curves,
-    knn_agreement, latent_maps, trustworthiness, tsne, tsne_cached,
+    LatentError, LatentMap, LatentParams, LatentReport, clip_labels, knn_agreement, latent_maps,
+    trustworthiness, tsne, tsne_cached,
 };
 pub use skate::{
     CapturedSteps, FootSkate, SkateParams, captured_steps, foot_skate, joint_tracks,

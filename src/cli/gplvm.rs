@@ -7,28 +7,10 @@ use std::path::Path;
 use super::CliResult;
 use crate::reduce::gplvm::{DiscriminativePrior, GplvmParameters, Observations, objective};
 
-type Npz = npyz::npz::NpzArchive<std::io::BufReader<std::fs::File>>;
+use super::evaluate_npz::{Npz, read_f64};
 
 fn array(npz: &mut Npz, path: &Path, name: &str) -> Result<(Vec<u64>, Vec<f64>), String> {
-    let arr = npz
-        .by_name(name)
-        .map_err(|e| format!("{}: {name}: {e}", path.display()))?
-        .ok_or_else(|| format!("{}: no array `{name}`", path.display()))?;
-    let shape = arr.shape().to_vec();
-    let data = match arr.dtype() {
-        npyz::DType::Plain(t) if t.type_char() == npyz::TypeChar::Int && t.size_field() == 4 => arr
-            .into_vec::<i32>()
-            .map(|v| v.into_iter().map(f64::from).collect())
-            .map_err(|e| format!("{}: {name}: {e}", path.display()))?,
-        npyz::DType::Plain(t) if t.type_char() == npyz::TypeChar::Int => arr
-            .into_vec::<i64>()
-            .map(|v| v.into_iter().map(|x| x as f64).collect())
-            .map_err(|e| format!("{}: {name}: {e}", path.display()))?,
-        _ => arr
-            .into_vec::<f64>()
-            .map_err(|e| format!("{}: {name}: {e}", path.display()))?,
-    };
-    Ok((shape, data))
+    read_f64(npz, name).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 fn scalar(npz: &mut Npz, path: &Path, name: &str) -> Result<f64, String> {

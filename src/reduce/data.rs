@@ -77,6 +77,26 @@ impl FunctionalSet {
         p
     }
 
+    /// Root-normalized joint-position curves of every clip (N × T·J·3, FK of the fitted
+    /// curves at the canonical frames): the space clip labels are computed in.
+    pub fn joint_position_curves(&self) -> Vec<f64> {
+        let (t, nj, d) = (self.frames(), self.skeleton.num_joints(), self.dims);
+        let mut out = Vec::with_capacity(self.len() * t * nj * 3);
+        let mut p = vec![glam::DVec3::ZERO; nj];
+        for i in 0..self.len() {
+            let curves = self.curves(i);
+            for f in 0..t {
+                crate::motion::features::frame_positions(
+                    &self.skeleton,
+                    &curves[f * d..(f + 1) * d],
+                    &mut p,
+                );
+                out.extend(p.iter().flat_map(|v| v.to_array()));
+            }
+        }
+        out
+    }
+
     /// A subset of the clips.
     pub fn subset(&self, indices: &[usize]) -> FunctionalSet {
         let s = self.basis_size() * self.dims;

@@ -40,7 +40,7 @@ impl AppState {
                         ));
                     }
                     self.config = Some(config);
-                    self.folder = folder;
+                    self.folder = folder.map(Arc::new);
                     self.db = Some(Arc::new(db));
                     self.models.clear();
                     self.insights.clear();

@@ -141,8 +141,9 @@ pub struct AppState {
     pub config: Option<DatabaseConfig>,
     pub db: Option<Arc<PreparedDatabase>>,
     pub db_job: Option<Job<LoadedData>>,
-    /// Opened files and folders: their skeleton groups, files not used and why.
-    pub folder: Option<FolderReport>,
+    /// Opened files and folders: their skeleton groups, files not used and why (shared with
+    /// the data panel, which draws it every frame).
+    pub folder: Option<Arc<FolderReport>>,
     pub primitive: usize,
     pub selected: BTreeSet<usize>,
     pub filter: String,

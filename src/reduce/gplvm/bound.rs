@@ -109,20 +109,20 @@ impl GplvmParameters {
     }
 }
 
-/// Centred observations Y (N × P) with their squared norm and Gram matrix Y Yᵀ (N × N): the
-/// bound and its gradient need Y only through Y Yᵀ, so an evaluation costs O(N² M), not
-/// O(N P M), whatever the number of observed dims P.
+/// Centred observations Y (N × P) with their squared norm and, when N ≤ P, their Gram matrix
+/// Y Yᵀ (N × N, never larger than Y itself): the bound and its gradient need Y only through
+/// Y Yᵀ Ψ1, which then costs O(N² M) per evaluation instead of O(N P M).
 #[derive(Clone, Debug)]
 pub struct Observations {
     pub y: Mat<f64>,
-    pub yyt: Mat<f64>,
+    pub yyt: Option<Mat<f64>>,
     pub trace_yty: f64,
 }
 
 impl Observations {
     pub fn new(rows: &[f64], n: usize, p: usize) -> Observations {
         let y = Mat::from_fn(n, p, |i, j| rows[i * p + j]);
-        let yyt = &y * y.transpose();
+        let yyt = (n <= p).then(|| &y * y.transpose());
         let trace_yty = rows.iter().map(|v| v * v).sum();
         Observations { y, yyt, trace_yty }
     }
@@ -340,6 +340,8 @@ fn evaluate(
         .llt(Side::Lower)
         .map_err(|_| BoundError::KmmNotPositiveDefinite)?;
     let lm_l = lm.L().to_owned();
+    // Kmm⁻¹ by Cholesky solves (more accurate than Lm⁻ᵀ Lm⁻¹, and the optimizer's path is
+    // sensitive to it).
     let kinv = lm.solve(Mat::<f64>::identity(m, m));
     let lm_inv = lower_inverse(&lm_l);
     let mut bmat = &lm_inv * &psi2 * lm_inv.transpose() * faer::Scale(beta);
@@ -357,7 +359,10 @@ fn evaluate(
     let t = lower_inverse(&lb_l) * &lm_inv;
     let sinv = t.transpose() * &t;
     // With B = Ψ1ᵀ Y and C = Σ⁻¹ B: H = B Bᵀ = Ψ1ᵀ (Y Yᵀ) Ψ1, tr(Bᵀ C) = tr(Σ⁻¹ H).
-    let yy_psi1 = &obs.yyt * &psi1; // N × M
+    let yy_psi1 = match &obs.yyt {
+        Some(g) => g * &psi1,
+        None => &obs.y * (obs.y.transpose() * &psi1),
+    }; // N × M
     let h = psi1.transpose() * &yy_psi1; // M × M
     let th = &t * &h;
     let tr_btc: f64 = (0..m)

@@ -149,26 +149,18 @@ pub fn prior_labels(
     clusters: usize,
     seed: u64,
 ) -> Result<Vec<usize>, ReduceError> {
-    let (t, j) = (set.frames(), set.skeleton.num_joints());
-    let mut data = Vec::with_capacity(set.len() * t * j * 3);
-    for n in 0..set.len() {
-        let curves = set.curves(n);
-        let mut p = vec![glam::DVec3::ZERO; j];
-        for f in 0..t {
-            crate::motion::features::frame_positions(
-                &set.skeleton,
-                &curves[f * set.dims..(f + 1) * set.dims],
-                &mut p,
-            );
-            for x in &p {
-                let r = *x - p[0];
-                data.extend([r.x, r.y, r.z]);
-            }
+    let mut data = set.joint_position_curves();
+    let joints = set.skeleton.num_joints();
+    for frame in data.chunks_exact_mut(joints * 3) {
+        let root = [frame[0], frame[1], frame[2]];
+        for (i, v) in frame.iter_mut().enumerate() {
+            *v -= root[i % 3];
         }
     }
     let mut params = crate::stats::KMeansParams::new(clusters, seed);
     params.runs = 10;
-    crate::stats::kmeans_labels(&data, set.len(), t * j * 3, &params)
+    let width = data.len() / set.len().max(1);
+    crate::stats::kmeans_labels(&data, set.len(), width, &params)
         .map_err(|e| ReduceError::Optimizer(format!("prior labels: {e}")))
 }
 
