@@ -9,11 +9,19 @@
 //!     + β²/2 tr(Bᵀ C) − βD/2 ψ0 + βD/2 tr(Kmm⁻¹ Ψ2) − KL(q(X) ‖ N(0, I)),
 //!
 //! the same quantity GPy's `VarDTC` computes (as `log_likelihood`) less the KL term GPy adds.
+//!
+//! It is evaluated as GPy does, in the coordinates whitened by Kmm = Lm Lmᵀ (A = β Lm⁻¹ Ψ2
+//! Lm⁻ᵀ, B = I + A, triangular solves for everything else): on the way to an optimum the noise
+//! variance falls to 10⁻⁶ and below, and the terms of order β K⁻¹, β Σ⁻¹ and β³ Σ⁻¹ H Σ⁻¹
+//! that cancel in ∂F/∂Ψ2 and ∂F/∂Kmm must cancel before the back-substitution, not after.
+//! Where Kmm is badly conditioned the value itself is determined only to about
+//! cond(Kmm) · ε relative in double precision, for GPy as for us.
 
 #![allow(clippy::needless_range_loop)] // index arithmetic mirrors the formulas
 
-use faer::linalg::solvers::Solve as _;
-use faer::{Mat, Side};
+use faer::linalg::matmul;
+use faer::linalg::triangular_solve;
+use faer::{Accum, Mat, MatRef, Par, Side};
 
 /// GPy's `VarDTC.const_jitter`, added to the diagonal of Kmm.
 pub const KMM_JITTER: f64 = 1e-8;
@@ -109,22 +117,32 @@ impl GplvmParameters {
     }
 }
 
-/// Centred observations Y (N × P) with their squared norm and, when N ≤ P, their Gram matrix
-/// Y Yᵀ (N × N, never larger than Y itself): the bound and its gradient need Y only through
-/// Y Yᵀ Ψ1, which then costs O(N² M) per evaluation instead of O(N P M).
+/// Centred observations Y (N × P) with their squared norm and, when N < P, a factor F
+/// (N × N, lower triangular) with F Fᵀ = Y Yᵀ, from a thin QR of Yᵀ (so no squared
+/// condition number): the bound and its gradient need Y only through Ψ1ᵀ Y Yᵀ Ψ1, which F
+/// gives at O(N² M) per evaluation instead of O(N P M).
 #[derive(Clone, Debug)]
 pub struct Observations {
     pub y: Mat<f64>,
-    pub yyt: Option<Mat<f64>>,
+    factor: Option<Mat<f64>>,
     pub trace_yty: f64,
 }
 
 impl Observations {
     pub fn new(rows: &[f64], n: usize, p: usize) -> Observations {
         let y = Mat::from_fn(n, p, |i, j| rows[i * p + j]);
-        let yyt = (n <= p).then(|| &y * y.transpose());
+        let factor = (n < p).then(|| y.transpose().qr().thin_R().transpose().to_owned());
         let trace_yty = rows.iter().map(|v| v * v).sum();
-        Observations { y, yyt, trace_yty }
+        Observations {
+            y,
+            factor,
+            trace_yty,
+        }
+    }
+
+    /// Y or its N × N factor: any F with F Fᵀ = Y Yᵀ.
+    fn gram_factor(&self) -> &Mat<f64> {
+        self.factor.as_ref().unwrap_or(&self.y)
     }
 
     pub fn num_points(&self) -> usize {
@@ -222,12 +240,14 @@ fn psi2_pair_terms(p: &GplvmParameters, a: usize, b: usize, zbar: &mut [f64]) ->
     zpart
 }
 
-/// Ψ2 = Σ_n E[k(Z, x_n) k(x_n, Z)] (M × M) of the RBF kernel.
-pub(super) fn psi2(p: &GplvmParameters) -> Mat<f64> {
+/// Ψ2 = Σ_n E[k(Z, x_n) k(x_n, Z)] (M × M) of the RBF kernel, and its terms per point
+/// (pair (a, b ≤ a) in row-major lower-triangle order, then point), which the gradient reuses.
+pub(super) fn psi2(p: &GplvmParameters) -> (Mat<f64>, Vec<f64>) {
     let (m, q) = (p.num_inducing(), p.dims);
     let n = p.num_points();
     let (inv_b, half_log) = psi2_point_terms(p);
     let mut out = Mat::<f64>::zeros(m, m);
+    let mut per_point = Vec::with_capacity(m * (m + 1) / 2 * n);
     let mut zbar = vec![0.0; q];
     for a in 0..m {
         for b in 0..=a {
@@ -239,12 +259,22 @@ pub(super) fn psi2(p: &GplvmParameters) -> Mat<f64> {
                     let d = p.mean[i * q + k] - zbar[k];
                     log -= d * d * inv_b[i * q + k];
                 }
-                s += log.exp();
+                let v = log.exp();
+                per_point.push(v);
+                s += v;
             }
             out[(a, b)] = s;
             out[(b, a)] = s;
         }
     }
+    (out, per_point)
+}
+
+/// α A B, single-threaded: the matrices of one evaluation are small (M × M, M × N), where
+/// splitting work across threads costs more than it saves.
+fn mul(a: MatRef<'_, f64>, b: MatRef<'_, f64>, alpha: f64) -> Mat<f64> {
+    let mut out = Mat::<f64>::zeros(a.nrows(), b.ncols());
+    matmul::matmul(out.as_mut(), Accum::Replace, a, b, alpha, Par::Seq);
     out
 }
 
@@ -269,6 +299,37 @@ fn jittered(a: &mut Mat<f64>) -> Option<f64> {
         jitter *= 10.0;
     }
     None
+}
+
+/// (A + Aᵀ)/2 in place: products like W Ψ2 Wᵀ are symmetric only up to rounding.
+fn symmetrize(a: &mut Mat<f64>) {
+    for i in 0..a.nrows() {
+        for j in 0..i {
+            let v = 0.5 * (a[(i, j)] + a[(j, i)]);
+            a[(i, j)] = v;
+            a[(j, i)] = v;
+        }
+    }
+}
+
+/// X ← L⁻¹ X for lower-triangular L.
+fn solve_lower(l: &Mat<f64>, x: &mut Mat<f64>) {
+    triangular_solve::solve_lower_triangular_in_place(l.as_ref(), x.as_mut(), Par::Seq);
+}
+
+/// X ← L⁻ᵀ X for lower-triangular L.
+fn solve_lower_transposed(l: &Mat<f64>, x: &mut Mat<f64>) {
+    triangular_solve::solve_upper_triangular_in_place(l.transpose(), x.as_mut(), Par::Seq);
+}
+
+/// L⁻ᵀ X L⁻¹ for symmetric X (GPy's `backsub_both_sides`), symmetrized.
+fn backsub_both_sides(l: &Mat<f64>, x: &Mat<f64>) -> Mat<f64> {
+    let mut left = x.clone();
+    solve_lower_transposed(l, &mut left); // L⁻ᵀ X
+    let mut out = left.transpose().to_owned(); // X L⁻¹ = (L⁻ᵀ X)ᵀ for symmetric X, so
+    solve_lower_transposed(l, &mut out); // L⁻ᵀ (X L⁻¹)ᵀ... is L⁻ᵀ X L⁻¹ again by symmetry
+    symmetrize(&mut out);
+    out
 }
 
 /// The inverse of a lower-triangular matrix.
@@ -326,7 +387,7 @@ fn evaluate(
     let beta = 1.0 / p.noise_variance.max(1e-8);
     let psi0 = nf * (p.rbf_variance + p.white_variance);
     let psi1 = psi1(p);
-    let psi2 = psi2(p);
+    let (psi2, psi2_per_point) = psi2(p);
     let rbf = rbf_kmm(p);
     let mut kmm = rbf.clone();
     for i in 0..m {
@@ -340,11 +401,19 @@ fn evaluate(
         .llt(Side::Lower)
         .map_err(|_| BoundError::KmmNotPositiveDefinite)?;
     let lm_l = lm.L().to_owned();
-    // Kmm⁻¹ by Cholesky solves (more accurate than Lm⁻ᵀ Lm⁻¹, and the optimizer's path is
-    // sensitive to it).
-    let kinv = lm.solve(Mat::<f64>::identity(m, m));
-    let lm_inv = lower_inverse(&lm_l);
-    let mut bmat = &lm_inv * &psi2 * lm_inv.transpose() * faer::Scale(beta);
+    // Everything below is computed in the whitened coordinates of Lm, as GPy's VarDTC does:
+    // with W = Lm⁻¹, A = β W Ψ2 Wᵀ and B = I + A, the terms that cancel when β is large
+    // (β K⁻¹ against β Σ⁻¹ against β³ Σ⁻¹ H Σ⁻¹) are subtracted while they are O(1), before
+    // the back-substitution, instead of after it.
+    let w = lower_inverse(&lm_l);
+    let mut a_mat = mul(
+        mul(w.as_ref(), psi2.as_ref(), beta).as_ref(),
+        w.transpose(),
+        1.0,
+    );
+    symmetrize(&mut a_mat);
+    let tr_a: f64 = (0..m).map(|i| a_mat[(i, i)]).sum();
+    let mut bmat = a_mat.clone();
     for i in 0..m {
         bmat[(i, i)] += 1.0;
     }
@@ -354,23 +423,15 @@ fn evaluate(
         .map_err(|_| BoundError::SigmaNotPositiveDefinite)?;
     let lb_l = lb.L().to_owned();
     let logdet_b = 2.0 * (0..m).map(|i| lb_l[(i, i)].ln()).sum::<f64>();
-    // T = LB⁻¹ Lm⁻¹: Σ⁻¹ = Tᵀ T, and the data fit is β² tr(T H Tᵀ) (triangular factors only,
-    // so the error grows with √cond(B), not cond(B), as in GPy).
-    let t = lower_inverse(&lb_l) * &lm_inv;
-    let sinv = t.transpose() * &t;
-    // With B = Ψ1ᵀ Y and C = Σ⁻¹ B: H = B Bᵀ = Ψ1ᵀ (Y Yᵀ) Ψ1, tr(Bᵀ C) = tr(Σ⁻¹ H).
-    let yy_psi1 = match &obs.yyt {
-        Some(g) => g * &psi1,
-        None => &obs.y * (obs.y.transpose() * &psi1),
-    }; // N × M
-    let h = psi1.transpose() * &yy_psi1; // M × M
-    let th = &t * &h;
-    let tr_btc: f64 = (0..m)
-        .map(|i| (0..m).map(|j| th[(i, j)] * t[(i, j)]).sum::<f64>())
-        .sum();
-    let tr_kinv_psi2: f64 = (0..m)
-        .map(|i| (0..m).map(|j| kinv[(i, j)] * psi2[(j, i)]).sum::<f64>())
-        .sum();
+    // GPy's back-substitutions: G = LB⁻¹ Lm⁻¹ Ψ1ᵀ (β F), the data fit is ‖G‖², and
+    // Σ⁻¹ Ψ1ᵀ β F = Lm⁻ᵀ LB⁻ᵀ G, all by triangular solves (the error grows with √cond(B)).
+    let mut lbi_lmi_psi1 = psi1.transpose().to_owned(); // M × N
+    solve_lower(&lm_l, &mut lbi_lmi_psi1);
+    solve_lower(&lb_l, &mut lbi_lmi_psi1);
+    let vf = obs.gram_factor();
+    let g_mat = mul(lbi_lmi_psi1.as_ref(), vf.as_ref(), beta); // M × r
+    let fit = mul(g_mat.as_ref(), g_mat.transpose(), 1.0); // M × M
+    let data_fit: f64 = (0..m).map(|i| fit[(i, i)]).sum();
     let kl: f64 = p
         .mean
         .iter()
@@ -380,44 +441,57 @@ fn evaluate(
     let f = -0.5 * nf * df * (2.0 * std::f64::consts::PI).ln() + 0.5 * nf * df * beta.ln()
         - 0.5 * df * logdet_b
         - 0.5 * beta * obs.trace_yty
-        + 0.5 * beta * beta * tr_btc
-        - 0.5 * beta * df * psi0
-        + 0.5 * beta * df * tr_kinv_psi2
+        + 0.5 * data_fit
+        - 0.5 * df * (beta * psi0 - tr_a)
         - kl;
     if !f.is_finite() {
         return Err(BoundError::BadParameter);
     }
-    let posterior = want_posterior.then(|| Posterior {
-        woodbury_vector: &sinv * (psi1.transpose() * &obs.y) * faer::Scale(beta),
+    let posterior = want_posterior.then(|| {
+        let mut v = mul(lbi_lmi_psi1.as_ref(), obs.y.as_ref(), beta);
+        solve_lower_transposed(&lb_l, &mut v);
+        solve_lower_transposed(&lm_l, &mut v);
+        Posterior { woodbury_vector: v }
     });
     let Some(grad) = gradient else {
         return Ok((f, posterior));
     };
-    // ∂F with respect to the statistics: C Cᵀ = Σ⁻¹ H Σ⁻¹, β² Y Cᵀ = β² (Y Yᵀ Ψ1) Σ⁻¹.
-    let cct = &sinv * &h * &sinv; // M × M
-    let g_psi1 = &yy_psi1 * &sinv * faer::Scale(beta * beta); // N × M
-    let g_psi2 = Mat::from_fn(m, m, |i, j| {
-        -0.5 * df * beta * sinv[(i, j)] - 0.5 * beta.powi(3) * cct[(i, j)]
-            + 0.5 * beta * df * kinv[(i, j)]
+    // ∂F with respect to the statistics (GPy's `_compute_dL_dpsi`, `dL_dKmm`, `dL_dR`), with
+    // P = LB⁻ᵀ (D I + G Gᵀ) LB⁻¹ = D B⁻¹ + β² B⁻¹ W H Wᵀ B⁻¹ (whitened, H = Ψ1ᵀ Y Yᵀ Ψ1):
+    //   ∂F/∂Ψ1 = β² Y Yᵀ Ψ1 Σ⁻¹,  ∂F/∂Ψ2 = ½β Wᵀ (D I − P) W,
+    //   ∂F/∂Kmm = Wᵀ (D I − ½P − ½D B) W,
+    //   ∂F/∂σ² = −½NDβ + ½β² tr(YᵀY) + ½D(β² ψ0 − β tr A) + β(½ Σ A∘P − data fit).
+    let mut dbp = fit.clone();
+    for i in 0..m {
+        dbp[(i, i)] += df;
+    }
+    let dbp = backsub_both_sides(&lb_l, &dbp);
+    let mut cpsi1vf = g_mat.clone();
+    solve_lower_transposed(&lb_l, &mut cpsi1vf);
+    solve_lower_transposed(&lm_l, &mut cpsi1vf);
+    let g_psi1 = mul(vf.as_ref(), cpsi1vf.transpose(), beta); // N × M
+    let inner_psi2 = Mat::from_fn(m, m, |i, j| {
+        let eye = if i == j { df } else { 0.0 };
+        0.5 * beta * (eye - dbp[(i, j)])
     });
-    let kpk = &kinv * &psi2 * &kinv;
-    let g_kmm = Mat::from_fn(m, m, |i, j| {
-        0.5 * df * kinv[(i, j)]
-            - 0.5 * df * sinv[(i, j)]
-            - 0.5 * beta * beta * cct[(i, j)]
-            - 0.5 * beta * df * kpk[(i, j)]
+    let g_psi2 = backsub_both_sides(&lm_l, &inner_psi2);
+    let inner_kmm = Mat::from_fn(m, m, |i, j| {
+        let b = if i == j {
+            1.0 + a_mat[(i, i)]
+        } else {
+            a_mat[(i, j)]
+        };
+        let eye = if i == j { df } else { 0.0 };
+        eye - 0.5 * dbp[(i, j)] - 0.5 * df * b
     });
-    let ctpc: f64 = (0..m)
-        .map(|i| (0..m).map(|j| psi2[(i, j)] * cct[(j, i)]).sum::<f64>())
+    let g_kmm = backsub_both_sides(&lm_l, &inner_kmm);
+    let a_dot_p: f64 = (0..m)
+        .map(|i| (0..m).map(|j| a_mat[(i, j)] * dbp[(i, j)]).sum::<f64>())
         .sum();
-    let tr_sinv_psi2: f64 = (0..m)
-        .map(|i| (0..m).map(|j| sinv[(i, j)] * psi2[(j, i)]).sum::<f64>())
-        .sum();
-    let g_beta = 0.5 * nf * df / beta - 0.5 * obs.trace_yty + beta * tr_btc
-        - 0.5 * beta * beta * ctpc
-        - 0.5 * df * tr_sinv_psi2
-        - 0.5 * df * psi0
-        + 0.5 * df * tr_kinv_psi2;
+    let g_noise = -0.5 * nf * df * beta
+        + 0.5 * beta * beta * obs.trace_yty
+        + 0.5 * df * (beta * beta * psi0 - beta * tr_a)
+        + beta * (0.5 * a_dot_p - data_fit);
     let g_psi0 = -0.5 * beta * df;
 
     grad.iter_mut().for_each(|g| *g = 0.0);
@@ -435,30 +509,40 @@ fn evaluate(
         grad[o_var + i] -= 0.5 * (1.0 - 1.0 / p.variance[i]);
     }
     // Ψ1.
+    let mut sum_w = 0.0;
     for i in 0..n {
+        let inv_a: Vec<f64> = (0..q)
+            .map(|k| 1.0 / (l2[k] + p.variance[i * q + k]))
+            .collect();
         for b in 0..m {
             let w = g_psi1[(i, b)] * psi1[(i, b)];
             if w == 0.0 {
                 continue;
             }
-            g_rbf += w / p.rbf_variance;
+            sum_w += w;
             for k in 0..q {
-                let a = l2[k] + p.variance[i * q + k];
-                let d = p.mean[i * q + k] - p.inducing[b * q + k];
-                grad[i * q + k] -= w * d / a;
-                grad[o_z + b * q + k] += w * d / a;
-                let ds = -0.5 / a + 0.5 * d * d / (a * a);
-                grad[o_var + i * q + k] += w * ds;
-                g_l2[k] += w * (0.5 / l2[k] + ds);
+                let da = (p.mean[i * q + k] - p.inducing[b * q + k]) * inv_a[k];
+                grad[i * q + k] -= w * da;
+                grad[o_z + b * q + k] += w * da;
+                let ds = w * 0.5 * (da * da - inv_a[k]);
+                grad[o_var + i * q + k] += ds;
+                g_l2[k] += ds;
             }
         }
     }
+    g_rbf += sum_w / p.rbf_variance;
+    for k in 0..q {
+        g_l2[k] += sum_w * 0.5 / l2[k];
+    }
     // Ψ2 (symmetric: the (a, b) and (b, a) entries count together).
-    let (inv_b, half_log) = psi2_point_terms(p);
+    let (inv_b, _) = psi2_point_terms(p);
     let mut zbar = vec![0.0; q];
-    let mut d = vec![0.0; q];
+    let mut swd = vec![0.0; q];
+    let mut pair = 0;
     for a in 0..m {
         for b in 0..=a {
+            let terms = &psi2_per_point[pair * n..(pair + 1) * n];
+            pair += 1;
             let g = if a == b {
                 g_psi2[(a, a)]
             } else {
@@ -467,28 +551,32 @@ fn evaluate(
             if g == 0.0 {
                 continue;
             }
-            let zpart = psi2_pair_terms(p, a, b, &mut zbar);
+            psi2_pair_terms(p, a, b, &mut zbar);
+            // Per point only what depends on it; the pair's constants are summed once.
+            let mut sum_w = 0.0;
+            swd.iter_mut().for_each(|v| *v = 0.0);
             for i in 0..n {
-                let mut log = zpart + half_log[i];
-                for k in 0..q {
-                    d[k] = p.mean[i * q + k] - zbar[k];
-                    log -= d[k] * d[k] * inv_b[i * q + k];
-                }
-                let w = g * log.exp();
-                g_rbf += 2.0 * w / p.rbf_variance;
+                let w = g * terms[i];
+                sum_w += w;
                 for k in 0..q {
                     let ib = inv_b[i * q + k];
-                    let dk = d[k];
-                    let dz = p.inducing[a * q + k] - p.inducing[b * q + k];
-                    grad[i * q + k] -= w * 2.0 * dk * ib;
-                    grad[o_var + i * q + k] += w * (-ib + 2.0 * dk * dk * ib * ib);
-                    grad[o_z + a * q + k] += w * (-dz / (2.0 * l2[k]) + dk * ib);
-                    grad[o_z + b * q + k] += w * (dz / (2.0 * l2[k]) + dk * ib);
-                    g_l2[k] += w
-                        * (0.5 / l2[k] - 0.5 * ib
-                            + dz * dz / (4.0 * l2[k] * l2[k])
-                            + dk * dk * ib * ib);
+                    let dib = (p.mean[i * q + k] - zbar[k]) * ib;
+                    let wd = w * dib;
+                    grad[i * q + k] -= 2.0 * wd;
+                    let sq = w * (2.0 * dib * dib - ib);
+                    grad[o_var + i * q + k] += sq;
+                    swd[k] += wd;
+                    // −½ ib + dib² = ½ (2 dib² − ib)
+                    g_l2[k] += 0.5 * sq;
                 }
+            }
+            g_rbf += 2.0 * sum_w / p.rbf_variance;
+            for k in 0..q {
+                let dz = p.inducing[a * q + k] - p.inducing[b * q + k];
+                let half = dz / (2.0 * l2[k]);
+                grad[o_z + a * q + k] += swd[k] - sum_w * half;
+                grad[o_z + b * q + k] += swd[k] + sum_w * half;
+                g_l2[k] += sum_w * (0.5 / l2[k] + half * half);
             }
         }
     }
@@ -514,7 +602,7 @@ fn evaluate(
     }
     grad[o_white] = g_white;
     grad[o_noise] = if p.noise_variance > 1e-8 {
-        -g_beta * beta * beta
+        g_noise
     } else {
         0.0
     };

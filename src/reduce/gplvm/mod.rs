@@ -21,9 +21,14 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// Seeds 0–2: N > P (Y itself); seeds 3–5: N < P (the QR factor of Y Yᵀ).
     fn random_case(seed: u64) -> (Observations, GplvmParameters) {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
-        let (n, q, m, p) = (9, 2, 4, 5);
+        let (n, q, m, p) = if seed < 3 {
+            (9, 2, 4, 5)
+        } else {
+            (7, 2, 4, 11)
+        };
         let y: Vec<f64> = (0..n * p).map(|_| rng.gen_range(-1.0..1.0)).collect();
         let params = GplvmParameters {
             dims: q,
@@ -40,7 +45,7 @@ mod tests {
 
     #[test]
     fn the_bound_gradient_matches_central_differences() {
-        for seed in 0..3 {
+        for seed in 0..6 {
             let (obs, p) = random_case(seed);
             let mut grad = vec![0.0; p.len()];
             let f = bound(&obs, &p, Some(&mut grad)).unwrap();
@@ -61,6 +66,59 @@ mod tests {
                     grad[i]
                 );
             }
+        }
+    }
+
+    /// Small noise (β = 10⁵) and nearly coincident inducing inputs: the regime the optimizer
+    /// passes through on real data, where subtracting β K⁻¹, β Σ⁻¹ and β³ Σ⁻¹ H Σ⁻¹ after the
+    /// back-substitution gave gradients 10¹⁰ times too large.
+    #[test]
+    fn the_gradient_stays_exact_when_the_noise_is_small() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let (n, q, m, p) = (30, 2, 6, 40);
+        let x: Vec<f64> = (0..n * q).map(|_| rng.gen_range(-1.5..1.5)).collect();
+        // Smooth data of the latent points, so that a small noise variance is plausible.
+        let y: Vec<f64> = (0..n)
+            .flat_map(|i| {
+                let (a, b) = (x[i * q], x[i * q + 1]);
+                (0..p)
+                    .map(move |j| (a * (j as f64 * 0.3).sin() + b * (j as f64 * 0.7).cos()).tanh())
+            })
+            .collect();
+        let mut inducing: Vec<f64> = (0..m * q).map(|_| rng.gen_range(-1.5..1.5)).collect();
+        inducing[2] = inducing[0] + 1e-3;
+        inducing[3] = inducing[1] - 1e-3;
+        let params = GplvmParameters {
+            dims: q,
+            mean: x,
+            variance: (0..n * q).map(|_| rng.gen_range(0.001..0.01)).collect(),
+            inducing,
+            rbf_variance: 2.0,
+            lengthscale: vec![0.8, 1.1],
+            white_variance: 1e-6,
+            noise_variance: 1e-5,
+        };
+        let obs = Observations::new(&y, n, p);
+        let mut grad = vec![0.0; params.len()];
+        bound(&obs, &params, Some(&mut grad)).unwrap();
+        let theta = params.to_vector();
+        for trial in 0..4 {
+            // A random direction, scaled per entry (relative for the positive parameters).
+            let dir: Vec<f64> = theta
+                .iter()
+                .map(|t| rng.gen_range(-1.0..1.0) * t.abs().clamp(1e-3, 1.0))
+                .collect();
+            let h = 1e-6;
+            let at = |s: f64| {
+                let t: Vec<f64> = theta.iter().zip(&dir).map(|(t, d)| t + s * d).collect();
+                bound(&obs, &params.from_vector(&t), None).unwrap()
+            };
+            let numeric = (at(h) - at(-h)) / (2.0 * h);
+            let analytic: f64 = grad.iter().zip(&dir).map(|(g, d)| g * d).sum();
+            assert!(
+                (numeric - analytic).abs() <= 1e-4 * analytic.abs().max(1.0),
+                "direction {trial}: analytic {analytic:e}, numeric {numeric:e}"
+            );
         }
     }
 
