@@ -200,12 +200,21 @@ pub(super) fn psi1(p: &GplvmParameters) -> Mat<f64> {
     let (m, q) = (p.num_inducing(), p.dims);
     let n = p.num_points();
     let l2: Vec<f64> = p.lengthscale.iter().map(|l| l * l).collect();
-    Mat::from_fn(n, m, |i, b| {
-        let mut log = p.rbf_variance.ln();
+    // Per point: 1/(ℓ² + S) and ln σ_f² + Σ_q ½ ln(ℓ²/(ℓ² + S)).
+    let mut inv_a = vec![0.0; n * q];
+    let mut base = vec![p.rbf_variance.ln(); n];
+    for i in 0..n {
         for k in 0..q {
             let a = l2[k] + p.variance[i * q + k];
+            inv_a[i * q + k] = 1.0 / a;
+            base[i] += 0.5 * (l2[k] / a).ln();
+        }
+    }
+    Mat::from_fn(n, m, |i, b| {
+        let mut log = base[i];
+        for k in 0..q {
             let d = p.mean[i * q + k] - p.inducing[b * q + k];
-            log += 0.5 * (l2[k] / a).ln() - 0.5 * d * d / a;
+            log -= 0.5 * d * d * inv_a[i * q + k];
         }
         log.exp()
     })
@@ -241,13 +250,15 @@ fn psi2_pair_terms(p: &GplvmParameters, a: usize, b: usize, zbar: &mut [f64]) ->
 }
 
 /// Ψ2 = Σ_n E[k(Z, x_n) k(x_n, Z)] (M × M) of the RBF kernel, and its terms per point
-/// (pair (a, b ≤ a) in row-major lower-triangle order, then point), which the gradient reuses.
-pub(super) fn psi2(p: &GplvmParameters) -> (Mat<f64>, Vec<f64>) {
+/// (N × pairs, the pairs (a, b ≤ a) in row-major lower-triangle order), which the gradient
+/// reuses.
+pub(super) fn psi2(p: &GplvmParameters) -> (Mat<f64>, Mat<f64>) {
     let (m, q) = (p.num_inducing(), p.dims);
     let n = p.num_points();
     let (inv_b, half_log) = psi2_point_terms(p);
     let mut out = Mat::<f64>::zeros(m, m);
-    let mut per_point = Vec::with_capacity(m * (m + 1) / 2 * n);
+    let mut per_point = Mat::<f64>::zeros(n, m * (m + 1) / 2);
+    let mut pair = 0;
     let mut zbar = vec![0.0; q];
     for a in 0..m {
         for b in 0..=a {
@@ -260,9 +271,10 @@ pub(super) fn psi2(p: &GplvmParameters) -> (Mat<f64>, Vec<f64>) {
                     log -= d * d * inv_b[i * q + k];
                 }
                 let v = log.exp();
-                per_point.push(v);
+                per_point[(i, pair)] = v;
                 s += v;
             }
+            pair += 1;
             out[(a, b)] = s;
             out[(b, a)] = s;
         }
@@ -534,50 +546,70 @@ fn evaluate(
     for k in 0..q {
         g_l2[k] += sum_w * 0.5 / l2[k];
     }
-    // Ψ2 (symmetric: the (a, b) and (b, a) entries count together).
+    // Ψ2 (symmetric: the (a, b) and (b, a) entries count together). With w_ir the weighted
+    // terms of point i and pair r = (a, b), d = μ_i − z̄_r and ib = 1/(ℓ² + 2S_i), every sum
+    // the gradient needs is Σ_r w_ir (1, z̄_r, z̄_r²) per point or Σ_i w_ir (1, ib_i, μ_i ib_i)
+    // per pair: four thin matrix products instead of a loop over points × pairs × dims.
+    // (Only the gradient is expanded this way; the value keeps (μ − z̄)² as it is.)
     let (inv_b, _) = psi2_point_terms(p);
-    let mut zbar = vec![0.0; q];
-    let mut swd = vec![0.0; q];
-    let mut pair = 0;
+    let pairs = m * (m + 1) / 2;
+    let mut pair_index = Vec::with_capacity(pairs);
     for a in 0..m {
         for b in 0..=a {
-            let terms = &psi2_per_point[pair * n..(pair + 1) * n];
-            pair += 1;
-            let g = if a == b {
-                g_psi2[(a, a)]
-            } else {
-                g_psi2[(a, b)] + g_psi2[(b, a)]
-            };
-            if g == 0.0 {
-                continue;
-            }
-            psi2_pair_terms(p, a, b, &mut zbar);
-            // Per point only what depends on it; the pair's constants are summed once.
-            let mut sum_w = 0.0;
-            swd.iter_mut().for_each(|v| *v = 0.0);
-            for i in 0..n {
-                let w = g * terms[i];
-                sum_w += w;
-                for k in 0..q {
-                    let ib = inv_b[i * q + k];
-                    let dib = (p.mean[i * q + k] - zbar[k]) * ib;
-                    let wd = w * dib;
-                    grad[i * q + k] -= 2.0 * wd;
-                    let sq = w * (2.0 * dib * dib - ib);
-                    grad[o_var + i * q + k] += sq;
-                    swd[k] += wd;
-                    // −½ ib + dib² = ½ (2 dib² − ib)
-                    g_l2[k] += 0.5 * sq;
-                }
-            }
-            g_rbf += 2.0 * sum_w / p.rbf_variance;
-            for k in 0..q {
-                let dz = p.inducing[a * q + k] - p.inducing[b * q + k];
-                let half = dz / (2.0 * l2[k]);
-                grad[o_z + a * q + k] += swd[k] - sum_w * half;
-                grad[o_z + b * q + k] += swd[k] + sum_w * half;
-                g_l2[k] += sum_w * (0.5 / l2[k] + half * half);
-            }
+            pair_index.push((a, b));
+        }
+    }
+    let mut weighted = psi2_per_point;
+    for (r, &(a, b)) in pair_index.iter().enumerate() {
+        let g = if a == b {
+            g_psi2[(a, a)]
+        } else {
+            g_psi2[(a, b)] + g_psi2[(b, a)]
+        };
+        weighted.col_mut(r).iter_mut().for_each(|v| *v *= g);
+    }
+    let mut zbar = vec![0.0; q];
+    let pair_cols = Mat::from_fn(pairs, 1 + 2 * q, |r, c| {
+        let (a, b) = pair_index[r];
+        let zb = |k: usize| 0.5 * (p.inducing[a * q + k] + p.inducing[b * q + k]);
+        match c {
+            0 => 1.0,
+            c if c <= q => zb(c - 1),
+            c => zb(c - 1 - q).powi(2),
+        }
+    });
+    let point_cols = Mat::from_fn(n, 1 + 2 * q, |i, c| match c {
+        0 => 1.0,
+        c if c <= q => inv_b[i * q + c - 1],
+        c => p.mean[i * q + c - 1 - q] * inv_b[i * q + c - 1 - q],
+    });
+    let per_point = mul(weighted.as_ref(), pair_cols.as_ref(), 1.0); // N × (1 + 2Q)
+    let per_pair = mul(weighted.transpose(), point_cols.as_ref(), 1.0); // R × (1 + 2Q)
+    for i in 0..n {
+        let s = per_point[(i, 0)];
+        for k in 0..q {
+            let (ib, mu) = (inv_b[i * q + k], p.mean[i * q + k]);
+            let (sz, sz2) = (per_point[(i, 1 + k)], per_point[(i, 1 + q + k)]);
+            // Σ_r w d ib and Σ_r w (2 d² ib² − ib).
+            grad[i * q + k] -= 2.0 * ib * (mu * s - sz);
+            let sq = 2.0 * ib * ib * (mu * mu * s - 2.0 * mu * sz + sz2) - ib * s;
+            grad[o_var + i * q + k] += sq;
+            // ∂/∂ℓ² of −½ ln(ℓ² + 2S) − d²/(ℓ² + 2S) is ½ (2 d² ib² − ib).
+            g_l2[k] += 0.5 * sq;
+        }
+    }
+    for (r, &(a, b)) in pair_index.iter().enumerate() {
+        let sum_w = per_pair[(r, 0)];
+        g_rbf += 2.0 * sum_w / p.rbf_variance;
+        psi2_pair_terms(p, a, b, &mut zbar);
+        for k in 0..q {
+            // Σ_i w d ib = Σ_i w μ ib − z̄ Σ_i w ib.
+            let swd = per_pair[(r, 1 + q + k)] - zbar[k] * per_pair[(r, 1 + k)];
+            let dz = p.inducing[a * q + k] - p.inducing[b * q + k];
+            let half = dz / (2.0 * l2[k]);
+            grad[o_z + a * q + k] += swd - sum_w * half;
+            grad[o_z + b * q + k] += swd + sum_w * half;
+            g_l2[k] += sum_w * (0.5 / l2[k] + half * half);
         }
     }
     // Kmm.
