@@ -7,13 +7,24 @@ use crate::analysis::{CurveSummary, MeanSd, Split};
 use crate::app::state::{AppState, CURVE_FOLDS};
 
 use super::model::METHODS;
+use crate::reduce::Method;
 
-/// One colour per method of [`METHODS`].
-pub const METHOD_COLORS: [egui::Color32; 4] = [
+/// One colour per method of [`CURVE_METHODS`] (the linear ones first, as [`METHODS`]).
+pub const METHOD_COLORS: [egui::Color32; 5] = [
     egui::Color32::from_rgb(90, 170, 255),
     egui::Color32::from_rgb(255, 160, 60),
     egui::Color32::from_rgb(110, 220, 120),
     egui::Color32::from_rgb(200, 130, 230),
+    egui::Color32::from_rgb(240, 90, 110),
+];
+
+/// Every method the curves can show: [`METHODS`], then the DP-BGPLVM.
+pub const CURVE_METHODS: [Method; 5] = [
+    METHODS[0],
+    METHODS[1],
+    METHODS[2],
+    METHODS[3],
+    Method::Gplvm,
 ];
 
 pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
@@ -32,6 +43,11 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
         {
             state.compute_curves();
         }
+        ui.add_enabled(
+            !busy,
+            egui::Checkbox::new(&mut state.curves_gplvm, "DP-BGPLVM"),
+        )
+        .on_hover_text("Include the DP-Bayesian GPLVM (the slowest method to fit)");
         if let Some((_, job)) = &state.curves_job {
             let progress = job.progress.clone();
             ui.add(egui::ProgressBar::new(progress.fraction()).show_percentage());
@@ -73,7 +89,7 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
             .legend(Legend::default())
             .x_axis_label("dims")
             .show(ui, |plot| {
-                for (method, color) in METHODS.iter().zip(METHOD_COLORS) {
+                for (method, color) in CURVE_METHODS.iter().zip(METHOD_COLORS) {
                     for split in [Split::Train, Split::Test] {
                         let mine: Vec<(f64, MeanSd)> = rows
                             .iter()
@@ -125,7 +141,7 @@ fn held_out_table(ui: &mut egui::Ui, rows: &[CurveSummary], dims: usize, cm: Opt
             ui.strong("training");
             ui.strong("held-out");
             ui.end_row();
-            for method in METHODS {
+            for method in CURVE_METHODS {
                 let get = |split| {
                     at.iter()
                         .find(|r| r.method == method && r.split == split)

@@ -158,6 +158,8 @@ pub struct AppState {
     pub curves_job: Option<(usize, Job<Vec<CurveSummary>>)>,
     /// Largest dims of the error curves.
     pub curves_max_dims: usize,
+    /// Whether the error curves include the DP-BGPLVM (the slowest method to fit).
+    pub curves_gplvm: bool,
     pub latent: HashMap<(usize, usize), LatentReport>,
     pub latent_job: Option<((usize, usize), Job<LatentReport>)>,
     pub sampler: Sampler,
@@ -197,6 +199,7 @@ impl AppState {
             curves: HashMap::new(),
             curves_job: None,
             curves_max_dims: 15,
+            curves_gplvm: true,
             latent: HashMap::new(),
             latent_job: None,
             sampler: Sampler {
@@ -450,11 +453,16 @@ impl AppState {
     }
 
     /// Fig. 3 curves for the current primitive: 5-fold cross-validation of FPCA, normalized
-    /// FPCA, SFPCA and plain PCA, dims up to [`AppState::curves_max_dims`].
+    /// FPCA, SFPCA, plain PCA and (unless switched off) the DP-BGPLVM, dims up to
+    /// [`AppState::curves_max_dims`].
     pub fn compute_curves(&mut self) {
         let Some(db) = self.db.clone() else { return };
         let index = self.primitive;
         let max_dims = self.curves_max_dims;
+        let mut methods = gui_methods();
+        if self.curves_gplvm {
+            methods.push(MethodParams::new(Method::Gplvm));
+        }
         if self.curves_job.is_some() {
             return;
         }
@@ -468,7 +476,7 @@ impl AppState {
             let folds = make_folds(&all, &kfold_splits(all.len(), folds, 0));
             let max = crate::analysis::max_dims(&folds).min(max_dims);
             let params = CurveParams {
-                methods: gui_methods(),
+                methods,
                 dims: (1..=max).collect(),
             };
             crate::analysis::error_curves(&folds, &params, progress)

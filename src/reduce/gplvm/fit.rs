@@ -78,15 +78,15 @@ pub fn objective(
 }
 
 /// GPy's `Logexp` transform of positive parameters: x = ln(1 + eᶿ).
-fn logexp(t: f64) -> f64 {
+pub(super) fn logexp(t: f64) -> f64 {
     if t > 36.0 { t } else { t.exp().ln_1p() }
 }
 
-fn logexp_inverse(x: f64) -> f64 {
+pub(super) fn logexp_inverse(x: f64) -> f64 {
     if x > 36.0 { x } else { x.exp_m1().ln() }
 }
 
-fn logexp_slope(t: f64) -> f64 {
+pub(super) fn logexp_slope(t: f64) -> f64 {
     1.0 / (1.0 + (-t).exp())
 }
 
@@ -124,6 +124,9 @@ pub struct FittedGplvm {
     pub iterations: usize,
     pub evaluations: usize,
     pub seconds: f64,
+    /// What projecting new clips needs, computed on first use (not saved).
+    #[serde(skip)]
+    pub(super) new_point_terms: super::infer::NewPointCache,
 }
 
 /// Gram-orthonormal coordinates of every clip (N × K·D, row-major per clip: Lᵀ C).
@@ -337,6 +340,7 @@ pub fn fit_gplvm(
         iterations,
         evaluations,
         seconds: started.elapsed().as_secs_f64(),
+        new_point_terms: Default::default(),
     })
 }
 
@@ -573,86 +577,5 @@ impl FittedGplvm {
             }
         }
         c
-    }
-
-    /// The latent point of new coefficients: the MAP of x* under the fitted GP (predictive
-    /// mean, noise σ²) and the N(0, I) prior, by L-BFGS from the latent mean of the training
-    /// clip whose prediction is closest.
-    pub fn project(&self, coefficients: &[f64]) -> Vec<f64> {
-        let (k, d, q) = (self.basis_size, self.feature_dims, self.dims());
-        let mut y = vec![0.0; k * d]; // uncentred, as `predict` returns
-        for a in 0..k {
-            for j in 0..d {
-                y[a * d + j] = (0..k)
-                    .map(|b| self.gram_factor[b * k + a] * coefficients[b * d + j])
-                    .sum();
-            }
-        }
-        let p = y.len();
-        if let Some(i) = self
-            .training
-            .chunks_exact(p)
-            .position(|row| row == y.as_slice())
-        {
-            return self.params.mean[i * q..(i + 1) * q].to_vec();
-        }
-        let beta = 1.0 / self.params.noise_variance.max(1e-8);
-        let loss = |x: &[f64], grad: Option<&mut [f64]>| -> f64 {
-            let pred = self.predict(x);
-            let kx = rbf_cross(&self.params, x);
-            let r: Vec<f64> = (0..p).map(|j| pred[j] - y[j]).collect();
-            let f = 0.5 * beta * r.iter().map(|v| v * v).sum::<f64>()
-                + 0.5 * x.iter().map(|v| v * v).sum::<f64>();
-            if let Some(g) = grad {
-                g.copy_from_slice(x);
-                let m = self.params.num_inducing();
-                for b in 0..m {
-                    let dot: f64 = (0..p).map(|j| r[j] * self.woodbury[b * p + j]).sum();
-                    for kq in 0..q {
-                        let l2 = self.params.lengthscale[kq].powi(2);
-                        let dk = -kx[(0, b)] * (x[kq] - self.params.inducing[b * q + kq]) / l2;
-                        g[kq] += beta * dot * dk;
-                    }
-                }
-            }
-            f
-        };
-        let n = self.params.num_points();
-        let start = (0..n)
-            .min_by(|&a, &b| {
-                let fa = loss(&self.params.mean[a * q..(a + 1) * q], None);
-                let fb = loss(&self.params.mean[b * q..(b + 1) * q], None);
-                fa.total_cmp(&fb)
-            })
-            .map(|i| self.params.mean[i * q..(i + 1) * q].to_vec())
-            .unwrap_or_else(|| vec![0.0; q]);
-        let Ok(bounds) =
-            rcompat_lbfgsb::Bounds::new(vec![f64::NEG_INFINITY; q], vec![f64::INFINITY; q])
-        else {
-            return start;
-        };
-        let mut control = rcompat_lbfgsb::OptimControl::default_for_dimension(q);
-        control.maxit = 200;
-        let value = |x: &[f64]| loss(x, None);
-        let grad = |x: &[f64]| {
-            let mut g = vec![0.0; q];
-            loss(x, Some(&mut g));
-            g
-        };
-        match rcompat_lbfgsb::optim_lbfgsb_with_gradient(
-            start.clone(),
-            bounds,
-            value,
-            grad,
-            control,
-        ) {
-            Ok(r)
-                if r.par.iter().all(|v| v.is_finite())
-                    && loss(&r.par, None) <= loss(&start, None) =>
-            {
-                r.par
-            }
-            _ => start,
-        }
     }
 }

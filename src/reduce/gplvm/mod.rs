@@ -7,13 +7,16 @@
 
 mod bound;
 mod fit;
+mod infer;
 mod prior;
+mod psi;
 
 pub use bound::{BoundError, GplvmParameters, KMM_JITTER, Observations, bound};
 pub use fit::{
     FittedGplvm, GplvmParams, GplvmReport, coordinates, fit_gplvm, initial_parameters,
     numpy_permutation, objective, optimize, prior_labels,
 };
+pub use infer::InferredPoint;
 pub use prior::DiscriminativePrior;
 
 #[cfg(test)]
