@@ -39,28 +39,48 @@ pub(super) fn psi1(p: &GplvmParameters) -> Mat<f64> {
 /// Ψ2 that do not depend on Z.
 fn psi2_point_terms(p: &GplvmParameters) -> (Vec<f64>, Vec<f64>) {
     let (n, q) = (p.num_points(), p.dims);
-    let mut inv_b = vec![0.0; n * q];
+    let inv_b = psi2_inv_b(p);
     let mut half_log = vec![0.0; n];
     for i in 0..n {
         for k in 0..q {
             let l2 = p.lengthscale[k] * p.lengthscale[k];
-            let b = l2 + 2.0 * p.variance[i * q + k];
-            inv_b[i * q + k] = 1.0 / b;
-            half_log[i] += 0.5 * (l2 / b).ln();
+            half_log[i] += 0.5 * (l2 * inv_b[i * q + k]).ln();
         }
     }
     (inv_b, half_log)
 }
 
-/// The Z part of the (a, b) entry of Ψ2: ln σ_f⁴ − Σ_q (z_a − z_b)²/(4ℓ²), and z̄ = (z_a + z_b)/2.
-fn psi2_pair_terms(p: &GplvmParameters, a: usize, b: usize, zbar: &mut [f64]) -> f64 {
+/// 1/(ℓ² + 2S) per point and dimension (N × Q).
+fn psi2_inv_b(p: &GplvmParameters) -> Vec<f64> {
     let q = p.dims;
-    let mut zpart = 2.0 * p.rbf_variance.ln();
+    p.variance
+        .iter()
+        .enumerate()
+        .map(|(j, s)| {
+            let l = p.lengthscale[j % q];
+            1.0 / (l * l + 2.0 * s)
+        })
+        .collect()
+}
+
+/// z̄ = (z_a + z_b)/2.
+fn pair_mean(p: &GplvmParameters, a: usize, b: usize, zbar: &mut [f64]) {
+    let q = p.dims;
+    for k in 0..q {
+        zbar[k] = 0.5 * (p.inducing[a * q + k] + p.inducing[b * q + k]);
+    }
+}
+
+/// The Z part of the (a, b) entry of Ψ2: ln σ_f⁴ − Σ_q (z_a − z_b)²/(4ℓ²) (with
+/// `log_sf4` = ln σ_f⁴), and z̄ = (z_a + z_b)/2.
+fn psi2_pair_terms(p: &GplvmParameters, log_sf4: f64, a: usize, b: usize, zbar: &mut [f64]) -> f64 {
+    let q = p.dims;
+    let mut zpart = log_sf4;
     for k in 0..q {
         let d = p.inducing[a * q + k] - p.inducing[b * q + k];
         zpart -= d * d / (4.0 * p.lengthscale[k] * p.lengthscale[k]);
-        zbar[k] = 0.5 * (p.inducing[a * q + k] + p.inducing[b * q + k]);
     }
+    pair_mean(p, a, b, zbar);
     zpart
 }
 
@@ -73,20 +93,36 @@ pub(super) fn psi2(p: &GplvmParameters) -> (Mat<f64>, Mat<f64>) {
     let (inv_b, half_log) = psi2_point_terms(p);
     let mut out = Mat::<f64>::zeros(m, m);
     let mut per_point = Mat::<f64>::zeros(n, m * (m + 1) / 2);
+    // Dimension-major copies, so that the loops over points run over contiguous memory (the
+    // same operations in the same order per point as the formula).
+    let mean_t: Vec<f64> = (0..q)
+        .flat_map(|k| (0..n).map(move |i| p.mean[i * q + k]))
+        .collect();
+    let inv_b_t: Vec<f64> = (0..q)
+        .flat_map(|k| (0..n).map(|i| inv_b[i * q + k]).collect::<Vec<_>>())
+        .collect();
+    let mut log = vec![0.0; n];
+    let log_sf4 = 2.0 * p.rbf_variance.ln();
     let mut pair = 0;
     let mut zbar = vec![0.0; q];
     for a in 0..m {
         for b in 0..=a {
-            let zpart = psi2_pair_terms(p, a, b, &mut zbar);
-            let mut s = 0.0;
-            for i in 0..n {
-                let mut log = zpart + half_log[i];
-                for k in 0..q {
-                    let d = p.mean[i * q + k] - zbar[k];
-                    log -= d * d * inv_b[i * q + k];
+            let zpart = psi2_pair_terms(p, log_sf4, a, b, &mut zbar);
+            for (l, h) in log.iter_mut().zip(&half_log) {
+                *l = zpart + h;
+            }
+            for k in 0..q {
+                let (mk, ik) = (&mean_t[k * n..(k + 1) * n], &inv_b_t[k * n..(k + 1) * n]);
+                let zk = zbar[k];
+                for ((l, mu), ib) in log.iter_mut().zip(mk).zip(ik) {
+                    let d = mu - zk;
+                    *l -= d * d * ib;
                 }
-                let v = log.exp();
-                per_point[(i, pair)] = v;
+            }
+            let mut s = 0.0;
+            for (dst, l) in per_point.col_mut(pair).iter_mut().zip(&log) {
+                let v = l.exp();
+                *dst = v;
                 s += v;
             }
             pair += 1;
@@ -163,7 +199,7 @@ pub(super) fn psi_gradient(
     // the gradient needs is Σ_r w_ir (1, z̄_r, z̄_r²) per point or Σ_i w_ir (1, ib_i, μ_i ib_i)
     // per pair: four thin matrix products instead of a loop over points × pairs × dims.
     // (Only the gradient is expanded this way; the value keeps (μ − z̄)² as it is.)
-    let (inv_b, _) = psi2_point_terms(p);
+    let inv_b = psi2_inv_b(p);
     let pairs = m * (m + 1) / 2;
     let mut pair_index = Vec::with_capacity(pairs);
     for a in 0..m {
@@ -213,7 +249,7 @@ pub(super) fn psi_gradient(
     for (r, &(a, b)) in pair_index.iter().enumerate() {
         let sum_w = per_pair[(r, 0)];
         g_rbf += 2.0 * sum_w / p.rbf_variance;
-        psi2_pair_terms(p, a, b, &mut zbar);
+        pair_mean(p, a, b, &mut zbar);
         for k in 0..q {
             // Σ_i w d ib = Σ_i w μ ib − z̄ Σ_i w ib.
             let swd = per_pair[(r, 1 + q + k)] - zbar[k] * per_pair[(r, 1 + k)];
