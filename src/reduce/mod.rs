@@ -28,6 +28,8 @@ pub mod gplvm;
 mod params;
 mod pca;
 mod sfpca;
+#[cfg(test)]
+mod sfpca_dense;
 
 pub use data::FunctionalSet;
 pub use fitted::FittedReduction;

@@ -349,6 +349,28 @@ pub fn top_eigen(z: &Mat<f64>) -> Result<(Mat<f64>, Vec<f64>), ReduceError> {
     Ok((q, lambda))
 }
 
+/// A thin SVD Z = U Σ Vᵀ (N × M, r = min(N, M)), singular values in decreasing order.
+pub struct Spectrum {
+    pub u: Mat<f64>,
+    pub sigma: Vec<f64>,
+    pub v: Mat<f64>,
+}
+
+/// The thin SVD of `z`, sorted by decreasing singular value.
+pub fn thin_spectrum(z: &Mat<f64>) -> Result<Spectrum, ReduceError> {
+    let svd = z.thin_svd().map_err(|_| ReduceError::Eigen)?;
+    let s = svd.S().column_vector();
+    let r = s.nrows();
+    let mut order: Vec<usize> = (0..r).collect();
+    order.sort_by(|&a, &b| s[b].total_cmp(&s[a]));
+    let (u, v) = (svd.U(), svd.V());
+    Ok(Spectrum {
+        u: Mat::from_fn(u.nrows(), r, |i, j| u[(i, order[j])]),
+        sigma: order.iter().map(|&j| s[j].max(0.0)).collect(),
+        v: Mat::from_fn(v.nrows(), r, |i, j| v[(i, order[j])]),
+    })
+}
+
 /// Number of eigenvalues above 1e-12 of the largest (the dimensions the clips really span).
 pub fn numerical_rank(lambda: &[f64]) -> usize {
     let top = lambda.first().copied().unwrap_or(0.0).max(1e-300);

@@ -11,7 +11,9 @@ use rayon::prelude::*;
 
 use super::data::FunctionalSet;
 use super::fk_adjoint::{FkScratch, frame_error};
-use super::pca::{ReduceError, Reduction, coordinates, method_weights, numerical_rank, top_eigen};
+use super::pca::{
+    ReduceError, Reduction, Spectrum, coordinates, method_weights, numerical_rank, thin_spectrum,
+};
 use super::{Method, WeightSource};
 use crate::motion::features;
 use crate::progress::Progress;
@@ -128,16 +130,16 @@ pub struct SfpcaReport {
 
 /// The eq. 7 objective on a fixed training set, with its analytic gradient.
 pub struct SfpcaObjective<'a> {
-    set: &'a FunctionalSet,
-    dims: usize,
+    pub(super) set: &'a FunctionalSet,
+    pub(super) dims: usize,
     /// Centered, unweighted coordinates `Lᵀ C − mean`, N × M.
-    a_bar: Mat<f64>,
+    pub(super) a_bar: Mat<f64>,
     /// Mean coefficients (K × D).
     c_mean: Vec<f64>,
     /// L⁻¹, K × K row-major.
-    l_inv: Vec<f64>,
+    pub(super) l_inv: Vec<f64>,
     /// FK positions of the functional data itself, per clip T × J.
-    targets: Vec<Vec<DVec3>>,
+    pub(super) targets: Vec<Vec<DVec3>>,
 }
 
 /// Builds the objective of `set` at `dims` components.
@@ -187,23 +189,93 @@ pub fn sfpca_objective(set: &FunctionalSet, dims: usize) -> SfpcaObjective<'_> {
 
 impl SfpcaObjective<'_> {
     /// The objective (mean squared joint distance) and, when asked, its gradient in `w`.
+    ///
+    /// With Z = U Σ Vᵀ the thin SVD of the weighted coordinates (N × M, r = min(N, M)) and
+    /// S = U_p U_pᵀ Z the rank-p reconstruction, the derivative of the eigenprojector U_p U_pᵀ
+    /// of Z Zᵀ is written in that basis: the directions u_j (p ≤ j < r) through
+    /// uⱼᵀ E u_i / (λ_i − λ_j), the null space of Z Zᵀ (when N > M) through the residual of
+    /// E u_i off the range of U, divided by λ_i. No N × N matrix is formed: the cost per
+    /// evaluation is O(N M²) for the SVD and O(N M p) for the rest, linear in the clips.
     pub fn evaluate(
         &self,
         w: &[f64],
         gradient: bool,
     ) -> Result<(f64, Option<Vec<f64>>), ReduceError> {
+        let (n, d) = (self.set.len(), self.set.dims);
+        let m = self.a_bar.ncols();
+        let p = self.dims;
+        let (z, spec) = self.spectrum(w)?;
+        let r = spec.sigma.len();
+        let up = spec.u.subcols(0, p);
+        let sp = Mat::<f64>::from_fn(p, m, |i, j| spec.sigma[i] * spec.v[(j, i)]); // Σ_p V_pᵀ
+        let s = up * &sp;
+        let (loss, per_clip) = self.clip_losses(&s, w, gradient);
+        if !gradient {
+            return Ok((loss, None));
+        }
+        let scale = 1.0 / (n * self.set.frames() * self.set.skeleton.num_joints()) as f64;
+        let mut grad = vec![0.0; d];
+        // R = S W⁻¹: explicit term and dL/dS.
+        let g_s = Mat::<f64>::from_fn(n, m, |i, j| per_clip[i][j] * scale / w[j % d]);
+        for i in 0..n {
+            for j in 0..m {
+                let dd = j % d;
+                grad[dd] -= per_clip[i][j] * scale * s[(i, j)] / (w[dd] * w[dd]);
+            }
+        }
+        // A = (E + Eᵀ) U_p with E = G_S Zᵀ: G_S (V_p Σ_p) + Z (G_Sᵀ U_p), N × p.
+        let a = &g_s * sp.transpose() + &z * (g_s.transpose() * up);
+        let c = spec.u.transpose() * &a; // r × p
+        let lambda: Vec<f64> = spec.sigma.iter().map(|v| v * v).collect();
+        let top = lambda.first().copied().unwrap_or(0.0);
+        let f_tilde = Mat::<f64>::from_fn(r, p, |j, i| {
+            let gap = lambda[i] - lambda[j];
+            if j >= p && gap > 1e-14 * top {
+                c[(j, i)] / gap
+            } else {
+                0.0
+            }
+        });
+        // Φ Z = (U F̃ + A_⊥ Λ_p⁻¹) Σ_p V_pᵀ and Φᵀ Z = U_p F̃ᵀ Σ Vᵀ (A_⊥ ⟂ Z).
+        let mut left = &spec.u * &f_tilde; // N × p
+        if r < n {
+            let residual = &a - &spec.u * &c;
+            for i in 0..p {
+                if lambda[i] > 1e-14 * top {
+                    let inv = 1.0 / lambda[i];
+                    for row in 0..n {
+                        left[(row, i)] += residual[(row, i)] * inv;
+                    }
+                }
+            }
+        }
+        let sv = Mat::<f64>::from_fn(r, m, |i, j| spec.sigma[i] * spec.v[(j, i)]); // Σ Vᵀ
+        let g_z = up * (up.transpose() * &g_s + f_tilde.transpose() * &sv) + &left * &sp;
+        for i in 0..n {
+            for j in 0..m {
+                grad[j % d] += g_z[(i, j)] * self.a_bar[(i, j)];
+            }
+        }
+        Ok((loss, Some(grad)))
+    }
+
+    /// The loss at reconstruction S (N × M, weighted coordinates) and, when asked, each
+    /// clip's dL/dR (unscaled, in unweighted Gram coordinates).
+    pub(super) fn clip_losses(
+        &self,
+        s: &Mat<f64>,
+        w: &[f64],
+        gradient: bool,
+    ) -> (f64, Vec<Vec<f64>>) {
         let set = self.set;
         let (n, k, d) = (set.len(), set.basis_size(), set.dims);
         let (t, nj) = (set.frames(), set.skeleton.num_joints());
-        let p = self.dims;
-        let (z, q, lambda, s) = self.project(w)?;
-        let qp = q.subcols(0, p);
         let scale = 1.0 / (n * t * nj) as f64;
         // Per clip: reconstruction, FK, loss and dLoss/dR.
         let per_clip: Vec<(f64, Vec<f64>)> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let y_hat = self.reconstructed_curves(&s, i, w);
+                let y_hat = self.reconstructed_curves(s, i, w);
                 let mut scratch = FkScratch::default();
                 let mut g_y = vec![0.0; t * d];
                 let mut loss = 0.0;
@@ -246,39 +318,7 @@ impl SfpcaObjective<'_> {
             })
             .collect();
         let loss = per_clip.iter().map(|(l, _)| l).sum::<f64>() * scale;
-        if !gradient {
-            return Ok((loss, None));
-        }
-        let mut grad = vec![0.0; d];
-        // R = S W⁻¹: explicit term and dL/dS.
-        let g_s = Mat::<f64>::from_fn(n, k * d, |i, j| per_clip[i].1[j] * scale / w[j % d]);
-        for i in 0..n {
-            for j in 0..k * d {
-                let dd = j % d;
-                grad[dd] -= per_clip[i].1[j] * scale * s[(i, j)] / (w[dd] * w[dd]);
-            }
-        }
-        // S = P_U Z with P_U the top-p eigenprojector of H = Z Zᵀ.
-        let e = &g_s * z.transpose();
-        let e_sym = &e + e.transpose();
-        let et = q.transpose() * &e_sym * &q;
-        let mut f_tilde = Mat::<f64>::zeros(n, n);
-        for i in 0..p {
-            for j in p..n {
-                let gap = lambda[i] - lambda[j];
-                if gap > 1e-14 * lambda[0] {
-                    f_tilde[(j, i)] = et[(j, i)] / gap;
-                }
-            }
-        }
-        let phi = &q * &f_tilde * q.transpose();
-        let g_z = qp * (qp.transpose() * &g_s) + (&phi + phi.transpose()) * &z;
-        for i in 0..n {
-            for j in 0..k * d {
-                grad[j % d] += g_z[(i, j)] * self.a_bar[(i, j)];
-            }
-        }
-        Ok((loss, Some(grad)))
+        (loss, per_clip.into_iter().map(|(_, g)| g).collect())
     }
 
     /// The mean joint distance (not squared) of the reconstruction at weights `w`: the
@@ -287,7 +327,7 @@ impl SfpcaObjective<'_> {
         let set = self.set;
         let (n, d) = (set.len(), set.dims);
         let (t, nj) = (set.frames(), set.skeleton.num_joints());
-        let (_, _, _, s) = self.project(w)?;
+        let s = self.reconstruction(w)?;
         let total: f64 = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -309,13 +349,12 @@ impl SfpcaObjective<'_> {
         Ok(total / (n * t * nj) as f64)
     }
 
-    /// Weighted coordinates `Z`, the eigenvectors and -values of `Z Zᵀ`, and the rank-p
-    /// projection `S = Q_p Q_pᵀ Z`.
-    #[allow(clippy::type_complexity)]
-    fn project(&self, w: &[f64]) -> Result<(Mat<f64>, Mat<f64>, Vec<f64>, Mat<f64>), ReduceError> {
+    /// Weighted coordinates `Z` and their thin SVD, after checking the rank.
+    pub(super) fn spectrum(&self, w: &[f64]) -> Result<(Mat<f64>, Spectrum), ReduceError> {
         let (n, k, d) = (self.set.len(), self.set.basis_size(), self.set.dims);
         let z = Mat::<f64>::from_fn(n, k * d, |i, j| self.a_bar[(i, j)] * w[j % d]);
-        let (q, lambda) = top_eigen(&z)?;
+        let spec = thin_spectrum(&z)?;
+        let lambda: Vec<f64> = spec.sigma.iter().map(|v| v * v).collect();
         let rank = numerical_rank(&lambda);
         if self.dims > rank {
             return Err(ReduceError::TooManyDims {
@@ -324,13 +363,19 @@ impl SfpcaObjective<'_> {
                 rank,
             });
         }
-        let qp = q.subcols(0, self.dims);
-        let s = qp * (qp.transpose() * &z);
-        Ok((z, q, lambda, s))
+        Ok((z, spec))
+    }
+
+    /// The rank-p reconstruction `S = U_p Σ_p V_pᵀ` at weights `w`.
+    fn reconstruction(&self, w: &[f64]) -> Result<Mat<f64>, ReduceError> {
+        let (_, spec) = self.spectrum(w)?;
+        let (p, m) = (self.dims, self.a_bar.ncols());
+        let sp = Mat::<f64>::from_fn(p, m, |i, j| spec.sigma[i] * spec.v[(j, i)]);
+        Ok(spec.u.subcols(0, p) * sp)
     }
 
     /// Clip `i`'s reconstructed curves (T × D) from its projected coordinates (eq. 6).
-    fn reconstructed_curves(&self, s: &Mat<f64>, i: usize, w: &[f64]) -> Vec<f64> {
+    pub(super) fn reconstructed_curves(&self, s: &Mat<f64>, i: usize, w: &[f64]) -> Vec<f64> {
         let (k, d) = (self.set.basis_size(), self.set.dims);
         let mut c_hat = self.c_mean.clone();
         for kk in 0..k {
