@@ -41,6 +41,10 @@ pub enum BenchWhat {
         dims: super::DimsList,
         #[arg(long, default_value_t = 20)]
         repeat: usize,
+        /// Cost growth instead of fits: one objective + gradient evaluation on sets of these
+        /// many clips (the primitive's clips repeated cyclically), e.g. `250,1000,4000`.
+        #[arg(long, value_delimiter = ',')]
+        clips: Vec<usize>,
     },
     /// Sampling throughput of an SFPCA model (no file output) and its held-out log-likelihood.
     Sample {
@@ -124,6 +128,14 @@ pub fn run(args: &BenchArgs) -> CliResult {
             primitive,
             dims,
             repeat,
+            clips,
+        } if !clips.is_empty() => bench_sfpca_growth(db, primitive, &dims.0, clips, *repeat),
+        BenchWhat::Sfpca {
+            db,
+            primitive,
+            dims,
+            repeat,
+            ..
         } => bench_sfpca(db, primitive, &dims.0, *repeat),
         BenchWhat::Gplvm {
             db,
@@ -279,6 +291,66 @@ fn bench_build_db(db: &std::path::Path, repeat: usize) -> CliResult {
         mean,
         times.len()
     );
+    Ok(())
+}
+
+/// Seconds of one SFPCA objective + gradient evaluation per clip count (the issue's growth
+/// check: cost ∝ N means 4× from 1,000 to 4,000 clips).
+fn bench_sfpca_growth(
+    db: &std::path::Path,
+    primitive: &str,
+    dims: &[usize],
+    clips: &[usize],
+    repeat: usize,
+) -> CliResult {
+    use crate::reduce::{FunctionalSet, sfpca_objective};
+    let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
+    let p = db.primitive(primitive)?;
+    let base = FunctionalSet::from_primitive(p, None);
+    println!(
+        "SFPCA cost growth on {} / {}: {} distinct clips repeated cyclically, K = {}, D = {}, \
+         M = K·D = {}, {} threads; best of {repeat}",
+        db.name,
+        p.name,
+        base.len(),
+        base.basis_size(),
+        base.dims,
+        base.basis_size() * base.dims,
+        rayon::current_num_threads()
+    );
+    println!(
+        "{:>7} {:>5} {:>14} {:>20} {:>16}",
+        "clips", "dims", "objective ms", "objective+grad ms", "growth vs prev"
+    );
+    let w = vec![1.0; base.dims];
+    for &d in dims {
+        let mut previous: Option<(usize, f64)> = None;
+        for &n in clips {
+            let indices: Vec<usize> = (0..n).map(|i| i % base.len()).collect();
+            let set = base.subset(&indices);
+            let objective = sfpca_objective(&set, d);
+            let time = |gradient: bool| -> Result<f64, Box<dyn std::error::Error>> {
+                let mut best = f64::INFINITY;
+                for _ in 0..repeat.max(1) {
+                    let t = Instant::now();
+                    objective.evaluate(&w, gradient)?;
+                    best = best.min(t.elapsed().as_secs_f64());
+                }
+                Ok(best)
+            };
+            let (value, full) = (time(false)?, time(true)?);
+            let growth = previous.map_or(String::from("-"), |(pn, pt)| {
+                format!("{:.2}× for {:.2}× clips", full / pt, n as f64 / pn as f64)
+            });
+            println!(
+                "{n:>7} {d:>5} {:>14.2} {:>20.2} {:>16}",
+                value * 1e3,
+                full * 1e3,
+                growth
+            );
+            previous = Some((n, full));
+        }
+    }
     Ok(())
 }
 

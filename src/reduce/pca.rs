@@ -349,26 +349,47 @@ pub fn top_eigen(z: &Mat<f64>) -> Result<(Mat<f64>, Vec<f64>), ReduceError> {
     Ok((q, lambda))
 }
 
-/// A thin SVD Z = U Σ Vᵀ (N × M, r = min(N, M)), singular values in decreasing order.
+/// The thin SVD Z = U Σ Vᵀ (N × M, r = min(N, M)) as SFPCA needs it: U (N × r), Σ in
+/// decreasing order and Σ Vᵀ = Uᵀ Z (r × M). Columns of U whose singular value is below the
+/// numerical rank ([`numerical_rank`]) are zero when N > M: those directions then count as
+/// the null space of Z Zᵀ.
 pub struct Spectrum {
     pub u: Mat<f64>,
     pub sigma: Vec<f64>,
-    pub v: Mat<f64>,
+    pub sv: Mat<f64>,
 }
 
-/// The thin SVD of `z`, sorted by decreasing singular value.
+/// [`Spectrum`] from the eigendecomposition of the smaller Gram matrix: Z Zᵀ (N × N) when
+/// N ≤ M, else Zᵀ Z (M × M) with U = Z V Σ⁻¹. The cost is O(min(N, M)² max(N, M)): linear in
+/// the clips once they outnumber the coordinates.
 pub fn thin_spectrum(z: &Mat<f64>) -> Result<Spectrum, ReduceError> {
-    let svd = z.thin_svd().map_err(|_| ReduceError::Eigen)?;
-    let s = svd.S().column_vector();
-    let r = s.nrows();
-    let mut order: Vec<usize> = (0..r).collect();
-    order.sort_by(|&a, &b| s[b].total_cmp(&s[a]));
-    let (u, v) = (svd.U(), svd.V());
-    Ok(Spectrum {
-        u: Mat::from_fn(u.nrows(), r, |i, j| u[(i, order[j])]),
-        sigma: order.iter().map(|&j| s[j].max(0.0)).collect(),
-        v: Mat::from_fn(v.nrows(), r, |i, j| v[(i, order[j])]),
-    })
+    let (n, m) = (z.nrows(), z.ncols());
+    if n <= m {
+        let (u, lambda) = top_eigen(z)?;
+        let sv = u.transpose() * z;
+        return Ok(Spectrum {
+            u,
+            sigma: lambda.iter().map(|l| l.sqrt()).collect(),
+            sv,
+        });
+    }
+    let g = z.transpose() * z;
+    let eig = g
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| ReduceError::Eigen)?;
+    let s = eig.S().column_vector();
+    let vecs = eig.U();
+    let lambda: Vec<f64> = (0..m).rev().map(|i| s[i].max(0.0)).collect();
+    let v = Mat::<f64>::from_fn(m, m, |i, j| vecs[(i, m - 1 - j)]);
+    let rank = numerical_rank(&lambda);
+    let sigma: Vec<f64> = lambda.iter().map(|l| l.sqrt()).collect();
+    let mut u = z * &v;
+    for (j, sj) in sigma.iter().enumerate() {
+        let f = if j < rank { 1.0 / sj } else { 0.0 };
+        u.col_mut(j).iter_mut().for_each(|x| *x *= f);
+    }
+    let sv = Mat::<f64>::from_fn(m, m, |i, j| sigma[i] * v[(j, i)]);
+    Ok(Spectrum { u, sigma, sv })
 }
 
 /// Number of eigenvalues above 1e-12 of the largest (the dimensions the clips really span).

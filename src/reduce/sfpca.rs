@@ -207,8 +207,8 @@ impl SfpcaObjective<'_> {
         let (z, spec) = self.spectrum(w)?;
         let r = spec.sigma.len();
         let up = spec.u.subcols(0, p);
-        let sp = Mat::<f64>::from_fn(p, m, |i, j| spec.sigma[i] * spec.v[(j, i)]); // Σ_p V_pᵀ
-        let s = up * &sp;
+        let sp = spec.sv.subrows(0, p); // Σ_p V_pᵀ
+        let s = up * sp;
         let (loss, per_clip) = self.clip_losses(&s, w, gradient);
         if !gradient {
             return Ok((loss, None));
@@ -249,8 +249,7 @@ impl SfpcaObjective<'_> {
                 }
             }
         }
-        let sv = Mat::<f64>::from_fn(r, m, |i, j| spec.sigma[i] * spec.v[(j, i)]); // Σ Vᵀ
-        let g_z = up * (up.transpose() * &g_s + f_tilde.transpose() * &sv) + &left * &sp;
+        let g_z = up * (up.transpose() * &g_s + f_tilde.transpose() * &spec.sv) + &left * sp;
         for i in 0..n {
             for j in 0..m {
                 grad[j % d] += g_z[(i, j)] * self.a_bar[(i, j)];
@@ -369,9 +368,8 @@ impl SfpcaObjective<'_> {
     /// The rank-p reconstruction `S = U_p Σ_p V_pᵀ` at weights `w`.
     fn reconstruction(&self, w: &[f64]) -> Result<Mat<f64>, ReduceError> {
         let (_, spec) = self.spectrum(w)?;
-        let (p, m) = (self.dims, self.a_bar.ncols());
-        let sp = Mat::<f64>::from_fn(p, m, |i, j| spec.sigma[i] * spec.v[(j, i)]);
-        Ok(spec.u.subcols(0, p) * sp)
+        let p = self.dims;
+        Ok(spec.u.subcols(0, p) * spec.sv.subrows(0, p))
     }
 
     /// Clip `i`'s reconstructed curves (T × D) from its projected coordinates (eq. 6).
