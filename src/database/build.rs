@@ -462,7 +462,17 @@ pub fn build_primitive(
     })
 }
 
+/// Up to this many clips the medoid is exact: each clip's DTW cost summed over all others.
+pub const MEDOID_ALL_PAIRS: usize = 300;
+/// Above [`MEDOID_ALL_PAIRS`]: candidates for the medoid, drawn by a seeded permutation...
+pub const MEDOID_CANDIDATES: usize = 64;
+/// ... each scored by its summed DTW cost to this many other clips of the same permutation.
+pub const MEDOID_SAMPLE: usize = 512;
+
 /// The medoid under DTW cost (pairwise, in parallel), or the clip closest to the mean length.
+/// Past [`MEDOID_ALL_PAIRS`] clips the medoid is taken among [`MEDOID_CANDIDATES`] seeded
+/// candidates scored against [`MEDOID_SAMPLE`] seeded others, so the cost per primitive stays
+/// bounded (all pairs would grow as N²) and the choice is reproducible.
 fn choose_reference(
     clips: &[Clip],
     positions: &[Vec<DVec3>],
@@ -483,23 +493,40 @@ fn choose_reference(
                 .unwrap_or(0))
         }
         ReferenceChoice::Medoid => {
-            let costs: Vec<f64> = (0..n)
-                .into_par_iter()
-                .map(|a| {
+            let (candidates, others): (Vec<usize>, Vec<usize>) = if n <= MEDOID_ALL_PAIRS {
+                ((0..n).collect(), (0..n).collect())
+            } else {
+                use rand::SeedableRng;
+                use rand::seq::SliceRandom;
+                let mut order: Vec<usize> = (0..n).collect();
+                order.shuffle(&mut rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(0));
+                let cands = order[..MEDOID_CANDIDATES].to_vec();
+                let rest = order[MEDOID_CANDIDATES..(MEDOID_CANDIDATES + MEDOID_SAMPLE).min(n)]
+                    .iter()
+                    .chain(&cands)
+                    .copied()
+                    .collect();
+                (cands, rest)
+            };
+            let costs: Vec<f64> = candidates
+                .par_iter()
+                .map(|&a| {
                     if progress.is_cancelled() {
                         return f64::INFINITY;
                     }
-                    (0..n)
-                        .filter(|&b| b != a)
-                        .map(|b| align(&positions[a], &positions[b], nj).cost)
+                    others
+                        .iter()
+                        .filter(|&&b| b != a)
+                        .map(|&b| align(&positions[a], &positions[b], nj).cost)
                         .sum()
                 })
                 .collect();
             if progress.is_cancelled() {
                 return Err(DatabaseError::Cancelled);
             }
-            Ok((0..n)
+            Ok((0..candidates.len())
                 .min_by(|&a, &b| costs[a].total_cmp(&costs[b]))
+                .map(|i| candidates[i])
                 .unwrap_or(0))
         }
     }

@@ -155,7 +155,9 @@ impl Reduction {
             }
         }
         let z = Mat::<f64>::from_fn(n, m, |i, j| xs[i][j] - mean[j]);
-        let (q, lambda) = top_eigen(&z)?;
+        // The thin SVD Z = U Σ Vᵀ from the smaller Gram matrix (cost linear in the clips).
+        let spec = thin_spectrum(&z)?;
+        let lambda: Vec<f64> = spec.sigma.iter().map(|s| s * s).collect();
         let rank = numerical_rank(&lambda);
         if dims > rank {
             return Err(ReduceError::TooManyDims {
@@ -164,14 +166,9 @@ impl Reduction {
                 rank,
             });
         }
-        // V_p = Zᵀ Q_p Λ_p^{-1/2}
+        // V_p = (Σ Vᵀ)_p / σ_p
         let components = (0..dims)
-            .map(|c| {
-                let s = lambda[c].sqrt();
-                (0..m)
-                    .map(|j| (0..n).map(|i| z[(i, j)] * q[(i, c)]).sum::<f64>() / s)
-                    .collect()
-            })
+            .map(|c| (0..m).map(|j| spec.sv[(c, j)] / spec.sigma[c]).collect())
             .collect();
         let denom = (n - 1) as f64;
         Ok(Reduction {
