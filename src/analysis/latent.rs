@@ -106,31 +106,28 @@ pub fn clip_labels(
     )
 }
 
-/// Squared Euclidean distances between all rows of `x` (n × d).
-fn distances(x: &[f64], n: usize, d: usize) -> Vec<f64> {
-    let mut out = vec![0.0; n * n];
-    for i in 0..n {
-        for j in i + 1..n {
-            let s: f64 = (0..d).map(|c| (x[i * d + c] - x[j * d + c]).powi(2)).sum();
-            out[i * n + j] = s;
-            out[j * n + i] = s;
-        }
+/// Squared Euclidean distances from row `i` of `x` (n × d) to every row.
+fn distances_from(x: &[f64], d: usize, i: usize, out: &mut [f64]) {
+    let xi = &x[i * d..(i + 1) * d];
+    for (o, xj) in out.iter_mut().zip(x.chunks_exact(d)) {
+        *o = xi.iter().zip(xj).map(|(a, b)| (a - b).powi(2)).sum();
     }
-    out
 }
 
-/// For each point, the other points ordered by distance (nearest first).
-fn neighbour_order(dist: &[f64], n: usize) -> Vec<Vec<usize>> {
-    (0..n)
-        .map(|i| {
-            let mut others: Vec<usize> = (0..n).filter(|&j| j != i).collect();
-            others.sort_by(|&a, &b| dist[i * n + a].total_cmp(&dist[i * n + b]).then(a.cmp(&b)));
-            others
-        })
-        .collect()
+/// The `k` nearest other points of `i` (nearest first; ties by index), from its distances.
+fn nearest(dist: &[f64], i: usize, k: usize) -> Vec<usize> {
+    let by = |a: &usize, b: &usize| dist[*a].total_cmp(&dist[*b]).then(a.cmp(b));
+    let mut others: Vec<usize> = (0..dist.len()).filter(|&j| j != i).collect();
+    if k < others.len() {
+        others.select_nth_unstable_by(k, by);
+        others.truncate(k);
+    }
+    others.sort_by(by);
+    others
 }
 
 /// Mean fraction of each point's `k` nearest neighbours (in `x`, n × d) with the same label.
+/// One row of distances per point at a time (O(n) memory per thread, O(n² d) time).
 ///
 /// ```
 /// use motion_atlas::analysis::knn_agreement;
@@ -138,18 +135,23 @@ fn neighbour_order(dist: &[f64], n: usize) -> Vec<Vec<usize>> {
 /// assert_eq!(knn_agreement(&x, 6, 1, &[0, 0, 0, 1, 1, 1], 2), 1.0);
 /// ```
 pub fn knn_agreement(x: &[f64], n: usize, d: usize, labels: &[usize], k: usize) -> f64 {
+    use rayon::prelude::*;
     let k = k.min(n.saturating_sub(1));
     if k == 0 {
         return 0.0;
     }
-    let order = neighbour_order(&distances(x, n, d), n);
     let total: usize = (0..n)
-        .map(|i| {
-            order[i][..k]
-                .iter()
-                .filter(|&&j| labels[j] == labels[i])
-                .count()
-        })
+        .into_par_iter()
+        .map_init(
+            || vec![0.0; n],
+            |dist, i| {
+                distances_from(x, d, i, dist);
+                nearest(dist, i, k)
+                    .iter()
+                    .filter(|&&j| labels[j] == labels[i])
+                    .count()
+            },
+        )
         .sum();
     total as f64 / (n * k) as f64
 }
@@ -157,26 +159,38 @@ pub fn knn_agreement(x: &[f64], n: usize, d: usize, labels: &[usize], k: usize) 
 /// Trustworthiness of a low-dimensional embedding `low` (n × dl) of `high` (n × dh) with `k`
 /// neighbours (Venna & Kaski): 1 − 2/(n k (2n − 3k − 1)) Σ_i Σ_{j ∈ U_k(i)} (r(i, j) − k), where
 /// U_k(i) are the embedding's k nearest neighbours of i that are not among its k nearest in
-/// `high`, and r(i, j) is j's rank among i's neighbours in `high`.
+/// `high`, and r(i, j) is j's rank among i's neighbours in `high` (ties by index). One row of
+/// distances per point at a time: O(n) memory per thread, O(n² (dh + dl + k)) time.
 pub fn trustworthiness(high: &[f64], dh: usize, low: &[f64], dl: usize, n: usize, k: usize) -> f64 {
+    use rayon::prelude::*;
     let k = k.min(n.saturating_sub(1));
     if k == 0 || 2 * n < 3 * k + 2 {
         return 1.0;
     }
-    let high_order = neighbour_order(&distances(high, n, dh), n);
-    let low_order = neighbour_order(&distances(low, n, dl), n);
-    let mut penalty = 0.0;
-    let mut rank = vec![0usize; n];
-    for i in 0..n {
-        for (r, &j) in high_order[i].iter().enumerate() {
-            rank[j] = r + 1;
-        }
-        for &j in &low_order[i][..k] {
-            if rank[j] > k {
-                penalty += (rank[j] - k) as f64;
-            }
-        }
-    }
+    let penalty: f64 = (0..n)
+        .into_par_iter()
+        .map_init(
+            || (vec![0.0; n], vec![0.0; n]),
+            |(dist_high, dist_low), i| {
+                distances_from(high, dh, i, dist_high);
+                distances_from(low, dl, i, dist_low);
+                let mut sum = 0.0;
+                for j in nearest(dist_low, i, k) {
+                    // j's rank among i's neighbours in `high`: 1 + the points before it.
+                    let key = (dist_high[j], j);
+                    let before = (0..n)
+                        .filter(|&l| l != i && l != j)
+                        .filter(|&l| dist_high[l].total_cmp(&key.0).then(l.cmp(&key.1)).is_lt())
+                        .count();
+                    let rank = before + 1;
+                    if rank > k {
+                        sum += (rank - k) as f64;
+                    }
+                }
+                sum
+            },
+        )
+        .sum();
     1.0 - 2.0 / (n * k * (2 * n - 3 * k - 1)) as f64 * penalty
 }
 
@@ -333,4 +347,60 @@ pub fn latent_maps(
         perplexity,
         neighbours: params.neighbours,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{knn_agreement, trustworthiness};
+    use rand::{Rng, SeedableRng};
+
+    /// The all-pairs form (n × n distances, a full sort per point): the oracle.
+    fn orders(x: &[f64], n: usize, d: usize) -> Vec<Vec<usize>> {
+        let dist = |i: usize, j: usize| -> f64 {
+            (0..d).map(|c| (x[i * d + c] - x[j * d + c]).powi(2)).sum()
+        };
+        (0..n)
+            .map(|i| {
+                let mut o: Vec<usize> = (0..n).filter(|&j| j != i).collect();
+                o.sort_by(|&a, &b| dist(i, a).total_cmp(&dist(i, b)).then(a.cmp(&b)));
+                o
+            })
+            .collect()
+    }
+
+    #[test]
+    fn row_at_a_time_scores_equal_the_all_pairs_ones() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let (n, dh, dl) = (60, 6, 2);
+        // Rounded values: many ties, which both forms break by index.
+        let mut high: Vec<f64> = (0..n * dh).map(|_| rng.gen_range(0..4) as f64).collect();
+        let first = high[..dh].to_vec();
+        high[dh..2 * dh].copy_from_slice(&first);
+        let low: Vec<f64> = (0..n * dl).map(|_| rng.gen_range(0..5) as f64).collect();
+        let labels: Vec<usize> = (0..n).map(|_| rng.gen_range(0..3)).collect();
+        let (ho, lo) = (orders(&high, n, dh), orders(&low, n, dl));
+        for k in [1, 5, 12] {
+            let agree = (0..n)
+                .map(|i| {
+                    ho[i][..k]
+                        .iter()
+                        .filter(|&&j| labels[j] == labels[i])
+                        .count()
+                })
+                .sum::<usize>() as f64
+                / (n * k) as f64;
+            assert_eq!(knn_agreement(&high, n, dh, &labels, k), agree, "k = {k}");
+            let mut penalty = 0.0;
+            for i in 0..n {
+                for &j in &lo[i][..k] {
+                    let r = ho[i].iter().position(|&l| l == j).unwrap() + 1;
+                    if r > k {
+                        penalty += (r - k) as f64;
+                    }
+                }
+            }
+            let t = 1.0 - 2.0 / (n * k * (2 * n - 3 * k - 1)) as f64 * penalty;
+            assert_eq!(trustworthiness(&high, dh, &low, dl, n, k), t, "k = {k}");
+        }
+    }
 }

@@ -168,11 +168,13 @@ pub fn bench_tsne(
     let e = crate::analysis::tsne(&x, points, dims, perplexity, iterations, 0)?;
     let s = t.elapsed().as_secs_f64();
     let flat: Vec<f64> = e.iter().flatten().copied().collect();
+    let t = Instant::now();
+    let agreement = crate::analysis::knn_agreement(&flat, points, 2, &labels, 5);
+    let trust = crate::analysis::trustworthiness(&x, dims, &flat, 2, points, 5);
+    let scores = t.elapsed().as_secs_f64();
     println!(
-        "t-SNE of {points} points in {dims} dims (perplexity {perplexity}, {iterations} iterations, {} threads): {s:.3} s; k-NN agreement in 2-D {:.3}, trustworthiness {:.3}",
+        "t-SNE of {points} points in {dims} dims (perplexity {perplexity}, {iterations} iterations, {} threads): {s:.3} s; k-NN agreement in 2-D {agreement:.3}, trustworthiness {trust:.3} (both scores: {scores:.3} s)",
         rayon::current_num_threads(),
-        crate::analysis::knn_agreement(&flat, points, 2, &labels, 5),
-        crate::analysis::trustworthiness(&x, dims, &flat, 2, points, 5)
     );
     Ok(())
 }
