@@ -115,31 +115,39 @@ pub fn bench_gplvm(db: &Path, primitive: &str, dims: &[usize], max_iterations: u
         set.basis_size(),
         set.basis_size() * set.dims
     );
+    let settings = crate::reduce::gplvm::GplvmParams {
+        max_iterations,
+        ..Default::default()
+    };
+    // The k-means++ labels of the prior, timed on their own: the peer computes them before
+    // its clock starts, so `seconds − labels` is the figure to compare with its `seconds`.
+    let started = std::time::Instant::now();
+    crate::reduce::gplvm::prior_labels(&set, settings.clusters, settings.seed)?;
+    let labels = started.elapsed().as_secs_f64();
+    println!("prior labels (k-means++, 10 starts): {labels:.3} s, included in `seconds`");
     println!(
-        "{:>5} {:>16} {:>16} {:>6} {:>6} {:>9} {:>8} {:>12}",
+        "{:>5} {:>16} {:>16} {:>6} {:>6} {:>9} {:>16} {:>8} {:>12}",
         "dims",
         "objective_start",
         "objective",
         "iters",
         "evals",
         "seconds",
+        "seconds−labels",
         "ms/eval",
         "joint_error"
     );
-    let settings = crate::reduce::gplvm::GplvmParams {
-        max_iterations,
-        ..Default::default()
-    };
     for &q in dims {
         let fitted =
             crate::reduce::gplvm::fit_gplvm(&set, q, &settings, &crate::progress::NoProgress)?;
         println!(
-            "{q:>5} {:>16.3} {:>16.3} {:>6} {:>6} {:>9.2} {:>8.2} {:>12.3}",
+            "{q:>5} {:>16.3} {:>16.3} {:>6} {:>6} {:>9.2} {:>16.2} {:>8.2} {:>12.3}",
             fitted.objective_initial,
             fitted.objective,
             fitted.iterations,
             fitted.evaluations,
             fitted.seconds,
+            (fitted.seconds - labels).max(0.0),
             1000.0 * fitted.seconds / fitted.evaluations.max(1) as f64,
             training_joint_error(&set, &fitted)
         );
