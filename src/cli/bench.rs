@@ -294,6 +294,22 @@ fn bench_build_db(db: &std::path::Path, repeat: usize) -> CliResult {
     Ok(())
 }
 
+/// The fastest of `repeat` SFPCA evaluations at `w`, in seconds.
+fn best_time(
+    objective: &crate::reduce::SfpcaObjective<'_>,
+    w: &[f64],
+    gradient: bool,
+    repeat: usize,
+) -> Result<f64, Box<dyn std::error::Error>> {
+    let mut best = f64::INFINITY;
+    for _ in 0..repeat.max(1) {
+        let t = Instant::now();
+        objective.evaluate(w, gradient)?;
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    Ok(best)
+}
+
 /// Seconds of one SFPCA objective + gradient evaluation per clip count (the growth
 /// check: cost ∝ N means 4× from 1,000 to 4,000 clips).
 fn bench_sfpca_growth(
@@ -329,16 +345,10 @@ fn bench_sfpca_growth(
             let indices: Vec<usize> = (0..n).map(|i| i % base.len()).collect();
             let set = base.subset(&indices);
             let objective = sfpca_objective(&set, d);
-            let time = |gradient: bool| -> Result<f64, Box<dyn std::error::Error>> {
-                let mut best = f64::INFINITY;
-                for _ in 0..repeat.max(1) {
-                    let t = Instant::now();
-                    objective.evaluate(&w, gradient)?;
-                    best = best.min(t.elapsed().as_secs_f64());
-                }
-                Ok(best)
-            };
-            let (value, full) = (time(false)?, time(true)?);
+            let (value, full) = (
+                best_time(&objective, &w, false, repeat)?,
+                best_time(&objective, &w, true, repeat)?,
+            );
             let growth = previous.map_or(String::from("-"), |(pn, pt)| {
                 format!("{:.2}× for {:.2}× clips", full / pt, n as f64 / pn as f64)
             });
@@ -373,17 +383,8 @@ fn bench_sfpca(db: &std::path::Path, primitive: &str, dims: &[usize], repeat: us
     let w = vec![1.0; set.dims];
     for &d in dims {
         let objective = sfpca_objective(&set, d);
-        let time = |gradient: bool| -> Result<f64, Box<dyn std::error::Error>> {
-            let mut best = f64::INFINITY;
-            for _ in 0..repeat.max(1) {
-                let t = Instant::now();
-                objective.evaluate(&w, gradient)?;
-                best = best.min(t.elapsed().as_secs_f64());
-            }
-            Ok(best)
-        };
-        let value = time(false)?;
-        let with_gradient = time(true)?;
+        let value = best_time(&objective, &w, false, repeat)?;
+        let with_gradient = best_time(&objective, &w, true, repeat)?;
         let fitted = ReductionParams::new(Method::Sfpca, d).fit(&set, &NoProgress)?;
         let report = fitted.sfpca_report().ok_or("SFPCA fits report")?;
         println!(

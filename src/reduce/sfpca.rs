@@ -201,8 +201,7 @@ impl SfpcaObjective<'_> {
         w: &[f64],
         gradient: bool,
     ) -> Result<(f64, Option<Vec<f64>>), ReduceError> {
-        let (n, d) = (self.set.len(), self.set.dims);
-        let m = self.a_bar.ncols();
+        let n = self.set.len();
         let p = self.dims;
         let (z, spec) = self.spectrum(w)?;
         let r = spec.sigma.len();
@@ -213,16 +212,7 @@ impl SfpcaObjective<'_> {
         if !gradient {
             return Ok((loss, None));
         }
-        let scale = 1.0 / (n * self.set.frames() * self.set.skeleton.num_joints()) as f64;
-        let mut grad = vec![0.0; d];
-        // R = S W⁻¹: explicit term and dL/dS.
-        let g_s = Mat::<f64>::from_fn(n, m, |i, j| per_clip[i][j] * scale / w[j % d]);
-        for i in 0..n {
-            for j in 0..m {
-                let dd = j % d;
-                grad[dd] -= per_clip[i][j] * scale * s[(i, j)] / (w[dd] * w[dd]);
-            }
-        }
+        let (g_s, mut grad) = self.reconstruction_gradient(&s, w, &per_clip);
         // A = (E + Eᵀ) U_p with E = G_S Zᵀ: G_S (V_p Σ_p) + Z (G_Sᵀ U_p), N × p.
         let a = &g_s * sp.transpose() + &z * (g_s.transpose() * up);
         let c = spec.u.transpose() * &a; // r × p
@@ -250,12 +240,39 @@ impl SfpcaObjective<'_> {
             }
         }
         let g_z = up * (up.transpose() * &g_s + f_tilde.transpose() * &spec.sv) + &left * sp;
+        self.add_coordinate_gradient(&g_z, &mut grad);
+        Ok((loss, Some(grad)))
+    }
+
+    /// With R = S W⁻¹: dL/dS (N × M) and the explicit part of dL/dw, from each clip's dL/dR.
+    pub(super) fn reconstruction_gradient(
+        &self,
+        s: &Mat<f64>,
+        w: &[f64],
+        per_clip: &[Vec<f64>],
+    ) -> (Mat<f64>, Vec<f64>) {
+        let (n, d) = (self.set.len(), self.set.dims);
+        let m = self.a_bar.ncols();
+        let scale = 1.0 / (n * self.set.frames() * self.set.skeleton.num_joints()) as f64;
+        let mut grad = vec![0.0; d];
+        let g_s = Mat::<f64>::from_fn(n, m, |i, j| per_clip[i][j] * scale / w[j % d]);
         for i in 0..n {
             for j in 0..m {
+                let dd = j % d;
+                grad[dd] -= per_clip[i][j] * scale * s[(i, j)] / (w[dd] * w[dd]);
+            }
+        }
+        (g_s, grad)
+    }
+
+    /// Adds dL/dw through Z = Ā W given dL/dZ (N × M).
+    pub(super) fn add_coordinate_gradient(&self, g_z: &Mat<f64>, grad: &mut [f64]) {
+        let d = self.set.dims;
+        for i in 0..g_z.nrows() {
+            for j in 0..g_z.ncols() {
                 grad[j % d] += g_z[(i, j)] * self.a_bar[(i, j)];
             }
         }
-        Ok((loss, Some(grad)))
     }
 
     /// The loss at reconstruction S (N × M, weighted coordinates) and, when asked, each

@@ -16,15 +16,7 @@ impl SfpcaObjective<'_> {
         let qp = q.subcols(0, p);
         let s = qp * (qp.transpose() * &z);
         let (loss, per_clip) = self.clip_losses(&s, w, true);
-        let scale = 1.0 / (n * self.set.frames() * self.set.skeleton.num_joints()) as f64;
-        let mut grad = vec![0.0; d];
-        let g_s = Mat::<f64>::from_fn(n, m, |i, j| per_clip[i][j] * scale / w[j % d]);
-        for i in 0..n {
-            for j in 0..m {
-                let dd = j % d;
-                grad[dd] -= per_clip[i][j] * scale * s[(i, j)] / (w[dd] * w[dd]);
-            }
-        }
+        let (g_s, mut grad) = self.reconstruction_gradient(&s, w, &per_clip);
         let e = &g_s * z.transpose();
         let e_sym = &e + e.transpose();
         let et = q.transpose() * &e_sym * &q;
@@ -39,11 +31,7 @@ impl SfpcaObjective<'_> {
         }
         let phi = &q * &f_tilde * q.transpose();
         let g_z = qp * (qp.transpose() * &g_s) + (&phi + phi.transpose()) * &z;
-        for i in 0..n {
-            for j in 0..m {
-                grad[j % d] += g_z[(i, j)] * self.a_bar[(i, j)];
-            }
-        }
+        self.add_coordinate_gradient(&g_z, &mut grad);
         Ok((loss, grad))
     }
 }

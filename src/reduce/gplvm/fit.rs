@@ -1,5 +1,5 @@
-//! Fitting the DP-Bayesian GPLVM with L-BFGS-B, back-projection by the GP predictive mean, and
-//! projection of new clips.
+//! Fitting the DP-Bayesian GPLVM with L-BFGS-B and back-projection by the GP predictive mean
+//! (projection of new clips is `infer.rs`).
 
 use faer::Mat;
 

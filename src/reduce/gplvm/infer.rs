@@ -233,13 +233,12 @@ impl FittedGplvm {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::{Rng, SeedableRng};
 
-    /// A model on random data (9 clips, P = 5 as K = 5 × D = 1, identity Gram factor).
+    /// A model on the unit tests' random data (9 clips, P = 5 as K = 5 × D = 1, identity
+    /// Gram factor).
     fn small_model() -> FittedGplvm {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
-        let (n, q, m, p) = (9, 2, 4, 5);
-        let training: Vec<f64> = (0..n * p).map(|_| rng.gen_range(-1.0..1.0)).collect();
+        let (training, n, p, params) = crate::reduce::gplvm::random_data(0);
+        let (q, m) = (params.dims, params.num_inducing());
         let mut y_mean = vec![0.0; p];
         for row in training.chunks_exact(p) {
             for (a, v) in y_mean.iter_mut().zip(row) {
@@ -255,16 +254,6 @@ mod tests {
                     .collect::<Vec<_>>()
             })
             .collect();
-        let params = GplvmParameters {
-            dims: q,
-            mean: (0..n * q).map(|_| rng.gen_range(-1.5..1.5)).collect(),
-            variance: (0..n * q).map(|_| rng.gen_range(0.05..0.5)).collect(),
-            inducing: (0..m * q).map(|_| rng.gen_range(-1.5..1.5)).collect(),
-            rbf_variance: 1.3,
-            lengthscale: vec![0.9, 1.7],
-            white_variance: 0.05,
-            noise_variance: 0.2,
-        };
         let post = posterior(&Observations::new(&centred, n, p), &params).unwrap();
         let w = &post.woodbury_vector;
         FittedGplvm {

@@ -19,6 +19,31 @@ pub use fit::{
 pub use infer::InferredPoint;
 pub use prior::DiscriminativePrior;
 
+/// Random observations (N × P, row-major, uncentred) and parameters for the unit tests.
+/// Seeds 0–2: N = 9 > P = 5; seeds 3–5: N = 7 < P = 11.
+#[cfg(test)]
+pub(super) fn random_data(seed: u64) -> (Vec<f64>, usize, usize, GplvmParameters) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    let (n, q, m, p) = if seed < 3 {
+        (9, 2, 4, 5)
+    } else {
+        (7, 2, 4, 11)
+    };
+    let y: Vec<f64> = (0..n * p).map(|_| rng.gen_range(-1.0..1.0)).collect();
+    let params = GplvmParameters {
+        dims: q,
+        mean: (0..n * q).map(|_| rng.gen_range(-1.5..1.5)).collect(),
+        variance: (0..n * q).map(|_| rng.gen_range(0.05..0.5)).collect(),
+        inducing: (0..m * q).map(|_| rng.gen_range(-1.5..1.5)).collect(),
+        rbf_variance: 1.3,
+        lengthscale: vec![0.9, 1.7],
+        white_variance: 0.05,
+        noise_variance: 0.2,
+    };
+    (y, n, p, params)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -26,23 +51,7 @@ mod tests {
 
     /// Seeds 0–2: N > P (Y itself); seeds 3–5: N < P (the QR factor of Y Yᵀ).
     fn random_case(seed: u64) -> (Observations, GplvmParameters) {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
-        let (n, q, m, p) = if seed < 3 {
-            (9, 2, 4, 5)
-        } else {
-            (7, 2, 4, 11)
-        };
-        let y: Vec<f64> = (0..n * p).map(|_| rng.gen_range(-1.0..1.0)).collect();
-        let params = GplvmParameters {
-            dims: q,
-            mean: (0..n * q).map(|_| rng.gen_range(-1.5..1.5)).collect(),
-            variance: (0..n * q).map(|_| rng.gen_range(0.05..0.5)).collect(),
-            inducing: (0..m * q).map(|_| rng.gen_range(-1.5..1.5)).collect(),
-            rbf_variance: 1.3,
-            lengthscale: vec![0.9, 1.7],
-            white_variance: 0.05,
-            noise_variance: 0.2,
-        };
+        let (y, n, p, params) = random_data(seed);
         (Observations::new(&y, n, p), params)
     }
 
