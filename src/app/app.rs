@@ -9,7 +9,7 @@ use super::panels;
 use super::panels::latent::ScatterHits;
 use super::panels::model::ModelPanel;
 use super::state::{AppState, DataSource};
-use super::viewport::Viewport;
+use super::viewport::{Viewport, ViewportInput};
 
 /// Which tab the right panel shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -38,7 +38,7 @@ impl MotionAtlasApp {
     pub fn new(cc: &eframe::CreationContext<'_>, source: DataSource) -> MotionAtlasApp {
         let wgpu = match cc.wgpu_render_state.as_ref() {
             Some(rs) => {
-                super::viewport::lines::install(rs);
+                super::viewport::render::install(rs);
                 true
             }
             None => false,
@@ -78,6 +78,7 @@ impl MotionAtlasApp {
                 let n = s.sampler.count;
                 s.export_random(&first, n);
             }
+            DialogAction::ExportGallery => s.export_gallery(&first),
             DialogAction::ExportWalk => s.export_walk(&first),
             DialogAction::SaveModel => s.save_model_file(&first),
             DialogAction::LoadModel => s.load_model_file(&first),
@@ -214,17 +215,26 @@ impl MotionAtlasApp {
             // On the Sampling tab the constraint target is shown and ctrl-drag moves it.
             let marker = (self.tab == Tab::Sampling && self.state.current_model().is_some())
                 .then(|| glam::DVec3::from_array(self.state.sampler.target));
-            let follow = self.state.view.follow_root;
             let state = &mut self.state;
-            let path = state.walk.path_mode.then_some(&mut state.walk.waypoints);
-            let r = self
-                .viewport
-                .ui(ui, &state.scene, fraction, follow, marker, path);
+            let r = self.viewport.ui(
+                ui,
+                ViewportInput {
+                    scene: &state.scene,
+                    fraction,
+                    follow_root: state.view.follow_root,
+                    marker,
+                    path: state.walk.path_mode.then_some(&mut state.walk.waypoints),
+                    options: &mut state.view.draw,
+                },
+            );
             if let Some(p) = r.marker {
                 state.sampler.target = p.to_array();
             }
             if r.path_changed {
                 state.invalidate();
+            }
+            if let Some(pick) = r.picked {
+                state.pick(pick);
             }
         });
         panels::log::toasts(&ctx, &self.state);

@@ -4,7 +4,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::{AppState, Compare, DataSource, MotionAtlasApp};
+use super::{AppState, Compare, DataSource, GallerySource, MotionAtlasApp};
 use crate::progress::NoProgress;
 use crate::reduce::Method;
 use crate::stats::{ModelParams, MotionModel};
@@ -17,18 +17,38 @@ pub struct FrameTimes {
     pub mean_ms: f64,
     pub p95_ms: f64,
     pub max_ms: f64,
-    /// Line vertices the viewport sent in the last frame.
+    /// What the viewport sent in the last frame: capsule instances (bones and joints),
+    /// shadow instances, line vertices, and the draw calls they take.
+    pub capsules: usize,
+    pub shadows: usize,
     pub line_vertices: usize,
+    pub draw_calls: usize,
 }
 
-/// Runs `frames` UI frames of the demo's walk steps with `clips` clips shown (and their
-/// reconstructions when `reconstruction`), the viewport in wgpu mode (its vertex building is
-/// counted; the GPU upload is not).
-pub fn frame_times(
-    clips: usize,
-    reconstruction: bool,
-    frames: usize,
-) -> Result<FrameTimes, String> {
+/// What the benchmark shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layout {
+    /// N selected clips.
+    Clips(usize),
+    /// N selected clips, each with its reconstruction overlaid.
+    ClipsAndReconstructions(usize),
+    /// A gallery of N samples.
+    Gallery(usize),
+}
+
+impl Layout {
+    pub fn describe(&self) -> String {
+        match self {
+            Layout::Clips(_) => "clips".into(),
+            Layout::ClipsAndReconstructions(_) => "clips + reconstructions".into(),
+            Layout::Gallery(n) => format!("gallery of {n} samples"),
+        }
+    }
+}
+
+/// Runs `frames` UI frames of the demo's walk steps in `layout`, the viewport in wgpu mode
+/// (its batch building is counted; the GPU upload and drawing are not).
+pub fn frame_times(layout: Layout, frames: usize) -> Result<FrameTimes, String> {
     let toml = crate::demo::write_demo_database(&crate::demo::default_demo_dir())
         .map_err(|e| e.to_string())?;
     let config = crate::database::DatabaseConfig::from_path(&toml).map_err(|e| e.to_string())?;
@@ -46,12 +66,16 @@ pub fn frame_times(
     let model = MotionModel::build(&p, "demo", &ModelParams::new(Method::Fpca, 10), &NoProgress)
         .map_err(|e| e.to_string())?;
     state.models.insert(state.model_key(), Arc::new(model));
-    state.selected = (0..clips.min(p.num_clips())).collect();
-    state.view.compare = if reconstruction {
-        Compare::Overlay
-    } else {
-        Compare::Off
+    let (clips, compare) = match layout {
+        Layout::Clips(n) => (n, Compare::Off),
+        Layout::ClipsAndReconstructions(n) => (n, Compare::Overlay),
+        Layout::Gallery(_) => (1, Compare::Off),
     };
+    state.selected = (0..clips.min(p.num_clips())).collect();
+    state.view.compare = compare;
+    if let Layout::Gallery(n) = layout {
+        state.show_gallery(GallerySource::Samples, n);
+    }
     state.invalidate();
     let mut app = MotionAtlasApp::headless(state, true);
     let skeletons = {
@@ -86,6 +110,9 @@ pub fn frame_times(
         mean_ms: times.iter().sum::<f64>() / times.len().max(1) as f64,
         p95_ms: times[(times.len() * 95 / 100).min(times.len() - 1)],
         max_ms: times[times.len() - 1],
+        capsules: app.viewport.batch().capsules.len(),
+        shadows: app.viewport.batch().blobs.len(),
         line_vertices: app.viewport.vertex_count(),
+        draw_calls: app.viewport.batch().draw_calls().len(),
     })
 }

@@ -14,6 +14,7 @@ pub enum DialogAction {
     SaveDatabase,
     ExportSample,
     ExportRandom,
+    ExportGallery,
     ExportWalk,
     SaveModel,
     LoadModel,
@@ -28,7 +29,7 @@ pub fn open(action: DialogAction, ctx: &egui::Context) -> Job<Vec<PathBuf>> {
                 .add_filter("BVH", &["bvh"])
                 .pick_files()
                 .unwrap_or_default(),
-            DialogAction::OpenFolder | DialogAction::ExportRandom => {
+            DialogAction::OpenFolder | DialogAction::ExportRandom | DialogAction::ExportGallery => {
                 d.pick_folder().into_iter().collect()
             }
             DialogAction::OpenDatabase => d

@@ -16,7 +16,7 @@ pub mod state;
 pub mod viewport;
 
 pub use app::{MotionAtlasApp, Tab};
-pub use state::{AppState, Compare, DataSource};
+pub use state::{AppState, Compare, DataSource, Gallery, GallerySource};
 
 /// Opens the explorer window on `source` (blocks until it is closed).
 pub fn run(source: DataSource) -> Result<(), String> {

@@ -1,12 +1,22 @@
 //! What the viewport shows, computed from the app state when it changes (not every frame):
-//! skeleton actors with positions per frame, optional per-joint errors, and the line list
-//! for one instant.
+//! skeleton actors with positions per frame, optional per-joint errors and foot contacts, the
+//! floor, and what a click on an actor picks. The viewport's batches are built from it
+//! each frame ([`super::viewport::batch`]).
 
 use egui::Color32;
 use glam::DVec3;
 
-use super::viewport::lines::LineVertex;
-use crate::motion::{Skeleton, features};
+use super::viewport::batch::SkeletonStyle;
+use crate::motion::{Skeleton, StepParams, contact_frames, features, track_speeds};
+
+/// What clicking an actor selects.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pick {
+    /// A clip of the primitive (its index).
+    Clip(usize),
+    /// The gallery's sample number `n`.
+    Sample(usize),
+}
 
 /// A skeleton animation to draw.
 #[derive(Clone, Debug, PartialEq)]
@@ -18,8 +28,17 @@ pub struct Actor {
     pub color: Color32,
     /// frames × joints error of each joint (file units), for colouring by error.
     pub joint_error: Option<Vec<f64>>,
+    /// Mean joint error over the clip (file units), shown in its label.
+    pub mean_error: Option<f64>,
     /// Added to every position (side-by-side layouts).
     pub offset: DVec3,
+    /// Per frame, whether the left and right foot are in contact (filled by
+    /// [`Scene::finish`]).
+    pub contacts: Vec<[bool; 2]>,
+    /// What a click on this actor selects.
+    pub pick: Option<Pick>,
+    /// Drawn as a label over the actor's head (gallery, compare row).
+    pub floating_label: bool,
 }
 
 impl Actor {
@@ -38,7 +57,11 @@ impl Actor {
             positions: features::clip_positions(skeleton, feature_frames, frames),
             color,
             joint_error: None,
+            mean_error: None,
             offset: DVec3::ZERO,
+            contacts: Vec::new(),
+            pick: None,
+            floating_label: false,
         }
     }
 
@@ -56,7 +79,11 @@ impl Actor {
             positions,
             color,
             joint_error: None,
+            mean_error: None,
             offset: DVec3::ZERO,
+            contacts: Vec::new(),
+            pick: None,
+            floating_label: false,
         }
     }
 
@@ -75,10 +102,25 @@ impl Actor {
         }
     }
 
+    /// The frame nearest a fraction of the clip.
+    pub fn frame_at(&self, fraction: f64) -> usize {
+        (fraction.clamp(0.0, 1.0) * (self.frames.max(1) - 1) as f64).round() as usize
+    }
+
+    /// The root's ground travel from the first frame to `frame` (what in-place playback
+    /// removes).
+    pub fn root_shift(&self, frame: usize, joints: usize, up: DVec3) -> DVec3 {
+        if self.frames == 0 || joints == 0 {
+            return DVec3::ZERO;
+        }
+        let d = self.positions[frame.min(self.frames - 1) * joints] - self.positions[0];
+        d - up * d.dot(up)
+    }
+
     /// Per-joint error at a fraction of the clip (nearest frame).
     pub fn error_at(&self, fraction: f64, joints: usize) -> Option<&[f64]> {
         let e = self.joint_error.as_ref()?;
-        let f = (fraction.clamp(0.0, 1.0) * (self.frames.max(1) - 1) as f64).round() as usize;
+        let f = self.frame_at(fraction);
         Some(&e[f * joints..(f + 1) * joints])
     }
 }
@@ -94,6 +136,124 @@ pub struct Scene {
     pub path: Vec<DVec3>,
     /// A walk's footprints: the pinned ground positions of its locked contacts.
     pub footprints: Vec<DVec3>,
+    /// Floor height on the up axis (file units), from the feet.
+    pub floor: f64,
+    /// Frames per second of the actors (for the contact rule's speeds).
+    pub fps: f64,
+    pub style: SkeletonStyle,
+}
+
+impl Scene {
+    /// An empty scene of one skeleton, its floor at 0 until [`Scene::finish`] measures it.
+    pub fn for_skeleton(skeleton: Skeleton, frame_time: f64) -> Scene {
+        Scene {
+            style: SkeletonStyle::new(&skeleton),
+            max_error: skeleton
+                .units
+                .cm_per_unit()
+                .map_or(0.05 * skeleton.height, |c| 5.0 / c),
+            skeleton: Some(skeleton),
+            fps: if frame_time > 0.0 {
+                1.0 / frame_time
+            } else {
+                30.0
+            },
+            ..Scene::default()
+        }
+    }
+
+    /// Sets the floor (the visual ground) from the actors' feet when none was given and
+    /// finds each actor's foot contacts with the segmenter's rule (its floor: the lowest
+    /// ankle of the actor).
+    pub fn finish_with_floor(&mut self, floor: Option<f64>) {
+        let Some(sk) = &self.skeleton else { return };
+        let (nj, up) = (sk.num_joints(), sk.up.vector());
+        self.floor = floor.unwrap_or_else(|| {
+            lowest_foot_point(
+                sk,
+                &self.style,
+                self.actors.iter().map(|a| (&a.positions[..], a.offset)),
+            )
+        });
+        let rule = StepParams::default();
+        let h = sk.height.max(f64::EPSILON);
+        for a in &mut self.actors {
+            a.contacts = vec![[false; 2]; a.frames];
+            let tracks: Vec<(usize, Vec<DVec3>)> = self
+                .style
+                .feet
+                .iter()
+                .enumerate()
+                .filter_map(|(side, foot)| {
+                    let j = (*foot)?;
+                    Some((
+                        side,
+                        (0..a.frames).map(|f| a.positions[f * nj + j]).collect(),
+                    ))
+                })
+                .collect();
+            let ankle_floor = tracks
+                .iter()
+                .flat_map(|(_, t)| t.iter().map(|p| p.dot(up)))
+                .fold(f64::INFINITY, f64::min);
+            for (side, track) in &tracks {
+                let speeds = track_speeds(track, self.fps);
+                let on = contact_frames(
+                    track,
+                    &speeds,
+                    up,
+                    ankle_floor,
+                    rule.height_fraction * h,
+                    rule.speed_fraction * h,
+                );
+                for (c, on) in a.contacts.iter_mut().zip(on) {
+                    c[*side] = on;
+                }
+            }
+        }
+    }
+
+    /// [`Scene::finish_with_floor`] with the floor measured from the actors.
+    pub fn finish(&mut self) {
+        self.finish_with_floor(None);
+    }
+
+    /// Half the extent of the actors' ground layout around the origin (for the ground size).
+    pub fn footprint_radius(&self) -> f64 {
+        self.actors
+            .iter()
+            .map(|a| a.offset.length())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The floor under clips (each frames × joints positions, plus an offset): the lowest point of
+/// the feet and their descendant joints (toes); where a rig ends at the ankle, the ankle less
+/// 4 % of the height. 0 without feet or positions.
+pub fn lowest_foot_point<'a>(
+    sk: &Skeleton,
+    style: &SkeletonStyle,
+    clips: impl Iterator<Item = (&'a [DVec3], DVec3)>,
+) -> f64 {
+    let (nj, up) = (sk.num_joints(), sk.up.vector());
+    let chain = style.foot_chain(sk);
+    if chain.is_empty() || nj == 0 {
+        return 0.0;
+    }
+    let toes = chain.len() > style.feet.iter().flatten().count();
+    let lowest = clips
+        .flat_map(|(positions, offset)| {
+            positions
+                .chunks_exact(nj)
+                .flat_map(|frame| chain.iter().map(|&j| (frame[j] + offset).dot(up)))
+                .collect::<Vec<_>>()
+        })
+        .fold(f64::INFINITY, f64::min);
+    match (lowest.is_finite(), toes) {
+        (false, _) => 0.0,
+        (true, true) => lowest,
+        (true, false) => lowest - 0.04 * sk.height,
+    }
 }
 
 /// Distinct actor colours.
@@ -123,116 +283,4 @@ pub fn error_color(e: f64, max: f64) -> Color32 {
         (0.1 + 0.9 * s, 0.9 - 0.7 * s, 0.2)
     };
     Color32::from_rgb((r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8)
-}
-
-fn rgba(c: Color32, alpha: f32) -> [f32; 4] {
-    let [r, g, b, _] = c.to_normalized_gamma_f32();
-    [r, g, b, alpha]
-}
-
-/// Ground grid, axes, and every actor's bones at `fraction`, as a line list.
-pub fn build_lines(
-    scene: &Scene,
-    fraction: f64,
-    grid_spacing: f64,
-    grid_centre: DVec3,
-    out: &mut Vec<LineVertex>,
-) {
-    out.clear();
-    let Some(sk) = &scene.skeleton else {
-        return;
-    };
-    let up = sk.up.vector();
-    let (a, b) = if up.y.abs() > 0.5 {
-        (DVec3::X, DVec3::Z)
-    } else if up.z.abs() > 0.5 {
-        (DVec3::X, DVec3::Y)
-    } else {
-        (DVec3::Y, DVec3::Z)
-    };
-    let line = |p: DVec3, q: DVec3, c: [f32; 4], out: &mut Vec<LineVertex>| {
-        out.push(LineVertex {
-            position: p.as_vec3().to_array(),
-            color: c,
-        });
-        out.push(LineVertex {
-            position: q.as_vec3().to_array(),
-            color: c,
-        });
-    };
-    // Grid snapped to its spacing around the centre, so it does not swim when following.
-    let n = 12i32;
-    let s = grid_spacing.max(1e-9);
-    let ca = (grid_centre.dot(a) / s).round() * s;
-    let cb = (grid_centre.dot(b) / s).round() * s;
-    let half = n as f64 * s;
-    let grey = [0.5, 0.5, 0.5, 0.35];
-    for i in -n..=n {
-        let o = i as f64 * s;
-        line(
-            a * (ca + o) + b * (cb - half),
-            a * (ca + o) + b * (cb + half),
-            grey,
-            out,
-        );
-        line(
-            a * (ca - half) + b * (cb + o),
-            a * (ca + half) + b * (cb + o),
-            grey,
-            out,
-        );
-    }
-    // Axes at the origin.
-    for (axis, c) in [
-        (DVec3::X, [0.9, 0.2, 0.2, 1.0]),
-        (DVec3::Y, [0.2, 0.9, 0.2, 1.0]),
-        (DVec3::Z, [0.2, 0.4, 1.0, 1.0]),
-    ] {
-        line(DVec3::ZERO, axis * 2.0 * s, c, out);
-    }
-    // The walk's path and footprints on the ground.
-    let path_color = [1.0, 0.85, 0.3, 1.0];
-    let mark = 0.03 * sk.height.max(1e-9);
-    for w in scene.path.windows(2) {
-        line(w[0], w[1], path_color, out);
-    }
-    for p in &scene.path {
-        line(*p - a * mark, *p + a * mark, path_color, out);
-        line(*p - b * mark, *p + b * mark, path_color, out);
-    }
-    let foot = [0.55, 0.9, 1.0, 0.9];
-    for p in &scene.footprints {
-        let (u, v) = (a * 0.6 * mark, b * 0.6 * mark);
-        line(*p - u - v, *p + u - v, foot, out);
-        line(*p + u - v, *p + u + v, foot, out);
-        line(*p + u + v, *p - u + v, foot, out);
-        line(*p - u + v, *p - u - v, foot, out);
-    }
-    let nj = sk.num_joints();
-    let mut pose = Vec::with_capacity(nj);
-    for actor in &scene.actors {
-        actor.pose_at(fraction, nj, &mut pose);
-        if pose.len() < nj {
-            continue;
-        }
-        let errors = actor.error_at(fraction, nj);
-        for (j, joint) in sk.joints.iter().enumerate() {
-            let Some(p) = joint.parent else { continue };
-            let color = match errors {
-                Some(e) => rgba(error_color(e[j], scene.max_error), 1.0),
-                None => rgba(actor.color, 1.0),
-            };
-            line(pose[p], pose[j], color, out);
-        }
-        // Joints as small crosses.
-        let r = 0.012 * sk.height.max(1e-9);
-        for (j, p) in pose.iter().enumerate() {
-            let color = match errors {
-                Some(e) => rgba(error_color(e[j], scene.max_error), 1.0),
-                None => [1.0, 1.0, 1.0, 0.9],
-            };
-            line(*p - a * r, *p + a * r, color, out);
-            line(*p - up * r, *p + up * r, color, out);
-        }
-    }
 }

@@ -77,6 +77,9 @@ pub enum BenchWhat {
         skeletons: usize,
         #[arg(long, default_value_t = 300)]
         frames: usize,
+        /// Clips in the gallery run (a square grid of samples).
+        #[arg(long, default_value_t = 100)]
+        gallery: usize,
     },
     /// A 10 m walk with a 90° turn on SFPCA stance-step models: time per step and per walk on
     /// one core, foot skating captured / unlocked / locked, waypoint errors.
@@ -169,22 +172,30 @@ pub fn run(args: &BenchArgs) -> CliResult {
             Err("bench gui needs the `gui` feature (a build with default features)".into())
         }
         #[cfg(feature = "gui")]
-        BenchWhat::Gui { skeletons, frames } => {
-            for reconstruction in [false, true] {
-                let t = crate::app::bench::frame_times(*skeletons, reconstruction, *frames)?;
+        BenchWhat::Gui {
+            skeletons,
+            frames,
+            gallery,
+        } => {
+            use crate::app::bench::Layout;
+            for layout in [
+                Layout::Clips(*skeletons),
+                Layout::ClipsAndReconstructions(*skeletons),
+                Layout::Gallery(*gallery),
+            ] {
+                let t = crate::app::bench::frame_times(layout, *frames)?;
                 println!(
-                    "UI frame with {} animated skeletons ({}): mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames, {} line vertices (CPU: egui pass + viewport lines + tessellation)",
+                    "UI frame with {} animated skeletons ({}): mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames; {} capsules, {} shadows, {} line vertices in {} draw calls (CPU: egui pass + viewport batches + tessellation)",
                     t.skeletons,
-                    if reconstruction {
-                        "clips + reconstructions"
-                    } else {
-                        "clips"
-                    },
+                    layout.describe(),
                     t.mean_ms,
                     t.p95_ms,
                     t.max_ms,
                     t.frames,
-                    t.line_vertices
+                    t.capsules,
+                    t.shadows,
+                    t.line_vertices,
+                    t.draw_calls,
                 );
             }
             Ok(())

@@ -46,6 +46,27 @@ pub fn frame_positions(skeleton: &Skeleton, frame: &[f64], out: &mut [DVec3]) {
     forward_kinematics(skeleton, root, local, |_| None, out, world);
 }
 
+/// A take from feature frames (frames × D): the root translation and joint rotations as
+/// they are (root at wherever the features put it).
+pub fn take_from_features(skeleton: &Skeleton, frame_time: f64, features: &[f64]) -> super::Take {
+    let d = dims(skeleton);
+    let nj = skeleton.num_joints();
+    let frames = features.len() / d;
+    let mut root = Vec::with_capacity(frames);
+    let mut rotations = Vec::with_capacity(frames * nj);
+    for row in features.chunks_exact(d) {
+        root.push(DVec3::new(row[0], row[1], row[2]));
+        rotations.extend((0..nj).map(|j| quat(row, j)));
+    }
+    super::Take {
+        skeleton: skeleton.clone(),
+        frame_time,
+        root_translation: root,
+        rotations,
+        varying: Vec::new(),
+    }
+}
+
 /// Joint positions of all T frames of a clip (T × D row-major) → T × J.
 pub fn clip_positions(skeleton: &Skeleton, clip: &[f64], frames: usize) -> Vec<DVec3> {
     let d = dims(skeleton);

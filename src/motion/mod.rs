@@ -31,11 +31,12 @@ pub use dtw::{Alignment, align, resample};
 pub use fk::{Pose, forward_kinematics};
 pub use footlock::{FootLockParams, FootLockReport, Leg, find_leg, lock_feet};
 pub use name_map::{NameFamily, NameMap};
-pub use names::{Side, find_foot, find_upper_leg, words};
+pub use names::{Side, find_foot, find_hand, find_upper_leg, joint_side, words};
 pub use normalize::{Placement, canonical_forward, heading, normalize_root};
 pub use rotation::{RotationOrder, euler_to_quat, quat_to_euler};
 pub use segment::{
-    Interval, SegmentError, Segmentation, Step, StepDirection, StepKind, StepParams, segment_steps,
+    Interval, SegmentError, Segmentation, Step, StepDirection, StepKind, StepParams,
+    contact_frames, segment_steps, track_speeds,
 };
 pub use skeleton::{EndSite, Joint, MotionError, Skeleton, Take, VaryingTranslation};
 pub use units::{Units, UpAxis, detect_up_axis_and_height};

@@ -69,6 +69,17 @@ pub fn find_foot(skeleton: &Skeleton, side: Side) -> Option<usize> {
     find(skeleton, side, &[&["foot"], &["ankle"]])
 }
 
+/// The side a joint is on, from its name (`LeftArm`, `Foot_R`, `lHand`); `None` for the
+/// centre line (spine, neck, head).
+pub fn joint_side(name: &str) -> Option<Side> {
+    side_of(&words(name))
+}
+
+/// The hand (wrist) joint of one side.
+pub fn find_hand(skeleton: &Skeleton, side: Side) -> Option<usize> {
+    find(skeleton, side, &[&["hand"], &["wrist"]])
+}
+
 /// The upper-leg joint of one side (thigh, up leg, upper leg, then hip).
 pub fn find_upper_leg(skeleton: &Skeleton, side: Side) -> Option<usize> {
     find(

@@ -181,22 +181,15 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
     let mut contacts: [Vec<Interval>; 2] = [Vec::new(), Vec::new()];
     let mut speeds: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
     for side in 0..2 {
-        let track = &tracks[side];
-        speeds[side] = (0..n)
-            .map(|f| {
-                let (a, b) = (f.saturating_sub(1), (f + 1).min(n - 1));
-                if b > a {
-                    (track[b] - track[a]).length() * fps / (b - a) as f64
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-        let on: Vec<bool> = (0..n)
-            .map(|f| {
-                track[f].dot(up) - floor < height_threshold && speeds[side][f] < speed_threshold
-            })
-            .collect();
+        speeds[side] = track_speeds(&tracks[side], fps);
+        let on = contact_frames(
+            &tracks[side],
+            &speeds[side],
+            up,
+            floor,
+            height_threshold,
+            speed_threshold,
+        );
         contacts[side] = clean_intervals(
             &intervals(&on),
             frames_of(params.min_gap_s),
@@ -225,6 +218,40 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
         speeds,
         speed_threshold,
     })
+}
+
+/// Per-frame speed of a joint track (central differences, one-sided at the ends), in units
+/// per second.
+pub fn track_speeds(track: &[DVec3], fps: f64) -> Vec<f64> {
+    let n = track.len();
+    (0..n)
+        .map(|f| {
+            let (a, b) = (f.saturating_sub(1), (f + 1).min(n - 1));
+            if b > a {
+                (track[b] - track[a]).length() * fps / (b - a) as f64
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// The contact rule, per frame: the foot is within `height_threshold` above `floor` and
+/// slower than `speed_threshold` (before the gap closing and short-contact filtering of
+/// [`segment_steps`]).
+pub fn contact_frames(
+    track: &[DVec3],
+    speeds: &[f64],
+    up: DVec3,
+    floor: f64,
+    height_threshold: f64,
+    speed_threshold: f64,
+) -> Vec<bool> {
+    track
+        .iter()
+        .zip(speeds)
+        .map(|(p, &s)| p.dot(up) - floor < height_threshold && s < speed_threshold)
+        .collect()
 }
 
 /// Runs of `true`, `start..end`.

@@ -6,7 +6,6 @@
 //! `λ = sqrt(mean spatial variance / mean temporal variance)`, so that a temporal coordinate
 //! varies as much as an average spatial one and neither block dominates the mixture.
 
-use glam::{DQuat, DVec3};
 use rand::Rng;
 
 use super::StatsError;
@@ -443,24 +442,11 @@ impl MotionModel {
     /// canonical direction).
     pub fn to_take(&self, clip: &SampledClip) -> Take {
         let d = self.reduction.feature_dims();
-        let nj = self.skeleton.num_joints();
-        let mut root = Vec::with_capacity(clip.num_frames);
-        let mut rotations = Vec::with_capacity(clip.num_frames * nj);
-        for f in 0..clip.num_frames {
-            let row = &clip.features[f * d..(f + 1) * d];
-            root.push(DVec3::new(row[0], row[1], row[2]));
-            for j in 0..nj {
-                let q = &row[3 + 4 * j..7 + 4 * j];
-                rotations.push(DQuat::from_xyzw(q[1], q[2], q[3], q[0]));
-            }
-        }
-        Take {
-            skeleton: self.skeleton.clone(),
-            frame_time: self.frame_time,
-            root_translation: root,
-            rotations,
-            varying: Vec::new(),
-        }
+        crate::motion::features::take_from_features(
+            &self.skeleton,
+            self.frame_time,
+            &clip.features[..clip.num_frames * d],
+        )
     }
 
     /// Writes a decoded clip as BVH (ZXY rotations, atomically).

@@ -2,6 +2,7 @@
 
 pub mod curves;
 pub mod data;
+pub mod gallery;
 pub mod latent;
 pub mod log;
 pub mod model;

@@ -143,6 +143,7 @@ fn view_controls(ui: &mut egui::Ui, state: &mut AppState) {
             (Compare::Off, "off"),
             (Compare::Overlay, "overlay"),
             (Compare::SideBySide, "side by side"),
+            (Compare::Methods, "every method"),
         ] {
             if ui.selectable_label(state.view.compare == c, n).clicked() {
                 state.view.compare = c;

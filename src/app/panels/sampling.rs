@@ -1,5 +1,6 @@
 //! The sampling panel: mixture component, one slider per latent dimension (±3 standard
-//! deviations), random sample / reset, constrained synthesis, export and model files.
+//! deviations), random sample / reset, constrained synthesis, export and model files, and
+//! the gallery.
 
 use crate::app::dialogs::DialogAction;
 use crate::app::state::AppState;
@@ -10,6 +11,8 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, dialog: &mut Option<DialogAct
         if ui.button("Load model file…").clicked() {
             *dialog = Some(DialogAction::LoadModel);
         }
+        ui.separator();
+        super::gallery::ui(ui, state, dialog);
         return;
     };
     if state.sampler.units.len() != model.latent_dims() {
@@ -189,4 +192,6 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, dialog: &mut Option<DialogAct
             *dialog = Some(DialogAction::LoadModel);
         }
     });
+    ui.separator();
+    super::gallery::ui(ui, state, dialog);
 }

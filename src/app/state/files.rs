@@ -83,6 +83,49 @@ impl AppState {
         });
     }
 
+    /// Writes every clip of the gallery into `dir`: its samples (as "export random" would with
+    /// the gallery's seed) or its clips of the primitive (aligned, as the models see them).
+    pub fn export_gallery(&mut self, dir: &Path) {
+        let Some(gallery) = self.view.gallery else {
+            self.log.error("no gallery to export: show one first");
+            return;
+        };
+        if gallery.source == super::GallerySource::Samples {
+            let seed = std::mem::replace(&mut self.sampler.seed, gallery.seed);
+            self.export_random(dir, gallery.count);
+            self.sampler.seed = seed;
+            return;
+        }
+        let Some(p) = self.current_primitive().cloned() else {
+            return;
+        };
+        let clips = self.gallery_clips(gallery);
+        let dir = dir.to_path_buf();
+        self.spawn_file_job("export the gallery", move |progress| {
+            std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            for (n, &i) in clips.iter().enumerate() {
+                if progress.is_cancelled() {
+                    return Err(format!("cancelled after {n} of {} clips", clips.len()));
+                }
+                progress.report("export", n, clips.len());
+                let take = crate::motion::features::take_from_features(
+                    &p.skeleton,
+                    p.frame_time,
+                    p.clip_features(i),
+                );
+                let name = p.clips[i].name.replace(['/', '\\', ':'], "_");
+                let path = dir.join(format!("{name}.bvh"));
+                write_take(&take, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+            }
+            progress.report("export", clips.len(), clips.len());
+            Ok(FileOutcome::Message(format!(
+                "exported {} clips to {}",
+                clips.len(),
+                dir.display()
+            )))
+        });
+    }
+
     /// Writes `count` random samples into `dir` (cancellable; what was written stays).
     pub fn export_random(&mut self, dir: &Path, count: usize) {
         use rand::SeedableRng as _;

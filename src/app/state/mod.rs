@@ -4,6 +4,7 @@
 mod files;
 mod frame;
 mod sampling;
+mod view;
 mod walk;
 
 pub use files::FileOutcome;
@@ -18,6 +19,7 @@ use super::jobs::Job;
 use super::log::Log;
 use super::playback::Playback;
 use super::scene::Scene;
+use super::viewport::batch::DrawOptions;
 use crate::analysis::{
     CurveParams, CurveSummary, LatentParams, LatentReport, kfold_splits, make_folds, summarize,
 };
@@ -105,6 +107,28 @@ pub enum Compare {
     Off,
     Overlay,
     SideBySide,
+    /// The first selected clip and its reconstruction by every method built at the same
+    /// dims, in a row ("compare scalings").
+    Methods,
+}
+
+/// What the gallery lays out on the ground.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GallerySource {
+    /// Samples of the current model (seeds `seed`, `seed + 1`, …, as "export these" writes).
+    Samples,
+    /// The first clips of the primitive (those matching the filter).
+    Clips,
+    /// The clips of one k-means cluster of the latent maps at the current dims.
+    Cluster(usize),
+}
+
+/// A grid of clips playing in sync.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Gallery {
+    pub source: GallerySource,
+    pub count: usize,
+    pub seed: u64,
 }
 
 /// View options.
@@ -114,6 +138,10 @@ pub struct ViewSettings {
     pub color_by_error: bool,
     pub follow_root: bool,
     pub show_sample: bool,
+    /// How the skeletons are drawn (shaded or wireframe, trails, onion skin, in place).
+    pub draw: DrawOptions,
+    /// The gallery, when shown (it replaces the selection in the viewport).
+    pub gallery: Option<Gallery>,
 }
 
 /// The sampling panel's state.
@@ -171,6 +199,8 @@ pub struct AppState {
     pub log: Log,
     pub scene: Scene,
     scene_dirty: bool,
+    /// The current primitive's floor height (from its clips' feet).
+    pub floor: f64,
     /// Frames drawn, and frames drawn while a job was running.
     pub frames: u64,
     pub frames_during_jobs: u64,
@@ -216,10 +246,13 @@ impl AppState {
                 color_by_error: true,
                 follow_root: false,
                 show_sample: true,
+                draw: DrawOptions::default(),
+                gallery: None,
             },
             log: Log::default(),
             scene: Scene::default(),
             scene_dirty: true,
+            floor: 0.0,
             frames: 0,
             frames_during_jobs: 0,
             export_dir: std::env::temp_dir()
@@ -386,14 +419,48 @@ impl AppState {
         self.selected.clear();
         if let Some(p) = self.current_primitive() {
             let (frames, fps, clips) = (p.frames, p.fps(), p.num_clips());
+            let floor = view::primitive_floor(p);
             if clips > 0 {
                 self.selected.insert(0);
             }
             self.playback.set_frames(frames, fps);
             self.dims = self.dims.min(clips.saturating_sub(1)).max(1);
+            self.floor = floor;
         }
         self.sampler.sample = None;
         self.sampler.units.clear();
+        self.invalidate();
+    }
+
+    /// What a click on an actor in the viewport does: a clip is selected (its scatter
+    /// point with it), a gallery sample becomes the current sample.
+    pub fn pick(&mut self, pick: crate::app::scene::Pick) {
+        use rand::SeedableRng as _;
+        match pick {
+            crate::app::scene::Pick::Clip(i) => self.select_clip(i, false),
+            crate::app::scene::Pick::Sample(n) => {
+                let (Some(model), Some(g)) = (self.current_model(), self.view.gallery) else {
+                    return;
+                };
+                let seed = g.seed.wrapping_add(n as u64);
+                let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+                let clip = model.sample(&mut rng, self.sampler.component);
+                self.sampler.units = model.std_units(&clip.latent);
+                self.sampler.sample = Some(clip);
+                self.log
+                    .info(format!("picked sample {seed} of the gallery"));
+                self.invalidate();
+            }
+        }
+    }
+
+    /// Shows a gallery of `count` clips from `source` (samples start at the sampler's seed).
+    pub fn show_gallery(&mut self, source: GallerySource, count: usize) {
+        self.view.gallery = Some(Gallery {
+            source,
+            count,
+            seed: self.sampler.seed,
+        });
         self.invalidate();
     }
 

@@ -2,6 +2,15 @@
 
 use glam::{DMat4, DVec3};
 
+/// The camera presets: in front of the canonical facing (root-normalized clips face it), on
+/// the figure's side, or from above.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CameraPreset {
+    Front,
+    Side,
+    Top,
+}
+
 /// Orbit camera state (world units of the data; Y or Z up handled by `up`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct OrbitCamera {
@@ -65,6 +74,34 @@ impl OrbitCamera {
         self.distance = (self.distance * factor).clamp(1e-3, 1e7);
     }
 
+    /// Moves to a preset direction, keeping the target and the distance.
+    pub fn preset(&mut self, preset: CameraPreset) {
+        (self.yaw, self.pitch) = match preset {
+            CameraPreset::Front => (0.0, 0.12),
+            CameraPreset::Side => (std::f64::consts::FRAC_PI_2, 0.12),
+            CameraPreset::Top => (self.yaw, 1.45),
+        };
+    }
+
+    /// Looks at the box `lo`..`hi` from the current direction, at the distance that fits it
+    /// (a figure of `height` at least).
+    pub fn frame_box(&mut self, lo: DVec3, hi: DVec3, height: f64) {
+        self.target = 0.5 * (lo + hi);
+        let radius = (0.5 * (hi - lo).length()).max(0.5 * height);
+        self.distance = (1.15 * radius / (0.5 * self.fov_y).sin()).clamp(1e-3, 1e7);
+    }
+
+    /// Moves the target towards `goal` with exponential smoothing (about 0.15 s to close
+    /// two thirds of the gap), `dt` seconds after the last frame.
+    pub fn follow(&mut self, goal: DVec3, dt: f64) {
+        let t = if dt > 0.0 {
+            1.0 - (-dt / 0.15).exp()
+        } else {
+            1.0
+        };
+        self.target = self.target.lerp(goal, t);
+    }
+
     pub fn view(&self) -> DMat4 {
         glam::dcamera::rh::view::look_at_mat4(self.eye(), self.target, self.up)
     }
@@ -75,5 +112,37 @@ impl OrbitCamera {
         let far = self.distance * 50.0 + 1.0;
         glam::dcamera::rh::proj::directx::perspective(self.fov_y, aspect.max(1e-3), near, far)
             * self.view()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn framing_a_box_keeps_it_in_view_and_following_converges() {
+        let mut c = OrbitCamera::framing(170.0, DVec3::Y);
+        let (lo, hi) = (
+            DVec3::new(-400.0, 0.0, -50.0),
+            DVec3::new(400.0, 170.0, 50.0),
+        );
+        c.frame_box(lo, hi, 170.0);
+        let vp = c.view_projection(1.6);
+        for corner in [
+            lo,
+            hi,
+            DVec3::new(lo.x, hi.y, hi.z),
+            DVec3::new(hi.x, lo.y, lo.z),
+        ] {
+            let p = vp.project_point3(corner);
+            assert!(p.x.abs() <= 1.0 && p.y.abs() <= 1.0, "{corner} -> {p}");
+        }
+        let goal = DVec3::new(100.0, 85.0, 0.0);
+        for _ in 0..120 {
+            c.follow(goal, 1.0 / 60.0);
+        }
+        assert!(c.target.distance(goal) < 1e-3);
+        c.preset(CameraPreset::Top);
+        assert!(c.eye().y > c.target.y + 0.9 * c.distance);
     }
 }

@@ -1,16 +1,24 @@
-//! The 3-D viewport: skeletons as bones and joints over a ground grid with axes, an orbit /
-//! pan / zoom camera, drawn by wgpu through an egui-wgpu paint callback (or, without a wgpu
-//! renderer, by egui's painter with the same projection).
+//! The 3-D viewport: shaded skeletons over a ground with grid and contact shadows, trails,
+//! onion skin, an orbit / pan / zoom camera with framing and presets, and picking. The
+//! frame is built on the CPU as batches ([`batch`]) and drawn by wgpu ([`render`]) through an
+//! egui-wgpu paint callback, or, without a wgpu renderer, by egui's painter with the same
+//! projection.
 
+pub mod batch;
 pub mod camera;
-pub mod lines;
+pub mod render;
+
+use std::sync::Arc;
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke};
 use glam::DVec3;
 
-use super::scene::{Scene, build_lines, error_color};
-use camera::OrbitCamera;
-use lines::{LineVertex, LinesCallback};
+use super::scene::{Pick, Scene, error_color};
+use batch::{DrawOptions, FrameBatch};
+use camera::{CameraPreset, OrbitCamera};
+
+/// Background of the viewport (gamma space).
+pub const BACKGROUND: Color32 = Color32::from_rgb(24, 26, 30);
 
 /// Viewport state kept between frames.
 pub struct Viewport {
@@ -19,11 +27,13 @@ pub struct Viewport {
     pub wgpu: bool,
     /// Where the viewport was drawn last frame.
     pub last_rect: Option<Rect>,
-    vertices: Vec<LineVertex>,
+    batch: Arc<FrameBatch>,
     /// The waypoint being dragged in path mode.
     dragging: Option<usize>,
     /// The projection of the last frame (for picking).
     last_view_proj: Option<(glam::DMat4, DVec3)>,
+    /// The floor height of the last frame.
+    last_floor: f64,
 }
 
 /// What the user did in the viewport this frame.
@@ -33,10 +43,24 @@ pub struct ViewportResponse {
     pub marker: Option<DVec3>,
     /// Whether a waypoint was added, moved or deleted.
     pub path_changed: bool,
+    /// The actor a click picked (gallery clips and samples, compared clips).
+    pub picked: Option<Pick>,
 }
 
 /// Pixels within which a click picks a waypoint.
 const PICK_PIXELS: f32 = 12.0;
+
+/// What the viewport is asked to draw and edit this frame.
+pub struct ViewportInput<'a> {
+    pub scene: &'a Scene,
+    pub fraction: f64,
+    pub follow_root: bool,
+    /// A constraint target, drawn as a cross; ctrl-click or ctrl-drag moves it.
+    pub marker: Option<DVec3>,
+    /// Path mode: the waypoints to edit.
+    pub path: Option<&'a mut Vec<DVec3>>,
+    pub options: &'a mut DrawOptions,
+}
 
 impl Viewport {
     pub fn new(wgpu: bool) -> Viewport {
@@ -44,9 +68,10 @@ impl Viewport {
             camera: None,
             wgpu,
             last_rect: None,
-            vertices: Vec::new(),
+            batch: Arc::new(FrameBatch::default()),
             dragging: None,
             last_view_proj: None,
+            last_floor: 0.0,
         }
     }
 
@@ -56,36 +81,117 @@ impl Viewport {
         project(vp, rect, p)
     }
 
-    /// The ground point (height 0 on the up axis) under a screen position in the last frame.
+    /// The ground point (on the floor of the last frame) under a screen position.
     pub fn ground_at(&self, at: Pos2, up: DVec3) -> Option<DVec3> {
         let (rect, (vp, eye)) = (self.last_rect?, self.last_view_proj?);
-        unproject_on_ground(vp, rect, at, eye, up)
+        unproject_on(vp, rect, at, eye, up * self.last_floor, up)
+    }
+
+    /// The batches built in the last frame.
+    pub fn batch(&self) -> &FrameBatch {
+        &self.batch
     }
 
     /// Line vertices built in the last frame.
     pub fn vertex_count(&self) -> usize {
-        self.vertices.len()
+        self.batch.lines.len()
     }
 
-    /// Draws `scene` at `fraction` of the clip into the remaining space of `ui`.
-    ///
-    /// `marker` (a constraint target) is drawn as a cross; when given, ctrl-click or ctrl-drag
-    /// moves it in the plane through it facing the camera, and the new position is returned.
-    /// With `path` (path mode), a click on the ground adds a waypoint, dragging one moves it
-    /// and a right-click deletes it; orbiting then needs no primary drag.
-    pub fn ui(
+    /// Camera presets, framing and display toggles, drawn above the viewport.
+    fn toolbar(&mut self, ui: &mut egui::Ui, scene: &Scene, fraction: f64, o: &mut DrawOptions) {
+        let frame = egui::Frame::new()
+            .fill(ui.visuals().panel_fill)
+            .inner_margin(egui::Margin::symmetric(6, 3));
+        frame.show(ui, |ui| {
+            ui.set_width(ui.available_width());
+            ui.horizontal(|ui| self.toolbar_row(ui, scene, fraction, o));
+        });
+    }
+
+    fn toolbar_row(
         &mut self,
         ui: &mut egui::Ui,
         scene: &Scene,
         fraction: f64,
-        follow_root: bool,
-        marker: Option<DVec3>,
-        path: Option<&mut Vec<DVec3>>,
-    ) -> ViewportResponse {
+        o: &mut DrawOptions,
+    ) {
+        {
+            if ui
+                .button("frame")
+                .on_hover_text("frame the skeletons (F)")
+                .clicked()
+            {
+                self.frame_all(scene, fraction, o.in_place);
+            }
+            for (preset, name) in [
+                (CameraPreset::Front, "front"),
+                (CameraPreset::Side, "side"),
+                (CameraPreset::Top, "top"),
+            ] {
+                if ui.button(name).clicked()
+                    && let Some(c) = &mut self.camera
+                {
+                    c.preset(preset);
+                }
+            }
+            ui.separator();
+            ui.toggle_value(&mut o.wireframe, "wireframe");
+            ui.toggle_value(&mut o.trails, "trails");
+            ui.toggle_value(&mut o.onion, "onion skin");
+            ui.toggle_value(&mut o.in_place, "in place");
+            ui.toggle_value(&mut o.contacts, "contacts");
+        }
+    }
+
+    /// Points the camera at every actor's current pose.
+    pub fn frame_all(&mut self, scene: &Scene, fraction: f64, in_place: bool) {
+        let (Some(sk), Some(camera)) = (&scene.skeleton, &mut self.camera) else {
+            return;
+        };
+        let (nj, up) = (sk.num_joints(), sk.up.vector());
+        let mut pose = Vec::new();
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for a in &scene.actors {
+            a.pose_at(fraction, nj, &mut pose);
+            let shift = if in_place {
+                a.root_shift(a.frame_at(fraction), nj, up)
+            } else {
+                DVec3::ZERO
+            };
+            for p in &pose {
+                lo = lo.min(*p - shift);
+                hi = hi.max(*p - shift);
+            }
+        }
+        if lo.x.is_finite() {
+            camera.frame_box(lo, hi, sk.height);
+        }
+    }
+
+    /// Draws the scene into the remaining space of `ui`.
+    ///
+    /// With a marker, ctrl-click or ctrl-drag moves it in the plane through it facing the
+    /// camera, and the new position is returned. With a path (path mode), a click on the
+    /// ground adds a waypoint, dragging one moves it and a right-click deletes it; orbiting
+    /// then needs no primary drag. Otherwise a click on a pickable actor picks it.
+    pub fn ui(&mut self, ui: &mut egui::Ui, input: ViewportInput<'_>) -> ViewportResponse {
+        let ViewportInput {
+            scene,
+            fraction,
+            follow_root,
+            marker,
+            path,
+            options,
+        } = input;
+        ui.painter()
+            .rect_filled(ui.max_rect(), 0.0, ui.visuals().panel_fill);
+        if scene.skeleton.is_some() {
+            self.toolbar(ui, scene, fraction, options);
+        }
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
         self.last_rect = Some(rect);
         let painter = ui.painter_at(rect);
-        painter.rect_filled(rect, 0.0, Color32::from_rgb(24, 26, 30));
+        painter.rect_filled(rect, 0.0, BACKGROUND);
         let Some(sk) = &scene.skeleton else {
             painter.text(
                 rect.center(),
@@ -97,15 +203,20 @@ impl Viewport {
             return ViewportResponse::default();
         };
         let up = sk.up.vector();
+        self.last_floor = scene.floor;
         let path_mode = path.is_some();
         let path_changed = match path {
             Some(waypoints) => self.edit_path(&response, waypoints, up),
             None => false,
         };
+        let fresh = self.camera.is_none();
         let camera = self
             .camera
             .get_or_insert_with(|| OrbitCamera::framing(sk.height.max(1e-6), up));
         camera.up = up;
+        if fresh {
+            camera.target += up * scene.floor;
+        }
         let ctrl = ui.input(|i| i.modifiers.command);
         if response.dragged_by(egui::PointerButton::Primary)
             && !ui.input(|i| i.modifiers.shift)
@@ -130,55 +241,117 @@ impl Viewport {
         }
         if response.double_clicked() {
             *camera = OrbitCamera::framing(sk.height.max(1e-6), up);
+            camera.target += up * scene.floor;
         }
         if follow_root && let Some(a) = scene.actors.first() {
             let mut pose = Vec::new();
             a.pose_at(fraction, sk.num_joints(), &mut pose);
-            let r = pose[0];
+            let shift = if options.in_place {
+                a.root_shift(a.frame_at(fraction), sk.num_joints(), up)
+            } else {
+                DVec3::ZERO
+            };
+            let r = pose[0] - shift;
             let height = camera.target.dot(up);
-            camera.target = r - up * r.dot(up) + up * height;
+            let goal = r - up * r.dot(up) + up * height;
+            let dt = ui.input(|i| i.stable_dt).min(0.1) as f64;
+            camera.follow(goal, dt);
+            if camera.target.distance(goal) > 1e-3 * sk.height {
+                ui.ctx().request_repaint();
+            }
         }
+        let keys_to_us = response.hovered() || response.has_focus();
+        if keys_to_us && ui.input(|i| i.key_pressed(egui::Key::F) && i.modifiers.is_none()) {
+            self.frame_all(scene, fraction, options.in_place);
+        }
+        let camera = self.camera.as_mut().expect("set above");
         let grid = grid_spacing(sk);
-        build_lines(scene, fraction, grid, camera.target, &mut self.vertices);
+        let target = camera.target;
+        let batch = Arc::make_mut(&mut self.batch);
+        batch::build(scene, fraction, options, grid, target, batch);
         let aspect = (rect.width() / rect.height().max(1.0)) as f64;
         let view_proj = camera.view_projection(aspect);
-        self.last_view_proj = Some((view_proj, camera.eye()));
+        let eye = camera.eye();
+        self.last_view_proj = Some((view_proj, eye));
         let mut moved = None;
         if let Some(m) = marker {
             if ctrl
                 && (response.clicked() || response.dragged_by(egui::PointerButton::Primary))
                 && let Some(at) = response.interact_pointer_pos()
             {
-                moved = unproject_on_plane(view_proj, rect, at, m, camera.eye());
+                moved = unproject_on_plane(view_proj, rect, at, m, eye);
             }
             let m = moved.unwrap_or(m);
             let r = 0.04 * sk.height.max(1e-9);
             let color = [1.0, 0.3, 0.9, 1.0];
             for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
                 for p in [m - axis * r, m + axis * r] {
-                    self.vertices.push(LineVertex {
+                    batch.lines.push(batch::LineVertex {
                         position: p.as_vec3().to_array(),
                         color,
                     });
                 }
             }
         }
+        let picked = if !path_mode && !ctrl && response.clicked() {
+            response
+                .interact_pointer_pos()
+                .and_then(|at| self.pick(scene, fraction, options.in_place, at))
+        } else {
+            None
+        };
         if self.wgpu {
+            let uniform = frame_uniform(
+                self.camera.as_ref().expect("set above"),
+                view_proj,
+                &self.batch,
+            );
             painter.add(eframe::egui_wgpu::Callback::new_paint_callback(
                 rect,
-                LinesCallback {
-                    view_proj: view_proj.as_mat4().to_cols_array_2d(),
-                    vertices: self.vertices.clone(),
+                render::ViewportCallback {
+                    batch: self.batch.clone(),
+                    uniform,
+                    size: rect.size(),
                 },
             ));
         } else {
-            paint_lines(&painter, rect, view_proj, &self.vertices);
+            paint_batch(&painter, rect, view_proj, &self.batch);
         }
-        self.overlay(&painter, rect, scene, sk, grid);
+        self.overlay(&painter, rect, scene, sk, grid, fraction, options.in_place);
         ViewportResponse {
             marker: moved,
             path_changed,
+            picked,
         }
+    }
+
+    /// The pickable actor nearest a click (within a quarter of a figure's projected height
+    /// of the line from its root down to the floor).
+    fn pick(&self, scene: &Scene, fraction: f64, in_place: bool, at: Pos2) -> Option<Pick> {
+        let sk = scene.skeleton.as_ref()?;
+        let (nj, up, h) = (sk.num_joints(), sk.up.vector(), sk.height);
+        let mut pose = Vec::new();
+        let mut best: Option<(f32, Pick)> = None;
+        for a in scene.actors.iter().filter(|a| a.pick.is_some()) {
+            a.pose_at(fraction, nj, &mut pose);
+            let shift = if in_place {
+                a.root_shift(a.frame_at(fraction), nj, up)
+            } else {
+                DVec3::ZERO
+            };
+            let root = pose[0] - shift;
+            let foot = root - up * (root.dot(up) - scene.floor);
+            let head = foot + up * h;
+            let (Some(p), Some(q)) = (self.screen_of(foot), self.screen_of(head)) else {
+                continue;
+            };
+            let d = distance_to_segment(at, p, q);
+            let reach = 0.25 * p.distance(q);
+            if d <= reach && best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, a.pick?));
+            }
+        }
+        best.map(|(_, p)| p)
     }
 
     /// Path mode: click adds, drag moves, right-click deletes a waypoint. Returns whether the
@@ -228,6 +401,7 @@ impl Viewport {
         false
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn overlay(
         &self,
         painter: &egui::Painter,
@@ -235,7 +409,10 @@ impl Viewport {
         scene: &Scene,
         sk: &crate::motion::Skeleton,
         grid: f64,
+        fraction: f64,
+        in_place: bool,
     ) {
+        self.floating_labels(painter, scene, sk, fraction, in_place);
         let font = egui::FontId::proportional(12.0);
         let units = sk.units.cm_per_unit();
         let grid_label = match units {
@@ -245,11 +422,17 @@ impl Viewport {
         painter.text(
             rect.left_bottom() + egui::vec2(8.0, -8.0),
             egui::Align2::LEFT_BOTTOM,
-            format!("{grid_label} · drag: orbit · shift/right-drag: pan · wheel: zoom · ctrl-drag: move the target"),
+            format!("{grid_label} · drag: orbit · shift/right-drag: pan · wheel: zoom · F: frame · ctrl-drag: move the target"),
             font.clone(),
             Color32::GRAY,
         );
-        for (i, a) in scene.actors.iter().take(12).enumerate() {
+        for (i, a) in scene
+            .actors
+            .iter()
+            .filter(|a| !a.floating_label)
+            .take(12)
+            .enumerate()
+        {
             painter.text(
                 rect.left_top() + egui::vec2(8.0, 8.0 + 15.0 * i as f32),
                 egui::Align2::LEFT_TOP,
@@ -297,6 +480,75 @@ impl Viewport {
     }
 }
 
+impl Viewport {
+    /// Labels over the heads of the actors that ask for one (with their mean joint error).
+    fn floating_labels(
+        &self,
+        painter: &egui::Painter,
+        scene: &Scene,
+        sk: &crate::motion::Skeleton,
+        fraction: f64,
+        in_place: bool,
+    ) {
+        let (nj, up) = (sk.num_joints(), sk.up.vector());
+        let font = egui::FontId::proportional(12.0);
+        let mut pose = Vec::new();
+        for a in scene.actors.iter().filter(|a| a.floating_label).take(120) {
+            a.pose_at(fraction, nj, &mut pose);
+            let shift = if in_place {
+                a.root_shift(a.frame_at(fraction), nj, up)
+            } else {
+                DVec3::ZERO
+            };
+            let root = pose[0] - shift;
+            let top = root - up * (root.dot(up) - scene.floor) + up * (1.08 * sk.height);
+            let Some(at) = self.screen_of(top) else {
+                continue;
+            };
+            let text = match (a.mean_error, sk.units.cm_per_unit()) {
+                (Some(e), Some(c)) => format!("{}\n{:.2} cm", a.label, e * c),
+                (Some(e), None) => format!("{}\n{e:.3}", a.label),
+                (None, _) => a.label.clone(),
+            };
+            painter.text(at, egui::Align2::CENTER_BOTTOM, text, font.clone(), a.color);
+        }
+    }
+}
+
+/// Distance from `p` to the segment `a`–`b` on screen.
+fn distance_to_segment(p: Pos2, a: Pos2, b: Pos2) -> f32 {
+    let ab = b - a;
+    let t = ((p - a).dot(ab) / ab.length_sq().max(1e-9)).clamp(0.0, 1.0);
+    p.distance(a + ab * t)
+}
+
+/// The uniforms of one frame: the camera, a key light from above and behind the camera's
+/// left shoulder, and the ground.
+fn frame_uniform(
+    camera: &OrbitCamera,
+    view_proj: glam::DMat4,
+    batch: &FrameBatch,
+) -> render::FrameUniform {
+    let eye = camera.eye();
+    let up = camera.up;
+    let toward_eye = (eye - camera.target).normalize_or_zero();
+    let right = toward_eye.cross(up).normalize_or_zero() * -1.0;
+    let light = (up * 1.2 + toward_eye * 0.7 - right * 0.5).normalize_or_zero();
+    let v4 = |v: DVec3, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
+    let [r, g, b, _] = BACKGROUND.to_normalized_gamma_f32();
+    let ground = batch.ground;
+    render::FrameUniform {
+        view_proj: view_proj.as_mat4().to_cols_array_2d(),
+        eye: v4(eye, 1.0),
+        up: v4(up, 0.0),
+        light: v4(light, 0.0),
+        ground_centre: ground.map_or([0.0; 4], |g| v4(g.centre, g.extent)),
+        ground_a: ground.map_or([1.0, 0.0, 0.0, 1.0], |g| v4(g.a, g.spacing)),
+        ground_b: ground.map_or([0.0, 0.0, 1.0, 0.0], |g| v4(g.b, 0.0)),
+        background: [r, g, b, 1.0],
+    }
+}
+
 /// The point under `at` (screen) on the plane through `point` with `normal`, seen from the
 /// camera at `eye`.
 fn unproject_on(
@@ -337,17 +589,6 @@ fn unproject_on_plane(
     )
 }
 
-/// The point under `at` on the ground plane (through the origin, normal `up`).
-fn unproject_on_ground(
-    view_proj: glam::DMat4,
-    rect: Rect,
-    at: Pos2,
-    eye: DVec3,
-    up: DVec3,
-) -> Option<DVec3> {
-    unproject_on(view_proj, rect, at, eye, DVec3::ZERO, up)
-}
-
 /// The screen position of a world point.
 fn project(view_proj: glam::DMat4, rect: Rect, p: DVec3) -> Option<Pos2> {
     let c = view_proj * p.extend(1.0);
@@ -368,13 +609,8 @@ pub fn grid_spacing(sk: &crate::motion::Skeleton) -> f64 {
         .map_or(sk.height.max(1e-6) / 4.0, |c| 50.0 / c)
 }
 
-/// The painter fallback: projects each line and draws it as a segment.
-fn paint_lines(
-    painter: &egui::Painter,
-    rect: Rect,
-    view_proj: glam::DMat4,
-    vertices: &[LineVertex],
-) {
+/// The painter fallback: bones as thick segments, joints as dots, and the lines.
+fn paint_batch(painter: &egui::Painter, rect: Rect, view_proj: glam::DMat4, batch: &FrameBatch) {
     let project = |p: [f32; 3]| {
         project(
             view_proj,
@@ -382,16 +618,23 @@ fn paint_lines(
             DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64),
         )
     };
-    for pair in vertices.chunks_exact(2) {
+    let color = |c: [f32; 4]| {
+        let [r, g, b, a] = c.map(|x| (x.clamp(0.0, 1.0) * 255.0) as u8);
+        Color32::from_rgba_unmultiplied(r, g, b, a)
+    };
+    for pair in batch.lines.chunks_exact(2) {
         if let (Some(a), Some(b)) = (project(pair[0].position), project(pair[1].position)) {
-            let [r, g, bl, al] = pair[0].color;
-            let color = Color32::from_rgba_unmultiplied(
-                (r * 255.0) as u8,
-                (g * 255.0) as u8,
-                (bl * 255.0) as u8,
-                (al * 255.0) as u8,
-            );
-            painter.line_segment([a, b], Stroke::new(1.5, color));
+            painter.line_segment([a, b], Stroke::new(1.5, color(pair[0].color)));
+        }
+    }
+    for c in &batch.capsules {
+        let (Some(a), Some(b)) = (project(c.a), project(c.b)) else {
+            continue;
+        };
+        if c.a == c.b {
+            painter.circle_filled(a, 2.5, color(c.color));
+        } else {
+            painter.line_segment([a, b], Stroke::new(3.0, color(c.color)));
         }
     }
 }

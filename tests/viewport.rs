@@ -1,0 +1,278 @@
+//! The shaded viewport rendered through wgpu (lavapipe on CI): bones are lit (many luminance
+//! levels inside one bone), a foot's shadow darkens the ground, the skeleton pass is
+//! instanced (a handful of draw calls for 50 skeletons), the gallery draws every clip and a
+//! click in it selects the clip under the pointer.
+//!
+//! Renders land in `$CARGO_TARGET_TMPDIR/viewport/` for inspection.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use egui_kittest::Harness;
+use motion_atlas::app::scene::Pick;
+use motion_atlas::app::viewport::camera::OrbitCamera;
+use motion_atlas::app::{Compare, DataSource, GallerySource, MotionAtlasApp};
+
+fn harness() -> Harness<'static, MotionAtlasApp> {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("viewport-demo");
+    let toml = motion_atlas::demo::write_demo_database(&dir).unwrap();
+    let source = DataSource::Database(toml);
+    let mut h = Harness::builder()
+        .with_size([1440.0, 900.0])
+        .wgpu()
+        .build_eframe(move |cc| MotionAtlasApp::new(cc, source));
+    for _ in 0..30_000 {
+        h.step();
+        if h.state().state.db.is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(h.state().state.db.is_some(), "the demo did not load");
+    assert!(
+        h.state().viewport.wgpu,
+        "the wgpu viewport must be installed"
+    );
+    let s = &mut h.state_mut().state;
+    s.playback.playing = false;
+    s.view.compare = Compare::Off;
+    s.view.show_sample = false;
+    s.invalidate();
+    h.step();
+    h
+}
+
+fn save(image: &image::RgbaImage, name: &str) {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("viewport");
+    std::fs::create_dir_all(&dir).unwrap();
+    image.save(dir.join(name)).unwrap();
+}
+
+fn luminance(p: &image::Rgba<u8>) -> f64 {
+    0.299 * p[0] as f64 + 0.587 * p[1] as f64 + 0.114 * p[2] as f64
+}
+
+/// Steps a few frames so the scene and the camera settle, then renders.
+fn render(h: &mut Harness<'_, MotionAtlasApp>) -> image::RgbaImage {
+    for _ in 0..3 {
+        h.step();
+    }
+    h.render().unwrap()
+}
+
+/// Looks at the first actor's pose from the front-left, close enough that a thigh is wide.
+fn close_camera(h: &mut Harness<'_, MotionAtlasApp>, distance_in_heights: f64) {
+    let app = h.state_mut();
+    let sk = app.state.scene.skeleton.clone().unwrap();
+    let up = sk.up.vector();
+    let mut camera = OrbitCamera::framing(sk.height, up);
+    let mut pose = Vec::new();
+    let fraction = app.state.playback.fraction();
+    app.state.scene.actors[0].pose_at(fraction, sk.num_joints(), &mut pose);
+    let floor = app.state.scene.floor;
+    camera.target = pose[0] - up * (pose[0].dot(up) - floor - 0.45 * sk.height);
+    camera.distance = distance_in_heights * sk.height;
+    app.viewport.camera = Some(camera);
+}
+
+#[test]
+fn bones_are_shaded_and_a_foot_in_contact_darkens_the_ground() {
+    let mut h = harness();
+    // A frame where the first clip has a foot in contact.
+    let (frame, side) = {
+        let a = &h.state().state.scene.actors[0];
+        let f = a
+            .contacts
+            .iter()
+            .position(|c| c[0] || c[1])
+            .expect("a walk step has a foot on the ground");
+        (f, if a.contacts[f][0] { 0 } else { 1 })
+    };
+    {
+        let s = &mut h.state_mut().state;
+        let frames = s.scene.actors[0].frames;
+        s.playback.time = frame as f64 * (s.playback.last_frame() / (frames - 1) as f64);
+    }
+    h.step();
+    close_camera(&mut h, 1.6);
+    let with = render(&mut h);
+    save(&with, "shaded.png");
+
+    let app = h.state();
+    let scene = &app.state.scene;
+    let sk = scene.skeleton.as_ref().unwrap();
+    let (nj, up, height) = (sk.num_joints(), sk.up.vector(), sk.height);
+    let mut pose = Vec::new();
+    scene.actors[0].pose_at(app.state.playback.fraction(), nj, &mut pose);
+
+    // The longest bone of the legs: the thigh or the shin of the stance side.
+    let foot = scene.style.feet[side].unwrap();
+    let knee = sk.joints[foot].parent.unwrap();
+    let hip = sk.joints[knee].parent.unwrap();
+    let (a, b) = if pose[hip].distance(pose[knee]) > pose[knee].distance(pose[foot]) {
+        (pose[hip], pose[knee])
+    } else {
+        (pose[knee], pose[foot])
+    };
+    let view = app.viewport.camera.as_ref().unwrap().eye();
+    let across = (b - a).cross(view - a).normalize();
+    let mut levels = std::collections::BTreeSet::new();
+    let mut samples = 0;
+    for k in 0..=40 {
+        let t = 0.25 + 0.5 * k as f64 / 40.0;
+        let centre = a.lerp(b, t);
+        // Inside the bone: up to half its (smaller) radius from the axis on screen.
+        let radius = 0.5 * 0.6 * (0.022 * height).min(0.3 * a.distance(b));
+        for s in -4..=4 {
+            let p = centre + across * radius * s as f64 / 4.0;
+            let Some(px) = app.viewport.screen_of(p) else {
+                continue;
+            };
+            let pixel = with.get_pixel(px.x as u32, px.y as u32);
+            levels.insert(luminance(pixel).round() as i64);
+            samples += 1;
+        }
+    }
+    assert!(
+        levels.len() > 20,
+        "{} distinct luminance levels among {samples} interior pixels of a bone: {levels:?}",
+        levels.len()
+    );
+
+    // The ground just in front of the stance foot (towards the camera), with and without
+    // the skeleton.
+    let floor_point = pose[foot] - up * (pose[foot].dot(up) - scene.floor);
+    let toward = {
+        let d = view - floor_point;
+        (d - up * d.dot(up)).normalize()
+    };
+    let spot = floor_point + toward * 0.04 * height;
+    let px = app.viewport.screen_of(spot).unwrap();
+    let window = |img: &image::RgbaImage| {
+        let mut sum = 0.0;
+        for dy in -2..=2 {
+            for dx in -2..=2 {
+                sum +=
+                    luminance(img.get_pixel((px.x as i32 + dx) as u32, (px.y as i32 + dy) as u32));
+            }
+        }
+        sum / 25.0
+    };
+    let shadowed = window(&with);
+    h.state_mut().state.selected.clear();
+    h.state_mut().state.invalidate();
+    let without = render(&mut h);
+    save(&without, "ground.png");
+    let bare = window(&without);
+    assert!(
+        shadowed < 0.8 * bare,
+        "luminance under the foot {shadowed:.1} with the skeleton, {bare:.1} without"
+    );
+}
+
+#[test]
+fn fifty_skeletons_take_a_handful_of_draw_calls() {
+    let mut h = harness();
+    {
+        let s = &mut h.state_mut().state;
+        let clips = s.current_primitive().unwrap().num_clips();
+        assert!(clips >= 50, "the demo has {clips} clips");
+        s.selected = (0..50).collect();
+        s.invalidate();
+    }
+    let image = render(&mut h);
+    save(&image, "fifty.png");
+    let app = h.state();
+    let nj = app.state.scene.skeleton.as_ref().unwrap().num_joints();
+    assert_eq!(app.state.scene.actors.len(), 50);
+    let joints = app
+        .viewport
+        .batch()
+        .capsules
+        .iter()
+        .filter(|c| c.a == c.b)
+        .count();
+    assert_eq!(
+        joints,
+        50 * nj,
+        "every joint of every skeleton is an instance"
+    );
+    let calls = motion_atlas::app::viewport::render::last_draw_calls();
+    assert!((1..=8).contains(&calls), "{calls} draw calls");
+}
+
+#[test]
+fn the_gallery_draws_every_clip_and_a_click_selects_the_one_under_it() {
+    let mut h = harness();
+    h.state_mut().state.show_gallery(GallerySource::Clips, 9);
+    h.step();
+    {
+        let app = h.state_mut();
+        let scene = app.state.scene.clone();
+        let fraction = app.state.playback.fraction();
+        app.viewport.frame_all(&scene, fraction, false);
+    }
+    let image = render(&mut h);
+    save(&image, "gallery.png");
+    let actors = h.state().state.scene.actors.clone();
+    assert_eq!(actors.len(), 9);
+    // Every clip is drawn: the ground at its pelvis changes once the gallery is hidden.
+    let sk = h.state().state.scene.skeleton.clone().unwrap();
+    let (nj, up) = (sk.num_joints(), sk.up.vector());
+    let fraction = h.state().state.playback.fraction();
+    let floor = h.state().state.scene.floor;
+    let centres: Vec<(Pick, egui::Pos2)> = actors
+        .iter()
+        .map(|a| {
+            let mut pose = Vec::new();
+            a.pose_at(fraction, nj, &mut pose);
+            let root = pose[0];
+            let mid = root - up * (root.dot(up) - floor) + up * 0.45 * sk.height;
+            (a.pick.unwrap(), h.state().viewport.screen_of(mid).unwrap())
+        })
+        .collect();
+    let pelvis: Vec<egui::Pos2> = actors
+        .iter()
+        .map(|a| {
+            let mut pose = Vec::new();
+            a.pose_at(fraction, nj, &mut pose);
+            h.state().viewport.screen_of(pose[0]).unwrap()
+        })
+        .collect();
+    h.state_mut().state.view.gallery = None;
+    h.state_mut().state.selected.clear();
+    h.state_mut().state.invalidate();
+    let empty = render(&mut h);
+    for (n, p) in pelvis.iter().enumerate() {
+        let (x, y) = (p.x as u32, p.y as u32);
+        let (a, b) = (image.get_pixel(x, y), empty.get_pixel(x, y));
+        let differs = (0..3).any(|c| a[c].abs_diff(b[c]) > 30);
+        assert!(
+            differs,
+            "gallery clip {n} is not drawn at {p:?}: {a:?} vs {b:?}"
+        );
+    }
+    // Back to the gallery; click the middle of the fifth clip's figure.
+    h.state_mut().state.show_gallery(GallerySource::Clips, 9);
+    render(&mut h);
+    let (pick, at) = centres[4];
+    let Pick::Clip(expected) = pick else {
+        panic!("clip gallery picks clips")
+    };
+    h.event(egui::Event::PointerMoved(at));
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+    }
+    render(&mut h);
+    let selected: Vec<usize> = h.state().state.selected.iter().copied().collect();
+    assert_eq!(
+        selected,
+        vec![expected],
+        "the click at {at:?} selected {selected:?}"
+    );
+}
