@@ -122,6 +122,44 @@ fn render_screenshots() {
         .save(out.join("model-reconstruction.png"))
         .unwrap();
 
+    // Compare scalings: one walk step and its reconstruction by every method at 5 dims.
+    for method in [Method::Fpca, Method::Nfpca, Method::Gplvm] {
+        h.state_mut().state.method = method;
+        h.step();
+        h.get_by_label("Build").click();
+        step_until(&mut h, "another model", |a| {
+            a.state.models.keys().any(|k| k.method == method)
+        });
+    }
+    {
+        let s = &mut h.state_mut().state;
+        s.method = Method::Sfpca;
+        s.selected = [40].into_iter().collect();
+        s.view.compare = Compare::Methods;
+        s.invalidate();
+    }
+    h.step();
+    {
+        let app = h.state_mut();
+        let scene = app.state.scene.clone();
+        let fraction = app.state.playback.fraction();
+        app.viewport.frame_all(&scene, fraction, false);
+    }
+    for _ in 0..10 {
+        h.step();
+    }
+    h.render()
+        .unwrap()
+        .save(out.join("compare-scalings.png"))
+        .unwrap();
+    {
+        let s = &mut h.state_mut().state;
+        s.selected = [0, 40, 120].into_iter().collect();
+        s.view.compare = Compare::SideBySide;
+        s.invalidate();
+    }
+    h.state_mut().viewport.camera = None;
+
     // The researcher's view: SFPCA weights beside the normalization weights.
     h.state_mut().model_panel.view = ModelView::Weights;
     for _ in 0..5 {
@@ -159,6 +197,30 @@ fn render_screenshots() {
         h.step();
     }
     h.render().unwrap().save(out.join("sampling.png")).unwrap();
+
+    // A gallery of 16 SFPCA samples playing in sync, with trails.
+    h.state_mut()
+        .state
+        .show_gallery(motion_atlas::app::GallerySource::Samples, 16);
+    h.state_mut().state.view.draw.trails = true;
+    h.step();
+    {
+        let app = h.state_mut();
+        let scene = app.state.scene.clone();
+        let fraction = app.state.playback.fraction();
+        app.viewport.frame_all(&scene, fraction, false);
+    }
+    for _ in 0..10 {
+        h.step();
+    }
+    h.render().unwrap().save(out.join("gallery.png")).unwrap();
+    {
+        let s = &mut h.state_mut().state;
+        s.view.gallery = None;
+        s.view.draw.trails = false;
+        s.invalidate();
+    }
+    h.state_mut().viewport.camera = None;
 
     // A walk along three waypoints with a gentle turn (these are straight walks), with its
     // path and footprints.

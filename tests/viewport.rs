@@ -5,6 +5,8 @@
 //!
 //! Renders land in `$CARGO_TARGET_TMPDIR/viewport/` for inspection.
 
+mod common;
+
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -274,5 +276,113 @@ fn the_gallery_draws_every_clip_and_a_click_selects_the_one_under_it() {
         selected,
         vec![expected],
         "the click at {at:?} selected {selected:?}"
+    );
+}
+
+#[test]
+fn the_whole_take_plays_with_its_clips_marked() {
+    use egui_kittest::kittest::Queryable;
+    let mut h = harness();
+    let clip_frames = h.state().state.scene.actors[0].frames;
+    h.get_by_label("play the whole take").click();
+    for _ in 0..3000 {
+        h.step();
+        if h.state().state.take_view.is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let app = h.state();
+    let view = app.state.take_view.as_ref().expect("the take loaded");
+    let take_frames = view.take.num_frames();
+    assert!(
+        take_frames > 3 * clip_frames,
+        "{take_frames} vs {clip_frames}"
+    );
+    assert_eq!(app.state.scene.actors.len(), 1);
+    assert_eq!(app.state.scene.actors[0].frames, take_frames);
+    assert_eq!(app.state.playback.frames, take_frames);
+    h.get_by_label("back to the clips").click();
+    h.step();
+    h.step();
+    assert!(h.state().state.take_view.is_none());
+    assert_eq!(h.state().state.scene.actors[0].frames, clip_frames);
+}
+
+#[test]
+fn the_cmu_walks_stand_on_the_ground() {
+    // Their floor is at y ≈ −99 cm (hips near the origin): the ground goes there.
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let toml = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/cmu-walk.toml");
+    let config = motion_atlas::database::DatabaseConfig::from_path(&toml).unwrap();
+    let db = motion_atlas::database::build_database(&config, &motion_atlas::database::NoProgress)
+        .unwrap();
+    let p = &db.primitives[0];
+    let floor = motion_atlas::app::scene::primitive_floor(p);
+    assert!((-110.0..-85.0).contains(&floor), "floor {floor}");
+    // Nine clips in ten have their lowest toe or ankle point within 4 cm of that floor.
+    let sk = &p.skeleton;
+    let mut near = 0;
+    let style = motion_atlas::app::viewport::batch::SkeletonStyle::new(sk);
+    for i in 0..p.num_clips() {
+        let positions =
+            motion_atlas::motion::features::clip_positions(sk, p.clip_features(i), p.frames);
+        let lowest = motion_atlas::app::scene::lowest_foot_point(
+            sk,
+            &style,
+            std::iter::once((&positions[..], glam::DVec3::ZERO)),
+        );
+        if (lowest - floor).abs() < 4.0 {
+            near += 1;
+        } else {
+            eprintln!("clip {i}: lowest foot point {lowest:.1}, floor {floor:.1}");
+        }
+    }
+    assert!(
+        near * 10 >= p.num_clips() * 9,
+        "{near} of {} clips stand on the floor",
+        p.num_clips()
+    );
+}
+
+#[test]
+fn trails_and_onion_skin_draw_over_the_clip() {
+    let mut h = harness();
+    h.state_mut().state.playback.time = 0.5 * h.state().state.playback.last_frame();
+    let plain = {
+        render(&mut h);
+        h.state().viewport.batch().clone()
+    };
+    assert!(plain.ghosts.is_empty());
+    {
+        let o = &mut h.state_mut().state.view.draw;
+        o.trails = true;
+        o.onion = true;
+    }
+    close_camera(&mut h, 2.2);
+    let image = render(&mut h);
+    save(&image, "trails-onion.png");
+    let b = h.state().viewport.batch();
+    let app = h.state();
+    let actor = &app.state.scene.actors[0];
+    // Five trails (root, two hands, two feet) over every frame, two vertices per segment.
+    let trail_vertices = 5 * 2 * (actor.frames - 1);
+    assert!(
+        b.lines.len() >= plain.lines.len() + trail_vertices,
+        "{} line vertices with trails, {} without",
+        b.lines.len(),
+        plain.lines.len()
+    );
+    assert!(!b.ghosts.is_empty());
+    assert!(
+        b.ghosts
+            .iter()
+            .all(|g| g.color[3] > 0.0 && g.color[3] < 0.5)
+    );
+    assert_eq!(
+        motion_atlas::app::viewport::render::last_draw_calls(),
+        b.draw_calls().len()
     );
 }

@@ -7,6 +7,7 @@ use egui::Color32;
 use glam::DVec3;
 
 use super::viewport::batch::SkeletonStyle;
+use crate::database::Primitive;
 use crate::motion::{Skeleton, StepParams, contact_frames, features, track_speeds};
 
 /// What clicking an actor selects.
@@ -254,6 +255,31 @@ pub fn lowest_foot_point<'a>(
         (true, true) => lowest,
         (true, false) => lowest - 0.04 * sk.height,
     }
+}
+
+/// Clips whose feet measure a primitive's floor (evenly spaced).
+const FLOOR_CLIPS: usize = 64;
+
+/// The floor of a primitive: the median over up to [`FLOOR_CLIPS`] of its clips of each
+/// clip's lowest foot point (a median, so that one clip with a dipping foot or a raised root
+/// does not move the ground under all the others).
+pub fn primitive_floor(p: &Primitive) -> f64 {
+    let sk = &p.skeleton;
+    let style = SkeletonStyle::new(sk);
+    let n = p.num_clips();
+    let step = n.div_ceil(FLOOR_CLIPS).max(1);
+    let mut lowest: Vec<f64> = (0..n)
+        .step_by(step)
+        .map(|i| {
+            let c = features::clip_positions(sk, p.clip_features(i), p.frames);
+            lowest_foot_point(sk, &style, std::iter::once((&c[..], DVec3::ZERO)))
+        })
+        .collect();
+    if lowest.is_empty() {
+        return 0.0;
+    }
+    lowest.sort_by(f64::total_cmp);
+    lowest[lowest.len() / 2]
 }
 
 /// Distinct actor colours.

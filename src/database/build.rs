@@ -208,6 +208,38 @@ fn sources(config: &DatabaseConfig, p: &PrimitiveConfig) -> Result<Vec<Source>, 
     Ok(out)
 }
 
+/// Loads a clip's whole source take as `primitive` of `config` reads it (its overrides,
+/// re-rooting), in the units of `skeleton` (the primitive's).
+pub fn load_source_take(
+    config: &DatabaseConfig,
+    primitive: &str,
+    source: &Path,
+    skeleton: &crate::motion::Skeleton,
+) -> Result<Take, DatabaseError> {
+    let p = config
+        .primitives
+        .iter()
+        .find(|p| p.name == primitive)
+        .ok_or_else(|| DatabaseError::primitive(primitive, "not in the database description"))?;
+    let mut take = load_take(source, p)?;
+    take.convert_units(skeleton.units)
+        .map_err(|e| DatabaseError::Motion {
+            path: source.to_path_buf(),
+            message: e.to_string(),
+        })?;
+    if take.skeleton.num_joints() != skeleton.num_joints() {
+        return Err(DatabaseError::Motion {
+            path: source.to_path_buf(),
+            message: format!(
+                "{} joints, the primitive's skeleton has {}",
+                take.skeleton.num_joints(),
+                skeleton.num_joints()
+            ),
+        });
+    }
+    Ok(take)
+}
+
 /// Loads a take with the primitive's overrides, re-rooted when the root is static.
 fn load_take(path: &Path, p: &PrimitiveConfig) -> Result<Take, DatabaseError> {
     let bvh = Bvh::from_path(path)?;

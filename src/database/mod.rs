@@ -20,7 +20,10 @@ mod folder;
 mod npz;
 mod segments;
 
-pub use build::{ClipInfo, PreparedDatabase, Primitive, StepInfo, build_database, build_primitive};
+pub use build::{
+    ClipInfo, PreparedDatabase, Primitive, StepInfo, build_database, build_primitive,
+    load_source_take,
+};
 pub use cache::{CacheOutcome, FORMAT_VERSION, default_cache_dir, load_or_build};
 pub use config::{BasisSetting, DatabaseConfig, PrimitiveConfig, ReferenceChoice, Rule};
 pub use folder::{

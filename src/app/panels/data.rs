@@ -163,11 +163,26 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
 }
 
 /// The clips cut from the first selected clip's source take, on a timeline of that take.
-fn timeline(ui: &mut egui::Ui, state: &AppState, p: &crate::database::Primitive) {
+fn timeline(ui: &mut egui::Ui, state: &mut AppState, p: &crate::database::Primitive) {
     let Some(&first) = state.selected.iter().next() else {
         return;
     };
     let source = &p.clips[first].source;
+    ui.horizontal(|ui| {
+        if state.take_view.is_some() {
+            if ui.button("back to the clips").clicked() {
+                state.close_take();
+            }
+        } else if state.take_job.is_some() {
+            ui.spinner();
+        } else if ui
+            .button("play the whole take")
+            .on_hover_text("the source file with its cut clips marked below")
+            .clicked()
+        {
+            state.play_take();
+        }
+    });
     let clips: Vec<(usize, &crate::database::ClipInfo)> = p
         .clips
         .iter()
@@ -183,10 +198,11 @@ fn timeline(ui: &mut egui::Ui, state: &AppState, p: &crate::database::Primitive)
         "{name}: {} clips on the take's timeline",
         clips.len()
     ));
-    let (rect, _) =
-        ui.allocate_exact_size(egui::vec2(ui.available_width(), 16.0), egui::Sense::hover());
+    let (rect, response) =
+        ui.allocate_exact_size(egui::vec2(ui.available_width(), 16.0), egui::Sense::click());
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 2.0, egui::Color32::from_gray(45));
+    let mut clicked = None;
     for (i, c) in clips {
         let x0 = rect.left() + rect.width() * c.start as f32 / end;
         let x1 = rect.left() + rect.width() * c.end as f32 / end;
@@ -203,6 +219,28 @@ fn timeline(ui: &mut egui::Ui, state: &AppState, p: &crate::database::Primitive)
             1.0,
             color,
         );
+        if response.clicked()
+            && response
+                .interact_pointer_pos()
+                .is_some_and(|at| (x0..x1).contains(&at.x))
+        {
+            clicked = Some(i);
+        }
+    }
+    // The playhead of the whole take.
+    if let Some(view) = &state.take_view {
+        let frames = view.take.num_frames().max(1) as f32;
+        let x =
+            rect.left() + rect.width() * (state.playback.fraction() as f32 * (frames - 1.0)) / end;
+        painter.vline(
+            x,
+            rect.y_range(),
+            egui::Stroke::new(2.0, egui::Color32::WHITE),
+        );
+    }
+    if let Some(i) = clicked {
+        state.close_take();
+        state.select_clip(i, false);
     }
 }
 

@@ -99,6 +99,23 @@ impl AppState {
                 Err(e) => self.log.error(format!("{name}: {e}")),
             }
         }
+        if let Some((name, seconds, result)) = poll(&mut self.take_job) {
+            match result {
+                Ok(view) => {
+                    let t = &view.take;
+                    self.log.info(format!(
+                        "{name}: {} frames in {seconds:.1} s",
+                        t.num_frames()
+                    ));
+                    self.playback
+                        .set_frames(t.num_frames(), 1.0 / t.frame_time.max(1e-6));
+                    self.playback.time = 0.0;
+                    self.take_view = Some(view);
+                    self.invalidate();
+                }
+                Err(e) => self.log.error(format!("{name}: {e}")),
+            }
+        }
         self.poll_walk();
         self.poll_files();
         self.playback.advance(dt);

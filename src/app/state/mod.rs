@@ -131,6 +131,14 @@ pub struct Gallery {
     pub seed: u64,
 }
 
+/// A whole source take, played with its cut clips marked on the timeline.
+#[derive(Clone, Debug)]
+pub struct TakeView {
+    /// The source file, as the clips record it.
+    pub source: String,
+    pub take: Arc<crate::motion::Take>,
+}
+
 /// View options.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ViewSettings {
@@ -201,6 +209,9 @@ pub struct AppState {
     scene_dirty: bool,
     /// The current primitive's floor height (from its clips' feet).
     pub floor: f64,
+    /// The whole source take of the first selected clip, when it is played.
+    pub take_view: Option<TakeView>,
+    pub take_job: Option<Job<TakeView>>,
     /// Frames drawn, and frames drawn while a job was running.
     pub frames: u64,
     pub frames_during_jobs: u64,
@@ -253,6 +264,8 @@ impl AppState {
             scene: Scene::default(),
             scene_dirty: true,
             floor: 0.0,
+            take_view: None,
+            take_job: None,
             frames: 0,
             frames_during_jobs: 0,
             export_dir: std::env::temp_dir()
@@ -271,6 +284,7 @@ impl AppState {
             || self.synth_job.is_some()
             || self.walk.job.is_some()
             || self.file_job.is_some()
+            || self.take_job.is_some()
     }
 
     /// Marks the scene for a rebuild (selection, model or view changed).
@@ -419,7 +433,7 @@ impl AppState {
         self.selected.clear();
         if let Some(p) = self.current_primitive() {
             let (frames, fps, clips) = (p.frames, p.fps(), p.num_clips());
-            let floor = view::primitive_floor(p);
+            let floor = crate::app::scene::primitive_floor(p);
             if clips > 0 {
                 self.selected.insert(0);
             }
@@ -429,6 +443,7 @@ impl AppState {
         }
         self.sampler.sample = None;
         self.sampler.units.clear();
+        self.take_view = None;
         self.invalidate();
     }
 
@@ -461,6 +476,43 @@ impl AppState {
             count,
             seed: self.sampler.seed,
         });
+        self.invalidate();
+    }
+
+    /// Loads the first selected clip's whole source take in the background and plays it.
+    pub fn play_take(&mut self) {
+        let (Some(config), Some(p), Some(&first)) = (
+            self.config.clone(),
+            self.current_primitive().cloned(),
+            self.selected.first(),
+        ) else {
+            self.log
+                .error("the whole take needs a database description and a selected clip");
+            return;
+        };
+        let source = p.clips[first].source.clone();
+        self.take_job = Some(Job::spawn("load the take", self.ctx.as_ref(), move |_| {
+            let take = crate::database::load_source_take(
+                &config,
+                &p.name,
+                std::path::Path::new(&source),
+                &p.skeleton,
+            )
+            .map_err(|e| e.to_string())?;
+            Ok(TakeView {
+                source,
+                take: Arc::new(take),
+            })
+        }));
+    }
+
+    /// Back from the whole take to the clips.
+    pub fn close_take(&mut self) {
+        self.take_view = None;
+        if let Some(p) = self.current_primitive() {
+            let (frames, fps) = (p.frames, p.fps());
+            self.playback.set_frames(frames, fps);
+        }
         self.invalidate();
     }
 

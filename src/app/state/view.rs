@@ -4,28 +4,11 @@
 use glam::DVec3;
 
 use super::{AppState, Compare, Gallery, GallerySource};
-use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Scene, lowest_foot_point};
-use crate::app::viewport::batch::SkeletonStyle;
+use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Scene};
 use crate::database::Primitive;
 use crate::motion::features;
 use crate::reduce::{FunctionalSet, Method};
 use crate::stats::MotionModel;
-
-/// Clips whose feet measure a primitive's floor (evenly spaced).
-const FLOOR_CLIPS: usize = 64;
-
-/// The floor of a primitive: the lowest foot point of up to [`FLOOR_CLIPS`] of its clips.
-pub fn primitive_floor(p: &Primitive) -> f64 {
-    let sk = &p.skeleton;
-    let style = SkeletonStyle::new(sk);
-    let n = p.num_clips();
-    let step = n.div_ceil(FLOOR_CLIPS).max(1);
-    let clips: Vec<Vec<DVec3>> = (0..n)
-        .step_by(step)
-        .map(|i| features::clip_positions(sk, p.clip_features(i), p.frames))
-        .collect();
-    lowest_foot_point(sk, &style, clips.iter().map(|c| (&c[..], DVec3::ZERO)))
-}
 
 /// The colour of each method in the compare row (the original keeps the clip's hue).
 fn method_color(method: Method) -> egui::Color32 {
@@ -87,6 +70,18 @@ impl AppState {
                 &walk.take,
                 format!("walk: {} steps", walk.steps.len()),
                 egui::Color32::from_rgb(255, 200, 80),
+            ));
+            scene.finish();
+            return scene;
+        }
+        if let Some(view) = &self.take_view {
+            let name = std::path::Path::new(&view.source)
+                .file_name()
+                .map_or(view.source.clone(), |f| f.to_string_lossy().into_owned());
+            scene.actors.push(Actor::from_take(
+                &view.take,
+                format!("{name} (whole take)"),
+                ACTOR_COLORS[0],
             ));
             scene.finish();
             return scene;
