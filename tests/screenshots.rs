@@ -103,8 +103,9 @@ fn render_screenshots() {
         s.method = Method::Sfpca;
         s.dims = 5;
         s.curves_max_dims = 10;
-        s.selected = [0, 40, 120].into_iter().collect();
-        s.view.compare = Compare::SideBySide;
+        s.selected = [40].into_iter().collect();
+        s.view.compare = Compare::Overlay;
+        s.view.show_sample = false;
         s.invalidate();
     }
     h.step();
@@ -114,6 +115,7 @@ fn render_screenshots() {
     step_until(&mut h, "the error curves", |a| !a.state.curves.is_empty());
     h.state_mut().state.playback.playing = false;
     h.state_mut().state.playback.time = 6.0;
+    h.state_mut().viewport.camera = None;
     for _ in 0..10 {
         h.step();
     }
@@ -143,6 +145,10 @@ fn render_screenshots() {
         let app = h.state_mut();
         let scene = app.state.scene.clone();
         let fraction = app.state.playback.fraction();
+        if let Some(c) = &mut app.viewport.camera {
+            c.preset(motion_atlas::app::viewport::camera::CameraPreset::Front);
+            c.pitch = 0.3;
+        }
         app.viewport.frame_all(&scene, fraction, false);
     }
     for _ in 0..10 {
@@ -156,6 +162,7 @@ fn render_screenshots() {
         let s = &mut h.state_mut().state;
         s.selected = [0, 40, 120].into_iter().collect();
         s.view.compare = Compare::SideBySide;
+        s.view.show_sample = true;
         s.invalidate();
     }
     h.state_mut().viewport.camera = None;

@@ -15,6 +15,13 @@ use motion_atlas::app::scene::Pick;
 use motion_atlas::app::viewport::camera::OrbitCamera;
 use motion_atlas::app::{Compare, DataSource, GallerySource, MotionAtlasApp};
 
+/// The render tests run one at a time: the draw-call counter is one per process.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn harness() -> Harness<'static, MotionAtlasApp> {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("viewport-demo");
     let toml = motion_atlas::demo::write_demo_database(&dir).unwrap();
@@ -79,6 +86,7 @@ fn close_camera(h: &mut Harness<'_, MotionAtlasApp>, distance_in_heights: f64) {
 
 #[test]
 fn bones_are_shaded_and_a_foot_in_contact_darkens_the_ground() {
+    let _serial = serial();
     let mut h = harness();
     // A frame where the first clip has a foot in contact.
     let (frame, side) = {
@@ -174,6 +182,7 @@ fn bones_are_shaded_and_a_foot_in_contact_darkens_the_ground() {
 
 #[test]
 fn fifty_skeletons_take_a_handful_of_draw_calls() {
+    let _serial = serial();
     let mut h = harness();
     {
         let s = &mut h.state_mut().state;
@@ -205,6 +214,7 @@ fn fifty_skeletons_take_a_handful_of_draw_calls() {
 
 #[test]
 fn the_gallery_draws_every_clip_and_a_click_selects_the_one_under_it() {
+    let _serial = serial();
     let mut h = harness();
     h.state_mut().state.show_gallery(GallerySource::Clips, 9);
     h.step();
@@ -282,6 +292,7 @@ fn the_gallery_draws_every_clip_and_a_click_selects_the_one_under_it() {
 #[test]
 fn the_whole_take_plays_with_its_clips_marked() {
     use egui_kittest::kittest::Queryable;
+    let _serial = serial();
     let mut h = harness();
     let clip_frames = h.state().state.scene.actors[0].frames;
     h.get_by_label("play the whole take").click();
@@ -349,6 +360,7 @@ fn the_cmu_walks_stand_on_the_ground() {
 
 #[test]
 fn trails_and_onion_skin_draw_over_the_clip() {
+    let _serial = serial();
     let mut h = harness();
     h.state_mut().state.playback.time = 0.5 * h.state().state.playback.last_frame();
     let plain = {

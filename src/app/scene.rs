@@ -139,6 +139,8 @@ pub struct Scene {
     pub footprints: Vec<DVec3>,
     /// Floor height on the up axis (file units), from the feet.
     pub floor: f64,
+    /// A line over the actors' labels (the compared clip's name).
+    pub title: Option<String>,
     /// Frames per second of the actors (for the contact rule's speeds).
     pub fps: f64,
     pub style: SkeletonStyle,

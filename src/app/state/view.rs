@@ -176,13 +176,13 @@ impl AppState {
         let Some(&i) = self.selected.first() else {
             return;
         };
-        let spacing = DVec3::X * 0.7 * sk.height;
-        let mut original = Actor::from_features(
-            sk,
-            format!("{} (original)", p.clips[i].name),
-            p.clip_features(i),
-            ACTOR_COLORS[0],
-        );
+        let spacing = DVec3::X * 0.9 * sk.height;
+        scene.title = Some(format!(
+            "{}: original and every method at {} dims",
+            p.clips[i].name, self.dims
+        ));
+        let mut original =
+            Actor::from_features(sk, "original".into(), p.clip_features(i), ACTOR_COLORS[0]);
         original.floating_label = true;
         original.pick = Some(Pick::Clip(i));
         scene.actors.push(original);

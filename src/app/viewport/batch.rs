@@ -216,6 +216,9 @@ pub fn ground_axes(up: DVec3) -> (DVec3, DVec3) {
     }
 }
 
+/// The colour of a foot in contact (its joint sphere and the ring under it).
+pub const CONTACT_COLOR: [f32; 4] = [0.4, 1.0, 0.65, 1.0];
+
 /// Maximal actors with trails and ghosts (they cost many lines and instances each).
 const TIME_AIDS_MAX_ACTORS: usize = 8;
 
@@ -341,7 +344,7 @@ fn blob(centre: DVec3, radius: f64, strength: f64) -> Blob {
 }
 
 fn ring(out: &mut FrameBatch, centre: DVec3, radius: f64, a: DVec3, b: DVec3) {
-    let color = [1.0, 0.95, 0.45, 1.0];
+    let color = CONTACT_COLOR;
     let k = 20;
     for i in 0..k {
         let t = |i: usize| std::f64::consts::TAU * i as f64 / k as f64;
@@ -400,7 +403,7 @@ fn shaded_skeleton(
             .zip(contacts)
             .any(|(f, c)| c && *f == Some(j));
         let (r, color) = if contact {
-            (0.034 * h, [1.0, 0.95, 0.45, 1.0])
+            (0.034 * h, CONTACT_COLOR)
         } else {
             (0.02 * h, color_of(j))
         };
@@ -593,7 +596,6 @@ mod tests {
             &mut batch,
         );
         assert!(batch.blobs.iter().any(|b| b.strength > 0.5));
-        let highlighted = [1.0, 0.95, 0.45, 1.0];
-        assert!(batch.capsules.iter().any(|c| c.color == highlighted));
+        assert!(batch.capsules.iter().any(|c| c.color == CONTACT_COLOR));
     }
 }

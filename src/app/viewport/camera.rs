@@ -84,11 +84,14 @@ impl OrbitCamera {
     }
 
     /// Looks at the box `lo`..`hi` from the current direction, at the distance that fits it
-    /// (a figure of `height` at least).
-    pub fn frame_box(&mut self, lo: DVec3, hi: DVec3, height: f64) {
+    /// (a figure of `height` at least) in a viewport of `aspect` (width / height).
+    pub fn frame_box(&mut self, lo: DVec3, hi: DVec3, height: f64, aspect: f64) {
         self.target = 0.5 * (lo + hi);
         let radius = (0.5 * (hi - lo).length()).max(0.5 * height);
-        self.distance = (1.15 * radius / (0.5 * self.fov_y).sin()).clamp(1e-3, 1e7);
+        let half_y = 0.5 * self.fov_y;
+        let half_x = (half_y.tan() * aspect.max(1e-3)).atan();
+        let half = half_y.min(half_x);
+        self.distance = (1.1 * radius / half.sin()).clamp(1e-3, 1e7);
     }
 
     /// Moves the target towards `goal` with exponential smoothing (about 0.15 s to close
@@ -126,8 +129,8 @@ mod tests {
             DVec3::new(-400.0, 0.0, -50.0),
             DVec3::new(400.0, 170.0, 50.0),
         );
-        c.frame_box(lo, hi, 170.0);
-        let vp = c.view_projection(1.6);
+        c.frame_box(lo, hi, 170.0, 0.8);
+        let vp = c.view_projection(0.8);
         for corner in [
             lo,
             hi,

@@ -104,7 +104,7 @@ impl Viewport {
             .inner_margin(egui::Margin::symmetric(6, 3));
         frame.show(ui, |ui| {
             ui.set_width(ui.available_width());
-            ui.horizontal(|ui| self.toolbar_row(ui, scene, fraction, o));
+            ui.horizontal_wrapped(|ui| self.toolbar_row(ui, scene, fraction, o));
         });
     }
 
@@ -163,8 +163,11 @@ impl Viewport {
                 hi = hi.max(*p - shift);
             }
         }
+        let aspect = self
+            .last_rect
+            .map_or(1.6, |r| (r.width() / r.height().max(1.0)) as f64);
         if lo.x.is_finite() {
-            camera.frame_box(lo, hi, sk.height);
+            camera.frame_box(lo, hi, sk.height, aspect);
         }
     }
 
@@ -209,14 +212,15 @@ impl Viewport {
             Some(waypoints) => self.edit_path(&response, waypoints, up),
             None => false,
         };
-        let fresh = self.camera.is_none();
-        let camera = self
-            .camera
-            .get_or_insert_with(|| OrbitCamera::framing(sk.height.max(1e-6), up));
-        camera.up = up;
-        if fresh {
+        if self.camera.is_none() {
+            // A new camera looks at what is shown.
+            let mut camera = OrbitCamera::framing(sk.height.max(1e-6), up);
             camera.target += up * scene.floor;
+            self.camera = Some(camera);
+            self.frame_all(scene, fraction, options.in_place);
         }
+        let camera = self.camera.as_mut().expect("set above");
+        camera.up = up;
         let ctrl = ui.input(|i| i.modifiers.command);
         if response.dragged_by(egui::PointerButton::Primary)
             && !ui.input(|i| i.modifiers.shift)
@@ -426,29 +430,31 @@ impl Viewport {
             font.clone(),
             Color32::GRAY,
         );
-        for (i, a) in scene
-            .actors
+        let titles = scene
+            .title
             .iter()
-            .filter(|a| !a.floating_label)
-            .take(12)
-            .enumerate()
-        {
+            .map(|t| (t.clone(), Color32::from_gray(220)));
+        let labels = scene.actors.iter().filter(|a| !a.floating_label).map(|a| {
+            let color = if a.joint_error.is_some() {
+                Color32::from_gray(220)
+            } else {
+                a.color
+            };
+            (a.label.clone(), color)
+        });
+        for (i, (label, color)) in titles.chain(labels).take(12).enumerate() {
             painter.text(
                 rect.left_top() + egui::vec2(8.0, 8.0 + 15.0 * i as f32),
                 egui::Align2::LEFT_TOP,
-                &a.label,
+                label,
                 font.clone(),
-                if a.joint_error.is_some() {
-                    Color32::from_gray(220)
-                } else {
-                    a.color
-                },
+                color,
             );
         }
         if scene.actors.iter().any(|a| a.joint_error.is_some()) {
             // Legend of the error colours.
             let w = 140.0;
-            let origin = rect.right_top() + egui::vec2(-w - 12.0, 12.0);
+            let origin = rect.right_bottom() + egui::vec2(-w - 12.0, -52.0);
             for k in 0..28 {
                 let t = k as f64 / 27.0;
                 let x = origin.x + w * k as f32 / 28.0;
