@@ -7,6 +7,7 @@ mod errors;
 mod latent;
 mod skate;
 mod tsne;
+pub use tsne::clustered_points;
 
 pub use curves::{
     CsvColumns, CurveParams, CurveRow, CurveSummary, Fold, MeanSd, Split, curves_csv, error_curves,

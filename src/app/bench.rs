@@ -23,6 +23,17 @@ pub struct FrameTimes {
     pub shadows: usize,
     pub line_vertices: usize,
     pub draw_calls: usize,
+    /// CPU time of the UI thread per frame (Linux: from `/proc/thread-self/schedstat`).
+    pub cpu_mean_ms: Option<f64>,
+    /// With a background t-SNE: whether it was still running at the last frame.
+    pub tsne_running_to_the_end: Option<bool>,
+}
+
+/// CPU time this thread has used, when the system reports it.
+fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
 }
 
 /// What the benchmark shows.
@@ -47,8 +58,14 @@ impl Layout {
 }
 
 /// Runs `frames` UI frames of the demo's walk steps in `layout`, the viewport in wgpu mode
-/// (its batch building is counted; the GPU upload and drawing are not).
-pub fn frame_times(layout: Layout, frames: usize) -> Result<FrameTimes, String> {
+/// (its batch building is counted; the GPU upload and drawing are not). With
+/// `during_tsne = Some(n)`, a t-SNE of `n` clustered points in 20 dims runs on a background
+/// thread (the latent maps' job does the same work) and the frames are paced at 60 Hz.
+pub fn frame_times(
+    layout: Layout,
+    frames: usize,
+    during_tsne: Option<usize>,
+) -> Result<FrameTimes, String> {
     let toml = crate::demo::write_demo_database(&crate::demo::default_demo_dir())
         .map_err(|e| e.to_string())?;
     let config = crate::database::DatabaseConfig::from_path(&toml).map_err(|e| e.to_string())?;
@@ -82,7 +99,14 @@ pub fn frame_times(layout: Layout, frames: usize) -> Result<FrameTimes, String> 
         app.state.tick(0.0);
         app.state.scene.actors.len()
     };
+    let background = during_tsne.map(|n| {
+        std::thread::spawn(move || {
+            let (x, _) = crate::analysis::clustered_points(n, 20, 11);
+            crate::analysis::tsne(&x, n, 20, 30.0, 1000, 0).map(|_| ())
+        })
+    });
     let mut times = Vec::with_capacity(frames);
+    let mut cpu_start = None;
     let mut input = egui::RawInput {
         screen_rect: Some(egui::Rect::from_min_size(
             egui::Pos2::ZERO,
@@ -91,18 +115,35 @@ pub fn frame_times(layout: Layout, frames: usize) -> Result<FrameTimes, String> 
         ..Default::default()
     };
     for f in 0..frames + 10 {
+        if f == 10 {
+            cpu_start = thread_cpu_seconds();
+        }
         input.time = Some(f as f64 / 60.0);
         let started = Instant::now();
         let output = ctx.run_ui(input.take(), |ui| app.draw(ui));
         let _ = ctx.tessellate(output.shapes, output.pixels_per_point);
+        let elapsed = started.elapsed();
         if f >= 10 {
-            times.push(started.elapsed().as_secs_f64() * 1e3);
+            times.push(elapsed.as_secs_f64() * 1e3);
+        }
+        if background.is_some() {
+            std::thread::sleep(
+                std::time::Duration::from_secs_f64(1.0 / 60.0).saturating_sub(elapsed),
+            );
         }
         input.screen_rect = Some(egui::Rect::from_min_size(
             egui::Pos2::ZERO,
             egui::vec2(1440.0, 900.0),
         ));
     }
+    let cpu_mean_ms = cpu_start
+        .zip(thread_cpu_seconds())
+        .map(|(a, b)| (b - a) * 1e3 / frames.max(1) as f64);
+    let tsne_running_to_the_end = background.map(|t| {
+        let running = !t.is_finished();
+        let _ = t.join();
+        running
+    });
     times.sort_by(f64::total_cmp);
     Ok(FrameTimes {
         skeletons,
@@ -114,5 +155,7 @@ pub fn frame_times(layout: Layout, frames: usize) -> Result<FrameTimes, String> 
         shadows: app.viewport.batch().blobs.len(),
         line_vertices: app.viewport.vertex_count(),
         draw_calls: app.viewport.batch().draw_calls().len(),
+        cpu_mean_ms,
+        tsne_running_to_the_end,
     })
 }

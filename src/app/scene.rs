@@ -118,6 +118,19 @@ impl Actor {
         d - up * d.dot(up)
     }
 
+    /// [`Actor::root_shift`] at a fraction of the clip (linear between frames, as
+    /// [`Actor::pose_at`]).
+    pub fn root_shift_at(&self, fraction: f64, joints: usize, up: DVec3) -> DVec3 {
+        if self.frames == 0 || joints == 0 {
+            return DVec3::ZERO;
+        }
+        let x = fraction.clamp(0.0, 1.0) * (self.frames - 1) as f64;
+        let (a, t) = (x.floor() as usize, x.fract());
+        let b = (a + 1).min(self.frames - 1);
+        self.root_shift(a, joints, up)
+            .lerp(self.root_shift(b, joints, up), t)
+    }
+
     /// Per-joint error at a fraction of the clip (nearest frame).
     pub fn error_at(&self, fraction: f64, joints: usize) -> Option<&[f64]> {
         let e = self.joint_error.as_ref()?;

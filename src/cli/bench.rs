@@ -80,6 +80,10 @@ pub enum BenchWhat {
         /// Clips in the gallery run (a square grid of samples).
         #[arg(long, default_value_t = 100)]
         gallery: usize,
+        /// Also run the clips layout while a t-SNE of this many points runs in the background
+        /// (frames paced at 60 Hz); 0 skips it.
+        #[arg(long, default_value_t = 10000)]
+        during_tsne: usize,
     },
     /// A 10 m walk with a 90° turn on SFPCA stance-step models: time per step and per walk on
     /// one core, foot skating captured / unlocked / locked, waypoint errors.
@@ -176,16 +180,31 @@ pub fn run(args: &BenchArgs) -> CliResult {
             skeletons,
             frames,
             gallery,
+            during_tsne,
         } => {
             use crate::app::bench::Layout;
-            for layout in [
-                Layout::Clips(*skeletons),
-                Layout::ClipsAndReconstructions(*skeletons),
-                Layout::Gallery(*gallery),
-            ] {
-                let t = crate::app::bench::frame_times(layout, *frames)?;
+            let mut runs = vec![
+                (Layout::Clips(*skeletons), None),
+                (Layout::ClipsAndReconstructions(*skeletons), None),
+                (Layout::Gallery(*gallery), None),
+            ];
+            if *during_tsne > 0 {
+                runs.push((Layout::Clips(*skeletons), Some(*during_tsne)));
+            }
+            for (layout, tsne) in runs {
+                let t = crate::app::bench::frame_times(layout, *frames, tsne)?;
+                let during = match (tsne, t.tsne_running_to_the_end) {
+                    (Some(n), Some(running)) => format!(
+                        ", during a t-SNE of {n} points (still running at the last frame: {})",
+                        if running { "yes" } else { "no" }
+                    ),
+                    _ => String::new(),
+                };
+                let cpu = t.cpu_mean_ms.map_or(String::new(), |c| {
+                    format!("; UI-thread CPU {c:.2} ms per frame")
+                });
                 println!(
-                    "UI frame with {} animated skeletons ({}): mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames; {} capsules, {} shadows, {} line vertices in {} draw calls (CPU: egui pass + viewport batches + tessellation)",
+                    "UI frame with {} animated skeletons ({}{during}): mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames{cpu}; {} capsules, {} shadows, {} line vertices in {} draw calls (CPU: egui pass + viewport batches + tessellation)",
                     t.skeletons,
                     layout.describe(),
                     t.mean_ms,

@@ -133,26 +133,7 @@ pub fn bench_tsne(
     iterations: usize,
     npy: Option<&Path>,
 ) -> CliResult {
-    use rand::Rng as _;
-    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
-    let centres: Vec<Vec<f64>> = (0..10)
-        .map(|_| {
-            (0..dims)
-                .map(|_| 8.0 * rng.sample::<f64, _>(rand_distr::StandardNormal))
-                .collect()
-        })
-        .collect();
-    let mut x = Vec::with_capacity(points * dims);
-    let mut labels = Vec::with_capacity(points);
-    for i in 0..points {
-        let c = i % centres.len();
-        labels.push(c);
-        x.extend(
-            centres[c]
-                .iter()
-                .map(|m| m + rng.sample::<f64, _>(rand_distr::StandardNormal)),
-        );
-    }
+    let (x, labels) = crate::analysis::clustered_points(points, dims, 11);
     if let Some(path) = npy {
         use npyz::WriterBuilder as _;
         let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;

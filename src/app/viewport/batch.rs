@@ -290,7 +290,7 @@ pub fn build(
         }
         let frame = actor.frame_at(fraction);
         let shift = if options.in_place {
-            actor.root_shift(frame, nj, up)
+            actor.root_shift_at(fraction, nj, up)
         } else {
             DVec3::ZERO
         };

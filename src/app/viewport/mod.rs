@@ -154,7 +154,7 @@ impl Viewport {
         for a in &scene.actors {
             a.pose_at(fraction, nj, &mut pose);
             let shift = if in_place {
-                a.root_shift(a.frame_at(fraction), nj, up)
+                a.root_shift_at(fraction, nj, up)
             } else {
                 DVec3::ZERO
             };
@@ -251,7 +251,7 @@ impl Viewport {
             let mut pose = Vec::new();
             a.pose_at(fraction, sk.num_joints(), &mut pose);
             let shift = if options.in_place {
-                a.root_shift(a.frame_at(fraction), sk.num_joints(), up)
+                a.root_shift_at(fraction, sk.num_joints(), up)
             } else {
                 DVec3::ZERO
             };
@@ -339,7 +339,7 @@ impl Viewport {
         for a in scene.actors.iter().filter(|a| a.pick.is_some()) {
             a.pose_at(fraction, nj, &mut pose);
             let shift = if in_place {
-                a.root_shift(a.frame_at(fraction), nj, up)
+                a.root_shift_at(fraction, nj, up)
             } else {
                 DVec3::ZERO
             };
@@ -502,7 +502,7 @@ impl Viewport {
         for a in scene.actors.iter().filter(|a| a.floating_label).take(120) {
             a.pose_at(fraction, nj, &mut pose);
             let shift = if in_place {
-                a.root_shift(a.frame_at(fraction), nj, up)
+                a.root_shift_at(fraction, nj, up)
             } else {
                 DVec3::ZERO
             };
