@@ -348,7 +348,8 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
     h.step();
     assert!(h.state().state.walk.path_mode);
     h.step();
-    // Click three ground points around the viewport's centre: three waypoints on the floor.
+    // Click three ground points around the viewport's centre: three waypoints on the floor
+    // (the visible ground, at the data's floor height).
     let rect = h
         .state()
         .viewport
@@ -362,10 +363,11 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
     }
     let up = glam::DVec3::Y;
     let waypoints = h.state().state.walk.waypoints.clone();
+    let floor = h.state().state.scene.floor;
     assert_eq!(waypoints.len(), 3, "{waypoints:?}");
     assert!(
-        waypoints.iter().all(|w| w.dot(up).abs() < 1e-6),
-        "on the ground: {waypoints:?}"
+        waypoints.iter().all(|w| (w.dot(up) - floor).abs() < 1e-6),
+        "on the ground at {floor}: {waypoints:?}"
     );
     // A right-click on a waypoint deletes it.
     let p = h.state().viewport.screen_of(waypoints[2]).unwrap();

@@ -85,6 +85,20 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 10000)]
         during_tsne: usize,
     },
+    /// The paper's database size: a generated database of 10 primitives from the shared
+    /// captures (replicated with perturbed rotations up to `--frames`), its `build-db` and
+    /// FPCA, normalized FPCA and SFPCA models at 20 dims; seconds, clips and peak memory per
+    /// stage, and cost against clips (250, 1,000, 4,000) on the largest primitive.
+    PaperScale {
+        #[arg(long, default_value_t = 1_920_000)]
+        frames: usize,
+        /// Where the generated captures and description go (written once, reused).
+        #[arg(long, default_value = "target/paper-scale")]
+        out: PathBuf,
+        /// The shared captures.
+        #[arg(long, default_value = "../shared/mocap")]
+        mocap: PathBuf,
+    },
     /// A 10 m walk with a 90° turn on SFPCA stance-step models: time per step and per walk on
     /// one core, foot skating captured / unlocked / locked, waypoint errors.
     Walk {
@@ -218,6 +232,9 @@ pub fn run(args: &BenchArgs) -> CliResult {
                 );
             }
             Ok(())
+        }
+        BenchWhat::PaperScale { frames, out, mocap } => {
+            super::paper_scale::bench_paper_scale(*frames, out, mocap)
         }
         BenchWhat::Synthesis {
             db,

@@ -11,6 +11,7 @@ mod gplvm;
 mod info;
 mod latent;
 mod model;
+mod paper_scale;
 mod positions;
 mod reduction_args;
 mod segment;
