@@ -316,11 +316,10 @@ impl Gmm {
 /// Responsibilities (n × k) in place; returns the mean log-likelihood.
 fn e_step(model: &Gmm, data: &[f64], resp: &mut [f64]) -> f64 {
     let (d, k) = (model.dims, model.components());
+    all_component_log_densities(model, data, resp);
     let total: f64 = resp
         .par_chunks_mut(k)
-        .zip(data.par_chunks(d))
-        .map(|(r, x)| {
-            model.component_log_densities(x, r);
+        .map(|r| {
             let lp = log_sum_exp(r);
             r.iter_mut().for_each(|v| *v = (*v - lp).exp());
             lp
@@ -329,45 +328,137 @@ fn e_step(model: &Gmm, data: &[f64], resp: &mut [f64]) -> f64 {
     total / (data.len() / d) as f64
 }
 
-fn m_step(data: &[f64], d: usize, resp: &[f64], k: usize, reg: f64) -> Result<Gmm, StatsError> {
+/// Every point's log density under every component (n × k into `out`): per component one
+/// triangular solve `L⁻¹ (X − μ)ᵀ` with all points as right-hand sides.
+fn all_component_log_densities(model: &Gmm, data: &[f64], out: &mut [f64]) {
+    use faer::{Mat, Par};
+    let (d, k) = (model.dims, model.components());
     let n = data.len() / d;
+    let columns: Vec<Vec<f64>> = (0..k)
+        .into_par_iter()
+        .map(|c| {
+            let l = Mat::from_fn(d, d, |i, j| model.cholesky[c][i * d + j]);
+            let mean = &model.means[c];
+            let mut y = Mat::from_fn(d, n, |i, j| data[j * d + i] - mean[i]);
+            faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                l.as_ref(),
+                y.as_mut(),
+                Par::Seq,
+            );
+            (0..n)
+                .map(|j| {
+                    let col = y.col(j);
+                    model.log_norm[c] - 0.5 * col.iter().map(|v| v * v).sum::<f64>()
+                })
+                .collect()
+        })
+        .collect();
+    for (c, column) in columns.iter().enumerate() {
+        for (i, v) in column.iter().enumerate() {
+            out[i * k + c] = *v;
+        }
+    }
+}
+
+/// Weights, means and covariances from responsibilities; per component the covariance is
+/// `ZᵀZ / n_k` with `Z = √r ⊙ (X − μ)` (one matrix product).
+fn m_step(data: &[f64], d: usize, resp: &[f64], k: usize, reg: f64) -> Result<Gmm, StatsError> {
+    use faer::{Accum, Mat, Par};
+    let n = data.len() / d;
+    let parts: Vec<(f64, Vec<f64>, Vec<f64>)> = (0..k)
+        .into_par_iter()
+        .map(|c| {
+            let nk: f64 = (0..n).map(|i| resp[i * k + c]).sum::<f64>() + 10.0 * f64::EPSILON;
+            let mut mu = vec![0.0; d];
+            for i in 0..n {
+                let r = resp[i * k + c];
+                for j in 0..d {
+                    mu[j] += r * data[i * d + j];
+                }
+            }
+            mu.iter_mut().for_each(|m| *m /= nk);
+            let z = Mat::from_fn(n, d, |i, j| {
+                resp[i * k + c].sqrt() * (data[i * d + j] - mu[j])
+            });
+            let mut cov = Mat::<f64>::zeros(d, d);
+            faer::linalg::matmul::matmul(
+                cov.as_mut(),
+                Accum::Replace,
+                z.transpose(),
+                z.as_ref(),
+                1.0 / nk,
+                Par::Seq,
+            );
+            let mut flat = vec![0.0; d * d];
+            for a in 0..d {
+                for b in 0..=a {
+                    let v = 0.5 * (cov[(a, b)] + cov[(b, a)]);
+                    flat[a * d + b] = v;
+                    flat[b * d + a] = v;
+                }
+                flat[a * d + a] += reg;
+            }
+            (nk / n as f64, mu, flat)
+        })
+        .collect();
     let mut weights = Vec::with_capacity(k);
     let mut means = Vec::with_capacity(k);
     let mut covs = Vec::with_capacity(k);
-    for c in 0..k {
-        let nk: f64 = (0..n).map(|i| resp[i * k + c]).sum::<f64>() + 10.0 * f64::EPSILON;
-        let mut mu = vec![0.0; d];
-        for i in 0..n {
-            let r = resp[i * k + c];
-            for j in 0..d {
-                mu[j] += r * data[i * d + j];
-            }
-        }
-        mu.iter_mut().for_each(|m| *m /= nk);
-        let mut cov = vec![0.0; d * d];
-        for i in 0..n {
-            let r = resp[i * k + c];
-            if r == 0.0 {
-                continue;
-            }
-            let x = &data[i * d..(i + 1) * d];
-            for a in 0..d {
-                let da = r * (x[a] - mu[a]);
-                for b in 0..=a {
-                    cov[a * d + b] += da * (x[b] - mu[b]);
-                }
-            }
-        }
-        for a in 0..d {
-            for b in 0..=a {
-                cov[a * d + b] /= nk;
-                cov[b * d + a] = cov[a * d + b];
-            }
-            cov[a * d + a] += reg;
-        }
-        weights.push(nk / n as f64);
+    for (w, mu, cov) in parts {
+        weights.push(w);
         means.push(mu);
         covs.push(cov);
     }
     Gmm::new(weights, means, covs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_batched_e_and_m_steps_equal_the_per_point_forms() {
+        let (n, d, k) = (300, 5, 3);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        use rand::SeedableRng as _;
+        let data: Vec<f64> = (0..n * d)
+            .map(|i| (i % 3) as f64 * 4.0 + rng.sample::<f64, _>(StandardNormal))
+            .collect();
+        let resp: Vec<f64> = (0..n * k)
+            .map(|i| {
+                let row = i / k;
+                let w = [1.0, (row % 7) as f64, 0.5 + (row % 3) as f64];
+                w[i % k] / w.iter().sum::<f64>()
+            })
+            .collect();
+        let model = m_step(&data, d, &resp, k, 1e-6).unwrap();
+        // The M step against the per-point sums.
+        for c in 0..k {
+            let nk: f64 = (0..n).map(|i| resp[i * k + c]).sum::<f64>() + 10.0 * f64::EPSILON;
+            let mu = &model.means[c];
+            for a in 0..d {
+                for b in 0..d {
+                    let direct: f64 = (0..n)
+                        .map(|i| {
+                            resp[i * k + c] * (data[i * d + a] - mu[a]) * (data[i * d + b] - mu[b])
+                        })
+                        .sum::<f64>()
+                        / nk
+                        + if a == b { 1e-6 } else { 0.0 };
+                    let got = model.covariances[c][a * d + b];
+                    assert!((got - direct).abs() < 1e-10 * (1.0 + direct.abs()));
+                }
+            }
+        }
+        // The E step against the per-point densities.
+        let mut batched = vec![0.0; n * k];
+        all_component_log_densities(&model, &data, &mut batched);
+        let mut one = vec![0.0; k];
+        for i in 0..n {
+            model.component_log_densities(&data[i * d..(i + 1) * d], &mut one);
+            for c in 0..k {
+                assert!((batched[i * k + c] - one[c]).abs() < 1e-9 * (1.0 + one[c].abs()));
+            }
+        }
+    }
 }
