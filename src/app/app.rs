@@ -33,12 +33,12 @@ pub struct MotionAtlasApp {
 }
 
 impl MotionAtlasApp {
-    /// Creates the app (installing the wgpu line pipeline when there is a wgpu renderer) and
+    /// Creates the app (installing the wgpu viewport pipelines when there is a wgpu renderer) and
     /// starts loading `source`.
     pub fn new(cc: &eframe::CreationContext<'_>, source: DataSource) -> MotionAtlasApp {
         let wgpu = match cc.wgpu_render_state.as_ref() {
             Some(rs) => {
-                super::viewport::render::install(rs);
+                super::viewport::install(rs);
                 true
             }
             None => false,

@@ -1,9 +1,13 @@
 //! What the viewport shows, built from the state when it changes: the selected clips (with
-//! their reconstructions), the compare-scalings row, the gallery, the sample, or the walk.
+//! their reconstructions), the compare-scalings row, the gallery, the sample, the whole
+//! take, or the walk; and the actions that change it (picks, the gallery, the whole take).
 
 use glam::DVec3;
 
-use super::{AppState, Compare, Gallery, GallerySource};
+use std::sync::Arc;
+
+use super::{AppState, Compare, Gallery, GallerySource, TakeView};
+use crate::app::jobs::Job;
 use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Scene};
 use crate::database::Primitive;
 use crate::motion::features;
@@ -53,6 +57,75 @@ fn reconstruction(
 }
 
 impl AppState {
+    /// What a click on an actor in the viewport does: a clip is selected (its scatter
+    /// point with it), a gallery sample becomes the current sample.
+    pub fn pick(&mut self, pick: crate::app::scene::Pick) {
+        use rand::SeedableRng as _;
+        match pick {
+            crate::app::scene::Pick::Clip(i) => self.select_clip(i, false),
+            crate::app::scene::Pick::Sample(n) => {
+                let (Some(model), Some(g)) = (self.current_model(), self.view.gallery) else {
+                    return;
+                };
+                let seed = g.seed.wrapping_add(n as u64);
+                let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+                let clip = model.sample(&mut rng, self.sampler.component);
+                self.sampler.units = model.std_units(&clip.latent);
+                self.sampler.sample = Some(clip);
+                self.log
+                    .info(format!("picked sample {seed} of the gallery"));
+                self.invalidate();
+            }
+        }
+    }
+
+    /// Shows a gallery of `count` clips from `source` (samples start at the sampler's seed).
+    pub fn show_gallery(&mut self, source: GallerySource, count: usize) {
+        self.view.gallery = Some(Gallery {
+            source,
+            count,
+            seed: self.sampler.seed,
+        });
+        self.invalidate();
+    }
+
+    /// Loads the first selected clip's whole source take in the background and plays it.
+    pub fn play_take(&mut self) {
+        let (Some(config), Some(p), Some(&first)) = (
+            self.config.clone(),
+            self.current_primitive().cloned(),
+            self.selected.first(),
+        ) else {
+            self.log
+                .error("the whole take needs a database description and a selected clip");
+            return;
+        };
+        let source = p.clips[first].source.clone();
+        self.take_job = Some(Job::spawn("load the take", self.ctx.as_ref(), move |_| {
+            let take = crate::database::load_source_take(
+                &config,
+                &p.name,
+                std::path::Path::new(&source),
+                &p.skeleton,
+            )
+            .map_err(|e| e.to_string())?;
+            Ok(TakeView {
+                source,
+                take: Arc::new(take),
+            })
+        }));
+    }
+
+    /// Back from the whole take to the clips.
+    pub fn close_take(&mut self) {
+        self.take_view = None;
+        if let Some(p) = self.current_primitive() {
+            let (frames, fps) = (p.frames, p.fps());
+            self.playback.set_frames(frames, fps);
+        }
+        self.invalidate();
+    }
+
     /// The actors for the current selection, model and view settings.
     pub fn build_scene(&self) -> Scene {
         let Some(p) = self.current_primitive() else {

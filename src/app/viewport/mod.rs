@@ -6,16 +6,24 @@
 
 pub mod batch;
 pub mod camera;
+mod overlay;
+mod pipelines;
+mod projection;
 pub mod render;
+
+pub use pipelines::install;
+pub use projection::grid_spacing;
+use projection::{distance_to_segment, project, unproject_on, unproject_on_plane};
 
 use std::sync::Arc;
 
-use egui::{Color32, Pos2, Rect, Sense, Stroke};
+use egui::{Color32, Pos2, Rect, Sense};
 use glam::DVec3;
 
-use super::scene::{Pick, Scene, error_color};
+use super::scene::{Pick, Scene};
 use batch::{DrawOptions, FrameBatch};
 use camera::{CameraPreset, OrbitCamera};
+use overlay::paint_batch;
 
 /// Background of the viewport (gamma space).
 pub const BACKGROUND: Color32 = Color32::from_rgb(24, 26, 30);
@@ -404,128 +412,6 @@ impl Viewport {
         }
         false
     }
-
-    #[allow(clippy::too_many_arguments)]
-    fn overlay(
-        &self,
-        painter: &egui::Painter,
-        rect: Rect,
-        scene: &Scene,
-        sk: &crate::motion::Skeleton,
-        grid: f64,
-        fraction: f64,
-        in_place: bool,
-    ) {
-        self.floating_labels(painter, scene, sk, fraction, in_place);
-        let font = egui::FontId::proportional(12.0);
-        let units = sk.units.cm_per_unit();
-        let grid_label = match units {
-            Some(c) => format!("grid {:.0} cm", grid * c),
-            None => format!("grid {grid:.3} units"),
-        };
-        painter.text(
-            rect.left_bottom() + egui::vec2(8.0, -8.0),
-            egui::Align2::LEFT_BOTTOM,
-            format!("{grid_label} · drag: orbit · shift/right-drag: pan · wheel: zoom · F: frame · ctrl-drag: move the target"),
-            font.clone(),
-            Color32::GRAY,
-        );
-        let titles = scene
-            .title
-            .iter()
-            .map(|t| (t.clone(), Color32::from_gray(220)));
-        let labels = scene.actors.iter().filter(|a| !a.floating_label).map(|a| {
-            let color = if a.joint_error.is_some() {
-                Color32::from_gray(220)
-            } else {
-                a.color
-            };
-            (a.label.clone(), color)
-        });
-        for (i, (label, color)) in titles.chain(labels).take(12).enumerate() {
-            painter.text(
-                rect.left_top() + egui::vec2(8.0, 8.0 + 15.0 * i as f32),
-                egui::Align2::LEFT_TOP,
-                label,
-                font.clone(),
-                color,
-            );
-        }
-        if scene.actors.iter().any(|a| a.joint_error.is_some()) {
-            // Legend of the error colours.
-            let w = 140.0;
-            let origin = rect.right_bottom() + egui::vec2(-w - 12.0, -52.0);
-            for k in 0..28 {
-                let t = k as f64 / 27.0;
-                let x = origin.x + w * k as f32 / 28.0;
-                painter.rect_filled(
-                    Rect::from_min_size(Pos2::new(x, origin.y), egui::vec2(w / 28.0 + 0.5, 10.0)),
-                    0.0,
-                    error_color(t * scene.max_error, scene.max_error),
-                );
-            }
-            let max = match units {
-                Some(c) => format!("{:.1} cm", scene.max_error * c),
-                None => format!("{:.3}", scene.max_error),
-            };
-            painter.text(
-                origin + egui::vec2(0.0, 12.0),
-                egui::Align2::LEFT_TOP,
-                "joint error 0",
-                font.clone(),
-                Color32::GRAY,
-            );
-            painter.text(
-                origin + egui::vec2(w, 12.0),
-                egui::Align2::RIGHT_TOP,
-                format!("≥ {max}"),
-                font,
-                Color32::GRAY,
-            );
-        }
-    }
-}
-
-impl Viewport {
-    /// Labels over the heads of the actors that ask for one (with their mean joint error).
-    fn floating_labels(
-        &self,
-        painter: &egui::Painter,
-        scene: &Scene,
-        sk: &crate::motion::Skeleton,
-        fraction: f64,
-        in_place: bool,
-    ) {
-        let (nj, up) = (sk.num_joints(), sk.up.vector());
-        let font = egui::FontId::proportional(12.0);
-        let mut pose = Vec::new();
-        for a in scene.actors.iter().filter(|a| a.floating_label).take(120) {
-            a.pose_at(fraction, nj, &mut pose);
-            let shift = if in_place {
-                a.root_shift_at(fraction, nj, up)
-            } else {
-                DVec3::ZERO
-            };
-            let root = pose[0] - shift;
-            let top = root - up * (root.dot(up) - scene.floor) + up * (1.08 * sk.height);
-            let Some(at) = self.screen_of(top) else {
-                continue;
-            };
-            let text = match (a.mean_error, sk.units.cm_per_unit()) {
-                (Some(e), Some(c)) => format!("{}\n{:.2} cm", a.label, e * c),
-                (Some(e), None) => format!("{}\n{e:.3}", a.label),
-                (None, _) => a.label.clone(),
-            };
-            painter.text(at, egui::Align2::CENTER_BOTTOM, text, font.clone(), a.color);
-        }
-    }
-}
-
-/// Distance from `p` to the segment `a`–`b` on screen.
-fn distance_to_segment(p: Pos2, a: Pos2, b: Pos2) -> f32 {
-    let ab = b - a;
-    let t = ((p - a).dot(ab) / ab.length_sq().max(1e-9)).clamp(0.0, 1.0);
-    p.distance(a + ab * t)
 }
 
 /// The uniforms of one frame: the camera, a key light from above and behind the camera's
@@ -552,95 +438,5 @@ fn frame_uniform(
         ground_a: ground.map_or([1.0, 0.0, 0.0, 1.0], |g| v4(g.a, g.spacing)),
         ground_b: ground.map_or([0.0, 0.0, 1.0, 0.0], |g| v4(g.b, 0.0)),
         background: [r, g, b, 1.0],
-    }
-}
-
-/// The point under `at` (screen) on the plane through `point` with `normal`, seen from the
-/// camera at `eye`.
-fn unproject_on(
-    view_proj: glam::DMat4,
-    rect: Rect,
-    at: Pos2,
-    eye: DVec3,
-    point: DVec3,
-    normal: DVec3,
-) -> Option<DVec3> {
-    let x = 2.0 * ((at.x - rect.left()) / rect.width()) as f64 - 1.0;
-    let y = 1.0 - 2.0 * ((at.y - rect.top()) / rect.height()) as f64;
-    let far = view_proj.inverse().project_point3(DVec3::new(x, y, 1.0));
-    let dir = (far - eye).normalize_or_zero();
-    let denom = dir.dot(normal);
-    if denom.abs() < 1e-9 {
-        return None;
-    }
-    let t = (point - eye).dot(normal) / denom;
-    (t > 0.0).then(|| eye + dir * t)
-}
-
-/// The point under `at` on the plane through `anchor` facing the camera at `eye`.
-fn unproject_on_plane(
-    view_proj: glam::DMat4,
-    rect: Rect,
-    at: Pos2,
-    anchor: DVec3,
-    eye: DVec3,
-) -> Option<DVec3> {
-    unproject_on(
-        view_proj,
-        rect,
-        at,
-        eye,
-        anchor,
-        (anchor - eye).normalize_or_zero(),
-    )
-}
-
-/// The screen position of a world point.
-fn project(view_proj: glam::DMat4, rect: Rect, p: DVec3) -> Option<Pos2> {
-    let c = view_proj * p.extend(1.0);
-    if c.w <= 1e-9 {
-        return None;
-    }
-    let (x, y) = (c.x / c.w, c.y / c.w);
-    Some(Pos2::new(
-        rect.left() + (x as f32 + 1.0) * 0.5 * rect.width(),
-        rect.top() + (1.0 - y as f32) * 0.5 * rect.height(),
-    ))
-}
-
-/// Grid spacing: 50 cm where the units are known, else a quarter of the height.
-pub fn grid_spacing(sk: &crate::motion::Skeleton) -> f64 {
-    sk.units
-        .cm_per_unit()
-        .map_or(sk.height.max(1e-6) / 4.0, |c| 50.0 / c)
-}
-
-/// The painter fallback: bones as thick segments, joints as dots, and the lines.
-fn paint_batch(painter: &egui::Painter, rect: Rect, view_proj: glam::DMat4, batch: &FrameBatch) {
-    let project = |p: [f32; 3]| {
-        project(
-            view_proj,
-            rect,
-            DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64),
-        )
-    };
-    let color = |c: [f32; 4]| {
-        let [r, g, b, a] = c.map(|x| (x.clamp(0.0, 1.0) * 255.0) as u8);
-        Color32::from_rgba_unmultiplied(r, g, b, a)
-    };
-    for pair in batch.lines.chunks_exact(2) {
-        if let (Some(a), Some(b)) = (project(pair[0].position), project(pair[1].position)) {
-            painter.line_segment([a, b], Stroke::new(1.5, color(pair[0].color)));
-        }
-    }
-    for c in &batch.capsules {
-        let (Some(a), Some(b)) = (project(c.a), project(c.b)) else {
-            continue;
-        };
-        if c.a == c.b {
-            painter.circle_filled(a, 2.5, color(c.color));
-        } else {
-            painter.line_segment([a, b], Stroke::new(3.0, color(c.color)));
-        }
     }
 }
