@@ -537,3 +537,36 @@ fn steps_are_labelled_by_direction_and_a_reversed_walk_walks_backwards() {
     let err = DatabaseConfig::from_path(&bad).unwrap_err().to_string();
     assert!(err.contains("upward") && err.contains(".toml"), "{err}");
 }
+
+#[test]
+fn a_whole_source_take_that_cannot_be_loaded_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let toml = motion_atlas::demo::write_demo_database(dir.path()).unwrap();
+    let config = motion_atlas::database::DatabaseConfig::from_path(&toml).unwrap();
+    let db = motion_atlas::database::build_database(&config, &motion_atlas::database::NoProgress)
+        .unwrap();
+    let p = &db.primitives[0];
+    let source = PathBuf::from(&p.clips[0].source);
+    let load = |primitive: &str, source: &Path| {
+        motion_atlas::database::load_source_take(&config, primitive, source, &p.skeleton)
+    };
+    // The real take loads, longer than its clip.
+    let whole = load(&p.name, &source).unwrap();
+    assert!(whole.num_frames() > p.frames);
+    // A primitive the description does not have.
+    let e = load("no_such_primitive", &source).unwrap_err().to_string();
+    assert!(e.contains("no_such_primitive"), "{e}");
+    // A source file that went away.
+    let gone = dir.path().join("gone.bvh");
+    let e = load(&p.name, &gone).unwrap_err().to_string();
+    assert!(e.contains("gone.bvh"), "{e}");
+    // A file of another skeleton (fewer joints).
+    let other = dir.path().join("other.bvh");
+    std::fs::write(
+        &other,
+        "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n End Site\n {\n  OFFSET 0 10 0\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.033333\n0 90 0 0 0 0\n0 90 0 0 0 0\n",
+    )
+    .unwrap();
+    let e = load(&p.name, &other).unwrap_err().to_string();
+    assert!(e.contains("other.bvh") && e.contains("joints"), "{e}");
+}

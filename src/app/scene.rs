@@ -103,6 +103,23 @@ impl Actor {
         }
     }
 
+    /// The pose as drawn at a fraction of the clip: [`Actor::pose_at`], less the root's
+    /// ground travel when `in_place` (root motion removed).
+    pub fn shown_pose_at(
+        &self,
+        fraction: f64,
+        joints: usize,
+        up: DVec3,
+        in_place: bool,
+        out: &mut Vec<DVec3>,
+    ) {
+        self.pose_at(fraction, joints, out);
+        if in_place {
+            let shift = self.root_shift_at(fraction, joints, up);
+            out.iter_mut().for_each(|p| *p -= shift);
+        }
+    }
+
     /// The frame nearest a fraction of the clip.
     pub fn frame_at(&self, fraction: f64) -> usize {
         (fraction.clamp(0.0, 1.0) * (self.frames.max(1) - 1) as f64).round() as usize
@@ -232,6 +249,12 @@ impl Scene {
     /// [`Scene::finish_with_floor`] with the floor measured from the actors.
     pub fn finish(&mut self) {
         self.finish_with_floor(None);
+    }
+
+    /// The point on the floor under `p`.
+    pub fn on_floor(&self, p: DVec3) -> DVec3 {
+        let up = self.skeleton.as_ref().map_or(DVec3::Y, |sk| sk.up.vector());
+        p - up * (p.dot(up) - self.floor)
     }
 
     /// Half the extent of the actors' ground layout around the origin (for the ground size).

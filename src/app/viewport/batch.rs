@@ -250,7 +250,7 @@ pub fn build(
         spacing: s,
         extent: (14.0 * s).max(footprint + 4.0 * s),
     });
-    let on_floor = |p: DVec3| p - up * (p.dot(up) - scene.floor);
+    let on_floor = |p: DVec3| scene.on_floor(p);
     // Axes at the origin, on the floor.
     let lift = up * (0.002 * h);
     let origin = on_floor(DVec3::ZERO) + lift;
@@ -284,17 +284,11 @@ pub fn build(
     let nj = sk.num_joints();
     let mut pose = Vec::with_capacity(nj);
     for (n, actor) in scene.actors.iter().enumerate() {
-        actor.pose_at(fraction, nj, &mut pose);
+        actor.shown_pose_at(fraction, nj, up, options.in_place, &mut pose);
         if pose.len() < nj {
             continue;
         }
         let frame = actor.frame_at(fraction);
-        let shift = if options.in_place {
-            actor.root_shift_at(fraction, nj, up)
-        } else {
-            DVec3::ZERO
-        };
-        pose.iter_mut().for_each(|p| *p -= shift);
         let errors = actor.error_at(fraction, nj);
         let contacts = if options.contacts {
             actor.contacts.get(frame).copied().unwrap_or_default()

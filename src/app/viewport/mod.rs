@@ -160,15 +160,10 @@ impl Viewport {
         let mut pose = Vec::new();
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
         for a in &scene.actors {
-            a.pose_at(fraction, nj, &mut pose);
-            let shift = if in_place {
-                a.root_shift_at(fraction, nj, up)
-            } else {
-                DVec3::ZERO
-            };
+            a.shown_pose_at(fraction, nj, up, in_place, &mut pose);
             for p in &pose {
-                lo = lo.min(*p - shift);
-                hi = hi.max(*p - shift);
+                lo = lo.min(*p);
+                hi = hi.max(*p);
             }
         }
         let aspect = self
@@ -257,13 +252,8 @@ impl Viewport {
         }
         if follow_root && let Some(a) = scene.actors.first() {
             let mut pose = Vec::new();
-            a.pose_at(fraction, sk.num_joints(), &mut pose);
-            let shift = if options.in_place {
-                a.root_shift_at(fraction, sk.num_joints(), up)
-            } else {
-                DVec3::ZERO
-            };
-            let r = pose[0] - shift;
+            a.shown_pose_at(fraction, sk.num_joints(), up, options.in_place, &mut pose);
+            let r = pose[0];
             let height = camera.target.dot(up);
             let goal = r - up * r.dot(up) + up * height;
             let dt = ui.input(|i| i.stable_dt).min(0.1) as f64;
@@ -345,14 +335,8 @@ impl Viewport {
         let mut pose = Vec::new();
         let mut best: Option<(f32, Pick)> = None;
         for a in scene.actors.iter().filter(|a| a.pick.is_some()) {
-            a.pose_at(fraction, nj, &mut pose);
-            let shift = if in_place {
-                a.root_shift_at(fraction, nj, up)
-            } else {
-                DVec3::ZERO
-            };
-            let root = pose[0] - shift;
-            let foot = root - up * (root.dot(up) - scene.floor);
+            a.shown_pose_at(fraction, nj, up, in_place, &mut pose);
+            let foot = scene.on_floor(pose[0]);
             let head = foot + up * h;
             let (Some(p), Some(q)) = (self.screen_of(foot), self.screen_of(head)) else {
                 continue;

@@ -24,14 +24,8 @@ impl Viewport {
         let font = egui::FontId::proportional(12.0);
         let mut pose = Vec::new();
         for a in scene.actors.iter().filter(|a| a.floating_label).take(120) {
-            a.pose_at(fraction, nj, &mut pose);
-            let shift = if in_place {
-                a.root_shift_at(fraction, nj, up)
-            } else {
-                DVec3::ZERO
-            };
-            let root = pose[0] - shift;
-            let top = root - up * (root.dot(up) - scene.floor) + up * (1.08 * sk.height);
+            a.shown_pose_at(fraction, nj, up, in_place, &mut pose);
+            let top = scene.on_floor(pose[0]) + up * (1.08 * sk.height);
             let Some(at) = self.screen_of(top) else {
                 continue;
             };
