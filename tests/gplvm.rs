@@ -3,7 +3,7 @@
 
 mod common;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use motion_atlas::database::{DatabaseConfig, NoProgress, build_database};
 use motion_atlas::reduce::{FunctionalSet, Method, MethodParams, ReductionParams};
@@ -18,8 +18,10 @@ fn demo_set(primitive: usize) -> (FunctionalSet, PathBuf) {
     )
 }
 
-#[test]
-fn our_objective_equals_gpys_at_the_parameters_gpy_saved() {
+/// The demo reach exported as `.npz` and the GPy peer's fit of it at 2 dims (40
+/// evaluations) with its parameters saved: (temporary folder, npz, saved parameters).
+/// `None` only where no Python with GPy is found outside CI.
+fn gpy_fit_of_the_demo_reach() -> Option<(tempfile::TempDir, PathBuf, PathBuf)> {
     let (set, toml) = demo_set(2);
     let tmp = tempfile::tempdir().unwrap();
     let npz = tmp.path().join("reach.npz");
@@ -54,15 +56,19 @@ fn our_objective_equals_gpys_at_the_parameters_gpy_saved() {
         prefix.clone().into(),
     ];
     let refs: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
-    let Some(_) = common::run_python_check("gplvm_saved.py", &refs, &["GPy", "sklearn"]) else {
-        return;
-    };
+    common::run_python_check("gplvm_saved.py", &refs, &["GPy", "sklearn"])?;
     let saved = tmp.path().join("gpy_2.npz");
+    Some((tmp, npz, saved))
+}
+
+/// `motion-atlas evaluate-npz NPZ --basis 6 --gplvm-params SAVED [EXTRA...]` as JSON.
+fn evaluate_at_saved(npz: &Path, saved: &Path, extra: &[&std::ffi::OsStr]) -> serde_json::Value {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
         .arg("evaluate-npz")
-        .arg(&npz)
+        .arg(npz)
         .args(["--basis", "6", "--gplvm-params"])
-        .arg(&saved)
+        .arg(saved)
+        .args(extra)
         .output()
         .unwrap();
     assert!(
@@ -70,7 +76,15 @@ fn our_objective_equals_gpys_at_the_parameters_gpy_saved() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn our_objective_equals_gpys_at_the_parameters_gpy_saved() {
+    let Some((_tmp, npz, saved)) = gpy_fit_of_the_demo_reach() else {
+        return;
+    };
+    let json = evaluate_at_saved(&npz, &saved, &[]);
     let rel = json["relative_difference"].as_f64().unwrap();
     assert!(
         rel < 1e-6,
@@ -78,6 +92,40 @@ fn our_objective_equals_gpys_at_the_parameters_gpy_saved() {
         json["ours"],
         json["gpy"]
     );
+}
+
+/// Our projection of new clips against GPy's `infer_newX` on the same model (GPy's saved
+/// parameters): the new point's bound is the same function, and both optimizations end at
+/// the same q(x*).
+#[test]
+fn our_projection_of_new_clips_matches_gpys_infer_newx() {
+    let Some((tmp, npz, saved)) = gpy_fit_of_the_demo_reach() else {
+        return;
+    };
+    let new = tmp.path().join("new.npz");
+    let args = [saved.as_os_str(), new.as_os_str()];
+    common::run_python_check("gplvm_infer.py", &args, &["GPy"]).unwrap();
+    let json = evaluate_at_saved(&npz, &saved, &["--infer-new".as_ref(), new.as_os_str()]);
+    let same = json["max_relative_difference_at_gpy_optimum"]
+        .as_f64()
+        .unwrap();
+    assert!(same < 1e-7, "our bound at GPy's optimum differs: {json:#}");
+    let distance = json["max_mean_distance"].as_f64().unwrap();
+    let scale = json["training_mean_rms"].as_f64().unwrap();
+    assert!(
+        distance < 1e-3 * scale,
+        "the optima's means differ by {distance} (latent RMS {scale}): {json:#}"
+    );
+    for point in json["points"].as_array().unwrap() {
+        let (ours, gpy) = (
+            point["ours_bound"].as_f64().unwrap(),
+            point["gpy_bound"].as_f64().unwrap(),
+        );
+        assert!(
+            ours >= gpy - 1e-6 * gpy.abs(),
+            "our optimum is worse than GPy's: {json:#}"
+        );
+    }
 }
 
 #[test]

@@ -42,6 +42,10 @@ pub struct EvaluateNpzArgs {
     /// objective at them beside GPy's (no spline fit, no other method).
     #[arg(long)]
     pub gplvm_params: Option<PathBuf>,
+    /// With `--gplvm-params`: new observations and GPy's `infer_newX` of each (written by
+    /// `tests/python/gplvm_infer.py`); prints our projection of them beside GPy's.
+    #[arg(long, requires = "gplvm_params")]
+    pub infer_new: Option<PathBuf>,
 }
 
 /// An `.npz` archive being read.
@@ -73,7 +77,10 @@ pub(super) fn read_f64(npz: &mut Npz, name: &str) -> Result<(Vec<u64>, Vec<f64>)
 
 pub fn run(args: &EvaluateNpzArgs) -> CliResult {
     if let Some(saved) = &args.gplvm_params {
-        return super::gplvm::compare_at_saved_parameters(saved);
+        return match &args.infer_new {
+            Some(new) => super::gplvm::compare_inference(saved, new),
+            None => super::gplvm::compare_at_saved_parameters(saved),
+        };
     }
     let path = &args.npz;
     let mut npz =

@@ -4,6 +4,7 @@
 use faer::Mat;
 
 use super::bound::{GplvmParameters, Observations, bound, posterior, rbf_cross};
+use super::numpy_rng::numpy_permutation;
 use super::prior::DiscriminativePrior;
 use crate::progress::Progress;
 use crate::reduce::{FunctionalSet, ReduceError};
@@ -206,50 +207,6 @@ pub fn initial_parameters(
     })
 }
 
-/// numpy's legacy `RandomState(seed).permutation(n)` (MT19937, Fisher–Yates from the end with
-/// masked rejection sampling), so that the inducing inputs are the peer's.
-pub fn numpy_permutation(n: usize, seed: u32) -> Vec<usize> {
-    let mut mt = [0u32; 624];
-    mt[0] = seed;
-    for i in 1..624 {
-        mt[i] = 1_812_433_253u32
-            .wrapping_mul(mt[i - 1] ^ (mt[i - 1] >> 30))
-            .wrapping_add(i as u32);
-    }
-    let mut index = 624;
-    let mut next = || -> u32 {
-        if index >= 624 {
-            for i in 0..624 {
-                let y = (mt[i] & 0x8000_0000) | (mt[(i + 1) % 624] & 0x7fff_ffff);
-                mt[i] = mt[(i + 397) % 624] ^ (y >> 1) ^ if y & 1 == 1 { 0x9908_b0df } else { 0 };
-            }
-            index = 0;
-        }
-        let mut y = mt[index];
-        index += 1;
-        y ^= y >> 11;
-        y ^= (y << 7) & 0x9d2c_5680;
-        y ^= (y << 15) & 0xefc6_0000;
-        y ^ (y >> 18)
-    };
-    let mut out: Vec<usize> = (0..n).collect();
-    for i in (1..n).rev() {
-        let max = i as u32;
-        let mut mask = max;
-        for shift in [1, 2, 4, 8, 16] {
-            mask |= mask >> shift;
-        }
-        let j = loop {
-            let v = next() & mask;
-            if v <= max {
-                break v as usize;
-            }
-        };
-        out.swap(i, j);
-    }
-    out
-}
-
 /// Fits the model on the clips of `set` at `dims` latent dimensions.
 pub fn fit_gplvm(
     set: &FunctionalSet,
@@ -305,43 +262,83 @@ pub fn fit_gplvm(
         settings.max_iterations,
         progress,
     )?;
-    let w = posterior(&obs, &fitted)
-        .map_err(|e| ReduceError::Optimizer(e.to_string()))?
-        .woodbury_vector;
-    let k = set.basis_size();
-    let variances = (0..dims)
-        .map(|j| {
-            let m = (0..n).map(|i| fitted.mean[i * dims + j]).sum::<f64>() / n as f64;
-            (0..n)
-                .map(|i| (fitted.mean[i * dims + j] - m).powi(2))
-                .sum::<f64>()
-                / (n as f64 - 1.0).max(1.0)
-        })
-        .collect();
-    Ok(FittedGplvm {
-        variances,
-        training: raw,
-        woodbury: (0..w.nrows())
-            .flat_map(|i| (0..w.ncols()).map(move |j| (i, j)))
-            .map(|(i, j)| w[(i, j)])
-            .collect(),
-        gram_factor: (0..k)
-            .flat_map(|i| (0..k).map(move |j| (i, j)))
-            .map(|(i, j)| l[(i, j)])
-            .collect(),
-        params: fitted,
-        lamda,
-        labels,
+    let mut model = FittedGplvm::at_parameters(
+        raw,
         y_mean,
-        basis_size: k,
-        feature_dims: set.dims,
-        objective_initial: f0,
-        objective: f,
-        iterations,
-        evaluations,
-        seconds: started.elapsed().as_secs_f64(),
-        new_point_terms: Default::default(),
-    })
+        fitted,
+        (lamda, labels),
+        (l, set.basis_size(), set.dims),
+    )?;
+    model.objective_initial = f0;
+    model.objective = f;
+    model.iterations = iterations;
+    model.evaluations = evaluations;
+    model.seconds = started.elapsed().as_secs_f64();
+    Ok(model)
+}
+
+impl FittedGplvm {
+    /// The model at given parameters: `training` (N × P, uncentred) and its mean `y_mean`,
+    /// the prior's weights and labels, and the basis (its Gram factor L, K basis functions,
+    /// D feature dims, with P = K·D). Computes the predictive weights; the optimizer's
+    /// figures are left at zero. A fit ends here; so do the cross-checks at GPy's saved
+    /// parameters.
+    pub fn at_parameters(
+        training: Vec<f64>,
+        y_mean: Vec<f64>,
+        params: GplvmParameters,
+        (lamda, labels): (Vec<f64>, Vec<usize>),
+        (gram, basis_size, feature_dims): (Mat<f64>, usize, usize),
+    ) -> Result<FittedGplvm, ReduceError> {
+        let (n, q, p) = (params.num_points(), params.dims, y_mean.len());
+        if training.len() != n * p || basis_size * feature_dims != p || gram.nrows() != basis_size {
+            return Err(ReduceError::Optimizer(format!(
+                "GPLVM: {} training values for {n} points of {p} dims and a basis of {basis_size} × {feature_dims}",
+                training.len()
+            )));
+        }
+        let centred: Vec<f64> = training
+            .chunks_exact(p)
+            .flat_map(|row| row.iter().zip(&y_mean).map(|(v, m)| v - m))
+            .collect();
+        let w = posterior(&Observations::new(&centred, n, p), &params)
+            .map_err(|e| ReduceError::Optimizer(e.to_string()))?
+            .woodbury_vector;
+        let variances = (0..q)
+            .map(|j| {
+                let m = (0..n).map(|i| params.mean[i * q + j]).sum::<f64>() / n as f64;
+                (0..n)
+                    .map(|i| (params.mean[i * q + j] - m).powi(2))
+                    .sum::<f64>()
+                    / (n as f64 - 1.0).max(1.0)
+            })
+            .collect();
+        let k = basis_size;
+        Ok(FittedGplvm {
+            variances,
+            training,
+            woodbury: (0..w.nrows())
+                .flat_map(|i| (0..w.ncols()).map(move |j| (i, j)))
+                .map(|(i, j)| w[(i, j)])
+                .collect(),
+            gram_factor: (0..k)
+                .flat_map(|i| (0..k).map(move |j| (i, j)))
+                .map(|(i, j)| gram[(i, j)])
+                .collect(),
+            params,
+            lamda,
+            labels,
+            y_mean,
+            basis_size: k,
+            feature_dims,
+            objective_initial: 0.0,
+            objective: 0.0,
+            iterations: 0,
+            evaluations: 0,
+            seconds: 0.0,
+            new_point_terms: Default::default(),
+        })
+    }
 }
 
 type Optimized = (GplvmParameters, Vec<f64>, f64, f64, usize, usize);

@@ -123,17 +123,35 @@ impl FittedGplvm {
         f
     }
 
+    /// The new point's bound F* at a given q(x*) = N(`mean`, diag `variance`) for an
+    /// observation `y` in the model's coordinates (uncentred): what [`FittedGplvm::infer`]
+    /// maximizes, for comparing its optimum with another implementation's.
+    pub fn new_point_bound_at(&self, y: &[f64], mean: &[f64], variance: &[f64]) -> Option<f64> {
+        let q = self.dims();
+        if y.len() != self.y_mean.len() || mean.len() != q || variance.len() != q {
+            return None;
+        }
+        let terms = self.new_point_terms()?;
+        let g_psi1 = self.new_point_psi1_weights(&terms, y);
+        Some(self.new_point_bound(&terms, &g_psi1, mean, variance, None))
+    }
+
+    /// ∂F*/∂ψ1 = β (y* − ȳ)ᵀ Wᵀ (1 × M).
+    fn new_point_psi1_weights(&self, terms: &NewPointTerms, y: &[f64]) -> Mat<f64> {
+        let p = self.y_mean.len();
+        let centred: Vec<f64> = y.iter().zip(&self.y_mean).map(|(v, m)| v - m).collect();
+        let w = &self.woodbury;
+        Mat::from_fn(1, self.params.num_inducing(), |_, b| {
+            terms.beta * (0..p).map(|j| centred[j] * w[b * p + j]).sum::<f64>()
+        })
+    }
+
     /// GPy's `infer_newX` for one observation in the model's coordinates (uncentred, as
     /// [`FittedGplvm::predict`] returns them). `None` when the model cannot be evaluated.
     pub fn infer(&self, y: &[f64]) -> Option<InferredPoint> {
         let (p, q) = (self.y_mean.len(), self.dims());
         let terms = self.new_point_terms()?;
-        let centred: Vec<f64> = y.iter().zip(&self.y_mean).map(|(v, m)| v - m).collect();
-        let w = &self.woodbury;
-        let m = self.params.num_inducing();
-        let g_psi1 = Mat::from_fn(1, m, |_, b| {
-            terms.beta * (0..p).map(|j| centred[j] * w[b * p + j]).sum::<f64>()
-        });
+        let g_psi1 = self.new_point_psi1_weights(&terms, y);
         // Start: the nearest training clip's q(x).
         let nearest = self
             .training

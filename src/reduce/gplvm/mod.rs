@@ -8,15 +8,17 @@
 mod bound;
 mod fit;
 mod infer;
+mod numpy_rng;
 mod prior;
 mod psi;
 
 pub use bound::{BoundError, GplvmParameters, KMM_JITTER, Observations, bound};
 pub use fit::{
-    FittedGplvm, GplvmParams, GplvmReport, coordinates, fit_gplvm, initial_parameters,
-    numpy_permutation, objective, optimize, prior_labels,
+    FittedGplvm, GplvmParams, GplvmReport, coordinates, fit_gplvm, initial_parameters, objective,
+    optimize, prior_labels,
 };
 pub use infer::InferredPoint;
+pub use numpy_rng::numpy_permutation;
 pub use prior::DiscriminativePrior;
 
 /// Random observations (N × P, row-major, uncentred) and parameters for the unit tests.
