@@ -124,6 +124,15 @@ pub enum BenchWhat {
         /// L-BFGS-B evaluations at most (GPy's peer: 1000).
         #[arg(long, default_value_t = 1000)]
         max_iterations: usize,
+        /// Also run GPy's peer (`gplvm_peer.py`) on the same clips, dims and budget, one BLAS
+        /// thread, right after ours, and print both side by side with the speed-up. Python is
+        /// `$MOTION_ATLAS_PYTHON` (else `python3`), the peer `$MOTION_ATLAS_GPLVM_PEER` (else
+        /// `../shared/peer/gplvm_peer.py`).
+        #[arg(long)]
+        peer: bool,
+        /// The peer's evaluation budget (default: `--max-iterations`).
+        #[arg(long, requires = "peer")]
+        peer_max_iterations: Option<usize>,
     },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
@@ -163,7 +172,15 @@ pub fn run(args: &BenchArgs) -> CliResult {
             primitive,
             dims,
             max_iterations,
-        } => super::gplvm::bench_gplvm(db, primitive, &dims.0, *max_iterations),
+            peer,
+            peer_max_iterations,
+        } => super::gplvm::bench_gplvm(
+            db,
+            primitive,
+            &dims.0,
+            *max_iterations,
+            peer.then(|| peer_max_iterations.unwrap_or(*max_iterations)),
+        ),
         BenchWhat::Walk {
             db,
             models,

@@ -214,7 +214,13 @@ fn training_joint_error(
     sum / (set.len() * t * j) as f64
 }
 
-pub fn bench_gplvm(db: &Path, primitive: &str, dims: &[usize], max_iterations: usize) -> CliResult {
+pub fn bench_gplvm(
+    db: &Path,
+    primitive: &str,
+    dims: &[usize],
+    max_iterations: usize,
+    peer_max_iterations: Option<usize>,
+) -> CliResult {
     let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
     let p = db.primitive(primitive)?;
     let set = crate::reduce::FunctionalSet::from_primitive(p, None);
@@ -246,9 +252,11 @@ pub fn bench_gplvm(db: &Path, primitive: &str, dims: &[usize], max_iterations: u
         "ms/eval",
         "joint_error"
     );
+    let mut ours = Vec::new();
     for &q in dims {
         let fitted =
             crate::reduce::gplvm::fit_gplvm(&set, q, &settings, &crate::progress::NoProgress)?;
+        ours.push((q, fitted.objective, fitted.seconds, fitted.evaluations));
         println!(
             "{q:>5} {:>16.3} {:>16.3} {:>6} {:>6} {:>9.2} {:>16.2} {:>8.2} {:>12.3}",
             fitted.objective_initial,
@@ -259,6 +267,73 @@ pub fn bench_gplvm(db: &Path, primitive: &str, dims: &[usize], max_iterations: u
             (fitted.seconds - labels).max(0.0),
             1000.0 * fitted.seconds / fitted.evaluations.max(1) as f64,
             training_joint_error(&set, &fitted)
+        );
+    }
+    if let Some(peer_budget) = peer_max_iterations {
+        let npz = std::env::temp_dir().join(format!(
+            "motion-atlas-bench-gplvm-{}-{primitive}.npz",
+            std::process::id()
+        ));
+        crate::database::write_npz(p, &npz)?;
+        let compared = side_by_side_with_gpy(&npz, set.basis_size(), &ours, labels, peer_budget);
+        let _ = std::fs::remove_file(&npz);
+        compared?;
+    }
+    Ok(())
+}
+
+/// Runs GPy's peer on `npz` at the dims of `ours` ((dims, objective, seconds, evaluations)
+/// per row) with `max_iterations` evaluations and one BLAS thread, and prints both side by
+/// side.
+fn side_by_side_with_gpy(
+    npz: &Path,
+    basis: usize,
+    ours: &[(usize, f64, f64, usize)],
+    labels: f64,
+    max_iterations: usize,
+) -> CliResult {
+    let python = std::env::var_os("MOTION_ATLAS_PYTHON").unwrap_or_else(|| "python3".into());
+    let script = std::env::var_os("MOTION_ATLAS_GPLVM_PEER")
+        .unwrap_or_else(|| "../shared/peer/gplvm_peer.py".into());
+    let dims: Vec<String> = ours.iter().map(|r| r.0.to_string()).collect();
+    println!(
+        "GPy peer ({}), same clips and dims {}, {max_iterations} evaluations at most, OMP/OPENBLAS/MKL threads = 1:",
+        Path::new(&script).display(),
+        dims.join(",")
+    );
+    let out = std::process::Command::new(&python)
+        .arg(&script)
+        .arg(npz)
+        .args(["--basis", &basis.to_string(), "--dims", &dims.join(",")])
+        .args(["--maxiter", &max_iterations.to_string()])
+        .envs(["OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"].map(|v| (v, "1")))
+        .output()
+        .map_err(|e| format!("{}: {e}", Path::new(&python).display()))?;
+    if !out.status.success() {
+        return Err(format!(
+            "the GPy peer failed:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+        .into());
+    }
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    let runs = json["gplvm"]
+        .as_array()
+        .ok_or("the GPy peer printed no `gplvm` runs")?;
+    println!(
+        "{:>5} {:>16} {:>16} {:>10} {:>8} {:>8} {:>12} {:>9}",
+        "dims", "ours", "GPy", "ours−GPy", "ours s", "GPy s", "GPy evals", "speed-up"
+    );
+    for (&(q, f, seconds, _), run) in ours.iter().zip(runs) {
+        let gpy = run["objective"].as_f64().unwrap_or(f64::NAN);
+        let gpy_seconds = run["seconds"].as_f64().unwrap_or(f64::NAN);
+        // The peer computes its labels before its clock starts; so does this comparison.
+        let ours_seconds = (seconds - labels).max(1e-9);
+        println!(
+            "{q:>5} {f:>16.3} {gpy:>16.3} {:>10.3} {ours_seconds:>8.2} {gpy_seconds:>8.2} {:>12} {:>8.1}×",
+            f - gpy,
+            run["iterations"],
+            gpy_seconds / ours_seconds
         );
     }
     Ok(())
