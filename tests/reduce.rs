@@ -12,8 +12,8 @@ use motion_atlas::analysis::{
 use motion_atlas::database::{DatabaseConfig, NoProgress, build_database};
 use motion_atlas::progress::Progress;
 use motion_atlas::reduce::{
-    FittedReduction, FunctionalSet, Method, ReduceError, ReductionParams, SfpcaSelection,
-    WeightSource, sfpca_objective,
+    FittedReduction, FunctionalSet, Method, ReduceError, ReductionParams, SfpcaParams,
+    SfpcaSelection, WeightSource, fit_sfpca_on, sfpca_objective,
 };
 
 fn primitive_set(toml: &str, name: &str) -> FunctionalSet {
@@ -109,6 +109,43 @@ fn sfpca_is_the_eq7_optimum_and_its_report_matches_the_model() {
             assert!((initial - report.objective_initial).abs() <= 1e-9 * initial);
         }
     }
+}
+
+/// Weights fitted on a subset of the clips (what primitives above `WEIGHT_FIT_CLIPS` get):
+/// with the bound at least the clips, the fit is the ordinary one; with a bound of a third of
+/// them, the weights are fitted there (they differ), the report's objective is the
+/// subset's, and on all clips the eq. 7 error stays within 10 % of the full fit's.
+#[test]
+fn sfpca_weights_fitted_on_a_subset_stay_close_to_the_full_fit() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let set = primitive_set("bandai-walk.toml", "walk_leftStance");
+    let params = SfpcaParams::default();
+    let dims = 5;
+    let full =
+        FittedReduction::Linear(fit_sfpca_on(&set, dims, &params, &NoProgress, set.len()).unwrap());
+    assert_eq!(
+        full.weights().unwrap(),
+        fit(&set, Method::Sfpca, dims).weights().unwrap(),
+        "no bound in effect: the ordinary fit"
+    );
+    let third = set.len() / 3;
+    let bounded =
+        FittedReduction::Linear(fit_sfpca_on(&set, dims, &params, &NoProgress, third).unwrap());
+    assert_ne!(bounded.weights(), full.weights());
+    let (e_full, e_bounded) = (
+        squared_joint_error(&set, &full),
+        squared_joint_error(&set, &bounded),
+    );
+    assert!(
+        e_bounded <= 1.10 * e_full,
+        "eq. 7 error on all clips: full fit {e_full}, fit on {third} clips {e_bounded}"
+    );
+    assert!(
+        (bounded.sfpca_report().unwrap().objective - e_bounded).abs() > 1e-12 * e_bounded,
+        "the report's objective is measured on the subset"
+    );
 }
 
 #[test]

@@ -12,7 +12,8 @@ use motion_atlas::motion::{RotationOrder, Take, features};
 use motion_atlas::reduce::{FunctionalSet, Method};
 use motion_atlas::stats::{
     Constraint, FrameRef, Gmm, GmmParams, ModelFileError, ModelParams, MotionModel,
-    SynthesisParams, decode_model, encode_model, load_model, save_model, select_by_bic, synthesize,
+    SynthesisParams, decode_model, encode_model, load_model, save_model, select_by_bic,
+    select_by_bic_on, synthesize,
 };
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
@@ -57,6 +58,46 @@ fn bic_picks_three_separated_gaussians_and_one_for_one() {
         "{mean:?}"
     );
     assert!((s.gmm.covariances[0][0] - 1.0).abs() < 0.25);
+}
+
+/// Above the selection bound, the candidates are fitted on a subset, scored on all points,
+/// and the winner is refined on all points: on three separated groups it still finds three,
+/// the scores are those of all points, the refinement does not lower the likelihood, and its
+/// fit agrees with a search on all points.
+#[test]
+fn a_bic_search_on_a_subset_refined_on_all_points_matches_the_full_search() {
+    let data = clusters(
+        &[[0.0, 0.0, 0.0], [12.0, 0.0, 0.0], [0.0, 12.0, 6.0]],
+        400,
+        3,
+    );
+    let params = GmmParams::new(1);
+    let full = select_by_bic_on(&data, 3, 1..=6, &params, usize::MAX).unwrap();
+    let bounded = select_by_bic_on(&data, 3, 1..=6, &params, 300).unwrap();
+    assert_eq!(full.fitted_on, 1200);
+    assert_eq!(bounded.fitted_on, 300);
+    assert_eq!(bounded.gmm.components(), 3, "scores {:?}", bounded.scores);
+    let three = bounded.scores.iter().find(|c| c.components == 3).unwrap();
+    assert!(
+        (three.bic - bounded.gmm.bic(&data)).abs() < 1e-3 * three.bic.abs(),
+        "the 3-component score is on all 1,200 points: {three:?}"
+    );
+    let (ll_full, ll_bounded) = (
+        full.gmm.mean_log_likelihood(&data),
+        bounded.gmm.mean_log_likelihood(&data),
+    );
+    assert!(
+        (ll_full - ll_bounded).abs() < 1e-6 * ll_full.abs(),
+        "all points {ll_full}, subset then refined {ll_bounded}"
+    );
+    // Refining from a rough start only improves it.
+    let rough = Gmm::fit(&data[..300 * 3], 3, &GmmParams::new(3)).unwrap();
+    let refined = rough.refine(&data, &params).unwrap();
+    assert!(refined.mean_log_likelihood(&data) >= rough.mean_log_likelihood(&data) - 1e-12);
+    assert!(
+        rough.refine(&data[..4], &params).is_err(),
+        "4 values are not n × 3"
+    );
 }
 
 #[test]

@@ -134,6 +134,24 @@ pub enum BenchWhat {
         #[arg(long, requires = "peer")]
         peer_max_iterations: Option<usize>,
     },
+    /// The bounded fits of large primitives, against fitting on every training clip: SFPCA
+    /// weights on at most 1,000 clips (the default; seconds, held-out joint error) and the
+    /// mixture's candidates fitted on at most 2,000 points (an option; seconds, components,
+    /// held-out log-likelihood, with tolerance and restart variants).
+    BoundedFits {
+        db: PathBuf,
+        #[arg(long)]
+        primitive: String,
+        #[arg(long, default_value_t = 20)]
+        dims: usize,
+        #[arg(long, default_value_t = 0.2)]
+        test_fraction: f64,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Skip the SFPCA fit on all training clips (the mixture comparison only).
+        #[arg(long)]
+        mixture_only: bool,
+    },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
         #[arg(default_value = "assets/bandai-reach.toml")]
@@ -167,6 +185,21 @@ pub fn run(args: &BenchArgs) -> CliResult {
             repeat,
             ..
         } => bench_sfpca(db, primitive, &dims.0, *repeat),
+        BenchWhat::BoundedFits {
+            db,
+            primitive,
+            dims,
+            test_fraction,
+            seed,
+            mixture_only,
+        } => super::bench_bounded::bench_bounded_fits(
+            db,
+            primitive,
+            *dims,
+            *test_fraction,
+            *seed,
+            *mixture_only,
+        ),
         BenchWhat::Gplvm {
             db,
             primitive,

@@ -2,6 +2,7 @@
 //! what the CLI does can be scripted and tested.
 
 mod bench;
+mod bench_bounded;
 mod bench_model;
 mod bench_walk;
 mod database;

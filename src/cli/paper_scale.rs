@@ -236,6 +236,19 @@ fn print_stages(stages: &[Stage]) {
     }
 }
 
+/// Notes when a model build reaches its mixture stage.
+struct MixtureClock(std::sync::Mutex<Option<Instant>>);
+
+impl crate::progress::Progress for MixtureClock {
+    fn report(&self, stage: &str, _done: usize, _total: usize) {
+        if stage == "mixture"
+            && let Ok(mut started) = self.0.lock()
+        {
+            started.get_or_insert_with(Instant::now);
+        }
+    }
+}
+
 /// Builds one method's models for every primitive.
 fn build_models(db: &PreparedDatabase, method: Method) -> Result<Stage, String> {
     reset_peak();
@@ -244,15 +257,29 @@ fn build_models(db: &PreparedDatabase, method: Method) -> Result<Stage, String> 
     for p in &db.primitives {
         let dims = DIMS.min(p.num_clips().saturating_sub(1)).max(1);
         let started = Instant::now();
-        let model = MotionModel::build(p, &db.name, &ModelParams::new(method, dims), &NoProgress)
-            .map_err(|e| format!("{} {}: {e}", method.name(), p.name))?;
+        let mixture_started = MixtureClock(std::sync::Mutex::new(None));
+        let model = MotionModel::build(
+            p,
+            &db.name,
+            &ModelParams::new(method, dims),
+            &mixture_started,
+        )
+        .map_err(|e| format!("{} {}: {e}", method.name(), p.name))?;
+        let seconds = started.elapsed().as_secs_f64();
+        let mixture = mixture_started
+            .0
+            .into_inner()
+            .ok()
+            .flatten()
+            .map_or(0.0, |t| t.elapsed().as_secs_f64());
         println!(
-            "  {} {}: {} clips, {dims} dims, {} mixture components, {:.1} s",
+            "  {} {}: {} clips, {dims} dims, {} mixture components, {seconds:.1} s \
+             (reduction {:.1} s, mixture {mixture:.1} s)",
             method.name(),
             p.name,
             p.num_clips(),
             model.gmm.components(),
-            started.elapsed().as_secs_f64()
+            seconds - mixture,
         );
         clips += p.num_clips();
     }

@@ -34,11 +34,9 @@ mod sfpca_dense;
 pub use data::FunctionalSet;
 pub use fitted::FittedReduction;
 pub(crate) use fk_adjoint::{FkScratch, frame_error};
-pub use params::{MethodParams, ReductionParams};
+pub use params::{MethodParams, ReductionParams, SfpcaParams, SfpcaSelection, WeightSharing};
 pub use pca::{ReduceError, Reduction, normalization_weights};
-pub use sfpca::{
-    SfpcaObjective, SfpcaParams, SfpcaReport, SfpcaSelection, WeightSharing, sfpca_objective,
-};
+pub use sfpca::{SfpcaObjective, SfpcaReport, WEIGHT_FIT_CLIPS, fit_sfpca_on, sfpca_objective};
 
 /// The reduction methods.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]

@@ -7,103 +7,18 @@ use std::time::Instant;
 
 use faer::Mat;
 use glam::DVec3;
+use rand::SeedableRng as _;
 use rayon::prelude::*;
 
 use super::data::FunctionalSet;
 use super::fk_adjoint::{FkScratch, frame_error};
+use super::params::{SfpcaParams, SfpcaSelection, WeightSharing};
 use super::pca::{
     ReduceError, Reduction, Spectrum, coordinates, method_weights, numerical_rank, thin_spectrum,
 };
 use super::{Method, WeightSource};
 use crate::motion::features;
 use crate::progress::Progress;
-
-/// How many weights SFPCA optimizes.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum WeightSharing {
-    /// One weight per feature dimension (3 + 4 J, the paper's choice).
-    #[default]
-    PerDimension,
-    /// One weight for the root translation and one per joint, shared by its 4 quaternion
-    /// components (1 + J, the authors' code).
-    PerJoint,
-}
-
-/// Which weights an SFPCA fit keeps.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SfpcaSelection {
-    /// The eq. 7 optimum found by L-BFGS-B (the paper's method).
-    #[default]
-    Optimum,
-    /// Best-of: whichever of the optimum and its two start points (all-ones, normalization)
-    /// has the lowest mean joint distance on the training clips. Eq. 7 minimizes the *squared*
-    /// distance, so a start point can have a lower *mean* distance; rows fitted this way are
-    /// named `sfpca-best`.
-    BestOf,
-}
-
-impl SfpcaSelection {
-    /// The name used by `--sfpca-select`: `optimum` or `best`.
-    pub fn name(self) -> &'static str {
-        match self {
-            SfpcaSelection::Optimum => "optimum",
-            SfpcaSelection::BestOf => "best",
-        }
-    }
-
-    pub fn from_name(s: &str) -> Option<SfpcaSelection> {
-        [SfpcaSelection::Optimum, SfpcaSelection::BestOf]
-            .into_iter()
-            .find(|m| m.name() == s)
-    }
-
-    /// The method name of rows fitted this way: `sfpca` or `sfpca-best`.
-    pub fn method_name(self) -> &'static str {
-        match self {
-            SfpcaSelection::Optimum => "sfpca",
-            SfpcaSelection::BestOf => "sfpca-best",
-        }
-    }
-
-    /// The label of figures and the GUI: `SFPCA` or `SFPCA best-of`.
-    pub fn method_label(self) -> &'static str {
-        match self {
-            SfpcaSelection::Optimum => "SFPCA",
-            SfpcaSelection::BestOf => "SFPCA best-of",
-        }
-    }
-}
-
-/// SFPCA settings (the number of dims is [`super::ReductionParams::dims`]).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SfpcaParams {
-    pub sharing: WeightSharing,
-    /// Maximum L-BFGS-B iterations.
-    pub max_iterations: usize,
-    /// Relative reduction of the objective below which it stops (L-BFGS-B `factr` × ε).
-    pub factr: f64,
-    /// Projected-gradient tolerance.
-    pub pgtol: f64,
-    /// Lower bound of every weight (the authors use 1e-4).
-    pub lower_bound: f64,
-    /// The eq. 7 optimum (default) or the best-of selection.
-    pub selection: SfpcaSelection,
-}
-
-impl Default for SfpcaParams {
-    fn default() -> SfpcaParams {
-        SfpcaParams {
-            sharing: WeightSharing::PerDimension,
-            max_iterations: 200,
-            factr: 1e7,
-            pgtol: 1e-10,
-            lower_bound: 1e-4,
-            selection: SfpcaSelection::Optimum,
-        }
-    }
-}
 
 /// What an SFPCA fit did.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -450,8 +365,16 @@ fn compress(w: &[f64], sharing: WeightSharing) -> Vec<f64> {
     }
 }
 
+/// At most this many clips fit the eq. 7 weights: above it, the weights are optimized on a
+/// seeded random subset of this size (the objective, its start point and the best-of choice
+/// are all measured there), and the PCA at those weights then uses every clip. One objective
+/// evaluation costs O(N M²) for N clips, and a fit runs up to a few hundred: the bound keeps a
+/// fit at about a minute however large the primitive. Every primitive of the paper's database
+/// (749 clips at most) is below it.
+pub const WEIGHT_FIT_CLIPS: usize = 1000;
+
 /// Fits SFPCA at `dims` (eq. 7), started from the better of the all-ones and normalization
-/// weights. `progress` gets the objective after every gradient evaluation and is polled for
+/// weights, on at most [`WEIGHT_FIT_CLIPS`] clips. `progress` gets the objective after every gradient evaluation and is polled for
 /// cancellation.
 pub(crate) fn fit_sfpca(
     set: &FunctionalSet,
@@ -459,9 +382,32 @@ pub(crate) fn fit_sfpca(
     params: &SfpcaParams,
     progress: &dyn Progress,
 ) -> Result<Reduction, ReduceError> {
+    fit_sfpca_on(set, dims, params, progress, WEIGHT_FIT_CLIPS)
+}
+
+/// [`fit_sfpca`] with the weights fitted on at most `weight_clips` clips (`usize::MAX`: on
+/// all of them, what the benchmarks compare against).
+pub fn fit_sfpca_on(
+    set: &FunctionalSet,
+    dims: usize,
+    params: &SfpcaParams,
+    progress: &dyn Progress,
+    weight_clips: usize,
+) -> Result<Reduction, ReduceError> {
     let started = Instant::now();
     let d = set.dims;
-    let objective = sfpca_objective(set, dims);
+    let subset;
+    let fit_set = if set.len() > weight_clips.max(dims + 2) {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(0);
+        let mut rows =
+            rand::seq::index::sample(&mut rng, set.len(), weight_clips.max(dims + 2)).into_vec();
+        rows.sort_unstable();
+        subset = set.subset(&rows);
+        &subset
+    } else {
+        set
+    };
+    let objective = sfpca_objective(fit_set, dims);
     let ones = vec![1.0; d];
     let norm = method_weights(set, Method::Nfpca);
     let f_ones = objective.evaluate(&ones, false)?.0;

@@ -265,18 +265,7 @@ impl Gmm {
                 points: n,
             });
         }
-        let mean: Vec<f64> = (0..d)
-            .map(|j| (0..n).map(|i| data[i * d + j]).sum::<f64>() / n as f64)
-            .collect();
-        let mean_var = (0..n)
-            .map(|i| {
-                (0..d)
-                    .map(|j| (data[i * d + j] - mean[j]).powi(2))
-                    .sum::<f64>()
-            })
-            .sum::<f64>()
-            / (n * d) as f64;
-        let reg = params.reg_covar + params.reg_covar_relative * mean_var;
+        let reg = regularizer(data, d, params);
         let mut best: Option<(f64, Gmm)> = None;
         for run in 0..params.runs.max(1) {
             let seed = params.seed.wrapping_add(run as u64);
@@ -291,19 +280,7 @@ impl Gmm {
             for (i, l) in labels.iter().enumerate() {
                 resp[i * k + l] = 1.0;
             }
-            let mut model = m_step(data, d, &resp, k, reg)?;
-            let mut previous = f64::NEG_INFINITY;
-            let mut iterations = 0;
-            for it in 0..params.max_iterations {
-                iterations = it + 1;
-                let ll = e_step(&model, data, &mut resp);
-                model = m_step(data, d, &resp, k, reg)?;
-                if (ll - previous).abs() < params.tolerance {
-                    break;
-                }
-                previous = ll;
-            }
-            model.iterations = iterations;
+            let model = em(data, d, m_step(data, d, &resp, k, reg)?, params, reg)?;
             let ll = model.mean_log_likelihood(data);
             if best.as_ref().is_none_or(|(b, _)| ll > *b) {
                 best = Some((ll, model));
@@ -311,6 +288,65 @@ impl Gmm {
         }
         Ok(best.expect("at least one run").1)
     }
+
+    /// EM on `data` (n × d) started from this mixture instead of from k-means++: one run,
+    /// with the tolerance, iteration cap and regularizer of `params`. What
+    /// [`super::select_by_bic`] does on all points after choosing the number of components on
+    /// a subset.
+    pub fn refine(&self, data: &[f64], params: &GmmParams) -> Result<Gmm, StatsError> {
+        let d = self.dims;
+        if d == 0 || !data.len().is_multiple_of(d) || data.iter().any(|v| !v.is_finite()) {
+            return Err(StatsError::BadData(
+                "refining a mixture needs n × d finite values of its dims".into(),
+            ));
+        }
+        let reg = regularizer(data, d, params);
+        em(data, d, self.clone(), params, reg)
+    }
+}
+
+/// The covariance regularizer: `reg_covar` plus `reg_covar_relative` times the data's mean
+/// per-dimension variance.
+fn regularizer(data: &[f64], d: usize, params: &GmmParams) -> f64 {
+    let n = data.len() / d;
+    let mean: Vec<f64> = (0..d)
+        .map(|j| (0..n).map(|i| data[i * d + j]).sum::<f64>() / n as f64)
+        .collect();
+    let mean_var = (0..n)
+        .map(|i| {
+            (0..d)
+                .map(|j| (data[i * d + j] - mean[j]).powi(2))
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+        / (n * d) as f64;
+    params.reg_covar + params.reg_covar_relative * mean_var
+}
+
+/// E and M steps from `model` until the mean log-likelihood improves by less than the
+/// tolerance (or the iteration cap).
+fn em(
+    data: &[f64],
+    d: usize,
+    mut model: Gmm,
+    params: &GmmParams,
+    reg: f64,
+) -> Result<Gmm, StatsError> {
+    let k = model.components();
+    let mut resp = vec![0.0; data.len() / d * k];
+    let mut previous = f64::NEG_INFINITY;
+    let mut iterations = 0;
+    for it in 0..params.max_iterations {
+        iterations = it + 1;
+        let ll = e_step(&model, data, &mut resp);
+        model = m_step(data, d, &resp, k, reg)?;
+        if (ll - previous).abs() < params.tolerance {
+            break;
+        }
+        previous = ll;
+    }
+    model.iterations = iterations;
+    Ok(model)
 }
 
 /// Responsibilities (n × k) in place; returns the mean log-likelihood.

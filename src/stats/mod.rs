@@ -33,7 +33,9 @@ pub use model::{
     ModelParams, MotionModel, SampledClip, SourceSummary, build_models, normalize_quaternions,
     take_bvh_bytes, write_take,
 };
-pub use select::{CandidateScore, Selection, default_component_range, select_by_bic};
+pub use select::{
+    CandidateScore, Selection, default_component_range, select_by_bic, select_by_bic_on,
+};
 pub use synthesis::{Constraint, FrameRef, Synthesis, SynthesisParams, synthesize};
 pub use temporal::{TemporalModel, TemporalParams, output_times};
 pub use walk::{

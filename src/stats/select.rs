@@ -1,5 +1,6 @@
 //! Choosing the number of mixture components by BIC (AIC reported beside it).
 
+use rand::SeedableRng as _;
 use rayon::prelude::*;
 
 use super::StatsError;
@@ -19,6 +20,9 @@ pub struct CandidateScore {
 pub struct Selection {
     pub gmm: Gmm,
     pub scores: Vec<CandidateScore>,
+    /// How many points the candidates were fitted on: all of them, or the subset of
+    /// [`select_by_bic_on`] (the scores are always on all of them).
+    pub fitted_on: usize,
 }
 
 /// The default candidates: `1..=min(20, n / 10, n / (d + 1))` (at least 1). The last bound
@@ -28,7 +32,8 @@ pub fn default_component_range(points: usize, dims: usize) -> std::ops::RangeInc
     1..=(points / 10).min(points / (dims + 1)).clamp(1, 20)
 }
 
-/// Fits a mixture for every candidate count (in parallel) and keeps the lowest BIC.
+/// Fits a mixture for every candidate count (in parallel) on every point and keeps the
+/// lowest BIC.
 ///
 /// ```
 /// use motion_atlas::stats::{GmmParams, select_by_bic};
@@ -43,7 +48,54 @@ pub fn select_by_bic(
     candidates: std::ops::RangeInclusive<usize>,
     params: &GmmParams,
 ) -> Result<Selection, StatsError> {
+    select_by_bic_on(data, d, candidates, params, usize::MAX)
+}
+
+/// [`select_by_bic`] with the candidates fitted on at most `max_points` points: above it, on
+/// a seeded random subset of that size, each scored (likelihood, BIC, AIC) on every point, and
+/// the winner then refined by EM on all points ([`Gmm::refine`]). The EM cost of the search is
+/// that of the subset.
+///
+/// Not the default, because the data say it loses: on 8,391 paper-scale walk steps (20 dims,
+/// `motion-atlas bench bounded-fits … --primitive walk_leftStance`) fitting the candidates on
+/// 2,000 of them takes 50 s instead of 211 s but supports only 8 components instead of 20,
+/// and the held-out log-likelihood falls from 41.02 to 38.85 per clip: a mixture of many
+/// components needs the points to fit them.
+pub fn select_by_bic_on(
+    data: &[f64],
+    d: usize,
+    candidates: std::ops::RangeInclusive<usize>,
+    params: &GmmParams,
+    max_points: usize,
+) -> Result<Selection, StatsError> {
     let n = data.len().checked_div(d).unwrap_or(0);
+    if n <= max_points.max(1) || d == 0 {
+        return fit_and_score(data, data, d, candidates, params);
+    }
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(params.seed);
+    let mut rows = rand::seq::index::sample(&mut rng, n, max_points.max(1)).into_vec();
+    rows.sort_unstable();
+    let subset: Vec<f64> = rows
+        .iter()
+        .flat_map(|&i| data[i * d..(i + 1) * d].iter().copied())
+        .collect();
+    let chosen = fit_and_score(&subset, data, d, candidates, params)?;
+    Ok(Selection {
+        gmm: chosen.gmm.refine(data, params)?,
+        ..chosen
+    })
+}
+
+/// Every candidate fitted on `fit` and scored on `score` (both row-major with d columns); the
+/// lowest BIC wins.
+fn fit_and_score(
+    fit: &[f64],
+    score: &[f64],
+    d: usize,
+    candidates: std::ops::RangeInclusive<usize>,
+    params: &GmmParams,
+) -> Result<Selection, StatsError> {
+    let n = fit.len().checked_div(d).unwrap_or(0);
     let ks: Vec<usize> = candidates.filter(|&k| k >= 1 && k <= n).collect();
     if ks.is_empty() {
         return Err(StatsError::Components {
@@ -56,12 +108,12 @@ pub fn select_by_bic(
         .map(|&k| {
             let mut p = params.clone();
             p.components = k;
-            let gmm = Gmm::fit(data, d, &p)?;
+            let gmm = Gmm::fit(fit, d, &p)?;
             let score = CandidateScore {
                 components: k,
-                mean_log_likelihood: gmm.mean_log_likelihood(data),
-                bic: gmm.bic(data),
-                aic: gmm.aic(data),
+                mean_log_likelihood: gmm.mean_log_likelihood(score),
+                bic: gmm.bic(score),
+                aic: gmm.aic(score),
             };
             Ok((gmm, score))
         })
@@ -85,7 +137,11 @@ pub fn select_by_bic(
         }
     }
     match best {
-        Some((_, gmm)) => Ok(Selection { gmm, scores }),
+        Some((_, gmm)) => Ok(Selection {
+            gmm,
+            scores,
+            fitted_on: n,
+        }),
         None => Err(first_error.expect("no fit and no error")),
     }
 }
