@@ -77,10 +77,20 @@ fn a_bic_search_on_a_subset_refined_on_all_points_matches_the_full_search() {
     assert_eq!(full.fitted_on, 1200);
     assert_eq!(bounded.fitted_on, 300);
     assert_eq!(bounded.gmm.components(), 3, "scores {:?}", bounded.scores);
+    // The candidates' scores are those of all 1,200 points (BIC with n = 1,200), and the
+    // refinement on all points only improves the winner's likelihood there.
     let three = bounded.scores.iter().find(|c| c.components == 3).unwrap();
+    let n = 1200.0f64;
+    let bic = -2.0 * three.mean_log_likelihood * n + bounded.gmm.num_parameters() as f64 * n.ln();
     assert!(
-        (three.bic - bounded.gmm.bic(&data)).abs() < 1e-3 * three.bic.abs(),
+        (three.bic - bic).abs() < 1e-9 * bic.abs(),
         "the 3-component score is on all 1,200 points: {three:?}"
+    );
+    assert!(
+        bounded.gmm.mean_log_likelihood(&data) >= three.mean_log_likelihood - 1e-12,
+        "refined {} against the subset fit's {}",
+        bounded.gmm.mean_log_likelihood(&data),
+        three.mean_log_likelihood
     );
     let (ll_full, ll_bounded) = (
         full.gmm.mean_log_likelihood(&data),
