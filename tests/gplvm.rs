@@ -116,6 +116,27 @@ fn our_projection_of_new_clips_matches_gpys_infer_newx() {
         distance < 1e-3 * scale,
         "the optima's means differ by {distance} (latent RMS {scale}): {json:#}"
     );
+    // Bad new-point files are clear errors naming the file: not an npz, and an npz without
+    // the new observations (the saved parameters themselves).
+    let garbage = tmp.path().join("garbage.npz");
+    std::fs::write(&garbage, b"not a zip archive").unwrap();
+    for (bad, expected) in [(&garbage, "garbage.npz"), (&saved, "Y_new")] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+            .arg("evaluate-npz")
+            .arg(&npz)
+            .args(["--basis", "6", "--gplvm-params"])
+            .arg(&saved)
+            .arg("--infer-new")
+            .arg(bad)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(expected) && !stderr.contains("panicked"),
+            "{}: {stderr}",
+            bad.display()
+        );
+    }
     for point in json["points"].as_array().unwrap() {
         let (ours, gpy) = (
             point["ours_bound"].as_f64().unwrap(),

@@ -6,11 +6,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use rand::SeedableRng as _;
-use rand::seq::SliceRandom as _;
-
 use super::CliResult;
-use crate::analysis::reconstruction_errors;
+use crate::analysis::{reconstruction_errors, train_test_split};
 use crate::progress::NoProgress;
 use crate::reduce::{FittedReduction, FunctionalSet, SfpcaParams, WEIGHT_FIT_CLIPS, fit_sfpca_on};
 use crate::stats::{GmmParams, default_component_range, select_by_bic_on};
@@ -28,14 +25,16 @@ pub fn bench_bounded_fits(
 ) -> CliResult {
     let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
     let p = db.primitive(primitive)?;
-    let n = p.num_clips();
-    let mut order: Vec<usize> = (0..n).collect();
-    order.shuffle(&mut rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed));
-    let tests = ((n as f64 * test_fraction).round() as usize).clamp(1, n.saturating_sub(dims + 2));
-    let (test, train) = order.split_at(tests);
-    let (mut test, mut train) = (test.to_vec(), train.to_vec());
-    test.sort_unstable();
-    train.sort_unstable();
+    let (train, test) = train_test_split(p.num_clips(), test_fraction, seed);
+    if test.is_empty() || train.len() < dims + 2 {
+        return Err(format!(
+            "{primitive}: {} training and {} held-out clips; {dims} dims need at least {} training clips and one held out",
+            train.len(),
+            test.len(),
+            dims + 2
+        )
+        .into());
+    }
     let train_set = FunctionalSet::from_primitive(p, Some(&train));
     let test_set = FunctionalSet::from_primitive(p, Some(&test));
     println!(

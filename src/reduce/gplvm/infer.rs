@@ -256,47 +256,20 @@ mod tests {
     /// Gram factor).
     fn small_model() -> FittedGplvm {
         let (training, n, p, params) = crate::reduce::gplvm::random_data(0);
-        let (q, m) = (params.dims, params.num_inducing());
         let mut y_mean = vec![0.0; p];
         for row in training.chunks_exact(p) {
             for (a, v) in y_mean.iter_mut().zip(row) {
                 *a += v / n as f64;
             }
         }
-        let centred: Vec<f64> = training
-            .chunks_exact(p)
-            .flat_map(|r| {
-                r.iter()
-                    .zip(&y_mean)
-                    .map(|(v, m)| v - m)
-                    .collect::<Vec<_>>()
-            })
-            .collect();
-        let post = posterior(&Observations::new(&centred, n, p), &params).unwrap();
-        let w = &post.woodbury_vector;
-        FittedGplvm {
-            woodbury: (0..m)
-                .flat_map(|i| (0..p).map(move |j| (i, j)))
-                .map(|(i, j)| w[(i, j)])
-                .collect(),
-            gram_factor: (0..p * p)
-                .map(|i| if i % (p + 1) == 0 { 1.0 } else { 0.0 })
-                .collect(),
-            basis_size: p,
-            feature_dims: 1,
-            variances: vec![1.0; q],
+        FittedGplvm::at_parameters(
             training,
             y_mean,
             params,
-            lamda: Vec::new(),
-            labels: Vec::new(),
-            objective_initial: 0.0,
-            objective: 0.0,
-            iterations: 0,
-            evaluations: 0,
-            seconds: 0.0,
-            new_point_terms: Default::default(),
-        }
+            (Vec::new(), Vec::new()),
+            (Mat::identity(p, p), p, 1),
+        )
+        .unwrap()
     }
 
     #[test]
