@@ -11,9 +11,9 @@ use motion_atlas::database::{DatabaseConfig, NoProgress, Primitive, build_databa
 use motion_atlas::motion::{RotationOrder, Take, features};
 use motion_atlas::reduce::{FunctionalSet, Method};
 use motion_atlas::stats::{
-    Constraint, FrameRef, Gmm, GmmParams, ModelFileError, ModelParams, MotionModel,
+    BicSearch, Constraint, FrameRef, Gmm, GmmParams, ModelFileError, ModelParams, MotionModel,
     SynthesisParams, decode_model, encode_model, load_model, save_model, select_by_bic,
-    select_by_bic_on, synthesize,
+    select_by_bic_with, synthesize,
 };
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
@@ -72,8 +72,12 @@ fn a_bic_search_on_a_subset_refined_on_all_points_matches_the_full_search() {
         3,
     );
     let params = GmmParams::new(1);
-    let full = select_by_bic_on(&data, 3, 1..=6, &params, usize::MAX).unwrap();
-    let bounded = select_by_bic_on(&data, 3, 1..=6, &params, 300).unwrap();
+    let full = select_by_bic(&data, 3, 1..=6, &params).unwrap();
+    let subset = BicSearch {
+        max_points: 300,
+        ..BicSearch::exhaustive()
+    };
+    let bounded = select_by_bic_with(&data, 3, 1..=6, &params, &subset).unwrap();
     assert_eq!(full.fitted_on, 1200);
     assert_eq!(bounded.fitted_on, 300);
     assert_eq!(bounded.gmm.components(), 3, "scores {:?}", bounded.scores);
@@ -107,6 +111,100 @@ fn a_bic_search_on_a_subset_refined_on_all_points_matches_the_full_search() {
     assert!(
         rough.refine(&data[..4], &params).is_err(),
         "4 values are not n × 3"
+    );
+}
+
+/// A screened search (a few runs per candidate, the remaining runs for the best few and the
+/// winner's neighbours) gives each confirmed candidate the mixture of a full fit, every
+/// candidate a BIC between the full fit's and its first run's, and on separated groups the
+/// same winner as the exhaustive search.
+#[test]
+fn a_screened_bic_search_confirms_its_best_candidates_with_every_run() {
+    let data = clusters(
+        &[
+            [0.0, 0.0, 0.0],
+            [9.0, 0.0, 0.0],
+            [0.0, 9.0, 4.0],
+            [6.0, 6.0, -6.0],
+        ],
+        150,
+        4,
+    );
+    let params = GmmParams {
+        runs: 4,
+        ..GmmParams::new(1)
+    };
+    let exhaustive = select_by_bic(&data, 3, 1..=7, &params).unwrap();
+    // Every candidate's first run alone: what the screening sees.
+    let first_runs = select_by_bic(
+        &data,
+        3,
+        1..=7,
+        &GmmParams {
+            runs: 1,
+            ..params.clone()
+        },
+    )
+    .unwrap();
+    let search = BicSearch {
+        screening_runs: 1,
+        confirmed: 2,
+        ..BicSearch::exhaustive()
+    };
+    let screened = select_by_bic_with(&data, 3, 1..=7, &params, &search).unwrap();
+    assert_eq!(exhaustive.gmm.components(), 4, "{:?}", exhaustive.scores);
+    assert_eq!(screened.gmm.components(), 4, "{:?}", screened.scores);
+    // The winner is what `Gmm::fit` gives with all four runs (to rounding: the parallel sums
+    // may add in another order).
+    let full = Gmm::fit(
+        &data,
+        3,
+        &GmmParams {
+            components: 4,
+            ..params.clone()
+        },
+    )
+    .unwrap();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(1.0);
+    assert!(close(
+        screened.gmm.mean_log_likelihood(&data),
+        full.mean_log_likelihood(&data)
+    ));
+    assert_eq!(screened.gmm.iterations, full.iterations);
+    // Each candidate is either confirmed (the exhaustive search's score) or keeps its first
+    // run's, never below the exhaustive BIC nor above the first run's, and the winner's
+    // neighbours are confirmed.
+    assert_eq!(exhaustive.scores.len(), 7);
+    assert_eq!(screened.scores.len(), 7);
+    assert_eq!(first_runs.scores.len(), 7);
+    let all = exhaustive
+        .scores
+        .iter()
+        .zip(&screened.scores)
+        .zip(&first_runs.scores);
+    for ((e, s), o) in all {
+        assert_eq!((e.components, s.components), (o.components, o.components));
+        assert!(
+            close(s.bic, e.bic) || close(s.bic, o.bic),
+            "{s:?} is neither {e:?} nor {o:?}"
+        );
+        assert!(e.bic <= s.bic + 1e-9 * e.bic.abs() && s.bic <= o.bic + 1e-9 * o.bic.abs());
+        if s.components == 3 || s.components == 5 {
+            assert!(
+                close(s.bic, e.bic),
+                "a neighbour of the winner is confirmed: {s:?}, {e:?}"
+            );
+        }
+    }
+    let unconfirmed = screened
+        .scores
+        .iter()
+        .zip(&exhaustive.scores)
+        .filter(|(s, e)| !close(s.bic, e.bic))
+        .count();
+    assert!(
+        unconfirmed > 0,
+        "the first run is not the best of four for any count"
     );
 }
 

@@ -71,6 +71,21 @@ pub enum BenchWhat {
         #[arg(long)]
         npy: Option<PathBuf>,
     },
+    /// Mixture fitting on clustered points: ms per EM iteration, one run, and the BIC search
+    /// exhaustive and screened.
+    Mixture {
+        #[arg(long, default_value_t = 8000)]
+        points: usize,
+        #[arg(long, default_value_t = 20)]
+        dims: usize,
+        #[arg(long, default_value_t = 20)]
+        components: usize,
+        #[arg(long, default_value_t = 20)]
+        iterations: usize,
+        /// Also time the BIC search over 1..=components, exhaustive and screened (minutes).
+        #[arg(long)]
+        search: bool,
+    },
     /// CPU time per UI frame (panels + viewport) with N animated skeletons of the demo.
     Gui {
         #[arg(long, default_value_t = 50)]
@@ -135,9 +150,9 @@ pub enum BenchWhat {
         peer_max_iterations: Option<usize>,
     },
     /// The bounded fits of large primitives, against fitting on every training clip: SFPCA
-    /// weights on at most 1,000 clips (the default; seconds, held-out joint error) and the
-    /// mixture's candidates fitted on at most 2,000 points (an option; seconds, components,
-    /// held-out log-likelihood, with tolerance and restart variants).
+    /// weights on at most 1,000 clips (the default) or 500 (seconds, held-out joint error), and
+    /// the mixture search screened (the default) or on a 2,000-point subset (an option), with
+    /// tolerance variants (seconds, components, held-out log-likelihood).
     BoundedFits {
         db: PathBuf,
         #[arg(long)]
@@ -149,8 +164,11 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Skip the SFPCA fit on all training clips (the mixture comparison only).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "sfpca_only")]
         mixture_only: bool,
+        /// The SFPCA comparison only (no mixtures).
+        #[arg(long)]
+        sfpca_only: bool,
     },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
@@ -192,6 +210,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             test_fraction,
             seed,
             mixture_only,
+            sfpca_only,
         } => super::bench_bounded::bench_bounded_fits(
             db,
             primitive,
@@ -199,6 +218,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             *test_fraction,
             *seed,
             *mixture_only,
+            *sfpca_only,
         ),
         BenchWhat::Gplvm {
             db,
@@ -235,6 +255,13 @@ pub fn run(args: &BenchArgs) -> CliResult {
         } => {
             super::bench_model::bench_tsne(*points, *dims, *perplexity, *iterations, npy.as_deref())
         }
+        BenchWhat::Mixture {
+            points,
+            dims,
+            components,
+            iterations,
+            search,
+        } => super::bench_model::bench_mixture(*points, *dims, *components, *iterations, *search),
         #[cfg(not(feature = "gui"))]
         BenchWhat::Gui { .. } => {
             Err("bench gui needs the `gui` feature (a build with default features)".into())

@@ -1,7 +1,8 @@
 //! `bench bounded-fits`: what fitting the SFPCA weights on at most [`WEIGHT_FIT_CLIPS`]
-//! clips (the default) and fitting the mixture's candidates on at most [`MIXTURE_SUBSET`]
-//! points (an option, [`select_by_bic_on`]) cost and change, against fitting both on every
-//! training clip, measured on held-out clips of the same primitive.
+//! clips (the default) or half as many, the screened mixture search (the default,
+//! [`BicSearch::default`]) and fitting the mixture's candidates on at most [`MIXTURE_SUBSET`]
+//! points (an option, [`BicSearch::max_points`]) cost and change, against fitting both with
+//! every run on every training clip, measured on held-out clips of the same primitive.
 
 use std::path::Path;
 use std::time::Instant;
@@ -10,7 +11,7 @@ use super::CliResult;
 use crate::analysis::{reconstruction_errors, train_test_split};
 use crate::progress::NoProgress;
 use crate::reduce::{FittedReduction, FunctionalSet, SfpcaParams, WEIGHT_FIT_CLIPS, fit_sfpca_on};
-use crate::stats::{GmmParams, default_component_range, select_by_bic_on};
+use crate::stats::{BicSearch, GmmParams, default_component_range, select_by_bic_with};
 
 /// The subset the mixture's candidates are fitted on in the bounded variants.
 const MIXTURE_SUBSET: usize = 2000;
@@ -22,6 +23,7 @@ pub fn bench_bounded_fits(
     test_fraction: f64,
     seed: u64,
     mixture_only: bool,
+    sfpca_only: bool,
 ) -> CliResult {
     let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
     let p = db.primitive(primitive)?;
@@ -56,7 +58,11 @@ pub fn bench_bounded_fits(
     let limits: &[(&str, usize)] = if mixture_only {
         &[("bounded", WEIGHT_FIT_CLIPS)]
     } else {
-        &[("all", usize::MAX), ("bounded", WEIGHT_FIT_CLIPS)]
+        &[
+            ("all", usize::MAX),
+            ("bounded", WEIGHT_FIT_CLIPS),
+            ("half", WEIGHT_FIT_CLIPS / 2),
+        ]
     };
     for &(label, limit) in limits {
         let started = Instant::now();
@@ -78,7 +84,12 @@ pub fn bench_bounded_fits(
             reconstruction_errors(&train_set, &fitted).euclidean_error,
             reconstruction_errors(&test_set, &fitted).euclidean_error,
         );
-        bounded = Some(fitted);
+        if limit == WEIGHT_FIT_CLIPS {
+            bounded = Some(fitted);
+        }
+    }
+    if sfpca_only {
+        return Ok(());
     }
     let fitted = bounded.expect("a bounded fit");
     let scores = |set: &FunctionalSet| -> Vec<f64> {
@@ -99,38 +110,40 @@ pub fn bench_bounded_fits(
         "candidates fitted on", "points", "seconds", "components", "EM iters", "train", "held out"
     );
     let defaults = GmmParams::new(1);
-    let variant = |tolerance: f64, runs: usize| GmmParams {
+    let with_tolerance = |tolerance: f64| GmmParams {
         tolerance,
-        runs,
         ..defaults.clone()
     };
+    let subset = BicSearch {
+        max_points: MIXTURE_SUBSET,
+        ..BicSearch::exhaustive()
+    };
     let variants = [
-        ("all points", usize::MAX, defaults.clone()),
-        ("subset", MIXTURE_SUBSET, defaults.clone()),
         (
-            "subset, tolerance 1e-5",
-            MIXTURE_SUBSET,
-            variant(1e-5, defaults.runs),
+            "every run on all points",
+            BicSearch::exhaustive(),
+            defaults.clone(),
         ),
         (
-            "subset, tolerance 1e-3",
-            MIXTURE_SUBSET,
-            variant(1e-3, defaults.runs),
+            "screened (the default)",
+            BicSearch::default(),
+            defaults.clone(),
+        ),
+        ("subset (an option)", subset, defaults.clone()),
+        (
+            "every run, tolerance 1e-5",
+            BicSearch::exhaustive(),
+            with_tolerance(1e-5),
         ),
         (
-            "subset, 3 runs",
-            MIXTURE_SUBSET,
-            variant(defaults.tolerance, 3),
-        ),
-        (
-            "subset, 3 runs, tol. 1e-5",
-            MIXTURE_SUBSET,
-            variant(1e-5, 3),
+            "screened, tolerance 1e-5",
+            BicSearch::default(),
+            with_tolerance(1e-5),
         ),
     ];
-    for (label, limit, params) in variants {
+    for (label, search, params) in variants {
         let started = Instant::now();
-        let selection = select_by_bic_on(&latent_train, q, range.clone(), &params, limit)?;
+        let selection = select_by_bic_with(&latent_train, q, range.clone(), &params, &search)?;
         println!(
             "{label:<28} {:>7} {:>9.1} {:>11} {:>11} {:>12.4} {:>12.4}",
             selection.fitted_on,

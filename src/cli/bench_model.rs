@@ -159,3 +159,62 @@ pub fn bench_tsne(
     );
     Ok(())
 }
+
+/// EM cost on clustered points (10 Gaussian clusters): one E + M iteration at `components`,
+/// one `Gmm::fit` run (k-means++ start and EM to convergence), and with `search` the BIC
+/// search over `1..=components` exhaustive and screened ([`BicSearch`]).
+pub fn bench_mixture(
+    points: usize,
+    dims: usize,
+    components: usize,
+    iterations: usize,
+    search: bool,
+) -> CliResult {
+    use crate::stats::{BicSearch, Gmm, GmmParams, select_by_bic_with};
+    let (x, _) = crate::analysis::clustered_points(points, dims, 11);
+    let one_run = GmmParams {
+        runs: 1,
+        ..GmmParams::new(components)
+    };
+    let t = Instant::now();
+    let fitted = Gmm::fit(&x, dims, &one_run)?;
+    let fit_s = t.elapsed().as_secs_f64();
+    // Refining with a negative tolerance runs exactly `iterations` E + M steps.
+    let fixed = GmmParams {
+        max_iterations: iterations.max(1),
+        tolerance: -1.0,
+        ..one_run
+    };
+    let t = Instant::now();
+    let refined = fitted.refine(&x, &fixed)?;
+    let per_iteration = t.elapsed().as_secs_f64() / refined.iterations.max(1) as f64;
+    println!(
+        "mixture of {components} components on {points} points in {dims} dims ({} threads): {:.2} ms per E + M iteration; one run (k-means++ and EM, {} iterations) {fit_s:.2} s",
+        rayon::current_num_threads(),
+        1e3 * per_iteration,
+        fitted.iterations,
+    );
+    if !search {
+        return Ok(());
+    }
+    let params = GmmParams::new(1);
+    let searches = [
+        ("every run", BicSearch::exhaustive()),
+        (
+            "screened (2 runs, top 3 and neighbours)",
+            BicSearch::default(),
+        ),
+    ];
+    for (label, bic_search) in searches {
+        let t = Instant::now();
+        let s = select_by_bic_with(&x, dims, 1..=components, &params, &bic_search)?;
+        println!(
+            "BIC search over 1..={components} ({} runs each), {label}: {:.2} s, {} components, mean log-likelihood {:.4}",
+            params.runs,
+            t.elapsed().as_secs_f64(),
+            s.gmm.components(),
+            s.gmm.mean_log_likelihood(&x),
+        );
+    }
+    Ok(())
+}

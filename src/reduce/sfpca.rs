@@ -283,7 +283,11 @@ impl SfpcaObjective<'_> {
     /// Weighted coordinates `Z` and their thin SVD, after checking the rank.
     pub(super) fn spectrum(&self, w: &[f64]) -> Result<(Mat<f64>, Spectrum), ReduceError> {
         let (n, k, d) = (self.set.len(), self.set.basis_size(), self.set.dims);
-        let z = Mat::<f64>::from_fn(n, k * d, |i, j| self.a_bar[(i, j)] * w[j % d]);
+        let mut z = self.a_bar.clone();
+        for j in 0..k * d {
+            let f = w[j % d];
+            z.col_as_slice_mut(j).iter_mut().for_each(|v| *v *= f);
+        }
         let spec = thin_spectrum(&z)?;
         let lambda: Vec<f64> = spec.sigma.iter().map(|v| v * v).collect();
         let rank = numerical_rank(&lambda);

@@ -58,7 +58,15 @@ pub fn log_sum_exp(v: &[f64]) -> f64 {
     if !m.is_finite() {
         return m;
     }
-    m + v.iter().map(|x| (x - m).exp()).sum::<f64>().ln()
+    m + v.iter().map(|x| exp_or_zero(x - m)).sum::<f64>().ln()
+}
+
+/// `exp(x)`, or 0 below −512: there `exp(x) < 5e-223`, nothing beside the largest term
+/// `exp(0) = 1` it is summed with, and glibc's `exp` takes its slow special-case path (far-away
+/// mixture components are that far below the nearest one; on the walk latent space that path
+/// was half of the EM time).
+pub fn exp_or_zero(x: f64) -> f64 {
+    if x < -512.0 { 0.0 } else { x.exp() }
 }
 
 #[cfg(test)]

@@ -13,6 +13,7 @@
 //! # let _ = (bvh, ModelParams::new(Method::Sfpca, 20));
 //! ```
 
+mod em;
 mod file;
 mod gmm;
 mod kmeans;
@@ -34,7 +35,8 @@ pub use model::{
     take_bvh_bytes, write_take,
 };
 pub use select::{
-    CandidateScore, Selection, default_component_range, select_by_bic, select_by_bic_on,
+    BicSearch, CandidateScore, Selection, default_component_range, select_by_bic,
+    select_by_bic_with,
 };
 pub use synthesis::{Constraint, FrameRef, Synthesis, SynthesisParams, synthesize};
 pub use temporal::{TemporalModel, TemporalParams, output_times};

@@ -10,7 +10,7 @@ use rand::Rng;
 
 use super::StatsError;
 use super::gmm::{Gmm, GmmParams};
-use super::select::{CandidateScore, default_component_range, select_by_bic};
+use super::select::{BicSearch, CandidateScore, default_component_range, select_by_bic_with};
 use super::temporal::{TemporalModel, TemporalParams, output_times};
 use crate::database::Primitive;
 use crate::functional::BSplineBasis;
@@ -142,7 +142,13 @@ impl MotionModel {
             Some((a, b)) => a..=b,
             None => default_component_range(n, model.latent_dims()),
         };
-        let selection = select_by_bic(&latent, model.latent_dims(), range, &params.gmm)?;
+        let selection = select_by_bic_with(
+            &latent,
+            model.latent_dims(),
+            range,
+            &params.gmm,
+            &BicSearch::default(),
+        )?;
         model.gmm = selection.gmm;
         model.gmm_scores = selection.scores;
         model.training_latent = latent;

@@ -1,0 +1,326 @@
+//! The EM algorithm of [`Gmm::fit`]: k-means++ starts, batched E and M steps over blocks of
+//! points, and one run's bookkeeping.
+
+use rayon::prelude::*;
+
+use super::StatsError;
+use super::gmm::{Gmm, GmmParams};
+use super::kmeans::{KMeansParams, kmeans_labels};
+use super::linalg::exp_or_zero;
+
+/// The covariance regularizer: `reg_covar` plus `reg_covar_relative` times the data's mean
+/// per-dimension variance.
+pub(super) fn regularizer(data: &[f64], d: usize, params: &GmmParams) -> f64 {
+    let n = data.len() / d;
+    let mean: Vec<f64> = (0..d)
+        .map(|j| (0..n).map(|i| data[i * d + j]).sum::<f64>() / n as f64)
+        .collect();
+    let mean_var = (0..n)
+        .map(|i| {
+            (0..d)
+                .map(|j| (data[i * d + j] - mean[j]).powi(2))
+                .sum::<f64>()
+        })
+        .sum::<f64>()
+        / (n * d) as f64;
+    params.reg_covar + params.reg_covar_relative * mean_var
+}
+
+/// One EM run of [`Gmm::fit`] and the mean log-likelihood it reached on its data.
+pub(super) struct FittedRun {
+    pub gmm: Gmm,
+    pub mean_log_likelihood: f64,
+}
+
+/// Checks what [`Gmm::fit`] needs (n × d finite values, `1 ≤ components ≤ n`) and returns the
+/// covariance regularizer for `data`.
+pub(super) fn check_fit_data(
+    data: &[f64],
+    d: usize,
+    params: &GmmParams,
+) -> Result<f64, StatsError> {
+    if d == 0 || !data.len().is_multiple_of(d) {
+        return Err(StatsError::BadData("data is not n × d".into()));
+    }
+    let n = data.len() / d;
+    if data.iter().any(|v| !v.is_finite()) {
+        return Err(StatsError::BadData(
+            "data has NaN or infinite values".into(),
+        ));
+    }
+    let k = params.components;
+    if k == 0 || k > n {
+        return Err(StatsError::Components {
+            components: k,
+            points: n,
+        });
+    }
+    Ok(regularizer(data, d, params))
+}
+
+/// Run `run` (0-based) of [`Gmm::fit`] on data already checked by [`check_fit_data`]: seed
+/// `params.seed + run`. The first run starts from the best of several k-means++ clusterings,
+/// later runs from a single k-means++ start each, so that they explore other optima.
+pub(super) fn fit_run(
+    data: &[f64],
+    d: usize,
+    params: &GmmParams,
+    reg: f64,
+    run: usize,
+) -> Result<FittedRun, StatsError> {
+    let (n, k) = (data.len() / d, params.components);
+    let mut km = KMeansParams::new(k, params.seed.wrapping_add(run as u64));
+    if run > 0 {
+        km.runs = 1;
+    }
+    let labels = kmeans_labels(data, n, d, &km)?;
+    let mut resp = vec![0.0; n * k];
+    for (i, l) in labels.iter().enumerate() {
+        resp[i * k + l] = 1.0;
+    }
+    let gmm = em(data, d, m_step(data, d, &resp, k, reg)?, params, reg)?;
+    Ok(FittedRun {
+        mean_log_likelihood: gmm.mean_log_likelihood(data),
+        gmm,
+    })
+}
+
+/// E and M steps from `model` until the mean log-likelihood improves by less than the
+/// tolerance (or the iteration cap).
+pub(super) fn em(
+    data: &[f64],
+    d: usize,
+    mut model: Gmm,
+    params: &GmmParams,
+    reg: f64,
+) -> Result<Gmm, StatsError> {
+    let k = model.components();
+    let mut resp = vec![0.0; data.len() / d * k];
+    let mut previous = f64::NEG_INFINITY;
+    let mut iterations = 0;
+    for it in 0..params.max_iterations {
+        iterations = it + 1;
+        let ll = e_step(&model, data, &mut resp);
+        model = m_step(data, d, &resp, k, reg)?;
+        if (ll - previous).abs() < params.tolerance {
+            break;
+        }
+        previous = ll;
+    }
+    model.iterations = iterations;
+    Ok(model)
+}
+
+/// Responsibilities (n × k) in place; returns the mean log-likelihood.
+fn e_step(model: &Gmm, data: &[f64], resp: &mut [f64]) -> f64 {
+    let (d, k) = (model.dims, model.components());
+    all_component_log_densities(model, data, resp);
+    // One exponential per point and component: with m the largest log density,
+    // r_c = e^(v_c − m) / Σ e^(v − m) and log P(x) = m + log Σ e^(v − m).
+    let total: f64 = resp
+        .par_chunks_mut(k)
+        .map(|r| {
+            let m = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let mut sum = 0.0;
+            for v in r.iter_mut() {
+                *v = exp_or_zero(*v - m);
+                sum += *v;
+            }
+            r.iter_mut().for_each(|v| *v /= sum);
+            m + sum.ln()
+        })
+        .sum();
+    total / (data.len() / d) as f64
+}
+
+/// Points per block of the batched E and M steps: a block's d × 256 slab stays in cache.
+const BLOCK: usize = 256;
+
+/// Every point's log density under every component (n × k into `out`). Per block of points
+/// and component, `y = L⁻¹ (x − μ)` is one small matrix product with the explicit inverse
+/// `L⁻¹` (faer's triangular inverse), and its squared norm the Mahalanobis distance.
+fn all_component_log_densities(model: &Gmm, data: &[f64], out: &mut [f64]) {
+    use faer::{Accum, Mat, MatRef, Par};
+    let (d, k) = (model.dims, model.components());
+    let inverses: Vec<Mat<f64>> = model
+        .cholesky
+        .iter()
+        .map(|l| {
+            let mut inverse = Mat::<f64>::zeros(d, d);
+            faer::linalg::triangular_inverse::invert_lower_triangular(
+                inverse.as_mut(),
+                MatRef::from_row_major_slice(l, d, d),
+                Par::Seq,
+            );
+            inverse
+        })
+        .collect();
+    data.par_chunks(BLOCK * d)
+        .zip(out.par_chunks_mut(BLOCK * k))
+        .for_each(|(points, rows)| {
+            let m = points.len() / d;
+            let mut centred = Mat::<f64>::zeros(d, m);
+            let mut y = Mat::<f64>::zeros(d, m);
+            for c in 0..k {
+                let mean = &model.means[c];
+                for (j, x) in points.chunks_exact(d).enumerate() {
+                    let column = centred.col_as_slice_mut(j);
+                    for ((o, xi), mi) in column.iter_mut().zip(x).zip(mean) {
+                        *o = xi - mi;
+                    }
+                }
+                faer::linalg::matmul::matmul(
+                    y.as_mut(),
+                    Accum::Replace,
+                    inverses[c].as_ref(),
+                    centred.as_ref(),
+                    1.0,
+                    Par::Seq,
+                );
+                for (j, row) in rows.chunks_exact_mut(k).enumerate() {
+                    let q: f64 = y.col_as_slice(j).iter().map(|v| v * v).sum();
+                    row[c] = model.log_norm[c] - 0.5 * q;
+                }
+            }
+        });
+}
+
+/// Weights, means and covariances from responsibilities. The means of all components are one
+/// product `Rᵀ X`; per component the covariance is `Z Zᵀ / n_k` with the columns of `Z`
+/// `√r_i (x_i − μ)`, accumulated over blocks of points.
+fn m_step(data: &[f64], d: usize, resp: &[f64], k: usize, reg: f64) -> Result<Gmm, StatsError> {
+    use faer::{Accum, Mat, MatRef, Par};
+    let n = data.len() / d;
+    let xt = MatRef::from_column_major_slice(data, d, n);
+    let rt = MatRef::from_column_major_slice(resp, k, n);
+    let mut sums = Mat::<f64>::zeros(d, k);
+    faer::linalg::matmul::matmul(
+        sums.as_mut(),
+        Accum::Replace,
+        xt,
+        rt.transpose(),
+        1.0,
+        Par::Seq,
+    );
+    let mut counts = vec![10.0 * f64::EPSILON; k];
+    for row in resp.chunks_exact(k) {
+        for (nk, r) in counts.iter_mut().zip(row) {
+            *nk += r;
+        }
+    }
+    let parts: Vec<(f64, Vec<f64>, Vec<f64>)> = (0..k)
+        .into_par_iter()
+        .map(|c| {
+            let nk = counts[c];
+            let mu: Vec<f64> = (0..d).map(|j| sums[(j, c)] / nk).collect();
+            // Z Zᵀ accumulated over blocks of points, each block's Z a d × 256 slab.
+            let mut z = Mat::<f64>::zeros(d, BLOCK.min(n));
+            let mut cov = Mat::<f64>::zeros(d, d);
+            for (b, points) in data.chunks(BLOCK * d).enumerate() {
+                let m = points.len() / d;
+                for (i, x) in points.chunks_exact(d).enumerate() {
+                    let s = resp[(b * BLOCK + i) * k + c].sqrt();
+                    for ((zj, xj), mj) in z.col_as_slice_mut(i).iter_mut().zip(x).zip(&mu) {
+                        *zj = s * (xj - mj);
+                    }
+                }
+                let zb = z.subcols(0, m);
+                faer::linalg::matmul::matmul(
+                    cov.as_mut(),
+                    if b == 0 { Accum::Replace } else { Accum::Add },
+                    zb,
+                    zb.transpose(),
+                    1.0 / nk,
+                    Par::Seq,
+                );
+            }
+            let mut flat = vec![0.0; d * d];
+            for a in 0..d {
+                for b in 0..=a {
+                    let v = 0.5 * (cov[(a, b)] + cov[(b, a)]);
+                    flat[a * d + b] = v;
+                    flat[b * d + a] = v;
+                }
+                flat[a * d + a] += reg;
+            }
+            (nk / n as f64, mu, flat)
+        })
+        .collect();
+    let mut weights = Vec::with_capacity(k);
+    let mut means = Vec::with_capacity(k);
+    let mut covs = Vec::with_capacity(k);
+    for (w, mu, cov) in parts {
+        weights.push(w);
+        means.push(mu);
+        covs.push(cov);
+    }
+    Gmm::new(weights, means, covs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng as _;
+    use rand_distr::StandardNormal;
+
+    #[test]
+    fn the_batched_e_and_m_steps_equal_the_per_point_forms() {
+        let (n, d, k) = (300, 5, 3);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        use rand::SeedableRng as _;
+        let data: Vec<f64> = (0..n * d)
+            .map(|i| (i % 3) as f64 * 4.0 + rng.sample::<f64, _>(StandardNormal))
+            .collect();
+        let resp: Vec<f64> = (0..n * k)
+            .map(|i| {
+                let row = i / k;
+                let w = [1.0, (row % 7) as f64, 0.5 + (row % 3) as f64];
+                w[i % k] / w.iter().sum::<f64>()
+            })
+            .collect();
+        let model = m_step(&data, d, &resp, k, 1e-6).unwrap();
+        // The M step against the per-point sums.
+        for c in 0..k {
+            let nk: f64 = (0..n).map(|i| resp[i * k + c]).sum::<f64>() + 10.0 * f64::EPSILON;
+            let mu = &model.means[c];
+            for a in 0..d {
+                for b in 0..d {
+                    let direct: f64 = (0..n)
+                        .map(|i| {
+                            resp[i * k + c] * (data[i * d + a] - mu[a]) * (data[i * d + b] - mu[b])
+                        })
+                        .sum::<f64>()
+                        / nk
+                        + if a == b { 1e-6 } else { 0.0 };
+                    let got = model.covariances[c][a * d + b];
+                    assert!((got - direct).abs() < 1e-10 * (1.0 + direct.abs()));
+                }
+            }
+        }
+        // The E step against the per-point densities.
+        let mut batched = vec![0.0; n * k];
+        all_component_log_densities(&model, &data, &mut batched);
+        let mut one = vec![0.0; k];
+        for i in 0..n {
+            model.component_log_densities(&data[i * d..(i + 1) * d], &mut one);
+            for c in 0..k {
+                assert!((batched[i * k + c] - one[c]).abs() < 1e-9 * (1.0 + one[c].abs()));
+            }
+        }
+        // The responsibilities: rows summing to one, each the component's posterior, and the
+        // mean log-likelihood that of the per-point densities.
+        let mut resp = vec![0.0; n * k];
+        let ll = e_step(&model, &data, &mut resp);
+        assert!((ll - model.mean_log_likelihood(&data)).abs() < 1e-10 * ll.abs());
+        for i in (0..n).step_by(37) {
+            let x = &data[i * d..(i + 1) * d];
+            model.component_log_densities(x, &mut one);
+            let lp = model.log_density(x);
+            let row = &resp[i * k..(i + 1) * k];
+            assert!((row.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            for c in 0..k {
+                assert!((row[c] - (one[c] - lp).exp()).abs() < 1e-10, "{row:?}");
+            }
+        }
+    }
+}
