@@ -10,7 +10,7 @@ use super::linalg::exp_or_zero;
 
 /// The covariance regularizer: `reg_covar` plus `reg_covar_relative` times the data's mean
 /// per-dimension variance.
-pub(super) fn regularizer(data: &[f64], d: usize, params: &GmmParams) -> f64 {
+fn regularizer(data: &[f64], d: usize, params: &GmmParams) -> f64 {
     let n = data.len() / d;
     let mean: Vec<f64> = (0..d)
         .map(|j| (0..n).map(|i| data[i * d + j]).sum::<f64>() / n as f64)
@@ -32,9 +32,9 @@ pub(super) struct FittedRun {
     pub mean_log_likelihood: f64,
 }
 
-/// Checks what [`Gmm::fit`] needs (n × d finite values, `1 ≤ components ≤ n`) and returns the
-/// covariance regularizer for `data`.
-pub(super) fn check_fit_data(
+/// Checks that `data` is n × d finite values and returns its covariance regularizer: what
+/// every EM entry point ([`Gmm::fit`], [`Gmm::refine`], the BIC search) checks once.
+pub(super) fn checked_regularizer(
     data: &[f64],
     d: usize,
     params: &GmmParams,
@@ -42,23 +42,16 @@ pub(super) fn check_fit_data(
     if d == 0 || !data.len().is_multiple_of(d) {
         return Err(StatsError::BadData("data is not n × d".into()));
     }
-    let n = data.len() / d;
     if data.iter().any(|v| !v.is_finite()) {
         return Err(StatsError::BadData(
             "data has NaN or infinite values".into(),
         ));
     }
-    let k = params.components;
-    if k == 0 || k > n {
-        return Err(StatsError::Components {
-            components: k,
-            points: n,
-        });
-    }
     Ok(regularizer(data, d, params))
 }
 
-/// Run `run` (0-based) of [`Gmm::fit`] on data already checked by [`check_fit_data`]: seed
+/// Run `run` (0-based) of [`Gmm::fit`] on data already checked by [`checked_regularizer`], with
+/// `1 ≤ components ≤ n`: seed
 /// `params.seed + run`. The first run starts from the best of several k-means++ clusterings,
 /// later runs from a single k-means++ start each, so that they explore other optima.
 pub(super) fn fit_run(

@@ -6,7 +6,7 @@ use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
 use super::StatsError;
-use super::em::{FittedRun, check_fit_data, em, fit_run, regularizer};
+use super::em::{FittedRun, checked_regularizer, em, fit_run};
 use super::linalg::{cholesky, log_sum_exp, lower_mul, solve_lower, solve_upper_t};
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
@@ -250,7 +250,14 @@ impl Gmm {
     /// log-likelihood stops improving. Covariances get `reg` on the diagonal. Of the
     /// `params.runs` runs the one with the highest likelihood is kept.
     pub fn fit(data: &[f64], d: usize, params: &GmmParams) -> Result<Gmm, StatsError> {
-        let reg = check_fit_data(data, d, params)?;
+        let reg = checked_regularizer(data, d, params)?;
+        let (n, k) = (data.len() / d, params.components);
+        if k == 0 || k > n {
+            return Err(StatsError::Components {
+                components: k,
+                points: n,
+            });
+        }
         let mut best: Option<FittedRun> = None;
         for run in 0..params.runs.max(1) {
             let fitted = fit_run(data, d, params, reg, run)?;
@@ -269,13 +276,7 @@ impl Gmm {
     /// [`super::select_by_bic_with`] does on all points after choosing the number of components
     /// on a subset ([`super::BicSearch::max_points`]).
     pub fn refine(&self, data: &[f64], params: &GmmParams) -> Result<Gmm, StatsError> {
-        let d = self.dims;
-        if d == 0 || !data.len().is_multiple_of(d) || data.iter().any(|v| !v.is_finite()) {
-            return Err(StatsError::BadData(
-                "refining a mixture needs n × d finite values of its dims".into(),
-            ));
-        }
-        let reg = regularizer(data, d, params);
-        em(data, d, self.clone(), params, reg)
+        let reg = checked_regularizer(data, self.dims, params)?;
+        em(data, self.dims, self.clone(), params, reg)
     }
 }

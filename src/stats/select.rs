@@ -4,7 +4,7 @@ use rand::SeedableRng as _;
 use rayon::prelude::*;
 
 use super::StatsError;
-use super::em::{FittedRun, check_fit_data, fit_run};
+use super::em::{FittedRun, checked_regularizer, fit_run};
 use super::gmm::{Gmm, GmmParams};
 
 /// One candidate number of components.
@@ -187,10 +187,11 @@ fn fit_and_score(
             points: n,
         });
     }
+    let reg = checked_regularizer(fit, d, params)?;
     let runs = params.runs.max(1);
     let screening = search.screening_runs.clamp(1, runs);
     let everyone: Vec<usize> = (0..pool.len()).collect();
-    run_candidates(fit, d, params, &mut pool, &everyone, 0..screening);
+    run_candidates(fit, d, params, reg, &mut pool, &everyone, 0..screening);
     let mut scores: Vec<Option<CandidateScore>> = pool.iter().map(|c| score_of(c, score)).collect();
     let bic = |scores: &[Option<CandidateScore>], i: usize| {
         scores[i].as_ref().map_or(f64::INFINITY, |s| s.bic)
@@ -211,7 +212,7 @@ fn fit_and_score(
         // candidate, until both of its neighbours are confirmed: the winner is a local
         // minimum of the BIC over counts with every run.
         while !next.is_empty() {
-            run_candidates(fit, d, params, &mut pool, &next, screening..runs);
+            run_candidates(fit, d, params, reg, &mut pool, &next, screening..runs);
             for &i in &next {
                 confirmed[i] = true;
                 scores[i] = score_of(&pool[i], score);
@@ -281,6 +282,7 @@ fn run_candidates(
     fit: &[f64],
     d: usize,
     params: &GmmParams,
+    reg: f64,
     pool: &mut [Candidate],
     which: &[usize],
     runs: std::ops::Range<usize>,
@@ -296,7 +298,6 @@ fn run_candidates(
         .map(|&(i, run)| {
             let mut p = params.clone();
             p.components = pool[i].components;
-            let reg = check_fit_data(fit, d, &p)?;
             fit_run(fit, d, &p, reg, run)
         })
         .collect();
