@@ -208,6 +208,52 @@ fn a_screened_bic_search_confirms_its_best_candidates_with_every_run() {
     );
 }
 
+/// Runs stopped at a loose tolerance, with only each candidate's best two taken on to the
+/// mixture's: every candidate's BIC is that of one of its runs (never below the exhaustive
+/// search's), and the winner is the exhaustive search's mixture, iterations included.
+#[test]
+fn a_bic_search_with_a_loose_first_stop_finishes_the_winner_to_the_tolerance() {
+    let data = clusters(
+        &[
+            [0.0, 0.0, 0.0],
+            [5.0, 0.0, 0.0],
+            [0.0, 5.0, 2.0],
+            [3.0, 3.0, -3.0],
+        ],
+        150,
+        5,
+    );
+    let params = GmmParams {
+        runs: 4,
+        ..GmmParams::new(1)
+    };
+    let exhaustive = select_by_bic(&data, 3, 1..=6, &params).unwrap();
+    let search = BicSearch {
+        loose_tolerance: 1e-2,
+        finished_runs: 2,
+        ..BicSearch::exhaustive()
+    };
+    let loose = select_by_bic_with(&data, 3, 1..=6, &params, &search).unwrap();
+    assert_eq!(exhaustive.gmm.components(), 4, "{:?}", exhaustive.scores);
+    assert_eq!(loose.gmm.components(), 4, "{:?}", loose.scores);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(1.0);
+    assert!(close(
+        loose.gmm.mean_log_likelihood(&data),
+        exhaustive.gmm.mean_log_likelihood(&data)
+    ));
+    assert_eq!(loose.gmm.iterations, exhaustive.gmm.iterations);
+    assert_eq!(loose.scores.len(), exhaustive.scores.len());
+    for (l, e) in loose.scores.iter().zip(&exhaustive.scores) {
+        assert_eq!(l.components, e.components);
+        assert!(e.bic <= l.bic + 1e-9 * e.bic.abs(), "{l:?} below {e:?}");
+    }
+    // The default search stops loosely too, and finds the same mixture here.
+    let default = select_by_bic_with(&data, 3, 1..=6, &params, &BicSearch::default()).unwrap();
+    assert!(BicSearch::default().loose_tolerance > params.tolerance);
+    assert_eq!(default.gmm.components(), 4);
+    assert_eq!(default.gmm.iterations, exhaustive.gmm.iterations);
+}
+
 #[test]
 fn gmm_rejects_bad_input_without_panicking() {
     assert!(Gmm::fit(&[1.0, f64::NAN, 2.0, 3.0], 2, &GmmParams::new(1)).is_err());

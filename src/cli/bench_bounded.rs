@@ -51,40 +51,42 @@ pub fn bench_bounded_fits(
         "SFPCA weights (mean joint error, file units; the PCA at the weights uses every training clip):"
     );
     println!(
-        "{:<9} {:>12} {:>9} {:>6} {:>12} {:>12} {:>12}",
+        "{:<20} {:>12} {:>9} {:>6} {:>12} {:>12} {:>12}",
         "fit on", "weight clips", "seconds", "evals", "objective", "train", "held out"
     );
     let mut bounded = None;
-    let limits: &[(&str, usize)] = if mixture_only {
-        &[("bounded", WEIGHT_FIT_CLIPS)]
+    let defaults = SfpcaParams::default();
+    let with_factr = |factr: f64| SfpcaParams {
+        factr,
+        ..defaults.clone()
+    };
+    let limits: Vec<(&str, usize, SfpcaParams)> = if mixture_only {
+        vec![("bounded", WEIGHT_FIT_CLIPS, defaults.clone())]
     } else {
-        &[
-            ("all", usize::MAX),
-            ("bounded", WEIGHT_FIT_CLIPS),
-            ("half", WEIGHT_FIT_CLIPS / 2),
+        vec![
+            ("all", usize::MAX, defaults.clone()),
+            ("bounded", WEIGHT_FIT_CLIPS, defaults.clone()),
+            ("half", WEIGHT_FIT_CLIPS / 2, defaults.clone()),
+            ("bounded, factr 1e9", WEIGHT_FIT_CLIPS, with_factr(1e9)),
+            ("bounded, factr 1e10", WEIGHT_FIT_CLIPS, with_factr(1e10)),
+            ("bounded, factr 1e11", WEIGHT_FIT_CLIPS, with_factr(1e11)),
         ]
     };
-    for &(label, limit) in limits {
+    for (label, limit, params) in limits {
         let started = Instant::now();
-        let reduction = fit_sfpca_on(
-            &train_set,
-            dims,
-            &SfpcaParams::default(),
-            &NoProgress,
-            limit,
-        )?;
+        let reduction = fit_sfpca_on(&train_set, dims, &params, &NoProgress, limit)?;
         let seconds = started.elapsed().as_secs_f64();
         let report = reduction.sfpca_report().cloned();
         let fitted = FittedReduction::Linear(reduction);
         println!(
-            "{label:<9} {:>12} {seconds:>9.1} {:>6} {:>12.4} {:>12.4} {:>12.4}",
+            "{label:<20} {:>12} {seconds:>9.1} {:>6} {:>12.4} {:>12.4} {:>12.4}",
             train.len().min(limit),
             report.as_ref().map_or(0, |r| r.evaluations),
             report.as_ref().map_or(f64::NAN, |r| r.objective),
             reconstruction_errors(&train_set, &fitted).euclidean_error,
             reconstruction_errors(&test_set, &fitted).euclidean_error,
         );
-        if limit == WEIGHT_FIT_CLIPS {
+        if limit == WEIGHT_FIT_CLIPS && params == defaults {
             bounded = Some(fitted);
         }
     }
@@ -110,40 +112,35 @@ pub fn bench_bounded_fits(
         "candidates fitted on", "points", "seconds", "components", "EM iters", "train", "held out"
     );
     let defaults = GmmParams::new(1);
-    let with_tolerance = |tolerance: f64| GmmParams {
-        tolerance,
-        ..defaults.clone()
-    };
     let subset = BicSearch {
         max_points: MIXTURE_SUBSET,
         ..BicSearch::exhaustive()
     };
+    let loose = |loose_tolerance: f64, finished_runs: usize, search: BicSearch| BicSearch {
+        loose_tolerance,
+        finished_runs,
+        ..search
+    };
     let variants = [
+        ("every run on all points", BicSearch::exhaustive()),
         (
-            "every run on all points",
-            BicSearch::exhaustive(),
-            defaults.clone(),
+            "every run, loose stop",
+            loose(
+                BicSearch::default().loose_tolerance,
+                2,
+                BicSearch::exhaustive(),
+            ),
         ),
         (
-            "screened (the default)",
-            BicSearch::default(),
-            defaults.clone(),
+            "screened, no loose stop",
+            loose(0.0, 1, BicSearch::default()),
         ),
-        ("subset (an option)", subset, defaults.clone()),
-        (
-            "every run, tolerance 1e-5",
-            BicSearch::exhaustive(),
-            with_tolerance(1e-5),
-        ),
-        (
-            "screened, tolerance 1e-5",
-            BicSearch::default(),
-            with_tolerance(1e-5),
-        ),
+        ("screened (the default)", BicSearch::default()),
+        ("subset (an option)", subset),
     ];
-    for (label, search, params) in variants {
+    for (label, search) in variants {
         let started = Instant::now();
-        let selection = select_by_bic_with(&latent_train, q, range.clone(), &params, &search)?;
+        let selection = select_by_bic_with(&latent_train, q, range.clone(), &defaults, &search)?;
         println!(
             "{label:<28} {:>7} {:>9.1} {:>11} {:>11} {:>12.4} {:>12.4}",
             selection.fitted_on,

@@ -2,6 +2,7 @@
 //! quaternion continuity → features → B-spline coefficients.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use glam::{DQuat, DVec3};
@@ -540,17 +541,25 @@ fn choose_reference(
                     .collect();
                 (cands, rest)
             };
+            // The lowest complete sum so far (non-negative f64 bits order like the values): a
+            // candidate whose partial sum passes it cannot be the medoid and stops early. It
+            // only drops candidates that lose, so the choice is the exact medoid's.
+            let best = std::sync::atomic::AtomicU64::new(f64::INFINITY.to_bits());
             let costs: Vec<f64> = candidates
                 .par_iter()
                 .map(|&a| {
-                    if progress.is_cancelled() {
-                        return f64::INFINITY;
+                    let mut sum = 0.0;
+                    for &b in others.iter().filter(|&&b| b != a) {
+                        if progress.is_cancelled() {
+                            return f64::INFINITY;
+                        }
+                        sum += align(&positions[a], &positions[b], nj).cost;
+                        if sum > f64::from_bits(best.load(Ordering::Relaxed)) {
+                            return f64::INFINITY;
+                        }
                     }
-                    others
-                        .iter()
-                        .filter(|&&b| b != a)
-                        .map(|&b| align(&positions[a], &positions[b], nj).cost)
-                        .sum()
+                    best.fetch_min(sum.to_bits(), Ordering::Relaxed);
+                    sum
                 })
                 .collect();
             if progress.is_cancelled() {

@@ -3,9 +3,37 @@
 
 use glam::{DQuat, DVec3};
 
-/// Squared distance between two poses (sum over joints).
-fn pose_distance(a: &[DVec3], b: &[DVec3]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x.distance_squared(*y)).sum()
+/// Every pair's squared pose distance (sum over joints), `n × m` row-major for `n` poses of
+/// `a` and `m` of `b` (`joints` positions each): `|x|² + |y|² − 2 x·y`, with the dot products
+/// one matrix product (faer), several times faster than the per-cell sums of differences on
+/// long clips. Clamped at 0 against rounding.
+fn pose_distances(a: &[DVec3], b: &[DVec3], joints: usize) -> Vec<f64> {
+    use faer::{Accum, Mat, MatRef, Par};
+    let flat = |p: &[DVec3]| -> Vec<f64> { p.iter().flat_map(|v| v.to_array()).collect() };
+    let norms = |p: &[DVec3]| -> Vec<f64> {
+        p.chunks_exact(joints)
+            .map(|pose| pose.iter().map(|v| v.length_squared()).sum())
+            .collect()
+    };
+    let (n, m, w) = (a.len() / joints, b.len() / joints, 3 * joints);
+    let (fa, fb) = (flat(&a[..n * joints]), flat(&b[..m * joints]));
+    let mut dots = Mat::<f64>::zeros(n, m);
+    faer::linalg::matmul::matmul(
+        dots.as_mut(),
+        Accum::Replace,
+        MatRef::from_row_major_slice(&fa, n, w),
+        MatRef::from_row_major_slice(&fb, m, w).transpose(),
+        1.0,
+        Par::Seq,
+    );
+    let (na, nb) = (norms(&a[..n * joints]), norms(&b[..m * joints]));
+    let mut out = vec![0.0; n * m];
+    for (i, row) in out.chunks_exact_mut(m.max(1)).enumerate().take(n) {
+        for (j, d) in row.iter_mut().enumerate() {
+            *d = (na[i] + nb[j] - 2.0 * dots[(i, j)]).max(0.0);
+        }
+    }
+    out
 }
 
 /// The alignment of a clip onto the reference.
@@ -28,14 +56,11 @@ pub fn align(reference: &[DVec3], clip: &[DVec3], joints: usize) -> Alignment {
             warp: vec![0.0; n],
         };
     }
-    // Accumulated cost, row-major n × m.
-    let mut acc = vec![f64::INFINITY; n * m];
+    // Accumulated cost, row-major n × m, over the pose distances.
+    let mut acc = pose_distances(reference, clip, joints);
     for i in 0..n {
         for j in 0..m {
-            let d = pose_distance(
-                &reference[i * joints..(i + 1) * joints],
-                &clip[j * joints..(j + 1) * joints],
-            );
+            let d = acc[i * m + j];
             let best = match (i, j) {
                 (0, 0) => 0.0,
                 (0, _) => acc[j - 1],
@@ -107,4 +132,36 @@ pub fn resample(
         }
     }
     (out_root, out_rot)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_matrix_product_distances_equal_the_sums_of_squared_differences() {
+        let joints = 4;
+        // Poses far from the origin (centimetres) and close to each other: the case where
+        // `|x|² + |y|² − 2 x·y` loses digits to cancellation.
+        let pose = |t: f64| -> Vec<DVec3> {
+            (0..joints)
+                .map(|j| DVec3::new(150.0 + j as f64 * 20.0 + t.sin(), 90.0 - t, 40.0 * t.cos()))
+                .collect()
+        };
+        let a: Vec<DVec3> = (0..7).flat_map(|i| pose(i as f64 * 0.1)).collect();
+        let b: Vec<DVec3> = (0..5).flat_map(|i| pose(0.05 + i as f64 * 0.13)).collect();
+        let got = pose_distances(&a, &b, joints);
+        assert_eq!(got.len(), 7 * 5);
+        for i in 0..7 {
+            for j in 0..5 {
+                let direct: f64 = (0..joints)
+                    .map(|k| a[i * joints + k].distance_squared(b[j * joints + k]))
+                    .sum();
+                let scale = 1e-10 * (150.0f64 + 20.0 * joints as f64).powi(2);
+                assert!((got[i * 5 + j] - direct).abs() < scale, "{i} {j}");
+            }
+        }
+        // Identical poses are at distance zero, never below it.
+        assert!(pose_distances(&a, &a, joints).iter().all(|d| *d >= 0.0));
+    }
 }

@@ -30,6 +30,31 @@ fn regularizer(data: &[f64], d: usize, params: &GmmParams) -> f64 {
 pub(super) struct FittedRun {
     pub gmm: Gmm,
     pub mean_log_likelihood: f64,
+    /// Where its EM loop stopped, so that [`continue_run`] can go on to a tighter tolerance.
+    pub state: EmState,
+}
+
+/// Where an EM loop stands: the iterations done, the last E step's mean log-likelihood and
+/// its change from the one before.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct EmState {
+    iterations: usize,
+    last: f64,
+    last_change: f64,
+}
+
+impl EmState {
+    /// Before the first iteration.
+    const START: EmState = EmState {
+        iterations: 0,
+        last: f64::NEG_INFINITY,
+        last_change: f64::INFINITY,
+    };
+
+    /// Whether a loop with `params` and this tolerance would stop here.
+    fn stopped(&self, params: &GmmParams, tolerance: f64) -> bool {
+        self.iterations >= params.max_iterations || self.last_change < tolerance
+    }
 }
 
 /// Checks that `data` is n × d finite values and returns its covariance regularizer: what
@@ -71,10 +96,41 @@ pub(super) fn fit_run(
     for (i, l) in labels.iter().enumerate() {
         resp[i * k + l] = 1.0;
     }
-    let gmm = em(data, d, m_step(data, d, &resp, k, reg)?, params, reg)?;
+    let start = m_step(data, d, &resp, k, reg)?;
+    let (gmm, state) = em_until(
+        data,
+        d,
+        start,
+        params,
+        reg,
+        params.tolerance,
+        EmState::START,
+    )?;
     Ok(FittedRun {
         mean_log_likelihood: gmm.mean_log_likelihood(data),
         gmm,
+        state,
+    })
+}
+
+/// `run` (fitted with a looser tolerance) taken on to `params.tolerance`. EM is deterministic
+/// from where it stopped, so the result is the run that [`fit_run`] with `params` gives: same
+/// iterates, same stopping point (up to the rounding of parallel sums).
+pub(super) fn continue_run(
+    data: &[f64],
+    d: usize,
+    params: &GmmParams,
+    reg: f64,
+    run: FittedRun,
+) -> Result<FittedRun, StatsError> {
+    if run.state.stopped(params, params.tolerance) {
+        return Ok(run);
+    }
+    let (gmm, state) = em_until(data, d, run.gmm, params, reg, params.tolerance, run.state)?;
+    Ok(FittedRun {
+        mean_log_likelihood: gmm.mean_log_likelihood(data),
+        gmm,
+        state,
     })
 }
 
@@ -83,25 +139,46 @@ pub(super) fn fit_run(
 pub(super) fn em(
     data: &[f64],
     d: usize,
-    mut model: Gmm,
+    model: Gmm,
     params: &GmmParams,
     reg: f64,
 ) -> Result<Gmm, StatsError> {
+    Ok(em_until(
+        data,
+        d,
+        model,
+        params,
+        reg,
+        params.tolerance,
+        EmState::START,
+    )?
+    .0)
+}
+
+/// The EM loop of [`em`] from `state`, stopping at `tolerance` or at `params.max_iterations`
+/// iterations in all.
+fn em_until(
+    data: &[f64],
+    d: usize,
+    mut model: Gmm,
+    params: &GmmParams,
+    reg: f64,
+    tolerance: f64,
+    mut state: EmState,
+) -> Result<(Gmm, EmState), StatsError> {
     let k = model.components();
     let mut resp = vec![0.0; data.len() / d * k];
-    let mut previous = f64::NEG_INFINITY;
-    let mut iterations = 0;
-    for it in 0..params.max_iterations {
-        iterations = it + 1;
+    while !state.stopped(params, tolerance) {
         let ll = e_step(&model, data, &mut resp);
         model = m_step(data, d, &resp, k, reg)?;
-        if (ll - previous).abs() < params.tolerance {
-            break;
-        }
-        previous = ll;
+        state = EmState {
+            iterations: state.iterations + 1,
+            last: ll,
+            last_change: (ll - state.last).abs(),
+        };
     }
-    model.iterations = iterations;
-    Ok(model)
+    model.iterations = state.iterations;
+    Ok((model, state))
 }
 
 /// Responsibilities (n × k) in place; returns the mean log-likelihood.
@@ -314,6 +391,50 @@ mod tests {
             for c in 0..k {
                 assert!((row[c] - (one[c] - lp).exp()).abs() < 1e-10, "{row:?}");
             }
+        }
+    }
+
+    #[test]
+    fn a_run_stopped_early_and_continued_is_the_run_at_the_tight_tolerance() {
+        use rand::SeedableRng as _;
+        let (n, d) = (400, 2);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        // Three overlapping groups: EM needs many iterations to settle.
+        let data: Vec<f64> = (0..n * d)
+            .map(|i| ((i / d) % 3) as f64 * 1.5 + rng.sample::<f64, _>(StandardNormal))
+            .collect();
+        let tight = GmmParams {
+            components: 3,
+            ..GmmParams::new(3)
+        };
+        let loose = GmmParams {
+            tolerance: 1e-2,
+            ..tight.clone()
+        };
+        let reg = checked_regularizer(&data, d, &tight).unwrap();
+        for run in 0..2 {
+            let direct = fit_run(&data, d, &tight, reg, run).unwrap();
+            let early = fit_run(&data, d, &loose, reg, run).unwrap();
+            assert!(
+                early.gmm.iterations + 5 < direct.gmm.iterations,
+                "the loose run stops earlier: {} against {}",
+                early.gmm.iterations,
+                direct.gmm.iterations
+            );
+            let continued = continue_run(&data, d, &tight, reg, early).unwrap();
+            assert_eq!(continued.gmm.iterations, direct.gmm.iterations);
+            assert!(
+                (continued.mean_log_likelihood - direct.mean_log_likelihood).abs()
+                    < 1e-12 * direct.mean_log_likelihood.abs()
+            );
+            for (a, b) in continued.gmm.means.iter().zip(&direct.gmm.means) {
+                for (x, y) in a.iter().zip(b) {
+                    assert!((x - y).abs() < 1e-9, "{a:?} {b:?}");
+                }
+            }
+            // A run already at the tolerance is returned as it is.
+            let again = continue_run(&data, d, &tight, reg, continued).unwrap();
+            assert_eq!(again.gmm.iterations, direct.gmm.iterations);
         }
     }
 }

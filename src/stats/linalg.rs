@@ -61,13 +61,21 @@ pub fn log_sum_exp(v: &[f64]) -> f64 {
     m + v.iter().map(|x| exp_or_zero(x - m)).sum::<f64>().ln()
 }
 
-/// `exp(x)`, or 0 below −512: there `exp(x) < 5e-223`, nothing beside the largest term
-/// `exp(0) = 1` it is summed with, and glibc's `exp` takes its slow special-case path (far-away
-/// mixture components are that far below the nearest one; on the walk latent space that path
-/// was half of the EM time).
+/// `exp(x)` for `x ≤ 0`, or 0 below [`NEGLIGIBLE_EXPONENT`]: there `exp(x) < 2⁻⁵³`, less
+/// than half an ulp of the largest term `exp(0) = 1` it is summed with, so a sum that holds
+/// that term is unchanged. Mixture components far from a point are that far below the nearest
+/// one, and skipping their exponentials saves most of them (glibc's `exp` was a fifth of the
+/// EM time on the paper-scale walk steps, and below −512 it takes its slow special-case path).
 pub fn exp_or_zero(x: f64) -> f64 {
-    if x < -512.0 { 0.0 } else { x.exp() }
+    if x < NEGLIGIBLE_EXPONENT {
+        0.0
+    } else {
+        x.exp()
+    }
 }
+
+/// `ln 2⁻⁵³`: below it `exp(x)` is under half an ulp of 1.
+pub const NEGLIGIBLE_EXPONENT: f64 = -36.736_800_569_677_1;
 
 #[cfg(test)]
 mod tests {

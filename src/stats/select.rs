@@ -4,7 +4,7 @@ use rand::SeedableRng as _;
 use rayon::prelude::*;
 
 use super::StatsError;
-use super::em::{FittedRun, checked_regularizer, fit_run};
+use super::em::{FittedRun, checked_regularizer, continue_run, fit_run};
 use super::gmm::{Gmm, GmmParams};
 
 /// One candidate number of components.
@@ -46,6 +46,13 @@ pub struct BicSearch {
     /// Fit the candidates on at most this many points: above it on a seeded random subset,
     /// scored on every point, the winner refined by EM on all points ([`Gmm::refine`]).
     pub max_points: usize,
+    /// Every EM run first stops at this tolerance (when looser than the mixture's); only the
+    /// `finished_runs` best runs of a candidate that may win are then taken on to the
+    /// mixture's tolerance. EM goes on from where it stopped, so a finished run is the run
+    /// that the mixture's tolerance gives from the start.
+    pub loose_tolerance: f64,
+    /// Runs per candidate taken from `loose_tolerance` on to the mixture's tolerance.
+    pub finished_runs: usize,
 }
 
 impl Default for BicSearch {
@@ -56,6 +63,8 @@ impl Default for BicSearch {
             screening_runs: 2,
             confirmed: 3,
             max_points: usize::MAX,
+            loose_tolerance: 1e-3,
+            finished_runs: 2,
         }
     }
 }
@@ -68,6 +77,8 @@ impl BicSearch {
             screening_runs: usize::MAX,
             confirmed: usize::MAX,
             max_points: usize::MAX,
+            loose_tolerance: 0.0,
+            finished_runs: 1,
         }
     }
 }
@@ -102,6 +113,14 @@ pub fn select_by_bic(
 /// fitted with every run. The other candidates keep their screened scores in
 /// [`Selection::scores`], with the BIC of fewer runs (at least the BIC with every run, when
 /// fitted and scored on the same points).
+///
+/// Every run first stops at `search.loose_tolerance` (scikit-learn's default tolerance, 1e-3
+/// per point, in [`BicSearch::default`]); a candidate keeps its `search.finished_runs` best
+/// runs by that likelihood, and once it has all its runs (confirmed, or every candidate when
+/// nothing is screened) those are taken on to `params.tolerance` and the best kept. EM goes on
+/// from where it stopped, so a finished run is the run the tight tolerance gives from the start;
+/// the candidate is `Gmm::fit`'s mixture unless its best run ranked below `finished_runs` at
+/// the loose stop. Screened-only candidates keep the BIC of their loose runs.
 ///
 /// Why confirm neighbours: on 8,391 paper-scale walk steps the exhaustive search picks 20
 /// components and two screening runs rank 20 fourth, so the top 3 alone pick 19 and lose
@@ -139,27 +158,34 @@ pub fn select_by_bic_with(
     })
 }
 
-/// One candidate count and its best run so far (`None` before its first run; an error, once
-/// one of its runs failed, stays).
+/// One candidate count and its best runs so far, best first (none before its first run; an
+/// error, once one of its runs failed, stays).
 struct Candidate {
     components: usize,
-    best: Option<Result<FittedRun, StatsError>>,
+    runs: Result<Vec<FittedRun>, StatsError>,
 }
 
 impl Candidate {
-    /// Takes in one more run, in run order: a failed run fails the candidate, as in
-    /// [`Gmm::fit`]; otherwise the higher likelihood is kept, the earlier run on ties.
-    fn take(&mut self, run: Result<FittedRun, StatsError>) {
-        match (&self.best, run) {
-            (Some(Err(_)), _) => {}
-            (_, Err(e)) => self.best = Some(Err(e)),
-            (None, Ok(run)) => self.best = Some(Ok(run)),
-            (Some(Ok(best)), Ok(run)) => {
-                if run.mean_log_likelihood > best.mean_log_likelihood {
-                    self.best = Some(Ok(run));
-                }
+    /// Takes in one more run, in run order, keeping the `kept` best: a failed run fails the
+    /// candidate, as in [`Gmm::fit`]; otherwise higher likelihoods first, the earlier run on
+    /// ties.
+    fn take(&mut self, run: Result<FittedRun, StatsError>, kept: usize) {
+        let Ok(runs) = &mut self.runs else {
+            return;
+        };
+        match run {
+            Err(e) => self.runs = Err(e),
+            Ok(run) => {
+                let at = runs.partition_point(|r| r.mean_log_likelihood >= run.mean_log_likelihood);
+                runs.insert(at, run);
+                runs.truncate(kept.max(1));
             }
         }
+    }
+
+    /// The best run so far.
+    fn best(&self) -> Option<&FittedRun> {
+        self.runs.as_ref().ok().and_then(|runs| runs.first())
     }
 }
 
@@ -178,7 +204,7 @@ fn fit_and_score(
         .filter(|&k| k >= 1 && k <= n)
         .map(|components| Candidate {
             components,
-            best: None,
+            runs: Ok(Vec::new()),
         })
         .collect();
     if pool.is_empty() {
@@ -187,11 +213,28 @@ fn fit_and_score(
             points: n,
         });
     }
-    let reg = checked_regularizer(fit, d, params)?;
+    let jobs = Jobs {
+        fit,
+        d,
+        params,
+        loose: GmmParams {
+            tolerance: search.loose_tolerance.max(params.tolerance),
+            ..params.clone()
+        },
+        reg: checked_regularizer(fit, d, params)?,
+        kept: if search.loose_tolerance > params.tolerance {
+            search.finished_runs.max(1)
+        } else {
+            1
+        },
+    };
     let runs = params.runs.max(1);
     let screening = search.screening_runs.clamp(1, runs);
     let everyone: Vec<usize> = (0..pool.len()).collect();
-    run_candidates(fit, d, params, reg, &mut pool, &everyone, 0..screening);
+    jobs.run(&mut pool, &everyone, 0..screening);
+    if screening == runs {
+        jobs.finish(&mut pool, &everyone);
+    }
     let mut scores: Vec<Option<CandidateScore>> = pool.iter().map(|c| score_of(c, score)).collect();
     let bic = |scores: &[Option<CandidateScore>], i: usize| {
         scores[i].as_ref().map_or(f64::INFINITY, |s| s.bic)
@@ -212,7 +255,8 @@ fn fit_and_score(
         // candidate, until both of its neighbours are confirmed: the winner is a local
         // minimum of the BIC over counts with every run.
         while !next.is_empty() {
-            run_candidates(fit, d, params, reg, &mut pool, &next, screening..runs);
+            jobs.run(&mut pool, &next, screening..runs);
+            jobs.finish(&mut pool, &next);
             for &i in &next {
                 confirmed[i] = true;
                 scores[i] = score_of(&pool[i], score);
@@ -229,7 +273,7 @@ fn fit_and_score(
                 .collect();
         }
         // (Should every confirmed count fail in its later runs, the screened ones still may.)
-        if (0..pool.len()).any(|i| confirmed[i] && matches!(pool[i].best, Some(Ok(_)))) {
+        if (0..pool.len()).any(|i| confirmed[i] && pool[i].best().is_some()) {
             eligible = confirmed;
         }
     }
@@ -237,16 +281,16 @@ fn fit_and_score(
     let mut kept = Vec::new();
     let mut first_error = None;
     for ((candidate, scored), eligible) in pool.into_iter().zip(scores).zip(eligible) {
-        match (candidate.best, scored) {
-            (Some(Ok(run)), Some(scored)) => {
+        match (candidate.runs, scored) {
+            (Ok(mut runs), Some(scored)) if !runs.is_empty() => {
                 if eligible && best.as_ref().is_none_or(|(b, _)| scored.bic < *b) {
-                    best = Some((scored.bic, run.gmm));
+                    best = Some((scored.bic, runs.swap_remove(0).gmm));
                 }
                 kept.push(scored);
             }
             // A candidate with too many components for the data (a singular covariance) is
             // skipped; only if all fail is it an error.
-            (Some(Err(e)), _) => {
+            (Err(e), _) => {
                 first_error.get_or_insert(e);
             }
             _ => {}
@@ -264,10 +308,7 @@ fn fit_and_score(
 
 /// The candidate's best mixture scored on `score` (`None` without a fitted run).
 fn score_of(candidate: &Candidate, score: &[f64]) -> Option<CandidateScore> {
-    let Some(Ok(run)) = &candidate.best else {
-        return None;
-    };
-    let gmm = &run.gmm;
+    let gmm = &candidate.best()?.gmm;
     Some(CandidateScore {
         components: candidate.components,
         mean_log_likelihood: gmm.mean_log_likelihood(score),
@@ -276,32 +317,62 @@ fn score_of(candidate: &Candidate, score: &[f64]) -> Option<CandidateScore> {
     })
 }
 
-/// Runs `runs` of the candidates `which`, every (candidate, run) pair in parallel, and takes
-/// the results in run order ([`Candidate::take`]), so the outcome does not depend on threads.
-fn run_candidates(
-    fit: &[f64],
+/// What every EM job of one search shares.
+struct Jobs<'a> {
+    fit: &'a [f64],
     d: usize,
-    params: &GmmParams,
+    /// The mixture's settings; its tolerance is where finished runs stop.
+    params: &'a GmmParams,
+    /// The same with [`BicSearch::loose_tolerance`], where every run first stops.
+    loose: GmmParams,
     reg: f64,
-    pool: &mut [Candidate],
-    which: &[usize],
-    runs: std::ops::Range<usize>,
-) {
-    let mut jobs: Vec<(usize, usize)> = which
-        .iter()
-        .flat_map(|&i| runs.clone().map(move |r| (i, r)))
-        .collect();
-    // The largest mixtures first: they take longest, and the threads balance the rest.
-    jobs.sort_by_key(|&(i, run)| (std::cmp::Reverse(pool[i].components), run));
-    let results: Vec<Result<FittedRun, StatsError>> = jobs
-        .par_iter()
-        .map(|&(i, run)| {
-            let mut p = params.clone();
-            p.components = pool[i].components;
-            fit_run(fit, d, &p, reg, run)
-        })
-        .collect();
-    for (&(i, _), result) in jobs.iter().zip(results) {
-        pool[i].take(result);
+    /// Runs kept per candidate until it is finished.
+    kept: usize,
+}
+
+impl Jobs<'_> {
+    /// Runs `runs` of the candidates `which` at the loose tolerance, every (candidate, run)
+    /// pair in parallel, and takes the results in run order ([`Candidate::take`]), so the
+    /// outcome does not depend on threads.
+    fn run(&self, pool: &mut [Candidate], which: &[usize], runs: std::ops::Range<usize>) {
+        let mut jobs: Vec<(usize, usize)> = which
+            .iter()
+            .flat_map(|&i| runs.clone().map(move |r| (i, r)))
+            .collect();
+        // The largest mixtures first: they take longest, and the threads balance the rest.
+        jobs.sort_by_key(|&(i, run)| (std::cmp::Reverse(pool[i].components), run));
+        let results: Vec<Result<FittedRun, StatsError>> = jobs
+            .par_iter()
+            .map(|&(i, run)| {
+                let mut p = self.loose.clone();
+                p.components = pool[i].components;
+                fit_run(self.fit, self.d, &p, self.reg, run)
+            })
+            .collect();
+        for (&(i, _), result) in jobs.iter().zip(results) {
+            pool[i].take(result, self.kept);
+        }
+    }
+
+    /// Takes the kept runs of the candidates `which` on to the mixture's tolerance (all in
+    /// parallel) and keeps each candidate's best, the better loose run on ties.
+    fn finish(&self, pool: &mut [Candidate], which: &[usize]) {
+        let mut jobs: Vec<(usize, FittedRun)> = Vec::new();
+        for &i in which {
+            if let Ok(runs) = &mut pool[i].runs {
+                jobs.extend(runs.drain(..).map(|run| (i, run)));
+            }
+        }
+        let results: Vec<(usize, Result<FittedRun, StatsError>)> = jobs
+            .into_par_iter()
+            .map(|(i, run)| {
+                let mut p = self.params.clone();
+                p.components = pool[i].components;
+                (i, continue_run(self.fit, self.d, &p, self.reg, run))
+            })
+            .collect();
+        for (i, result) in results {
+            pool[i].take(result, 1);
+        }
     }
 }
