@@ -5,41 +5,22 @@ use glam::{DMat3, DQuat, DVec3};
 
 use crate::motion::Skeleton;
 
-fn rows(r: [[f64; 3]; 3]) -> DMat3 {
-    DMat3::from_cols(
-        DVec3::new(r[0][0], r[1][0], r[2][0]),
-        DVec3::new(r[0][1], r[1][1], r[2][1]),
-        DVec3::new(r[0][2], r[1][2], r[2][2]),
-    )
-}
-
-fn frobenius(a: &DMat3, b: &DMat3) -> f64 {
-    a.x_axis.dot(b.x_axis) + a.y_axis.dot(b.y_axis) + a.z_axis.dot(b.z_axis)
-}
-
-/// Derivatives of the rotation matrix of a unit quaternion (w, x, y, z) by each component.
-fn rotation_partials(w: f64, x: f64, y: f64, z: f64) -> [DMat3; 4] {
+/// The derivatives of `⟨G, R(q)⟩` (the Frobenius product) by the components (w, x, y, z) of a
+/// unit quaternion, `R(q)` its rotation matrix: each `⟨G, ∂R/∂q_c⟩` written out, 30
+/// products instead of four 3 × 3 partial matrices and their products.
+fn rotation_adjoint(g: &DMat3, q: DQuat) -> [f64; 4] {
+    let (w, x, y, z) = (q.w, q.x, q.y, q.z);
+    // g_rc: row r, column c (glam stores columns).
+    let (g00, g01, g02) = (g.x_axis.x, g.y_axis.x, g.z_axis.x);
+    let (g10, g11, g12) = (g.x_axis.y, g.y_axis.y, g.z_axis.y);
+    let (g20, g21, g22) = (g.x_axis.z, g.y_axis.z, g.z_axis.z);
+    let (s01, s02, s12) = (g01 + g10, g02 + g20, g12 + g21);
+    let (a01, a02, a21) = (g10 - g01, g02 - g20, g21 - g12);
     [
-        rows([
-            [0.0, -2.0 * z, 2.0 * y],
-            [2.0 * z, 0.0, -2.0 * x],
-            [-2.0 * y, 2.0 * x, 0.0],
-        ]),
-        rows([
-            [0.0, 2.0 * y, 2.0 * z],
-            [2.0 * y, -4.0 * x, -2.0 * w],
-            [2.0 * z, 2.0 * w, -4.0 * x],
-        ]),
-        rows([
-            [-4.0 * y, 2.0 * x, 2.0 * w],
-            [2.0 * x, 0.0, 2.0 * z],
-            [-2.0 * w, 2.0 * z, -4.0 * y],
-        ]),
-        rows([
-            [-4.0 * z, -2.0 * w, 2.0 * x],
-            [2.0 * w, -4.0 * z, 2.0 * y],
-            [2.0 * x, 2.0 * y, 0.0],
-        ]),
+        2.0 * (z * a01 + y * a02 + x * a21),
+        2.0 * (y * s01 + z * s02 + w * a21) - 4.0 * x * (g11 + g22),
+        2.0 * (x * s01 + w * a02 + z * s12) - 4.0 * y * (g00 + g22),
+        2.0 * (w * a01 + x * s02 + y * s12) - 4.0 * z * (g00 + g11),
     ]
 }
 
@@ -121,13 +102,7 @@ pub fn frame_error(
             }
         };
         let u = s.unit[j];
-        let partials = rotation_partials(u.w, u.x, u.y, u.z);
-        let du = [
-            frobenius(&g_local, &partials[0]),
-            frobenius(&g_local, &partials[1]),
-            frobenius(&g_local, &partials[2]),
-            frobenius(&g_local, &partials[3]),
-        ];
+        let du = rotation_adjoint(&g_local, u);
         let uv = [u.w, u.x, u.y, u.z];
         let dot: f64 = du.iter().zip(&uv).map(|(a, b)| a * b).sum();
         for c in 0..4 {
@@ -135,4 +110,39 @@ pub fn frame_error(
         }
     }
     loss
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rotation_adjoint_is_the_derivative_of_the_frobenius_product() {
+        let g = DMat3::from_cols(
+            DVec3::new(0.3, -1.2, 0.7),
+            DVec3::new(2.0, 0.1, -0.4),
+            DVec3::new(-0.9, 0.5, 1.6),
+        );
+        let frobenius = |a: &DMat3, b: &DMat3| {
+            a.x_axis.dot(b.x_axis) + a.y_axis.dot(b.y_axis) + a.z_axis.dot(b.z_axis)
+        };
+        for q in [
+            DQuat::from_xyzw(0.1, -0.5, 0.3, 0.8).normalize(),
+            DQuat::from_xyzw(-0.7, 0.2, 0.6, -0.1).normalize(),
+        ] {
+            let got = rotation_adjoint(&g, q);
+            // glam's matrix of a quaternion is the same quadratic polynomial off the unit
+            // sphere, so central differences are exact up to rounding.
+            let h = 1e-6;
+            for (c, got) in got.iter().enumerate() {
+                let mut plus = [q.w, q.x, q.y, q.z];
+                let mut minus = plus;
+                plus[c] += h;
+                minus[c] -= h;
+                let m = |v: [f64; 4]| DMat3::from_quat(DQuat::from_xyzw(v[1], v[2], v[3], v[0]));
+                let fd = (frobenius(&g, &m(plus)) - frobenius(&g, &m(minus))) / (2.0 * h);
+                assert!((fd - got).abs() < 1e-8, "component {c}: {fd} against {got}");
+            }
+        }
+    }
 }

@@ -141,8 +141,10 @@ impl SfpcaObjective<'_> {
                 0.0
             }
         });
-        // Φ Z = (U F̃ + A_⊥ Λ_p⁻¹) Σ_p V_pᵀ and Φᵀ Z = U_p F̃ᵀ Σ Vᵀ (A_⊥ ⟂ Z).
-        let mut left = &spec.u * &f_tilde; // N × p
+        // Φ Z = (U F̃ + A_⊥ Λ_p⁻¹) Σ_p V_pᵀ and Φᵀ Z = U_p F̃ᵀ Σ Vᵀ = U_p (U F̃)ᵀ Z (A_⊥ ⟂ Z;
+        // Σ Vᵀ = Uᵀ Z, up to the directions below the rank, where F̃ is zero).
+        let u_f = &spec.u * &f_tilde; // N × p
+        let mut left = u_f.clone();
         if r < n {
             let residual = &a - &spec.u * &c;
             for i in 0..p {
@@ -154,7 +156,7 @@ impl SfpcaObjective<'_> {
                 }
             }
         }
-        let g_z = up * (up.transpose() * &g_s + f_tilde.transpose() * &spec.sv) + &left * sp;
+        let g_z = up * (up.transpose() * &g_s + u_f.transpose() * &z) + &left * sp;
         self.add_coordinate_gradient(&g_z, &mut grad);
         Ok((loss, Some(grad)))
     }
@@ -288,7 +290,7 @@ impl SfpcaObjective<'_> {
             let f = w[j % d];
             z.col_as_slice_mut(j).iter_mut().for_each(|v| *v *= f);
         }
-        let spec = thin_spectrum(&z)?;
+        let spec = thin_spectrum(&z, self.dims)?;
         let lambda: Vec<f64> = spec.sigma.iter().map(|v| v * v).collect();
         let rank = numerical_rank(&lambda);
         if self.dims > rank {
