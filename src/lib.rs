@@ -19,3 +19,4 @@ pub mod plot;
 pub mod progress;
 pub mod reduce;
 pub mod stats;
+pub mod vector_exp;

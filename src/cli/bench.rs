@@ -136,8 +136,8 @@ pub enum BenchWhat {
         primitive: String,
         #[arg(long, default_value = "2,5,10")]
         dims: super::DimsList,
-        /// L-BFGS-B evaluations at most (GPy's peer: 1000).
-        #[arg(long, default_value_t = 1000)]
+        /// L-BFGS-B evaluations at most (the default fit's 1500; GPy's peer: 1000).
+        #[arg(long, default_value_t = 1500)]
         max_iterations: usize,
         /// Also run GPy's peer (`gplvm_peer.py`) on the same clips, dims and budget, one BLAS
         /// thread, right after ours, and print both side by side with the speed-up. Python is
@@ -145,9 +145,9 @@ pub enum BenchWhat {
         /// `../shared/peer/gplvm_peer.py`).
         #[arg(long)]
         peer: bool,
-        /// The peer's evaluation budget (default: `--max-iterations`).
-        #[arg(long, requires = "peer")]
-        peer_max_iterations: Option<usize>,
+        /// The peer's evaluation budget (default: its own, GPy's 1000).
+        #[arg(long, requires = "peer", default_value_t = 1000)]
+        peer_max_iterations: usize,
     },
     /// The bounded fits of large primitives, against fitting on every training clip: SFPCA
     /// weights on at most 1,000 clips (the default) or 500 (seconds, held-out joint error), and
@@ -232,7 +232,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             primitive,
             &dims.0,
             *max_iterations,
-            peer.then(|| peer_max_iterations.unwrap_or(*max_iterations)),
+            peer.then_some(*peer_max_iterations),
         ),
         BenchWhat::Walk {
             db,

@@ -6,7 +6,8 @@ use rayon::prelude::*;
 use super::StatsError;
 use super::gmm::{Gmm, GmmParams};
 use super::kmeans::{KMeansParams, kmeans_labels};
-use super::linalg::exp_or_zero;
+use super::linalg::NEGLIGIBLE_TERM;
+use crate::vector_exp::exp_in_place;
 
 /// The covariance regularizer: `reg_covar` plus `reg_covar_relative` times the data's mean
 /// per-dimension variance.
@@ -187,17 +188,34 @@ fn e_step(model: &Gmm, data: &[f64], resp: &mut [f64]) -> f64 {
     all_component_log_densities(model, data, resp);
     // One exponential per point and component: with m the largest log density,
     // r_c = e^(v_c − m) / Σ e^(v − m) and log P(x) = m + log Σ e^(v − m).
+    // The exponentials of a block at once (vectorized); terms below 2⁻⁵³ of the largest are
+    // set to 0, as `exp_or_zero` does: they cannot change the sum.
     let total: f64 = resp
-        .par_chunks_mut(k)
-        .map(|r| {
-            let m = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let mut sum = 0.0;
-            for v in r.iter_mut() {
-                *v = exp_or_zero(*v - m);
-                sum += *v;
-            }
-            r.iter_mut().for_each(|v| *v /= sum);
-            m + sum.ln()
+        .par_chunks_mut(BLOCK * k)
+        .map(|rows| {
+            let maxima: Vec<f64> = rows
+                .chunks_exact_mut(k)
+                .map(|r| {
+                    let m = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    r.iter_mut().for_each(|v| *v -= m);
+                    m
+                })
+                .collect();
+            exp_in_place(rows);
+            rows.chunks_exact_mut(k)
+                .zip(maxima)
+                .map(|(r, m)| {
+                    let mut sum = 0.0;
+                    for v in r.iter_mut() {
+                        if *v < NEGLIGIBLE_TERM {
+                            *v = 0.0;
+                        }
+                        sum += *v;
+                    }
+                    r.iter_mut().for_each(|v| *v /= sum);
+                    m + sum.ln()
+                })
+                .sum::<f64>()
         })
         .sum();
     total / (data.len() / d) as f64

@@ -77,6 +77,9 @@ pub fn exp_or_zero(x: f64) -> f64 {
 /// `ln 2⁻⁵³`: below it `exp(x)` is under half an ulp of 1.
 pub const NEGLIGIBLE_EXPONENT: f64 = -36.736_800_569_677_1;
 
+/// 2⁻⁵³ = `exp(NEGLIGIBLE_EXPONENT)`: a term below it, summed with 1, is lost.
+pub const NEGLIGIBLE_TERM: f64 = f64::EPSILON / 2.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;

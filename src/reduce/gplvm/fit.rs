@@ -9,7 +9,7 @@ use super::prior::DiscriminativePrior;
 use crate::progress::Progress;
 use crate::reduce::{FunctionalSet, ReduceError};
 
-/// Settings of a DP-Bayesian GPLVM fit (defaults: the peer's).
+/// Settings of a DP-Bayesian GPLVM fit (defaults: the peer's, except the evaluation budget).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GplvmParams {
     /// Inducing inputs M (at most the clips).
@@ -20,7 +20,10 @@ pub struct GplvmParams {
     pub sigma2: f64,
     /// `false`: the plain Bayesian GPLVM.
     pub prior: bool,
-    /// L-BFGS-B iterations (and objective evaluations) at most.
+    /// L-BFGS-B iterations (and objective evaluations) at most. The default is 1,500, half
+    /// as many again as GPy's 1,000: in `bench gplvm --peer` our fits at 1,000 ended above
+    /// GPy's objective at walk dims 2, and at 1,500 below it in all six cases while still
+    /// 22–46× faster than GPy's 1,000 (see the README).
     pub max_iterations: usize,
     /// Seed of the inducing-input permutation and of k-means++.
     pub seed: u64,
@@ -33,7 +36,7 @@ impl Default for GplvmParams {
             clusters: 3,
             sigma2: 100.0,
             prior: true,
-            max_iterations: 1000,
+            max_iterations: 1500,
             seed: 0,
         }
     }
