@@ -19,7 +19,8 @@ use crate::stats::{
 pub struct BuildArgs {
     /// The database description (TOML).
     pub db: PathBuf,
-    /// Reduction: fpca, nfpca, sfpca (or pca).
+    /// Reduction: fpca, nfpca, sfpca, pca or gplvm (the DP-BGPLVM; its mixture is over the
+    /// latent means).
     #[arg(long, default_value = "sfpca", value_parser = parse_method)]
     pub method: Method,
     /// Spatial latent dimensions (capped at clips − 1).

@@ -13,27 +13,6 @@ use crate::vector_exp::{exp_in_place, exp_into};
 
 /// Ψ1 (N × M) of the RBF kernel under q(X).
 pub(super) fn psi1(p: &GplvmParameters) -> Mat<f64> {
-    pulp::Arch::new().dispatch(Vectorized(|| psi1_body(p)))
-}
-
-/// Runs its closure inside `pulp`'s dispatch, inlined, so that the loops over points of
-/// `psi1`, `psi2` and `psi_gradient` are compiled (and vectorized) for AVX2 where the CPU has
-/// it. (A closure handed to `dispatch` directly is not inlined when it is large, and then runs
-/// as baseline x86-64 code.) The arithmetic is the same either way: without fast-math flags
-/// no operation is fused or reordered.
-struct Vectorized<F>(F);
-
-impl<R, F: FnOnce() -> R> pulp::WithSimd for Vectorized<F> {
-    type Output = R;
-
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> R {
-        (self.0)()
-    }
-}
-
-#[inline(always)]
-fn psi1_body(p: &GplvmParameters) -> Mat<f64> {
     let (m, q) = (p.num_inducing(), p.dims);
     let n = p.num_points();
     let l2: Vec<f64> = p.lengthscale.iter().map(|l| l * l).collect();
@@ -115,11 +94,6 @@ fn psi2_pair_terms(p: &GplvmParameters, log_sf4: f64, a: usize, b: usize, zbar: 
 /// (N × pairs, the pairs (a, b ≤ a) in row-major lower-triangle order), which the gradient
 /// reuses.
 pub(super) fn psi2(p: &GplvmParameters) -> (Mat<f64>, Mat<f64>) {
-    pulp::Arch::new().dispatch(Vectorized(|| psi2_body(p)))
-}
-
-#[inline(always)]
-fn psi2_body(p: &GplvmParameters) -> (Mat<f64>, Mat<f64>) {
     let (m, q) = (p.num_inducing(), p.dims);
     let n = p.num_points();
     let (inv_b, half_log) = psi2_point_terms(p);
@@ -182,16 +156,6 @@ pub(super) struct PsiGradient<'a> {
 /// Adds ∂F/∂μ, ∂F/∂S and ∂F/∂Z through Ψ1 and Ψ2 to `grad` (the layout of
 /// [`GplvmParameters::to_vector`]) and ∂F/∂ℓ² to `g_l2`; returns ∂F/∂σ_f².
 pub(super) fn psi_gradient(
-    p: &GplvmParameters,
-    stats: PsiGradient<'_>,
-    grad: &mut [f64],
-    g_l2: &mut [f64],
-) -> f64 {
-    pulp::Arch::new().dispatch(Vectorized(|| psi_gradient_body(p, stats, grad, g_l2)))
-}
-
-#[inline(always)]
-fn psi_gradient_body(
     p: &GplvmParameters,
     stats: PsiGradient<'_>,
     grad: &mut [f64],
