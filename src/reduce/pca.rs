@@ -366,9 +366,9 @@ pub fn top_eigen(z: &Mat<f64>) -> Result<(Mat<f64>, Vec<f64>), ReduceError> {
 }
 
 /// The thin SVD Z = U Σ Vᵀ (N × M, r = min(N, M)) as SFPCA needs it: U (N × r), Σ in
-/// decreasing order and the leading rows of Σ Vᵀ = Uᵀ Z (q × M, q the rows asked for). Columns of U whose singular value is below the
-/// numerical rank ([`numerical_rank`]) are zero when N > M: those directions then count as
-/// the null space of Z Zᵀ.
+/// decreasing order and the leading rows of Σ Vᵀ = Uᵀ Z (q × M, q the rows asked for).
+/// Columns of U whose singular value is below the numerical rank ([`numerical_rank`]) are
+/// zero when N > M: those directions then count as the null space of Z Zᵀ.
 pub struct Spectrum {
     pub u: Mat<f64>,
     pub sigma: Vec<f64>,

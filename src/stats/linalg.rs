@@ -63,9 +63,8 @@ pub fn log_sum_exp(v: &[f64]) -> f64 {
 
 /// `exp(x)` for `x ≤ 0`, or 0 below [`NEGLIGIBLE_EXPONENT`]: there `exp(x) < 2⁻⁵³`, less
 /// than half an ulp of the largest term `exp(0) = 1` it is summed with, so a sum that holds
-/// that term is unchanged. Mixture components far from a point are that far below the nearest
-/// one, and skipping their exponentials saves most of them (glibc's `exp` was a fifth of the
-/// EM time on the paper-scale walk steps, and below −512 it takes its slow special-case path).
+/// that term is unchanged (and glibc's `exp` takes its slow special-case path below −512).
+/// The EM E step does the same on a block at once ([`NEGLIGIBLE_TERM`], vectorized).
 pub fn exp_or_zero(x: f64) -> f64 {
     if x < NEGLIGIBLE_EXPONENT {
         0.0
