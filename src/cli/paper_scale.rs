@@ -249,44 +249,51 @@ impl crate::progress::Progress for MixtureClock {
     }
 }
 
-/// Builds one method's models for every primitive.
+/// Builds one method's models for every primitive, the primitives in parallel as `build`
+/// does ([`crate::stats::build_models`]): each primitive's line gives its own wall time, which
+/// overlaps the others'.
 fn build_models(db: &PreparedDatabase, method: Method) -> Result<Stage, String> {
     reset_peak();
     let t = Instant::now();
-    let mut clips = 0;
-    for p in &db.primitives {
-        let dims = DIMS.min(p.num_clips().saturating_sub(1)).max(1);
-        let started = Instant::now();
-        let mixture_started = MixtureClock(std::sync::Mutex::new(None));
-        let model = MotionModel::build(
-            p,
-            &db.name,
-            &ModelParams::new(method, dims),
-            &mixture_started,
-        )
-        .map_err(|e| format!("{} {}: {e}", method.name(), p.name))?;
-        let seconds = started.elapsed().as_secs_f64();
-        let mixture = mixture_started
-            .0
-            .into_inner()
-            .ok()
-            .flatten()
-            .map_or(0.0, |t| t.elapsed().as_secs_f64());
-        println!(
-            "  {} {}: {} clips, {dims} dims, {} mixture components, {seconds:.1} s \
-             (reduction {:.1} s, mixture {mixture:.1} s)",
-            method.name(),
-            p.name,
-            p.num_clips(),
-            model.gmm.components(),
-            seconds - mixture,
-        );
-        clips += p.num_clips();
+    let built: Vec<Result<String, String>> = db
+        .primitives
+        .par_iter()
+        .map(|p| {
+            let dims = DIMS.min(p.num_clips().saturating_sub(1)).max(1);
+            let started = Instant::now();
+            let mixture_started = MixtureClock(std::sync::Mutex::new(None));
+            let model = MotionModel::build(
+                p,
+                &db.name,
+                &ModelParams::new(method, dims),
+                &mixture_started,
+            )
+            .map_err(|e| format!("{} {}: {e}", method.name(), p.name))?;
+            let seconds = started.elapsed().as_secs_f64();
+            let mixture = mixture_started
+                .0
+                .into_inner()
+                .ok()
+                .flatten()
+                .map_or(0.0, |t| t.elapsed().as_secs_f64());
+            Ok(format!(
+                "  {} {}: {} clips, {dims} dims, {} mixture components, {seconds:.1} s \
+                 (reduction {:.1} s, mixture {mixture:.1} s)",
+                method.name(),
+                p.name,
+                p.num_clips(),
+                model.gmm.components(),
+                seconds - mixture,
+            ))
+        })
+        .collect();
+    for line in built {
+        println!("{}", line?);
     }
     Ok(Stage {
         name: format!("build {} (10 primitives)", method.name()),
         seconds: t.elapsed().as_secs_f64(),
-        clips,
+        clips: db.primitives.iter().map(|p| p.num_clips()).sum(),
         peak_mb: peak_mb(),
     })
 }

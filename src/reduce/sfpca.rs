@@ -122,14 +122,16 @@ impl SfpcaObjective<'_> {
         let r = spec.sigma.len();
         let up = spec.u.subcols(0, p);
         let sp = spec.sv.subrows(0, p); // Σ_p V_pᵀ
-        let s = up * sp;
-        let (loss, per_clip) = self.clip_losses(&s, w, gradient);
+        // Sᵀ = (U_p Σ_p V_pᵀ)ᵀ, M × N: each clip's reconstruction one contiguous column.
+        let st = sp.transpose() * up.transpose();
+        let (loss, per_clip) = self.clip_losses(&st, w, gradient);
         if !gradient {
             return Ok((loss, None));
         }
-        let (g_s, mut grad) = self.reconstruction_gradient(&s, w, &per_clip);
+        let (g_st, mut grad) = self.reconstruction_gradient(&st, w, &per_clip);
+        let g_s = g_st.transpose();
         // A = (E + Eᵀ) U_p with E = G_S Zᵀ: G_S (V_p Σ_p) + Z (G_Sᵀ U_p), N × p.
-        let a = &g_s * sp.transpose() + &z * (g_s.transpose() * up);
+        let a = g_s * sp.transpose() + &z * (g_st.as_ref() * up);
         let c = spec.u.transpose() * &a; // r × p
         let lambda: Vec<f64> = spec.sigma.iter().map(|v| v * v).collect();
         let top = lambda.first().copied().unwrap_or(0.0);
@@ -156,15 +158,16 @@ impl SfpcaObjective<'_> {
                 }
             }
         }
-        let g_z = up * (up.transpose() * &g_s + u_f.transpose() * &z) + &left * sp;
+        let g_z = up * (up.transpose() * g_s + u_f.transpose() * &z) + &left * sp;
         self.add_coordinate_gradient(&g_z, &mut grad);
         Ok((loss, Some(grad)))
     }
 
-    /// With R = S W⁻¹: dL/dS (N × M) and the explicit part of dL/dw, from each clip's dL/dR.
+    /// With R = S W⁻¹ and `st` = Sᵀ (M × N): (dL/dS)ᵀ (M × N) and the explicit part of dL/dw,
+    /// from each clip's dL/dR.
     pub(super) fn reconstruction_gradient(
         &self,
-        s: &Mat<f64>,
+        st: &Mat<f64>,
         w: &[f64],
         per_clip: &[Vec<f64>],
     ) -> (Mat<f64>, Vec<f64>) {
@@ -172,14 +175,21 @@ impl SfpcaObjective<'_> {
         let m = self.a_bar.ncols();
         let scale = 1.0 / (n * self.set.frames() * self.set.skeleton.num_joints()) as f64;
         let mut grad = vec![0.0; d];
-        let g_s = Mat::<f64>::from_fn(n, m, |i, j| per_clip[i][j] * scale / w[j % d]);
-        for i in 0..n {
-            for j in 0..m {
+        let mut g_st = Mat::<f64>::zeros(m, n);
+        for (i, g_r) in per_clip.iter().enumerate() {
+            let column = g_st.col_as_slice_mut(i);
+            for (j, ((o, g), s)) in column
+                .iter_mut()
+                .zip(g_r)
+                .zip(st.col_as_slice(i))
+                .enumerate()
+            {
                 let dd = j % d;
-                grad[dd] -= per_clip[i][j] * scale * s[(i, j)] / (w[dd] * w[dd]);
+                *o = g * scale / w[dd];
+                grad[dd] -= g * scale * s / (w[dd] * w[dd]);
             }
         }
-        (g_s, grad)
+        (g_st, grad)
     }
 
     /// Adds dL/dw through Z = Ā W given dL/dZ (N × M).
@@ -192,11 +202,11 @@ impl SfpcaObjective<'_> {
         }
     }
 
-    /// The loss at reconstruction S (N × M, weighted coordinates) and, when asked, each
-    /// clip's dL/dR (unscaled, in unweighted Gram coordinates).
+    /// The loss at reconstruction S (given as `st` = Sᵀ, M × N, weighted coordinates) and,
+    /// when asked, each clip's dL/dR (unscaled, in unweighted Gram coordinates).
     pub(super) fn clip_losses(
         &self,
-        s: &Mat<f64>,
+        st: &Mat<f64>,
         w: &[f64],
         gradient: bool,
     ) -> (f64, Vec<Vec<f64>>) {
@@ -208,7 +218,7 @@ impl SfpcaObjective<'_> {
         let per_clip: Vec<(f64, Vec<f64>)> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let y_hat = self.reconstructed_curves(s, i, w);
+                let y_hat = self.reconstructed_curves(st, i, w);
                 let mut scratch = FkScratch::default();
                 let mut g_y = vec![0.0; t * d];
                 let mut loss = 0.0;
@@ -260,11 +270,11 @@ impl SfpcaObjective<'_> {
         let set = self.set;
         let (n, d) = (set.len(), set.dims);
         let (t, nj) = (set.frames(), set.skeleton.num_joints());
-        let s = self.reconstruction(w)?;
+        let st = self.reconstruction(w)?;
         let total: f64 = (0..n)
             .into_par_iter()
             .map(|i| {
-                let y_hat = self.reconstructed_curves(&s, i, w);
+                let y_hat = self.reconstructed_curves(&st, i, w);
                 let mut p = vec![DVec3::ZERO; nj];
                 let mut sum = 0.0;
                 for f in 0..t {
@@ -303,16 +313,18 @@ impl SfpcaObjective<'_> {
         Ok((z, spec))
     }
 
-    /// The rank-p reconstruction `S = U_p Σ_p V_pᵀ` at weights `w`.
+    /// The rank-p reconstruction `S = U_p Σ_p V_pᵀ` at weights `w`, transposed (M × N).
     fn reconstruction(&self, w: &[f64]) -> Result<Mat<f64>, ReduceError> {
         let (_, spec) = self.spectrum(w)?;
         let p = self.dims;
-        Ok(spec.u.subcols(0, p) * spec.sv.subrows(0, p))
+        Ok(spec.sv.subrows(0, p).transpose() * spec.u.subcols(0, p).transpose())
     }
 
-    /// Clip `i`'s reconstructed curves (T × D) from its projected coordinates (eq. 6).
-    pub(super) fn reconstructed_curves(&self, s: &Mat<f64>, i: usize, w: &[f64]) -> Vec<f64> {
+    /// Clip `i`'s reconstructed curves (T × D) from its projected coordinates (eq. 6), column
+    /// `i` of `st` = Sᵀ.
+    pub(super) fn reconstructed_curves(&self, st: &Mat<f64>, i: usize, w: &[f64]) -> Vec<f64> {
         let (k, d) = (self.set.basis_size(), self.set.dims);
+        let s = st.col_as_slice(i);
         let mut c_hat = self.c_mean.clone();
         for kk in 0..k {
             for ll in kk..k {
@@ -321,7 +333,7 @@ impl SfpcaObjective<'_> {
                     continue;
                 }
                 for dd in 0..d {
-                    c_hat[kk * d + dd] += f * s[(i, ll * d + dd)] / w[dd];
+                    c_hat[kk * d + dd] += f * s[ll * d + dd] / w[dd];
                 }
             }
         }

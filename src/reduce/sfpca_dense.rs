@@ -15,9 +15,11 @@ impl SfpcaObjective<'_> {
         let (q, lambda) = top_eigen(&z)?;
         let qp = q.subcols(0, p);
         let s = qp * (qp.transpose() * &z);
-        let (loss, per_clip) = self.clip_losses(&s, w, true);
-        let (g_s, mut grad) = self.reconstruction_gradient(&s, w, &per_clip);
-        let e = &g_s * z.transpose();
+        let st = s.transpose().to_owned();
+        let (loss, per_clip) = self.clip_losses(&st, w, true);
+        let (g_st, mut grad) = self.reconstruction_gradient(&st, w, &per_clip);
+        let g_s = g_st.transpose();
+        let e = g_s * z.transpose();
         let e_sym = &e + e.transpose();
         let et = q.transpose() * &e_sym * &q;
         let mut f_tilde = Mat::<f64>::zeros(n, n);
@@ -30,7 +32,7 @@ impl SfpcaObjective<'_> {
             }
         }
         let phi = &q * &f_tilde * q.transpose();
-        let g_z = qp * (qp.transpose() * &g_s) + (&phi + phi.transpose()) * &z;
+        let g_z = qp * (qp.transpose() * g_s) + (&phi + phi.transpose()) * &z;
         self.add_coordinate_gradient(&g_z, &mut grad);
         Ok((loss, grad))
     }

@@ -184,93 +184,124 @@ fn em_until(
 
 /// Responsibilities (n × k) in place; returns the mean log-likelihood.
 fn e_step(model: &Gmm, data: &[f64], resp: &mut [f64]) -> f64 {
-    let (d, k) = (model.dims, model.components());
     all_component_log_densities(model, data, resp);
-    // One exponential per point and component: with m the largest log density,
-    // r_c = e^(v_c − m) / Σ e^(v − m) and log P(x) = m + log Σ e^(v − m).
-    // The exponentials of a block at once (vectorized); terms below 2⁻⁵³ of the largest are
-    // set to 0, as `exp_or_zero` does: they cannot change the sum.
+    let k = model.components();
     let total: f64 = resp
         .par_chunks_mut(BLOCK * k)
-        .map(|rows| {
-            let maxima: Vec<f64> = rows
-                .chunks_exact_mut(k)
-                .map(|r| {
-                    let m = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                    r.iter_mut().for_each(|v| *v -= m);
-                    m
-                })
-                .collect();
-            exp_in_place(rows);
-            rows.chunks_exact_mut(k)
-                .zip(maxima)
-                .map(|(r, m)| {
-                    let mut sum = 0.0;
-                    for v in r.iter_mut() {
-                        if *v < NEGLIGIBLE_TERM {
-                            *v = 0.0;
-                        }
-                        sum += *v;
-                    }
-                    r.iter_mut().for_each(|v| *v /= sum);
-                    m + sum.ln()
-                })
-                .sum::<f64>()
+        .map(|rows| normalize_block(rows, k))
+        .sum();
+    total / (data.len() / model.dims) as f64
+}
+
+/// Mean `log P(x)` over the rows of `data` (n × d) by the blocked densities of the E step,
+/// without keeping the n × k responsibilities ([`Gmm::mean_log_likelihood`]).
+pub(super) fn mean_log_likelihood(model: &Gmm, data: &[f64]) -> f64 {
+    let (d, k) = (model.dims, model.components());
+    let n = data.len() / d;
+    let inverses = cholesky_inverses(model);
+    let total: f64 = data
+        .par_chunks(BLOCK * d)
+        .map(|points| {
+            let mut rows = vec![0.0; points.len() / d * k];
+            block_log_densities(model, &inverses, points, &mut rows);
+            normalize_block(&mut rows, k)
         })
         .sum();
-    total / (data.len() / d) as f64
+    total / n.max(1) as f64
+}
+
+/// Turns a block's log densities (rows of k) into responsibilities; returns the sum of the
+/// rows' `log P(x)`. One exponential per point and component: with m the largest log
+/// density, r_c = e^(v_c − m) / Σ e^(v − m) and log P(x) = m + log Σ e^(v − m). The
+/// exponentials of a block at once (vectorized); terms below 2⁻⁵³ of the largest are set to
+/// 0, as `exp_or_zero` does: they cannot change the sum.
+fn normalize_block(rows: &mut [f64], k: usize) -> f64 {
+    let maxima: Vec<f64> = rows
+        .chunks_exact_mut(k)
+        .map(|r| {
+            let m = r.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            r.iter_mut().for_each(|v| *v -= m);
+            m
+        })
+        .collect();
+    exp_in_place(rows);
+    rows.chunks_exact_mut(k)
+        .zip(maxima)
+        .map(|(r, m)| {
+            let mut sum = 0.0;
+            for v in r.iter_mut() {
+                if *v < NEGLIGIBLE_TERM {
+                    *v = 0.0;
+                }
+                sum += *v;
+            }
+            r.iter_mut().for_each(|v| *v /= sum);
+            m + sum.ln()
+        })
+        .sum::<f64>()
 }
 
 /// Points per block of the batched E and M steps: a block's d × 256 slab stays in cache.
 const BLOCK: usize = 256;
 
-/// Every point's log density under every component (n × k into `out`). Per block of points
-/// and component, `y = L⁻¹ (x − μ)` is one small matrix product with the explicit inverse
-/// `L⁻¹` (faer's triangular inverse), and its squared norm the Mahalanobis distance.
-fn all_component_log_densities(model: &Gmm, data: &[f64], out: &mut [f64]) {
-    use faer::{Accum, Mat, MatRef, Par};
-    let (d, k) = (model.dims, model.components());
-    let inverses: Vec<Mat<f64>> = model
+/// The explicit inverses `L⁻¹` of the components' Cholesky factors (faer's triangular inverse).
+fn cholesky_inverses(model: &Gmm) -> Vec<faer::Mat<f64>> {
+    let d = model.dims;
+    model
         .cholesky
         .iter()
         .map(|l| {
-            let mut inverse = Mat::<f64>::zeros(d, d);
+            let mut inverse = faer::Mat::<f64>::zeros(d, d);
             faer::linalg::triangular_inverse::invert_lower_triangular(
                 inverse.as_mut(),
-                MatRef::from_row_major_slice(l, d, d),
-                Par::Seq,
+                faer::MatRef::from_row_major_slice(l, d, d),
+                faer::Par::Seq,
             );
             inverse
         })
-        .collect();
+        .collect()
+}
+
+/// Every point's log density under every component (n × k into `out`), a block of points at
+/// a time ([`block_log_densities`]).
+fn all_component_log_densities(model: &Gmm, data: &[f64], out: &mut [f64]) {
+    let (d, k) = (model.dims, model.components());
+    let inverses = cholesky_inverses(model);
     data.par_chunks(BLOCK * d)
         .zip(out.par_chunks_mut(BLOCK * k))
-        .for_each(|(points, rows)| {
-            let m = points.len() / d;
-            let mut centred = Mat::<f64>::zeros(d, m);
-            let mut y = Mat::<f64>::zeros(d, m);
-            for c in 0..k {
-                let mean = &model.means[c];
-                for (j, x) in points.chunks_exact(d).enumerate() {
-                    let column = centred.col_as_slice_mut(j);
-                    for ((o, xi), mi) in column.iter_mut().zip(x).zip(mean) {
-                        *o = xi - mi;
-                    }
-                }
-                faer::linalg::matmul::matmul(
-                    y.as_mut(),
-                    Accum::Replace,
-                    inverses[c].as_ref(),
-                    centred.as_ref(),
-                    1.0,
-                    Par::Seq,
-                );
-                for (j, row) in rows.chunks_exact_mut(k).enumerate() {
-                    let q: f64 = y.col_as_slice(j).iter().map(|v| v * v).sum();
-                    row[c] = model.log_norm[c] - 0.5 * q;
-                }
+        .for_each(|(points, rows)| block_log_densities(model, &inverses, points, rows));
+}
+
+/// The log densities of a block of points (rows of k into `rows`). Per component,
+/// `y = L⁻¹ (x − μ)` is one small matrix product with the explicit inverse, and its squared
+/// norm the Mahalanobis distance.
+fn block_log_densities(model: &Gmm, inverses: &[faer::Mat<f64>], points: &[f64], rows: &mut [f64]) {
+    use faer::{Accum, Mat, Par};
+    let (d, k) = (model.dims, model.components());
+    let m = points.len() / d;
+    let mut centred = Mat::<f64>::zeros(d, m);
+    let mut y = Mat::<f64>::zeros(d, m);
+    for c in 0..k {
+        let mean = &model.means[c];
+        for (j, x) in points.chunks_exact(d).enumerate() {
+            let column = centred.col_as_slice_mut(j);
+            for ((o, xi), mi) in column.iter_mut().zip(x).zip(mean) {
+                *o = xi - mi;
             }
-        });
+        }
+        faer::linalg::matmul::matmul(
+            y.as_mut(),
+            Accum::Replace,
+            inverses[c].as_ref(),
+            centred.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+        for (j, row) in rows.chunks_exact_mut(k).enumerate() {
+            let q: f64 = y.col_as_slice(j).iter().map(|v| v * v).sum();
+            row[c] = model.log_norm[c] - 0.5 * q;
+        }
+    }
 }
 
 /// Weights, means and covariances from responsibilities. The means of all components are one
@@ -399,7 +430,13 @@ mod tests {
         // mean log-likelihood that of the per-point densities.
         let mut resp = vec![0.0; n * k];
         let ll = e_step(&model, &data, &mut resp);
-        assert!((ll - model.mean_log_likelihood(&data)).abs() < 1e-10 * ll.abs());
+        let per_point = (0..n)
+            .map(|i| model.log_density(&data[i * d..(i + 1) * d]))
+            .sum::<f64>()
+            / n as f64;
+        assert!((ll - per_point).abs() < 1e-10 * ll.abs());
+        // The blocked mean log-likelihood, without responsibilities, is the same.
+        assert!((mean_log_likelihood(&model, &data) - per_point).abs() < 1e-10 * ll.abs());
         for i in (0..n).step_by(37) {
             let x = &data[i * d..(i + 1) * d];
             model.component_log_densities(x, &mut one);

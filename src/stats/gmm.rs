@@ -3,7 +3,6 @@
 
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use rayon::prelude::*;
 
 use super::StatsError;
 use super::em::{FittedRun, checked_regularizer, em, fit_run};
@@ -188,14 +187,10 @@ impl Gmm {
         lp
     }
 
-    /// Mean `log P(x)` over the rows of `data` (n × d).
+    /// Mean `log P(x)` over the rows of `data` (n × d), by blocks of points (the E step's
+    /// batched densities; equal to the mean of [`Gmm::log_density`] up to rounding).
     pub fn mean_log_likelihood(&self, data: &[f64]) -> f64 {
-        let n = data.len() / self.dims;
-        let total: f64 = data
-            .par_chunks(self.dims)
-            .map(|x| self.log_density(x))
-            .sum();
-        total / n.max(1) as f64
+        super::em::mean_log_likelihood(self, data)
     }
 
     /// Free parameters: `k − 1 + k d + k d (d + 1) / 2`.
@@ -206,14 +201,23 @@ impl Gmm {
 
     /// Bayesian information criterion on `data`: `−2 log L + p log n`.
     pub fn bic(&self, data: &[f64]) -> f64 {
-        let n = (data.len() / self.dims) as f64;
-        -2.0 * self.mean_log_likelihood(data) * n + self.num_parameters() as f64 * n.ln()
+        self.bic_at(self.mean_log_likelihood(data), data.len() / self.dims)
+    }
+
+    /// [`Gmm::bic`] from a mean log-likelihood already computed on `n` points.
+    pub fn bic_at(&self, mean_log_likelihood: f64, n: usize) -> f64 {
+        let n = n as f64;
+        -2.0 * mean_log_likelihood * n + self.num_parameters() as f64 * n.ln()
     }
 
     /// Akaike information criterion on `data`: `−2 log L + 2 p`.
     pub fn aic(&self, data: &[f64]) -> f64 {
-        let n = (data.len() / self.dims) as f64;
-        -2.0 * self.mean_log_likelihood(data) * n + 2.0 * self.num_parameters() as f64
+        self.aic_at(self.mean_log_likelihood(data), data.len() / self.dims)
+    }
+
+    /// [`Gmm::aic`] from a mean log-likelihood already computed on `n` points.
+    pub fn aic_at(&self, mean_log_likelihood: f64, n: usize) -> f64 {
+        -2.0 * mean_log_likelihood * n as f64 + 2.0 * self.num_parameters() as f64
     }
 
     /// One draw from component `c`, written to `out`.

@@ -309,11 +309,13 @@ fn fit_and_score(
 /// The candidate's best mixture scored on `score` (`None` without a fitted run).
 fn score_of(candidate: &Candidate, score: &[f64]) -> Option<CandidateScore> {
     let gmm = &candidate.best()?.gmm;
+    let mean_log_likelihood = gmm.mean_log_likelihood(score);
+    let n = score.len() / gmm.dims;
     Some(CandidateScore {
         components: candidate.components,
-        mean_log_likelihood: gmm.mean_log_likelihood(score),
-        bic: gmm.bic(score),
-        aic: gmm.aic(score),
+        mean_log_likelihood,
+        bic: gmm.bic_at(mean_log_likelihood, n),
+        aic: gmm.aic_at(mean_log_likelihood, n),
     })
 }
 
