@@ -182,15 +182,20 @@ fn em_until(
     Ok((model, state))
 }
 
-/// Responsibilities (n × k) in place; returns the mean log-likelihood.
+/// Responsibilities (n × k) in place; returns the mean log-likelihood. A block of points at a
+/// time: its log densities ([`block_log_densities`]), then normalized while still in cache.
 fn e_step(model: &Gmm, data: &[f64], resp: &mut [f64]) -> f64 {
-    all_component_log_densities(model, data, resp);
-    let k = model.components();
-    let total: f64 = resp
-        .par_chunks_mut(BLOCK * k)
-        .map(|rows| normalize_block(rows, k))
+    let (d, k) = (model.dims, model.components());
+    let inverses = cholesky_inverses(model);
+    let total: f64 = data
+        .par_chunks(BLOCK * d)
+        .zip(resp.par_chunks_mut(BLOCK * k))
+        .map(|(points, rows)| {
+            block_log_densities(model, &inverses, points, rows);
+            normalize_block(rows, k)
+        })
         .sum();
-    total / (data.len() / model.dims) as f64
+    total / (data.len() / d) as f64
 }
 
 /// Mean `log P(x)` over the rows of `data` (n × d) by the blocked densities of the E step,
@@ -260,16 +265,6 @@ fn cholesky_inverses(model: &Gmm) -> Vec<faer::Mat<f64>> {
             inverse
         })
         .collect()
-}
-
-/// Every point's log density under every component (n × k into `out`), a block of points at
-/// a time ([`block_log_densities`]).
-fn all_component_log_densities(model: &Gmm, data: &[f64], out: &mut [f64]) {
-    let (d, k) = (model.dims, model.components());
-    let inverses = cholesky_inverses(model);
-    data.par_chunks(BLOCK * d)
-        .zip(out.par_chunks_mut(BLOCK * k))
-        .for_each(|(points, rows)| block_log_densities(model, &inverses, points, rows));
 }
 
 /// The log densities of a block of points (rows of k into `rows`). Per component,
@@ -418,7 +413,10 @@ mod tests {
         }
         // The E step against the per-point densities.
         let mut batched = vec![0.0; n * k];
-        all_component_log_densities(&model, &data, &mut batched);
+        let inverses = cholesky_inverses(&model);
+        for (points, rows) in data.chunks(BLOCK * d).zip(batched.chunks_mut(BLOCK * k)) {
+            block_log_densities(&model, &inverses, points, rows);
+        }
         let mut one = vec![0.0; k];
         for i in 0..n {
             model.component_log_densities(&data[i * d..(i + 1) * d], &mut one);
