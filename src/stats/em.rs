@@ -301,7 +301,8 @@ fn block_log_densities(model: &Gmm, inverses: &[faer::Mat<f64>], points: &[f64],
 
 /// Weights, means and covariances from responsibilities. The means of all components are one
 /// product `Rᵀ X`; per component the covariance is `Z Zᵀ / n_k` with the columns of `Z`
-/// `√r_i (x_i − μ)`, accumulated over blocks of points.
+/// `√r_i (x_i − μ)` for the points of positive responsibility, accumulated over slabs of 256
+/// of them (a point of zero responsibility adds exact zeros).
 fn m_step(data: &[f64], d: usize, resp: &[f64], k: usize, reg: f64) -> Result<Gmm, StatsError> {
     use faer::{Accum, Mat, MatRef, Par};
     let n = data.len() / d;
@@ -327,26 +328,42 @@ fn m_step(data: &[f64], d: usize, resp: &[f64], k: usize, reg: f64) -> Result<Gm
         .map(|c| {
             let nk = counts[c];
             let mu: Vec<f64> = (0..d).map(|j| sums[(j, c)] / nk).collect();
-            // Z Zᵀ accumulated over blocks of points, each block's Z a d × 256 slab.
+            // Z Zᵀ accumulated over slabs of up to 256 columns of Z. Only points of positive
+            // responsibility make columns: the others would add exact zeros, and in a mixture
+            // of many components they are most of the points (87 % of the pairs on 10,000
+            // paper-scale walk steps with 20 components).
             let mut z = Mat::<f64>::zeros(d, BLOCK.min(n));
             let mut cov = Mat::<f64>::zeros(d, d);
-            for (b, points) in data.chunks(BLOCK * d).enumerate() {
-                let m = points.len() / d;
-                for (i, x) in points.chunks_exact(d).enumerate() {
-                    let s = resp[(b * BLOCK + i) * k + c].sqrt();
-                    for ((zj, xj), mj) in z.col_as_slice_mut(i).iter_mut().zip(x).zip(&mu) {
-                        *zj = s * (xj - mj);
-                    }
-                }
-                let zb = z.subcols(0, m);
+            let mut filled = 0;
+            let mut accum = Accum::Replace;
+            let mut flush = |z: &Mat<f64>, filled: usize, accum: &mut Accum| {
+                let zb = z.subcols(0, filled);
                 faer::linalg::matmul::matmul(
                     cov.as_mut(),
-                    if b == 0 { Accum::Replace } else { Accum::Add },
+                    *accum,
                     zb,
                     zb.transpose(),
                     1.0 / nk,
                     Par::Seq,
                 );
+                *accum = Accum::Add;
+            };
+            for (x, row) in data.chunks_exact(d).zip(resp.chunks_exact(k)) {
+                if row[c] == 0.0 {
+                    continue;
+                }
+                let s = row[c].sqrt();
+                for ((zj, xj), mj) in z.col_as_slice_mut(filled).iter_mut().zip(x).zip(&mu) {
+                    *zj = s * (xj - mj);
+                }
+                filled += 1;
+                if filled == z.ncols() {
+                    flush(&z, filled, &mut accum);
+                    filled = 0;
+                }
+            }
+            if filled > 0 {
+                flush(&z, filled, &mut accum);
             }
             let mut flat = vec![0.0; d * d];
             for a in 0..d {
