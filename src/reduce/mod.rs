@@ -24,6 +24,7 @@
 mod data;
 mod fitted;
 mod fk_adjoint;
+mod fk_lanes;
 pub mod gplvm;
 mod params;
 mod pca;

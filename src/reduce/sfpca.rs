@@ -12,6 +12,7 @@ use rayon::prelude::*;
 
 use super::data::FunctionalSet;
 use super::fk_adjoint::{FkScratch, frame_error};
+use super::fk_lanes::{LANES, LaneFrames};
 use super::params::{SfpcaParams, SfpcaSelection, WeightSharing};
 use super::pca::{
     ReduceError, Reduction, Spectrum, coordinates, method_weights, numerical_rank, thin_spectrum,
@@ -219,15 +220,23 @@ impl SfpcaObjective<'_> {
             .into_par_iter()
             .map(|i| {
                 let y_hat = self.reconstructed_curves(st, i, w);
-                let mut scratch = FkScratch::default();
                 let mut g_y = vec![0.0; t * d];
-                let mut loss = 0.0;
-                for f in 0..t {
+                let targets = &self.targets[i];
+                // Four frames at a time (vector instructions), the last t mod 4 one by one.
+                let whole = t - t % LANES;
+                let mut loss = pulp::Arch::new().dispatch(LaneFrames {
+                    skeleton: &set.skeleton,
+                    frames: &y_hat[..whole * d],
+                    targets: &targets[..whole * nj],
+                    grad: gradient.then(|| &mut g_y[..whole * d]),
+                });
+                let mut scratch = FkScratch::default();
+                for f in whole..t {
                     let grad = gradient.then(|| &mut g_y[f * d..(f + 1) * d]);
                     loss += frame_error(
                         &set.skeleton,
                         &y_hat[f * d..(f + 1) * d],
-                        &self.targets[i][f * nj..(f + 1) * nj],
+                        &targets[f * nj..(f + 1) * nj],
                         &mut scratch,
                         grad,
                     );
