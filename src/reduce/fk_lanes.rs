@@ -33,11 +33,7 @@ impl V {
 
     #[inline(always)]
     fn zip(self, o: V, f: impl Fn(f64, f64) -> f64) -> V {
-        let mut out = [0.0; LANES];
-        for l in 0..LANES {
-            out[l] = f(self.0[l], o.0[l]);
-        }
-        V(out)
+        V(std::array::from_fn(|l| f(self.0[l], o.0[l])))
     }
 }
 
