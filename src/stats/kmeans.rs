@@ -9,7 +9,10 @@
 //! of a point to all centroids are computed a vector of centroids at a time from a transposed
 //! copy, instead of one `ndarray` zip per pair, and a k-means++ round updates the nearest
 //! distances with its new centroid only. On the paper-scale walk steps linfa's distance
-//! loops were about 40 % of the mixture search's time.
+//! loops were about 40 % of the mixture search's time. And a Lloyd pass skips the points
+//! whose label cannot change, by Hamerly's distance bounds ([`Centroids::assign_bounded`]),
+//! with the skipped points' distances computed in the same order: the same labels and
+//! inertia to the last bit.
 
 use rand::SeedableRng as _;
 use rand::distributions::{Distribution as _, WeightedIndex};
@@ -78,13 +81,29 @@ pub fn kmeans_labels(
     let mut labels = vec![0; n];
     let mut nearest = vec![0.0; n];
     let mut best: Option<(f64, Centroids)> = None;
+    let mut bounds = vec![Bounds::default(); n];
     for _ in 0..params.runs.max(1) {
         let mut centroids = plus_plus_start(data, d, k, &mut rng);
         let mut iterations = 0;
+        let mut moved: Option<Vec<f64>> = None;
         let inertia = loop {
-            centroids.assign(data, &mut labels, &mut nearest);
+            centroids.assign_bounded(
+                data,
+                &mut labels,
+                &mut nearest,
+                &mut bounds,
+                moved.as_deref(),
+            );
             let next = centroids.updated(data, &labels);
             let shift = squared_distance(&centroids.rows, &next.rows).sqrt();
+            moved = Some(
+                centroids
+                    .rows
+                    .chunks_exact(d)
+                    .zip(next.rows.chunks_exact(d))
+                    .map(|(a, b)| squared_distance(a, b).sqrt())
+                    .collect(),
+            );
             centroids = next;
             iterations += 1;
             if shift < TOLERANCE || iterations == params.max_iterations.max(1) {
@@ -178,6 +197,76 @@ impl Centroids {
             });
     }
 
+    /// [`Centroids::assign`]'s labels and squared distances, skipping the points whose label
+    /// cannot change (Hamerly 2010). `bounds` holds, per point, an upper bound of the distance
+    /// to its centroid and a lower bound of the distance to every other one, from the last
+    /// pass; `moved` is how far each centroid moved since (`None`: a first pass, every point
+    /// in full). While the upper bound stays below the lower one by a margin far above the
+    /// rounding, the label is the strict nearest and stays; its squared distance is then
+    /// computed alone, in the same order as the full pass, so `nearest` (and the inertia) is
+    /// the full pass's to the last bit. The other points get the full pass.
+    fn assign_bounded(
+        &self,
+        data: &[f64],
+        labels: &mut [usize],
+        nearest: &mut [f64],
+        bounds: &mut [Bounds],
+        moved: Option<&[f64]>,
+    ) {
+        let (k, d) = (self.k, self.d);
+        // The largest move, and the largest but one (for a point of that centroid).
+        let (mut top, mut second, mut top_at) = (0.0f64, 0.0f64, usize::MAX);
+        for (c, &m) in moved.unwrap_or(&[]).iter().enumerate() {
+            if m > top {
+                (second, top, top_at) = (top, m, c);
+            } else if m > second {
+                second = m;
+            }
+        }
+        data.par_chunks(BLOCK * d)
+            .zip(labels.par_chunks_mut(BLOCK))
+            .zip(nearest.par_chunks_mut(BLOCK))
+            .zip(bounds.par_chunks_mut(BLOCK))
+            .for_each(|(((points, labels), nearest), bounds)| {
+                let mut distances = vec![0.0; k];
+                for (((x, label), near), b) in
+                    points.chunks_exact(d).zip(labels).zip(nearest).zip(bounds)
+                {
+                    if let Some(moved) = moved {
+                        let a = *label;
+                        b.upper += moved[a];
+                        b.lower -= if a == top_at { second } else { top };
+                        if b.separated() {
+                            let own = squared_distance(&self.rows[a * d..(a + 1) * d], x);
+                            b.upper = own.sqrt();
+                            if b.separated() {
+                                *near = own;
+                                continue;
+                            }
+                        }
+                    }
+                    squared_distances(x, &self.columns, &mut distances);
+                    let (mut at, mut min) = (0, distances[0]);
+                    for (c, &v) in distances.iter().enumerate() {
+                        if v < min {
+                            (at, min) = (c, v);
+                        }
+                    }
+                    let runner_up = distances
+                        .iter()
+                        .enumerate()
+                        .filter(|&(c, _)| c != at)
+                        .fold(f64::INFINITY, |m, (_, &v)| m.min(v));
+                    *label = at;
+                    *near = min;
+                    *b = Bounds {
+                        upper: min.sqrt(),
+                        lower: runner_up.sqrt(),
+                    };
+                }
+            });
+    }
+
     /// The m_k-means update: each centroid the mean of its points and its old position.
     fn updated(&self, data: &[f64], labels: &[usize]) -> Centroids {
         let d = self.d;
@@ -196,6 +285,23 @@ impl Centroids {
             row.iter_mut().for_each(|v| *v /= count as f64);
         }
         Centroids::new(sums, self.k, d)
+    }
+}
+
+/// A point's distance bounds in [`Centroids::assign_bounded`] (not squared).
+#[derive(Clone, Copy, Debug, Default)]
+struct Bounds {
+    /// At least the distance to the point's centroid.
+    upper: f64,
+    /// At most the distance to any other centroid.
+    lower: f64,
+}
+
+impl Bounds {
+    /// Whether the point's centroid is certainly its strict nearest: the bounds apart by far
+    /// more than their rounding (relative 1e-9, and an absolute 1e-300 for zero distances).
+    fn separated(&self) -> bool {
+        self.upper * (1.0 + 1e-9) + 1e-300 < self.lower
     }
 }
 
@@ -307,6 +413,46 @@ mod tests {
             let ours = kmeans_labels(&data, n, d, &single).unwrap();
             assert_eq!(ours, linfa_labels(&data, n, d, &single), "one start, k {k}");
         }
+    }
+
+    #[test]
+    fn the_bounded_pass_equals_the_full_pass_at_every_iteration() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(8);
+        let (n, d, k) = (2000, 5, 9);
+        let data: Vec<f64> = (0..n * d)
+            .map(|i| ((i / d) % 6) as f64 * 0.7 + rng.sample::<f64, _>(StandardNormal))
+            .collect();
+        let mut draws = rand_xoshiro::Xoshiro256Plus::seed_from_u64(2);
+        let mut centroids = plus_plus_start(&data, d, k, &mut draws);
+        let (mut labels, mut nearest) = (vec![0; n], vec![0.0; n]);
+        let (mut full_labels, mut full_nearest) = (vec![0; n], vec![0.0; n]);
+        let mut bounds = vec![Bounds::default(); n];
+        let mut moved: Option<Vec<f64>> = None;
+        let mut skipped_any = false;
+        for _ in 0..30 {
+            centroids.assign_bounded(
+                &data,
+                &mut labels,
+                &mut nearest,
+                &mut bounds,
+                moved.as_deref(),
+            );
+            centroids.assign(&data, &mut full_labels, &mut full_nearest);
+            assert_eq!(labels, full_labels);
+            assert_eq!(nearest, full_nearest);
+            skipped_any |= moved.is_some() && bounds.iter().any(Bounds::separated);
+            let next = centroids.updated(&data, &labels);
+            moved = Some(
+                centroids
+                    .rows
+                    .chunks_exact(d)
+                    .zip(next.rows.chunks_exact(d))
+                    .map(|(a, b)| squared_distance(a, b).sqrt())
+                    .collect(),
+            );
+            centroids = next;
+        }
+        assert!(skipped_any, "the bounds never skipped a point");
     }
 
     #[test]
