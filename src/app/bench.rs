@@ -105,6 +105,72 @@ pub fn frame_times(
             crate::analysis::tsne(&x, n, 20, 30.0, 1000, 0).map(|_| ())
         })
     });
+    let (times, cpu_mean_ms) = run_frames(&ctx, &mut app, frames, background.is_some(), |_, _| {});
+    let tsne_running_to_the_end = background.map(|t| {
+        let running = !t.is_finished();
+        let _ = t.join();
+        running
+    });
+    Ok(summary(
+        &app,
+        skeletons,
+        times,
+        cpu_mean_ms,
+        tsne_running_to_the_end,
+    ))
+}
+
+/// Frame times on a database of the user's (a TOML description, loaded through the on-disk
+/// cache as the app loads it) while the primitive changes every `switch_every` frames, paced
+/// at 60 Hz: what a user browsing a large database sees. A switch only drops the view's
+/// state; the clips are already in memory and the heavy work (models, t-SNE) runs in
+/// background jobs, so no frame should wait for it. Returns the figures and the number of
+/// primitives cycled through.
+pub fn switching_frame_times(
+    database: &std::path::Path,
+    frames: usize,
+    switch_every: usize,
+) -> Result<(FrameTimes, usize), String> {
+    let config = crate::database::DatabaseConfig::from_path(database).map_err(|e| e.to_string())?;
+    let cache = crate::database::default_cache_dir();
+    let (db, _) = crate::database::load_or_build(&config, Some(&cache), &NoProgress)
+        .map_err(|e| e.to_string())?;
+    let primitives = db.primitives.len();
+    if primitives == 0 {
+        return Err(format!("{}: no primitives", database.display()));
+    }
+    let ctx = egui::Context::default();
+    let mut state = AppState::new(Some(ctx.clone()));
+    state.source = DataSource::Database(database.to_path_buf());
+    state.config = Some(config);
+    state.db = Some(Arc::new(db));
+    state.primitive = usize::MAX;
+    state.select_primitive(0);
+    state.invalidate();
+    let mut app = MotionAtlasApp::headless(state, true);
+    let every = switch_every.max(1);
+    let (times, cpu_mean_ms) = run_frames(&ctx, &mut app, frames, true, |app, f| {
+        if f % every == 0 {
+            app.state.select_primitive((f / every) % primitives);
+        }
+    });
+    let skeletons = app.state.scene.actors.len();
+    Ok((
+        summary(&app, skeletons, times, cpu_mean_ms, None),
+        primitives,
+    ))
+}
+
+/// Runs `frames` UI frames (after 10 unmeasured ones) at 1440 × 900, calling `before` ahead of
+/// each with the app and the frame's index; paced at 60 Hz when `paced`. Returns the frames'
+/// wall times in ms and the UI thread's mean CPU time per frame.
+fn run_frames(
+    ctx: &egui::Context,
+    app: &mut MotionAtlasApp,
+    frames: usize,
+    paced: bool,
+    mut before: impl FnMut(&mut MotionAtlasApp, usize),
+) -> (Vec<f64>, Option<f64>) {
     let mut times = Vec::with_capacity(frames);
     let mut cpu_start = None;
     let mut input = egui::RawInput {
@@ -120,13 +186,14 @@ pub fn frame_times(
         }
         input.time = Some(f as f64 / 60.0);
         let started = Instant::now();
+        before(app, f);
         let output = ctx.run_ui(input.take(), |ui| app.draw(ui));
         let _ = ctx.tessellate(output.shapes, output.pixels_per_point);
         let elapsed = started.elapsed();
         if f >= 10 {
             times.push(elapsed.as_secs_f64() * 1e3);
         }
-        if background.is_some() {
+        if paced {
             std::thread::sleep(
                 std::time::Duration::from_secs_f64(1.0 / 60.0).saturating_sub(elapsed),
             );
@@ -139,23 +206,32 @@ pub fn frame_times(
     let cpu_mean_ms = cpu_start
         .zip(thread_cpu_seconds())
         .map(|(a, b)| (b - a) * 1e3 / frames.max(1) as f64);
-    let tsne_running_to_the_end = background.map(|t| {
-        let running = !t.is_finished();
-        let _ = t.join();
-        running
-    });
+    (times, cpu_mean_ms)
+}
+
+/// The figures of a run.
+fn summary(
+    app: &MotionAtlasApp,
+    skeletons: usize,
+    mut times: Vec<f64>,
+    cpu_mean_ms: Option<f64>,
+    tsne_running_to_the_end: Option<bool>,
+) -> FrameTimes {
     times.sort_by(f64::total_cmp);
-    Ok(FrameTimes {
+    FrameTimes {
         skeletons,
-        frames,
+        frames: times.len(),
         mean_ms: times.iter().sum::<f64>() / times.len().max(1) as f64,
-        p95_ms: times[(times.len() * 95 / 100).min(times.len() - 1)],
-        max_ms: times[times.len() - 1],
+        p95_ms: times
+            .get((times.len() * 95 / 100).min(times.len().saturating_sub(1)))
+            .copied()
+            .unwrap_or(0.0),
+        max_ms: times.last().copied().unwrap_or(0.0),
         capsules: app.viewport.batch().capsules.len(),
         shadows: app.viewport.batch().blobs.len(),
         line_vertices: app.viewport.vertex_count(),
         draw_calls: app.viewport.batch().draw_calls().len(),
         cpu_mean_ms,
         tsne_running_to_the_end,
-    })
+    }
 }

@@ -99,6 +99,12 @@ pub enum BenchWhat {
         /// (frames paced at 60 Hz); 0 skips it.
         #[arg(long, default_value_t = 10000)]
         during_tsne: usize,
+        /// Also run on this database (TOML), the primitive switched every `--switch-every`
+        /// frames, paced at 60 Hz (e.g. the paper-scale database of `bench paper-scale`).
+        #[arg(long)]
+        database: Option<PathBuf>,
+        #[arg(long, default_value_t = 30)]
+        switch_every: usize,
     },
     /// The paper's database size: a generated database of 10 primitives from the shared
     /// captures (replicated with perturbed rotations up to `--frames`), its `build-db` and
@@ -272,6 +278,8 @@ pub fn run(args: &BenchArgs) -> CliResult {
             frames,
             gallery,
             during_tsne,
+            database,
+            switch_every,
         } => {
             use crate::app::bench::Layout;
             let mut runs = vec![
@@ -306,6 +314,22 @@ pub fn run(args: &BenchArgs) -> CliResult {
                     t.shadows,
                     t.line_vertices,
                     t.draw_calls,
+                );
+            }
+            if let Some(database) = database {
+                let (t, primitives) =
+                    crate::app::bench::switching_frame_times(database, *frames, *switch_every)?;
+                let cpu = t.cpu_mean_ms.map_or(String::new(), |c| {
+                    format!("; UI-thread CPU {c:.2} ms per frame")
+                });
+                println!(
+                    "UI frame on {} switching among {primitives} primitives every {} frames: mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames{cpu}",
+                    database.display(),
+                    switch_every.max(&1),
+                    t.mean_ms,
+                    t.p95_ms,
+                    t.max_ms,
+                    t.frames,
                 );
             }
             Ok(())
