@@ -235,3 +235,18 @@ fn summary(
         tsne_running_to_the_end,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_missing_or_broken_database_is_a_clear_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("nowhere.toml");
+        let e = super::switching_frame_times(&missing, 5, 2).unwrap_err();
+        assert!(e.contains("nowhere.toml"), "{e}");
+        let broken = dir.path().join("broken.toml");
+        std::fs::write(&broken, "name = [unclosed\n").unwrap();
+        let e = super::switching_frame_times(&broken, 5, 2).unwrap_err();
+        assert!(e.contains("broken.toml") && e.contains("line 1"), "{e}");
+    }
+}

@@ -11,6 +11,7 @@
 
 use glam::DVec3;
 
+use super::fk_adjoint::{FkScratch, frame_error};
 use crate::motion::Skeleton;
 
 /// Frames per call of [`frame_errors`].
@@ -361,10 +362,11 @@ pub fn frame_errors(
     loss.0
 }
 
-/// [`frame_errors`] over consecutive groups of [`LANES`] frames (a multiple of it), as one
-/// `pulp` operation: `pulp::Arch::new().dispatch(LaneFrames { … })` compiles the loop for the
-/// CPU's vector instructions. Returns the squared errors summed frame after frame, as a loop
-/// over `frame_error` sums them: the same rounding, so the same objective to the last bit.
+/// The squared joint-position errors of a clip's frames, summed, as one `pulp` operation:
+/// `pulp::Arch::new().dispatch(LaneFrames { … })` compiles the loop for the CPU's vector
+/// instructions. Groups of [`LANES`] frames go through [`frame_errors`], the last `T mod 4`
+/// through the scalar `frame_error`; the errors are summed frame after frame, as a loop over
+/// `frame_error` sums them, so the total is that loop's to the last bit.
 pub struct LaneFrames<'a> {
     pub skeleton: &'a Skeleton,
     /// Rows of d features.
@@ -382,20 +384,31 @@ impl pulp::WithSimd for LaneFrames<'_> {
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> f64 {
         let nj = self.skeleton.num_joints();
         let d = 3 + 4 * nj;
+        let t = self.frames.len() / d;
+        let whole = t - t % LANES;
         let mut scratch = LaneScratch::default();
         let mut grad = self.grad;
         let mut loss = 0.0;
-        for (g, (frames, targets)) in (0..self.frames.len() / (LANES * d)).zip(
-            self.frames
-                .chunks_exact(LANES * d)
-                .zip(self.targets.chunks_exact(LANES * nj)),
-        ) {
+        for f in (0..whole).step_by(LANES) {
             let rows = grad
                 .as_deref_mut()
-                .map(|grad| &mut grad[g * LANES * d..(g + 1) * LANES * d]);
+                .map(|grad| &mut grad[f * d..(f + LANES) * d]);
+            let frames = &self.frames[f * d..(f + LANES) * d];
+            let targets = &self.targets[f * nj..(f + LANES) * nj];
             for e in frame_errors(self.skeleton, frames, targets, &mut scratch, rows) {
                 loss += e;
             }
+        }
+        let mut scratch = FkScratch::default();
+        for f in whole..t {
+            loss += frame_error(
+                self.skeleton,
+                &self.frames[f * d..(f + 1) * d],
+                &self.targets[f * nj..(f + 1) * nj],
+                &mut scratch,
+                grad.as_deref_mut()
+                    .map(|grad| &mut grad[f * d..(f + 1) * d]),
+            );
         }
         loss
     }
@@ -403,7 +416,6 @@ impl pulp::WithSimd for LaneFrames<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::fk_adjoint::{FkScratch, frame_error};
     use super::*;
     use crate::motion::Joint;
 
@@ -434,60 +446,53 @@ mod tests {
         let targets: Vec<DVec3> = (0..LANES * nj)
             .map(|i| DVec3::new(i as f64, (i * 7 % 5) as f64 - 2.0, 3.0 - i as f64 * 0.5))
             .collect();
-        let mut grad = vec![0.25; LANES * d];
-        let losses = frame_errors(
-            &skeleton,
-            &frames,
-            &targets,
-            &mut LaneScratch::default(),
-            Some(&mut grad),
-        );
-        let mut scalar_grad = vec![0.25; LANES * d];
-        let mut scalar_losses = [0.0; LANES];
-        let mut scratch = FkScratch::default();
-        for l in 0..LANES {
-            scalar_losses[l] = frame_error(
-                &skeleton,
-                &frames[l * d..(l + 1) * d],
-                &targets[l * nj..(l + 1) * nj],
-                &mut scratch,
-                Some(&mut scalar_grad[l * d..(l + 1) * d]),
-            );
-        }
+        // The scalar frames, one by one: their errors and gradients (added to 0.25).
+        let scalar = |frames: &[f64], targets: &[DVec3]| {
+            let mut scratch = FkScratch::default();
+            let mut grad = vec![0.25; frames.len()];
+            let losses: Vec<f64> = (0..frames.len() / d)
+                .map(|f| {
+                    frame_error(
+                        &skeleton,
+                        &frames[f * d..(f + 1) * d],
+                        &targets[f * nj..(f + 1) * nj],
+                        &mut scratch,
+                        Some(&mut grad[f * d..(f + 1) * d]),
+                    )
+                })
+                .collect();
+            (losses, grad)
+        };
         // The same operations in the same order: equal to the last bit.
-        assert_eq!(losses, scalar_losses);
+        let (scalar_losses, scalar_grad) = scalar(&frames, &targets);
+        let mut grad = vec![0.25; LANES * d];
+        let mut scratch = LaneScratch::default();
+        let losses = frame_errors(&skeleton, &frames, &targets, &mut scratch, Some(&mut grad));
+        assert_eq!(losses.to_vec(), scalar_losses);
         assert_eq!(grad, scalar_grad);
-        let no_grad = frame_errors(
-            &skeleton,
-            &frames,
-            &targets,
-            &mut LaneScratch::default(),
-            None,
-        );
+        let no_grad = frame_errors(&skeleton, &frames, &targets, &mut scratch, None);
         assert_eq!(no_grad, losses);
-        // And through the dispatched loop over two groups, summed frame after frame.
-        let (mut frames8, mut targets8) = (frames.clone(), targets.clone());
-        frames8.extend(frames.iter().rev());
-        targets8.extend(targets.iter().rev());
-        let mut grad8 = vec![0.0; 2 * LANES * d];
+        // A clip of two groups and a tail of three, through the dispatched loop, summed frame
+        // after frame.
+        let mut clip = frames.clone();
+        clip.extend(frames.iter().rev());
+        clip.extend(&frames[..3 * d]);
+        let mut clip_targets = targets.clone();
+        clip_targets.extend(targets.iter().rev());
+        clip_targets.extend(&targets[..3 * nj]);
+        let mut grad = vec![0.25; clip.len()];
         let total = pulp::Arch::new().dispatch(LaneFrames {
             skeleton: &skeleton,
-            frames: &frames8,
-            targets: &targets8,
-            grad: Some(&mut grad8),
+            frames: &clip,
+            targets: &clip_targets,
+            grad: Some(&mut grad),
         });
+        let (scalar_losses, scalar_grad) = scalar(&clip, &clip_targets);
         let mut scalar_total = 0.0;
-        let mut scalar_grad8 = vec![0.0; 2 * LANES * d];
-        for f in 0..2 * LANES {
-            scalar_total += frame_error(
-                &skeleton,
-                &frames8[f * d..(f + 1) * d],
-                &targets8[f * nj..(f + 1) * nj],
-                &mut scratch,
-                Some(&mut scalar_grad8[f * d..(f + 1) * d]),
-            );
+        for e in scalar_losses {
+            scalar_total += e;
         }
         assert_eq!(total, scalar_total);
-        assert_eq!(grad8, scalar_grad8);
+        assert_eq!(grad, scalar_grad);
     }
 }

@@ -11,8 +11,7 @@ use rand::SeedableRng as _;
 use rayon::prelude::*;
 
 use super::data::FunctionalSet;
-use super::fk_adjoint::{FkScratch, frame_error};
-use super::fk_lanes::{LANES, LaneFrames};
+use super::fk_lanes::LaneFrames;
 use super::params::{SfpcaParams, SfpcaSelection, WeightSharing};
 use super::pca::{
     ReduceError, Reduction, Spectrum, coordinates, method_weights, numerical_rank, thin_spectrum,
@@ -221,26 +220,13 @@ impl SfpcaObjective<'_> {
             .map(|i| {
                 let y_hat = self.reconstructed_curves(st, i, w);
                 let mut g_y = vec![0.0; t * d];
-                let targets = &self.targets[i];
-                // Four frames at a time (vector instructions), the last t mod 4 one by one.
-                let whole = t - t % LANES;
-                let mut loss = pulp::Arch::new().dispatch(LaneFrames {
+                // Four frames at a time (vector instructions), bit-identical to frame_error.
+                let loss = pulp::Arch::new().dispatch(LaneFrames {
                     skeleton: &set.skeleton,
-                    frames: &y_hat[..whole * d],
-                    targets: &targets[..whole * nj],
-                    grad: gradient.then(|| &mut g_y[..whole * d]),
+                    frames: &y_hat,
+                    targets: &self.targets[i],
+                    grad: gradient.then_some(&mut g_y[..]),
                 });
-                let mut scratch = FkScratch::default();
-                for f in whole..t {
-                    let grad = gradient.then(|| &mut g_y[f * d..(f + 1) * d]);
-                    loss += frame_error(
-                        &set.skeleton,
-                        &y_hat[f * d..(f + 1) * d],
-                        &targets[f * nj..(f + 1) * nj],
-                        &mut scratch,
-                        grad,
-                    );
-                }
                 if !gradient {
                     return (loss, Vec::new());
                 }

@@ -96,14 +96,7 @@ pub fn kmeans_labels(
             );
             let next = centroids.updated(data, &labels);
             let shift = squared_distance(&centroids.rows, &next.rows).sqrt();
-            moved = Some(
-                centroids
-                    .rows
-                    .chunks_exact(d)
-                    .zip(next.rows.chunks_exact(d))
-                    .map(|(a, b)| squared_distance(a, b).sqrt())
-                    .collect(),
-            );
+            moved = Some(centroids.moves_to(&next));
             centroids = next;
             iterations += 1;
             if shift < TOLERANCE || iterations == params.max_iterations.max(1) {
@@ -204,7 +197,8 @@ impl Centroids {
     /// in full). While the upper bound stays below the lower one by a margin far above the
     /// rounding, the label is the strict nearest and stays; its squared distance is then
     /// computed alone, in the same order as the full pass, so `nearest` (and the inertia) is
-    /// the full pass's to the last bit. The other points get the full pass.
+    /// the full pass's to the last bit. The other points get the full pass. Returns how many
+    /// points were skipped.
     fn assign_bounded(
         &self,
         data: &[f64],
@@ -212,7 +206,7 @@ impl Centroids {
         nearest: &mut [f64],
         bounds: &mut [Bounds],
         moved: Option<&[f64]>,
-    ) {
+    ) -> usize {
         let (k, d) = (self.k, self.d);
         // The largest move, and the largest but one (for a point of that centroid).
         let (mut top, mut second, mut top_at) = (0.0f64, 0.0f64, usize::MAX);
@@ -227,8 +221,9 @@ impl Centroids {
             .zip(labels.par_chunks_mut(BLOCK))
             .zip(nearest.par_chunks_mut(BLOCK))
             .zip(bounds.par_chunks_mut(BLOCK))
-            .for_each(|(((points, labels), nearest), bounds)| {
+            .map(|(((points, labels), nearest), bounds)| {
                 let mut distances = vec![0.0; k];
+                let mut skipped = 0;
                 for (((x, label), near), b) in
                     points.chunks_exact(d).zip(labels).zip(nearest).zip(bounds)
                 {
@@ -241,6 +236,7 @@ impl Centroids {
                             b.upper = own.sqrt();
                             if b.separated() {
                                 *near = own;
+                                skipped += 1;
                                 continue;
                             }
                         }
@@ -264,7 +260,18 @@ impl Centroids {
                         lower: runner_up.sqrt(),
                     };
                 }
-            });
+                skipped
+            })
+            .sum()
+    }
+
+    /// How far each centroid moves to its place in `next` (not squared).
+    fn moves_to(&self, next: &Centroids) -> Vec<f64> {
+        self.rows
+            .chunks_exact(self.d)
+            .zip(next.rows.chunks_exact(self.d))
+            .map(|(a, b)| squared_distance(a, b).sqrt())
+            .collect()
     }
 
     /// The m_k-means update: each centroid the mean of its points and its old position.
@@ -428,9 +435,9 @@ mod tests {
         let (mut full_labels, mut full_nearest) = (vec![0; n], vec![0.0; n]);
         let mut bounds = vec![Bounds::default(); n];
         let mut moved: Option<Vec<f64>> = None;
-        let mut skipped_any = false;
+        let mut skipped = 0;
         for _ in 0..30 {
-            centroids.assign_bounded(
+            skipped += centroids.assign_bounded(
                 &data,
                 &mut labels,
                 &mut nearest,
@@ -440,19 +447,12 @@ mod tests {
             centroids.assign(&data, &mut full_labels, &mut full_nearest);
             assert_eq!(labels, full_labels);
             assert_eq!(nearest, full_nearest);
-            skipped_any |= moved.is_some() && bounds.iter().any(Bounds::separated);
             let next = centroids.updated(&data, &labels);
-            moved = Some(
-                centroids
-                    .rows
-                    .chunks_exact(d)
-                    .zip(next.rows.chunks_exact(d))
-                    .map(|(a, b)| squared_distance(a, b).sqrt())
-                    .collect(),
-            );
+            moved = Some(centroids.moves_to(&next));
             centroids = next;
         }
-        assert!(skipped_any, "the bounds never skipped a point");
+        // 30 passes over 2,000 points; the first is full.
+        assert!(skipped > 20_000, "the bounds skipped only {skipped} points");
     }
 
     #[test]
