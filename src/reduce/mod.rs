@@ -31,13 +31,15 @@ mod pca;
 mod sfpca;
 #[cfg(test)]
 mod sfpca_dense;
+mod sfpca_fit;
 
 pub use data::FunctionalSet;
 pub use fitted::FittedReduction;
 pub(crate) use fk_adjoint::{FkScratch, frame_error};
 pub use params::{MethodParams, ReductionParams, SfpcaParams, SfpcaSelection, WeightSharing};
 pub use pca::{ReduceError, Reduction, normalization_weights};
-pub use sfpca::{SfpcaObjective, SfpcaReport, WEIGHT_FIT_CLIPS, fit_sfpca_on, sfpca_objective};
+pub use sfpca::{SfpcaObjective, SfpcaReport, sfpca_objective};
+pub use sfpca_fit::{WEIGHT_FIT_CLIPS, fit_sfpca_on};
 
 /// The reduction methods.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]

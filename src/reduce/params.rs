@@ -5,7 +5,7 @@ use super::data::FunctionalSet;
 use super::fitted::FittedReduction;
 use super::gplvm::{GplvmParams, fit_gplvm};
 use super::pca::{ReduceError, Reduction};
-use super::sfpca::fit_sfpca;
+use super::sfpca_fit::fit_sfpca;
 use crate::progress::Progress;
 
 /// A method with its settings.

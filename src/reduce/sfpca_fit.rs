@@ -1,0 +1,281 @@
+//! Fitting the eq. 7 weights: L-BFGS-B on [`SfpcaObjective`] from the better of two start
+//! points, on a bounded subset of the clips.
+
+use std::time::Instant;
+
+use rand::SeedableRng as _;
+
+use super::data::FunctionalSet;
+use super::params::{SfpcaParams, SfpcaSelection, WeightSharing};
+use super::pca::{ReduceError, Reduction, method_weights};
+use super::sfpca::{SfpcaObjective, SfpcaReport, sfpca_objective};
+use super::{Method, WeightSource};
+use crate::progress::Progress;
+
+/// At most this many clips fit the eq. 7 weights: above it, the weights are optimized on a
+/// seeded random subset of this size (the objective, its start point and the best-of choice
+/// are all measured there), and the PCA at those weights then uses every clip. One objective
+/// evaluation costs O(N M²) for N clips, and a fit runs up to a few hundred: the bound keeps a
+/// fit at about a minute however large the primitive. Every primitive of the paper's database
+/// (749 clips at most) is below it.
+pub const WEIGHT_FIT_CLIPS: usize = 1000;
+
+/// Fits SFPCA at `dims` (eq. 7), started from the better of the all-ones and normalization
+/// weights, on at most [`WEIGHT_FIT_CLIPS`] clips. `progress` gets the objective after every gradient evaluation and is polled for
+/// cancellation.
+pub(crate) fn fit_sfpca(
+    set: &FunctionalSet,
+    dims: usize,
+    params: &SfpcaParams,
+    progress: &dyn Progress,
+) -> Result<Reduction, ReduceError> {
+    fit_sfpca_on(set, dims, params, progress, WEIGHT_FIT_CLIPS)
+}
+
+/// [`fit_sfpca`] with the weights fitted on at most `weight_clips` clips (`usize::MAX`: on
+/// all of them, what the benchmarks compare against).
+pub fn fit_sfpca_on(
+    set: &FunctionalSet,
+    dims: usize,
+    params: &SfpcaParams,
+    progress: &dyn Progress,
+    weight_clips: usize,
+) -> Result<Reduction, ReduceError> {
+    let started = Instant::now();
+    let d = set.dims;
+    let subset = bounded(set, weight_clips, dims);
+    let fit_set = subset.as_ref().unwrap_or(set);
+    let objective = sfpca_objective(fit_set, dims);
+    let ones = vec![1.0; d];
+    let norm = method_weights(set, Method::Nfpca);
+    let (w0, start, f0) = start_point(&objective, &ones, &norm)?;
+    let run = optimize_weights(&objective, &w0, f0, params, progress)?;
+    let (f_best, w_best) = (run.f_best, run.w_best);
+    let (w_kept, kept) = match params.selection {
+        SfpcaSelection::Optimum => (w_best, WeightSource::Optimum),
+        SfpcaSelection::BestOf => {
+            // Eq. 7 minimizes the squared distance; the reported error is the plain mean
+            // distance. Keep the candidate with the lowest mean distance on the training clips.
+            let mut scored = Vec::new();
+            for (w, source) in [
+                (w_best, WeightSource::Optimum),
+                (ones, WeightSource::Ones),
+                (norm, WeightSource::Normalization),
+            ] {
+                scored.push((objective.mean_distance(&w)?, w, source));
+            }
+            scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (_, w, source) = scored.swap_remove(0);
+            (w, source)
+        }
+    };
+    let f_kept = if kept == WeightSource::Optimum {
+        f_best
+    } else {
+        objective.evaluate(&w_kept, false)?.0
+    };
+    let report = SfpcaReport {
+        dims,
+        objective_initial: f0,
+        objective: f_kept,
+        iterations: run.counts.gradients,
+        evaluations: run.counts.evaluations,
+        seconds: started.elapsed().as_secs_f64(),
+        start,
+        kept,
+        selection: params.selection,
+        message: run.message,
+    };
+    Ok(Reduction::fit_weighted(set, Method::Sfpca, w_kept, kept, dims)?.with_report(report))
+}
+
+/// A random subset (seed 0) of at most `clips` of `set`'s clips (at least `dims + 2`), or `None`
+/// when `set` is no larger.
+fn bounded(set: &FunctionalSet, clips: usize, dims: usize) -> Option<FunctionalSet> {
+    let clips = clips.max(dims + 2);
+    if set.len() <= clips {
+        return None;
+    }
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(0);
+    let mut rows = rand::seq::index::sample(&mut rng, set.len(), clips).into_vec();
+    rows.sort_unstable();
+    Some(set.subset(&rows))
+}
+
+/// The better of the all-ones and normalization weights on `objective` (ones on ties).
+fn start_point(
+    objective: &SfpcaObjective,
+    ones: &[f64],
+    norm: &[f64],
+) -> Result<(Vec<f64>, WeightSource, f64), ReduceError> {
+    let f_ones = objective.evaluate(ones, false)?.0;
+    let f_norm = objective.evaluate(norm, false)?.0;
+    Ok(if f_norm < f_ones {
+        (norm.to_vec(), WeightSource::Normalization, f_norm)
+    } else {
+        (ones.to_vec(), WeightSource::Ones, f_ones)
+    })
+}
+
+/// Objective and gradient evaluations of an L-BFGS-B run.
+#[derive(Clone, Copy, Debug, Default)]
+struct RunCounts {
+    evaluations: usize,
+    gradients: usize,
+}
+
+/// One L-BFGS-B run of eq. 7 and the best weights it evaluated.
+struct WeightRun {
+    f_best: f64,
+    w_best: Vec<f64>,
+    counts: RunCounts,
+    /// The optimizer's stopping message.
+    message: String,
+}
+
+/// Minimizes `objective` by L-BFGS-B from `w0` (objective `f0`), each weight at least
+/// `params.lower_bound`. `progress` gets the objective after every gradient evaluation and is
+/// polled for cancellation.
+fn optimize_weights(
+    objective: &SfpcaObjective,
+    w0: &[f64],
+    f0: f64,
+    params: &SfpcaParams,
+    progress: &dyn Progress,
+) -> Result<WeightRun, ReduceError> {
+    let d = w0.len();
+    let theta0 = compress(w0, params.sharing);
+    let np = theta0.len();
+    let bounds = rcompat_lbfgsb::Bounds::new(vec![params.lower_bound; np], vec![f64::INFINITY; np])
+        .map_err(|e| ReduceError::Optimizer(format!("{e:?}")))?;
+    let mut control = rcompat_lbfgsb::OptimControl::default_for_dimension(np);
+    control.maxit = params.max_iterations;
+    control.factr = params.factr;
+    control.pgtol = params.pgtol;
+    let cancelled = std::cell::Cell::new(false);
+    let failure = std::cell::RefCell::new(None);
+    let evaluations = std::cell::Cell::new(0usize);
+    let gradients = std::cell::Cell::new(0usize);
+    let best = std::cell::RefCell::new((f0, w0.to_vec()));
+    // (parameters, objective, gradient) of the last value evaluation.
+    type Evaluated = (Vec<f64>, f64, Vec<f64>);
+    let cached: std::cell::RefCell<Option<Evaluated>> = std::cell::RefCell::new(None);
+    // Reports an iteration; `false` when the caller asked to stop.
+    let on_iter = |iteration: usize, f: f64| {
+        progress.objective(iteration, f);
+        !progress.is_cancelled()
+    };
+    let value = |theta: &[f64]| -> f64 {
+        if cancelled.get() {
+            return f64::NAN;
+        }
+        evaluations.set(evaluations.get() + 1);
+        let w = expand(theta, params.sharing, d);
+        // The optimizer asks for the gradient at the same point right after the value: compute
+        // both at once (the gradient costs less than a second evaluation).
+        match objective.evaluate(&w, true) {
+            Ok((f, g)) => {
+                *cached.borrow_mut() = g.map(|g| (theta.to_vec(), f, g));
+                let mut b = best.borrow_mut();
+                if f < b.0 {
+                    *b = (f, w);
+                }
+                f
+            }
+            Err(e) => {
+                *failure.borrow_mut() = Some(e);
+                f64::NAN
+            }
+        }
+    };
+    let grad = |theta: &[f64]| -> Vec<f64> {
+        if cancelled.get() {
+            return vec![f64::NAN; theta.len()];
+        }
+        gradients.set(gradients.get() + 1);
+        let hit = cached.borrow_mut().take().filter(|(x, _, _)| x == theta);
+        if let Some((_, f, g)) = hit {
+            if !on_iter(gradients.get(), f) {
+                cancelled.set(true);
+            }
+            return reduce_gradient(&g, params.sharing);
+        }
+        let w = expand(theta, params.sharing, d);
+        match objective.evaluate(&w, true) {
+            Ok((f, Some(g))) => {
+                if !on_iter(gradients.get(), f) {
+                    cancelled.set(true);
+                }
+                reduce_gradient(&g, params.sharing)
+            }
+            Ok(_) => vec![0.0; theta.len()],
+            Err(e) => {
+                *failure.borrow_mut() = Some(e);
+                vec![f64::NAN; theta.len()]
+            }
+        }
+    };
+    let result = rcompat_lbfgsb::optim_lbfgsb_with_gradient(theta0, bounds, value, grad, control);
+    if cancelled.get() {
+        return Err(ReduceError::Cancelled);
+    }
+    if let Some(e) = failure.into_inner() {
+        return Err(e);
+    }
+    let message = match &result {
+        Ok(r) => r.message.clone(),
+        Err(e) => format!("{e:?}"),
+    };
+    let (f_best, w_best) = best.into_inner();
+    Ok(WeightRun {
+        f_best,
+        w_best,
+        counts: RunCounts {
+            evaluations: evaluations.get(),
+            gradients: gradients.get(),
+        },
+        message,
+    })
+}
+
+/// Maps optimizer parameters to per-dimension weights.
+fn expand(theta: &[f64], sharing: WeightSharing, d: usize) -> Vec<f64> {
+    match sharing {
+        WeightSharing::PerDimension => theta.to_vec(),
+        WeightSharing::PerJoint => (0..d)
+            .map(|i| {
+                if i < 3 {
+                    theta[0]
+                } else {
+                    theta[1 + (i - 3) / 4]
+                }
+            })
+            .collect(),
+    }
+}
+
+fn reduce_gradient(g: &[f64], sharing: WeightSharing) -> Vec<f64> {
+    match sharing {
+        WeightSharing::PerDimension => g.to_vec(),
+        WeightSharing::PerJoint => {
+            let nj = (g.len() - 3) / 4;
+            let mut out = vec![0.0; 1 + nj];
+            for (i, v) in g.iter().enumerate() {
+                out[if i < 3 { 0 } else { 1 + (i - 3) / 4 }] += v;
+            }
+            out
+        }
+    }
+}
+
+fn compress(w: &[f64], sharing: WeightSharing) -> Vec<f64> {
+    match sharing {
+        WeightSharing::PerDimension => w.to_vec(),
+        WeightSharing::PerJoint => {
+            let nj = (w.len() - 3) / 4;
+            let mut out = vec![w[0]];
+            out.extend((0..nj).map(|j| w[3 + 4 * j]));
+            out
+        }
+    }
+}
