@@ -7,6 +7,7 @@ use super::StatsError;
 use super::gmm::{Gmm, GmmParams};
 use super::kmeans::{KMeansParams, kmeans_labels};
 use super::linalg::NEGLIGIBLE_TERM;
+use super::mahalanobis::{POINTS, PaddedInverse, TriangularNorms};
 use crate::vector_exp::exp_in_place;
 
 /// The covariance regularizer: `reg_covar` plus `reg_covar_relative` times the data's mean
@@ -249,8 +250,9 @@ fn normalize_block(rows: &mut [f64], k: usize) -> f64 {
 /// Points per block of the batched E and M steps: a block's d × 256 slab stays in cache.
 const BLOCK: usize = 256;
 
-/// The explicit inverses `L⁻¹` of the components' Cholesky factors (faer's triangular inverse).
-fn cholesky_inverses(model: &Gmm) -> Vec<faer::Mat<f64>> {
+/// The explicit inverses `L⁻¹` of the components' Cholesky factors (faer's triangular
+/// inverse), padded for [`TriangularNorms`].
+fn cholesky_inverses(model: &Gmm) -> Vec<PaddedInverse> {
     let d = model.dims;
     model
         .cholesky
@@ -262,38 +264,43 @@ fn cholesky_inverses(model: &Gmm) -> Vec<faer::Mat<f64>> {
                 faer::MatRef::from_row_major_slice(l, d, d),
                 faer::Par::Seq,
             );
-            inverse
+            PaddedInverse::new(d, |i, l| inverse[(i, l)])
         })
         .collect()
 }
 
-/// The log densities of a block of points (rows of k into `rows`). Per component,
-/// `y = L⁻¹ (x − μ)` is one small matrix product with the explicit inverse, and its squared
-/// norm the Mahalanobis distance.
-fn block_log_densities(model: &Gmm, inverses: &[faer::Mat<f64>], points: &[f64], rows: &mut [f64]) {
-    use faer::{Accum, Mat, Par};
+/// The log densities of a block of points (rows of k into `rows`). The block is transposed
+/// once (coordinate-major, padded to a multiple of [`POINTS`]); per component the points are
+/// centred and `‖L⁻¹ (x − μ)‖²`, the Mahalanobis distance, computed by [`TriangularNorms`].
+fn block_log_densities(model: &Gmm, inverses: &[PaddedInverse], points: &[f64], rows: &mut [f64]) {
     let (d, k) = (model.dims, model.components());
     let m = points.len() / d;
-    let mut centred = Mat::<f64>::zeros(d, m);
-    let mut y = Mat::<f64>::zeros(d, m);
+    let padded = m.div_ceil(POINTS) * POINTS;
+    let mut transposed = vec![0.0; d * padded];
+    for (j, x) in points.chunks_exact(d).enumerate() {
+        for (l, v) in x.iter().enumerate() {
+            transposed[l * padded + j] = *v;
+        }
+    }
+    let mut centred = vec![0.0; d * padded];
+    let mut q = vec![0.0; padded];
+    let arch = pulp::Arch::new();
     for c in 0..k {
-        let mean = &model.means[c];
-        for (j, x) in points.chunks_exact(d).enumerate() {
-            let column = centred.col_as_slice_mut(j);
-            for ((o, xi), mi) in column.iter_mut().zip(x).zip(mean) {
-                *o = xi - mi;
+        for ((out, x), mu) in centred
+            .chunks_exact_mut(padded)
+            .zip(transposed.chunks_exact(padded))
+            .zip(&model.means[c])
+        {
+            for (o, v) in out.iter_mut().zip(x) {
+                *o = v - mu;
             }
         }
-        faer::linalg::matmul::matmul(
-            y.as_mut(),
-            Accum::Replace,
-            inverses[c].as_ref(),
-            centred.as_ref(),
-            1.0,
-            Par::Seq,
-        );
-        for (j, row) in rows.chunks_exact_mut(k).enumerate() {
-            let q: f64 = y.col_as_slice(j).iter().map(|v| v * v).sum();
+        arch.dispatch(TriangularNorms {
+            inverse: &inverses[c],
+            centred: &centred,
+            out: &mut q,
+        });
+        for (row, q) in rows.chunks_exact_mut(k).zip(&q) {
             row[c] = model.log_norm[c] - 0.5 * q;
         }
     }

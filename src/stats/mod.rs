@@ -18,6 +18,7 @@ mod file;
 mod gmm;
 mod kmeans;
 mod linalg;
+mod mahalanobis;
 mod model;
 mod select;
 mod synthesis;
