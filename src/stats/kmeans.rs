@@ -191,14 +191,13 @@ impl Centroids {
     }
 
     /// [`Centroids::assign`]'s labels and squared distances, skipping the points whose label
-    /// cannot change (Hamerly 2010). `bounds` holds, per point, an upper bound of the distance
-    /// to its centroid and a lower bound of the distance to every other one, from the last
-    /// pass; `moved` is how far each centroid moved since (`None`: a first pass, every point
-    /// in full). While the upper bound stays below the lower one by a margin far above the
-    /// rounding, the label is the strict nearest and stays; its squared distance is then
-    /// computed alone, in the same order as the full pass, so `nearest` (and the inertia) is
-    /// the full pass's to the last bit. The other points get the full pass. Returns how many
-    /// points were skipped.
+    /// cannot change (Hamerly 2010). `bounds` holds, per point, a lower bound of the distance
+    /// to every centroid but its own, from the last pass, which `moved` (how far each centroid
+    /// moved since; `None`: a first pass, every point in full) lowers. The distance to the
+    /// point's own centroid is computed, in the same order as the full pass; while it stays
+    /// below the lower bound by a margin far above the rounding, the label is the strict
+    /// nearest and stays, and `nearest` (and the inertia) is the full pass's to the last bit.
+    /// The other points get the full pass. Returns how many points were skipped.
     fn assign_bounded(
         &self,
         data: &[f64],
@@ -227,18 +226,18 @@ impl Centroids {
                 for (((x, label), near), b) in
                     points.chunks_exact(d).zip(labels).zip(nearest).zip(bounds)
                 {
-                    if let Some(moved) = moved {
+                    if moved.is_some() {
+                        // The lower bound moved by the centroids' moves; the upper bound is
+                        // the distance to the point's centroid itself, which a skipped point
+                        // needs anyway.
                         let a = *label;
-                        b.upper += moved[a];
                         b.lower -= if a == top_at { second } else { top };
+                        let own = squared_distance(&self.rows[a * d..(a + 1) * d], x);
+                        b.upper = own.sqrt();
                         if b.separated() {
-                            let own = squared_distance(&self.rows[a * d..(a + 1) * d], x);
-                            b.upper = own.sqrt();
-                            if b.separated() {
-                                *near = own;
-                                skipped += 1;
-                                continue;
-                            }
+                            *near = own;
+                            skipped += 1;
+                            continue;
                         }
                     }
                     squared_distances(x, &self.columns, &mut distances);
@@ -298,7 +297,8 @@ impl Centroids {
 /// A point's distance bounds in [`Centroids::assign_bounded`] (not squared).
 #[derive(Clone, Copy, Debug, Default)]
 struct Bounds {
-    /// At least the distance to the point's centroid.
+    /// The distance to the point's centroid (at least: a rounded square root, which the
+    /// margin of [`Bounds::separated`] covers).
     upper: f64,
     /// At most the distance to any other centroid.
     lower: f64,
@@ -452,7 +452,8 @@ mod tests {
             centroids = next;
         }
         // 30 passes over 2,000 points; the first is full.
-        assert!(skipped > 20_000, "the bounds skipped only {skipped} points");
+        // 38,950 with the loose upper bound, 41,692 with the exact one.
+        assert!(skipped > 40_000, "the bounds skipped only {skipped} points");
     }
 
     #[test]
