@@ -148,6 +148,61 @@ fn sfpca_weights_fitted_on_a_subset_stay_close_to_the_full_fit() {
     );
 }
 
+/// `both_starts` runs L-BFGS-B from the all-ones and the normalization weights and keeps the
+/// lower optimum: never above the single run from the better start, more iterations, and the
+/// report names the start of the kept run, whose objective it gives.
+#[test]
+fn sfpca_from_both_starts_keeps_the_lower_optimum() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    for (toml, name) in [
+        ("bandai-walk.toml", "walk_leftStance"),
+        ("bandai-reach.toml", "reach_rightHand"),
+    ] {
+        let set = primitive_set(toml, name);
+        let dims = 5;
+        let one =
+            fit_sfpca_on(&set, dims, &SfpcaParams::default(), &NoProgress, set.len()).unwrap();
+        let both_params = SfpcaParams {
+            both_starts: true,
+            ..SfpcaParams::default()
+        };
+        let both = fit_sfpca_on(&set, dims, &both_params, &NoProgress, set.len()).unwrap();
+        let (r1, r2) = (
+            one.sfpca_report().unwrap().clone(),
+            both.sfpca_report().unwrap().clone(),
+        );
+        assert!(
+            r2.objective <= r1.objective,
+            "{name}: {r2:?} against {r1:?}"
+        );
+        assert!(r2.iterations > r1.iterations, "{name}: two runs, {r2:?}");
+        if r2.objective < r1.objective {
+            assert_ne!(r2.start, r1.start, "{name}: the other start won");
+        } else {
+            assert_eq!(
+                both.weights(),
+                one.weights(),
+                "{name}: the better start's run kept"
+            );
+        }
+        let start = match r2.start {
+            WeightSource::Ones => Method::Fpca,
+            WeightSource::Normalization => Method::Nfpca,
+            other => panic!("start point {other:?}"),
+        };
+        let initial = squared_joint_error(&set, &fit(&set, start, dims));
+        assert!((initial - r2.objective_initial).abs() <= 1e-9 * initial);
+        let fitted = FittedReduction::Linear(both);
+        let sq = squared_joint_error(&set, &fitted);
+        assert!(
+            (sq - r2.objective).abs() <= 1e-9 * r2.objective,
+            "{name}: {sq} against {r2:?}"
+        );
+    }
+}
+
 #[test]
 fn best_of_selection_is_explicit_and_labelled() {
     let Some(_) = common::shared_dir() else {

@@ -60,6 +60,10 @@ pub fn bench_bounded_fits(
         factr,
         ..defaults.clone()
     };
+    let both = SfpcaParams {
+        both_starts: true,
+        ..defaults.clone()
+    };
     let limits: Vec<(&str, usize, SfpcaParams)> = if mixture_only {
         vec![("bounded", WEIGHT_FIT_CLIPS, defaults.clone())]
     } else {
@@ -67,6 +71,8 @@ pub fn bench_bounded_fits(
             ("all", usize::MAX, defaults.clone()),
             ("bounded", WEIGHT_FIT_CLIPS, defaults.clone()),
             ("half", WEIGHT_FIT_CLIPS / 2, defaults.clone()),
+            ("bounded, both starts", WEIGHT_FIT_CLIPS, both.clone()),
+            ("half, both starts", WEIGHT_FIT_CLIPS / 2, both.clone()),
             ("bounded, factr 1e9", WEIGHT_FIT_CLIPS, with_factr(1e9)),
             ("bounded, factr 1e10", WEIGHT_FIT_CLIPS, with_factr(1e10)),
             ("bounded, factr 1e11", WEIGHT_FIT_CLIPS, with_factr(1e11)),

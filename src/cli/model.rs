@@ -31,6 +31,11 @@ pub struct BuildArgs {
     /// distance on the training clips; labelled `sfpca-best`).
     #[arg(long, default_value = "optimum", value_parser = parse_selection)]
     pub sfpca_select: SfpcaSelection,
+    /// Fit the SFPCA weights from both start points (all-ones and normalization) and keep the
+    /// lower eq. 7 optimum, instead of from the better start only: about twice the fitting
+    /// time, and an optimum at least as low on the fitting clips.
+    #[arg(long)]
+    pub sfpca_both_starts: bool,
     /// Output folder: one `<primitive>.mamodel` each.
     #[arg(long)]
     pub out: PathBuf,
@@ -78,10 +83,10 @@ pub fn build(args: &BuildArgs) -> CliResult {
         .collect();
     let progress: Vec<&dyn Progress> = bars.iter().map(|b| b as &dyn Progress).collect();
     let mut params = ModelParams::new(args.method, args.dims);
-    params.reduction.method = params
-        .reduction
-        .method
-        .with_sfpca(|s| s.selection = args.sfpca_select);
+    params.reduction.method = params.reduction.method.with_sfpca(|s| {
+        s.selection = args.sfpca_select;
+        s.both_starts = args.sfpca_both_starts;
+    });
     let models = build_models(&primitives, &db.name, &params, &progress);
     bars.iter().for_each(BarProgress::finish);
     println!(

@@ -13,6 +13,10 @@ pub struct ReductionArgs {
     /// distance on the training clips; its rows are named `sfpca-best`).
     #[arg(long, default_value = "optimum", value_parser = super::model::parse_selection)]
     pub sfpca_select: SfpcaSelection,
+    /// Fit the SFPCA weights from both start points (all-ones and normalization) and keep the
+    /// lower eq. 7 optimum (about twice the fitting time).
+    #[arg(long)]
+    pub sfpca_both_starts: bool,
     /// Maximum SFPCA iterations per fit (the GPLVM: 1000 evaluations, as the peer).
     #[arg(long, default_value_t = 200)]
     pub max_iterations: usize,
@@ -33,6 +37,7 @@ impl ReductionArgs {
                 MethodParams::new(m).with_sfpca(|s| {
                     s.selection = self.sfpca_select;
                     s.max_iterations = self.max_iterations;
+                    s.both_starts = self.sfpca_both_starts;
                 })
             })
             .collect()

@@ -201,6 +201,10 @@ pub struct SfpcaParams {
     pub lower_bound: f64,
     /// The eq. 7 optimum (default) or the best-of selection.
     pub selection: SfpcaSelection,
+    /// Run L-BFGS-B from both start points (all-ones and normalization) and keep the lower
+    /// optimum, instead of from the better start point only.
+    #[serde(default)]
+    pub both_starts: bool,
 }
 
 impl Default for SfpcaParams {
@@ -212,6 +216,7 @@ impl Default for SfpcaParams {
             pgtol: 1e-10,
             lower_bound: 1e-4,
             selection: SfpcaSelection::Optimum,
+            both_starts: false,
         }
     }
 }

@@ -18,7 +18,9 @@ use crate::motion::features;
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SfpcaReport {
     pub dims: usize,
-    /// Eq. 7 objective at the start point (the better of ones and normalization weights).
+    /// Eq. 7 objective at the start point of the kept run (the better of ones and
+    /// normalization weights, or with [`super::SfpcaParams::both_starts`] the start of the lower
+    /// optimum).
     pub objective_initial: f64,
     /// Eq. 7 objective at the kept weights.
     pub objective: f64,

@@ -48,8 +48,22 @@ pub fn fit_sfpca_on(
     let objective = sfpca_objective(fit_set, dims);
     let ones = vec![1.0; d];
     let norm = method_weights(set, Method::Nfpca);
-    let (w0, start, f0) = start_point(&objective, &ones, &norm)?;
-    let run = optimize_weights(&objective, &w0, f0, params, progress)?;
+    let starts = start_points(&objective, &ones, &norm)?;
+    let (_, mut start, mut f0) = starts[0];
+    let mut run = optimize_weights(&objective, &starts[0].0, f0, params, progress)?;
+    if params.both_starts {
+        // The other start point too; the lower optimum is kept, and the report names its start.
+        let (w1, start1, f1) = &starts[1];
+        let other = optimize_weights(&objective, w1, *f1, params, progress)?;
+        let counts = RunCounts {
+            evaluations: run.counts.evaluations + other.counts.evaluations,
+            gradients: run.counts.gradients + other.counts.gradients,
+        };
+        if other.f_best < run.f_best {
+            (run, start, f0) = (other, *start1, *f1);
+        }
+        run.counts = counts;
+    }
     let (f_best, w_best) = (run.f_best, run.w_best);
     let (w_kept, kept) = match params.selection {
         SfpcaSelection::Optimum => (w_best, WeightSource::Optimum),
@@ -102,18 +116,21 @@ fn bounded(set: &FunctionalSet, clips: usize, dims: usize) -> Option<FunctionalS
     Some(set.subset(&rows))
 }
 
-/// The better of the all-ones and normalization weights on `objective` (ones on ties).
-fn start_point(
+/// The all-ones and normalization weights with their objectives, the better first (ones on
+/// ties).
+fn start_points(
     objective: &SfpcaObjective,
     ones: &[f64],
     norm: &[f64],
-) -> Result<(Vec<f64>, WeightSource, f64), ReduceError> {
+) -> Result<[(Vec<f64>, WeightSource, f64); 2], ReduceError> {
     let f_ones = objective.evaluate(ones, false)?.0;
     let f_norm = objective.evaluate(norm, false)?.0;
+    let ones = (ones.to_vec(), WeightSource::Ones, f_ones);
+    let norm = (norm.to_vec(), WeightSource::Normalization, f_norm);
     Ok(if f_norm < f_ones {
-        (norm.to_vec(), WeightSource::Normalization, f_norm)
+        [norm, ones]
     } else {
-        (ones.to_vec(), WeightSource::Ones, f_ones)
+        [ones, norm]
     })
 }
 
