@@ -156,12 +156,14 @@ fn sfpca_from_both_starts_keeps_the_lower_optimum() {
     let Some(_) = common::shared_dir() else {
         return;
     };
-    for (toml, name) in [
-        ("bandai-walk.toml", "walk_leftStance"),
-        ("bandai-reach.toml", "reach_rightHand"),
+    // Cases where the other start wins (walk at 3 dims, reach at 2) and where it does not.
+    let mut won = [0, 0];
+    for (toml, name, dims) in [
+        ("bandai-walk.toml", "walk_leftStance", 3),
+        ("bandai-walk.toml", "walk_leftStance", 10),
+        ("bandai-reach.toml", "reach_rightHand", 2),
     ] {
         let set = primitive_set(toml, name);
-        let dims = 5;
         let one =
             fit_sfpca_on(&set, dims, &SfpcaParams::default(), &NoProgress, set.len()).unwrap();
         let both_params = SfpcaParams {
@@ -180,7 +182,9 @@ fn sfpca_from_both_starts_keeps_the_lower_optimum() {
         assert!(r2.iterations > r1.iterations, "{name}: two runs, {r2:?}");
         if r2.objective < r1.objective {
             assert_ne!(r2.start, r1.start, "{name}: the other start won");
+            won[1] += 1;
         } else {
+            won[0] += 1;
             assert_eq!(
                 both.weights(),
                 one.weights(),
@@ -201,6 +205,11 @@ fn sfpca_from_both_starts_keeps_the_lower_optimum() {
             "{name}: {sq} against {r2:?}"
         );
     }
+    assert_eq!(
+        won,
+        [1, 2],
+        "runs kept from the better start / from the other one"
+    );
 }
 
 #[test]
