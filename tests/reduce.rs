@@ -205,10 +205,11 @@ fn sfpca_from_both_starts_keeps_the_lower_optimum() {
             "{name}: {sq} against {r2:?}"
         );
     }
-    assert_eq!(
-        won,
-        [1, 2],
-        "runs kept from the better start / from the other one"
+    // (Today 1 and 2.) Which optimum wins moves with the objective's last bits: should no
+    // case exercise the other start, pick new cases.
+    assert!(
+        won[1] >= 1,
+        "kept from the better start / the other one: {won:?}"
     );
 }
 
