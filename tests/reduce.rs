@@ -94,21 +94,37 @@ fn sfpca_is_the_eq7_optimum_and_its_report_matches_the_model() {
                 report.objective < report.objective_initial,
                 "{name} dims {dims}: {report:?}"
             );
-            let sq = squared_joint_error(&set, &sfpca);
-            assert!(
-                (sq - report.objective).abs() <= 1e-9 * report.objective,
-                "{name} dims {dims}: model {sq}, report {}",
-                report.objective
-            );
-            let start = match report.start {
-                WeightSource::Ones => Method::Fpca,
-                WeightSource::Normalization => Method::Nfpca,
-                other => panic!("start point {other:?}"),
-            };
-            let initial = squared_joint_error(&set, &fit(&set, start, dims));
-            assert!((initial - report.objective_initial).abs() <= 1e-9 * initial);
+            assert_report_is_the_model(&set, &sfpca, dims, name);
         }
     }
+}
+
+/// The SFPCA report's objective is the model's eq. 7 error, and its initial objective that of
+/// the start point it names (FPCA for all-ones weights, NFPCA for normalization), to 1e-9.
+fn assert_report_is_the_model(
+    set: &FunctionalSet,
+    sfpca: &FittedReduction,
+    dims: usize,
+    name: &str,
+) {
+    let report = sfpca.sfpca_report().unwrap();
+    let sq = squared_joint_error(set, sfpca);
+    assert!(
+        (sq - report.objective).abs() <= 1e-9 * report.objective,
+        "{name} dims {dims}: model {sq}, report {}",
+        report.objective
+    );
+    let start = match report.start {
+        WeightSource::Ones => Method::Fpca,
+        WeightSource::Normalization => Method::Nfpca,
+        other => panic!("start point {other:?}"),
+    };
+    let initial = squared_joint_error(set, &fit(set, start, dims));
+    assert!(
+        (initial - report.objective_initial).abs() <= 1e-9 * initial,
+        "{name} dims {dims}: start {initial}, report {}",
+        report.objective_initial
+    );
 }
 
 /// Weights fitted on a subset of the clips (what primitives above `WEIGHT_FIT_CLIPS` get):
@@ -191,19 +207,7 @@ fn sfpca_from_both_starts_keeps_the_lower_optimum() {
                 "{name}: the better start's run kept"
             );
         }
-        let start = match r2.start {
-            WeightSource::Ones => Method::Fpca,
-            WeightSource::Normalization => Method::Nfpca,
-            other => panic!("start point {other:?}"),
-        };
-        let initial = squared_joint_error(&set, &fit(&set, start, dims));
-        assert!((initial - r2.objective_initial).abs() <= 1e-9 * initial);
-        let fitted = FittedReduction::Linear(both);
-        let sq = squared_joint_error(&set, &fitted);
-        assert!(
-            (sq - r2.objective).abs() <= 1e-9 * r2.objective,
-            "{name}: {sq} against {r2:?}"
-        );
+        assert_report_is_the_model(&set, &FittedReduction::Linear(both), dims, name);
     }
     // (Today 1 and 2.) Which optimum wins moves with the objective's last bits: should no
     // case exercise the other start, pick new cases.

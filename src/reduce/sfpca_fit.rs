@@ -50,11 +50,12 @@ pub fn fit_sfpca_on(
     let norm = method_weights(set, Method::Nfpca);
     let starts = start_points(&objective, &ones, &norm)?;
     let (_, mut start, mut f0) = starts[0];
-    let mut run = optimize_weights(&objective, &starts[0].0, f0, params, progress)?;
+    let mut run = optimize_weights(&objective, &starts[0].0, f0, params, progress, 0)?;
     if params.both_starts {
         // The other start point too; the lower optimum is kept, and the report names its start.
         let (w1, start1, f1) = &starts[1];
-        let other = optimize_weights(&objective, w1, *f1, params, progress)?;
+        let done = run.counts.gradients;
+        let other = optimize_weights(&objective, w1, *f1, params, progress, done)?;
         let counts = RunCounts {
             evaluations: run.counts.evaluations + other.counts.evaluations,
             gradients: run.counts.gradients + other.counts.gradients,
@@ -151,14 +152,15 @@ struct WeightRun {
 }
 
 /// Minimizes `objective` by L-BFGS-B from `w0` (objective `f0`), each weight at least
-/// `params.lower_bound`. `progress` gets the objective after every gradient evaluation and is
-/// polled for cancellation.
+/// `params.lower_bound`. `progress` gets the objective after every gradient evaluation,
+/// numbered on from `earlier` iterations of the fit, and is polled for cancellation.
 fn optimize_weights(
     objective: &SfpcaObjective,
     w0: &[f64],
     f0: f64,
     params: &SfpcaParams,
     progress: &dyn Progress,
+    earlier: usize,
 ) -> Result<WeightRun, ReduceError> {
     let d = w0.len();
     let theta0 = compress(w0, params.sharing);
@@ -179,7 +181,7 @@ fn optimize_weights(
     let cached: std::cell::RefCell<Option<Evaluated>> = std::cell::RefCell::new(None);
     // Reports an iteration; `false` when the caller asked to stop.
     let on_iter = |iteration: usize, f: f64| {
-        progress.objective(iteration, f);
+        progress.objective(earlier + iteration, f);
         !progress.is_cancelled()
     };
     let value = |theta: &[f64]| -> f64 {

@@ -81,7 +81,7 @@ pub fn kmeans_labels(
     let mut labels = vec![0; n];
     let mut nearest = vec![0.0; n];
     let mut best: Option<(f64, Centroids)> = None;
-    let mut bounds = vec![Bounds::default(); n];
+    let mut lower_bounds = vec![0.0; n];
     for _ in 0..params.runs.max(1) {
         let mut centroids = plus_plus_start(data, d, k, &mut rng);
         let mut iterations = 0;
@@ -91,7 +91,7 @@ pub fn kmeans_labels(
                 data,
                 &mut labels,
                 &mut nearest,
-                &mut bounds,
+                &mut lower_bounds,
                 moved.as_deref(),
             );
             let next = centroids.updated(data, &labels);
@@ -191,19 +191,20 @@ impl Centroids {
     }
 
     /// [`Centroids::assign`]'s labels and squared distances, skipping the points whose label
-    /// cannot change (Hamerly 2010). `bounds` holds, per point, a lower bound of the distance
-    /// to every centroid but its own, from the last pass, which `moved` (how far each centroid
-    /// moved since; `None`: a first pass, every point in full) lowers. The distance to the
-    /// point's own centroid is computed, in the same order as the full pass; while it stays
-    /// below the lower bound by a margin far above the rounding, the label is the strict
-    /// nearest and stays, and `nearest` (and the inertia) is the full pass's to the last bit.
-    /// The other points get the full pass. Returns how many points were skipped.
+    /// cannot change (Hamerly 2010). `lower_bounds` holds, per point, a lower bound of the
+    /// distance to every centroid but its own, from the last pass, which `moved` (how far each
+    /// centroid moved since; `None`: a first pass, every point in full) lowers. The distance
+    /// to the point's own centroid is computed, in the same order as the full pass; while it
+    /// stays below the lower bound by a margin far above the rounding ([`separated`]), the
+    /// label is the strict nearest and stays, and `nearest` (and the inertia) is the full
+    /// pass's to the last bit. The other points get the full pass. Returns how many points
+    /// were skipped.
     fn assign_bounded(
         &self,
         data: &[f64],
         labels: &mut [usize],
         nearest: &mut [f64],
-        bounds: &mut [Bounds],
+        lower_bounds: &mut [f64],
         moved: Option<&[f64]>,
     ) -> usize {
         let (k, d) = (self.k, self.d);
@@ -219,22 +220,24 @@ impl Centroids {
         data.par_chunks(BLOCK * d)
             .zip(labels.par_chunks_mut(BLOCK))
             .zip(nearest.par_chunks_mut(BLOCK))
-            .zip(bounds.par_chunks_mut(BLOCK))
-            .map(|(((points, labels), nearest), bounds)| {
+            .zip(lower_bounds.par_chunks_mut(BLOCK))
+            .map(|(((points, labels), nearest), lower_bounds)| {
                 let mut distances = vec![0.0; k];
                 let mut skipped = 0;
-                for (((x, label), near), b) in
-                    points.chunks_exact(d).zip(labels).zip(nearest).zip(bounds)
+                for (((x, label), near), lower) in points
+                    .chunks_exact(d)
+                    .zip(labels)
+                    .zip(nearest)
+                    .zip(lower_bounds)
                 {
                     if moved.is_some() {
-                        // The lower bound moved by the centroids' moves; the upper bound is
-                        // the distance to the point's centroid itself, which a skipped point
-                        // needs anyway.
+                        // The lower bound moved by the centroids' moves, against the
+                        // distance to the point's own centroid, which a skipped point needs
+                        // anyway.
                         let a = *label;
-                        b.lower -= if a == top_at { second } else { top };
+                        *lower -= if a == top_at { second } else { top };
                         let own = squared_distance(&self.rows[a * d..(a + 1) * d], x);
-                        b.upper = own.sqrt();
-                        if b.separated() {
+                        if separated(own.sqrt(), *lower) {
                             *near = own;
                             skipped += 1;
                             continue;
@@ -254,10 +257,7 @@ impl Centroids {
                         .fold(f64::INFINITY, |m, (_, &v)| m.min(v));
                     *label = at;
                     *near = min;
-                    *b = Bounds {
-                        upper: min.sqrt(),
-                        lower: runner_up.sqrt(),
-                    };
+                    *lower = runner_up.sqrt();
                 }
                 skipped
             })
@@ -294,22 +294,12 @@ impl Centroids {
     }
 }
 
-/// A point's distance bounds in [`Centroids::assign_bounded`] (not squared).
-#[derive(Clone, Copy, Debug, Default)]
-struct Bounds {
-    /// The distance to the point's centroid (at least: a rounded square root, which the
-    /// margin of [`Bounds::separated`] covers).
-    upper: f64,
-    /// At most the distance to any other centroid.
-    lower: f64,
-}
-
-impl Bounds {
-    /// Whether the point's centroid is certainly its strict nearest: the bounds apart by far
-    /// more than their rounding (relative 1e-9, and an absolute 1e-300 for zero distances).
-    fn separated(&self) -> bool {
-        self.upper * (1.0 + 1e-9) + 1e-300 < self.lower
-    }
+/// Whether a point's centroid, at distance `own`, is certainly its strict nearest when every
+/// other centroid is at least `lower` away (both not squared): apart by far more than their
+/// rounding (relative 1e-9, and an absolute 1e-300 for zero distances), which also covers
+/// `own` being a rounded square root.
+fn separated(own: f64, lower: f64) -> bool {
+    own * (1.0 + 1e-9) + 1e-300 < lower
 }
 
 /// The squared distances of `x` to every centroid of `columns` (d × k): each distance summed
@@ -433,7 +423,7 @@ mod tests {
         let mut centroids = plus_plus_start(&data, d, k, &mut draws);
         let (mut labels, mut nearest) = (vec![0; n], vec![0.0; n]);
         let (mut full_labels, mut full_nearest) = (vec![0; n], vec![0.0; n]);
-        let mut bounds = vec![Bounds::default(); n];
+        let mut lower_bounds = vec![0.0; n];
         let mut moved: Option<Vec<f64>> = None;
         let mut skipped = 0;
         for _ in 0..30 {
@@ -441,7 +431,7 @@ mod tests {
                 &data,
                 &mut labels,
                 &mut nearest,
-                &mut bounds,
+                &mut lower_bounds,
                 moved.as_deref(),
             );
             centroids.assign(&data, &mut full_labels, &mut full_nearest);
