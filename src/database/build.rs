@@ -438,22 +438,18 @@ pub fn build_primitive(
     }
     // 8. K and the fit.
     progress.report(&format!("{}: fitting splines", p.name), 0, 1);
-    let per_clip: Vec<Vec<f64>> = feature_data
-        .chunks_exact(frames * dims)
-        .map(<[f64]>::to_vec)
-        .collect();
     let (basis_size, knee) = match p.basis {
         BasisSetting::Fixed(k) => (k, None),
         BasisSetting::Auto => {
-            let choice = choose_basis_size(&skeleton, &per_clip, frames, p.max_basis)
+            let choice = choose_basis_size(&skeleton, &feature_data, frames, p.max_basis)
                 .map_err(|e| DatabaseError::primitive(&p.name, e.to_string()))?;
             (choice.chosen, Some(choice))
         }
     };
     let fitter = SplineFitter::new(basis_size, frames)
         .map_err(|e| DatabaseError::primitive(&p.name, e.to_string()))?;
-    let coefficients: Vec<f64> = per_clip
-        .par_iter()
+    let coefficients: Vec<f64> = feature_data
+        .par_chunks_exact(frames * dims)
         .flat_map_iter(|c| fitter.fit(c, dims))
         .collect();
     let infos = clips

@@ -49,6 +49,11 @@ impl SplineFitter {
         })
     }
 
+    /// The K × T least-squares projection `(BᵀB)⁻¹ Bᵀ`.
+    pub fn projection(&self) -> faer::MatRef<'_, f64> {
+        self.projection.as_ref()
+    }
+
     /// Coefficients (K × D, row-major) of one clip given as T × D row-major samples.
     pub fn fit(&self, samples: &[f64], dims: usize) -> Vec<f64> {
         let k = self.basis.size();
@@ -62,6 +67,28 @@ impl SplineFitter {
                 }
                 for (o, s) in row.iter_mut().zip(&samples[t * dims..(t + 1) * dims]) {
                     *o += p * s;
+                }
+            }
+        }
+        out
+    }
+
+    /// Evaluates many curves at once: `coefficients` is R × K (one curve per row), the result
+    /// R × T. Each value is summed over the basis functions in the order of [`Self::evaluate`],
+    /// skipping the zeros of the design as it does, so both give the same bits.
+    pub fn evaluate_rows(&self, coefficients: faer::MatRef<'_, f64>) -> Mat<f64> {
+        let rows = coefficients.nrows();
+        let mut out = Mat::<f64>::zeros(rows, self.frames);
+        for t in 0..self.frames {
+            let column = out.col_as_slice_mut(t);
+            for r in 0..self.basis.size() {
+                let b = self.design[(t, r)];
+                if b == 0.0 {
+                    continue;
+                }
+                let c = coefficients.col(r);
+                for (i, o) in column.iter_mut().enumerate() {
+                    *o += b * c[i];
                 }
             }
         }

@@ -23,8 +23,6 @@
 
 mod data;
 mod fitted;
-mod fk_adjoint;
-mod fk_lanes;
 pub mod gplvm;
 mod params;
 mod pca;
@@ -35,7 +33,6 @@ mod sfpca_fit;
 
 pub use data::FunctionalSet;
 pub use fitted::FittedReduction;
-pub(crate) use fk_adjoint::{FkScratch, frame_error};
 pub use params::{MethodParams, ReductionParams, SfpcaParams, SfpcaSelection, WeightSharing};
 pub use pca::{ReduceError, Reduction, normalization_weights};
 pub use sfpca::{SfpcaObjective, SfpcaReport, sfpca_objective};

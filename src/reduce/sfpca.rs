@@ -9,10 +9,9 @@ use rayon::prelude::*;
 
 use super::WeightSource;
 use super::data::FunctionalSet;
-use super::fk_lanes::LaneFrames;
 use super::params::SfpcaSelection;
 use super::pca::{ReduceError, Spectrum, coordinates, numerical_rank, thin_spectrum};
-use crate::motion::features;
+use crate::motion::{LaneFrames, features};
 
 /// What an SFPCA fit did.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -6,8 +6,8 @@ use glam::DVec3;
 
 use super::{WalkError, WalkParams, flat, signed_angle};
 use crate::functional::BSplineBasis;
+use crate::motion::{FkScratch, frame_error};
 use crate::motion::{Side, Skeleton, canonical_forward, features, find_upper_leg, heading};
-use crate::reduce::{FkScratch, frame_error};
 use crate::stats::StatsError;
 use crate::stats::model::MotionModel;
 use crate::stats::synthesis::best_starts;

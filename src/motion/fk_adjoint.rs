@@ -3,7 +3,7 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
-use crate::motion::Skeleton;
+use super::Skeleton;
 
 /// The derivatives of `⟨G, R(q)⟩` (the Frobenius product) by the components (w, x, y, z) of a
 /// unit quaternion, `R(q)` its rotation matrix: each `⟨G, ∂R/∂q_c⟩` written out, 30

@@ -11,8 +11,8 @@
 
 use glam::DVec3;
 
+use super::Skeleton;
 use super::fk_adjoint::{FkScratch, frame_error};
-use crate::motion::Skeleton;
 
 /// Frames per call of [`frame_errors`].
 pub const LANES: usize = 4;
