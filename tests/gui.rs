@@ -7,7 +7,7 @@ use std::time::Duration;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use motion_atlas::app::{DataSource, MotionAtlasApp};
-use motion_atlas::reduce::Method;
+use motion_atlas::reduce::{Method, MethodParams};
 
 fn demo_toml() -> PathBuf {
     // One demo folder per test binary run; the generator is deterministic.
@@ -291,6 +291,59 @@ fn cancel_stops_an_sfpca_build() {
     );
     let last = h.state().state.log.last().unwrap();
     assert!(last.text.contains("cancelled"), "{}", last.text);
+}
+
+#[test]
+fn the_both_starts_switch_builds_a_separate_sfpca_model() {
+    let mut h = harness(DataSource::Database(demo_toml()));
+    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
+    h.state_mut().state.method = Method::Sfpca;
+    h.state_mut().state.dims = 3;
+    h.step();
+    h.get_by_label("Build").click();
+    step_until(&mut h, "the one-start model", |a| a.state.models.len() == 1);
+    let single = h
+        .state()
+        .state
+        .current_model()
+        .expect("the one-start model");
+    h.get_by_label("SFPCA from both starts").click();
+    h.step();
+    assert!(h.state().state.sfpca_both_starts);
+    assert!(
+        h.state().state.current_model().is_none(),
+        "the switch is part of the model's settings"
+    );
+    h.get_by_label("Build").click();
+    step_until(&mut h, "the both-starts model", |a| {
+        a.state.models.len() == 2
+    });
+    let both = h
+        .state()
+        .state
+        .current_model()
+        .expect("the both-starts model");
+    let sfpca = |m: &motion_atlas::stats::MotionModel| match &m.params.reduction.method {
+        MethodParams::Sfpca(p) => p.both_starts,
+        other => panic!("not SFPCA: {other:?}"),
+    };
+    assert!(!sfpca(&single) && sfpca(&both));
+    let (r1, r2) = (single.sfpca_report().unwrap(), both.sfpca_report().unwrap());
+    assert!(
+        r2.iterations > r1.iterations,
+        "{} vs {}",
+        r2.iterations,
+        r1.iterations
+    );
+    assert!(
+        r2.objective <= r1.objective,
+        "{} vs {}",
+        r2.objective,
+        r1.objective
+    );
+    // Other methods ignore the switch.
+    h.state_mut().state.method = Method::Fpca;
+    assert!(!h.state().state.model_key().sfpca_both_starts);
 }
 
 #[test]

@@ -175,6 +175,10 @@ pub enum BenchWhat {
         /// The SFPCA comparison only (no mixtures).
         #[arg(long)]
         sfpca_only: bool,
+        /// Instead of the SFPCA variants, one row per count: the default fit with the weights
+        /// fitted on at most that many training clips, e.g. `1000,500`.
+        #[arg(long, value_delimiter = ',', requires = "sfpca_only")]
+        weight_clips: Vec<usize>,
     },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
@@ -217,14 +221,18 @@ pub fn run(args: &BenchArgs) -> CliResult {
             seed,
             mixture_only,
             sfpca_only,
+            weight_clips,
         } => super::bench_bounded::bench_bounded_fits(
             db,
             primitive,
             *dims,
-            *test_fraction,
-            *seed,
-            *mixture_only,
-            *sfpca_only,
+            &super::bench_bounded::BoundedRows {
+                test_fraction: *test_fraction,
+                seed: *seed,
+                mixture_only: *mixture_only,
+                sfpca_only: *sfpca_only,
+                weight_clips: weight_clips.clone(),
+            },
         ),
         BenchWhat::Gplvm {
             db,

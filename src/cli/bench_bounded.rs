@@ -16,15 +16,25 @@ use crate::stats::{BicSearch, GmmParams, default_component_range, select_by_bic_
 /// The subset the mixture's candidates are fitted on in the bounded variants.
 const MIXTURE_SUBSET: usize = 2000;
 
+/// What `bench bounded-fits` compares, and on which split.
+pub struct BoundedRows {
+    pub test_fraction: f64,
+    pub seed: u64,
+    /// Only the bounded SFPCA fit, then the mixture variants.
+    pub mixture_only: bool,
+    /// The SFPCA rows only.
+    pub sfpca_only: bool,
+    /// When not empty, the SFPCA rows are the default fit on at most each of these many clips.
+    pub weight_clips: Vec<usize>,
+}
+
 pub fn bench_bounded_fits(
     db: &Path,
     primitive: &str,
     dims: usize,
-    test_fraction: f64,
-    seed: u64,
-    mixture_only: bool,
-    sfpca_only: bool,
+    rows: &BoundedRows,
 ) -> CliResult {
+    let (test_fraction, seed) = (rows.test_fraction, rows.seed);
     let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
     let p = db.primitive(primitive)?;
     let (train, test) = train_test_split(p.num_clips(), test_fraction, seed);
@@ -64,7 +74,12 @@ pub fn bench_bounded_fits(
         both_starts: true,
         ..defaults.clone()
     };
-    let limits: Vec<(&str, usize, SfpcaParams)> = if mixture_only {
+    let limits: Vec<(&str, usize, SfpcaParams)> = if !rows.weight_clips.is_empty() {
+        rows.weight_clips
+            .iter()
+            .map(|&clips| ("default", clips, defaults.clone()))
+            .collect()
+    } else if rows.mixture_only {
         vec![("bounded", WEIGHT_FIT_CLIPS, defaults.clone())]
     } else {
         vec![
@@ -96,7 +111,7 @@ pub fn bench_bounded_fits(
             bounded = Some(fitted);
         }
     }
-    if sfpca_only {
+    if rows.sfpca_only {
         return Ok(());
     }
     let fitted = bounded.expect("a bounded fit");

@@ -56,6 +56,18 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, panel: &mut ModelPanel) {
         state.invalidate();
         state.update_sample();
     }
+    if state.method == Method::Sfpca
+        && ui
+            .checkbox(&mut state.sfpca_both_starts, "SFPCA from both starts")
+            .on_hover_text(
+                "fit the eq. 7 weights from all-ones and from the normalization weights and keep \
+                 the lower optimum: about twice the fitting time, sometimes a lower error",
+            )
+            .changed()
+    {
+        state.invalidate();
+        state.update_sample();
+    }
     build_controls(ui, state);
     ui.separator();
     view_controls(ui, state);

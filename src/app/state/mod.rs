@@ -80,6 +80,21 @@ pub struct ModelKey {
     pub primitive: usize,
     pub method: Method,
     pub dims: usize,
+    /// SFPCA only: the weights fitted from both start points, the lower optimum kept
+    /// ([`crate::reduce::SfpcaParams::both_starts`]); false for the other methods.
+    pub sfpca_both_starts: bool,
+}
+
+impl ModelKey {
+    /// The build settings this key stands for.
+    pub fn params(&self) -> ModelParams {
+        let mut params = ModelParams::new(self.method, self.dims);
+        params.reduction.method = params
+            .reduction
+            .method
+            .with_sfpca(|s| s.both_starts = self.sfpca_both_starts);
+        params
+    }
 }
 
 /// What the researcher's view shows of a built model, computed beside it in the build job.
@@ -186,6 +201,8 @@ pub struct AppState {
     pub playback: Playback,
     pub method: Method,
     pub dims: usize,
+    /// The model panel's "SFPCA from both starts" switch (see [`ModelKey::sfpca_both_starts`]).
+    pub sfpca_both_starts: bool,
     pub models: HashMap<ModelKey, Arc<MotionModel>>,
     pub insights: HashMap<ModelKey, ModelInsight>,
     pub model_job: Option<(ModelKey, Job<BuiltModel>)>,
@@ -234,6 +251,7 @@ impl AppState {
             playback: Playback::default(),
             method: Method::Sfpca,
             dims: 10,
+            sfpca_both_starts: false,
             models: HashMap::new(),
             insights: HashMap::new(),
             model_job: None,
@@ -301,6 +319,7 @@ impl AppState {
             primitive: self.primitive,
             method: self.method,
             dims: self.dims,
+            sfpca_both_starts: self.method == Method::Sfpca && self.sfpca_both_starts,
         }
     }
 
@@ -469,7 +488,7 @@ impl AppState {
         if self.models.contains_key(&key) || self.model_job.is_some() {
             return;
         }
-        let params = ModelParams::new(key.method, key.dims);
+        let params = key.params();
         let name = format!(
             "{} {} ({} dims)",
             key.method.label(),

@@ -8,7 +8,7 @@ use glam::DVec3;
 
 use super::{AppState, ModelKey};
 use crate::app::jobs::Job;
-use crate::stats::{ModelParams, MotionModel, Walk, WalkModels, WalkParams, synthesize_walk};
+use crate::stats::{MotionModel, Walk, WalkModels, WalkParams, synthesize_walk};
 
 /// What a walk job returns: the walk and the models it had to build (cached afterwards).
 pub type WalkOutcome = (Walk, Vec<(ModelKey, MotionModel)>);
@@ -55,14 +55,13 @@ impl AppState {
             );
             return;
         }
-        let (method, dims) = (self.method, self.dims);
+        let base = self.model_key();
         let cached: Vec<(usize, Option<Arc<MotionModel>>)> = steps
             .iter()
             .map(|&i| {
                 let key = ModelKey {
                     primitive: i,
-                    method,
-                    dims,
+                    ..base
                 };
                 (i, self.models.get(&key).cloned())
             })
@@ -81,18 +80,12 @@ impl AppState {
                     Some(m) => m,
                     None => {
                         let p = &db.primitives[i];
-                        let m = MotionModel::build(
-                            p,
-                            &db.name,
-                            &ModelParams::new(method, dims),
-                            progress,
-                        )
-                        .map_err(|e| format!("{}: {e}", p.name))?;
                         let key = ModelKey {
                             primitive: i,
-                            method,
-                            dims,
+                            ..base
                         };
+                        let m = MotionModel::build(p, &db.name, &key.params(), progress)
+                            .map_err(|e| format!("{}: {e}", p.name))?;
                         built.push((key, m.clone()));
                         Arc::new(m)
                     }
