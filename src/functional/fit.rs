@@ -96,6 +96,7 @@ impl SplineFitter {
     }
 
     /// Evaluates coefficients (K × D) at the T canonical frames (T × D).
+    #[inline(always)]
     pub fn evaluate(&self, coefficients: &[f64], dims: usize) -> Vec<f64> {
         let k = self.basis.size();
         let mut out = vec![0.0; self.frames * dims];

@@ -5,6 +5,7 @@
 
 use faer::Mat;
 use glam::DVec3;
+use pulp::WithSimd;
 use rayon::prelude::*;
 
 use super::WeightSource;
@@ -206,52 +207,54 @@ impl SfpcaObjective<'_> {
         gradient: bool,
     ) -> (f64, Vec<Vec<f64>>) {
         let set = self.set;
-        let (n, k, d) = (set.len(), set.basis_size(), set.dims);
+        let n = set.len();
         let (t, nj) = (set.frames(), set.skeleton.num_joints());
         let scale = 1.0 / (n * t * nj) as f64;
-        // Per clip: reconstruction, FK, loss and dLoss/dR.
+        // Per clip: reconstruction, FK, loss and dLoss/dR, compiled for the CPU's vector
+        // instructions (the same operations in the same order: the same bits).
         let per_clip: Vec<(f64, Vec<f64>)> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let y_hat = self.reconstructed_curves(st, i, w);
-                let mut g_y = vec![0.0; t * d];
-                // Four frames at a time (vector instructions), bit-identical to frame_error.
-                let loss = pulp::Arch::new().dispatch(LaneFrames {
-                    skeleton: &set.skeleton,
-                    frames: &y_hat,
-                    targets: &self.targets[i],
-                    grad: gradient.then_some(&mut g_y[..]),
-                });
-                if !gradient {
-                    return (loss, Vec::new());
-                }
-                // dL/dĈ = Bᵀ dL/dŶ, then dL/dR = L⁻¹ dL/dĈ.
-                let mut g_c = vec![0.0; k * d];
-                for f in 0..t {
-                    for kk in 0..k {
-                        let b = set.fitter.design[(f, kk)];
-                        if b == 0.0 {
-                            continue;
-                        }
-                        for dd in 0..d {
-                            g_c[kk * d + dd] += b * g_y[f * d + dd];
-                        }
-                    }
-                }
-                let mut g_r = vec![0.0; k * d];
-                for ll in 0..k {
-                    for kk in 0..=ll {
-                        let f = self.l_inv[ll * k + kk];
-                        for dd in 0..d {
-                            g_r[ll * d + dd] += f * g_c[kk * d + dd];
-                        }
-                    }
-                }
-                (loss, g_r)
+                pulp::Arch::new().dispatch(ClipLoss {
+                    objective: self,
+                    st,
+                    w,
+                    clip: i,
+                    gradient,
+                })
             })
             .collect();
         let loss = per_clip.iter().map(|(l, _)| l).sum::<f64>() * scale;
         (loss, per_clip.into_iter().map(|(_, g)| g).collect())
+    }
+
+    /// dL/dR (unscaled) of one clip from its dL/dŶ: dL/dĈ = Bᵀ dL/dŶ, then dL/dR = L⁻¹ dL/dĈ.
+    #[inline(always)]
+    fn coordinate_gradient(&self, g_y: &[f64]) -> Vec<f64> {
+        let set = self.set;
+        let (k, d) = (set.basis_size(), set.dims);
+        let mut g_c = vec![0.0; k * d];
+        for (f, g_frame) in g_y.chunks_exact(d).enumerate() {
+            for (kk, g_row) in g_c.chunks_exact_mut(d).enumerate() {
+                let b = set.fitter.design[(f, kk)];
+                if b == 0.0 {
+                    continue;
+                }
+                for (o, g) in g_row.iter_mut().zip(g_frame) {
+                    *o += b * g;
+                }
+            }
+        }
+        let mut g_r = vec![0.0; k * d];
+        for (ll, r_row) in g_r.chunks_exact_mut(d).enumerate() {
+            for (kk, c_row) in g_c.chunks_exact(d).enumerate().take(ll + 1) {
+                let f = self.l_inv[ll * k + kk];
+                for (o, c) in r_row.iter_mut().zip(c_row) {
+                    *o += f * c;
+                }
+            }
+        }
+        g_r
     }
 
     /// The mean joint distance (not squared) of the reconstruction at weights `w`: the
@@ -312,21 +315,56 @@ impl SfpcaObjective<'_> {
 
     /// Clip `i`'s reconstructed curves (T × D) from its projected coordinates (eq. 6), column
     /// `i` of `st` = Sᵀ.
+    #[inline(always)]
     pub(super) fn reconstructed_curves(&self, st: &Mat<f64>, i: usize, w: &[f64]) -> Vec<f64> {
         let (k, d) = (self.set.basis_size(), self.set.dims);
         let s = st.col_as_slice(i);
         let mut c_hat = self.c_mean.clone();
-        for kk in 0..k {
-            for ll in kk..k {
+        for (kk, c_row) in c_hat.chunks_exact_mut(d).enumerate() {
+            for (ll, s_row) in s.chunks_exact(d).enumerate().skip(kk) {
                 let f = self.l_inv[ll * k + kk];
                 if f == 0.0 {
                     continue;
                 }
-                for dd in 0..d {
-                    c_hat[kk * d + dd] += f * s[ll * d + dd] / w[dd];
+                for ((o, sv), wv) in c_row.iter_mut().zip(s_row).zip(w) {
+                    *o += f * sv / wv;
                 }
             }
         }
         self.set.fitter.evaluate(&c_hat, d)
+    }
+}
+
+/// One clip's loss and, when asked, its dL/dR ([`SfpcaObjective::clip_losses`]), as one `pulp`
+/// operation so that the reconstruction and the gradient's loops use the wide vectors too.
+struct ClipLoss<'a, 'b> {
+    objective: &'a SfpcaObjective<'b>,
+    st: &'a Mat<f64>,
+    w: &'a [f64],
+    clip: usize,
+    gradient: bool,
+}
+
+impl WithSimd for ClipLoss<'_, '_> {
+    type Output = (f64, Vec<f64>);
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> (f64, Vec<f64>) {
+        let o = self.objective;
+        let set = o.set;
+        let y_hat = o.reconstructed_curves(self.st, self.clip, self.w);
+        let mut g_y = vec![0.0; set.frames() * set.dims];
+        // Four frames at a time, bit-identical to frame_error.
+        let loss = LaneFrames {
+            skeleton: &set.skeleton,
+            frames: &y_hat,
+            targets: &o.targets[self.clip],
+            grad: self.gradient.then_some(&mut g_y[..]),
+        }
+        .with_simd(simd);
+        if !self.gradient {
+            return (loss, Vec::new());
+        }
+        (loss, o.coordinate_gradient(&g_y))
     }
 }
