@@ -48,6 +48,24 @@ pub struct Alignment {
 /// Aligns `clip` (Tc × J positions) to `reference` (Tr × J) with the symmetric step pattern
 /// (match, insertion, deletion). The warp of reference frame i is the mean of the source frames
 /// the optimal path matches to it.
+/// Turns the pose distances (row-major, rows of `m`) into accumulated DTW costs in place: each
+/// cell adds the cheapest of its diagonal, upper and left predecessors (the one there is on the
+/// borders). The rows are slices, so the inner loop has no bounds checks or border cases.
+fn accumulate(acc: &mut [f64], m: usize) {
+    for j in 1..m {
+        acc[j] += acc[j - 1];
+    }
+    for i in 1..acc.len() / m {
+        let (done, rest) = acc.split_at_mut(i * m);
+        let prev = &done[(i - 1) * m..];
+        let row = &mut rest[..m];
+        row[0] += prev[0];
+        for j in 1..m {
+            row[j] += prev[j - 1].min(prev[j]).min(row[j - 1]);
+        }
+    }
+}
+
 pub fn align(reference: &[DVec3], clip: &[DVec3], joints: usize) -> Alignment {
     let (n, m) = (reference.len() / joints, clip.len() / joints);
     if n == 0 || m == 0 {
@@ -58,20 +76,7 @@ pub fn align(reference: &[DVec3], clip: &[DVec3], joints: usize) -> Alignment {
     }
     // Accumulated cost, row-major n × m, over the pose distances.
     let mut acc = pose_distances(reference, clip, joints);
-    for i in 0..n {
-        for j in 0..m {
-            let d = acc[i * m + j];
-            let best = match (i, j) {
-                (0, 0) => 0.0,
-                (0, _) => acc[j - 1],
-                (_, 0) => acc[(i - 1) * m],
-                _ => acc[(i - 1) * m + j - 1]
-                    .min(acc[(i - 1) * m + j])
-                    .min(acc[i * m + j - 1]),
-            };
-            acc[i * m + j] = best + d;
-        }
-    }
+    accumulate(&mut acc, m);
     // Backtrack.
     let (mut i, mut j) = (n - 1, m - 1);
     let mut sum = vec![0.0; n];
@@ -137,6 +142,47 @@ pub fn resample(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`accumulate`] gives the bits of the cell-by-cell recursion with its border cases, on
+    /// small integer distances (many ties) and on fractional ones, square and not.
+    #[test]
+    fn the_row_slices_accumulate_as_the_cell_recursion() {
+        for (n, m, seed) in [(1, 1, 1u64), (1, 7, 2), (6, 1, 3), (9, 13, 4), (40, 31, 5)] {
+            let mut state = seed;
+            let mut next = || {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (state >> 33) as f64
+            };
+            let d: Vec<f64> = (0..n * m)
+                .map(|c| {
+                    if c % 2 == 0 {
+                        next() % 4.0
+                    } else {
+                        next() / 7.3e6
+                    }
+                })
+                .collect();
+            let mut expected = d.clone();
+            for i in 0..n {
+                for j in 0..m {
+                    let best = match (i, j) {
+                        (0, 0) => 0.0,
+                        (0, _) => expected[j - 1],
+                        (_, 0) => expected[(i - 1) * m],
+                        _ => expected[(i - 1) * m + j - 1]
+                            .min(expected[(i - 1) * m + j])
+                            .min(expected[i * m + j - 1]),
+                    };
+                    expected[i * m + j] = best + d[i * m + j];
+                }
+            }
+            let mut acc = d.clone();
+            accumulate(&mut acc, m);
+            assert_eq!(acc, expected, "{n} × {m}");
+        }
+    }
 
     #[test]
     fn the_matrix_product_distances_equal_the_sums_of_squared_differences() {
