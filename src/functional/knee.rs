@@ -29,11 +29,10 @@ const CLIPS_PER_BLOCK: usize = 64;
 /// less than the average one did.
 ///
 /// The clips go in blocks of [`CLIPS_PER_BLOCK`]: a block's samples are one (clips · D) × T
-/// matrix, so its fit `C = Y Pᵀ` is a matrix product per K (P the fitter's K × T
-/// projection) and its evaluation `Ŷ = C Bᵀ` four columns per frame (B, the T × K design,
-/// has four nonzeros a row), and the joint positions are four
-/// frames at a time ([`LaneFrames`]). The block sums are added in block order, so the curve
-/// does not depend on the thread count.
+/// matrix, so its fit `C = Y Pᵀ` is a matrix product per K (P the fitter's K × T projection),
+/// its evaluation `Ŷ = C Bᵀ` four columns per frame (B, the T × K design, has four nonzeros a
+/// row), and its joint positions four frames at a time ([`LaneFrames`]). The block sums are
+/// added in block order, so the curve does not depend on the thread count.
 pub fn choose_basis_size(
     skeleton: &Skeleton,
     samples: &[f64],
