@@ -76,7 +76,7 @@ impl SplineFitter {
     /// Evaluates many curves at once: `coefficients` is R × K (one curve per row), the result
     /// R × T. Each value is summed over the basis functions in the order of [`Self::evaluate`],
     /// skipping the zeros of the design as it does, so both give the same bits.
-    pub fn evaluate_rows(&self, coefficients: faer::MatRef<'_, f64>) -> Mat<f64> {
+    pub fn evaluate_rows(&self, coefficients: &Mat<f64>) -> Mat<f64> {
         let rows = coefficients.nrows();
         let mut out = Mat::<f64>::zeros(rows, self.frames);
         for t in 0..self.frames {
@@ -86,9 +86,8 @@ impl SplineFitter {
                 if b == 0.0 {
                     continue;
                 }
-                let c = coefficients.col(r);
-                for (i, o) in column.iter_mut().enumerate() {
-                    *o += b * c[i];
+                for (o, c) in column.iter_mut().zip(coefficients.col_as_slice(r)) {
+                    *o += b * c;
                 }
             }
         }

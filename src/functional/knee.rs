@@ -98,7 +98,7 @@ fn block_errors(
                 1.0,
                 Par::Seq,
             );
-            let back = fitter.evaluate_rows(c.as_ref());
+            let back = fitter.evaluate_rows(&c);
             let mut sum = 0.0;
             for (i, target) in targets.iter().enumerate() {
                 for (t, row) in clip_frames.chunks_exact_mut(dims).enumerate() {
@@ -168,8 +168,8 @@ mod tests {
     }
 
     /// The blocked matrix-product form gives the clip-by-clip curve to 1e-12 of e(4) (at K = T
-    /// both are rounding noise) and the same K, on
-    /// every demo primitive with its clips repeated past three blocks (the last one partial).
+    /// both are rounding noise) and the same K, on every demo primitive with its clips repeated
+    /// past two blocks (the third one partial).
     #[test]
     fn the_blocked_curve_equals_the_clip_by_clip_curve() {
         let dir = tempfile::tempdir().unwrap();

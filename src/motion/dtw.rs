@@ -45,9 +45,6 @@ pub struct Alignment {
     pub warp: Vec<f64>,
 }
 
-/// Aligns `clip` (Tc × J positions) to `reference` (Tr × J) with the symmetric step pattern
-/// (match, insertion, deletion). The warp of reference frame i is the mean of the source frames
-/// the optimal path matches to it.
 /// Turns the pose distances (row-major, rows of `m`) into accumulated DTW costs in place: each
 /// cell adds the cheapest of its diagonal, upper and left predecessors (the one there is on the
 /// borders). The rows are slices, so the inner loop has no bounds checks or border cases.
@@ -66,6 +63,9 @@ fn accumulate(acc: &mut [f64], m: usize) {
     }
 }
 
+/// Aligns `clip` (Tc × J positions) to `reference` (Tr × J) with the symmetric step pattern
+/// (match, insertion, deletion). The warp of reference frame i is the mean of the source frames
+/// the optimal path matches to it.
 pub fn align(reference: &[DVec3], clip: &[DVec3], joints: usize) -> Alignment {
     let (n, m) = (reference.len() / joints, clip.len() / joints);
     if n == 0 || m == 0 {
