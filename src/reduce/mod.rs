@@ -30,6 +30,7 @@ mod sfpca;
 #[cfg(test)]
 mod sfpca_dense;
 mod sfpca_fit;
+mod spectrum;
 
 pub use data::FunctionalSet;
 pub use fitted::FittedReduction;

@@ -1,9 +1,10 @@
 //! Weighted functional PCA: the common core of every method.
 
-use faer::{Mat, Side};
+use faer::Mat;
 
 use super::data::FunctionalSet;
 use super::sfpca::SfpcaReport;
+use super::spectrum::{EigenvectorForm, numerical_rank, thin_spectrum};
 use super::{Method, WeightSource};
 
 /// Why a reduction cannot be fitted.
@@ -156,7 +157,7 @@ impl Reduction {
         }
         let z = Mat::<f64>::from_fn(n, m, |i, j| xs[i][j] - mean[j]);
         // The thin SVD Z = U Σ Vᵀ from the smaller Gram matrix (cost linear in the clips).
-        let spec = thin_spectrum(&z, dims)?;
+        let spec = thin_spectrum(&z, dims, EigenvectorForm::Dense)?;
         let lambda: Vec<f64> = spec.sigma.iter().map(|s| s * s).collect();
         let rank = numerical_rank(&lambda);
         if dims > rank {
@@ -330,88 +331,4 @@ impl Reduction {
     pub fn reconstruct(&self, coefficients: &[f64]) -> Vec<f64> {
         self.back_project(&self.project(coefficients))
     }
-}
-
-/// The lower triangle (diagonal included) of `A Aᵀ`, the rest zero: what
-/// `self_adjoint_eigen(Side::Lower)` reads, for half the products of the full Gram matrix.
-fn gram_lower(a: faer::MatRef<'_, f64>) -> Mat<f64> {
-    use faer::linalg::matmul::triangular::{BlockStructure, matmul};
-    let mut h = Mat::<f64>::zeros(a.nrows(), a.nrows());
-    matmul(
-        h.as_mut(),
-        BlockStructure::TriangularLower,
-        faer::Accum::Replace,
-        a,
-        BlockStructure::Rectangular,
-        a.transpose(),
-        BlockStructure::Rectangular,
-        1.0,
-        faer::get_global_parallelism(),
-    );
-    h
-}
-
-/// Eigenvectors (N × N, columns) and eigenvalues of `Z Zᵀ`, largest first.
-pub fn top_eigen(z: &Mat<f64>) -> Result<(Mat<f64>, Vec<f64>), ReduceError> {
-    let h = gram_lower(z.as_ref());
-    let eig = h
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|_| ReduceError::Eigen)?;
-    let n = h.nrows();
-    let s = eig.S().column_vector();
-    let u = eig.U();
-    let lambda: Vec<f64> = (0..n).rev().map(|i| s[i].max(0.0)).collect();
-    let q = Mat::<f64>::from_fn(n, n, |i, j| u[(i, n - 1 - j)]);
-    Ok((q, lambda))
-}
-
-/// The thin SVD Z = U Σ Vᵀ (N × M, r = min(N, M)) as SFPCA needs it: U (N × r), Σ in
-/// decreasing order and the leading rows of Σ Vᵀ = Uᵀ Z (q × M, q the rows asked for).
-/// Columns of U whose singular value is below the numerical rank ([`numerical_rank`]) are
-/// zero when N > M: those directions then count as the null space of Z Zᵀ.
-pub struct Spectrum {
-    pub u: Mat<f64>,
-    pub sigma: Vec<f64>,
-    pub sv: Mat<f64>,
-}
-
-/// [`Spectrum`] from the eigendecomposition of the smaller Gram matrix: Z Zᵀ (N × N) when
-/// N ≤ M, else Zᵀ Z (M × M) with U = Z V Σ⁻¹. The cost is O(min(N, M)² max(N, M)): linear in
-/// the clips once they outnumber the coordinates.
-/// Only the first `rows` rows of Σ Vᵀ are formed: `Uᵀ Z` in full would cost as much again as
-/// the Gram matrix when N ≤ M.
-pub fn thin_spectrum(z: &Mat<f64>, rows: usize) -> Result<Spectrum, ReduceError> {
-    let (n, m) = (z.nrows(), z.ncols());
-    if n <= m {
-        let (u, lambda) = top_eigen(z)?;
-        let sv = u.subcols(0, rows.min(n)).transpose() * z;
-        return Ok(Spectrum {
-            u,
-            sigma: lambda.iter().map(|l| l.sqrt()).collect(),
-            sv,
-        });
-    }
-    let g = gram_lower(z.transpose());
-    let eig = g
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|_| ReduceError::Eigen)?;
-    let s = eig.S().column_vector();
-    let vecs = eig.U();
-    let lambda: Vec<f64> = (0..m).rev().map(|i| s[i].max(0.0)).collect();
-    let v = Mat::<f64>::from_fn(m, m, |i, j| vecs[(i, m - 1 - j)]);
-    let rank = numerical_rank(&lambda);
-    let sigma: Vec<f64> = lambda.iter().map(|l| l.sqrt()).collect();
-    let mut u = z * &v;
-    for (j, sj) in sigma.iter().enumerate() {
-        let f = if j < rank { 1.0 / sj } else { 0.0 };
-        u.col_mut(j).iter_mut().for_each(|x| *x *= f);
-    }
-    let sv = Mat::<f64>::from_fn(rows.min(m), m, |i, j| sigma[i] * v[(j, i)]);
-    Ok(Spectrum { u, sigma, sv })
-}
-
-/// Number of eigenvalues above 1e-12 of the largest (the dimensions the clips really span).
-pub fn numerical_rank(lambda: &[f64]) -> usize {
-    let top = lambda.first().copied().unwrap_or(0.0).max(1e-300);
-    lambda.iter().filter(|&&v| v > 1e-12 * top).count()
 }

@@ -11,7 +11,10 @@ use rayon::prelude::*;
 use super::WeightSource;
 use super::data::FunctionalSet;
 use super::params::SfpcaSelection;
-use super::pca::{ReduceError, Spectrum, coordinates, numerical_rank, thin_spectrum};
+use super::pca::{ReduceError, coordinates};
+use super::spectrum::{
+    EigenvectorForm, Spectrum, gram_lower, numerical_rank, spectrum_from_column_gram, thin_spectrum,
+};
 use crate::motion::{LaneFrames, features};
 
 /// What an SFPCA fit did.
@@ -51,6 +54,9 @@ pub struct SfpcaObjective<'a> {
     pub(super) l_inv: Vec<f64>,
     /// FK positions of the functional data itself, per clip T × J.
     pub(super) targets: Vec<Vec<DVec3>>,
+    /// The lower triangle of Āᵀ Ā (M × M) when N > M: the Gram matrix of Z = Ā W is
+    /// W (Āᵀ Ā) W, O(M²) per evaluation instead of O(N M²).
+    column_gram: Option<Mat<f64>>,
 }
 
 /// Builds the objective of `set` at `dims` components.
@@ -88,9 +94,11 @@ pub fn sfpca_objective(set: &FunctionalSet, dims: usize) -> SfpcaObjective<'_> {
         .into_par_iter()
         .map(|i| features::clip_positions(&set.skeleton, &set.curves(i), set.frames()))
         .collect();
+    let column_gram = (n > m).then(|| gram_lower(a_bar.transpose()));
     SfpcaObjective {
         set,
         dims,
+        column_gram,
         a_bar,
         c_mean,
         l_inv,
@@ -116,7 +124,8 @@ impl SfpcaObjective<'_> {
         let p = self.dims;
         let (z, spec) = self.spectrum(w)?;
         let r = spec.sigma.len();
-        let up = spec.u.subcols(0, p);
+        let up = spec.basis.leading(&z, p);
+        let up = up.as_ref();
         let sp = spec.sv.subrows(0, p); // Σ_p V_pᵀ
         // Sᵀ = (U_p Σ_p V_pᵀ)ᵀ, M × N: each clip's reconstruction one contiguous column.
         let st = sp.transpose() * up.transpose();
@@ -128,7 +137,7 @@ impl SfpcaObjective<'_> {
         let g_s = g_st.transpose();
         // A = (E + Eᵀ) U_p with E = G_S Zᵀ: G_S (V_p Σ_p) + Z (G_Sᵀ U_p), N × p.
         let a = g_s * sp.transpose() + &z * (g_st.as_ref() * up);
-        let c = spec.u.transpose() * &a; // r × p
+        let c = spec.basis.transpose_times(&z, &a); // r × p
         let lambda: Vec<f64> = spec.sigma.iter().map(|v| v * v).collect();
         let top = lambda.first().copied().unwrap_or(0.0);
         let f_tilde = Mat::<f64>::from_fn(r, p, |j, i| {
@@ -141,10 +150,10 @@ impl SfpcaObjective<'_> {
         });
         // Φ Z = (U F̃ + A_⊥ Λ_p⁻¹) Σ_p V_pᵀ and Φᵀ Z = U_p F̃ᵀ Σ Vᵀ = U_p (U F̃)ᵀ Z (A_⊥ ⟂ Z;
         // Σ Vᵀ = Uᵀ Z, up to the directions below the rank, where F̃ is zero).
-        let u_f = &spec.u * &f_tilde; // N × p
+        let u_f = spec.basis.times(&z, &f_tilde); // N × p
         let mut left = u_f.clone();
         if r < n {
-            let residual = &a - &spec.u * &c;
+            let residual = &a - spec.basis.times(&z, &c);
             for i in 0..p {
                 if lambda[i] > 1e-14 * top {
                     let inv = 1.0 / lambda[i];
@@ -293,7 +302,20 @@ impl SfpcaObjective<'_> {
             let f = w[j % d];
             z.col_as_slice_mut(j).iter_mut().for_each(|v| *v *= f);
         }
-        let spec = thin_spectrum(&z, self.dims)?;
+        let spec = match &self.column_gram {
+            Some(g) => {
+                let m = k * d;
+                let scaled = Mat::<f64>::from_fn(m, m, |i, j| {
+                    if i >= j {
+                        g[(i, j)] * w[i % d] * w[j % d]
+                    } else {
+                        0.0
+                    }
+                });
+                spectrum_from_column_gram(&z, &scaled, self.dims, EigenvectorForm::Tridiagonal)?
+            }
+            None => thin_spectrum(&z, self.dims, EigenvectorForm::Tridiagonal)?,
+        };
         let lambda: Vec<f64> = spec.sigma.iter().map(|v| v * v).collect();
         let rank = numerical_rank(&lambda);
         if self.dims > rank {
@@ -308,9 +330,9 @@ impl SfpcaObjective<'_> {
 
     /// The rank-p reconstruction `S = U_p Σ_p V_pᵀ` at weights `w`, transposed (M × N).
     fn reconstruction(&self, w: &[f64]) -> Result<Mat<f64>, ReduceError> {
-        let (_, spec) = self.spectrum(w)?;
+        let (z, spec) = self.spectrum(w)?;
         let p = self.dims;
-        Ok(spec.sv.subrows(0, p).transpose() * spec.u.subcols(0, p).transpose())
+        Ok(spec.sv.subrows(0, p).transpose() * spec.basis.leading(&z, p).transpose())
     }
 
     /// Clip `i`'s reconstructed curves (T × D) from its projected coordinates (eq. 6), column

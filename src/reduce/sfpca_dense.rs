@@ -3,8 +3,9 @@
 
 use faer::Mat;
 
-use super::pca::{ReduceError, top_eigen};
+use super::pca::ReduceError;
 use super::sfpca::SfpcaObjective;
+use super::spectrum::top_eigen;
 
 impl SfpcaObjective<'_> {
     pub(super) fn evaluate_dense(&self, w: &[f64]) -> Result<(f64, Vec<f64>), ReduceError> {
