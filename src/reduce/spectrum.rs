@@ -355,3 +355,78 @@ pub(super) fn spectrum_from_column_gram(
         sv,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A reproducible N × M matrix of uniform entries in [−0.5, 0.5).
+    fn matrix(n: usize, m: usize, seed: u64) -> Mat<f64> {
+        let mut s = seed;
+        Mat::<f64>::from_fn(n, m, |_, _| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        })
+    }
+
+    fn max_abs_difference(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
+        assert_eq!((a.nrows(), a.ncols()), (b.nrows(), b.ncols()));
+        let mut worst = 0.0f64;
+        for j in 0..a.ncols() {
+            for i in 0..a.nrows() {
+                worst = worst.max((a[(i, j)] - b[(i, j)]).abs());
+            }
+        }
+        worst
+    }
+
+    /// Eigenvectors kept as Q S give the dense form's products: the leading columns, Vᵀ y and
+    /// V x, up to each eigenvector's sign, and the same eigenvalues; and the thin spectra
+    /// agree in both shapes (N ≤ M: U explicit, N > M: U = Z V Σ⁺).
+    #[test]
+    fn the_tridiagonal_form_gives_the_dense_products() {
+        for (n, m) in [(40, 90), (90, 40), (2, 5), (130, 7)] {
+            let z = matrix(n, m, (n * 1000 + m) as u64);
+            let p = 3.min(n.min(m));
+            let dense = thin_spectrum(&z, p, EigenvectorForm::Dense).unwrap();
+            let tri = thin_spectrum(&z, p, EigenvectorForm::Tridiagonal).unwrap();
+            let top = dense.sigma[0];
+            for (a, b) in dense.sigma.iter().zip(&tri.sigma) {
+                assert!((a - b).abs() <= 1e-12 * top, "{n} × {m}: σ {a} vs {b}");
+            }
+            // Signs: those of the leading columns of U, applied to every product below.
+            let (u_dense, u_tri) = (dense.basis.leading(&z, p), tri.basis.leading(&z, p));
+            let sign: Vec<f64> = (0..p)
+                .map(|j| {
+                    let dot: f64 = (0..n).map(|i| u_dense[(i, j)] * u_tri[(i, j)]).sum();
+                    assert!(dot.abs() > 1.0 - 1e-9, "{n} × {m}: column {j}: {dot}");
+                    dot.signum()
+                })
+                .collect();
+            let signed = |x: &Mat<f64>| {
+                Mat::<f64>::from_fn(x.nrows(), x.ncols(), |i, j| x[(i, j)] * sign[j])
+            };
+            assert!(max_abs_difference(&u_dense, &signed(&u_tri)) < 1e-10);
+            let sv_tri = Mat::<f64>::from_fn(p, m, |i, j| tri.sv[(i, j)] * sign[i]);
+            assert!(max_abs_difference(&dense.sv, &sv_tri) < 1e-10 * top);
+            // U (Uᵀ a), the projection of a onto the range of U, depends on every column of
+            // U (the trailing ones are defined only up to rotations within clusters of
+            // eigenvalues, so they are not compared one by one).
+            let a = matrix(n, 2, 7);
+            let project = |s: &Spectrum| s.basis.times(&z, &s.basis.transpose_times(&z, &a));
+            assert!(
+                max_abs_difference(&project(&dense), &project(&tri)) < 1e-10,
+                "{n} × {m}: projections differ"
+            );
+            let c_dense = dense.basis.transpose_times(&z, &a);
+            let c_tri = tri.basis.transpose_times(&z, &a);
+            for i in 0..p {
+                for j in 0..2 {
+                    assert!((c_dense[(i, j)] - sign[i] * c_tri[(i, j)]).abs() < 1e-10);
+                }
+            }
+        }
+    }
+}
