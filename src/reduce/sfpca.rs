@@ -113,8 +113,10 @@ impl SfpcaObjective<'_> {
     /// S = U_p U_pᵀ Z the rank-p reconstruction, the derivative of the eigenprojector U_p U_pᵀ
     /// of Z Zᵀ is written in that basis: the directions u_j (p ≤ j < r) through
     /// uⱼᵀ E u_i / (λ_i − λ_j), the null space of Z Zᵀ (when N > M) through the residual of
-    /// E u_i off the range of U, divided by λ_i. No N × N matrix is formed: the cost per
-    /// evaluation is O(N M²) for the SVD and O(N M p) for the rest, linear in the clips.
+    /// E u_i off the range of U, divided by λ_i. No N × N matrix is formed, nor U when N > M
+    /// (its products go through Z and V, [`super::spectrum::LeftBasis`]): the cost per
+    /// evaluation is O(M³) for the eigendecomposition of W (Āᵀ Ā) W (O(N² M) for that of
+    /// Z Zᵀ when N ≤ M) and O(N M p) for the rest, linear in the clips.
     pub fn evaluate(
         &self,
         w: &[f64],
