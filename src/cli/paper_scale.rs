@@ -249,16 +249,16 @@ impl crate::progress::Progress for MixtureClock {
     }
 }
 
-/// Builds one method's models for every primitive, the primitives in parallel as `build`
-/// does ([`crate::stats::build_models`]): each primitive's line gives its own wall time, which
-/// overlaps the others'.
+/// Builds one method's models for every primitive, the primitives in parallel and the largest
+/// expected first as `build` does ([`crate::stats::build_models`]): each primitive's line
+/// gives its own wall time, which overlaps the others'.
 fn build_models(db: &PreparedDatabase, method: Method) -> Result<Stage, String> {
     reset_peak();
     let t = Instant::now();
-    let built: Vec<Result<String, String>> = db
-        .primitives
-        .par_iter()
-        .map(|p| {
+    let built: Vec<Result<String, String>> = crate::stats::map_largest_first(
+        &db.primitives,
+        |p| crate::stats::expected_build_seconds(p, method),
+        |_, p| {
             let dims = DIMS.min(p.num_clips().saturating_sub(1)).max(1);
             let started = Instant::now();
             let mixture_started = MixtureClock(std::sync::Mutex::new(None));
@@ -285,8 +285,8 @@ fn build_models(db: &PreparedDatabase, method: Method) -> Result<Stage, String> 
                 model.gmm.components(),
                 seconds - mixture,
             ))
-        })
-        .collect();
+        },
+    );
     for line in built {
         println!("{}", line?);
     }

@@ -20,6 +20,7 @@ mod kmeans;
 mod linalg;
 mod mahalanobis;
 mod model;
+mod schedule;
 mod select;
 mod synthesis;
 mod temporal;
@@ -35,6 +36,7 @@ pub use model::{
     ModelParams, MotionModel, SampledClip, SourceSummary, build_models, normalize_quaternions,
     take_bvh_bytes, write_take,
 };
+pub use schedule::{expected_build_seconds, map_largest_first};
 pub use select::{
     BicSearch, CandidateScore, Selection, default_component_range, select_by_bic,
     select_by_bic_with,

@@ -538,17 +538,18 @@ fn source_summary(p: &Primitive, database: &str) -> SourceSummary {
     }
 }
 
-/// Builds several primitives' models in parallel.
+/// Builds several primitives' models in parallel, the largest expected work first
+/// ([`super::map_largest_first`]); the results in the primitives' order.
 pub fn build_models(
     primitives: &[&Primitive],
     database: &str,
     params: &ModelParams,
     progress: &[&dyn Progress],
 ) -> Vec<Result<MotionModel, StatsError>> {
-    use rayon::prelude::*;
-    primitives
-        .par_iter()
-        .zip(progress.par_iter())
-        .map(|(p, pr)| MotionModel::build(p, database, params, *pr))
-        .collect()
+    let method = params.reduction.method.method();
+    super::map_largest_first(
+        primitives,
+        |p| super::expected_build_seconds(p, method),
+        |i, p| MotionModel::build(p, database, params, progress[i]),
+    )
 }
