@@ -94,39 +94,34 @@ impl TridiagonalEigen {
         let basis = self.reflectors.submatrix(1, 0, n - 1, n - 1);
         let cols = x.ncols();
         let rows = x.as_mut().subrows_mut(1, n - 1);
-        if transpose {
-            let mut buf = MemBuffer::new(
-                householder::apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<f64>(
-                    n - 1,
-                    bs,
-                    cols,
-                ),
-            );
-            householder::apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj(
-                basis,
-                self.factors.as_ref(),
-                Conj::No,
-                rows,
-                par,
-                MemStack::new(&mut buf),
-            );
+        // Q and Qᵀ take the same arguments and the same scratch.
+        let apply = if transpose {
+            householder::apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj::<
+                f64,
+            >
         } else {
-            let mut buf = MemBuffer::new(
-                householder::apply_block_householder_sequence_on_the_left_in_place_scratch::<f64>(
-                    n - 1,
-                    bs,
-                    cols,
-                ),
-            );
-            householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
-                basis,
-                self.factors.as_ref(),
-                Conj::No,
-                rows,
-                par,
-                MemStack::new(&mut buf),
-            );
-        }
+            householder::apply_block_householder_sequence_on_the_left_in_place_with_conj::<f64>
+        };
+        let mut buf = MemBuffer::new(
+            householder::apply_block_householder_sequence_on_the_left_in_place_scratch::<f64>(
+                n - 1,
+                bs,
+                cols,
+            )
+            .or(
+                householder::apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<
+                    f64,
+                >(n - 1, bs, cols),
+            ),
+        );
+        apply(
+            basis,
+            self.factors.as_ref(),
+            Conj::No,
+            rows,
+            par,
+            MemStack::new(&mut buf),
+        );
     }
 }
 
@@ -318,6 +313,8 @@ pub fn thin_spectrum(
     }
     let (lambda, u) = symmetric_eigen(&gram_lower(z.as_ref()), form)?;
     let rows = rows.min(n);
+    // The dense form reads its columns in place, as before this type existed: FPCA's
+    // directions keep their bits.
     let sv = match &u {
         Eigenvectors::Dense(u) => u.subcols(0, rows).transpose() * z,
         Eigenvectors::Tridiagonal(_) => u.leading(rows).transpose() * z,
