@@ -179,6 +179,10 @@ pub enum BenchWhat {
         /// fitted on at most that many training clips, e.g. `1000,500`.
         #[arg(long, value_delimiter = ',', requires = "sfpca_only")]
         weight_clips: Vec<usize>,
+        /// With `--weight-clips`: one row per count and per L-BFGS-B `factr` of this list
+        /// (default: the fit's own, 1e7), e.g. `1e7,1e10`.
+        #[arg(long, value_delimiter = ',', requires = "weight_clips")]
+        factr: Vec<f64>,
     },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
@@ -222,6 +226,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             mixture_only,
             sfpca_only,
             weight_clips,
+            factr,
         } => super::bench_bounded::bench_bounded_fits(
             db,
             primitive,
@@ -232,6 +237,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
                 mixture_only: *mixture_only,
                 sfpca_only: *sfpca_only,
                 weight_clips: weight_clips.clone(),
+                factr: factr.clone(),
             },
         ),
         BenchWhat::Gplvm {

@@ -26,6 +26,9 @@ pub struct BoundedRows {
     pub sfpca_only: bool,
     /// When not empty, the SFPCA rows are the default fit on at most each of these many clips.
     pub weight_clips: Vec<usize>,
+    /// With `weight_clips`: one row per count and per L-BFGS-B `factr` of this list (empty:
+    /// the default's).
+    pub factr: Vec<f64>,
 }
 
 pub fn bench_bounded_fits(
@@ -74,24 +77,44 @@ pub fn bench_bounded_fits(
         both_starts: true,
         ..defaults.clone()
     };
-    let limits: Vec<(&str, usize, SfpcaParams)> = if !rows.weight_clips.is_empty() {
+    let limits: Vec<(String, usize, SfpcaParams)> = if !rows.weight_clips.is_empty() {
+        let factrs = if rows.factr.is_empty() {
+            vec![defaults.factr]
+        } else {
+            rows.factr.clone()
+        };
         rows.weight_clips
             .iter()
-            .map(|&clips| ("default", clips, defaults.clone()))
+            .flat_map(|&clips| {
+                factrs.iter().map(move |&factr| {
+                    let label = if factr == defaults.factr {
+                        "default".to_string()
+                    } else {
+                        format!("factr {factr:e}")
+                    };
+                    (label, clips, with_factr(factr))
+                })
+            })
             .collect()
-    } else if rows.mixture_only {
-        vec![("bounded", WEIGHT_FIT_CLIPS, defaults.clone())]
     } else {
-        vec![
-            ("all", usize::MAX, defaults.clone()),
-            ("bounded", WEIGHT_FIT_CLIPS, defaults.clone()),
-            ("half", WEIGHT_FIT_CLIPS / 2, defaults.clone()),
-            ("bounded, both starts", WEIGHT_FIT_CLIPS, both.clone()),
-            ("half, both starts", WEIGHT_FIT_CLIPS / 2, both.clone()),
-            ("bounded, factr 1e9", WEIGHT_FIT_CLIPS, with_factr(1e9)),
-            ("bounded, factr 1e10", WEIGHT_FIT_CLIPS, with_factr(1e10)),
-            ("bounded, factr 1e11", WEIGHT_FIT_CLIPS, with_factr(1e11)),
-        ]
+        let fixed: Vec<(&str, usize, SfpcaParams)> = if rows.mixture_only {
+            vec![("bounded", WEIGHT_FIT_CLIPS, defaults.clone())]
+        } else {
+            vec![
+                ("all", usize::MAX, defaults.clone()),
+                ("bounded", WEIGHT_FIT_CLIPS, defaults.clone()),
+                ("half", WEIGHT_FIT_CLIPS / 2, defaults.clone()),
+                ("bounded, both starts", WEIGHT_FIT_CLIPS, both.clone()),
+                ("half, both starts", WEIGHT_FIT_CLIPS / 2, both.clone()),
+                ("bounded, factr 1e9", WEIGHT_FIT_CLIPS, with_factr(1e9)),
+                ("bounded, factr 1e10", WEIGHT_FIT_CLIPS, with_factr(1e10)),
+                ("bounded, factr 1e11", WEIGHT_FIT_CLIPS, with_factr(1e11)),
+            ]
+        };
+        fixed
+            .into_iter()
+            .map(|(label, clips, params)| (label.to_string(), clips, params))
+            .collect()
     };
     for (label, limit, params) in limits {
         let started = Instant::now();
