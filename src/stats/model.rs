@@ -539,13 +539,19 @@ fn source_summary(p: &Primitive, database: &str) -> SourceSummary {
 }
 
 /// Builds several primitives' models in parallel, the largest expected work first
-/// ([`super::map_largest_first`]); the results in the primitives' order.
+/// ([`super::map_largest_first`]); the results in the primitives' order. `progress` has one
+/// entry per primitive.
 pub fn build_models(
     primitives: &[&Primitive],
     database: &str,
     params: &ModelParams,
     progress: &[&dyn Progress],
 ) -> Vec<Result<MotionModel, StatsError>> {
+    assert_eq!(
+        primitives.len(),
+        progress.len(),
+        "build_models: one progress per primitive"
+    );
     let method = params.reduction.method.method();
     super::map_largest_first(
         primitives,
