@@ -38,6 +38,11 @@ pub fn bench_bounded_fits(
     rows: &BoundedRows,
 ) -> CliResult {
     let (test_fraction, seed) = (rows.test_fraction, rows.seed);
+    if let Some(bad) = rows.factr.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
+        return Err(
+            format!("--factr {bad}: expected positive finite values, e.g. 1e7,1e10").into(),
+        );
+    }
     let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
     let p = db.primitive(primitive)?;
     let (train, test) = train_test_split(p.num_clips(), test_fraction, seed);
