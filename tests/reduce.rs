@@ -578,3 +578,33 @@ fn sfpca_can_be_cancelled_through_its_progress() {
         "the optimizer stops at the first refusal"
     );
 }
+
+/// `bench bounded-fits --factr` refuses a tolerance L-BFGS-B cannot use, with the value and
+/// what was expected, before reading the database; a word is clap's error.
+#[test]
+fn bounded_fits_refuses_a_bad_factr() {
+    for (bad, expected) in [
+        ("-1", "--factr -1: expected positive finite values"),
+        ("0", "--factr 0: expected positive finite values"),
+        ("NaN", "--factr NaN: expected positive finite values"),
+        ("abc", "invalid value 'abc'"),
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+            .args([
+                "bench",
+                "bounded-fits",
+                "no-such-db.toml",
+                "--primitive",
+                "walk",
+            ])
+            .args(["--sfpca-only", "--weight-clips", "500", "--factr"])
+            .arg(format!("1e7,{bad}"))
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains(expected) && !stderr.contains("panicked"),
+            "{bad}: {stderr}"
+        );
+    }
+}
