@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use motion_atlas::app::{DataSource, MotionAtlasApp};
+use motion_atlas::app::{Command, DataSource, MotionAtlasApp};
 use motion_atlas::reduce::{Method, MethodParams};
 
 fn demo_toml() -> PathBuf {
@@ -55,13 +55,13 @@ fn click_at(h: &Harness<'_, MotionAtlasApp>, pos: egui::Pos2) {
 #[test]
 fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
+    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
     let clips = h.state().state.current_primitive().unwrap().num_clips();
     assert!(clips > 50, "{clips} demo clips");
 
     // Build an FPCA model from the Model tab.
-    h.state_mut().state.method = Method::Fpca;
-    h.state_mut().state.dims = 6;
+    h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
+    h.state_mut().state.apply(Command::SetDims(6));
     h.step();
     h.get_by_label("Build").click();
     step_until(&mut h, "the model", |a| !a.state.models.is_empty());
@@ -74,23 +74,23 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     let before = h
         .state()
         .state
-        .sampler
-        .sample
-        .clone()
+        .sampling
+        .sample()
+        .cloned()
         .expect("a sample at the mean");
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "latent 1")
         .set_value_accesskit(2.0);
     h.step();
     h.step();
-    let after = h.state().state.sampler.sample.clone().unwrap();
-    assert!((h.state().state.sampler.units[0] - 2.0).abs() < 1e-9);
+    let after = h.state().state.sampling.sample().cloned().unwrap();
+    assert!((h.state().state.sampling.units()[0] - 2.0).abs() < 1e-9);
     assert_ne!(
         before.features, after.features,
         "the slider must change the sample"
     );
 
     // Ctrl-click in the viewport moves the constraint target there.
-    let before_target = h.state().state.sampler.target;
+    let before_target = h.state().state.sampling.constraint().target;
     let rect = h.state().viewport.last_rect.unwrap();
     let at = rect.center() + egui::vec2(rect.width() * 0.2, -rect.height() * 0.2);
     h.event(egui::Event::ModifiersChanged(egui::Modifiers::COMMAND));
@@ -106,18 +106,20 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
     h.step();
     h.step();
-    let target = h.state().state.sampler.target;
+    let target = h.state().state.sampling.constraint().target;
     assert_ne!(target, before_target, "ctrl-click must move the target");
     assert!(target.iter().all(|v| v.is_finite()));
 
     // Export the sample into a temporary folder and read it back.
     let out = tempfile::tempdir().unwrap();
-    h.state_mut().state.export_dir = out.path().display().to_string();
+    h.state_mut()
+        .state
+        .apply(Command::SetExportDir(out.path().display().to_string()));
     h.step();
     h.get_by_label("Export sample to folder").click();
     h.step();
     // The export runs as a background job: the UI keeps drawing until it is done.
-    step_until(&mut h, "the export", |a| a.state.file_job.is_none());
+    step_until(&mut h, "the export", |a| a.state.files.running().is_none());
     let files: Vec<PathBuf> = std::fs::read_dir(out.path())
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -157,7 +159,7 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
             .fold(f32::INFINITY, f32::min)
     };
     let best = (0..points.len())
-        .filter(|&i| !h.state().state.selected.contains(&points[i].0))
+        .filter(|&i| !h.state().state.data.selected().contains(&points[i].0))
         .max_by(|&a, &b| isolation(a).total_cmp(&isolation(b)))
         .unwrap();
     let (clip, pos) = points[best];
@@ -166,7 +168,7 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     click_at(&h, pos);
     h.step();
     h.step();
-    let selected: Vec<usize> = h.state().state.selected.iter().copied().collect();
+    let selected: Vec<usize> = h.state().state.data.selected().iter().copied().collect();
     assert_eq!(
         selected,
         vec![clip],
@@ -178,8 +180,8 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     std::fs::write(&bad, "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n").unwrap();
     h.state_mut()
         .state
-        .open(DataSource::Files(vec![bad.clone()]));
-    step_until(&mut h, "the error", |a| a.state.db_job.is_none());
+        .apply(Command::Open(DataSource::Files(vec![bad.clone()])));
+    step_until(&mut h, "the error", |a| a.state.data.loading().is_none());
     let error = h
         .state()
         .state
@@ -210,22 +212,22 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
 #[test]
 fn ui_keeps_drawing_while_sfpca_builds() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
-    h.state_mut().state.method = Method::Sfpca;
-    h.state_mut().state.dims = 12;
+    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    h.state_mut().state.apply(Command::SetMethod(Method::Sfpca));
+    h.state_mut().state.apply(Command::SetDims(12));
     h.step();
     h.get_by_label("Build").click();
     h.step();
     assert!(
-        h.state().state.model_job.is_some(),
+        h.state().state.models.building().is_some(),
         "the build runs as a job"
     );
     let mut frames_during = 0;
     let mut iterations_seen = std::collections::BTreeSet::new();
-    while h.state().state.model_job.is_some() {
+    while h.state().state.models.building().is_some() {
         h.step();
         frames_during += 1;
-        if let Some((_, job)) = &h.state().state.model_job
+        if let Some((_, job)) = h.state().state.models.building()
             && let Some((it, _)) = job.progress.optimizer()
         {
             iterations_seen.insert(it);
@@ -247,13 +249,13 @@ fn ui_keeps_drawing_while_sfpca_builds() {
         iterations_seen.len() >= 2,
         "the UI saw SFPCA iterations {iterations_seen:?}"
     );
-    assert!(h.state().state.frames_during_jobs as usize >= frames_during);
+    assert!(h.state().state.frames.during_jobs as usize >= frames_during);
 }
 
 #[test]
 fn playback_keys_move_the_playhead() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
+    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
     h.key_press(egui::Key::Space);
     h.step();
     let playing = h.state().state.playback.playing;
@@ -273,17 +275,17 @@ fn playback_keys_move_the_playhead() {
 #[test]
 fn cancel_stops_an_sfpca_build() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
-    h.state_mut().state.method = Method::Sfpca;
-    h.state_mut().state.dims = 15;
+    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    h.state_mut().state.apply(Command::SetMethod(Method::Sfpca));
+    h.state_mut().state.apply(Command::SetDims(15));
     h.step();
     h.get_by_label("Build").click();
     h.step();
     h.step();
-    assert!(h.state().state.model_job.is_some());
+    assert!(h.state().state.models.building().is_some());
     h.get_by_label("Cancel").click();
     step_until(&mut h, "the cancelled job to end", |a| {
-        a.state.model_job.is_none()
+        a.state.models.building().is_none()
     });
     assert!(
         h.state().state.models.is_empty(),
@@ -296,9 +298,9 @@ fn cancel_stops_an_sfpca_build() {
 #[test]
 fn the_both_starts_switch_builds_a_separate_sfpca_model() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
-    h.state_mut().state.method = Method::Sfpca;
-    h.state_mut().state.dims = 3;
+    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    h.state_mut().state.apply(Command::SetMethod(Method::Sfpca));
+    h.state_mut().state.apply(Command::SetDims(3));
     h.step();
     h.get_by_label("Build").click();
     step_until(&mut h, "the one-start model", |a| a.state.models.len() == 1);
@@ -309,7 +311,7 @@ fn the_both_starts_switch_builds_a_separate_sfpca_model() {
         .expect("the one-start model");
     h.get_by_label("SFPCA from both starts").click();
     h.step();
-    assert!(h.state().state.sfpca_both_starts);
+    assert!(h.state().state.models.sfpca_both_starts());
     assert!(
         h.state().state.current_model().is_none(),
         "the switch is part of the model's settings"
@@ -342,22 +344,22 @@ fn the_both_starts_switch_builds_a_separate_sfpca_model() {
         r1.objective
     );
     // Other methods ignore the switch.
-    h.state_mut().state.method = Method::Fpca;
+    h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
     assert!(!h.state().state.model_key().sfpca_both_starts);
 }
 
 #[test]
 fn researcher_views_show_weights_variance_and_mixture() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
-    h.state_mut().state.method = Method::Sfpca;
-    h.state_mut().state.dims = 4;
+    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    h.state_mut().state.apply(Command::SetMethod(Method::Sfpca));
+    h.state_mut().state.apply(Command::SetDims(4));
     h.step();
     h.get_by_label("Build").click();
     step_until(&mut h, "the SFPCA model", |a| !a.state.models.is_empty());
     let key = h.state().state.model_key();
     let model = h.state().state.current_model().unwrap();
-    let insight = h.state().state.insights.get(&key).unwrap().clone();
+    let insight = h.state().state.models.insight(&key).unwrap().clone();
     // The model panel says which weights the model uses: the eq. 7 optimum.
     h.step();
     h.get_by_label_contains("weights: optimum");
@@ -392,14 +394,14 @@ fn researcher_views_show_weights_variance_and_mixture() {
 #[test]
 fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
-    h.state_mut().state.method = Method::Fpca;
-    h.state_mut().state.dims = 4;
+    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
+    h.state_mut().state.apply(Command::SetDims(4));
     h.get_by_label("Walk").click();
     h.step();
     h.get_by_label("Path mode").click();
     h.step();
-    assert!(h.state().state.walk.path_mode);
+    assert!(h.state().state.walk.path_mode());
     h.step();
     // Click three ground points around the viewport's centre: three waypoints on the floor
     // (the visible ground, at the data's floor height).
@@ -415,8 +417,8 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
         h.step();
     }
     let up = glam::DVec3::Y;
-    let waypoints = h.state().state.walk.waypoints.clone();
-    let floor = h.state().state.scene.floor;
+    let waypoints = h.state().state.walk.waypoints().to_vec();
+    let floor = h.state().state.scene.shown().floor;
     assert_eq!(waypoints.len(), 3, "{waypoints:?}");
     assert!(
         waypoints.iter().all(|w| (w.dot(up) - floor).abs() < 1e-6),
@@ -435,43 +437,55 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
     }
     h.step();
     h.step();
-    assert_eq!(h.state().state.walk.waypoints.len(), 2);
+    assert_eq!(h.state().state.walk.waypoints().len(), 2);
     // Make the path long enough to walk, then synthesize in the background.
-    {
-        let w = &mut h.state_mut().state.walk.waypoints;
-        w[0] = glam::DVec3::ZERO;
-        w[1] = glam::DVec3::new(0.0, 0.0, 300.0);
-    }
+    h.state_mut().state.apply(Command::SetWaypoints(vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(0.0, 0.0, 300.0),
+    ]));
     h.get_by_label("Synthesize walk").click();
     h.step();
-    assert!(h.state().state.walk.job.is_some(), "the walk runs as a job");
-    step_until(&mut h, "the walk", |a| a.state.walk.job.is_none());
-    let walk = h.state().state.walk.result.clone().expect("a walk");
+    assert!(
+        h.state().state.walk.running().is_some(),
+        "the walk runs as a job"
+    );
+    step_until(&mut h, "the walk", |a| a.state.walk.running().is_none());
+    let walk = h.state().state.walk.result().cloned().expect("a walk");
     assert!(walk.steps.len() >= 3, "{} steps", walk.steps.len());
     // It plays in the viewport with its footprints, on its own time axis.
     assert_eq!(h.state().state.playback.frames, walk.take.num_frames());
-    h.step();
-    assert!(!h.state().state.scene.footprints.is_empty());
-    assert!(h.state().state.scene.actors[0].label.starts_with("walk"));
+    step_until(&mut h, "the walk's scene", |a| !a.state.scene.pending());
+    assert!(!h.state().state.scene.shown().footprints.is_empty());
+    assert!(
+        h.state().state.scene.shown().actors[0]
+            .label
+            .starts_with("walk")
+    );
 }
 
 #[test]
 fn file_operations_run_in_the_background_and_can_be_cancelled() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.db.is_some());
-    h.state_mut().state.method = Method::Fpca;
-    h.state_mut().state.dims = 4;
+    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
+    h.state_mut().state.apply(Command::SetDims(4));
     h.step();
     h.get_by_label("Build").click();
     step_until(&mut h, "the model", |a| !a.state.models.is_empty());
     let out = tempfile::tempdir().unwrap();
     // 10,000 random samples: a job; the frame returns at once, and Cancel stops it.
-    h.state_mut().state.export_random(out.path(), 10_000);
-    assert!(h.state().state.file_job.is_some(), "the export is a job");
+    h.state_mut().state.apply(Command::SetSampleCount(10_000));
+    h.state_mut()
+        .state
+        .apply(Command::ExportRandom(out.path().into()));
+    assert!(
+        h.state().state.files.running().is_some(),
+        "the export is a job"
+    );
     h.step();
-    h.state_mut().state.cancel_jobs();
+    h.state_mut().state.apply(Command::CancelAll);
     step_until(&mut h, "the cancelled export", |a| {
-        a.state.file_job.is_none()
+        a.state.files.running().is_none()
     });
     let written = std::fs::read_dir(out.path()).unwrap().count();
     assert!(written < 10_000, "{written} files after cancelling");
@@ -479,15 +493,21 @@ fn file_operations_run_in_the_background_and_can_be_cancelled() {
     assert!(last.contains("cancelled after"), "{last}");
     // Save and load a model file, both as jobs.
     let file = out.path().join("m.mamodel");
-    h.state_mut().state.save_model_file(&file);
-    step_until(&mut h, "the save", |a| a.state.file_job.is_none());
+    h.state_mut().state.apply(Command::SaveModel(file.clone()));
+    step_until(&mut h, "the save", |a| a.state.files.running().is_none());
     assert!(file.exists());
-    h.state_mut().state.models.clear();
-    h.state_mut().state.load_model_file(&file);
-    assert!(h.state().state.file_job.is_some());
-    step_until(&mut h, "the load", |a| a.state.file_job.is_none());
-    assert!(
-        h.state().state.current_model().is_some(),
+    let saved = h.state().state.current_model().unwrap();
+    h.state_mut().state.apply(Command::SetDims(3));
+    assert!(h.state().state.current_model().is_none());
+    h.state_mut().state.apply(Command::LoadModel(file.clone()));
+    assert!(h.state().state.files.running().is_some());
+    step_until(&mut h, "the load", |a| a.state.files.running().is_none());
+    // The file's model (a new copy, at its own dims) is the current model again.
+    let loaded = h.state().state.current_model().expect("the loaded model");
+    assert!(!std::sync::Arc::ptr_eq(&saved, &loaded));
+    assert_eq!(
+        loaded.spatial_dims(),
+        4,
         "{:?}",
         h.state().state.log.messages
     );
@@ -503,18 +523,19 @@ fn opened_files_cut_into_steps_give_both_stance_sides() {
         .collect();
     assert!(!files.is_empty());
     let mut h = harness(DataSource::Files(files));
-    step_until(&mut h, "the files", |a| a.state.db.is_some());
+    step_until(&mut h, "the files", |a| a.state.data.db().is_some());
     h.state_mut()
         .state
-        .set_rule(motion_atlas::database::Rule::Steps);
+        .apply(Command::SetRule(motion_atlas::database::Rule::Steps));
     step_until(&mut h, "the steps", |a| {
-        a.state.db_job.is_none() && a.state.db.as_ref().is_some_and(|d| d.primitives.len() == 2)
+        a.state.data.loading().is_none()
+            && a.state.data.db().is_some_and(|d| d.primitives.len() == 2)
     });
     let names: Vec<String> = h
         .state()
         .state
-        .db
-        .as_ref()
+        .data
+        .db()
         .unwrap()
         .primitives
         .iter()
@@ -550,9 +571,9 @@ fn an_opened_folder_of_two_skeletons_shows_both_groups_and_the_files_not_used() 
     .unwrap();
     let mut h = harness(DataSource::Files(vec![root.clone()]));
     step_until(&mut h, "the folder", |a| {
-        a.state.db_job.is_none() && a.state.folder.is_some()
+        a.state.data.loading().is_none() && a.state.data.folder().is_some()
     });
-    let folder = h.state().state.folder.clone().unwrap();
+    let folder = h.state().state.data.folder().cloned().unwrap();
     assert_eq!(
         folder.scan.groups.len(),
         2,
@@ -604,11 +625,13 @@ fn a_model_opened_without_its_database_is_browsable_sampled_and_exported() {
         .fold(0.0, f64::max);
     assert!(worst < 1e-9, "reconstruction differs by {worst}");
     // Sampling and export work on it.
-    h.state_mut().state.random_sample();
+    h.state_mut().state.apply(Command::RandomSample);
     h.step();
-    assert!(h.state().state.sampler.sample.is_some());
-    h.state_mut().state.export_sample(out.path());
-    step_until(&mut h, "the export", |a| a.state.file_job.is_none());
+    assert!(h.state().state.sampling.sample().is_some());
+    h.state_mut()
+        .state
+        .apply(Command::ExportSampleInto(out.path().into()));
+    step_until(&mut h, "the export", |a| a.state.files.running().is_none());
     let written: Vec<_> = std::fs::read_dir(out.path())
         .unwrap()
         .filter_map(|e| e.ok())
@@ -616,4 +639,80 @@ fn a_model_opened_without_its_database_is_browsable_sampled_and_exported() {
         .collect();
     assert_eq!(written.len(), 1, "{:?}", h.state().state.log.messages);
     let _ = h.get_by_label_contains("model reach");
+}
+
+#[test]
+fn cancel_all_stops_a_job_of_every_kind() {
+    use motion_atlas::app::AppState;
+    use motion_atlas::app::jobs::JobKind;
+    use motion_atlas::database::{DatabaseConfig, NoProgress, build_database};
+    use motion_atlas::stats::{ModelParams, MotionModel};
+    let toml = demo_toml();
+    let config = DatabaseConfig::from_path(&toml).unwrap();
+    let db = build_database(&config, &NoProgress).unwrap();
+    let mut state = AppState::new(None);
+    state.show_loaded(DataSource::Database(toml.clone()), config, db);
+    // An FPCA model to synthesize with (built here, not in a job).
+    state.apply(Command::SetMethod(Method::Fpca));
+    state.apply(Command::SetDims(10));
+    let p = state.current_primitive().unwrap().clone();
+    let fpca =
+        MotionModel::build(&p, "demo", &ModelParams::new(Method::Fpca, 10), &NoProgress).unwrap();
+    state.insert_model(state.model_key(), fpca);
+    let models_before = state.models.len();
+    let out = tempfile::tempdir().unwrap();
+    state.apply_all([
+        Command::Synthesize,
+        Command::SetSampleCount(10_000),
+        Command::ExportRandom(out.path().into()),
+        Command::PlayTake,
+        // The slow ones: an SFPCA build, curves, maps, a walk building its step models.
+        Command::SetMethod(Method::Sfpca),
+        Command::SetDims(15),
+        Command::BuildModel,
+        Command::ComputeCurves,
+        Command::ComputeLatent,
+        Command::SetWaypoints(vec![glam::DVec3::ZERO, glam::DVec3::new(0.0, 0.0, 400.0)]),
+        Command::SynthesizeWalk,
+        Command::Open(DataSource::Database(toml)),
+    ]);
+    let listed = state.jobs.list();
+    for kind in JobKind::ALL {
+        if kind == JobKind::Dialog {
+            continue; // a native dialog cannot open headless
+        }
+        assert!(
+            listed.iter().any(|s| s.kind == kind),
+            "no {kind:?} job among {:?}; log {:?}",
+            listed
+                .iter()
+                .map(|s| (s.kind, s.name.clone()))
+                .collect::<Vec<_>>(),
+            state.log.messages
+        );
+    }
+    assert!(state.jobs.status_line().is_some());
+    state.apply(Command::CancelAll);
+    // Every job's thread returns and every job leaves the registry.
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    while state.any_job_running() {
+        let left: Vec<_> = state.jobs.list().iter().map(|s| s.name.clone()).collect();
+        assert!(
+            std::time::Instant::now() < deadline,
+            "still running two minutes after cancel-all: {left:?}"
+        );
+        state.tick(0.0);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(listed.iter().all(|s| s.progress.thread_finished()));
+    state.tick(0.0);
+    assert_eq!(
+        state.models.len(),
+        models_before,
+        "a cancelled build left a model"
+    );
+    assert!(!state.models.has_curves() && state.latent.is_empty());
+    assert!(state.walk.result().is_none() && state.data.take().is_none());
+    let written = std::fs::read_dir(out.path()).unwrap().count();
+    assert!(written < 10_000, "{written} files after cancelling");
 }

@@ -12,7 +12,7 @@ use std::time::Duration;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use motion_atlas::app::panels::model::ModelView;
-use motion_atlas::app::{Compare, DataSource, MotionAtlasApp, Tab};
+use motion_atlas::app::{Command, Compare, DataSource, MotionAtlasApp, Tab};
 use motion_atlas::reduce::Method;
 
 fn harness(source: DataSource) -> Harness<'static, MotionAtlasApp> {
@@ -57,12 +57,13 @@ fn wgpu_viewport_draws_the_skeleton() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("shot-demo");
     let toml = motion_atlas::demo::write_demo_database(&dir).unwrap();
     let mut h = harness(DataSource::Database(toml));
-    step_until(&mut h, "the demo", |a| a.state.db.is_some());
+    step_until(&mut h, "the demo", |a| a.state.data.db().is_some());
     assert!(
         h.state().viewport.wgpu,
         "the app must use the wgpu line pipeline here"
     );
     h.state_mut().state.playback.playing = false;
+    h.state_mut().state.settle();
     h.step();
     h.step();
     let rect = h
@@ -72,8 +73,8 @@ fn wgpu_viewport_draws_the_skeleton() {
         .expect("the viewport was laid out");
     let with = drawn_pixels(&h.render().unwrap(), rect);
     // Hide the skeleton: the grid alone draws far fewer bright pixels.
-    h.state_mut().state.selected.clear();
-    h.state_mut().state.invalidate();
+    h.state_mut().state.apply(Command::SelectClips(Vec::new()));
+    h.state_mut().state.settle();
     h.step();
     h.step();
     let without = drawn_pixels(&h.render().unwrap(), rect);
@@ -97,25 +98,27 @@ fn render_screenshots() {
     std::fs::create_dir_all(&out).unwrap();
     let db = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bandai-walk.toml");
     let mut h = harness(DataSource::Database(db));
-    step_until(&mut h, "the Bandai walks", |a| a.state.db.is_some());
+    step_until(&mut h, "the Bandai walks", |a| a.state.data.db().is_some());
     {
         let s = &mut h.state_mut().state;
-        s.method = Method::Sfpca;
-        s.dims = 5;
-        s.curves_max_dims = 10;
-        s.selected = [40].into_iter().collect();
-        s.view.compare = Compare::Overlay;
-        s.view.show_sample = false;
-        s.invalidate();
+        s.apply_all([
+            Command::SetMethod(Method::Sfpca),
+            Command::SetDims(5),
+            Command::SetCurvesMaxDims(10),
+            Command::SelectClips(vec![40]),
+            Command::SetCompare(Compare::Overlay),
+            Command::SetShowSample(false),
+        ]);
     }
     h.step();
     h.get_by_label("Build").click();
     step_until(&mut h, "the SFPCA model", |a| !a.state.models.is_empty());
     h.get_by_label("Compute error curves").click();
-    step_until(&mut h, "the error curves", |a| !a.state.curves.is_empty());
+    step_until(&mut h, "the error curves", |a| a.state.models.has_curves());
     h.state_mut().state.playback.playing = false;
     h.state_mut().state.playback.time = 6.0;
     h.state_mut().viewport.camera = None;
+    h.state_mut().state.settle();
     for _ in 0..10 {
         h.step();
     }
@@ -126,7 +129,7 @@ fn render_screenshots() {
 
     // Compare scalings: one walk step and its reconstruction by every method at 5 dims.
     for method in [Method::Fpca, Method::Nfpca, Method::Gplvm] {
-        h.state_mut().state.method = method;
+        h.state_mut().state.apply(Command::SetMethod(method));
         h.step();
         h.get_by_label("Build").click();
         step_until(&mut h, "another model", |a| {
@@ -135,15 +138,17 @@ fn render_screenshots() {
     }
     {
         let s = &mut h.state_mut().state;
-        s.method = Method::Sfpca;
-        s.selected = [40].into_iter().collect();
-        s.view.compare = Compare::Methods;
-        s.invalidate();
+        s.apply_all([
+            Command::SetMethod(Method::Sfpca),
+            Command::SelectClips(vec![40]),
+            Command::SetCompare(Compare::Methods),
+        ]);
+        s.settle();
     }
     h.step();
     {
         let app = h.state_mut();
-        let scene = app.state.scene.clone();
+        let scene = app.state.scene.shown().clone();
         let fraction = app.state.playback.fraction();
         if let Some(c) = &mut app.viewport.camera {
             c.preset(motion_atlas::app::viewport::camera::CameraPreset::Front);
@@ -160,10 +165,11 @@ fn render_screenshots() {
         .unwrap();
     {
         let s = &mut h.state_mut().state;
-        s.selected = [0, 40, 120].into_iter().collect();
-        s.view.compare = Compare::SideBySide;
-        s.view.show_sample = true;
-        s.invalidate();
+        s.apply_all([
+            Command::SelectClips(vec![0, 40, 120]),
+            Command::SetCompare(Compare::SideBySide),
+            Command::SetShowSample(true),
+        ]);
     }
     h.state_mut().viewport.camera = None;
 
@@ -192,10 +198,11 @@ fn render_screenshots() {
 
     {
         let s = &mut h.state_mut().state;
-        s.view.compare = Compare::Off;
-        s.selected = [3].into_iter().collect();
-        s.sampler.seed = 4;
-        s.invalidate();
+        s.apply_all([
+            Command::SetCompare(Compare::Off),
+            Command::SelectClips(vec![3]),
+            Command::SetSeed(4),
+        ]);
     }
     h.state_mut().tab = Tab::Sampling;
     h.step();
@@ -206,14 +213,23 @@ fn render_screenshots() {
     h.render().unwrap().save(out.join("sampling.png")).unwrap();
 
     // A gallery of 16 SFPCA samples playing in sync, with trails.
-    h.state_mut()
-        .state
-        .show_gallery(motion_atlas::app::GallerySource::Samples, 16);
-    h.state_mut().state.view.draw.trails = true;
+    {
+        let s = &mut h.state_mut().state;
+        let mut draw = s.view.draw;
+        draw.trails = true;
+        s.apply_all([
+            Command::ShowGallery {
+                source: motion_atlas::app::GallerySource::Samples,
+                count: 16,
+            },
+            Command::SetDrawOptions(draw),
+        ]);
+        s.settle();
+    }
     h.step();
     {
         let app = h.state_mut();
-        let scene = app.state.scene.clone();
+        let scene = app.state.scene.shown().clone();
         let fraction = app.state.playback.fraction();
         app.viewport.frame_all(&scene, fraction, false);
     }
@@ -223,33 +239,32 @@ fn render_screenshots() {
     h.render().unwrap().save(out.join("gallery.png")).unwrap();
     {
         let s = &mut h.state_mut().state;
-        s.view.gallery = None;
-        s.view.draw.trails = false;
-        s.invalidate();
+        let mut draw = s.view.draw;
+        draw.trails = false;
+        s.apply_all([Command::HideGallery, Command::SetDrawOptions(draw)]);
     }
     h.state_mut().viewport.camera = None;
 
     // A walk along three waypoints with a gentle turn (these are straight walks), with its
     // path and footprints.
     {
-        let s = &mut h.state_mut().state;
-        s.walk.waypoints = vec![
+        h.state_mut().state.apply(Command::SetWaypoints(vec![
             glam::DVec3::ZERO,
             glam::DVec3::new(0.0, 0.0, 300.0),
             glam::DVec3::new(90.0, 0.0, 520.0),
-        ];
-        s.invalidate();
+        ]));
     }
     h.state_mut().tab = Tab::Walk;
     h.step();
     h.get_by_label("Synthesize walk").click();
-    step_until(&mut h, "the walk", |a| a.state.walk.result.is_some());
+    step_until(&mut h, "the walk", |a| a.state.walk.result().is_some());
     h.state_mut().viewport.camera = None;
     {
         let s = &mut h.state_mut().state;
         s.playback.playing = false;
         s.playback.time = 0.55 * s.playback.last_frame();
-        s.view.follow_root = true;
+        s.apply(Command::SetFollowRoot(true));
+        s.settle();
     }
     for _ in 0..10 {
         h.step();

@@ -13,7 +13,7 @@ use std::time::Duration;
 use egui_kittest::Harness;
 use motion_atlas::app::scene::Pick;
 use motion_atlas::app::viewport::camera::OrbitCamera;
-use motion_atlas::app::{Compare, DataSource, GallerySource, MotionAtlasApp};
+use motion_atlas::app::{Command, Compare, DataSource, GallerySource, MotionAtlasApp};
 
 /// The render tests run one at a time: the draw-call counter is one per process.
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -32,21 +32,21 @@ fn harness() -> Harness<'static, MotionAtlasApp> {
         .build_eframe(move |cc| MotionAtlasApp::new(cc, source));
     for _ in 0..30_000 {
         h.step();
-        if h.state().state.db.is_some() {
+        if h.state().state.data.db().is_some() {
             break;
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    assert!(h.state().state.db.is_some(), "the demo did not load");
+    assert!(h.state().state.data.db().is_some(), "the demo did not load");
     assert!(
         h.state().viewport.wgpu,
         "the wgpu viewport must be installed"
     );
     let s = &mut h.state_mut().state;
     s.playback.playing = false;
-    s.view.compare = Compare::Off;
-    s.view.show_sample = false;
-    s.invalidate();
+    s.apply(Command::SetCompare(Compare::Off));
+    s.apply(Command::SetShowSample(false));
+    s.settle();
     h.step();
     h
 }
@@ -63,6 +63,7 @@ fn luminance(p: &image::Rgba<u8>) -> f64 {
 
 /// Steps a few frames so the scene and the camera settle, then renders.
 fn render(h: &mut Harness<'_, MotionAtlasApp>) -> image::RgbaImage {
+    h.state_mut().state.settle();
     for _ in 0..3 {
         h.step();
     }
@@ -72,13 +73,13 @@ fn render(h: &mut Harness<'_, MotionAtlasApp>) -> image::RgbaImage {
 /// Looks at the first actor's pose from the front-left, close enough that a thigh is wide.
 fn close_camera(h: &mut Harness<'_, MotionAtlasApp>, distance_in_heights: f64) {
     let app = h.state_mut();
-    let sk = app.state.scene.skeleton.clone().unwrap();
+    let sk = app.state.scene.shown().skeleton.clone().unwrap();
     let up = sk.up.vector();
     let mut camera = OrbitCamera::framing(sk.height, up);
     let mut pose = Vec::new();
     let fraction = app.state.playback.fraction();
-    app.state.scene.actors[0].pose_at(fraction, sk.num_joints(), &mut pose);
-    let floor = app.state.scene.floor;
+    app.state.scene.shown().actors[0].pose_at(fraction, sk.num_joints(), &mut pose);
+    let floor = app.state.scene.shown().floor;
     camera.target = pose[0] - up * (pose[0].dot(up) - floor - 0.45 * sk.height);
     camera.distance = distance_in_heights * sk.height;
     app.viewport.camera = Some(camera);
@@ -90,7 +91,7 @@ fn bones_are_shaded_and_a_foot_in_contact_darkens_the_ground() {
     let mut h = harness();
     // A frame where the first clip has a foot in contact.
     let (frame, side) = {
-        let a = &h.state().state.scene.actors[0];
+        let a = &h.state().state.scene.shown().actors[0];
         let f = a
             .contacts
             .iter()
@@ -100,7 +101,7 @@ fn bones_are_shaded_and_a_foot_in_contact_darkens_the_ground() {
     };
     {
         let s = &mut h.state_mut().state;
-        let frames = s.scene.actors[0].frames;
+        let frames = s.scene.shown().actors[0].frames;
         s.playback.time = frame as f64 * (s.playback.last_frame() / (frames - 1) as f64);
     }
     h.step();
@@ -109,7 +110,7 @@ fn bones_are_shaded_and_a_foot_in_contact_darkens_the_ground() {
     save(&with, "shaded.png");
 
     let app = h.state();
-    let scene = &app.state.scene;
+    let scene = app.state.scene.shown();
     let sk = scene.skeleton.as_ref().unwrap();
     let (nj, up, height) = (sk.num_joints(), sk.up.vector(), sk.height);
     let mut pose = Vec::new();
@@ -169,8 +170,7 @@ fn bones_are_shaded_and_a_foot_in_contact_darkens_the_ground() {
         sum / 25.0
     };
     let shadowed = window(&with);
-    h.state_mut().state.selected.clear();
-    h.state_mut().state.invalidate();
+    h.state_mut().state.apply(Command::SelectClips(Vec::new()));
     let without = render(&mut h);
     save(&without, "ground.png");
     let bare = window(&without);
@@ -188,14 +188,20 @@ fn fifty_skeletons_take_a_handful_of_draw_calls() {
         let s = &mut h.state_mut().state;
         let clips = s.current_primitive().unwrap().num_clips();
         assert!(clips >= 50, "the demo has {clips} clips");
-        s.selected = (0..50).collect();
-        s.invalidate();
+        s.apply(Command::SelectClips((0..50).collect()));
     }
     let image = render(&mut h);
     save(&image, "fifty.png");
     let app = h.state();
-    let nj = app.state.scene.skeleton.as_ref().unwrap().num_joints();
-    assert_eq!(app.state.scene.actors.len(), 50);
+    let nj = app
+        .state
+        .scene
+        .shown()
+        .skeleton
+        .as_ref()
+        .unwrap()
+        .num_joints();
+    assert_eq!(app.state.scene.shown().actors.len(), 50);
     let joints = app
         .viewport
         .batch()
@@ -216,23 +222,27 @@ fn fifty_skeletons_take_a_handful_of_draw_calls() {
 fn the_gallery_draws_every_clip_and_a_click_selects_the_one_under_it() {
     let _serial = serial();
     let mut h = harness();
-    h.state_mut().state.show_gallery(GallerySource::Clips, 9);
+    h.state_mut().state.apply(Command::ShowGallery {
+        source: GallerySource::Clips,
+        count: 9,
+    });
+    h.state_mut().state.settle();
     h.step();
     {
         let app = h.state_mut();
-        let scene = app.state.scene.clone();
+        let scene = app.state.scene.shown().clone();
         let fraction = app.state.playback.fraction();
         app.viewport.frame_all(&scene, fraction, false);
     }
     let image = render(&mut h);
     save(&image, "gallery.png");
-    let actors = h.state().state.scene.actors.clone();
+    let actors = h.state().state.scene.shown().actors.clone();
     assert_eq!(actors.len(), 9);
     // Every clip is drawn: the ground at its pelvis changes once the gallery is hidden.
-    let sk = h.state().state.scene.skeleton.clone().unwrap();
+    let sk = h.state().state.scene.shown().skeleton.clone().unwrap();
     let (nj, up) = (sk.num_joints(), sk.up.vector());
     let fraction = h.state().state.playback.fraction();
-    let floor = h.state().state.scene.floor;
+    let floor = h.state().state.scene.shown().floor;
     let centres: Vec<(Pick, egui::Pos2)> = actors
         .iter()
         .map(|a| {
@@ -251,9 +261,8 @@ fn the_gallery_draws_every_clip_and_a_click_selects_the_one_under_it() {
             h.state().viewport.screen_of(pose[0]).unwrap()
         })
         .collect();
-    h.state_mut().state.view.gallery = None;
-    h.state_mut().state.selected.clear();
-    h.state_mut().state.invalidate();
+    h.state_mut().state.apply(Command::HideGallery);
+    h.state_mut().state.apply(Command::SelectClips(Vec::new()));
     let empty = render(&mut h);
     for (n, p) in pelvis.iter().enumerate() {
         let (x, y) = (p.x as u32, p.y as u32);
@@ -265,7 +274,11 @@ fn the_gallery_draws_every_clip_and_a_click_selects_the_one_under_it() {
         );
     }
     // Back to the gallery; click the middle of the fifth clip's figure.
-    h.state_mut().state.show_gallery(GallerySource::Clips, 9);
+    h.state_mut().state.apply(Command::ShowGallery {
+        source: GallerySource::Clips,
+        count: 9,
+    });
+    h.state_mut().state.settle();
     render(&mut h);
     let (pick, at) = centres[4];
     let Pick::Clip(expected) = pick else {
@@ -281,7 +294,7 @@ fn the_gallery_draws_every_clip_and_a_click_selects_the_one_under_it() {
         });
     }
     render(&mut h);
-    let selected: Vec<usize> = h.state().state.selected.iter().copied().collect();
+    let selected: Vec<usize> = h.state().state.data.selected().iter().copied().collect();
     assert_eq!(
         selected,
         vec![expected],
@@ -294,30 +307,30 @@ fn the_whole_take_plays_with_its_clips_marked() {
     use egui_kittest::kittest::Queryable;
     let _serial = serial();
     let mut h = harness();
-    let clip_frames = h.state().state.scene.actors[0].frames;
+    let clip_frames = h.state().state.scene.shown().actors[0].frames;
     h.get_by_label("play the whole take").click();
     for _ in 0..3000 {
         h.step();
-        if h.state().state.take_view.is_some() {
+        if h.state().state.data.take().is_some() && !h.state().state.scene.pending() {
             break;
         }
         std::thread::sleep(Duration::from_millis(10));
     }
     let app = h.state();
-    let view = app.state.take_view.as_ref().expect("the take loaded");
+    let view = app.state.data.take().expect("the take loaded");
     let take_frames = view.take.num_frames();
     assert!(
         take_frames > 3 * clip_frames,
         "{take_frames} vs {clip_frames}"
     );
-    assert_eq!(app.state.scene.actors.len(), 1);
-    assert_eq!(app.state.scene.actors[0].frames, take_frames);
+    assert_eq!(app.state.scene.shown().actors.len(), 1);
+    assert_eq!(app.state.scene.shown().actors[0].frames, take_frames);
     assert_eq!(app.state.playback.frames, take_frames);
     h.get_by_label("back to the clips").click();
     h.step();
-    h.step();
-    assert!(h.state().state.take_view.is_none());
-    assert_eq!(h.state().state.scene.actors[0].frames, clip_frames);
+    h.state_mut().state.settle();
+    assert!(h.state().state.data.take().is_none());
+    assert_eq!(h.state().state.scene.shown().actors[0].frames, clip_frames);
 }
 
 #[test]
@@ -336,7 +349,7 @@ fn the_cmu_walks_stand_on_the_ground() {
     // Nine clips in ten have their lowest toe or ankle point within 4 cm of that floor.
     let sk = &p.skeleton;
     let mut near = 0;
-    let style = motion_atlas::app::viewport::batch::SkeletonStyle::new(sk);
+    let style = motion_atlas::app::scene::SkeletonStyle::new(sk);
     for i in 0..p.num_clips() {
         let positions =
             motion_atlas::motion::features::clip_positions(sk, p.clip_features(i), p.frames);
@@ -369,16 +382,17 @@ fn trails_and_onion_skin_draw_over_the_clip() {
     };
     assert!(plain.ghosts.is_empty());
     {
-        let o = &mut h.state_mut().state.view.draw;
+        let mut o = h.state().state.view.draw;
         o.trails = true;
         o.onion = true;
+        h.state_mut().state.apply(Command::SetDrawOptions(o));
     }
     close_camera(&mut h, 2.2);
     let image = render(&mut h);
     save(&image, "trails-onion.png");
     let b = h.state().viewport.batch();
     let app = h.state();
-    let actor = &app.state.scene.actors[0];
+    let actor = &app.state.scene.shown().actors[0];
     // Five trails (root, two hands, two feet) over every frame, two vertices per segment.
     let trail_vertices = 5 * 2 * (actor.frames - 1);
     assert!(

@@ -1,13 +1,11 @@
-//! The eframe application: lays out the panels around the viewport and runs the per-frame
-//! bookkeeping (jobs, playback, scene).
+//! The eframe application: lays out the panels around the viewport, gathers the commands they
+//! push and applies them, and runs the per-frame bookkeeping (jobs, playback, scene).
 
-use std::path::PathBuf;
-
-use super::dialogs::{self, DialogAction};
-use super::jobs::{Job, poll};
+use super::dialogs::DialogAction;
 use super::panels;
 use super::panels::latent::ScatterHits;
 use super::panels::model::ModelPanel;
+use super::state::Command;
 use super::state::{AppState, DataSource};
 use super::viewport::{Viewport, ViewportInput};
 
@@ -20,16 +18,14 @@ pub enum Tab {
     Walk,
 }
 
-/// The Motion Atlas explorer.
+/// The Motion Atlas explorer: the state, the viewport, and the panels' own view state.
 pub struct MotionAtlasApp {
     pub state: AppState,
     pub viewport: Viewport,
     pub tab: Tab,
     pub scatter: ScatterHits,
     pub model_panel: ModelPanel,
-    dialog: Option<(DialogAction, Job<Vec<PathBuf>>)>,
     last_frame: Option<std::time::Instant>,
-    show_log: bool,
 }
 
 impl MotionAtlasApp {
@@ -44,90 +40,79 @@ impl MotionAtlasApp {
             None => false,
         };
         let mut state = AppState::new(Some(cc.egui_ctx.clone()));
-        state.open(source);
+        state.apply(Command::Open(source));
         MotionAtlasApp::headless(state, wgpu)
     }
 
-    fn handle_dialog(&mut self, ctx: &egui::Context, request: Option<DialogAction>) {
-        if let Some(action) = request
-            && self.dialog.is_none()
-        {
-            self.dialog = Some((action, dialogs::open(action, ctx)));
-        }
-        let Some((action, job)) = &self.dialog else {
-            return;
-        };
-        if !job.is_finished() {
-            return;
-        }
-        let action = *action;
-        let mut slot = self.dialog.take().map(|(_, j)| j);
-        let Some((_, _, Ok(paths))) = poll(&mut slot) else {
-            return;
-        };
-        let Some(first) = paths.first().cloned() else {
-            return;
-        };
-        let s = &mut self.state;
-        match action {
-            DialogAction::OpenFiles | DialogAction::OpenFolder => s.open(DataSource::Files(paths)),
-            DialogAction::OpenDatabase => s.open(DataSource::Database(first)),
-            DialogAction::SaveDatabase => s.save_config(&first),
-            DialogAction::ExportSample => s.export_sample_to(&first),
-            DialogAction::ExportRandom => {
-                let n = s.sampler.count;
-                s.export_random(&first, n);
-            }
-            DialogAction::ExportGallery => s.export_gallery(&first),
-            DialogAction::ExportWalk => s.export_walk(&first),
-            DialogAction::SaveModel => s.save_model_file(&first),
-            DialogAction::LoadModel => s.load_model_file(&first),
+    /// An app around an existing state, without a window (benchmarks). `wgpu` says whether
+    /// the viewport emits wgpu paint callbacks (as with a wgpu renderer) or painter lines.
+    pub fn headless(state: AppState, wgpu: bool) -> MotionAtlasApp {
+        MotionAtlasApp {
+            state,
+            viewport: Viewport::new(wgpu),
+            tab: Tab::Model,
+            scatter: ScatterHits::default(),
+            model_panel: ModelPanel::default(),
+            last_frame: None,
         }
     }
 
-    fn menu(&mut self, ui: &mut egui::Ui, request: &mut Option<DialogAction>) {
+    fn menu(&mut self, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+        let state = &self.state;
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
-                if ui.button("Open BVH files…").clicked() {
-                    *request = Some(DialogAction::OpenFiles);
-                }
-                if ui.button("Open folder…").clicked() {
-                    *request = Some(DialogAction::OpenFolder);
-                }
-                if ui.button("Open database (TOML)…").clicked() {
-                    *request = Some(DialogAction::OpenDatabase);
-                }
-                if ui.button("Save database as…").clicked() {
-                    *request = Some(DialogAction::SaveDatabase);
+                for (label, action) in [
+                    ("Open BVH files…", DialogAction::OpenFiles),
+                    ("Open folder…", DialogAction::OpenFolder),
+                    ("Open database (TOML)…", DialogAction::OpenDatabase),
+                    ("Save database as…", DialogAction::SaveDatabase),
+                ] {
+                    if ui.button(label).clicked() {
+                        out.push(Command::OpenDialog(action));
+                    }
                 }
                 if ui.button("Open the demo").clicked() {
-                    self.state.open(DataSource::Demo);
+                    out.push(Command::Open(DataSource::Demo));
                 }
                 ui.menu_button("Recent", |ui| {
-                    for p in self.state.recent.clone() {
+                    for p in state.files.recent() {
                         if ui.button(p.display().to_string()).clicked() {
-                            self.state.open(DataSource::from_paths(&[p]));
+                            out.push(Command::Open(DataSource::from_paths(std::slice::from_ref(
+                                p,
+                            ))));
                         }
                     }
                 });
             });
             ui.menu_button("View", |ui| {
-                ui.checkbox(&mut self.state.view.follow_root, "follow root");
-                if ui
-                    .checkbox(&mut self.state.view.show_sample, "show the sample")
-                    .changed()
-                {
-                    self.state.invalidate();
+                let mut follow = state.view.follow_root;
+                if ui.checkbox(&mut follow, "follow root").changed() {
+                    out.push(Command::SetFollowRoot(follow));
                 }
-                ui.checkbox(&mut self.show_log, "show the log");
+                let mut sample = state.view.show_sample;
+                if ui.checkbox(&mut sample, "show the sample").changed() {
+                    out.push(Command::SetShowSample(sample));
+                }
+                let mut log = state.view.show_log;
+                if ui.checkbox(&mut log, "show the log").changed() {
+                    out.push(Command::SetShowLog(log));
+                }
                 if ui.button("reset camera").clicked() {
                     self.viewport.camera = None;
                 }
             });
             ui.separator();
-            ui.label(format!("Motion Atlas · {}", self.state.source.describe()));
-            if self.state.any_job_running() {
+            ui.label(format!("Motion Atlas · {}", state.data.source().describe()));
+            if let Some(status) = state.jobs.status_line() {
                 ui.spinner();
+                ui.label(status);
+                if ui
+                    .small_button("cancel all")
+                    .on_hover_text("cancel every background job")
+                    .clicked()
+                {
+                    out.push(Command::CancelAll);
+                }
             }
         });
     }
@@ -140,22 +125,8 @@ impl eframe::App for MotionAtlasApp {
 }
 
 impl MotionAtlasApp {
-    /// An app around an existing state, without a window (benchmarks). `wgpu` says whether
-    /// the viewport emits wgpu paint callbacks (as with a wgpu renderer) or painter lines.
-    pub fn headless(state: AppState, wgpu: bool) -> MotionAtlasApp {
-        MotionAtlasApp {
-            state,
-            viewport: Viewport::new(wgpu),
-            tab: Tab::Model,
-            scatter: ScatterHits::default(),
-            model_panel: ModelPanel::default(),
-            dialog: None,
-            last_frame: None,
-            show_log: true,
-        }
-    }
-
-    /// One frame of the whole UI.
+    /// One frame of the whole UI: the panels draw from the state and push commands, which are
+    /// applied once they have all drawn.
     pub fn draw(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         let now = std::time::Instant::now();
@@ -164,18 +135,19 @@ impl MotionAtlasApp {
             .map_or(0.0, |t| now.duration_since(t).as_secs_f64().min(0.1));
         self.last_frame = Some(now);
         self.state.tick(dt);
-        panels::playback::shortcuts(&ctx, &mut self.state);
-        panels::data::handle_drops(&ctx, &mut self.state);
-        let mut request = None;
-        egui::Panel::top("menu").show(ui, |ui| self.menu(ui, &mut request));
+        let mut out = Vec::new();
+        panels::playback::shortcuts(&ctx, &mut self.state.playback);
+        panels::data::handle_drops(&ctx, &mut out);
+        egui::Panel::top("menu").show(ui, |ui| self.menu(ui, &mut out));
+        let show_log = self.state.view.show_log;
         egui::Panel::bottom("playback")
             .resizable(true)
-            .default_size(if self.show_log { 150.0 } else { 40.0 })
+            .default_size(if show_log { 150.0 } else { 40.0 })
             .show(ui, |ui| {
-                panels::playback::ui(ui, &mut self.state);
-                if self.show_log {
+                panels::playback::ui(ui, &mut self.state.playback);
+                if show_log {
                     ui.separator();
-                    panels::log::ui(ui, &self.state);
+                    panels::log::ui(ui, &self.state.log);
                 }
             });
         // Bounded panels: wide content (plots, long names) must not push the viewport away.
@@ -184,12 +156,14 @@ impl MotionAtlasApp {
             .resizable(true)
             .default_size(320.0)
             .size_range(200.0..=(0.3 * width).max(200.0))
-            .show(ui, |ui| panels::data::ui(ui, &mut self.state));
+            .show(ui, |ui| panels::data::ui(ui, &self.state, &mut out));
         egui::Panel::right("tools")
             .resizable(true)
             .default_size(440.0)
             .size_range(320.0..=(0.45 * width).max(320.0))
             .show(ui, |ui| {
+                // Long lines wrap instead of widening the panel (and moving the viewport).
+                ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Wrap);
                 ui.horizontal(|ui| {
                     for (tab, name) in [
                         (Tab::Model, "Model"),
@@ -203,44 +177,58 @@ impl MotionAtlasApp {
                     }
                 });
                 ui.separator();
+                let s = &self.state;
                 match self.tab {
-                    Tab::Model => panels::model::ui(ui, &mut self.state, &mut self.model_panel),
-                    Tab::Latent => panels::latent::ui(ui, &mut self.state, &mut self.scatter),
-                    Tab::Sampling => panels::sampling::ui(ui, &mut self.state, &mut request),
-                    Tab::Walk => panels::walk::ui(ui, &mut self.state, &mut request),
+                    Tab::Model => panels::model::ui(ui, s, &mut self.model_panel, &mut out),
+                    Tab::Latent => panels::latent::ui(ui, s, &mut self.scatter, &mut out),
+                    Tab::Sampling => panels::sampling::ui(ui, s, &mut out),
+                    Tab::Walk => panels::walk::ui(ui, s, &mut out),
                 }
             });
-        egui::CentralPanel::no_frame().show(ui, |ui| {
-            let fraction = self.state.playback.fraction();
-            // On the Sampling tab the constraint target is shown and ctrl-drag moves it.
-            let marker = (self.tab == Tab::Sampling && self.state.current_model().is_some())
-                .then(|| glam::DVec3::from_array(self.state.sampler.target));
-            let state = &mut self.state;
-            let r = self.viewport.ui(
-                ui,
-                ViewportInput {
-                    scene: &state.scene,
-                    fraction,
-                    follow_root: state.view.follow_root,
-                    marker,
-                    path: state.walk.path_mode.then_some(&mut state.walk.waypoints),
-                    options: &mut state.view.draw,
-                },
-            );
-            if let Some(p) = r.marker {
-                state.sampler.target = p.to_array();
-            }
-            if r.path_changed {
-                state.invalidate();
-            }
-            if let Some(pick) = r.picked {
-                state.pick(pick);
-            }
-        });
-        panels::log::toasts(&ctx, &self.state);
-        self.handle_dialog(&ctx, request);
-        if self.state.playback.playing || self.state.any_job_running() {
+        egui::CentralPanel::no_frame().show(ui, |ui| self.viewport_ui(ui, &mut out));
+        panels::log::toasts(&ctx, &self.state.log);
+        self.state.apply_all(out);
+        if self.state.playback.playing || self.state.any_job_running() || self.state.scene.pending()
+        {
             ctx.request_repaint();
+        }
+    }
+
+    fn viewport_ui(&mut self, ui: &mut egui::Ui, out: &mut Vec<Command>) {
+        let state = &self.state;
+        let fraction = state.playback.fraction();
+        // On the Sampling tab the constraint target is shown and ctrl-drag moves it.
+        let marker = (self.tab == Tab::Sampling && state.current_model().is_some())
+            .then(|| glam::DVec3::from_array(state.sampling.constraint().target));
+        let mut waypoints = state.walk.waypoints().to_vec();
+        let mut options = state.view.draw;
+        let r = self.viewport.ui(
+            ui,
+            ViewportInput {
+                scene: state.scene.shown(),
+                fraction,
+                follow_root: state.view.follow_root,
+                marker,
+                path: state.walk.path_mode().then_some(&mut waypoints),
+                options: &mut options,
+            },
+        );
+        if options != state.view.draw {
+            out.push(Command::SetDrawOptions(options));
+        }
+        if let Some(p) = r.marker {
+            out.push(Command::SetTarget(p.to_array()));
+        }
+        if r.path_changed {
+            out.push(Command::SetWaypoints(waypoints));
+        }
+        if let Some(pick) = r.picked {
+            out.push(Command::Pick(pick));
+        }
+        if self.state.take_frame_request() {
+            let in_place = self.state.view.draw.in_place;
+            self.viewport
+                .frame_all(self.state.scene.shown(), fraction, in_place);
         }
     }
 }

@@ -4,7 +4,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::{AppState, Compare, DataSource, GallerySource, MotionAtlasApp};
+use super::{AppState, Command, Compare, DataSource, GallerySource, MotionAtlasApp};
 use crate::progress::NoProgress;
 use crate::reduce::Method;
 use crate::stats::{ModelParams, MotionModel};
@@ -71,33 +71,32 @@ pub fn frame_times(
     let config = crate::database::DatabaseConfig::from_path(&toml).map_err(|e| e.to_string())?;
     let db = crate::database::build_database(&config, &NoProgress).map_err(|e| e.to_string())?;
     let ctx = egui::Context::default();
-    let mut state = AppState::new(Some(ctx.clone()));
-    state.source = DataSource::Demo;
-    state.config = Some(config);
-    state.db = Some(Arc::new(db));
-    state.primitive = usize::MAX;
-    state.select_primitive(0);
-    state.method = Method::Fpca;
-    state.dims = 10;
+    let mut state = state_with(&ctx, DataSource::Demo, config, db);
+    state.apply(Command::SetMethod(Method::Fpca));
+    state.apply(Command::SetDims(10));
     let p = state.current_primitive().ok_or("no primitive")?.clone();
     let model = MotionModel::build(&p, "demo", &ModelParams::new(Method::Fpca, 10), &NoProgress)
         .map_err(|e| e.to_string())?;
-    state.models.insert(state.model_key(), Arc::new(model));
+    state.insert_model(state.model_key(), model);
     let (clips, compare) = match layout {
         Layout::Clips(n) => (n, Compare::Off),
         Layout::ClipsAndReconstructions(n) => (n, Compare::Overlay),
         Layout::Gallery(_) => (1, Compare::Off),
     };
-    state.selected = (0..clips.min(p.num_clips())).collect();
-    state.view.compare = compare;
+    state.apply(Command::SelectClips(
+        (0..clips.min(p.num_clips())).collect(),
+    ));
+    state.apply(Command::SetCompare(compare));
     if let Layout::Gallery(n) = layout {
-        state.show_gallery(GallerySource::Samples, n);
+        state.apply(Command::ShowGallery {
+            source: GallerySource::Samples,
+            count: n,
+        });
     }
-    state.invalidate();
     let mut app = MotionAtlasApp::headless(state, true);
     let skeletons = {
-        app.state.tick(0.0);
-        app.state.scene.actors.len()
+        app.state.settle();
+        app.state.scene.shown().actors.len()
     };
     let background = during_tsne.map(|n| {
         std::thread::spawn(move || {
@@ -140,25 +139,113 @@ pub fn switching_frame_times(
         return Err(format!("{}: no primitives", database.display()));
     }
     let ctx = egui::Context::default();
-    let mut state = AppState::new(Some(ctx.clone()));
-    state.source = DataSource::Database(database.to_path_buf());
-    state.config = Some(config);
-    state.db = Some(Arc::new(db));
-    state.primitive = usize::MAX;
-    state.select_primitive(0);
-    state.invalidate();
+    let state = state_with(
+        &ctx,
+        DataSource::Database(database.to_path_buf()),
+        config,
+        db,
+    );
     let mut app = MotionAtlasApp::headless(state, true);
     let every = switch_every.max(1);
     let (times, cpu_mean_ms) = run_frames(&ctx, &mut app, frames, true, |app, f| {
         if f % every == 0 {
-            app.state.select_primitive((f / every) % primitives);
+            app.state
+                .apply(Command::SelectPrimitive((f / every) % primitives));
         }
     });
-    let skeletons = app.state.scene.actors.len();
+    let skeletons = app.state.scene.shown().actors.len();
     Ok((
         summary(&app, skeletons, times, cpu_mean_ms, None),
         primitives,
     ))
+}
+
+/// Frame times on a database of stance steps (e.g. `assets/bandai-walk.toml`) with a gallery
+/// of `gallery` samples shown, while every `switch_every` frames the primitive changes and the
+/// gallery alternates between `gallery` and a quarter of it, paced at 60 Hz. The models (FPCA,
+/// 10 dims) are built before the frames are timed; what is timed is what a switch costs the
+/// UI thread: the gallery's samples decoded and laid out for the new primitive.
+pub fn gallery_switching_frame_times(
+    database: &std::path::Path,
+    frames: usize,
+    switch_every: usize,
+    gallery: usize,
+) -> Result<(FrameTimes, usize), String> {
+    let config = crate::database::DatabaseConfig::from_path(database).map_err(|e| e.to_string())?;
+    let cache = crate::database::default_cache_dir();
+    let (db, _) = crate::database::load_or_build(&config, Some(&cache), &NoProgress)
+        .map_err(|e| e.to_string())?;
+    let primitives = db.primitives.len();
+    if primitives == 0 {
+        return Err(format!("{}: no primitives", database.display()));
+    }
+    let ctx = egui::Context::default();
+    let db = Arc::new(db);
+    let mut state = state_with(
+        &ctx,
+        DataSource::Database(database.to_path_buf()),
+        config,
+        (*db).clone(),
+    );
+    state.apply(Command::SetMethod(Method::Fpca));
+    state.apply(Command::SetDims(10));
+    for (i, p) in db.primitives.iter().enumerate() {
+        let dims = 10.min(p.num_clips().saturating_sub(1)).max(1);
+        let model = MotionModel::build(
+            p,
+            &db.name,
+            &ModelParams::new(Method::Fpca, dims),
+            &NoProgress,
+        )
+        .map_err(|e| format!("{}: {e}", p.name))?;
+        let key = super::state::ModelKey {
+            primitive: i,
+            method: Method::Fpca,
+            dims,
+            sfpca_both_starts: false,
+        };
+        state.insert_model(key, model);
+    }
+    state.apply(Command::ShowGallery {
+        source: GallerySource::Samples,
+        count: gallery,
+    });
+    let mut app = MotionAtlasApp::headless(state, true);
+    let every = switch_every.max(1);
+    let small = (gallery / 4).max(1);
+    let (times, cpu_mean_ms) = run_frames(&ctx, &mut app, frames, true, |app, f| {
+        if f % every == 0 {
+            let switch = f / every;
+            let s = &mut app.state;
+            s.apply(Command::SelectPrimitive(switch % primitives));
+            let count = if switch.is_multiple_of(2) {
+                gallery
+            } else {
+                small
+            };
+            s.apply(Command::ShowGallery {
+                source: GallerySource::Samples,
+                count,
+            });
+        }
+    });
+    let skeletons = app.state.scene.shown().actors.len();
+    Ok((
+        summary(&app, skeletons, times, cpu_mean_ms, None),
+        primitives,
+    ))
+}
+
+/// A state showing `db` (as a finished load would leave it), its first primitive selected.
+fn state_with(
+    ctx: &egui::Context,
+    source: DataSource,
+    config: crate::database::DatabaseConfig,
+    db: crate::database::PreparedDatabase,
+) -> AppState {
+    let mut state = AppState::new(Some(ctx.clone()));
+    state.show_loaded(source, config, db);
+    state
 }
 
 /// Runs `frames` UI frames (after 10 unmeasured ones) at 1440 × 900, calling `before` ahead of

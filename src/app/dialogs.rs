@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use super::jobs::Job;
+use super::jobs::{Job, JobKind, JobRegistry};
 
 /// What the picked paths are for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -21,8 +21,8 @@ pub enum DialogAction {
 }
 
 /// Opens the dialog for `action`; the job yields the chosen paths (empty if cancelled).
-pub fn open(action: DialogAction, ctx: &egui::Context) -> Job<Vec<PathBuf>> {
-    Job::spawn("file dialog", Some(ctx), move |_| {
+pub fn open(action: DialogAction, jobs: &JobRegistry) -> Job<Vec<PathBuf>> {
+    jobs.spawn(JobKind::Dialog, "file dialog", None, move |_| {
         let d = rfd::FileDialog::new();
         let paths = match action {
             DialogAction::OpenFiles => d

@@ -1,7 +1,11 @@
-//! The desktop explorer (eframe + egui, skeletons drawn by wgpu). Layers, after rerun's viewer:
-//! [`state`] holds the data and the actions (no drawing), [`jobs`] runs heavy work off the UI
-//! thread, [`scene`] turns state into what the viewport draws, and [`panels`] / [`viewport`]
-//! only draw and forward clicks.
+//! The desktop explorer (eframe + egui, skeletons drawn by wgpu). Layers, after rerun's viewer,
+//! each importing only those before it:
+//! - [`jobs`], [`log`], [`playback`]: background work with one registry, messages, the playhead;
+//! - [`scene`]: what the viewport draws (actors, skeleton style, the floor);
+//! - [`state`]: one owned part per feature, changed only by [`state::Command`]s and finished
+//!   jobs; it builds scenes on a worker thread and never draws;
+//! - [`viewport`], [`panels`]: draw from the state and push commands;
+//! - the app: lays the panels out and applies their commands once a frame.
 
 #[allow(clippy::module_inception)]
 mod app;
@@ -16,7 +20,7 @@ pub mod state;
 pub mod viewport;
 
 pub use app::{MotionAtlasApp, Tab};
-pub use state::{AppState, Compare, DataSource, Gallery, GallerySource};
+pub use state::{AppState, Command, Compare, DataSource, Gallery, GallerySource};
 
 /// Opens the explorer window on `source` (blocks until it is closed).
 pub fn run(source: DataSource) -> Result<(), String> {

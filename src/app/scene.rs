@@ -6,9 +6,8 @@
 use egui::Color32;
 use glam::DVec3;
 
-use super::viewport::batch::SkeletonStyle;
 use crate::database::Primitive;
-use crate::motion::{Skeleton, StepParams, contact_frames, features, track_speeds};
+use crate::motion::{Side, Skeleton, StepParams, contact_frames, features, track_speeds};
 
 /// What clicking an actor selects.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -318,6 +317,56 @@ pub fn primitive_floor(p: &Primitive) -> f64 {
     }
     lowest.sort_by(f64::total_cmp);
     lowest[lowest.len() / 2]
+}
+
+/// What the batches need to know about a skeleton, computed once per scene.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SkeletonStyle {
+    /// Side of each joint (from its name).
+    pub sides: Vec<Option<Side>>,
+    /// Left and right foot (ankle) joints.
+    pub feet: [Option<usize>; 2],
+    /// Left and right hand (wrist) joints.
+    pub hands: [Option<usize>; 2],
+}
+
+impl SkeletonStyle {
+    /// The feet and every joint below them (toes).
+    pub fn foot_chain(&self, sk: &Skeleton) -> Vec<usize> {
+        let mut in_chain = vec![false; sk.num_joints()];
+        for f in self.feet.iter().flatten() {
+            in_chain[*f] = true;
+        }
+        // Parents precede children.
+        for (j, joint) in sk.joints.iter().enumerate() {
+            if let Some(p) = joint.parent
+                && in_chain[p]
+            {
+                in_chain[j] = true;
+            }
+        }
+        (0..sk.num_joints()).filter(|&j| in_chain[j]).collect()
+    }
+
+    pub fn new(sk: &Skeleton) -> SkeletonStyle {
+        use crate::motion::{find_foot, find_hand, joint_side};
+        SkeletonStyle {
+            sides: sk.joints.iter().map(|j| joint_side(&j.name)).collect(),
+            feet: [find_foot(sk, Side::Left), find_foot(sk, Side::Right)],
+            hands: [find_hand(sk, Side::Left), find_hand(sk, Side::Right)],
+        }
+    }
+}
+
+/// The two horizontal axes of the ground for an up axis.
+pub fn ground_axes(up: DVec3) -> (DVec3, DVec3) {
+    if up.y.abs() > 0.5 {
+        (DVec3::X, DVec3::Z)
+    } else if up.z.abs() > 0.5 {
+        (DVec3::X, DVec3::Y)
+    } else {
+        (DVec3::Y, DVec3::Z)
+    }
 }
 
 /// Distinct actor colours.

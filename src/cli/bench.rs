@@ -105,6 +105,13 @@ pub enum BenchWhat {
         database: Option<PathBuf>,
         #[arg(long, default_value_t = 30)]
         switch_every: usize,
+        /// Also run on this stance-step database with a gallery of `--gallery` samples, the
+        /// primitive and the gallery size switched every `--gallery-switch-every` frames
+        /// ("none" skips it).
+        #[arg(long, default_value = "assets/bandai-walk.toml")]
+        gallery_database: String,
+        #[arg(long, default_value_t = 10)]
+        gallery_switch_every: usize,
     },
     /// The paper's database size: a generated database of 10 primitives from the shared
     /// captures (replicated with perturbed rotations up to `--frames`), its `build-db` and
@@ -294,6 +301,8 @@ pub fn run(args: &BenchArgs) -> CliResult {
             during_tsne,
             database,
             switch_every,
+            gallery_database,
+            gallery_switch_every,
         } => {
             use crate::app::bench::Layout;
             let mut runs = vec![
@@ -340,6 +349,29 @@ pub fn run(args: &BenchArgs) -> CliResult {
                     "UI frame on {} switching among {primitives} primitives every {} frames: mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames{cpu}",
                     database.display(),
                     switch_every.max(&1),
+                    t.mean_ms,
+                    t.p95_ms,
+                    t.max_ms,
+                    t.frames,
+                );
+            }
+            if gallery_database != "none" {
+                let path = std::path::Path::new(gallery_database);
+                let (t, primitives) = crate::app::bench::gallery_switching_frame_times(
+                    path,
+                    *frames,
+                    *gallery_switch_every,
+                    *gallery,
+                )?;
+                let cpu = t.cpu_mean_ms.map_or(String::new(), |c| {
+                    format!("; UI-thread CPU {c:.2} ms per frame")
+                });
+                println!(
+                    "UI frame on {} with a gallery of {} / {} samples, primitive ({primitives}) and gallery size switched every {} frames: mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames{cpu}",
+                    path.display(),
+                    gallery,
+                    (gallery / 4).max(1),
+                    gallery_switch_every.max(&1),
                     t.mean_ms,
                     t.p95_ms,
                     t.max_ms,

@@ -1,9 +1,11 @@
 //! Fig. 3 in the model panel: error vs dims per method, mean over folds with a ±1 sd band,
 //! training solid and held-out dashed, and a table of both at the current dims.
 
-use egui_plot::{FilledArea, Legend, Line, LineStyle, Plot, PlotPoints};
+use egui_plot::{FilledArea, Line, LineStyle, Plot, PlotPoints};
 
 use crate::analysis::{CurveSummary, MeanSd, Split};
+use crate::app::jobs::JobKind;
+use crate::app::state::Command;
 use crate::app::state::{AppState, CURVE_FOLDS};
 
 use super::model::METHODS;
@@ -27,42 +29,45 @@ pub const CURVE_METHODS: [Method; 5] = [
     Method::Gplvm,
 ];
 
-pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
-    let index = state.primitive;
+pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
+    let index = state.data.primitive_index();
     ui.horizontal(|ui| {
         ui.strong("Error vs dims (Fig. 3)");
-        let busy = state.curves_job.is_some();
+        let busy = state.models.curves_running().is_some();
         if ui
             .add_enabled(!busy, egui::Button::new("Compute error curves"))
             .on_hover_text(format!(
                 "{CURVE_FOLDS}-fold cross-validation, dims 1..{}, each method (SFPCA weights \
                  too) fitted on the training folds",
-                state.curves_max_dims
+                state.models.curves_max_dims()
             ))
             .clicked()
         {
-            state.compute_curves();
+            out.push(Command::ComputeCurves);
         }
-        ui.add_enabled(
-            !busy,
-            egui::Checkbox::new(&mut state.curves_gplvm, "DP-BGPLVM"),
-        )
-        .on_hover_text("Include the DP-Bayesian GPLVM (the slowest method to fit)");
-        if let Some((_, job)) = &state.curves_job {
-            let progress = job.progress.clone();
-            ui.add(egui::ProgressBar::new(progress.fraction()).show_percentage());
+        let mut gplvm = state.models.curves_gplvm();
+        if ui
+            .add_enabled(!busy, egui::Checkbox::new(&mut gplvm, "DP-BGPLVM"))
+            .on_hover_text("Include the DP-Bayesian GPLVM (the slowest method to fit)")
+            .changed()
+        {
+            out.push(Command::SetCurvesGplvm(gplvm));
+        }
+        if let Some(job) = state.models.curves_running() {
+            ui.add(egui::ProgressBar::new(job.progress.fraction()).show_percentage());
             if ui.button("Cancel").clicked() {
-                progress.cancel();
+                out.push(Command::Cancel(JobKind::Curves));
             }
         }
     });
-    let Some(rows) = state.curves.get(&index) else {
+    let Some(rows) = state.models.curves(index) else {
         return;
     };
     let cm = state
         .current_primitive()
         .and_then(|p| p.skeleton.units.cm_per_unit());
-    held_out_table(ui, rows, state.dims, cm);
+    held_out_table(ui, rows, state.models.dims(), cm);
+    legend(ui, rows);
     let height = ((ui.available_height() - 40.0) / 2.0).clamp(120.0, 260.0);
     for (joint, title) in [(false, "feature space"), (true, "joint space")] {
         ui.label(if joint {
@@ -84,9 +89,9 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
                 r.feature_error
             }
         };
+        // The legend is drawn above the plots (one row per method), not over them.
         Plot::new(("curves", joint))
             .height(height)
-            .legend(Legend::default())
             .x_axis_label("dims")
             .show(ui, |plot| {
                 for (method, color) in CURVE_METHODS.iter().zip(METHOD_COLORS) {
@@ -123,6 +128,23 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
                 }
             });
     }
+}
+
+/// One entry per method shown (its colour), and what solid and dashed mean, in one wrapped
+/// row above the plots so that no curve is hidden under it.
+fn legend(ui: &mut egui::Ui, rows: &[CurveSummary]) {
+    ui.horizontal_wrapped(|ui| {
+        for (method, color) in CURVE_METHODS.iter().zip(METHOD_COLORS) {
+            if !rows.iter().any(|r| r.method == *method) {
+                continue;
+            }
+            let (rect, _) = ui.allocate_exact_size(egui::vec2(18.0, 10.0), egui::Sense::hover());
+            ui.painter()
+                .line_segment([rect.left_center(), rect.right_center()], (2.5, color));
+            ui.label(method.label());
+        }
+        ui.weak("· train solid, held-out dashed, band ±1 sd");
+    });
 }
 
 /// Training and held-out joint error (mean ± sd) of every method at `dims`.

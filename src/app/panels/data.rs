@@ -1,9 +1,17 @@
-//! The left panel: the data source, primitives with their cutting rule, and clips.
+//! The left panel: the data source, primitives with their cutting rule, and clips. It reads
+//! the data part and pushes commands.
 
+use crate::app::state::Command;
 use crate::app::state::{AppState, DataSource};
 use crate::database::{FolderReport, PreparedDatabase, Rule};
 
-fn primitive_row(ui: &mut egui::Ui, state: &mut AppState, db: &PreparedDatabase, i: usize) {
+fn primitive_row(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    db: &PreparedDatabase,
+    i: usize,
+    out: &mut Vec<Command>,
+) {
     let p = &db.primitives[i];
     let text = format!(
         "{} ({} clips, T = {}, K = {})",
@@ -12,14 +20,23 @@ fn primitive_row(ui: &mut egui::Ui, state: &mut AppState, db: &PreparedDatabase,
         p.frames,
         p.basis_size
     );
-    if ui.selectable_label(state.primitive == i, text).clicked() {
-        state.select_primitive(i);
+    if ui
+        .selectable_label(state.data.primitive_index() == i, text)
+        .clicked()
+    {
+        out.push(Command::SelectPrimitive(i));
     }
 }
 
 /// Opened files and folders: one section per skeleton group with its primitives and files,
 /// then the files not used, each with its reason.
-fn groups(ui: &mut egui::Ui, state: &mut AppState, db: &PreparedDatabase, folder: &FolderReport) {
+fn groups(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    db: &PreparedDatabase,
+    folder: &FolderReport,
+    out: &mut Vec<Command>,
+) {
     for (g, group) in folder.scan.groups.iter().enumerate() {
         ui.label(
             egui::RichText::new(format!(
@@ -34,7 +51,7 @@ fn groups(ui: &mut egui::Ui, state: &mut AppState, db: &PreparedDatabase, folder
         );
         ui.indent(("group", g), |ui| {
             for i in folder.group_primitives(g) {
-                primitive_row(ui, state, db, i);
+                primitive_row(ui, state, db, i, out);
             }
             egui::CollapsingHeader::new(format!("files of {}", group.name))
                 .id_salt(("group files", g))
@@ -63,39 +80,38 @@ fn groups(ui: &mut egui::Ui, state: &mut AppState, db: &PreparedDatabase, folder
     }
 }
 
-pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
+pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     ui.heading("Data");
-    ui.label(format!("source: {}", state.source.describe()));
-    if let Some(job) = &state.db_job {
+    let data = &state.data;
+    ui.label(format!("source: {}", data.source().describe()));
+    if let Some(job) = data.loading() {
         ui.horizontal(|ui| {
             ui.spinner();
             ui.label(format!("{}: {}", job.name, job.progress.stage()));
         });
         ui.add(egui::ProgressBar::new(job.progress.fraction()).show_percentage());
     }
-    let Some(db) = state.db.clone() else {
+    let Some(db) = data.db() else {
         ui.label("No database loaded.");
         return;
     };
     ui.separator();
     ui.label(egui::RichText::new(format!("{} — primitives", db.name)).strong());
-    match state.folder.clone() {
-        Some(folder) => groups(ui, state, &db, &folder),
+    match data.folder() {
+        Some(folder) => groups(ui, state, db, folder, out),
         None => {
             for i in 0..db.primitives.len() {
-                primitive_row(ui, state, &db, i);
+                primitive_row(ui, state, db, i, out);
             }
         }
     }
-    let Some(p) = db.primitives.get(state.primitive) else {
+    let Some(p) = data.current() else {
         return;
     };
     ui.separator();
-    if let Some(pc) = state
-        .config
-        .as_ref()
-        .and_then(|c| c.primitives.get(state.primitive))
-        .cloned()
+    if let Some(pc) = data
+        .config()
+        .and_then(|c| c.primitives.get(data.primitive_index()))
     {
         let current = pc.rule;
         ui.horizontal(|ui| {
@@ -113,26 +129,27 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
                     .clicked()
                     && rule != current
                 {
-                    state.set_rule(rule);
+                    out.push(Command::SetRule(rule));
                 }
             }
         });
     }
-    timeline(ui, state, p);
+    timeline(ui, state, p, out);
     ui.separator();
     ui.horizontal(|ui| {
         ui.label("filter");
-        ui.text_edit_singleline(&mut state.filter);
+        let mut filter = data.filter().to_string();
+        if ui.text_edit_singleline(&mut filter).changed() {
+            out.push(Command::SetFilter(filter));
+        }
     });
-    let filter = state.filter.to_lowercase();
-    let rows: Vec<usize> = (0..p.num_clips())
-        .filter(|&i| filter.is_empty() || p.clips[i].name.to_lowercase().contains(&filter))
-        .collect();
+    let rows = data.filtered_clips();
     ui.horizontal(|ui| {
         ui.label(format!("{} of {} clips", rows.len(), p.num_clips()));
         if ui.button("show all (≤ 50)").clicked() {
-            state.selected = rows.iter().copied().take(50).collect();
-            state.invalidate();
+            out.push(Command::SelectClips(
+                rows.iter().copied().take(50).collect(),
+            ));
         }
     });
     let fps = p.fps();
@@ -153,34 +170,40 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
                     frames,
                     frames as f64 / fps.max(1e-9)
                 );
-                let r = ui.selectable_label(state.selected.contains(&i), text);
+                let r = ui.selectable_label(data.selected().contains(&i), text);
                 if r.clicked() {
                     let add = ui.input(|i| i.modifiers.command || i.modifiers.shift);
-                    state.select_clip(i, add);
+                    out.push(Command::SelectClip { clip: i, add });
                 }
             }
         });
 }
 
 /// The clips cut from the first selected clip's source take, on a timeline of that take.
-fn timeline(ui: &mut egui::Ui, state: &mut AppState, p: &crate::database::Primitive) {
-    let Some(&first) = state.selected.iter().next() else {
+fn timeline(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    p: &crate::database::Primitive,
+    out: &mut Vec<Command>,
+) {
+    let data = &state.data;
+    let Some(&first) = data.selected().iter().next() else {
         return;
     };
     let source = &p.clips[first].source;
     ui.horizontal(|ui| {
-        if state.take_view.is_some() {
+        if data.take().is_some() {
             if ui.button("back to the clips").clicked() {
-                state.close_take();
+                out.push(Command::CloseTake);
             }
-        } else if state.take_job.is_some() {
+        } else if data.take_loading() {
             ui.spinner();
         } else if ui
             .button("play the whole take")
             .on_hover_text("the source file with its cut clips marked below")
             .clicked()
         {
-            state.play_take();
+            out.push(Command::PlayTake);
         }
     });
     let clips: Vec<(usize, &crate::database::ClipInfo)> = p
@@ -206,7 +229,7 @@ fn timeline(ui: &mut egui::Ui, state: &mut AppState, p: &crate::database::Primit
     for (i, c) in clips {
         let x0 = rect.left() + rect.width() * c.start as f32 / end;
         let x1 = rect.left() + rect.width() * c.end as f32 / end;
-        let color = if state.selected.contains(&i) {
+        let color = if data.selected().contains(&i) {
             egui::Color32::from_rgb(255, 180, 60)
         } else {
             egui::Color32::from_rgb(80, 140, 220)
@@ -228,7 +251,7 @@ fn timeline(ui: &mut egui::Ui, state: &mut AppState, p: &crate::database::Primit
         }
     }
     // The playhead of the whole take.
-    if let Some(view) = &state.take_view {
+    if let Some(view) = data.take() {
         let frames = view.take.num_frames().max(1) as f32;
         let x =
             rect.left() + rect.width() * (state.playback.fraction() as f32 * (frames - 1.0)) / end;
@@ -239,13 +262,16 @@ fn timeline(ui: &mut egui::Ui, state: &mut AppState, p: &crate::database::Primit
         );
     }
     if let Some(i) = clicked {
-        state.close_take();
-        state.select_clip(i, false);
+        out.push(Command::CloseTake);
+        out.push(Command::SelectClip {
+            clip: i,
+            add: false,
+        });
     }
 }
 
 /// Opens paths dropped on the window.
-pub fn handle_drops(ctx: &egui::Context, state: &mut AppState) {
+pub fn handle_drops(ctx: &egui::Context, out: &mut Vec<Command>) {
     let dropped: Vec<std::path::PathBuf> = ctx.input(|i| {
         i.raw
             .dropped_files
@@ -257,5 +283,5 @@ pub fn handle_drops(ctx: &egui::Context, state: &mut AppState) {
     if dropped.is_empty() {
         return;
     }
-    state.open(DataSource::from_paths(&dropped));
+    out.push(Command::Open(DataSource::from_paths(&dropped)));
 }

@@ -1,15 +1,14 @@
 //! The log in the bottom panel, and error toasts over the viewport.
 
-use crate::app::log::Level;
-use crate::app::state::AppState;
+use crate::app::log::{Level, Log};
 
-pub fn ui(ui: &mut egui::Ui, state: &AppState) {
+pub fn ui(ui: &mut egui::Ui, log: &Log) {
     egui::ScrollArea::vertical()
         .stick_to_bottom(true)
         .auto_shrink([false, false])
         .max_height(ui.available_height())
         .show(ui, |ui| {
-            for m in &state.log.messages {
+            for m in &log.messages {
                 let color = match m.level {
                     Level::Info => ui.visuals().text_color(),
                     Level::Error => egui::Color32::from_rgb(255, 110, 100),
@@ -20,12 +19,8 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState) {
 }
 
 /// Recent errors as toasts in the top-right corner.
-pub fn toasts(ctx: &egui::Context, state: &AppState) {
-    let errors: Vec<&str> = state
-        .log
-        .recent_errors(10.0)
-        .map(|m| m.text.as_str())
-        .collect();
+pub fn toasts(ctx: &egui::Context, log: &Log) {
+    let errors: Vec<&str> = log.recent_errors(10.0).map(|m| m.text.as_str()).collect();
     if errors.is_empty() {
         return;
     }

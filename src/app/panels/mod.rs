@@ -1,4 +1,6 @@
-//! The explorer's panels: each reads [`AppState`](super::AppState) and calls its actions.
+//! The explorer's panels: each draws from a read-only [`AppState`](super::AppState) and pushes
+//! [`Command`](super::state::Command)s, which the app applies after every panel has drawn.
+//! Only the playback bar changes its own part (the playhead) directly.
 
 pub mod curves;
 pub mod data;

@@ -2,6 +2,8 @@
 //! researcher's views of the model shown: Fig. 3 error curves, feature weights, explained
 //! variance and the mixture's BIC / AIC table.
 
+use crate::app::jobs::JobKind;
+use crate::app::state::Command;
 use crate::app::state::{AppState, Compare};
 use crate::reduce::Method;
 
@@ -30,7 +32,7 @@ pub struct ModelPanel {
     pub view: ModelView,
 }
 
-pub fn ui(ui: &mut egui::Ui, state: &mut AppState, panel: &mut ModelPanel) {
+pub fn ui(ui: &mut egui::Ui, state: &AppState, panel: &mut ModelPanel, out: &mut Vec<Command>) {
     let Some(p) = state.current_primitive() else {
         ui.label("Load data first.");
         return;
@@ -43,34 +45,37 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, panel: &mut ModelPanel) {
         ui.label("method");
         // The linear methods, then the GPLVM (not in the error curves: a fit takes seconds).
         for m in METHODS.into_iter().chain([Method::Gplvm]) {
-            if ui.selectable_label(state.method == m, m.label()).clicked() {
-                state.method = m;
-                state.invalidate();
-                state.update_sample();
+            if ui
+                .selectable_label(state.models.method() == m, m.label())
+                .clicked()
+            {
+                out.push(Command::SetMethod(m));
             }
         }
     });
     let max = clips.saturating_sub(1).clamp(1, 40);
-    let r = ui.add(egui::Slider::new(&mut state.dims, 1..=max).text("dims"));
-    if r.changed() {
-        state.invalidate();
-        state.update_sample();
+    let mut dims = state.models.dims();
+    if ui
+        .add(egui::Slider::new(&mut dims, 1..=max).text("dims"))
+        .changed()
+    {
+        out.push(Command::SetDims(dims));
     }
-    if state.method == Method::Sfpca
+    let mut both = state.models.sfpca_both_starts();
+    if state.models.method() == Method::Sfpca
         && ui
-            .checkbox(&mut state.sfpca_both_starts, "SFPCA from both starts")
+            .checkbox(&mut both, "SFPCA from both starts")
             .on_hover_text(
                 "fit the eq. 7 weights from all-ones and from the normalization weights and keep \
                  the lower optimum: about twice the fitting time, sometimes a lower error",
             )
             .changed()
     {
-        state.invalidate();
-        state.update_sample();
+        out.push(Command::SetSfpcaBothStarts(both));
     }
-    build_controls(ui, state);
+    build_controls(ui, state, out);
     ui.separator();
-    view_controls(ui, state);
+    view_controls(ui, state, out);
     ui.separator();
     ui.horizontal(|ui| {
         for (view, label) in [
@@ -85,18 +90,18 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, panel: &mut ModelPanel) {
         }
     });
     match panel.view {
-        ModelView::Curves => curves::ui(ui, state),
+        ModelView::Curves => curves::ui(ui, state, out),
         ModelView::Weights => research::weights(ui, state),
         ModelView::Variance => research::explained_variance(ui, state),
         ModelView::Mixture => research::mixture(ui, state),
     }
 }
 
-fn build_controls(ui: &mut egui::Ui, state: &mut AppState) {
+fn build_controls(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     let key = state.model_key();
     ui.horizontal(|ui| {
-        let built = state.models.contains_key(&key);
-        let busy = state.model_job.is_some();
+        let built = state.models.contains(&key);
+        let busy = state.models.building().is_some();
         if ui
             .add_enabled(!built && !busy, egui::Button::new("Build"))
             .on_hover_text(
@@ -104,16 +109,16 @@ fn build_controls(ui: &mut egui::Ui, state: &mut AppState) {
             )
             .clicked()
         {
-            state.build_model();
+            out.push(Command::BuildModel);
         }
         if busy && ui.button("Cancel").clicked() {
-            state.cancel_jobs();
+            out.push(Command::Cancel(JobKind::Model));
         }
         if built {
             ui.label("built (cached for these settings)");
         }
     });
-    if let Some((_, job)) = &state.model_job {
+    if let Some((_, job)) = state.models.building() {
         let p = &job.progress;
         let mut text = format!("{} — {}", job.name, p.stage());
         if let Some((it, f)) = p.optimizer() {
@@ -138,17 +143,20 @@ fn build_controls(ui: &mut egui::Ui, state: &mut AppState) {
                 )
             })
             .unwrap_or_default();
+        let weights = match model.reduction.method() {
+            Method::Gplvm => "none (a GPLVM has no feature weights)",
+            _ => model.reduction.weight_source().name(),
+        };
         ui.label(format!(
-            "latent {} + {} temporal dims, {} mixture components; weights: {}{report}",
+            "latent {} + {} temporal dims, {} mixture components; weights: {weights}{report}",
             model.spatial_dims(),
             model.temporal.dims(),
             model.gmm.components(),
-            model.reduction.weight_source().name(),
         ));
     }
 }
 
-fn view_controls(ui: &mut egui::Ui, state: &mut AppState) {
+fn view_controls(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     ui.horizontal(|ui| {
         ui.label("original vs reconstruction");
         for (c, n) in [
@@ -158,18 +166,15 @@ fn view_controls(ui: &mut egui::Ui, state: &mut AppState) {
             (Compare::Methods, "every method"),
         ] {
             if ui.selectable_label(state.view.compare == c, n).clicked() {
-                state.view.compare = c;
-                state.invalidate();
+                out.push(Command::SetCompare(c));
             }
         }
     });
+    let mut by_error = state.view.color_by_error;
     if ui
-        .checkbox(
-            &mut state.view.color_by_error,
-            "colour joints by reconstruction error",
-        )
+        .checkbox(&mut by_error, "colour joints by reconstruction error")
         .changed()
     {
-        state.invalidate();
+        out.push(Command::SetColorByError(by_error));
     }
 }

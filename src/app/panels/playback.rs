@@ -1,10 +1,10 @@
 //! The playback bar: play/pause, scrubber, frame steps, speed, loop; keyboard space, ←/→,
 //! Home/End.
 
-use crate::app::state::AppState;
+use crate::app::playback::Playback;
 
-pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
-    let pb = &mut state.playback;
+/// The playback bar; the playhead is its own part, so the bar changes it directly.
+pub fn ui(ui: &mut egui::Ui, pb: &mut Playback) {
     ui.horizontal(|ui| {
         if ui
             .button("|<")
@@ -52,11 +52,10 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState) {
 }
 
 /// Keyboard shortcuts (ignored while a text field has focus).
-pub fn shortcuts(ctx: &egui::Context, state: &mut AppState) {
+pub fn shortcuts(ctx: &egui::Context, pb: &mut Playback) {
     if ctx.egui_wants_keyboard_input() {
         return;
     }
-    let pb = &mut state.playback;
     ctx.input(|i| {
         if i.key_pressed(egui::Key::Space) {
             pb.playing = !pb.playing;

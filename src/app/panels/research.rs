@@ -34,7 +34,7 @@ fn feature_label(i: usize, names: &[String]) -> (usize, String) {
 pub fn weights(ui: &mut egui::Ui, state: &AppState) {
     let (Some(model), Some(insight)) = (
         state.current_model(),
-        state.insights.get(&state.model_key()),
+        state.models.insight(&state.model_key()),
     ) else {
         ui.label("Build a model to see its weights.");
         return;
@@ -57,7 +57,11 @@ pub fn weights(ui: &mut egui::Ui, state: &AppState) {
             model.sfpca_report().map_or("-", |r| r.start.name()),
         ),
     });
-    ui.label("log10 of each weight over its set's geometric mean (only ratios matter); root translation first, then 4 bars per joint");
+    ui.label(
+        "log10 of each weight over its set's geometric mean (only ratios matter); root \
+         translation (x, y, z) first, then each joint's quaternion as 4 bars, w, x, y, z from \
+         the top (hover a bar for its name)",
+    );
     let names: Vec<String> = model
         .skeleton
         .joints
@@ -78,35 +82,74 @@ pub fn weights(ui: &mut egui::Ui, state: &AppState) {
             0.2,
         ),
     ];
+    // One row of bars per feature, top to bottom: 3 rows for the root translation, then 4 per
+    // joint, one empty row between groups; each group named on the axis at its centre.
+    let groups = 1 + names.len();
+    let group_label = |g: usize| {
+        if g == 0 {
+            "root translation".to_string()
+        } else {
+            names.get(g - 1).cloned().unwrap_or_default()
+        }
+    };
+    let row_height = 4.0;
     Plot::new("weights")
-        .height((ui.available_height() - 10.0).clamp(160.0, 420.0))
+        .height((groups as f32 * 5.0 * row_height).clamp(200.0, 900.0))
         .legend(Legend::default())
-        .y_axis_label("log10 relative weight")
+        .x_axis_label("log10 relative weight")
         .allow_scroll(false)
+        .show_grid([true, false])
+        .y_grid_spacer(move |_| {
+            (0..groups)
+                .map(|g| egui_plot::GridMark {
+                    value: -group_centre(g),
+                    step_size: 5.0,
+                })
+                .collect()
+        })
+        .y_axis_formatter(move |mark, _| {
+            let g = (0..groups).find(|&g| (group_centre(g) + mark.value).abs() < 1e-6);
+            g.map(&group_label).unwrap_or_default()
+        })
         .show(ui, |plot| {
             for (name, values, color, offset) in series {
                 let bars = values
                     .iter()
                     .enumerate()
                     .map(|(i, v)| {
-                        let (group, label) = feature_label(i, &names);
-                        // 3 slots for the root, then 4 per joint, one empty slot between groups.
-                        let slot = if group == 0 {
-                            i
-                        } else {
-                            4 + 5 * (group - 1) + (i - 3) % 4
-                        };
-                        Bar::new(slot as f64 + offset, *v).width(0.4).name(label)
+                        let (_, label) = feature_label(i, &names);
+                        Bar::new(-(feature_slot(i) as f64 + offset), *v)
+                            .width(0.4)
+                            .name(label)
                     })
                     .collect();
-                plot.bar_chart(BarChart::new(name, bars).color(color));
+                plot.bar_chart(BarChart::new(name, bars).color(color).horizontal());
             }
         });
 }
 
+/// The row of feature `i` in the weights chart: 3 rows for the root translation, then 4 per
+/// joint with one empty row between groups.
+fn feature_slot(i: usize) -> usize {
+    if i < 3 {
+        i
+    } else {
+        4 + 5 * ((i - 3) / 4) + (i - 3) % 4
+    }
+}
+
+/// The centre row of group `g` (0 the root translation, 1 + j joint j).
+fn group_centre(g: usize) -> f64 {
+    if g == 0 {
+        1.0
+    } else {
+        4.0 + 5.0 * (g - 1) as f64 + 1.5
+    }
+}
+
 /// Explained-variance ratio per latent dimension, one curve per method.
 pub fn explained_variance(ui: &mut egui::Ui, state: &AppState) {
-    let Some(insight) = state.insights.get(&state.model_key()) else {
+    let Some(insight) = state.models.insight(&state.model_key()) else {
         ui.label("Build a model to see the explained variance of each method at its dims.");
         return;
     };

@@ -1,57 +1,65 @@
 //! The sampling panel: mixture component, one slider per latent dimension (±3 standard
 //! deviations), random sample / reset, constrained synthesis, export and model files, and
-//! the gallery.
+//! the gallery. It reads the sampling part and pushes commands.
 
 use crate::app::dialogs::DialogAction;
+use crate::app::jobs::JobKind;
 use crate::app::state::AppState;
+use crate::app::state::Command;
 
-pub fn ui(ui: &mut egui::Ui, state: &mut AppState, dialog: &mut Option<DialogAction>) {
+pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     let Some(model) = state.current_model() else {
         ui.label("Build a model (Model tab) to sample it.");
         if ui.button("Load model file…").clicked() {
-            *dialog = Some(DialogAction::LoadModel);
+            out.push(Command::OpenDialog(DialogAction::LoadModel));
         }
         ui.separator();
-        super::gallery::ui(ui, state, dialog);
+        super::gallery::ui(ui, state, out);
         return;
     };
-    if state.sampler.units.len() != model.latent_dims() {
-        state.update_sample();
+    let s = &state.sampling;
+    let mut units = s.units().to_vec();
+    if units.len() != model.latent_dims() {
+        units.resize(model.latent_dims(), 0.0);
+        out.push(Command::SetLatent(units.clone()));
     }
     ui.horizontal(|ui| {
         ui.label("component");
-        let text = match state.sampler.component {
+        let text = match s.component() {
             None => "any (by weight)".to_string(),
             Some(c) => format!("{c} (weight {:.2})", model.gmm.weights[c]),
         };
+        let mut component = s.component();
         egui::ComboBox::from_id_salt("component")
             .selected_text(text)
             .show_ui(ui, |ui| {
-                ui.selectable_value(&mut state.sampler.component, None, "any (by weight)");
+                ui.selectable_value(&mut component, None, "any (by weight)");
                 for (c, w) in model.gmm.weights.iter().enumerate() {
-                    ui.selectable_value(
-                        &mut state.sampler.component,
-                        Some(c),
-                        format!("{c} (weight {w:.2})"),
-                    );
+                    ui.selectable_value(&mut component, Some(c), format!("{c} (weight {w:.2})"));
                 }
             });
+        if component != s.component() {
+            out.push(Command::SetComponent(component));
+        }
     });
     ui.horizontal(|ui| {
         if ui.button("Random sample").clicked() {
-            state.random_sample();
+            out.push(Command::RandomSample);
         }
         if ui.button("Reset to mean").clicked() {
-            state.reset_sample();
+            out.push(Command::ResetSample);
         }
         ui.label("seed");
-        ui.add(egui::DragValue::new(&mut state.sampler.seed));
+        let mut seed = s.seed();
+        if ui.add(egui::DragValue::new(&mut seed)).changed() {
+            out.push(Command::SetSeed(seed));
+        }
     });
-    if let Some(s) = &state.sampler.sample {
+    if let Some(sample) = s.sample() {
         ui.label(format!(
             "sample: {} frames, log-likelihood {:.2}",
-            s.num_frames,
-            model.log_likelihood(&s.latent)
+            sample.num_frames,
+            model.log_likelihood(&sample.latent)
         ));
     }
     let mut changed = false;
@@ -59,14 +67,14 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, dialog: &mut Option<DialogAct
     egui::ScrollArea::vertical()
         .max_height((ui.available_height() - 230.0).max(120.0))
         .show(ui, |ui| {
-            for i in 0..state.sampler.units.len() {
+            for (i, u) in units.iter_mut().enumerate() {
                 let label = if i < p {
                     format!("latent {}", i + 1)
                 } else {
                     format!("time {}", i - p + 1)
                 };
                 let r = ui.add(
-                    egui::Slider::new(&mut state.sampler.units[i], -3.0..=3.0)
+                    egui::Slider::new(u, -3.0..=3.0)
                         .text(label)
                         .suffix(" σ")
                         .fixed_decimals(2),
@@ -75,33 +83,49 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, dialog: &mut Option<DialogAct
             }
         });
     if changed {
-        state.update_sample();
+        out.push(Command::SetLatent(units));
     }
     ui.separator();
+    constraint(ui, state, &model, out);
+    ui.separator();
+    export(ui, state, out);
+    ui.separator();
+    super::gallery::ui(ui, state, out);
+}
+
+/// Constrained synthesis (eq. 8): joint, frame and target, and Synthesize.
+fn constraint(
+    ui: &mut egui::Ui,
+    state: &AppState,
+    model: &crate::stats::MotionModel,
+    out: &mut Vec<Command>,
+) {
+    let s = &state.sampling;
+    let mut c = s.constraint();
     ui.strong("Constrained synthesis (eq. 8)");
-    let joints: Vec<String> = model
+    let joints: Vec<&str> = model
         .skeleton
         .joints
         .iter()
-        .map(|j| j.name.clone())
+        .map(|j| j.name.as_str())
         .collect();
     ui.horizontal(|ui| {
         ui.label("joint");
         egui::ComboBox::from_id_salt("constraint joint")
-            .selected_text(joints.get(state.sampler.joint).cloned().unwrap_or_default())
+            .selected_text(joints.get(c.joint).copied().unwrap_or_default())
             .show_ui(ui, |ui| {
                 for (j, n) in joints.iter().enumerate() {
-                    ui.selectable_value(&mut state.sampler.joint, j, n);
+                    ui.selectable_value(&mut c.joint, j, *n);
                 }
             });
-        ui.checkbox(&mut state.sampler.last_frame, "at the last frame");
-        if !state.sampler.last_frame {
-            ui.add(egui::DragValue::new(&mut state.sampler.frame).prefix("frame "));
+        ui.checkbox(&mut c.last_frame, "at the last frame");
+        if !c.last_frame {
+            ui.add(egui::DragValue::new(&mut c.frame).prefix("frame "));
         }
     });
     ui.horizontal(|ui| {
         ui.label("target");
-        for (v, axis) in state.sampler.target.iter_mut().zip(["x", "y", "z"]) {
+        for (v, axis) in c.target.iter_mut().zip(["x", "y", "z"]) {
             ui.add(
                 egui::DragValue::new(v)
                     .speed(0.5)
@@ -112,86 +136,91 @@ pub fn ui(ui: &mut egui::Ui, state: &mut AppState, dialog: &mut Option<DialogAct
             .button("use current pose")
             .on_hover_text("the joint's position in the sample at that frame")
             .clicked()
-            && let Some(s) = &state.sampler.sample
+            && let Some(sample) = s.sample()
         {
             let d = model.reduction.feature_dims();
-            let f = if state.sampler.last_frame {
-                s.num_frames - 1
+            let f = if c.last_frame {
+                sample.num_frames - 1
             } else {
-                state.sampler.frame.min(s.num_frames - 1)
+                c.frame.min(sample.num_frames - 1)
             };
             let mut pos = vec![glam::DVec3::ZERO; model.skeleton.num_joints()];
             crate::motion::features::frame_positions(
                 &model.skeleton,
-                &s.features[f * d..(f + 1) * d],
+                &sample.features[f * d..(f + 1) * d],
                 &mut pos,
             );
-            state.sampler.target = pos[state.sampler.joint.min(pos.len() - 1)].to_array();
+            c.target = pos[c.joint.min(pos.len() - 1)].to_array();
         }
     });
+    if c != s.constraint() {
+        out.push(Command::SetConstraint(c));
+    }
     ui.horizontal(|ui| {
-        let busy = state.synth_job.is_some();
+        let busy = s.synthesizing();
         if ui
             .add_enabled(!busy, egui::Button::new("Synthesize"))
             .clicked()
         {
-            state.synthesize();
+            out.push(Command::Synthesize);
         }
         if busy {
             ui.spinner();
         }
     });
-    ui.separator();
+}
+
+/// Exports of the sample and of N random samples, and model files.
+fn export(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
+    let files = &state.files;
     ui.strong("Export");
     ui.horizontal(|ui| {
         ui.label("folder");
-        ui.text_edit_singleline(&mut state.export_dir);
+        let mut dir = files.export_dir().to_string();
+        if ui.text_edit_singleline(&mut dir).changed() {
+            out.push(Command::SetExportDir(dir));
+        }
     });
+    let dir = std::path::PathBuf::from(files.export_dir());
     ui.horizontal(|ui| {
         if ui.button("Export sample to folder").clicked() {
-            let dir = std::path::PathBuf::from(&state.export_dir);
-            state.export_sample(&dir);
+            out.push(Command::ExportSampleInto(dir.clone()));
         }
-        ui.add(
-            egui::DragValue::new(&mut state.sampler.count)
-                .range(1..=10_000)
-                .prefix("N = "),
-        );
+        let mut count = state.sampling.count();
+        if ui
+            .add(
+                egui::DragValue::new(&mut count)
+                    .range(1..=10_000)
+                    .prefix("N = "),
+            )
+            .changed()
+        {
+            out.push(Command::SetSampleCount(count));
+        }
         if ui.button("Export N random").clicked() {
-            let dir = std::path::PathBuf::from(&state.export_dir);
-            let n = state.sampler.count;
-            state.export_random(&dir, n);
+            out.push(Command::ExportRandom(dir.clone()));
         }
     });
-    if let Some(job) = &state.file_job {
-        let progress = job.progress.clone();
+    if let Some(job) = files.running() {
         ui.horizontal(|ui| {
             ui.add(
-                egui::ProgressBar::new(progress.fraction().max(0.02))
+                egui::ProgressBar::new(job.progress.fraction().max(0.02))
                     .text(job.name.clone())
                     .animate(true),
             );
             if ui.button("Cancel").clicked() {
-                progress.cancel();
+                out.push(Command::Cancel(JobKind::File));
             }
         });
     }
-    ui.horizontal(|ui| {
-        if ui.button("Export sample as…").clicked() {
-            *dialog = Some(DialogAction::ExportSample);
+    for (label, action) in [
+        ("Export sample as…", DialogAction::ExportSample),
+        ("Export N random into…", DialogAction::ExportRandom),
+        ("Save model…", DialogAction::SaveModel),
+        ("Load model…", DialogAction::LoadModel),
+    ] {
+        if ui.button(label).clicked() {
+            out.push(Command::OpenDialog(action));
         }
-        if ui.button("Export N random into…").clicked() {
-            *dialog = Some(DialogAction::ExportRandom);
-        }
-    });
-    ui.horizontal(|ui| {
-        if ui.button("Save model…").clicked() {
-            *dialog = Some(DialogAction::SaveModel);
-        }
-        if ui.button("Load model…").clicked() {
-            *dialog = Some(DialogAction::LoadModel);
-        }
-    });
-    ui.separator();
-    super::gallery::ui(ui, state, dialog);
+    }
 }

@@ -2,124 +2,116 @@
 //! background with progress and Cancel, the result's figures, foot lock, and export.
 
 use crate::app::dialogs::DialogAction;
+use crate::app::jobs::JobKind;
 use crate::app::state::AppState;
+use crate::app::state::Command;
 
-pub fn ui(ui: &mut egui::Ui, state: &mut AppState, dialog: &mut Option<DialogAction>) {
-    if state.db.is_none() {
+pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
+    let Some(db) = state.data.db() else {
         ui.label("Load data first.");
         return;
-    }
-    let steps = state.step_primitives();
-    let names: Vec<String> = state
-        .db
-        .as_ref()
-        .map(|db| {
-            steps
-                .iter()
-                .map(|&i| db.primitives[i].name.clone())
-                .collect()
-        })
-        .unwrap_or_default();
+    };
+    let names: Vec<&str> = state
+        .step_primitives()
+        .into_iter()
+        .map(|i| db.primitives[i].name.as_str())
+        .collect();
     if names.is_empty() {
         ui.label(
             "This database has no stance-step primitives (rule = \"steps\"); a walk chains them.",
         );
         return;
     }
+    let walk = &state.walk;
     ui.label(format!(
         "chains {} ({} models at {} dims, built on the way when missing)",
         names.join(" / "),
-        state.method.label(),
-        state.dims
+        state.models.method().label(),
+        state.models.dims()
     ));
     ui.horizontal(|ui| {
+        let mut path_mode = walk.path_mode();
         if ui
-            .toggle_value(&mut state.walk.path_mode, "Path mode")
+            .toggle_value(&mut path_mode, "Path mode")
             .on_hover_text(
                 "click the ground to add a waypoint, drag one to move it, right-click deletes it",
             )
             .changed()
         {
-            state.invalidate();
+            out.push(Command::SetPathMode(path_mode));
         }
-        ui.label(format!("{} waypoints", state.walk.waypoints.len()));
+        ui.label(format!("{} waypoints", walk.waypoints().len()));
         if ui.button("Clear").clicked() {
-            state.walk.waypoints.clear();
-            state.invalidate();
+            out.push(Command::SetWaypoints(Vec::new()));
         }
     });
+    let mut foot_lock = state.sampling.foot_lock();
     if ui
-        .checkbox(
-            &mut state.sampler.foot_lock,
-            "foot lock (samples and walks)",
-        )
+        .checkbox(&mut foot_lock, "foot lock (samples and walks)")
         .on_hover_text("pin the stance foot with two-bone IK while it is on the ground")
         .changed()
     {
-        state.invalidate();
+        out.push(Command::SetFootLock(foot_lock));
     }
     ui.horizontal(|ui| {
-        let busy = state.walk.job.is_some();
-        let ready = state.walk.waypoints.len() >= 2;
+        let busy = walk.running().is_some();
+        let ready = walk.waypoints().len() >= 2;
         if ui
             .add_enabled(!busy && ready, egui::Button::new("Synthesize walk"))
             .clicked()
         {
-            state.synthesize_walk();
+            out.push(Command::SynthesizeWalk);
         }
-        if let Some(job) = &state.walk.job {
-            let progress = job.progress.clone();
+        if let Some(job) = walk.running() {
             ui.add(
-                egui::ProgressBar::new(progress.fraction().max(0.02))
-                    .text(progress.stage())
+                egui::ProgressBar::new(job.progress.fraction().max(0.02))
+                    .text(job.progress.stage())
                     .animate(true),
             );
             if ui.button("Cancel").clicked() {
-                progress.cancel();
+                out.push(Command::Cancel(JobKind::Walk));
             }
         }
     });
-    let Some(walk) = state.walk.result.clone() else {
+    let Some(result) = walk.result() else {
         return;
     };
-    let cm = walk.take.skeleton.units.cm_per_unit();
+    let cm = result.take.skeleton.units.cm_per_unit();
     let (scale, units) = cm.map_or((1.0, "file units"), |c| (c, "cm"));
     ui.separator();
     ui.label(format!(
         "walk: {} steps, {} frames ({:.1} s), synthesized in {:.2} s",
-        walk.steps.len(),
-        walk.take.num_frames(),
-        walk.take.num_frames() as f64 * walk.take.frame_time,
-        walk.seconds
+        result.steps.len(),
+        result.take.num_frames(),
+        result.take.num_frames() as f64 * result.take.frame_time,
+        result.seconds
     ));
     ui.label(format!(
         "waypoint errors ({units}): {}",
-        walk.waypoint_errors
+        result
+            .waypoint_errors
             .iter()
             .map(|e| format!("{:.1}", e * scale))
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    for w in &walk.warnings {
-        ui.colored_label(
-            egui::Color32::from_rgb(240, 190, 80),
-            format!("warning: {w}"),
+    for w in &result.warnings {
+        // Wrapped to the panel's width: a long warning must not widen the panel.
+        ui.add(
+            egui::Label::new(
+                egui::RichText::new(format!("warning: {w}"))
+                    .color(egui::Color32::from_rgb(240, 190, 80)),
+            )
+            .wrap(),
         );
     }
     ui.horizontal(|ui| {
-        let mut show = state.walk.show;
+        let mut show = walk.shown().is_some();
         if ui.checkbox(&mut show, "show the walk").changed() {
-            if show {
-                let fps = 1.0 / walk.take.frame_time;
-                state.playback.set_frames(walk.take.num_frames(), fps);
-                state.walk.show = true;
-                state.invalidate();
-            } else {
-                state.hide_walk();
-            }
+            out.push(Command::ShowWalk(show));
         }
         if ui.button("Export walk as BVH…").clicked() {
-            *dialog = Some(DialogAction::ExportWalk);
+            out.push(Command::OpenDialog(DialogAction::ExportWalk));
         }
     });
 }

@@ -1,78 +1,100 @@
-//! Walks in the explorer: ground waypoints placed in the viewport, a walk synthesized from the
+//! The walk part: ground waypoints placed in the viewport, a walk synthesized from the
 //! database's stance-step primitives in the background (their models built on the way, at the
-//! current method and dims), its playback, and its export.
+//! current method and dims), and whether it is shown.
 
 use std::sync::Arc;
 
 use glam::DVec3;
 
-use super::{AppState, ModelKey};
-use crate::app::jobs::Job;
+use super::ModelKey;
+use crate::app::jobs::{Job, JobKind, JobRegistry};
+use crate::database::PreparedDatabase;
 use crate::stats::{MotionModel, Walk, WalkModels, WalkParams, synthesize_walk};
 
-/// What a walk job returns: the walk and the models it had to build (cached afterwards).
-pub type WalkOutcome = (Walk, Vec<(ModelKey, MotionModel)>);
+/// Models a walk job had to build on the way (cached afterwards).
+pub type BuiltModels = Vec<(ModelKey, MotionModel)>;
 
-/// The walk section's state.
+/// What a walk job returns: the walk and the models it had to build.
+pub type WalkOutcome = (Walk, BuiltModels);
+
+/// The walk part.
 #[derive(Default)]
-pub struct WalkState {
+pub struct WalkPart {
     /// Clicks in the viewport place waypoints (drag moves one, right-click deletes one).
-    pub path_mode: bool,
+    path_mode: bool,
     /// Ground waypoints in file units.
-    pub waypoints: Vec<DVec3>,
-    pub job: Option<Job<WalkOutcome>>,
-    pub result: Option<Arc<Walk>>,
+    waypoints: Vec<DVec3>,
+    job: Option<Job<WalkOutcome>>,
+    result: Option<Arc<Walk>>,
     /// Show the walk (instead of the selected clips) while there is one.
-    pub show: bool,
+    show: bool,
 }
 
-impl AppState {
-    /// The primitives of stance steps in the open database (indices).
-    pub fn step_primitives(&self) -> Vec<usize> {
-        self.db.as_ref().map_or_else(Vec::new, |db| {
-            (0..db.primitives.len())
-                .filter(|&i| db.primitives[i].steps.is_some())
-                .collect()
-        })
+/// The stance-step models of a walk: each primitive with its cached model, if built.
+pub type StepModels = Vec<(usize, Option<Arc<MotionModel>>)>;
+
+impl WalkPart {
+    pub fn path_mode(&self) -> bool {
+        self.path_mode
     }
 
-    /// Synthesizes a walk along the waypoints in the background: the stance-step models at the
-    /// current method and dims are taken from the cache or built in the job.
-    pub fn synthesize_walk(&mut self) {
-        let Some(db) = self.db.clone() else { return };
-        if self.walk.job.is_some() {
-            return;
+    pub fn waypoints(&self) -> &[DVec3] {
+        &self.waypoints
+    }
+
+    pub fn running(&self) -> Option<&Job<WalkOutcome>> {
+        self.job.as_ref()
+    }
+
+    pub fn result(&self) -> Option<&Arc<Walk>> {
+        self.result.as_ref()
+    }
+
+    /// The walk when it is shown.
+    pub fn shown(&self) -> Option<&Arc<Walk>> {
+        self.result.as_ref().filter(|_| self.show)
+    }
+
+    pub(super) fn set_path_mode(&mut self, on: bool) {
+        self.path_mode = on;
+    }
+
+    pub(super) fn set_waypoints(&mut self, waypoints: Vec<DVec3>) {
+        self.waypoints = waypoints;
+    }
+
+    /// Shows or hides the walk; false when there is none to show.
+    pub(super) fn set_show(&mut self, show: bool) -> bool {
+        self.show = show && self.result.is_some();
+        self.show
+    }
+
+    /// Synthesizes a walk along the waypoints in the background: the stance-step models at
+    /// `base`'s method and dims are taken from `cached` or built in the job.
+    pub(super) fn synthesize(
+        &mut self,
+        jobs: &JobRegistry,
+        db: Arc<PreparedDatabase>,
+        base: ModelKey,
+        cached: StepModels,
+        params: WalkParams,
+    ) -> Result<(), String> {
+        if self.job.is_some() {
+            return Ok(());
         }
-        if self.walk.waypoints.len() < 2 {
-            self.log
-                .error("a walk needs at least 2 waypoints: turn on Path mode and click the ground");
-            return;
-        }
-        let steps = self.step_primitives();
-        if steps.is_empty() {
-            self.log.error(
-                "the database has no stance-step primitives (rule = \"steps\"); a walk chains them",
+        if self.waypoints.len() < 2 {
+            return Err(
+                "a walk needs at least 2 waypoints: turn on Path mode and click the ground".into(),
             );
-            return;
         }
-        let base = self.model_key();
-        let cached: Vec<(usize, Option<Arc<MotionModel>>)> = steps
-            .iter()
-            .map(|&i| {
-                let key = ModelKey {
-                    primitive: i,
-                    ..base
-                };
-                (i, self.models.get(&key).cloned())
-            })
-            .collect();
-        let waypoints = self.walk.waypoints.clone();
-        let params = WalkParams {
-            foot_lock: self.sampler.foot_lock,
-            seed: self.sampler.seed,
-            ..WalkParams::default()
-        };
-        self.walk.job = Some(Job::spawn("walk", self.ctx.as_ref(), move |progress| {
+        if cached.is_empty() {
+            return Err(
+                "the database has no stance-step primitives (rule = \"steps\"); a walk chains them"
+                    .into(),
+            );
+        }
+        let waypoints = self.waypoints.clone();
+        self.job = Some(jobs.spawn(JobKind::Walk, "walk", None, move |progress| {
             let mut built = Vec::new();
             let mut models: Vec<Arc<MotionModel>> = Vec::new();
             for (i, model) in cached {
@@ -98,42 +120,26 @@ impl AppState {
                 .map_err(|e| e.to_string())?;
             Ok((walk, built))
         }));
+        Ok(())
     }
 
-    /// Collects a finished walk job (called every frame).
-    pub(super) fn poll_walk(&mut self) {
-        let Some((name, seconds, result)) = crate::app::jobs::poll(&mut self.walk.job) else {
-            return;
-        };
-        match result {
+    /// Collects a finished walk (shown from now on): the models built on the way and the log
+    /// line, or the error.
+    pub(super) fn poll(&mut self) -> Option<Result<(BuiltModels, String), String>> {
+        let (name, seconds, result) = crate::app::jobs::poll(&mut self.job)?;
+        Some(match result {
             Ok((walk, built)) => {
-                for (key, model) in built {
-                    self.models.entry(key).or_insert_with(|| Arc::new(model));
-                }
-                self.log.info(format!(
+                let line = format!(
                     "{name}: {} steps, {} frames in {seconds:.1} s; largest waypoint error {:.2}",
                     walk.steps.len(),
                     walk.take.num_frames(),
                     walk.waypoint_errors.iter().fold(0.0f64, |a, b| a.max(*b))
-                ));
-                let fps = 1.0 / walk.take.frame_time;
-                self.playback.set_frames(walk.take.num_frames(), fps);
-                self.playback.time = 0.0;
-                self.walk.result = Some(Arc::new(walk));
-                self.walk.show = true;
+                );
+                self.result = Some(Arc::new(walk));
+                self.show = true;
+                Ok((built, line))
             }
-            Err(e) => self.log.error(format!("{name}: {e}")),
-        }
-        self.invalidate();
-    }
-
-    /// Stops showing the walk; playback returns to the primitive's clips.
-    pub fn hide_walk(&mut self) {
-        self.walk.show = false;
-        if let Some(p) = self.current_primitive() {
-            let (frames, fps) = (p.frames, p.fps());
-            self.playback.set_frames(frames, fps);
-        }
-        self.invalidate();
+            Err(e) => Err(format!("{name}: {e}")),
+        })
     }
 }

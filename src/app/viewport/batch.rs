@@ -9,7 +9,8 @@
 
 use glam::DVec3;
 
-use super::super::scene::{Actor, Scene, error_color};
+use crate::app::scene::{Actor, Scene, error_color, ground_axes};
+use crate::app::state::DrawOptions;
 use crate::motion::{Side, Skeleton};
 
 /// A bone (a tapered capsule from `a` to `b`) or a joint (a sphere: `a == b`), instanced.
@@ -121,72 +122,6 @@ impl FrameBatch {
     }
 }
 
-/// How the skeletons are drawn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct DrawOptions {
-    /// Bones as one-pixel lines with joint crosses instead of shaded capsules.
-    pub wireframe: bool,
-    /// Trails of the root, hands and feet over the clip.
-    pub trails: bool,
-    /// Ghost poses every few frames, fading with their distance in time.
-    pub onion: bool,
-    /// Root motion removed: every actor stays over its own place.
-    pub in_place: bool,
-    /// Feet in contact highlighted (the segmenter's contact rule).
-    pub contacts: bool,
-}
-
-impl Default for DrawOptions {
-    fn default() -> Self {
-        DrawOptions {
-            wireframe: false,
-            trails: false,
-            onion: false,
-            in_place: false,
-            contacts: true,
-        }
-    }
-}
-
-/// What the batches need to know about a skeleton, computed once per scene.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SkeletonStyle {
-    /// Side of each joint (from its name).
-    pub sides: Vec<Option<Side>>,
-    /// Left and right foot (ankle) joints.
-    pub feet: [Option<usize>; 2],
-    /// Left and right hand (wrist) joints.
-    pub hands: [Option<usize>; 2],
-}
-
-impl SkeletonStyle {
-    /// The feet and every joint below them (toes).
-    pub fn foot_chain(&self, sk: &Skeleton) -> Vec<usize> {
-        let mut in_chain = vec![false; sk.num_joints()];
-        for f in self.feet.iter().flatten() {
-            in_chain[*f] = true;
-        }
-        // Parents precede children.
-        for (j, joint) in sk.joints.iter().enumerate() {
-            if let Some(p) = joint.parent
-                && in_chain[p]
-            {
-                in_chain[j] = true;
-            }
-        }
-        (0..sk.num_joints()).filter(|&j| in_chain[j]).collect()
-    }
-
-    pub fn new(sk: &Skeleton) -> SkeletonStyle {
-        use crate::motion::{find_foot, find_hand, joint_side};
-        SkeletonStyle {
-            sides: sk.joints.iter().map(|j| joint_side(&j.name)).collect(),
-            feet: [find_foot(sk, Side::Left), find_foot(sk, Side::Right)],
-            hands: [find_hand(sk, Side::Left), find_hand(sk, Side::Right)],
-        }
-    }
-}
-
 /// Lightness by side: left lighter, right darker, the centre between.
 pub fn side_shade(color: [f32; 3], side: Option<Side>) -> [f32; 3] {
     match side {
@@ -203,17 +138,6 @@ fn rgb(c: egui::Color32) -> [f32; 3] {
 
 fn rgba(c: [f32; 3], alpha: f32) -> [f32; 4] {
     [c[0], c[1], c[2], alpha]
-}
-
-/// The two horizontal axes of the ground for an up axis.
-pub fn ground_axes(up: DVec3) -> (DVec3, DVec3) {
-    if up.y.abs() > 0.5 {
-        (DVec3::X, DVec3::Z)
-    } else if up.z.abs() > 0.5 {
-        (DVec3::X, DVec3::Y)
-    } else {
-        (DVec3::Y, DVec3::Z)
-    }
 }
 
 /// The colour of a foot in contact (its joint sphere and the ring under it).

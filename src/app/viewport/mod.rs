@@ -21,7 +21,8 @@ use egui::{Color32, Pos2, Rect, Sense};
 use glam::DVec3;
 
 use super::scene::{Pick, Scene};
-use batch::{DrawOptions, FrameBatch};
+use super::state::DrawOptions;
+use batch::FrameBatch;
 use camera::{CameraPreset, OrbitCamera};
 use overlay::paint_batch;
 

@@ -1,5 +1,25 @@
-//! Background jobs: long work (database builds, model fits, t-SNE, synthesis) runs on its own
-//! thread; the UI polls a [`Job`] every frame for progress and the result, and can cancel it.
+//! Background jobs: long work (database builds, model fits, t-SNE, synthesis, file I/O) runs on
+//! its own thread; the UI polls a [`Job`] every frame for progress and the result, and can
+//! cancel it. Every job is started through one [`JobRegistry`], from which "is anything
+//! running", "cancel everything", the progress list and the status line are derived.
+//!
+//! ```
+//! use motion_atlas::app::jobs::{JobKind, JobRegistry, poll};
+//! let registry = JobRegistry::default();
+//! let mut slot = Some(registry.spawn(JobKind::File, "add", None, |_| Ok(1 + 1)));
+//! assert!(registry.any_running());
+//! let result = loop {
+//!     if let Some((_, _, r)) = poll(&mut slot) {
+//!         break r;
+//!     }
+//! };
+//! assert_eq!(result, Ok(2));
+//! assert!(!registry.any_running()); // collected jobs leave the registry
+//! ```
+
+mod registry;
+
+pub use registry::{JobKind, JobRegistry, JobStatus};
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -16,6 +36,8 @@ pub struct JobProgress {
     /// f64 bits of the last objective value.
     objective: AtomicU64,
     cancelled: AtomicBool,
+    /// Set by the job's thread when its work has returned.
+    finished: AtomicBool,
     /// Repaints the UI when progress is reported.
     ctx: Mutex<Option<egui::Context>>,
 }
@@ -49,6 +71,16 @@ impl JobProgress {
 
     pub fn cancel(&self) {
         self.cancelled.store(true, Ordering::Relaxed);
+        self.repaint();
+    }
+
+    pub fn is_cancelled(&self) -> bool {
+        self.cancelled.load(Ordering::Relaxed)
+    }
+
+    /// Whether the job's thread has returned (its work is over, collected or not).
+    pub fn thread_finished(&self) -> bool {
+        self.finished.load(Ordering::Acquire)
     }
 }
 
@@ -71,20 +103,32 @@ impl Progress for JobProgress {
     }
 
     fn is_cancelled(&self) -> bool {
-        self.cancelled.load(Ordering::Relaxed)
+        JobProgress::is_cancelled(self)
     }
 }
 
-/// A computation running on a background thread.
+/// A computation running on a background thread. Dropping the handle (after its result is
+/// taken, or to abandon it) takes it off the registry it was started from.
 pub struct Job<T> {
     pub name: String,
     pub progress: Arc<JobProgress>,
     result: Arc<Mutex<Option<Result<T, String>>>>,
     started: std::time::Instant,
+    /// The registry entry, removed on drop.
+    entry: Option<registry::Entry>,
+}
+
+impl<T> Drop for Job<T> {
+    fn drop(&mut self) {
+        if let Some(entry) = self.entry.take() {
+            entry.remove();
+        }
+    }
 }
 
 impl<T: Send + 'static> Job<T> {
-    /// Starts `work` on a new thread. `ctx` (if any) is repainted on progress and completion.
+    /// Starts `work` on a new thread, outside any registry (the explorer starts its jobs
+    /// through [`JobRegistry::spawn`]). `ctx` (if any) is repainted on progress and completion.
     pub fn spawn(
         name: impl Into<String>,
         ctx: Option<&egui::Context>,
@@ -106,6 +150,7 @@ impl<T: Send + 'static> Job<T> {
                 if let Ok(mut slot) = r.lock() {
                     *slot = Some(outcome);
                 }
+                p.finished.store(true, Ordering::Release);
                 p.repaint();
             })
             .expect("spawn a job thread");
@@ -114,12 +159,20 @@ impl<T: Send + 'static> Job<T> {
             progress,
             result,
             started: std::time::Instant::now(),
+            entry: None,
         }
     }
 
-    /// The result once the job has finished (taken: later calls return `None`).
+    /// The result once the job's work has returned (taken: later calls return `None`). A
+    /// cancelled job's work returns early with its own error (what was done, say); should it
+    /// finish anyway, its value is dropped for a "cancelled" error, so that nothing a
+    /// cancelled job computed is applied.
     pub fn take_result(&self) -> Option<Result<T, String>> {
-        self.result.lock().ok().and_then(|mut r| r.take())
+        let result = self.result.lock().ok().and_then(|mut r| r.take())?;
+        Some(match result {
+            Ok(_) if self.progress.is_cancelled() => Err("cancelled".into()),
+            other => other,
+        })
     }
 
     pub fn is_finished(&self) -> bool {

@@ -1,0 +1,449 @@
+//! [`AppState::apply`]: the one place where commands change the state.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use super::{AppState, Command, DataSource, Gallery, GallerySource, ModelKey};
+use crate::app::dialogs::DialogAction;
+use crate::app::scene::Pick;
+use crate::database::{DatabaseConfig, Rule, bvh_files};
+use crate::stats::{MotionModel, WalkParams};
+
+impl AppState {
+    /// Carries out `command`; the scene is rebuilt when the command changes what it shows.
+    pub fn apply(&mut self, command: Command) {
+        let rebuild = command.changes_scene();
+        if let Err(e) = self.carry_out(command) {
+            self.log.error(e);
+        }
+        if rebuild {
+            self.scene.invalidate();
+        }
+    }
+
+    fn carry_out(&mut self, command: Command) -> Result<(), String> {
+        use Command::*;
+        let jobs = self.jobs.clone();
+        match command {
+            Open(source) => self.open(source)?,
+            SetRule(rule) => self.set_rule(rule)?,
+            SelectPrimitive(i) => self.select_primitive(i),
+            SelectClip { clip, add } => self.data.select_clip(clip, add),
+            SelectClips(clips) => self.data.select_clips(clips),
+            SetFilter(f) => self.data.set_filter(f),
+            PlayFromStart => {
+                self.playback.home();
+                self.playback.playing = true;
+            }
+            PlayTake => self.data.play_take(&jobs)?,
+            CloseTake => {
+                self.data.close_take();
+                self.clips_playback();
+            }
+            SetMethod(m) => {
+                self.models.set_method(m);
+                self.update_sample();
+            }
+            SetDims(d) => {
+                let clips = self.current_primitive().map(|p| p.num_clips());
+                self.models.choose_dims(d, clips);
+                self.update_sample();
+            }
+            SetSfpcaBothStarts(on) => {
+                self.models.set_sfpca_both_starts(on);
+                self.update_sample();
+            }
+            BuildModel => {
+                let db = self.data.db().cloned().ok_or("no database loaded")?;
+                let key = self.model_key();
+                if let Some(line) = self.models.build(&jobs, db, key) {
+                    self.log.info(line);
+                }
+            }
+            ComputeCurves => {
+                let db = self.data.db().cloned().ok_or("no database loaded")?;
+                let index = self.data.primitive_index();
+                self.models.compute_curves(&jobs, db, index);
+            }
+            SetCurvesGplvm(on) => self.models.set_curves_gplvm(on),
+            SetCurvesMaxDims(d) => self.models.set_curves_max_dims(d),
+            ComputeLatent => {
+                let db = self.data.db().cloned().ok_or("no database loaded")?;
+                let (index, dims) = (self.data.primitive_index(), self.models.dims());
+                self.latent.compute(&jobs, db, index, dims);
+            }
+            SetCompare(c) => self.view.compare = c,
+            SetColorByError(on) => self.view.color_by_error = on,
+            SetShowSample(on) => self.view.show_sample = on,
+            SetFollowRoot(on) => self.view.follow_root = on,
+            SetShowLog(on) => self.view.show_log = on,
+            SetDrawOptions(o) => self.view.draw = o,
+            SetComponent(c) => {
+                self.sampling.set_component(c);
+                self.update_sample();
+            }
+            SetLatent(units) => {
+                if let Some(model) = self.current_model() {
+                    self.sampling.decode(&model, &units);
+                }
+            }
+            RandomSample => {
+                if let Some(model) = self.current_model() {
+                    self.sampling.random(&model);
+                }
+            }
+            ResetSample => self.reset_sample(),
+            SetSeed(s) => self.sampling.set_seed(s),
+            SetSampleCount(n) => self.sampling.set_count(n),
+            SetConstraint(c) => self.sampling.set_constraint(c),
+            SetTarget(t) => self.sampling.set_target(t),
+            Synthesize => {
+                let model = self.current_model().ok_or("build a model first")?;
+                self.sampling.synthesize(&jobs, model);
+            }
+            SetFootLock(on) => self.sampling.set_foot_lock(on),
+            ShowGallery { source, count } => {
+                // A new count keeps the gallery's seeds; a new source starts at the sampler's.
+                let seed = match self.sampling.gallery() {
+                    Some(g) if g.source == source => g.seed,
+                    _ => self.sampling.seed(),
+                };
+                self.sampling.set_gallery(Some(Gallery {
+                    source,
+                    count,
+                    seed,
+                }));
+            }
+            HideGallery => self.sampling.set_gallery(None),
+            SetPathMode(on) => self.walk.set_path_mode(on),
+            SetWaypoints(w) => {
+                self.scene.set_path(w.clone());
+                self.walk.set_waypoints(w);
+            }
+            SynthesizeWalk => self.synthesize_walk()?,
+            ShowWalk(show) => {
+                if self.walk.set_show(show)
+                    && let Some(walk) = self.walk.result()
+                {
+                    let fps = 1.0 / walk.take.frame_time;
+                    self.playback.set_frames(walk.take.num_frames(), fps);
+                } else {
+                    self.clips_playback();
+                }
+            }
+            SetExportDir(d) => self.files.set_export_dir(d),
+            ExportSampleInto(dir) => {
+                let name = self.current_model().map(|m| m.name.clone());
+                let name = name.ok_or("no sample to export: build a model and sample first")?;
+                let seed = self.sampling.seed();
+                self.export_sample(&dir.join(format!("{name}_sample_{seed}.bvh")))?;
+            }
+            ExportSampleTo(path) => self.export_sample(&path)?,
+            ExportRandom(dir) => self.export_random(&dir, self.sampling.count(), None)?,
+            ExportGallery(dir) => self.export_gallery(&dir)?,
+            ExportWalk(path) => {
+                let walk = self.walk.result().cloned();
+                let walk = walk.ok_or("no walk to export: synthesize one first")?;
+                self.files.export_walk(&jobs, walk, &path)?;
+            }
+            SaveModel(path) => {
+                let model = self
+                    .current_model()
+                    .ok_or("no model to save: build one first")?;
+                self.files.save_model(&jobs, model, &path)?;
+            }
+            LoadModel(path) => self.files.load_model(&jobs, &path)?,
+            SaveDatabase(path) => {
+                let config = self.data.config().cloned().ok_or("no database to save")?;
+                self.files.save_config(&jobs, &config, &path)?;
+            }
+            OpenDialog(action) => self.files.open_dialog(&jobs, action),
+            Pick(pick) => self.pick(pick),
+            Cancel(kind) => self.jobs.cancel(kind),
+            CancelAll => self.jobs.cancel_all(),
+        }
+        Ok(())
+    }
+
+    /// What the paths picked in a dialog are for.
+    pub(super) fn dialog_done(&mut self, action: DialogAction, paths: Vec<std::path::PathBuf>) {
+        let Some(first) = paths.first().cloned() else {
+            return;
+        };
+        let command = match action {
+            DialogAction::OpenFiles | DialogAction::OpenFolder => {
+                Command::Open(DataSource::Files(paths))
+            }
+            DialogAction::OpenDatabase => Command::Open(DataSource::Database(first)),
+            DialogAction::SaveDatabase => Command::SaveDatabase(first),
+            DialogAction::ExportSample => Command::ExportSampleTo(first),
+            DialogAction::ExportRandom => Command::ExportRandom(first),
+            DialogAction::ExportGallery => Command::ExportGallery(first),
+            DialogAction::ExportWalk => Command::ExportWalk(first),
+            DialogAction::SaveModel => Command::SaveModel(first),
+            DialogAction::LoadModel => Command::LoadModel(first),
+        };
+        self.apply(command);
+    }
+
+    /// Shows prepared data as a finished load would (for benchmarks and tests that prepare
+    /// the database themselves); the first primitive is selected.
+    pub fn show_loaded(
+        &mut self,
+        source: DataSource,
+        config: DatabaseConfig,
+        db: crate::database::PreparedDatabase,
+    ) {
+        self.data.replace_with(source, db);
+        self.data.set_config(config);
+        self.models.clear();
+        self.latent.clear();
+        self.select_primitive(0);
+    }
+
+    /// Caches a model built elsewhere under `key` (benchmarks and tests).
+    pub fn insert_model(&mut self, key: ModelKey, model: MotionModel) {
+        self.models.insert(key, Arc::new(model));
+        if key == self.model_key() {
+            self.reset_sample();
+        }
+        self.scene.invalidate();
+    }
+
+    // ---- data -------------------------------------------------------------------------
+
+    fn open(&mut self, source: DataSource) -> Result<(), String> {
+        let jobs = self.jobs.clone();
+        match &source {
+            DataSource::Files(files) => {
+                if bvh_files(files).is_empty() {
+                    return Err("no .bvh files to open".into());
+                }
+                self.files.remember(files[0].clone());
+                self.data.set_source(source);
+                if let Some(line) = self.data.load_files(&jobs, Rule::Whole) {
+                    self.log.info(line);
+                }
+            }
+            DataSource::Model(path) => {
+                self.files.remember(path.clone());
+                self.data.set_source(source.clone());
+                self.files.load_model(&jobs, path)?;
+            }
+            DataSource::Database(p) => {
+                let config = DatabaseConfig::from_path(p).map_err(|e| e.to_string())?;
+                self.files.remember(p.clone());
+                self.data.set_source(source);
+                let line = self.data.load_database(&jobs, config);
+                self.log.info(line);
+            }
+            DataSource::Demo => {
+                let config = crate::demo::write_demo_database(&crate::demo::default_demo_dir())
+                    .map_err(|e| format!("cannot write the demo data: {e}"))
+                    .and_then(|p| DatabaseConfig::from_path(&p).map_err(|e| e.to_string()))?;
+                self.data.set_source(source);
+                let line = self.data.load_database(&jobs, config);
+                self.log.info(line);
+            }
+        }
+        Ok(())
+    }
+
+    fn set_rule(&mut self, rule: Rule) -> Result<(), String> {
+        let jobs = self.jobs.clone();
+        // Opened files and folders: every group cut by the rule (steps: both stance sides,
+        // each direction its own primitive).
+        if matches!(self.data.source(), DataSource::Files(_)) && rule != Rule::Segments {
+            if let Some(line) = self.data.load_files(&jobs, rule) {
+                self.log.info(line);
+            }
+            return Ok(());
+        }
+        if let Some(config) = self.data.config_with_rule(rule) {
+            let line = self.data.load_database(&jobs, config);
+            self.log.info(line);
+        }
+        Ok(())
+    }
+
+    /// Selects a primitive: its first clip, its floor, dims that fit it, playback over it.
+    pub(super) fn select_primitive(&mut self, index: usize) {
+        if !self.data.select_primitive(index) {
+            return;
+        }
+        let clips = self.current_primitive().map(|p| p.num_clips());
+        self.models.fit_dims(clips);
+        self.clips_playback();
+        self.sampling.clear();
+        self.scene.invalidate();
+    }
+
+    /// Playback over the current primitive's clips.
+    fn clips_playback(&mut self) {
+        if let Some(p) = self.current_primitive() {
+            let (frames, fps) = (p.frames, p.fps());
+            self.playback.set_frames(frames, fps);
+        }
+    }
+
+    // ---- sampling ---------------------------------------------------------------------
+
+    /// Decodes the sliders' latent vector with the current model.
+    pub(super) fn update_sample(&mut self) {
+        if let Some(model) = self.current_model() {
+            let units = self.sampling.units().to_vec();
+            self.sampling.decode(&model, &units);
+        }
+    }
+
+    pub(super) fn reset_sample(&mut self) {
+        if let Some(model) = self.current_model() {
+            self.sampling.reset(&model);
+        }
+    }
+
+    fn pick(&mut self, pick: Pick) {
+        match pick {
+            Pick::Clip(i) => self.data.select_clip(i, false),
+            Pick::Sample(n) => {
+                let Some(model) = self.current_model() else {
+                    return;
+                };
+                if let Some(clip) = self.sampling.gallery_sample(&model, n) {
+                    let seed = self.sampling.gallery().map_or(0, |g| g.seed) + n as u64;
+                    self.sampling.show(&model, clip);
+                    self.log
+                        .info(format!("picked sample {seed} of the gallery"));
+                }
+            }
+        }
+    }
+
+    // ---- files ------------------------------------------------------------------------
+
+    fn export_sample(&mut self, path: &Path) -> Result<(), String> {
+        let no_sample = "no sample to export: build a model and sample first";
+        let model = self.current_model().ok_or(no_sample)?;
+        let clip = self.sampling.sample().cloned().ok_or(no_sample)?;
+        let foot_lock = self.sampling.foot_lock();
+        self.files
+            .export_sample(&self.jobs, model, clip, foot_lock, path)
+    }
+
+    /// `count` random samples into `dir`, from `seed` (the sampler's when `None`).
+    fn export_random(&mut self, dir: &Path, count: usize, seed: Option<u64>) -> Result<(), String> {
+        let model = self
+            .current_model()
+            .ok_or("no model to sample: build one first")?;
+        let s = &self.sampling;
+        let settings = (seed.unwrap_or(s.seed()), s.component(), s.foot_lock());
+        self.files
+            .export_random(&self.jobs, model, settings, dir, count)
+    }
+
+    /// Every clip of the gallery into `dir`: its samples (as "export random" would with the
+    /// gallery's seed) or its clips of the primitive.
+    fn export_gallery(&mut self, dir: &Path) -> Result<(), String> {
+        let gallery = self
+            .sampling
+            .gallery()
+            .ok_or("no gallery to export: show one first")?;
+        if gallery.source == GallerySource::Samples {
+            return self.export_random(dir, gallery.count, Some(gallery.seed));
+        }
+        let p = self.current_primitive().cloned().ok_or("no primitive")?;
+        let clips = self.gallery_clips(gallery);
+        self.files.export_clips(&self.jobs, p, clips, dir)
+    }
+
+    /// Makes a loaded model the model of its primitive (same name, skeleton, K and T); when
+    /// none fits, or the model was opened on its own, the model is shown by itself.
+    pub(super) fn attach_model(&mut self, path: &Path, model: MotionModel) {
+        let standalone = matches!(self.data.source(), DataSource::Model(p) if p == path);
+        let found = self.data.db().filter(|_| !standalone).map(|db| {
+            match db.primitives.iter().position(|p| p.name == model.name) {
+                None => Err(format!(
+                    "`{}` is not a primitive of the open database",
+                    model.name
+                )),
+                Some(i) => match model.mismatch(&db.primitives[i]) {
+                    Some(why) => Err(format!("it does not fit the open `{}`: {why}", model.name)),
+                    None => Ok(i),
+                },
+            }
+        });
+        match found {
+            Some(Ok(i)) => {
+                self.select_primitive(i);
+                self.use_model(model);
+                self.log.info(format!("loaded {}", path.display()));
+            }
+            Some(Err(why)) => {
+                self.log.info(format!(
+                    "{}: opened on its own ({why}); its training clips are shown as it \
+                     reconstructs them",
+                    path.display()
+                ));
+                self.show_model_alone(path, model);
+            }
+            None => self.show_model_alone(path, model),
+        }
+        self.scene.invalidate();
+    }
+
+    /// The model becomes the current one: its method and dims, its sample at the mean.
+    fn use_model(&mut self, model: MotionModel) {
+        let clips = self.current_primitive().map(|p| p.num_clips());
+        self.models.set_method(model.reduction.method());
+        self.models.choose_dims(model.spatial_dims(), clips);
+        let key = self.model_key();
+        self.models.insert(key, Arc::new(model));
+        self.reset_sample();
+    }
+
+    /// Replaces the data by the model alone: one primitive of its reconstructed training
+    /// clips, the model attached to it.
+    fn show_model_alone(&mut self, path: &Path, model: MotionModel) {
+        let primitive = model.training_primitive(&path.display().to_string());
+        let name = path
+            .file_stem()
+            .map_or("model".to_string(), |s| s.to_string_lossy().into_owned());
+        self.data.replace_with(
+            DataSource::Model(path.to_path_buf()),
+            crate::database::PreparedDatabase {
+                name: format!("model {name}"),
+                primitives: vec![primitive],
+            },
+        );
+        self.models.clear();
+        self.latent.clear();
+        self.select_primitive(0);
+        self.use_model(model);
+        self.log.info(format!("opened model {}", path.display()));
+    }
+
+    // ---- walk -------------------------------------------------------------------------
+
+    fn synthesize_walk(&mut self) -> Result<(), String> {
+        let db = self.data.db().cloned().ok_or("no database loaded")?;
+        let base = self.model_key();
+        let cached = self
+            .data
+            .step_primitives()
+            .into_iter()
+            .map(|i| {
+                let key = ModelKey {
+                    primitive: i,
+                    ..base
+                };
+                (i, self.models.get(&key))
+            })
+            .collect();
+        let params = WalkParams {
+            foot_lock: self.sampling.foot_lock(),
+            seed: self.sampling.seed(),
+            ..WalkParams::default()
+        };
+        self.walk.synthesize(&self.jobs, db, base, cached, params)
+    }
+}

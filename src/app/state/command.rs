@@ -1,0 +1,132 @@
+//! What panels, the viewport and the menu ask the state to do. They push [`Command`]s; one
+//! place, [`AppState::apply`](super::AppState::apply), carries them out, and
+//! [`Command::changes_scene`] says which ones change what the viewport shows, so that no call
+//! site has to remember to rebuild it.
+
+use std::path::PathBuf;
+
+use glam::DVec3;
+
+use super::data::DataSource;
+use super::parts::{Compare, DrawOptions};
+use super::sampling::{ConstraintInput, GallerySource};
+use crate::app::dialogs::DialogAction;
+use crate::app::jobs::JobKind;
+use crate::app::scene::Pick;
+use crate::database::Rule;
+use crate::reduce::Method;
+
+/// One change to the explorer's state.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    // ---- data ---------------------------------------------------------------------------
+    /// Loads a data source in the background (the current data stays until it is ready).
+    Open(DataSource),
+    /// Cuts the current primitive (or every group of opened files) by another rule.
+    SetRule(Rule),
+    SelectPrimitive(usize),
+    /// Selects one clip, or toggles it into the selection with `add`.
+    SelectClip {
+        clip: usize,
+        add: bool,
+    },
+    SelectClips(Vec<usize>),
+    SetFilter(String),
+    /// The playhead back to the first frame, playing.
+    PlayFromStart,
+    /// Plays the first selected clip's whole source take.
+    PlayTake,
+    CloseTake,
+    // ---- models -------------------------------------------------------------------------
+    SetMethod(Method),
+    SetDims(usize),
+    SetSfpcaBothStarts(bool),
+    BuildModel,
+    ComputeCurves,
+    SetCurvesGplvm(bool),
+    /// Largest dims of the error curves.
+    SetCurvesMaxDims(usize),
+    // ---- latent maps --------------------------------------------------------------------
+    ComputeLatent,
+    // ---- view ---------------------------------------------------------------------------
+    SetCompare(Compare),
+    SetColorByError(bool),
+    SetShowSample(bool),
+    SetFollowRoot(bool),
+    SetShowLog(bool),
+    /// The viewport's toolbar: shaded or wireframe, trails, onion skin, in place, contacts
+    /// (drawn from the scene each frame; nothing to rebuild).
+    SetDrawOptions(DrawOptions),
+    // ---- sampling and gallery -----------------------------------------------------------
+    SetComponent(Option<usize>),
+    /// The sliders' latent vector, in standard deviations.
+    SetLatent(Vec<f64>),
+    RandomSample,
+    ResetSample,
+    SetSeed(u64),
+    SetSampleCount(usize),
+    SetConstraint(ConstraintInput),
+    /// The constraint target moved in the viewport.
+    SetTarget([f64; 3]),
+    Synthesize,
+    SetFootLock(bool),
+    /// Shows a gallery of `count` clips from `source` (samples from the sampler's seed).
+    ShowGallery {
+        source: GallerySource,
+        count: usize,
+    },
+    HideGallery,
+    // ---- walk ---------------------------------------------------------------------------
+    SetPathMode(bool),
+    SetWaypoints(Vec<DVec3>),
+    SynthesizeWalk,
+    ShowWalk(bool),
+    // ---- files --------------------------------------------------------------------------
+    SetExportDir(String),
+    /// The current sample into a folder (its file named after the model and seed).
+    ExportSampleInto(PathBuf),
+    ExportSampleTo(PathBuf),
+    /// N random samples into a folder.
+    ExportRandom(PathBuf),
+    ExportGallery(PathBuf),
+    ExportWalk(PathBuf),
+    SaveModel(PathBuf),
+    LoadModel(PathBuf),
+    SaveDatabase(PathBuf),
+    OpenDialog(DialogAction),
+    // ---- viewport and jobs --------------------------------------------------------------
+    /// A click on an actor: a clip is selected, a gallery sample becomes the sample.
+    Pick(Pick),
+    Cancel(JobKind),
+    CancelAll,
+}
+
+impl Command {
+    /// Whether carrying out the command can change what the viewport shows (the scene is
+    /// then rebuilt; the jobs a command starts change the scene when they finish, which
+    /// [`AppState::tick`](super::AppState::tick) knows).
+    pub fn changes_scene(&self) -> bool {
+        use Command::*;
+        match self {
+            SelectPrimitive(_) | SelectClip { .. } | SelectClips(_) | CloseTake => true,
+            SetMethod(_) | SetDims(_) | SetSfpcaBothStarts(_) => true,
+            SetCompare(_) | SetColorByError(_) | SetShowSample(_) => true,
+            SetComponent(_) | SetLatent(_) | RandomSample | ResetSample | SetFootLock(_) => true,
+            ShowGallery { .. } | HideGallery | ShowWalk(_) | Pick(_) => true,
+            // The gallery of clips follows the filter.
+            SetFilter(_) => true,
+            // The path is drawn from the walk part; the walk shown does not change.
+            SetWaypoints(_) | SetPathMode(_) => false,
+            Open(_) | SetRule(_) | PlayTake | BuildModel | ComputeCurves | SetCurvesGplvm(_) => {
+                false
+            }
+            SetCurvesMaxDims(_) => false,
+            ComputeLatent | SetFollowRoot(_) | SetShowLog(_) | SetDrawOptions(_) => false,
+            SetSeed(_) | SetSampleCount(_) | PlayFromStart => false,
+            SetConstraint(_) | SetTarget(_) | Synthesize | SynthesizeWalk => false,
+            SetExportDir(_) | ExportSampleInto(_) | ExportSampleTo(_) | ExportRandom(_) => false,
+            ExportGallery(_) | ExportWalk(_) | SaveModel(_) | LoadModel(_) => false,
+            SaveDatabase(_) | OpenDialog(_) | Cancel(_) | CancelAll => false,
+        }
+    }
+}

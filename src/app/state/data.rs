@@ -1,0 +1,359 @@
+//! The data part: where the data came from, the prepared database and its skeleton groups,
+//! the primitive and clips selected, the clip filter, and the whole source take when it is
+//! played; with the jobs that load them.
+
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use crate::app::jobs::{Job, JobKind, JobRegistry};
+use crate::database::{
+    DatabaseConfig, FolderParams, FolderReport, PreparedDatabase, Primitive, Rule,
+};
+
+/// Where the data came from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DataSource {
+    /// The built-in procedural database.
+    Demo,
+    /// A database description (TOML).
+    Database(PathBuf),
+    /// BVH files and folders, grouped by skeleton.
+    Files(Vec<PathBuf>),
+    /// A model file on its own: its training clips as it reconstructs them.
+    Model(PathBuf),
+}
+
+impl DataSource {
+    /// What a list of paths opens: one `.toml` a database, one model file the model alone,
+    /// no path the demo, anything else BVH files and folders.
+    pub fn from_paths(paths: &[PathBuf]) -> DataSource {
+        let ext = |p: &PathBuf, e: &str| p.extension().is_some_and(|x| x == e);
+        match paths {
+            [] => DataSource::Demo,
+            [one] if ext(one, "toml") => DataSource::Database(one.clone()),
+            [one] if ext(one, crate::stats::MODEL_EXTENSION) => DataSource::Model(one.clone()),
+            paths => DataSource::Files(paths.to_vec()),
+        }
+    }
+
+    pub fn describe(&self) -> String {
+        match self {
+            DataSource::Demo => "built-in demo".into(),
+            DataSource::Database(p) => p.display().to_string(),
+            DataSource::Files(f) if f.len() == 1 => f[0].display().to_string(),
+            DataSource::Files(f) => format!("{} files", f.len()),
+            DataSource::Model(p) => format!("model {}", p.display()),
+        }
+    }
+}
+
+/// What a data job returns: the description, the prepared data and, for opened files and
+/// folders, the skeleton groups found in them.
+pub struct LoadedData {
+    pub config: DatabaseConfig,
+    pub db: PreparedDatabase,
+    pub folder: Option<FolderReport>,
+}
+
+/// A whole source take, played with its cut clips marked on the timeline.
+#[derive(Clone, Debug)]
+pub struct TakeView {
+    /// The source file, as the clips record it.
+    pub source: String,
+    pub take: Arc<crate::motion::Take>,
+}
+
+/// The data part.
+pub struct DataPart {
+    source: DataSource,
+    config: Option<DatabaseConfig>,
+    db: Option<Arc<PreparedDatabase>>,
+    /// Opened files and folders: their skeleton groups, files not used and why.
+    folder: Option<Arc<FolderReport>>,
+    primitive: usize,
+    selected: BTreeSet<usize>,
+    filter: String,
+    /// The current primitive's floor height (from its clips' feet).
+    floor: f64,
+    job: Option<Job<LoadedData>>,
+    /// The whole source take of the first selected clip, when it is played.
+    take: Option<TakeView>,
+    take_job: Option<Job<TakeView>>,
+}
+
+impl Default for DataPart {
+    fn default() -> DataPart {
+        DataPart {
+            source: DataSource::Demo,
+            config: None,
+            db: None,
+            folder: None,
+            primitive: 0,
+            selected: BTreeSet::new(),
+            filter: String::new(),
+            floor: 0.0,
+            job: None,
+            take: None,
+            take_job: None,
+        }
+    }
+}
+
+impl DataPart {
+    pub fn source(&self) -> &DataSource {
+        &self.source
+    }
+
+    pub fn config(&self) -> Option<&DatabaseConfig> {
+        self.config.as_ref()
+    }
+
+    pub fn db(&self) -> Option<&Arc<PreparedDatabase>> {
+        self.db.as_ref()
+    }
+
+    pub fn folder(&self) -> Option<&Arc<FolderReport>> {
+        self.folder.as_ref()
+    }
+
+    pub fn primitive_index(&self) -> usize {
+        self.primitive
+    }
+
+    pub fn current(&self) -> Option<&Primitive> {
+        self.db.as_ref()?.primitives.get(self.primitive)
+    }
+
+    pub fn selected(&self) -> &BTreeSet<usize> {
+        &self.selected
+    }
+
+    pub fn filter(&self) -> &str {
+        &self.filter
+    }
+
+    pub fn floor(&self) -> f64 {
+        self.floor
+    }
+
+    /// The load running, if any.
+    pub fn loading(&self) -> Option<&Job<LoadedData>> {
+        self.job.as_ref()
+    }
+
+    pub fn take(&self) -> Option<&TakeView> {
+        self.take.as_ref()
+    }
+
+    pub fn take_loading(&self) -> bool {
+        self.take_job.is_some()
+    }
+
+    /// The primitives of stance steps in the open database (indices).
+    pub fn step_primitives(&self) -> Vec<usize> {
+        self.db.as_ref().map_or_else(Vec::new, |db| {
+            (0..db.primitives.len())
+                .filter(|&i| db.primitives[i].steps.is_some())
+                .collect()
+        })
+    }
+
+    /// Clips of the current primitive that match the filter.
+    pub fn filtered_clips(&self) -> Vec<usize> {
+        let Some(p) = self.current() else {
+            return Vec::new();
+        };
+        let filter = self.filter.to_lowercase();
+        (0..p.num_clips())
+            .filter(|&i| filter.is_empty() || p.clips[i].name.to_lowercase().contains(&filter))
+            .collect()
+    }
+
+    // ---- changes (called by AppState::apply and tick) ----------------------------------
+
+    pub(super) fn set_source(&mut self, source: DataSource) {
+        self.source = source;
+    }
+
+    pub(super) fn set_config(&mut self, config: DatabaseConfig) {
+        self.config = Some(config);
+    }
+
+    pub(super) fn set_filter(&mut self, filter: String) {
+        self.filter = filter;
+    }
+
+    /// Opened files and folders: grouped by skeleton, cut by `rule`, built in the background.
+    pub(super) fn load_files(&mut self, jobs: &JobRegistry, rule: Rule) -> Option<String> {
+        let DataSource::Files(files) = &self.source else {
+            return None;
+        };
+        let files = files.clone();
+        let name = self.source.describe();
+        let params = FolderParams {
+            rule,
+            cache_dir: Some(crate::database::default_cache_dir()),
+            ..FolderParams::default()
+        };
+        self.job = Some(jobs.spawn(
+            JobKind::Database,
+            format!("load {name}"),
+            None,
+            move |progress| {
+                crate::database::build_folder(&files, &params, progress)
+                    .map(|f| LoadedData {
+                        config: f.config,
+                        db: f.db,
+                        folder: Some(f.report),
+                    })
+                    .map_err(|e| e.to_string())
+            },
+        ));
+        Some(format!("loading {name}…"))
+    }
+
+    /// Builds (or loads from the cache) a database description in the background.
+    pub(super) fn load_database(&mut self, jobs: &JobRegistry, config: DatabaseConfig) -> String {
+        let name = config.display_name();
+        let dir = crate::database::default_cache_dir();
+        self.job = Some(jobs.spawn(
+            JobKind::Database,
+            format!("load {name}"),
+            None,
+            move |progress| {
+                crate::database::load_or_build(&config, Some(&dir), progress)
+                    .map(|(db, _)| LoadedData {
+                        config,
+                        db,
+                        folder: None,
+                    })
+                    .map_err(|e| e.to_string())
+            },
+        ));
+        format!("loading {name}…")
+    }
+
+    /// The description with the current primitive cut by `rule` (None without one).
+    pub(super) fn config_with_rule(&self, rule: Rule) -> Option<DatabaseConfig> {
+        let mut config = self.config.clone()?;
+        let p = config.primitives.get_mut(self.primitive)?;
+        p.rule = rule;
+        if rule == Rule::Steps && p.side.is_none() {
+            p.side = Some(crate::motion::Side::Left);
+        }
+        config.refresh_text();
+        Some(config)
+    }
+
+    /// Collects a finished load: the new data (the primitive of the same name kept selected
+    /// where there is one), or the error. Returns the primitive to select.
+    pub(super) fn poll_load(&mut self) -> Option<(String, f64, Result<usize, String>)> {
+        let (name, seconds, result) = crate::app::jobs::poll(&mut self.job)?;
+        let loaded = match result {
+            Ok(l) => l,
+            Err(e) => return Some((name, seconds, Err(e))),
+        };
+        let keep = self.current().map(|p| p.name.clone());
+        self.config = Some(loaded.config);
+        self.folder = loaded.folder.map(Arc::new);
+        let db = Arc::new(loaded.db);
+        let index = keep
+            .and_then(|n| db.primitives.iter().position(|p| p.name == n))
+            .unwrap_or(0);
+        self.db = Some(db);
+        self.primitive = usize::MAX;
+        Some((name, seconds, Ok(index)))
+    }
+
+    /// Replaces the data by one prepared primitive (a model opened on its own).
+    pub(super) fn replace_with(&mut self, source: DataSource, db: PreparedDatabase) {
+        self.source = source;
+        self.config = None;
+        self.folder = None;
+        self.db = Some(Arc::new(db));
+        self.primitive = usize::MAX;
+    }
+
+    /// Selects primitive `index` (its first clip selected, its floor measured). Returns
+    /// false when it was already selected.
+    pub(super) fn select_primitive(&mut self, index: usize) -> bool {
+        if index == self.primitive && !self.selected.is_empty() {
+            return false;
+        }
+        self.primitive = index;
+        self.selected.clear();
+        self.take = None;
+        let floor = self.current().map(|p| (p.num_clips(), primitive_floor(p)));
+        if let Some((clips, floor)) = floor {
+            if clips > 0 {
+                self.selected.insert(0);
+            }
+            self.floor = floor;
+        }
+        true
+    }
+
+    /// Selects one clip (or toggles it into the selection with `add`).
+    pub(super) fn select_clip(&mut self, clip: usize, add: bool) {
+        if add {
+            if !self.selected.remove(&clip) {
+                self.selected.insert(clip);
+            }
+        } else {
+            self.selected.clear();
+            self.selected.insert(clip);
+        }
+    }
+
+    pub(super) fn select_clips(&mut self, clips: impl IntoIterator<Item = usize>) {
+        self.selected = clips.into_iter().collect();
+    }
+
+    /// Loads the first selected clip's whole source take in the background.
+    pub(super) fn play_take(&mut self, jobs: &JobRegistry) -> Result<(), String> {
+        let (Some(config), Some(p), Some(&first)) = (
+            self.config.clone(),
+            self.current().cloned(),
+            self.selected.first(),
+        ) else {
+            return Err("the whole take needs a database description and a selected clip".into());
+        };
+        let source = p.clips[first].source.clone();
+        self.take_job = Some(jobs.spawn(JobKind::Take, "load the take", None, move |_| {
+            let take = crate::database::load_source_take(
+                &config,
+                &p.name,
+                std::path::Path::new(&source),
+                &p.skeleton,
+            )
+            .map_err(|e| e.to_string())?;
+            Ok(TakeView {
+                source,
+                take: Arc::new(take),
+            })
+        }));
+        Ok(())
+    }
+
+    pub(super) fn close_take(&mut self) {
+        self.take = None;
+    }
+
+    /// Collects a loaded take (shown from now on).
+    pub(super) fn poll_take(&mut self) -> Option<(String, f64, Result<(), String>)> {
+        let (name, seconds, result) = crate::app::jobs::poll(&mut self.take_job)?;
+        Some((
+            name,
+            seconds,
+            result.map(|view| {
+                self.take = Some(view);
+            }),
+        ))
+    }
+}
+
+/// The floor of a primitive (see [`crate::app::scene::primitive_floor`]).
+fn primitive_floor(p: &Primitive) -> f64 {
+    crate::app::scene::primitive_floor(p)
+}

@@ -1,0 +1,509 @@
+//! The scene part: what the viewport shows, built on a worker thread from a snapshot of the
+//! state ([`SceneInputs`]) whenever it changed; the newest request replaces a stale one that
+//! has not started, and the scene shown is swapped when a newer one arrives. The UI thread
+//! only takes the snapshot (cheap: shared pointers and small settings) and draws.
+
+use std::sync::{Arc, Condvar, Mutex};
+
+use glam::DVec3;
+
+use super::{AppState, Compare, Gallery, GallerySource, TakeView};
+use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Scene};
+use crate::database::{PreparedDatabase, Primitive};
+use crate::motion::features;
+use crate::reduce::{FunctionalSet, Method};
+use crate::stats::{MotionModel, SampledClip, Walk};
+
+/// Everything a scene is built from: a snapshot of the state.
+#[derive(Clone)]
+pub struct SceneInputs {
+    pub db: Option<Arc<PreparedDatabase>>,
+    pub primitive: usize,
+    pub selected: Vec<usize>,
+    pub floor: f64,
+    /// The current model and every model built at the current dims (method order).
+    pub model: Option<Arc<MotionModel>>,
+    pub models_at_dims: Vec<Arc<MotionModel>>,
+    pub dims: usize,
+    pub compare: Compare,
+    pub color_by_error: bool,
+    /// The sample shown beside the clips, and whether its stance foot is locked.
+    pub sample: Option<(SampledClip, bool)>,
+    pub component: Option<usize>,
+    /// The gallery and, for clip galleries, its clips.
+    pub gallery: Option<(Gallery, Vec<usize>)>,
+    pub walk: Option<Arc<Walk>>,
+    pub take: Option<TakeView>,
+    pub path: Vec<DVec3>,
+}
+
+impl AppState {
+    /// The snapshot the next scene is built from.
+    pub fn scene_inputs(&self) -> SceneInputs {
+        let gallery = self.sampling.gallery().map(|g| (g, self.gallery_clips(g)));
+        SceneInputs {
+            db: self.data.db().cloned(),
+            primitive: self.data.primitive_index(),
+            selected: self.data.selected().iter().copied().collect(),
+            floor: self.data.floor(),
+            model: self.current_model(),
+            models_at_dims: self.models_at_dims(),
+            dims: self.models.dims(),
+            compare: self.view.compare,
+            color_by_error: self.view.color_by_error,
+            sample: self
+                .sampling
+                .sample()
+                .filter(|_| self.view.show_sample)
+                .map(|s| (s.clone(), self.sampling.foot_lock())),
+            component: self.sampling.component(),
+            gallery,
+            walk: self.walk.shown().cloned(),
+            take: self.data.take().cloned(),
+            path: self.walk.waypoints().to_vec(),
+        }
+    }
+}
+
+#[derive(Default)]
+struct Slot {
+    /// The newest request not yet started, and the context to repaint when it is built.
+    queued: Option<(u64, SceneInputs, Option<egui::Context>)>,
+    /// The newest scene built and not yet shown.
+    done: Option<(u64, Scene)>,
+    /// Generation of the newest scene built (shown or not).
+    built: u64,
+    shutdown: bool,
+}
+
+struct Shared {
+    slot: Mutex<Slot>,
+    /// Signals a new request to the worker and a finished scene to [`ScenePart::wait`].
+    changed: Condvar,
+}
+
+/// What the viewport shows, and the worker that builds it.
+pub struct ScenePart {
+    shown: Scene,
+    /// The state changed since the last request.
+    dirty: bool,
+    /// Generation of the newest request and of the scene shown.
+    requested: u64,
+    shown_generation: u64,
+    shared: Arc<Shared>,
+    ctx: Option<egui::Context>,
+}
+
+impl Default for ScenePart {
+    fn default() -> ScenePart {
+        let shared = Arc::new(Shared {
+            slot: Mutex::new(Slot::default()),
+            changed: Condvar::new(),
+        });
+        let worker = shared.clone();
+        let spawned = std::thread::Builder::new()
+            .name("scene builder".into())
+            .spawn(move || run_worker(&worker));
+        if spawned.is_err() {
+            // Without a thread the scene is built on the UI thread (see `request`).
+            if let Ok(mut s) = shared.slot.lock() {
+                s.shutdown = true;
+            }
+        }
+        ScenePart {
+            shown: Scene::default(),
+            dirty: true,
+            requested: 0,
+            shown_generation: 0,
+            shared,
+            ctx: None,
+        }
+    }
+}
+
+impl Drop for ScenePart {
+    fn drop(&mut self) {
+        if let Ok(mut s) = self.shared.slot.lock() {
+            s.shutdown = true;
+        }
+        self.shared.changed.notify_all();
+    }
+}
+
+fn run_worker(shared: &Shared) {
+    loop {
+        let (generation, inputs, ctx) = {
+            let Ok(mut slot) = shared.slot.lock() else {
+                return;
+            };
+            loop {
+                if slot.shutdown {
+                    return;
+                }
+                if let Some(request) = slot.queued.take() {
+                    break request;
+                }
+                slot = match shared.changed.wait(slot) {
+                    Ok(s) => s,
+                    Err(_) => return,
+                };
+            }
+        };
+        // A panic while building is a bug, but it must not take the viewport down: an empty
+        // scene is shown instead.
+        let scene = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| build_scene(&inputs)))
+            .unwrap_or_default();
+        if let Ok(mut slot) = shared.slot.lock() {
+            if generation > slot.built {
+                slot.built = generation;
+                slot.done = Some((generation, scene));
+            }
+            shared.changed.notify_all();
+        }
+        if let Some(ctx) = ctx {
+            ctx.request_repaint();
+        }
+    }
+}
+
+impl ScenePart {
+    /// The scene shown now.
+    pub fn shown(&self) -> &Scene {
+        &self.shown
+    }
+
+    /// Whether a newer scene than the one shown has been asked for.
+    pub fn pending(&self) -> bool {
+        self.dirty || self.requested > self.shown_generation
+    }
+
+    pub(super) fn invalidate(&mut self) {
+        self.dirty = true;
+    }
+
+    pub(super) fn needs_request(&self) -> bool {
+        self.dirty
+    }
+
+    /// The path drawn over the ground follows the waypoints at once (no rebuild).
+    pub(super) fn set_path(&mut self, path: Vec<DVec3>) {
+        self.shown.path = path;
+    }
+
+    /// Asks the worker for the scene of `inputs` (replacing a request it has not started).
+    pub(super) fn request(&mut self, inputs: SceneInputs) {
+        self.dirty = false;
+        self.requested += 1;
+        let generation = self.requested;
+        let mut slot = match self.shared.slot.lock() {
+            Ok(s) => s,
+            Err(_) => return,
+        };
+        if slot.shutdown {
+            // No worker thread: build here.
+            drop(slot);
+            self.shown = build_scene(&inputs);
+            self.shown_generation = generation;
+            return;
+        }
+        slot.queued = Some((generation, inputs, self.ctx.clone()));
+        drop(slot);
+        self.shared.changed.notify_all();
+    }
+
+    /// Shows the newest scene built, if newer than the one shown.
+    pub(super) fn poll(&mut self) {
+        let done = self.shared.slot.lock().ok().and_then(|mut s| s.done.take());
+        if let Some((generation, scene)) = done
+            && generation > self.shown_generation
+        {
+            self.shown_generation = generation;
+            self.shown = scene;
+        }
+    }
+
+    /// The context repainted when a scene arrives.
+    pub(super) fn set_context(&mut self, ctx: Option<egui::Context>) {
+        self.ctx = ctx;
+    }
+
+    /// Blocks until the newest requested scene is built, then shows it.
+    pub(super) fn wait(&mut self) {
+        if let Ok(mut slot) = self.shared.slot.lock() {
+            while slot.built < self.requested && !slot.shutdown {
+                slot = match self.shared.changed.wait(slot) {
+                    Ok(s) => s,
+                    Err(_) => return,
+                };
+            }
+        }
+        self.poll();
+    }
+}
+/// The colour of each method in the compare row (the original keeps the clip's hue).
+fn method_color(method: Method) -> egui::Color32 {
+    match method {
+        Method::Pca => egui::Color32::from_rgb(200, 200, 200),
+        Method::Fpca => egui::Color32::from_rgb(110, 220, 120),
+        Method::Nfpca => egui::Color32::from_rgb(190, 140, 255),
+        Method::Sfpca => egui::Color32::from_rgb(255, 160, 60),
+        Method::Gplvm => egui::Color32::from_rgb(90, 220, 220),
+    }
+}
+
+/// Clip `i` reconstructed by `model`, with its per-joint errors against the clip's spline
+/// fit (the curves the model was built on).
+fn reconstruction(
+    p: &Primitive,
+    i: usize,
+    model: &MotionModel,
+    label: String,
+    color: egui::Color32,
+    color_by_error: bool,
+) -> Actor {
+    let sk = &p.skeleton;
+    let set = FunctionalSet::from_primitive(p, Some(&[i]));
+    let truth = set.curves(0);
+    let rec = set
+        .fitter
+        .evaluate(&model.reduction.reconstruct(set.clip(0)), set.dims);
+    let mut actor = Actor::from_features(sk, label, &rec, color);
+    let target = features::clip_positions(sk, &truth, set.frames());
+    let errors: Vec<f64> = actor
+        .positions
+        .iter()
+        .zip(&target)
+        .map(|(a, b)| a.distance(*b))
+        .collect();
+    actor.mean_error = Some(errors.iter().sum::<f64>() / errors.len().max(1) as f64);
+    if color_by_error {
+        actor.joint_error = Some(errors);
+    }
+    actor
+}
+
+/// The actors for `inputs`: the walk, the whole take, the gallery, the compare-scalings row,
+/// or the selected clips with their reconstructions and the sample.
+pub fn build_scene(inputs: &SceneInputs) -> Scene {
+    let Some(p) = inputs
+        .db
+        .as_ref()
+        .and_then(|db| db.primitives.get(inputs.primitive))
+    else {
+        return Scene::default();
+    };
+    let sk = &p.skeleton;
+    let nj = sk.num_joints();
+    let mut scene = Scene::for_skeleton(sk.clone(), p.frame_time);
+    scene.path = inputs.path.clone();
+    if let Some(walk) = &inputs.walk
+        && walk.take.skeleton.num_joints() == nj
+    {
+        scene.footprints = footprints(walk);
+        scene.actors.push(Actor::from_take(
+            &walk.take,
+            format!("walk: {} steps", walk.steps.len()),
+            egui::Color32::from_rgb(255, 200, 80),
+        ));
+        scene.finish();
+        return scene;
+    }
+    if let Some(view) = &inputs.take {
+        let name = std::path::Path::new(&view.source)
+            .file_name()
+            .map_or(view.source.clone(), |f| f.to_string_lossy().into_owned());
+        scene.actors.push(Actor::from_take(
+            &view.take,
+            format!("{name} (whole take)"),
+            ACTOR_COLORS[0],
+        ));
+        scene.finish();
+        return scene;
+    }
+    if let Some((gallery, clips)) = &inputs.gallery {
+        gallery_actors(inputs, p, *gallery, clips, &mut scene);
+    } else if inputs.compare == Compare::Methods {
+        compare_row(inputs, p, &mut scene);
+    } else {
+        selection_actors(inputs, p, &mut scene);
+    }
+    debug_assert!(
+        scene
+            .actors
+            .iter()
+            .all(|a| a.positions.len() == a.frames * nj)
+    );
+    scene.finish_with_floor(Some(inputs.floor));
+    scene
+}
+
+/// The selected clips, with their reconstructions overlaid or beside them, and the sample.
+fn selection_actors(inputs: &SceneInputs, p: &Primitive, scene: &mut Scene) {
+    let sk = &p.skeleton;
+    let side = DVec3::X * 0.6 * sk.height;
+    for (n, &i) in inputs.selected.iter().take(50).enumerate() {
+        let color = ACTOR_COLORS[n % ACTOR_COLORS.len()];
+        let original = Actor::from_features(sk, p.clips[i].name.clone(), p.clip_features(i), color);
+        scene.actors.push(original);
+        if let (Some(model), true) = (&inputs.model, inputs.compare != Compare::Off) {
+            let mut actor = reconstruction(
+                p,
+                i,
+                model,
+                format!("{} ({})", p.clips[i].name, model.reduction.label()),
+                egui::Color32::from_gray(230),
+                inputs.color_by_error,
+            );
+            if inputs.compare == Compare::SideBySide {
+                actor.offset = side;
+            }
+            scene.actors.push(actor);
+        }
+    }
+    if let (Some(model), Some((sample, foot_lock))) = (&inputs.model, &inputs.sample) {
+        let color = egui::Color32::from_rgb(255, 90, 200);
+        let mut actor = if *foot_lock {
+            Actor::from_take(
+                &model.foot_locked_take(sample),
+                "sample (feet locked)".into(),
+                color,
+            )
+        } else {
+            Actor::from_features(sk, "sample".into(), &sample.features, color)
+        };
+        // Beside the clips (and their reconstructions when side by side).
+        let slots = if inputs.compare == Compare::SideBySide {
+            2.0
+        } else {
+            1.0
+        };
+        actor.offset = side * slots;
+        scene.actors.push(actor);
+    }
+}
+
+/// Compare scalings: the first selected clip, then its reconstruction by every method built
+/// at the current dims, side by side, each labelled with its mean joint error.
+fn compare_row(inputs: &SceneInputs, p: &Primitive, scene: &mut Scene) {
+    let sk = &p.skeleton;
+    let Some(&i) = inputs.selected.first() else {
+        return;
+    };
+    let spacing = DVec3::X * 0.9 * sk.height;
+    scene.title = Some(format!(
+        "{}: original and every method at {} dims",
+        p.clips[i].name, inputs.dims
+    ));
+    let mut original =
+        Actor::from_features(sk, "original".into(), p.clip_features(i), ACTOR_COLORS[0]);
+    original.floating_label = true;
+    original.pick = Some(Pick::Clip(i));
+    scene.actors.push(original);
+    for model in &inputs.models_at_dims {
+        let method = model.reduction.method();
+        let mut actor = reconstruction(
+            p,
+            i,
+            model,
+            model.reduction.label().to_string(),
+            method_color(method),
+            inputs.color_by_error,
+        );
+        actor.offset = spacing * scene.actors.len() as f64;
+        actor.floating_label = true;
+        actor.pick = Some(Pick::Clip(i));
+        scene.actors.push(actor);
+    }
+}
+
+/// A grid of clips or samples on the ground, all playing in sync.
+fn gallery_actors(
+    inputs: &SceneInputs,
+    p: &Primitive,
+    gallery: Gallery,
+    clips: &[usize],
+    scene: &mut Scene,
+) {
+    let sk = &p.skeleton;
+    let mut actors = Vec::new();
+    match gallery.source {
+        GallerySource::Samples => {
+            let Some(model) = &inputs.model else {
+                return;
+            };
+            for n in 0..gallery.count {
+                let seed = gallery.seed.wrapping_add(n as u64);
+                let clip = model.sample(&mut super::sampling::seeded(seed), inputs.component);
+                let mut a = Actor::from_features(
+                    sk,
+                    format!("sample {seed}"),
+                    &clip.features,
+                    ACTOR_COLORS[n % ACTOR_COLORS.len()],
+                );
+                a.pick = Some(Pick::Sample(n));
+                actors.push(a);
+            }
+        }
+        GallerySource::Clips | GallerySource::Cluster(_) => {
+            for (n, &i) in clips.iter().enumerate() {
+                let mut a = Actor::from_features(
+                    sk,
+                    p.clips[i].name.clone(),
+                    p.clip_features(i),
+                    ACTOR_COLORS[n % ACTOR_COLORS.len()],
+                );
+                a.pick = Some(Pick::Clip(i));
+                actors.push(a);
+            }
+        }
+    }
+    let columns = (actors.len() as f64).sqrt().ceil().max(1.0) as usize;
+    let (ga, gb) = crate::app::scene::ground_axes(sk.up.vector());
+    let spacing = 0.9 * sk.height;
+    let centre = (columns as f64 - 1.0) / 2.0;
+    let rows = actors.len().div_ceil(columns);
+    let row_centre = (rows as f64 - 1.0) / 2.0;
+    for (n, a) in actors.iter_mut().enumerate() {
+        let (col, row) = ((n % columns) as f64, (n / columns) as f64);
+        a.offset = ga * (col - centre) * spacing + gb * (row_centre - row) * spacing;
+        let selected = match a.pick {
+            Some(Pick::Clip(i)) => inputs.selected.contains(&i),
+            _ => false,
+        };
+        if selected {
+            a.color = egui::Color32::WHITE;
+        }
+    }
+    scene.actors = actors;
+}
+/// The pinned ground position of each locked contact of a walk (mean ankle position over the
+/// run, on the floor).
+fn footprints(walk: &crate::stats::Walk) -> Vec<DVec3> {
+    let sk = &walk.take.skeleton;
+    let up = sk.up.vector();
+    let mut out = Vec::new();
+    for side in [crate::motion::Side::Left, crate::motion::Side::Right] {
+        let Some(foot) = crate::motion::find_foot(sk, side) else {
+            continue;
+        };
+        let track = &crate::analysis::joint_tracks(&walk.take, &[foot])[0];
+        let floor = track
+            .iter()
+            .map(|p| p.dot(up))
+            .fold(f64::INFINITY, f64::min);
+        let mut f = 0;
+        while f < walk.stance.len() {
+            if walk.stance[f] != Some(side) {
+                f += 1;
+                continue;
+            }
+            let start = f;
+            while f < walk.stance.len() && walk.stance[f] == Some(side) {
+                f += 1;
+            }
+            let mid = track[(start + f) / 2];
+            out.push(mid - up * (mid.dot(up) - floor));
+        }
+    }
+    out
+}
