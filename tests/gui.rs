@@ -716,3 +716,45 @@ fn cancel_all_stops_a_job_of_every_kind() {
     let written = std::fs::read_dir(out.path()).unwrap().count();
     assert!(written < 10_000, "{written} files after cancelling");
 }
+
+#[test]
+fn a_walk_with_warnings_keeps_the_panels_still_and_the_camera_frames_it() {
+    let mut h = harness(DataSource::Database(demo_toml()));
+    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
+    h.state_mut().state.apply(Command::SetDims(4));
+    h.get_by_label("Walk").click();
+    for _ in 0..3 {
+        h.step();
+    }
+    let before = h.state().viewport.last_rect.unwrap();
+    // Two sharp turns and a short leg: the demo's walks cannot follow it exactly, so the
+    // result comes with warnings.
+    h.state_mut().state.apply(Command::SetWaypoints(vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(0.0, 0.0, 600.0),
+        glam::DVec3::new(40.0, 0.0, 600.0),
+        glam::DVec3::new(40.0, 0.0, 0.0),
+    ]));
+    h.get_by_label("Synthesize walk").click();
+    step_until(&mut h, "the walk", |a| {
+        a.state.walk.result().is_some() && !a.state.scene.pending()
+    });
+    for _ in 0..5 {
+        h.step();
+    }
+    let walk = h.state().state.walk.result().cloned().unwrap();
+    assert!(!walk.warnings.is_empty(), "this path should give warnings");
+    let after = h.state().viewport.last_rect.unwrap();
+    assert_eq!(
+        before, after,
+        "the viewport moved when the warnings appeared"
+    );
+    // The camera framed the walk: its whole path is on screen.
+    let rect = after;
+    for p in walk.take.root_translation.iter().step_by(10) {
+        let on_floor = glam::DVec3::new(p.x, h.state().state.scene.shown().floor, p.z);
+        let at = h.state().viewport.screen_of(on_floor).unwrap();
+        assert!(rect.contains(at), "{p:?} at {at:?} is outside {rect:?}");
+    }
+}

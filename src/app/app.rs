@@ -162,8 +162,6 @@ impl MotionAtlasApp {
             .default_size(440.0)
             .size_range(320.0..=(0.45 * width).max(320.0))
             .show(ui, |ui| {
-                // Long lines wrap instead of widening the panel (and moving the viewport).
-                ui.style_mut().wrap_mode = Some(egui::TextWrapMode::Wrap);
                 ui.horizontal(|ui| {
                     for (tab, name) in [
                         (Tab::Model, "Model"),
@@ -226,9 +224,7 @@ impl MotionAtlasApp {
             out.push(Command::Pick(pick));
         }
         if self.state.take_frame_request() {
-            let in_place = self.state.view.draw.in_place;
-            self.viewport
-                .frame_all(self.state.scene.shown(), fraction, in_place);
+            self.viewport.frame_whole(self.state.scene.shown());
         }
     }
 }

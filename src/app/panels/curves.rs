@@ -53,13 +53,10 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         {
             out.push(Command::SetCurvesGplvm(gplvm));
         }
-        if let Some(job) = state.models.curves_running() {
-            ui.add(egui::ProgressBar::new(job.progress.fraction()).show_percentage());
-            if ui.button("Cancel").clicked() {
-                out.push(Command::Cancel(JobKind::Curves));
-            }
-        }
     });
+    if let Some(job) = state.models.curves_running() {
+        super::job_row(ui, &job.progress, None, JobKind::Curves, out);
+    }
     let Some(rows) = state.models.curves(index) else {
         return;
     };

@@ -37,13 +37,10 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, hits: &mut ScatterHits, out: &mut
             out.push(Command::ComputeLatent);
         }
         ui.label(format!("{dims} dims, 3 clusters, perplexity 30"));
-        if let Some(job) = state.latent.running() {
-            ui.add(egui::ProgressBar::new(job.progress.fraction()).show_percentage());
-            if ui.button("Cancel").clicked() {
-                out.push(Command::Cancel(JobKind::Latent));
-            }
-        }
     });
+    if let Some(job) = state.latent.running() {
+        super::job_row(ui, &job.progress, None, JobKind::Latent, out);
+    }
     let Some(report) = state.latent.get(state.data.primitive_index(), dims) else {
         return;
     };

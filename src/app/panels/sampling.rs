@@ -202,16 +202,13 @@ fn export(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         }
     });
     if let Some(job) = files.running() {
-        ui.horizontal(|ui| {
-            ui.add(
-                egui::ProgressBar::new(job.progress.fraction().max(0.02))
-                    .text(job.name.clone())
-                    .animate(true),
-            );
-            if ui.button("Cancel").clicked() {
-                out.push(Command::Cancel(JobKind::File));
-            }
-        });
+        super::job_row(
+            ui,
+            &job.progress,
+            Some(job.name.clone()),
+            JobKind::File,
+            out,
+        );
     }
     for (label, action) in [
         ("Export sample as…", DialogAction::ExportSample),

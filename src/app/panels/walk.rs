@@ -62,17 +62,11 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         {
             out.push(Command::SynthesizeWalk);
         }
-        if let Some(job) = walk.running() {
-            ui.add(
-                egui::ProgressBar::new(job.progress.fraction().max(0.02))
-                    .text(job.progress.stage())
-                    .animate(true),
-            );
-            if ui.button("Cancel").clicked() {
-                out.push(Command::Cancel(JobKind::Walk));
-            }
-        }
     });
+    if let Some(job) = walk.running() {
+        let stage = job.progress.stage();
+        super::job_row(ui, &job.progress, Some(stage), JobKind::Walk, out);
+    }
     let Some(result) = walk.result() else {
         return;
     };
@@ -95,15 +89,20 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    for w in &result.warnings {
-        // Wrapped to the panel's width: a long warning must not widen the panel.
-        ui.add(
-            egui::Label::new(
-                egui::RichText::new(format!("warning: {w}"))
-                    .color(egui::Color32::from_rgb(240, 190, 80)),
-            )
-            .wrap(),
-        );
+    // The first few warnings, the rest folded: a walk far off its models can have one per
+    // step.
+    const SHOWN: usize = 3;
+    for w in result.warnings.iter().take(SHOWN) {
+        warning(ui, w);
+    }
+    if result.warnings.len() > SHOWN {
+        egui::CollapsingHeader::new(format!("{} more warnings", result.warnings.len() - SHOWN))
+            .id_salt("more walk warnings")
+            .show(ui, |ui| {
+                for w in &result.warnings[SHOWN..] {
+                    warning(ui, w);
+                }
+            });
     }
     ui.horizontal(|ui| {
         let mut show = walk.shown().is_some();
@@ -114,4 +113,15 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
             out.push(Command::OpenDialog(DialogAction::ExportWalk));
         }
     });
+}
+
+/// A warning, wrapped to the panel's width.
+fn warning(ui: &mut egui::Ui, text: &str) {
+    ui.add(
+        egui::Label::new(
+            egui::RichText::new(format!("warning: {text}"))
+                .color(egui::Color32::from_rgb(240, 190, 80)),
+        )
+        .wrap(),
+    );
 }

@@ -54,6 +54,25 @@ pub struct LoadedData {
     pub config: DatabaseConfig,
     pub db: PreparedDatabase,
     pub folder: Option<FolderReport>,
+    /// Each primitive's floor height, measured in the job (FK of its clips' feet).
+    pub floors: Vec<f64>,
+}
+
+impl LoadedData {
+    fn new(config: DatabaseConfig, db: PreparedDatabase, folder: Option<FolderReport>) -> Self {
+        let floors = floors(&db);
+        LoadedData {
+            config,
+            db,
+            folder,
+            floors,
+        }
+    }
+}
+
+/// The floor height of every primitive.
+fn floors(db: &PreparedDatabase) -> Vec<f64> {
+    db.primitives.iter().map(primitive_floor).collect()
 }
 
 /// A whole source take, played with its cut clips marked on the timeline.
@@ -74,8 +93,8 @@ pub struct DataPart {
     primitive: usize,
     selected: BTreeSet<usize>,
     filter: String,
-    /// The current primitive's floor height (from its clips' feet).
-    floor: f64,
+    /// Each primitive's floor height (from its clips' feet), measured with the data.
+    floors: Vec<f64>,
     job: Option<Job<LoadedData>>,
     /// The whole source take of the first selected clip, when it is played.
     take: Option<TakeView>,
@@ -92,7 +111,7 @@ impl Default for DataPart {
             primitive: 0,
             selected: BTreeSet::new(),
             filter: String::new(),
-            floor: 0.0,
+            floors: Vec::new(),
             job: None,
             take: None,
             take_job: None,
@@ -133,8 +152,9 @@ impl DataPart {
         &self.filter
     }
 
+    /// The current primitive's floor height.
     pub fn floor(&self) -> f64 {
-        self.floor
+        self.floors.get(self.primitive).copied().unwrap_or(0.0)
     }
 
     /// The load running, if any.
@@ -202,11 +222,7 @@ impl DataPart {
             None,
             move |progress| {
                 crate::database::build_folder(&files, &params, progress)
-                    .map(|f| LoadedData {
-                        config: f.config,
-                        db: f.db,
-                        folder: Some(f.report),
-                    })
+                    .map(|f| LoadedData::new(f.config, f.db, Some(f.report)))
                     .map_err(|e| e.to_string())
             },
         ));
@@ -223,11 +239,7 @@ impl DataPart {
             None,
             move |progress| {
                 crate::database::load_or_build(&config, Some(&dir), progress)
-                    .map(|(db, _)| LoadedData {
-                        config,
-                        db,
-                        folder: None,
-                    })
+                    .map(|(db, _)| LoadedData::new(config, db, None))
                     .map_err(|e| e.to_string())
             },
         ));
@@ -257,6 +269,7 @@ impl DataPart {
         let keep = self.current().map(|p| p.name.clone());
         self.config = Some(loaded.config);
         self.folder = loaded.folder.map(Arc::new);
+        self.floors = loaded.floors;
         let db = Arc::new(loaded.db);
         let index = keep
             .and_then(|n| db.primitives.iter().position(|p| p.name == n))
@@ -266,16 +279,17 @@ impl DataPart {
         Some((name, seconds, Ok(index)))
     }
 
-    /// Replaces the data by one prepared primitive (a model opened on its own).
+    /// Replaces the data by prepared data (a model opened on its own: one primitive).
     pub(super) fn replace_with(&mut self, source: DataSource, db: PreparedDatabase) {
         self.source = source;
         self.config = None;
         self.folder = None;
+        self.floors = floors(&db);
         self.db = Some(Arc::new(db));
         self.primitive = usize::MAX;
     }
 
-    /// Selects primitive `index` (its first clip selected, its floor measured). Returns
+    /// Selects primitive `index` (its first clip selected). Returns
     /// false when it was already selected.
     pub(super) fn select_primitive(&mut self, index: usize) -> bool {
         if index == self.primitive && !self.selected.is_empty() {
@@ -284,12 +298,8 @@ impl DataPart {
         self.primitive = index;
         self.selected.clear();
         self.take = None;
-        let floor = self.current().map(|p| (p.num_clips(), primitive_floor(p)));
-        if let Some((clips, floor)) = floor {
-            if clips > 0 {
-                self.selected.insert(0);
-            }
-            self.floor = floor;
+        if self.current().is_some_and(|p| p.num_clips() > 0) {
+            self.selected.insert(0);
         }
         true
     }

@@ -152,6 +152,30 @@ impl Viewport {
         }
     }
 
+    /// Points the camera at everything the scene shows over its whole time: every actor at
+    /// every frame and the path (a new walk, which leaves the view of its first pose).
+    pub fn frame_whole(&mut self, scene: &Scene) {
+        let (Some(sk), Some(camera)) = (&scene.skeleton, &mut self.camera) else {
+            return;
+        };
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        let points = scene
+            .actors
+            .iter()
+            .flat_map(|a| a.positions.iter().map(move |p| *p + a.offset))
+            .chain(scene.path.iter().map(|p| scene.on_floor(*p)));
+        for p in points {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        let aspect = self
+            .last_rect
+            .map_or(1.6, |r| (r.width() / r.height().max(1.0)) as f64);
+        if lo.x.is_finite() {
+            camera.frame_box(lo, hi, sk.height, aspect);
+        }
+    }
+
     /// Points the camera at every actor's current pose.
     pub fn frame_all(&mut self, scene: &Scene, fraction: f64, in_place: bool) {
         let (Some(sk), Some(camera)) = (&scene.skeleton, &mut self.camera) else {
