@@ -40,6 +40,16 @@ fn step_until(
     );
 }
 
+/// The demo loaded, FPCA at 4 dims chosen, the Walk tab open.
+fn demo_on_the_walk_tab() -> Harness<'static, MotionAtlasApp> {
+    let mut h = harness(DataSource::Database(demo_toml()));
+    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
+    h.state_mut().state.apply(Command::SetDims(4));
+    h.get_by_label("Walk").click();
+    h
+}
+
 fn click_at(h: &Harness<'_, MotionAtlasApp>, pos: egui::Pos2) {
     h.event(egui::Event::PointerMoved(pos));
     for pressed in [true, false] {
@@ -393,11 +403,7 @@ fn researcher_views_show_weights_variance_and_mixture() {
 
 #[test]
 fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
-    let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
-    h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
-    h.state_mut().state.apply(Command::SetDims(4));
-    h.get_by_label("Walk").click();
+    let mut h = demo_on_the_walk_tab();
     h.step();
     h.get_by_label("Path mode").click();
     h.step();
@@ -719,11 +725,7 @@ fn cancel_all_stops_a_job_of_every_kind() {
 
 #[test]
 fn a_walk_with_warnings_keeps_the_panels_still_and_the_camera_frames_it() {
-    let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
-    h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
-    h.state_mut().state.apply(Command::SetDims(4));
-    h.get_by_label("Walk").click();
+    let mut h = demo_on_the_walk_tab();
     for _ in 0..3 {
         h.step();
     }

@@ -61,16 +61,13 @@ impl MotionAtlasApp {
         let state = &self.state;
         egui::MenuBar::new().ui(ui, |ui| {
             ui.menu_button("File", |ui| {
-                for (label, action) in [
+                let files = [
                     ("Open BVH files…", DialogAction::OpenFiles),
                     ("Open folder…", DialogAction::OpenFolder),
                     ("Open database (TOML)…", DialogAction::OpenDatabase),
                     ("Save database as…", DialogAction::SaveDatabase),
-                ] {
-                    if ui.button(label).clicked() {
-                        out.push(Command::OpenDialog(action));
-                    }
-                }
+                ];
+                panels::dialog_buttons(ui, &files, out);
                 if ui.button("Open the demo").clicked() {
                     out.push(Command::Open(DataSource::Demo));
                 }

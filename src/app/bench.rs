@@ -130,14 +130,8 @@ pub fn switching_frame_times(
     frames: usize,
     switch_every: usize,
 ) -> Result<(FrameTimes, usize), String> {
-    let config = crate::database::DatabaseConfig::from_path(database).map_err(|e| e.to_string())?;
-    let cache = crate::database::default_cache_dir();
-    let (db, _) = crate::database::load_or_build(&config, Some(&cache), &NoProgress)
-        .map_err(|e| e.to_string())?;
+    let (config, db) = load_database(database)?;
     let primitives = db.primitives.len();
-    if primitives == 0 {
-        return Err(format!("{}: no primitives", database.display()));
-    }
     let ctx = egui::Context::default();
     let state = state_with(
         &ctx,
@@ -171,14 +165,8 @@ pub fn gallery_switching_frame_times(
     switch_every: usize,
     gallery: usize,
 ) -> Result<(FrameTimes, usize), String> {
-    let config = crate::database::DatabaseConfig::from_path(database).map_err(|e| e.to_string())?;
-    let cache = crate::database::default_cache_dir();
-    let (db, _) = crate::database::load_or_build(&config, Some(&cache), &NoProgress)
-        .map_err(|e| e.to_string())?;
+    let (config, db) = load_database(database)?;
     let primitives = db.primitives.len();
-    if primitives == 0 {
-        return Err(format!("{}: no primitives", database.display()));
-    }
     let ctx = egui::Context::default();
     let db = Arc::new(db);
     let mut state = state_with(
@@ -234,6 +222,27 @@ pub fn gallery_switching_frame_times(
         summary(&app, skeletons, times, cpu_mean_ms, None),
         primitives,
     ))
+}
+
+/// A database description loaded through the on-disk cache, as the app loads it; an error
+/// when it has no primitives.
+fn load_database(
+    database: &std::path::Path,
+) -> Result<
+    (
+        crate::database::DatabaseConfig,
+        crate::database::PreparedDatabase,
+    ),
+    String,
+> {
+    let config = crate::database::DatabaseConfig::from_path(database).map_err(|e| e.to_string())?;
+    let cache = crate::database::default_cache_dir();
+    let (db, _) = crate::database::load_or_build(&config, Some(&cache), &NoProgress)
+        .map_err(|e| e.to_string())?;
+    if db.primitives.is_empty() {
+        return Err(format!("{}: no primitives", database.display()));
+    }
+    Ok((config, db))
 }
 
 /// A state showing `db` (as a finished load would leave it), its first primitive selected.

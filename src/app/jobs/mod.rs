@@ -196,6 +196,21 @@ pub fn poll_keyed<K: Copy, T: Send + 'static>(
     Some((key, name, seconds, result))
 }
 
+/// [`poll_keyed`] into a cache: a finished job's value is stored under its key; its error
+/// comes back (named after the job) for the log.
+pub fn poll_into<K: Copy + Eq + std::hash::Hash, T: Send + 'static>(
+    slot: &mut Option<(K, Job<T>)>,
+    cache: &mut std::collections::HashMap<K, T>,
+) -> Option<Result<(), String>> {
+    Some(match poll_keyed(slot)? {
+        (key, _, _, Ok(value)) => {
+            cache.insert(key, value);
+            Ok(())
+        }
+        (_, name, _, Err(e)) => Err(format!("{name}: {e}")),
+    })
+}
+
 /// Polls `slot`: when its job has finished, clears the slot and returns the result.
 pub fn poll<T: Send + 'static>(
     slot: &mut Option<Job<T>>,

@@ -13,8 +13,18 @@ pub mod research;
 pub mod sampling;
 pub mod walk;
 
+use super::dialogs::DialogAction;
 use super::jobs::{JobKind, JobProgress};
 use super::state::Command;
+
+/// One button per dialog; a click opens it.
+pub fn dialog_buttons(ui: &mut egui::Ui, buttons: &[(&str, DialogAction)], out: &mut Vec<Command>) {
+    for (label, action) in buttons {
+        if ui.button(*label).clicked() {
+            out.push(Command::OpenDialog(*action));
+        }
+    }
+}
 
 /// A job's progress bar and its Cancel button on a row of their own. The bar is sized to
 /// leave room for the button: a bar that fills the row pushes the button past the panel's

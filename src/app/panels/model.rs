@@ -91,7 +91,12 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, panel: &mut ModelPanel, out: &mut
     });
     match panel.view {
         ModelView::Curves => curves::ui(ui, state, out),
-        ModelView::Weights => research::weights(ui, state),
+        // The weights of a large rig are taller than the panel: they scroll.
+        ModelView::Weights => {
+            egui::ScrollArea::vertical()
+                .auto_shrink([false, false])
+                .show(ui, |ui| research::weights(ui, state));
+        }
         ModelView::Variance => research::explained_variance(ui, state),
         ModelView::Mixture => research::mixture(ui, state),
     }

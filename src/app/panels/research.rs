@@ -92,13 +92,22 @@ pub fn weights(ui: &mut egui::Ui, state: &AppState) {
             names.get(g - 1).cloned().unwrap_or_default()
         }
     };
-    let row_height = 4.0;
+    let row_height = 5.0;
+    // Joint names on the axis, every group's centre marked; the axis shows labels 10 points
+    // apart (egui_plot's default wants 20), one per group.
+    let y_axis = egui_plot::AxisHints::new_y()
+        .label_spacing(10.0..=12.0)
+        .formatter(move |mark, _| {
+            let g = (0..groups).find(|&g| (group_centre(g) + mark.value).abs() < 1e-6);
+            g.map(&group_label).unwrap_or_default()
+        });
     Plot::new("weights")
-        .height((groups as f32 * 5.0 * row_height).clamp(200.0, 900.0))
-        .legend(Legend::default())
+        .height((groups as f32 * 5.0 * row_height).clamp(200.0, 700.0))
+        .legend(Legend::default().position(egui_plot::Corner::LeftBottom))
         .x_axis_label("log10 relative weight")
         .allow_scroll(false)
         .show_grid([true, false])
+        .custom_y_axes(vec![y_axis])
         .y_grid_spacer(move |_| {
             (0..groups)
                 .map(|g| egui_plot::GridMark {
@@ -106,10 +115,6 @@ pub fn weights(ui: &mut egui::Ui, state: &AppState) {
                     step_size: 5.0,
                 })
                 .collect()
-        })
-        .y_axis_formatter(move |mark, _| {
-            let g = (0..groups).find(|&g| (group_centre(g) + mark.value).abs() < 1e-6);
-            g.map(&group_label).unwrap_or_default()
         })
         .show(ui, |plot| {
             for (name, values, color, offset) in series {

@@ -210,14 +210,11 @@ fn export(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
             out,
         );
     }
-    for (label, action) in [
+    let dialogs = [
         ("Export sample as…", DialogAction::ExportSample),
         ("Export N random into…", DialogAction::ExportRandom),
         ("Save model…", DialogAction::SaveModel),
         ("Load model…", DialogAction::LoadModel),
-    ] {
-        if ui.button(label).clicked() {
-            out.push(Command::OpenDialog(action));
-        }
-    }
+    ];
+    ui.horizontal_wrapped(|ui| super::dialog_buttons(ui, &dialogs, out));
 }

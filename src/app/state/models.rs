@@ -325,13 +325,7 @@ impl ModelPart {
 
     /// Collects finished curves (an error is returned for the log).
     pub(super) fn poll_curves(&mut self) -> Option<Result<(), String>> {
-        Some(match crate::app::jobs::poll_keyed(&mut self.curves_job)? {
-            (key, _, _, Ok(rows)) => {
-                self.curves.insert(key, rows);
-                Ok(())
-            }
-            (_, name, _, Err(e)) => Err(format!("{name}: {e}")),
-        })
+        crate::app::jobs::poll_into(&mut self.curves_job, &mut self.curves)
     }
 }
 

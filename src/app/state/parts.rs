@@ -127,12 +127,6 @@ impl LatentPart {
 
     /// Collects finished maps (an error is returned for the log).
     pub(super) fn poll(&mut self) -> Option<Result<(), String>> {
-        Some(match crate::app::jobs::poll_keyed(&mut self.job)? {
-            (key, _, _, Ok(report)) => {
-                self.maps.insert(key, report);
-                Ok(())
-            }
-            (_, name, _, Err(e)) => Err(format!("{name}: {e}")),
-        })
+        crate::app::jobs::poll_into(&mut self.job, &mut self.maps)
     }
 }
