@@ -9,6 +9,7 @@ pub mod analysis;
 pub mod app;
 pub mod bvh;
 pub mod cli;
+pub mod cluster;
 pub mod database;
 pub mod demo;
 pub mod fsio;

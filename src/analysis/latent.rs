@@ -7,7 +7,8 @@ use std::time::Instant;
 
 use crate::progress::Progress;
 use crate::reduce::{FunctionalSet, Method, MethodParams, ReduceError, ReductionParams};
-use crate::stats::{KMeansParams, StatsError, kmeans_labels};
+use crate::cluster::{KMeansParams, kmeans_labels};
+use crate::stats::StatsError;
 
 /// Settings of a latent analysis.
 #[derive(Clone, Debug, PartialEq)]
@@ -98,12 +99,12 @@ pub fn clip_labels(
 ) -> Result<Vec<usize>, StatsError> {
     let curves = set.joint_position_curves();
     let width = curves.len() / set.len().max(1);
-    kmeans_labels(
+    Ok(kmeans_labels(
         &curves,
         set.len(),
         width,
         &KMeansParams::new(clusters, seed),
-    )
+    )?)
 }
 
 /// Squared Euclidean distances from row `i` of `x` (n × d) to every row.

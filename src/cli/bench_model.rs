@@ -196,13 +196,13 @@ pub fn bench_mixture(
     );
     // The starts of EM: run 0 clusters with 10 k-means++ starts, later runs with one.
     let n = x.len() / dims;
-    let mut kmeans = crate::stats::KMeansParams::new(components, 0);
+    let mut kmeans = crate::cluster::KMeansParams::new(components, 0);
     let t = Instant::now();
-    crate::stats::kmeans_labels(&x, n, dims, &kmeans)?;
+    crate::cluster::kmeans_labels(&x, n, dims, &kmeans)?;
     let ten = t.elapsed().as_secs_f64();
     kmeans.runs = 1;
     let t = Instant::now();
-    crate::stats::kmeans_labels(&x, n, dims, &kmeans)?;
+    crate::cluster::kmeans_labels(&x, n, dims, &kmeans)?;
     println!(
         "k-means++ with {components} clusters: {:.1} ms with 10 starts, {:.1} ms with one",
         1e3 * ten,

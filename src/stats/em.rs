@@ -5,7 +5,7 @@ use rayon::prelude::*;
 
 use super::StatsError;
 use super::gmm::{Gmm, GmmParams};
-use super::kmeans::{KMeansParams, kmeans_labels};
+use crate::cluster::{KMeansParams, kmeans_labels};
 use super::linalg::NEGLIGIBLE_TERM;
 use super::mahalanobis::{POINTS, PaddedInverse, TriangularNorms};
 use crate::vector_exp::exp_in_place;

@@ -16,7 +16,6 @@
 mod em;
 mod file;
 mod gmm;
-mod kmeans;
 mod linalg;
 mod mahalanobis;
 mod model;
@@ -31,7 +30,6 @@ pub use file::{
     export_model_json, load_model, save_model,
 };
 pub use gmm::{Gmm, GmmParams};
-pub use kmeans::{KMeansParams, kmeans_labels};
 pub use model::{
     ModelParams, MotionModel, SampledClip, SourceSummary, build_models, normalize_quaternions,
     take_bvh_bytes, write_take,
@@ -56,6 +54,8 @@ pub enum StatsError {
     BadData(String),
     #[error("component {0}'s covariance is not positive definite (raise the regularizer)")]
     Singular(usize),
+    #[error(transparent)]
+    KMeans(#[from] crate::cluster::KMeansError),
     #[error(transparent)]
     Reduce(#[from] crate::reduce::ReduceError),
     #[error("the optimizer failed: {0}")]

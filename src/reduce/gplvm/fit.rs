@@ -164,10 +164,10 @@ pub fn prior_labels(
             *v -= root[i % 3];
         }
     }
-    let mut params = crate::stats::KMeansParams::new(clusters, seed);
+    let mut params = crate::cluster::KMeansParams::new(clusters, seed);
     params.runs = 10;
     let width = data.len() / set.len().max(1);
-    crate::stats::kmeans_labels(&data, set.len(), width, &params)
+    crate::cluster::kmeans_labels(&data, set.len(), width, &params)
         .map_err(|e| ReduceError::Optimizer(format!("prior labels: {e}")))
 }
 

@@ -18,7 +18,7 @@ use rand::SeedableRng as _;
 use rand::distributions::{Distribution as _, WeightedIndex};
 use rayon::prelude::*;
 
-use super::StatsError;
+use super::KMeansError;
 
 /// k-means++ settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -50,7 +50,7 @@ const BLOCK: usize = 512;
 /// Labels `0..clusters` of the `n` rows of `data` (n × d, row-major).
 ///
 /// ```
-/// use motion_atlas::stats::{KMeansParams, kmeans_labels};
+/// use motion_atlas::cluster::{KMeansParams, kmeans_labels};
 /// let data = [0.0, 0.1, 0.2, 10.0, 10.1, 10.2];
 /// let labels = kmeans_labels(&data, 6, 1, &KMeansParams::new(2, 0)).unwrap();
 /// assert_eq!(labels[0], labels[2]);
@@ -61,17 +61,15 @@ pub fn kmeans_labels(
     n: usize,
     d: usize,
     params: &KMeansParams,
-) -> Result<Vec<usize>, StatsError> {
+) -> Result<Vec<usize>, KMeansError> {
     if params.clusters == 0 || params.clusters > n {
-        return Err(StatsError::Components {
-            components: params.clusters,
+        return Err(KMeansError::Clusters {
+            clusters: params.clusters,
             points: n,
         });
     }
     if d == 0 || data.len() != n * d || data.iter().any(|v| !v.is_finite()) {
-        return Err(StatsError::BadData(
-            "k-means needs n × d finite values".into(),
-        ));
+        return Err(KMeansError::BadData);
     }
     if params.clusters == 1 {
         return Ok(vec![0; n]);
@@ -108,7 +106,7 @@ pub fn kmeans_labels(
         }
     }
     let Some((_, centroids)) = best else {
-        return Err(StatsError::BadData("k-means: no finite inertia".into()));
+        return Err(KMeansError::NoFiniteInertia);
     };
     centroids.assign(data, &mut labels, &mut nearest);
     Ok(labels)
