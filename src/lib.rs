@@ -8,6 +8,7 @@ pub mod analysis;
 #[cfg(feature = "gui")]
 pub mod app;
 pub mod bvh;
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod cluster;
 pub mod database;
@@ -16,6 +17,7 @@ pub mod fsio;
 pub mod functional;
 pub mod fuzzing;
 pub mod motion;
+#[cfg(feature = "cli")]
 pub mod plot;
 pub mod progress;
 pub mod reduce;
