@@ -90,6 +90,33 @@ fn power_of_two(k: f64) -> f64 {
     f64::from_bits(bits.wrapping_add(1023) << 52)
 }
 
+/// `log(Σ exp(v))`, stable: the largest term factored out, so no exponential overflows.
+pub fn log_sum_exp(v: &[f64]) -> f64 {
+    let m = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !m.is_finite() {
+        return m;
+    }
+    m + v.iter().map(|x| exp_or_zero(x - m)).sum::<f64>().ln()
+}
+
+/// `exp(x)` for `x ≤ 0`, or 0 below [`NEGLIGIBLE_EXPONENT`]: there `exp(x) < 2⁻⁵³`, less
+/// than half an ulp of the largest term `exp(0) = 1` it is summed with, so a sum that holds
+/// that term is unchanged (and glibc's `exp` takes its slow special-case path below −512).
+/// The EM E step does the same on a block at once ([`NEGLIGIBLE_TERM`], vectorized).
+pub fn exp_or_zero(x: f64) -> f64 {
+    if x < NEGLIGIBLE_EXPONENT {
+        0.0
+    } else {
+        x.exp()
+    }
+}
+
+/// `ln 2⁻⁵³`: below it `exp(x)` is under half an ulp of 1.
+pub const NEGLIGIBLE_EXPONENT: f64 = -36.736_800_569_677_1;
+
+/// 2⁻⁵³ = `exp(NEGLIGIBLE_EXPONENT)`: a term below it, summed with 1, is lost.
+pub const NEGLIGIBLE_TERM: f64 = f64::EPSILON / 2.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -57,7 +57,7 @@ fn bic_picks_three_separated_gaussians_and_one_for_one() {
         (mean[0] - 5.0).abs() < 0.2 && (mean[1] + 2.0).abs() < 0.2,
         "{mean:?}"
     );
-    assert!((s.gmm.covariances[0][0] - 1.0).abs() < 0.25);
+    assert!((s.gmm.covariance(0).matrix()[0] - 1.0).abs() < 0.25);
 }
 
 /// Above the selection bound, the candidates are fitted on a subset, scored on all points,

@@ -5,9 +5,9 @@ use rayon::prelude::*;
 
 use super::StatsError;
 use super::gmm::{Gmm, GmmParams};
-use crate::cluster::{KMeansParams, kmeans_labels};
-use super::linalg::NEGLIGIBLE_TERM;
 use super::mahalanobis::{POINTS, PaddedInverse, TriangularNorms};
+use crate::cluster::{KMeansParams, kmeans_labels};
+use crate::vector_exp::NEGLIGIBLE_TERM;
 use crate::vector_exp::exp_in_place;
 
 /// The covariance regularizer: `reg_covar` plus `reg_covar_relative` times the data's mean
@@ -255,13 +255,13 @@ const BLOCK: usize = 256;
 fn cholesky_inverses(model: &Gmm) -> Vec<PaddedInverse> {
     let d = model.dims;
     model
-        .cholesky
+        .covariances()
         .iter()
-        .map(|l| {
+        .map(|c| {
             let mut inverse = faer::Mat::<f64>::zeros(d, d);
             faer::linalg::triangular_inverse::invert_lower_triangular(
                 inverse.as_mut(),
-                faer::MatRef::from_row_major_slice(l, d, d),
+                c.factor_ref(),
                 faer::Par::Seq,
             );
             PaddedInverse::new(d, |i, l| inverse[(i, l)])
@@ -430,7 +430,7 @@ mod tests {
                         .sum::<f64>()
                         / nk
                         + if a == b { 1e-6 } else { 0.0 };
-                    let got = model.covariances[c][a * d + b];
+                    let got = model.covariance(c).matrix()[a * d + b];
                     assert!((got - direct).abs() < 1e-10 * (1.0 + direct.abs()));
                 }
             }

@@ -5,8 +5,9 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use super::StatsError;
+use super::covariance::Covariance;
 use super::em::{FittedRun, checked_regularizer, em, fit_run};
-use super::linalg::{cholesky, log_sum_exp, lower_mul, solve_lower, solve_upper_t};
+use crate::vector_exp::log_sum_exp;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
@@ -43,19 +44,82 @@ impl GmmParams {
 }
 
 /// A fitted mixture: `P(x) = Σ_k π_k N(x; μ_k, Σ_k)`.
+///
+/// Model files hold it as [`GmmFields`]: the covariances beside their factors and the log
+/// normalizers, as before the covariances were one type, so older files read unchanged; the
+/// factors are recomputed on reading, never trusted.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(into = "GmmFields", try_from = "GmmFields")]
 pub struct Gmm {
     pub dims: usize,
     pub weights: Vec<f64>,
     pub means: Vec<Vec<f64>>,
-    /// Row-major d × d covariances.
-    pub covariances: Vec<Vec<f64>>,
-    /// Lower Cholesky factors of the covariances.
-    pub(super) cholesky: Vec<Vec<f64>>,
+    /// The covariances with their Cholesky factors.
+    covariances: Vec<Covariance>,
     /// `log π_k − ½ d log 2π − log |L_k|`.
     pub(super) log_norm: Vec<f64>,
     /// EM iterations of the kept run.
     pub iterations: usize,
+}
+
+/// A [`Gmm`] as model files store it (field order and types are the file format).
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
+struct GmmFields {
+    dims: usize,
+    weights: Vec<f64>,
+    means: Vec<Vec<f64>>,
+    /// Row-major d × d covariances.
+    covariances: Vec<Vec<f64>>,
+    /// Lower Cholesky factors of the covariances (written for the format; recomputed on
+    /// reading).
+    cholesky: Vec<Vec<f64>>,
+    log_norm: Vec<f64>,
+    iterations: usize,
+}
+
+impl From<Gmm> for GmmFields {
+    fn from(g: Gmm) -> GmmFields {
+        GmmFields {
+            dims: g.dims,
+            weights: g.weights,
+            means: g.means,
+            cholesky: g.covariances.iter().map(|c| c.factor().to_vec()).collect(),
+            covariances: g
+                .covariances
+                .into_iter()
+                .map(|c| c.matrix().to_vec())
+                .collect(),
+            log_norm: g.log_norm,
+            iterations: g.iterations,
+        }
+    }
+}
+
+impl TryFrom<GmmFields> for Gmm {
+    type Error = StatsError;
+
+    /// The mixture rebuilt from the stored weights, means and covariances (checked as
+    /// [`Gmm::revalidated`] does).
+    fn try_from(f: GmmFields) -> Result<Gmm, StatsError> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&f.weights)
+            || !f.means.iter().all(|m| finite(m))
+            || !f.covariances.iter().all(|c| finite(c))
+        {
+            return Err(StatsError::BadData(
+                "mixture parameters are not finite".into(),
+            ));
+        }
+        let mut g = Gmm::new(f.weights, f.means, f.covariances)?;
+        if g.dims != f.dims {
+            return Err(StatsError::BadData(format!(
+                "mixture of {} dims with {}-dim means",
+                f.dims, g.dims
+            )));
+        }
+        g.iterations = f.iterations;
+        Ok(g)
+    }
 }
 
 impl Gmm {
@@ -80,55 +144,42 @@ impl Gmm {
                 "mixture weights must be non-negative".into(),
             ));
         }
-        let mut chol = Vec::with_capacity(k);
+        let mut factored = Vec::with_capacity(k);
         let mut log_norm = Vec::with_capacity(k);
-        for (c, (w, cov)) in weights.iter().zip(&covariances).enumerate() {
+        for (c, (w, cov)) in weights.iter().zip(covariances).enumerate() {
             if means[c].len() != d || cov.len() != d * d {
                 return Err(StatsError::BadData(
                     "mixture parameters of mismatched sizes".into(),
                 ));
             }
-            let l = cholesky(cov, d).ok_or(StatsError::Singular(c))?;
-            let log_det_half: f64 = (0..d).map(|i| l[i * d + i].ln()).sum();
-            log_norm.push((w / total).ln() - 0.5 * d as f64 * LN_2PI - log_det_half);
-            chol.push(l);
+            let cov = Covariance::new(cov, d).ok_or(StatsError::Singular(c))?;
+            log_norm.push((w / total).ln() - 0.5 * d as f64 * LN_2PI - cov.half_log_det());
+            factored.push(cov);
         }
         Ok(Gmm {
             dims: d,
             weights: weights.iter().map(|w| w / total).collect(),
             means,
-            covariances,
-            cholesky: chol,
+            covariances: factored,
             log_norm,
             iterations: 0,
         })
     }
 
+    /// Component `c`'s covariance and its factor.
+    pub fn covariance(&self, c: usize) -> &Covariance {
+        &self.covariances[c]
+    }
+
+    /// Every component's covariance, in component order.
+    pub fn covariances(&self) -> &[Covariance] {
+        &self.covariances
+    }
+
     /// The same mixture rebuilt from its weights, means and covariances, with every number
     /// checked finite (a decoded file's Cholesky factors are never trusted).
     pub fn revalidated(&self) -> Result<Gmm, StatsError> {
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !finite(&self.weights)
-            || !self.means.iter().all(|m| finite(m))
-            || !self.covariances.iter().all(|c| finite(c))
-        {
-            return Err(StatsError::BadData(
-                "mixture parameters are not finite".into(),
-            ));
-        }
-        let mut g = Gmm::new(
-            self.weights.clone(),
-            self.means.clone(),
-            self.covariances.clone(),
-        )?;
-        if g.dims != self.dims {
-            return Err(StatsError::BadData(format!(
-                "mixture of {} dims with {}-dim means",
-                self.dims, g.dims
-            )));
-        }
-        g.iterations = self.iterations;
-        Ok(g)
+        Gmm::try_from(GmmFields::from(self.clone()))
     }
 
     pub fn components(&self) -> usize {
@@ -150,7 +201,7 @@ impl Gmm {
             for i in 0..d {
                 y[i] = x[i] - self.means[c][i];
             }
-            solve_lower(&self.cholesky[c], d, y);
+            self.covariances[c].whiten(y);
             *o = self.log_norm[c] - 0.5 * y.iter().map(|v| v * v).sum::<f64>();
         }
     }
@@ -178,8 +229,7 @@ impl Gmm {
             for i in 0..d {
                 y[i] = self.means[c][i] - x[i];
             }
-            solve_lower(&self.cholesky[c], d, &mut y);
-            solve_upper_t(&self.cholesky[c], d, &mut y);
+            self.covariances[c].solve(&mut y);
             for i in 0..d {
                 grad[i] += gamma * y[i];
             }
@@ -224,7 +274,7 @@ impl Gmm {
     pub fn sample_component(&self, c: usize, rng: &mut impl Rng, out: &mut [f64]) {
         let d = self.dims;
         let z: Vec<f64> = (0..d).map(|_| StandardNormal.sample(rng)).collect();
-        lower_mul(&self.cholesky[c], d, &z, out);
+        self.covariances[c].color(&z, out);
         for (o, m) in out.iter_mut().zip(&self.means[c]) {
             *o += m;
         }

@@ -13,10 +13,10 @@
 //! # let _ = (bvh, ModelParams::new(Method::Sfpca, 20));
 //! ```
 
+mod covariance;
 mod em;
 mod file;
 mod gmm;
-mod linalg;
 mod mahalanobis;
 mod model;
 mod schedule;
@@ -29,6 +29,7 @@ pub use file::{
     MODEL_EXTENSION, MODEL_FORMAT_VERSION, ModelFileError, decode_model, encode_model,
     export_model_json, load_model, save_model,
 };
+pub use covariance::Covariance;
 pub use gmm::{Gmm, GmmParams};
 pub use model::{
     ModelParams, MotionModel, SampledClip, SourceSummary, build_models, normalize_quaternions,
