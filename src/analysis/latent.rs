@@ -5,9 +5,9 @@
 
 use std::time::Instant;
 
+use crate::cluster::{KMeansParams, kmeans_labels};
 use crate::progress::Progress;
 use crate::reduce::{FunctionalSet, Method, MethodParams, ReduceError, ReductionParams};
-use crate::cluster::{KMeansParams, kmeans_labels};
 use crate::stats::StatsError;
 
 /// Settings of a latent analysis.
@@ -230,13 +230,10 @@ pub fn tsne_cached(
     let Some(dir) = cache_dir else {
         return tsne(x, n, d, perplexity, iterations, seed);
     };
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    let mut eat = |bytes: &[u8]| {
-        for b in bytes {
-            h ^= u64::from(*b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    };
+    // The key: XXH3-64 (a fixed specification, so the same scores find the same file in every
+    // run and version) of the exact scores and settings; every field has a fixed length.
+    let mut hash = xxhash_rust::xxh3::Xxh3::new();
+    let mut eat = |bytes: &[u8]| hash.update(bytes);
     eat(b"tsne-v2");
     for v in x {
         eat(&v.to_le_bytes());
@@ -250,6 +247,7 @@ pub fn tsne_cached(
     ] {
         eat(&v.to_le_bytes());
     }
+    let h = hash.digest();
     let file = dir.join(format!("tsne-{h:016x}.bin"));
     if let Ok(bytes) = std::fs::read(&file)
         && let Ok(e) = postcard::from_bytes::<Vec<[f64; 2]>>(&bytes)

@@ -6,6 +6,8 @@
 
 use std::path::{Path, PathBuf};
 
+use xxhash_rust::xxh3::Xxh3;
+
 use super::build::{PreparedDatabase, build_database};
 use super::config::{DatabaseConfig, Rule, relative};
 use super::{DatabaseError, Progress};
@@ -41,20 +43,20 @@ pub fn default_cache_dir() -> PathBuf {
     }
 }
 
-/// FNV-1a, 64 bit: stable across runs and platforms.
-fn fnv1a(hash: &mut u64, bytes: &[u8]) {
-    for b in bytes {
-        *hash ^= u64::from(*b);
-        *hash = hash.wrapping_mul(0x0100_0000_01b3);
-    }
+/// The cache keys' hash: XXH3-64 with its default seed, a fixed specification (the same key
+/// across runs, platforms and versions of the program). Variable-length fields are preceded by
+/// their length, so that two different lists of fields never feed the same bytes.
+fn field(hash: &mut Xxh3, bytes: &[u8]) {
+    hash.update(&(bytes.len() as u64).to_le_bytes());
+    hash.update(bytes);
 }
 
 /// Hash of everything the prepared data depends on: the format version, the description text
 /// and the path, size and modification time of every source file.
 fn fingerprint(config: &DatabaseConfig) -> Result<u64, DatabaseError> {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    fnv1a(&mut h, &FORMAT_VERSION.to_le_bytes());
-    fnv1a(&mut h, config.text.as_bytes());
+    let mut h = Xxh3::new();
+    h.update(&FORMAT_VERSION.to_le_bytes());
+    field(&mut h, config.text.as_bytes());
     let mut files: Vec<PathBuf> = Vec::new();
     for p in &config.primitives {
         if p.rule == Rule::Segments {
@@ -85,22 +87,23 @@ fn fingerprint(config: &DatabaseConfig) -> Result<u64, DatabaseError> {
             path: f.clone(),
             source,
         })?;
-        fnv1a(&mut h, f.to_string_lossy().as_bytes());
-        fnv1a(&mut h, &meta.len().to_le_bytes());
+        field(&mut h, f.to_string_lossy().as_bytes());
+        h.update(&meta.len().to_le_bytes());
         if let Ok(m) = meta.modified()
             && let Ok(d) = m.duration_since(std::time::UNIX_EPOCH)
         {
-            fnv1a(&mut h, &d.as_nanos().to_le_bytes());
+            h.update(&d.as_nanos().to_le_bytes());
         }
     }
-    Ok(h)
+    Ok(h.digest())
 }
 
 /// The cache file of a description: named after the database and a hash of its absolute path.
 fn cache_file(config: &DatabaseConfig, dir: &Path) -> PathBuf {
     let abs = std::fs::canonicalize(&config.path).unwrap_or_else(|_| config.path.clone());
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    fnv1a(&mut h, abs.to_string_lossy().as_bytes());
+    let mut h = Xxh3::new();
+    field(&mut h, abs.to_string_lossy().as_bytes());
+    let h = h.digest();
     let name: String = config
         .display_name()
         .chars()
@@ -175,4 +178,23 @@ pub fn load_or_build(
         Err(e) => CacheOutcome::BuiltNotCached(e),
     };
     Ok((db, outcome))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_are_the_specified_xxh3() {
+        // XXH3-64 of the empty input, from the specification: a key depends on its input
+        // only, not on the build, the platform or the run.
+        assert_eq!(Xxh3::new().digest(), 0x2d06_8005_38d3_94c2);
+        let key = |text: &[u8]| {
+            let mut h = Xxh3::new();
+            field(&mut h, text);
+            h.digest()
+        };
+        assert_eq!(key(b"walk"), key(b"walk"));
+        assert_ne!(key(b"walk"), key(b"walks"));
+    }
 }
