@@ -9,8 +9,8 @@ use super::CliResult;
 use super::model::parse_on_off;
 use crate::motion::UpAxis;
 use crate::stats::{
-    MODEL_EXTENSION, MotionModel, Walk, WalkModels, WalkParams, ground_axes, ground_point,
-    load_model, synthesize_walk, write_take,
+    MODEL_EXTENSION, MotionModel, Walk, WalkModels, WalkParams, ground_point, load_model,
+    synthesize_walk, write_take,
 };
 
 #[derive(clap::Args, Debug)]
@@ -40,7 +40,7 @@ pub struct SynthesizeArgs {
 
 /// Parses `"X,Z X,Z …"` into ground points of `up`.
 pub fn parse_path(text: &str, up: UpAxis) -> Result<Vec<DVec3>, String> {
-    let axes = ground_axes(up).map(|i| ["X", "Y", "Z"][i]).join(",");
+    let axes = up.ground_indices().map(|i| ["X", "Y", "Z"][i]).join(",");
     let points = text
         .split_whitespace()
         .enumerate()

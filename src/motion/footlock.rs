@@ -85,7 +85,7 @@ pub fn lock_feet(
     }
     let legs = legs.map(|l| l.expect("checked"));
     let up = sk.up.vector();
-    let flat = |v: DVec3| v - up * v.dot(up);
+    let flat = |v: DVec3| sk.up.on_ground(v);
     // World ankle and toe tracks of the unlocked motion.
     let mut pose = Pose::new(&sk);
     let mut ankles = [Vec::with_capacity(n), Vec::with_capacity(n)];

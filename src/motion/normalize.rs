@@ -46,7 +46,7 @@ pub fn canonical_forward(up: UpAxis) -> DVec3 {
 /// rotation applied to the canonical forward vector.
 pub fn heading(skeleton: &Skeleton, positions: &[DVec3], root_rotation: DQuat) -> DVec3 {
     let up = skeleton.up.vector();
-    let flat = |v: DVec3| v - up * v.dot(up);
+    let flat = |v: DVec3| skeleton.up.on_ground(v);
     let legs = (
         find_upper_leg(skeleton, Side::Left),
         find_upper_leg(skeleton, Side::Right),
@@ -92,7 +92,7 @@ pub fn normalize_root(
     // Signed angle about `up` from h to target.
     let angle = h.cross(target).dot(up).atan2(h.dot(target));
     let rotation = DQuat::from_axis_angle(up, angle);
-    let offset = root[0] - up * root[0].dot(up);
+    let offset = skeleton.up.on_ground(root[0]);
     for (f, t) in root.iter_mut().enumerate() {
         *t = rotation * (*t - offset);
         rotations[f * nj] = rotation * rotations[f * nj];

@@ -19,6 +19,7 @@ use glam::DVec3;
 use super::Pose;
 use super::names::{Side, find_foot};
 use super::skeleton::Take;
+use super::units::UpAxis;
 
 /// Thresholds of the contact detector and the step filter.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -82,9 +83,9 @@ impl StepDirection {
     ];
 
     /// The direction of a ground travel `travel` for a body facing `facing` (`up` the up axis).
-    pub fn of(travel: DVec3, facing: DVec3, up: DVec3, min_travel: f64) -> StepDirection {
-        let flat = |v: DVec3| v - up * v.dot(up);
-        let (t, f) = (flat(travel), flat(facing));
+    pub fn of(travel: DVec3, facing: DVec3, up: UpAxis, min_travel: f64) -> StepDirection {
+        let (t, f) = (up.on_ground(travel), up.on_ground(facing));
+        let up = up.vector();
         if t.length() < min_travel || f.length() < 1e-12 {
             return StepDirection::Forward;
         }
@@ -206,7 +207,7 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
         );
         let start = take.root_translation[step.start];
         let end = take.root_translation[(step.end - 1).max(step.start)];
-        step.direction = StepDirection::of(end - start, facing, up, 0.01 * h);
+        step.direction = StepDirection::of(end - start, facing, sk.up, 0.01 * h);
     }
     Ok(Segmentation {
         fps,

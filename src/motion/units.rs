@@ -116,6 +116,28 @@ impl UpAxis {
         v[self.index()] = 1.0;
         v
     }
+
+    /// The indices of the two world axes that span the ground, in the order walk paths give
+    /// their coordinates: X, Z for Y up; X, Y for Z up; Y, Z for X up.
+    pub fn ground_indices(self) -> [usize; 2] {
+        match self {
+            UpAxis::Y => [0, 2],
+            UpAxis::Z => [0, 1],
+            UpAxis::X => [1, 2],
+        }
+    }
+
+    /// The two unit vectors that span the ground ([`UpAxis::ground_indices`]).
+    pub fn ground_axes(self) -> [DVec3; 2] {
+        self.ground_indices()
+            .map(|i| UpAxis::from_index(i).vector())
+    }
+
+    /// `v` projected onto the ground plane through the origin: `v − up (v · up)`.
+    pub fn on_ground(self, v: DVec3) -> DVec3 {
+        let up = self.vector();
+        v - up * v.dot(up)
+    }
 }
 
 /// Guesses the up axis and the standing height from up to 16 evenly spaced frames.
@@ -223,5 +245,27 @@ impl Take {
             v.values.iter_mut().for_each(|t| *t *= s);
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_ground_axes_span_the_plane_the_projection_lands_on() {
+        let v = DVec3::new(1.5, -2.0, 0.25);
+        for up in [UpAxis::X, UpAxis::Y, UpAxis::Z] {
+            let [a, b] = up.ground_axes();
+            assert_eq!(a.dot(b), 0.0);
+            assert_eq!((a.length(), b.length()), (1.0, 1.0));
+            assert_eq!((a.dot(up.vector()), b.dot(up.vector())), (0.0, 0.0));
+            let g = up.on_ground(v);
+            assert_eq!(g.dot(up.vector()), 0.0);
+            // What is left is v's ground part: v = its ground coordinates + its height.
+            assert_eq!(g, a * v.dot(a) + b * v.dot(b));
+            assert_eq!(g + up.vector() * v.dot(up.vector()), v);
+        }
+        assert_eq!(UpAxis::Y.ground_axes(), [DVec3::X, DVec3::Z]);
     }
 }

@@ -25,11 +25,11 @@ mod synthesis;
 mod temporal;
 mod walk;
 
+pub use covariance::Covariance;
 pub use file::{
     MODEL_EXTENSION, MODEL_FORMAT_VERSION, ModelFileError, decode_model, encode_model,
     export_model_json, load_model, save_model,
 };
-pub use covariance::Covariance;
 pub use gmm::{Gmm, GmmParams};
 pub use model::{
     ModelParams, MotionModel, SampledClip, SourceSummary, build_models, normalize_quaternions,
@@ -42,9 +42,7 @@ pub use select::{
 };
 pub use synthesis::{Constraint, FrameRef, Synthesis, SynthesisParams, synthesize};
 pub use temporal::{TemporalModel, TemporalParams, output_times};
-pub use walk::{
-    Walk, WalkError, WalkModels, WalkParams, WalkStep, ground_axes, ground_point, synthesize_walk,
-};
+pub use walk::{Walk, WalkError, WalkModels, WalkParams, WalkStep, ground_point, synthesize_walk};
 
 /// Why a statistical model cannot be fitted or used.
 #[derive(Debug, thiserror::Error)]

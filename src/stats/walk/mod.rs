@@ -174,26 +174,13 @@ pub struct Walk {
     pub seconds: f64,
 }
 
-/// The ground-plane axes of an up axis: X and Z for Y-up, X and Y for Z-up, Y and Z for X-up.
-pub fn ground_axes(up: UpAxis) -> [usize; 2] {
-    match up {
-        UpAxis::Y => [0, 2],
-        UpAxis::Z => [0, 1],
-        UpAxis::X => [1, 2],
-    }
-}
-
 /// A ground point from its two ground coordinates.
 pub fn ground_point(up: UpAxis, a: f64, b: f64) -> DVec3 {
     let mut p = DVec3::ZERO;
-    let [i, k] = ground_axes(up);
+    let [i, k] = up.ground_indices();
     p[i] = a;
     p[k] = b;
     p
-}
-
-pub(super) fn flat(v: DVec3, up: DVec3) -> DVec3 {
-    v - up * v.dot(up)
 }
 
 /// Signed angle about `up` from `a` to `b`.
@@ -256,7 +243,7 @@ pub fn synthesize_walk(
     let to_units =
         |cm_value: f64| cm.map_or(0.003 * sk.height.max(1e-9) * cm_value, |c| cm_value / c);
     let stride = cycle.iter().map(|s| s.stride).sum::<f64>() / cycle.len() as f64;
-    let waypoints: Vec<DVec3> = waypoints.iter().map(|w| flat(*w, up)).collect();
+    let waypoints: Vec<DVec3> = waypoints.iter().map(|w| sk.up.on_ground(*w)).collect();
     let planned = plan(&waypoints, stride);
     let total = planned.len();
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(params.seed);
@@ -295,7 +282,7 @@ pub fn synthesize_walk(
         let wanted = DQuat::from_axis_angle(up, step.end_heading_offset) * *path_dir;
         let goal = StepGoal {
             target: inv * (*target - offset),
-            heading: flat(inv * wanted, up).normalize(),
+            heading: sk.up.on_ground(inv * wanted).normalize(),
             first_pose: previous
                 .as_ref()
                 .map(|(_, _, pose)| pose.iter().map(|p| inv * (*p - offset)).collect()),
@@ -355,7 +342,10 @@ pub fn synthesize_walk(
         }
         // The last frame's root against its target.
         let last = &world[(n - 1) * d..n * d];
-        let target_error = flat(DVec3::new(last[0], last[1], last[2]) - *target, up).length();
+        let target_error = sk
+            .up
+            .on_ground(DVec3::new(last[0], last[1], last[2]) - *target)
+            .length();
         // The extrapolated frame after the last: the next step's start.
         let prev_row = if n > 1 {
             &world[(n - 2) * d..(n - 1) * d]
@@ -368,7 +358,7 @@ pub fn synthesize_walk(
         features::frame_positions(&sk, &next, &mut positions);
         let hips = heading(&sk, &positions, features::quat(&next, 0));
         rotation = DQuat::from_axis_angle(up, signed_angle(forward, hips, up));
-        offset = flat(DVec3::new(next[0], next[1], next[2]), up);
+        offset = sk.up.on_ground(DVec3::new(next[0], next[1], next[2]));
         let start_frame = rows.len() / d;
         let log_likelihood = model.log_likelihood(&x);
         if log_likelihood < step.unlikely_below {
@@ -424,7 +414,7 @@ pub fn synthesize_walk(
         .map(|w| {
             take.root_translation
                 .iter()
-                .map(|r| flat(*r - *w, up).length())
+                .map(|r| sk.up.on_ground(*r - *w).length())
                 .fold(f64::INFINITY, f64::min)
         })
         .collect();

@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 
-use super::{WalkError, WalkParams, flat, signed_angle};
+use super::{WalkError, WalkParams, signed_angle};
 use crate::functional::BSplineBasis;
 use crate::motion::{FkScratch, frame_error};
 use crate::motion::{Side, Skeleton, canonical_forward, features, find_upper_leg, heading};
@@ -81,7 +81,7 @@ impl<'a> StepModel<'a> {
             let row = |f: usize| &clip.features[f * d..(f + 1) * d];
             let root = |f: usize| DVec3::new(row(f)[0], row(f)[1], row(f)[2]);
             let next = root(n - 1) * 2.0 - root(n - 2);
-            let travel = flat(next - root(0), up);
+            let travel = sk.up.on_ground(next - root(0));
             if travel.length() < 1e-9 {
                 continue;
             }
@@ -187,11 +187,11 @@ impl StepEnergy<'_, '_> {
         // Last frame: root ground position and hips heading.
         affine_row(&self.step.last, s, &mut row);
         let root = DVec3::new(row[0], row[1], row[2]);
-        let miss = flat(root - self.goal.target, up);
+        let miss = sk.up.on_ground(root - self.goal.target);
         energy += 0.5 * self.inv_var_target * miss.length_squared();
         features::frame_positions(sk, &row, &mut positions);
         let [l, r] = self.step.hips;
-        let forward = flat((positions[l] - positions[r]).cross(up), up);
+        let forward = sk.up.on_ground((positions[l] - positions[r]).cross(up));
         let len = forward.length().max(1e-12);
         let cos = forward.dot(self.goal.heading) / len;
         energy += self.inv_var_heading * (1.0 - cos);
@@ -203,7 +203,7 @@ impl StepEnergy<'_, '_> {
             // dE/dforward, then forward = flat(d × up), d = p_l − p_r.
             let g_f =
                 -(self.goal.heading / len - forward * (cos / (len * len))) * self.inv_var_heading;
-            let g_d = up.cross(flat(g_f, up));
+            let g_d = up.cross(sk.up.on_ground(g_f));
             g_pos.iter_mut().for_each(|v| *v = DVec3::ZERO);
             g_pos[l] = g_d;
             g_pos[r] = -g_d;
