@@ -8,8 +8,8 @@
 //! linfa's (a test compares them). What differs is the arithmetic's layout: the distances
 //! of a point to all centroids are computed a vector of centroids at a time from a transposed
 //! copy, instead of one `ndarray` zip per pair, and a k-means++ round updates the nearest
-//! distances with its new centroid only. On the paper-scale walk steps linfa's distance
-//! loops were about 40 % of the mixture search's time. And a Lloyd pass skips the points
+//! distances with its new centroid only (linfa's distance loops dominated the mixture
+//! search; `bench mixture` prints the k-means time). And a Lloyd pass skips the points
 //! whose label cannot change, by Hamerly's distance bounds ([`Centroids::assign_bounded`]),
 //! with the skipped points' distances computed in the same order: the same labels and
 //! inertia to the last bit.

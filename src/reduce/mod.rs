@@ -2,9 +2,10 @@
 //! inner product, normalized FPCA, scaled FPCA (eq. 6–7), and the plain PCA of raw
 //! coefficients for comparison.
 //!
-//! One way in, one type out: [`ReductionParams::fit`] returns a [`FittedReduction`]. Today
-//! every method is linear ([`Reduction`]: a per-dimension weight vector plus a PCA in weighted,
-//! Gram-orthonormalized coordinates); a nonlinear method adds a variant.
+//! One way in, one type out: [`ReductionParams::fit`] returns a [`FittedReduction`]. FPCA,
+//! normalized FPCA, SFPCA and PCA are linear ([`Reduction`]: a per-dimension weight vector plus
+//! a PCA in weighted, Gram-orthonormalized coordinates); the DP-BGPLVM ([`gplvm`]), the paper's
+//! nonlinear baseline, is a variant of its own.
 //!
 //! ```
 //! use motion_atlas::progress::NoProgress;

@@ -21,9 +21,8 @@ pub struct GplvmParams {
     /// `false`: the plain Bayesian GPLVM.
     pub prior: bool,
     /// L-BFGS-B iterations (and objective evaluations) at most. The default is 1,500, half
-    /// as many again as GPy's 1,000: in `bench gplvm --peer` our fits at 1,000 ended above
-    /// GPy's objective at walk dims 2 and reach dims 10, and at 1,500 below it in all six
-    /// cases while still 22–46× faster than GPy's 1,000 (see the README).
+    /// as many again as GPy's 1,000: at 1,000 some fits ended above GPy's objective, at 1,500
+    /// none did (the `bench gplvm --peer` figures are in the README).
     pub max_iterations: usize,
     /// Seed of the inducing-input permutation and of k-means++.
     pub seed: u64,
