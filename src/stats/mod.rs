@@ -13,11 +13,10 @@
 //! # let _ = (bvh, ModelParams::new(Method::Sfpca, 20));
 //! ```
 
+mod covariance;
 mod em;
 mod file;
 mod gmm;
-mod kmeans;
-mod linalg;
 mod mahalanobis;
 mod model;
 mod schedule;
@@ -26,12 +25,12 @@ mod synthesis;
 mod temporal;
 mod walk;
 
+pub use covariance::Covariance;
 pub use file::{
     MODEL_EXTENSION, MODEL_FORMAT_VERSION, ModelFileError, decode_model, encode_model,
     export_model_json, load_model, save_model,
 };
 pub use gmm::{Gmm, GmmParams};
-pub use kmeans::{KMeansParams, kmeans_labels};
 pub use model::{
     ModelParams, MotionModel, SampledClip, SourceSummary, build_models, normalize_quaternions,
     take_bvh_bytes, write_take,
@@ -43,9 +42,7 @@ pub use select::{
 };
 pub use synthesis::{Constraint, FrameRef, Synthesis, SynthesisParams, synthesize};
 pub use temporal::{TemporalModel, TemporalParams, output_times};
-pub use walk::{
-    Walk, WalkError, WalkModels, WalkParams, WalkStep, ground_axes, ground_point, synthesize_walk,
-};
+pub use walk::{Walk, WalkError, WalkModels, WalkParams, WalkStep, ground_point, synthesize_walk};
 
 /// Why a statistical model cannot be fitted or used.
 #[derive(Debug, thiserror::Error)]
@@ -56,6 +53,8 @@ pub enum StatsError {
     BadData(String),
     #[error("component {0}'s covariance is not positive definite (raise the regularizer)")]
     Singular(usize),
+    #[error(transparent)]
+    KMeans(#[from] crate::cluster::KMeansError),
     #[error(transparent)]
     Reduce(#[from] crate::reduce::ReduceError),
     #[error("the optimizer failed: {0}")]
