@@ -344,18 +344,16 @@ fn the_cmu_walks_stand_on_the_ground() {
     let db = motion_atlas::database::build_database(&config, &motion_atlas::database::NoProgress)
         .unwrap();
     let p = &db.primitives[0];
-    let floor = motion_atlas::app::scene::primitive_floor(p);
+    let floor = p.floor_height();
     assert!((-110.0..-85.0).contains(&floor), "floor {floor}");
     // Nine clips in ten have their lowest toe or ankle point within 4 cm of that floor.
     let sk = &p.skeleton;
     let mut near = 0;
-    let style = motion_atlas::app::scene::SkeletonStyle::new(sk);
     for i in 0..p.num_clips() {
         let positions =
             motion_atlas::motion::features::clip_positions(sk, p.clip_features(i), p.frames);
-        let lowest = motion_atlas::app::scene::lowest_foot_point(
+        let lowest = motion_atlas::motion::lowest_foot_point(
             sk,
-            &style,
             std::iter::once((&positions[..], glam::DVec3::ZERO)),
         );
         if (lowest - floor).abs() < 4.0 {
@@ -411,4 +409,45 @@ fn trails_and_onion_skin_draw_over_the_clip() {
         motion_atlas::app::viewport::render::last_draw_calls(),
         b.draw_calls().len()
     );
+}
+
+#[test]
+fn the_contact_rings_of_a_bandai_walk_are_the_segmenters_contacts() {
+    use motion_atlas::app::scene::{Actor, Scene};
+    use motion_atlas::motion::{StepParams, Take, segment_steps};
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let path = shared.join("mocap/bandai-namco/dataset-2/data/dataset-2_walk_normal_001.bvh");
+    let bvh = motion_atlas::bvh::Bvh::from_path(&path).unwrap();
+    let take = Take::from_bvh(&bvh).unwrap();
+    let segmentation = segment_steps(&take, &StepParams::default()).unwrap();
+    let mut scene = Scene::for_skeleton(take.skeleton.clone(), take.frame_time);
+    scene
+        .actors
+        .push(Actor::from_take(&take, "walk".into(), egui::Color32::WHITE));
+    scene.finish();
+    let rings = &scene.actors[0].contacts;
+    let n = take.num_frames();
+    assert_eq!(rings.len(), n);
+    let mut expected = vec![[false; 2]; n];
+    for (side, intervals) in [&segmentation.left_contacts, &segmentation.right_contacts]
+        .into_iter()
+        .enumerate()
+    {
+        assert!(!intervals.is_empty(), "a walk has contacts");
+        for &(s, e) in intervals {
+            for f in s..e {
+                expected[f][side] = true;
+            }
+        }
+    }
+    let differ: Vec<usize> = (0..n).filter(|&f| rings[f] != expected[f]).collect();
+    assert!(
+        differ.is_empty(),
+        "rings differ from the segmenter at frames {differ:?}"
+    );
+    // Not a degenerate walk: some frames in contact, some in the air.
+    let on = expected.iter().filter(|c| c[0] || c[1]).count();
+    assert!(on > n / 4 && on < n, "{on} of {n} frames in contact");
 }

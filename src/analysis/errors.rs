@@ -21,34 +21,72 @@ pub struct ReconstructionErrors {
     pub euclidean_error: f64,
 }
 
+/// One clip reconstructed through a model: its feature frames and the error of every joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClipReconstruction {
+    /// The reconstruction's feature frames (T × D).
+    pub features: Vec<f64>,
+    /// Per frame and joint (T × J), the distance between the joint in the clip's spline fit
+    /// and in its reconstruction (file units).
+    pub joint_errors: Vec<f64>,
+    /// Per frame, the Euclidean norm of the feature error.
+    pub feature_errors: Vec<f64>,
+}
+
+impl ClipReconstruction {
+    /// The mean joint error over the clip (file units).
+    pub fn mean_joint_error(&self) -> f64 {
+        self.joint_errors.iter().sum::<f64>() / self.joint_errors.len().max(1) as f64
+    }
+}
+
+/// Clip `i` of `set` reconstructed through `model`, measured against the clip's spline fit
+/// (the curves the model was built on).
+pub fn clip_reconstruction(
+    set: &FunctionalSet,
+    i: usize,
+    model: &FittedReduction,
+) -> ClipReconstruction {
+    let (d, t, nj) = (set.dims, set.frames(), set.skeleton.num_joints());
+    let y = set.curves(i);
+    let y_hat = set.fitter.evaluate(&model.reconstruct(set.clip(i)), d);
+    let mut joint_errors = Vec::with_capacity(t * nj);
+    let mut feature_errors = Vec::with_capacity(t);
+    let mut p = vec![DVec3::ZERO; nj];
+    let mut p_hat = vec![DVec3::ZERO; nj];
+    for f in 0..t {
+        let (a, b) = (&y[f * d..(f + 1) * d], &y_hat[f * d..(f + 1) * d]);
+        feature_errors.push(
+            a.iter()
+                .zip(b)
+                .map(|(x, z)| (x - z) * (x - z))
+                .sum::<f64>()
+                .sqrt(),
+        );
+        features::frame_positions(&set.skeleton, a, &mut p);
+        features::frame_positions(&set.skeleton, b, &mut p_hat);
+        joint_errors.extend(p.iter().zip(&p_hat).map(|(x, z)| x.distance(*z)));
+    }
+    ClipReconstruction {
+        features: y_hat,
+        joint_errors,
+        feature_errors,
+    }
+}
+
 /// Reconstructs every clip of `set` through `model` and measures both errors.
 pub fn reconstruction_errors(set: &FunctionalSet, model: &FittedReduction) -> ReconstructionErrors {
-    let (d, t, nj) = (set.dims, set.frames(), set.skeleton.num_joints());
+    let (t, nj) = (set.frames(), set.skeleton.num_joints());
     let sums: Vec<(f64, f64)> = (0..set.len())
         .into_par_iter()
         .map(|i| {
-            let y = set.curves(i);
-            let y_hat = set.fitter.evaluate(&model.reconstruct(set.clip(i)), d);
-            let mut feature = 0.0;
-            let mut joint = 0.0;
-            let mut p = vec![DVec3::ZERO; nj];
-            let mut p_hat = vec![DVec3::ZERO; nj];
-            for f in 0..t {
-                let (a, b) = (&y[f * d..(f + 1) * d], &y_hat[f * d..(f + 1) * d]);
-                feature += a
-                    .iter()
-                    .zip(b)
-                    .map(|(x, z)| (x - z) * (x - z))
-                    .sum::<f64>()
-                    .sqrt();
-                features::frame_positions(&set.skeleton, a, &mut p);
-                features::frame_positions(&set.skeleton, b, &mut p_hat);
-                joint += p
-                    .iter()
-                    .zip(&p_hat)
-                    .map(|(x, z)| x.distance(*z))
-                    .sum::<f64>();
-            }
+            let r = clip_reconstruction(set, i, model);
+            // Sums in the order of the frames, each frame's joints summed first.
+            let feature = r.feature_errors.iter().fold(0.0, |acc, e| acc + e);
+            let joint = r
+                .joint_errors
+                .chunks_exact(nj.max(1))
+                .fold(0.0, |acc, frame| acc + frame.iter().sum::<f64>());
             (feature, joint)
         })
         .collect();

@@ -13,7 +13,9 @@ pub use curves::{
     CsvColumns, CurveParams, CurveRow, CurveSummary, Fold, MeanSd, Split, curves_csv, error_curves,
     kfold_splits, make_folds, max_dims, summarize, train_test_split,
 };
-pub use errors::{ReconstructionErrors, reconstruction_errors};
+pub use errors::{
+    ClipReconstruction, ReconstructionErrors, clip_reconstruction, reconstruction_errors,
+};
 pub use latent::{
     LatentError, LatentMap, LatentParams, LatentReport, clip_labels, knn_agreement, latent_maps,
     trustworthiness, tsne, tsne_cached,

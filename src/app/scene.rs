@@ -6,8 +6,7 @@
 use egui::Color32;
 use glam::DVec3;
 
-use crate::database::Primitive;
-use crate::motion::{Side, Skeleton, StepParams, contact_frames, features, track_speeds};
+use crate::motion::{Side, Skeleton, StepParams, features, foot_contacts};
 
 /// What clicking an actor selects.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -195,53 +194,27 @@ impl Scene {
     }
 
     /// Sets the floor (the visual ground) from the actors' feet when none was given and
-    /// finds each actor's foot contacts with the segmenter's rule (its floor: the lowest
-    /// ankle of the actor).
+    /// finds each actor's foot contacts with the segmenter's rule
+    /// ([`crate::motion::foot_contacts`]: the same frames `segment` reports).
     pub fn finish_with_floor(&mut self, floor: Option<f64>) {
         let Some(sk) = &self.skeleton else { return };
-        let (nj, up) = (sk.num_joints(), sk.up.vector());
+        let nj = sk.num_joints();
         self.floor = floor.unwrap_or_else(|| {
-            lowest_foot_point(
+            crate::motion::lowest_foot_point(
                 sk,
-                &self.style,
                 self.actors.iter().map(|a| (&a.positions[..], a.offset)),
             )
         });
         let rule = StepParams::default();
-        let h = sk.height.max(f64::EPSILON);
         for a in &mut self.actors {
-            a.contacts = vec![[false; 2]; a.frames];
-            let tracks: Vec<(usize, Vec<DVec3>)> = self
-                .style
-                .feet
-                .iter()
-                .enumerate()
-                .filter_map(|(side, foot)| {
-                    let j = (*foot)?;
-                    Some((
-                        side,
-                        (0..a.frames).map(|f| a.positions[f * nj + j]).collect(),
-                    ))
-                })
-                .collect();
-            let ankle_floor = tracks
-                .iter()
-                .flat_map(|(_, t)| t.iter().map(|p| p.dot(up)))
-                .fold(f64::INFINITY, f64::min);
-            for (side, track) in &tracks {
-                let speeds = track_speeds(track, self.fps);
-                let on = contact_frames(
-                    track,
-                    &speeds,
-                    up,
-                    ankle_floor,
-                    rule.height_fraction * h,
-                    rule.speed_fraction * h,
-                );
-                for (c, on) in a.contacts.iter_mut().zip(on) {
-                    c[*side] = on;
+            a.contacts = match self.style.feet {
+                [Some(l), Some(r)] => {
+                    let track = |j: usize| (0..a.frames).map(|f| a.positions[f * nj + j]).collect();
+                    let tracks = [track(l), track(r)];
+                    foot_contacts(&tracks, self.fps, sk.up, sk.height, &rule).mask(a.frames)
                 }
-            }
+                _ => vec![[false; 2]; a.frames],
+            };
         }
     }
 
@@ -265,60 +238,6 @@ impl Scene {
     }
 }
 
-/// The floor under clips (each frames × joints positions, plus an offset): the lowest point of
-/// the feet and their descendant joints (toes); where a rig ends at the ankle, the ankle less
-/// 4 % of the height. 0 without feet or positions.
-pub fn lowest_foot_point<'a>(
-    sk: &Skeleton,
-    style: &SkeletonStyle,
-    clips: impl Iterator<Item = (&'a [DVec3], DVec3)>,
-) -> f64 {
-    let (nj, up) = (sk.num_joints(), sk.up.vector());
-    let chain = style.foot_chain(sk);
-    if chain.is_empty() || nj == 0 {
-        return 0.0;
-    }
-    let toes = chain.len() > style.feet.iter().flatten().count();
-    let lowest = clips
-        .flat_map(|(positions, offset)| {
-            positions
-                .chunks_exact(nj)
-                .flat_map(|frame| chain.iter().map(|&j| (frame[j] + offset).dot(up)))
-                .collect::<Vec<_>>()
-        })
-        .fold(f64::INFINITY, f64::min);
-    match (lowest.is_finite(), toes) {
-        (false, _) => 0.0,
-        (true, true) => lowest,
-        (true, false) => lowest - 0.04 * sk.height,
-    }
-}
-
-/// Clips whose feet measure a primitive's floor (evenly spaced).
-const FLOOR_CLIPS: usize = 64;
-
-/// The floor of a primitive: the median over up to [`FLOOR_CLIPS`] of its clips of each
-/// clip's lowest foot point (a median, so that one clip with a dipping foot or a raised root
-/// does not move the ground under all the others).
-pub fn primitive_floor(p: &Primitive) -> f64 {
-    let sk = &p.skeleton;
-    let style = SkeletonStyle::new(sk);
-    let n = p.num_clips();
-    let step = n.div_ceil(FLOOR_CLIPS).max(1);
-    let mut lowest: Vec<f64> = (0..n)
-        .step_by(step)
-        .map(|i| {
-            let c = features::clip_positions(sk, p.clip_features(i), p.frames);
-            lowest_foot_point(sk, &style, std::iter::once((&c[..], DVec3::ZERO)))
-        })
-        .collect();
-    if lowest.is_empty() {
-        return 0.0;
-    }
-    lowest.sort_by(f64::total_cmp);
-    lowest[lowest.len() / 2]
-}
-
 /// What the batches need to know about a skeleton, computed once per scene.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SkeletonStyle {
@@ -331,23 +250,6 @@ pub struct SkeletonStyle {
 }
 
 impl SkeletonStyle {
-    /// The feet and every joint below them (toes).
-    pub fn foot_chain(&self, sk: &Skeleton) -> Vec<usize> {
-        let mut in_chain = vec![false; sk.num_joints()];
-        for f in self.feet.iter().flatten() {
-            in_chain[*f] = true;
-        }
-        // Parents precede children.
-        for (j, joint) in sk.joints.iter().enumerate() {
-            if let Some(p) = joint.parent
-                && in_chain[p]
-            {
-                in_chain[j] = true;
-            }
-        }
-        (0..sk.num_joints()).filter(|&j| in_chain[j]).collect()
-    }
-
     pub fn new(sk: &Skeleton) -> SkeletonStyle {
         use crate::motion::{find_foot, find_hand, joint_side};
         SkeletonStyle {

@@ -84,6 +84,29 @@ impl Primitive {
         &self.features[n * s..(n + 1) * s]
     }
 
+    /// The floor height on the up axis: the median over up to 64 evenly spaced clips of each
+    /// clip's lowest foot point ([`crate::motion::lowest_foot_point`]); a median, so that one
+    /// clip with a dipping foot or a raised root does not move the ground under the others.
+    pub fn floor_height(&self) -> f64 {
+        const FLOOR_CLIPS: usize = 64;
+        let sk = &self.skeleton;
+        let n = self.num_clips();
+        let step = n.div_ceil(FLOOR_CLIPS).max(1);
+        let mut lowest: Vec<f64> = (0..n)
+            .step_by(step)
+            .map(|i| {
+                let c =
+                    crate::motion::features::clip_positions(sk, self.clip_features(i), self.frames);
+                crate::motion::lowest_foot_point(sk, std::iter::once((&c[..], glam::DVec3::ZERO)))
+            })
+            .collect();
+        if lowest.is_empty() {
+            return 0.0;
+        }
+        lowest.sort_by(f64::total_cmp);
+        lowest[lowest.len() / 2]
+    }
+
     /// Coefficients of clip `n` (K × D).
     pub fn clip_coefficients(&self, n: usize) -> &[f64] {
         let s = self.basis_size * self.dims;

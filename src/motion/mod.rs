@@ -17,6 +17,7 @@ pub mod features;
 mod fk;
 mod fk_adjoint;
 mod fk_lanes;
+mod floor;
 mod footlock;
 mod name_map;
 mod names;
@@ -33,14 +34,15 @@ pub use dtw::{Alignment, align, resample};
 pub use fk::{Pose, forward_kinematics};
 pub(crate) use fk_adjoint::{FkScratch, frame_error};
 pub(crate) use fk_lanes::LaneFrames;
+pub use floor::{foot_chain, lowest_foot_point};
 pub use footlock::{FootLockParams, FootLockReport, Leg, find_leg, lock_feet};
 pub use name_map::{NameFamily, NameMap};
 pub use names::{Side, find_foot, find_hand, find_upper_leg, joint_side, words};
 pub use normalize::{Placement, canonical_forward, heading, normalize_root};
 pub use rotation::{RotationOrder, euler_to_quat, quat_to_euler};
 pub use segment::{
-    Interval, SegmentError, Segmentation, Step, StepDirection, StepKind, StepParams,
-    contact_frames, segment_steps, track_speeds,
+    FootContacts, Interval, SegmentError, Segmentation, Step, StepDirection, StepKind, StepParams,
+    foot_contacts, segment_steps, track_speeds,
 };
 pub use skeleton::{EndSite, Joint, MotionError, Skeleton, Take, VaryingTranslation};
 pub use units::{Units, UpAxis, detect_up_axis_and_height};

@@ -162,7 +162,6 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
     }
     let fps = 1.0 / take.frame_time;
     let n = take.num_frames();
-    let up = sk.up.vector();
     let mut pose = Pose::new(sk);
     let mut tracks: [Vec<DVec3>; 2] = [Vec::with_capacity(n), Vec::with_capacity(n)];
     for f in 0..n {
@@ -170,33 +169,12 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
         tracks[0].push(pose.positions[feet[0]]);
         tracks[1].push(pose.positions[feet[1]]);
     }
-    let floor = tracks
-        .iter()
-        .flatten()
-        .map(|p| p.dot(up))
-        .fold(f64::INFINITY, f64::min);
     let h = sk.height.max(f64::EPSILON);
-    let height_threshold = params.height_fraction * h;
-    let speed_threshold = params.speed_fraction * h;
-    let frames_of = |s: f64| (s * fps).round() as usize;
-    let mut contacts: [Vec<Interval>; 2] = [Vec::new(), Vec::new()];
-    let mut speeds: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
-    for side in 0..2 {
-        speeds[side] = track_speeds(&tracks[side], fps);
-        let on = contact_frames(
-            &tracks[side],
-            &speeds[side],
-            up,
-            floor,
-            height_threshold,
-            speed_threshold,
-        );
-        contacts[side] = clean_intervals(
-            &intervals(&on),
-            frames_of(params.min_gap_s),
-            frames_of(params.min_contact_s).max(1),
-        );
-    }
+    let FootContacts {
+        contacts,
+        speeds,
+        speed_threshold,
+    } = foot_contacts(&tracks, fps, sk.up, sk.height, params);
     let mut steps = steps_from_contacts(&contacts, n, fps, params);
     for step in &mut steps {
         pose.compute(take, step.start);
@@ -221,6 +199,78 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
     })
 }
 
+/// Both feet's contacts by the rule of the module docs, as [`segment_steps`] finds them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FootContacts {
+    /// Left and right contact intervals, `start..end` in frames.
+    pub contacts: [Vec<Interval>; 2],
+    /// Per-frame foot speeds in file units per second (left, right).
+    pub speeds: [Vec<f64>; 2],
+    /// The speed threshold used, in file units per second.
+    pub speed_threshold: f64,
+}
+
+impl FootContacts {
+    /// Per frame, whether the left and the right foot are in contact (`frames` long).
+    pub fn mask(&self, frames: usize) -> Vec<[bool; 2]> {
+        let mut out = vec![[false; 2]; frames];
+        for (side, intervals) in self.contacts.iter().enumerate() {
+            for &(s, e) in intervals {
+                for m in &mut out[s.min(frames)..e.min(frames)] {
+                    m[side] = true;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The contacts of two ankle tracks (left, right; world positions per frame) at `fps`: the
+/// floor is the lowest ankle height of both, the thresholds scale with the standing `height`,
+/// short gaps are closed and short contacts dropped. One copy of the rule: the segmenter and
+/// the viewport's contact rings both call it.
+pub fn foot_contacts(
+    tracks: &[Vec<DVec3>; 2],
+    fps: f64,
+    up: UpAxis,
+    height: f64,
+    params: &StepParams,
+) -> FootContacts {
+    let up = up.vector();
+    let floor = tracks
+        .iter()
+        .flatten()
+        .map(|p| p.dot(up))
+        .fold(f64::INFINITY, f64::min);
+    let h = height.max(f64::EPSILON);
+    let height_threshold = params.height_fraction * h;
+    let speed_threshold = params.speed_fraction * h;
+    let frames_of = |s: f64| (s * fps).round() as usize;
+    let mut contacts: [Vec<Interval>; 2] = [Vec::new(), Vec::new()];
+    let mut speeds: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    for side in 0..2 {
+        speeds[side] = track_speeds(&tracks[side], fps);
+        let on = contact_frames(
+            &tracks[side],
+            &speeds[side],
+            up,
+            floor,
+            height_threshold,
+            speed_threshold,
+        );
+        contacts[side] = clean_intervals(
+            &intervals(&on),
+            frames_of(params.min_gap_s),
+            frames_of(params.min_contact_s).max(1),
+        );
+    }
+    FootContacts {
+        contacts,
+        speeds,
+        speed_threshold,
+    }
+}
+
 /// Per-frame speed of a joint track (central differences, one-sided at the ends), in units
 /// per second.
 pub fn track_speeds(track: &[DVec3], fps: f64) -> Vec<f64> {
@@ -239,8 +289,8 @@ pub fn track_speeds(track: &[DVec3], fps: f64) -> Vec<f64> {
 
 /// The contact rule, per frame: the foot is within `height_threshold` above `floor` and
 /// slower than `speed_threshold` (before the gap closing and short-contact filtering of
-/// [`segment_steps`]).
-pub fn contact_frames(
+/// [`foot_contacts`]).
+fn contact_frames(
     track: &[DVec3],
     speeds: &[f64],
     up: DVec3,

@@ -8,26 +8,7 @@ use crate::app::jobs::JobKind;
 use crate::app::state::Command;
 use crate::app::state::{AppState, CURVE_FOLDS};
 
-use super::model::METHODS;
-use crate::reduce::Method;
-
-/// One colour per method of [`CURVE_METHODS`] (the linear ones first, as [`METHODS`]).
-pub const METHOD_COLORS: [egui::Color32; 5] = [
-    egui::Color32::from_rgb(90, 170, 255),
-    egui::Color32::from_rgb(255, 160, 60),
-    egui::Color32::from_rgb(110, 220, 120),
-    egui::Color32::from_rgb(200, 130, 230),
-    egui::Color32::from_rgb(240, 90, 110),
-];
-
-/// Every method the curves can show: [`METHODS`], then the DP-BGPLVM.
-pub const CURVE_METHODS: [Method; 5] = [
-    METHODS[0],
-    METHODS[1],
-    METHODS[2],
-    METHODS[3],
-    Method::Gplvm,
-];
+use super::methods::{CURVE_METHODS, METHOD_COLORS};
 
 pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     let index = state.data.primitive_index();

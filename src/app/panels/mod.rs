@@ -7,6 +7,7 @@ pub mod data;
 pub mod gallery;
 pub mod latent;
 pub mod log;
+pub mod methods;
 pub mod model;
 pub mod playback;
 pub mod research;

@@ -7,10 +7,8 @@ use crate::app::state::Command;
 use crate::app::state::{AppState, Compare};
 use crate::reduce::Method;
 
+use super::methods::METHODS;
 use super::{curves, research};
-
-/// The methods the GUI offers: FPCA, normalized FPCA, SFPCA (the eq. 7 optimum), plain PCA.
-pub const METHODS: [Method; 4] = Method::ALL;
 
 /// Which researcher's view the panel shows below the model controls.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

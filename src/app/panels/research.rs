@@ -7,8 +7,7 @@ use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points};
 use crate::app::state::AppState;
 use crate::reduce::{Method, WeightSource};
 
-use super::curves::METHOD_COLORS;
-use super::model::METHODS;
+use super::methods::{METHOD_COLORS, METHODS};
 
 /// `log10(w / geometric mean of w)`: PCA of `W Y` does not change when every weight is scaled
 /// alike, so only these ratios matter.

@@ -72,7 +72,7 @@ impl LoadedData {
 
 /// The floor height of every primitive.
 fn floors(db: &PreparedDatabase) -> Vec<f64> {
-    db.primitives.iter().map(primitive_floor).collect()
+    db.primitives.iter().map(Primitive::floor_height).collect()
 }
 
 /// A whole source take, played with its cut clips marked on the timeline.
@@ -361,9 +361,4 @@ impl DataPart {
             }),
         ))
     }
-}
-
-/// The floor of a primitive (see [`crate::app::scene::primitive_floor`]).
-fn primitive_floor(p: &Primitive) -> f64 {
-    crate::app::scene::primitive_floor(p)
 }

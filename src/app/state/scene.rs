@@ -10,7 +10,6 @@ use glam::DVec3;
 use super::{AppState, Compare, Gallery, GallerySource, TakeView};
 use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Scene};
 use crate::database::{PreparedDatabase, Primitive};
-use crate::motion::features;
 use crate::reduce::{FunctionalSet, Method};
 use crate::stats::{MotionModel, SampledClip, Walk};
 
@@ -252,7 +251,7 @@ fn method_color(method: Method) -> egui::Color32 {
 }
 
 /// Clip `i` reconstructed by `model`, with its per-joint errors against the clip's spline
-/// fit (the curves the model was built on).
+/// fit (the curves the model was built on), from [`crate::analysis::clip_reconstruction`].
 fn reconstruction(
     p: &Primitive,
     i: usize,
@@ -261,23 +260,12 @@ fn reconstruction(
     color: egui::Color32,
     color_by_error: bool,
 ) -> Actor {
-    let sk = &p.skeleton;
     let set = FunctionalSet::from_primitive(p, Some(&[i]));
-    let truth = set.curves(0);
-    let rec = set
-        .fitter
-        .evaluate(&model.reduction.reconstruct(set.clip(0)), set.dims);
-    let mut actor = Actor::from_features(sk, label, &rec, color);
-    let target = features::clip_positions(sk, &truth, set.frames());
-    let errors: Vec<f64> = actor
-        .positions
-        .iter()
-        .zip(&target)
-        .map(|(a, b)| a.distance(*b))
-        .collect();
-    actor.mean_error = Some(errors.iter().sum::<f64>() / errors.len().max(1) as f64);
+    let r = crate::analysis::clip_reconstruction(&set, 0, &model.reduction);
+    let mut actor = Actor::from_features(&p.skeleton, label, &r.features, color);
+    actor.mean_error = Some(r.mean_joint_error());
     if color_by_error {
-        actor.joint_error = Some(errors);
+        actor.joint_error = Some(r.joint_errors);
     }
     actor
 }
@@ -299,7 +287,7 @@ pub fn build_scene(inputs: &SceneInputs) -> Scene {
     if let Some(walk) = &inputs.walk
         && walk.take.skeleton.num_joints() == nj
     {
-        scene.footprints = footprints(walk);
+        scene.footprints = walk.footprints.clone();
         scene.actors.push(Actor::from_take(
             &walk.take,
             format!("walk: {} steps", walk.steps.len()),
@@ -475,35 +463,4 @@ fn gallery_actors(
         }
     }
     scene.actors = actors;
-}
-/// The pinned ground position of each locked contact of a walk (mean ankle position over the
-/// run, on the floor).
-fn footprints(walk: &crate::stats::Walk) -> Vec<DVec3> {
-    let sk = &walk.take.skeleton;
-    let up = sk.up.vector();
-    let mut out = Vec::new();
-    for side in [crate::motion::Side::Left, crate::motion::Side::Right] {
-        let Some(foot) = crate::motion::find_foot(sk, side) else {
-            continue;
-        };
-        let track = &crate::analysis::joint_tracks(&walk.take, &[foot])[0];
-        let floor = track
-            .iter()
-            .map(|p| p.dot(up))
-            .fold(f64::INFINITY, f64::min);
-        let mut f = 0;
-        while f < walk.stance.len() {
-            if walk.stance[f] != Some(side) {
-                f += 1;
-                continue;
-            }
-            let start = f;
-            while f < walk.stance.len() && walk.stance[f] == Some(side) {
-                f += 1;
-            }
-            let mid = track[(start + f) / 2];
-            out.push(mid - up * (mid.dot(up) - floor));
-        }
-    }
-    out
 }

@@ -25,6 +25,7 @@ use std::time::Instant;
 use glam::{DQuat, DVec3};
 use rand::SeedableRng as _;
 
+mod footprints;
 mod plan;
 mod step;
 
@@ -169,6 +170,9 @@ pub struct Walk {
     pub targets: Vec<DVec3>,
     /// Per waypoint: the root's nearest ground approach (file units).
     pub waypoint_errors: Vec<f64>,
+    /// Where the feet are pinned: per stance run of each foot (left runs first), the mean
+    /// ground position of its ankle over the run, on the walk's floor (the lowest ankle).
+    pub footprints: Vec<DVec3>,
     /// What the user should know: missed waypoints, steps unlikely under their model.
     pub warnings: Vec<String>,
     pub seconds: f64,
@@ -428,10 +432,12 @@ pub fn synthesize_walk(
             ));
         }
     }
+    let footprints = footprints::footprints(&take, &stance);
     Ok(Walk {
         take,
         unlocked,
         steps,
+        footprints,
         stance,
         targets: planned.iter().map(|p| p.target).collect(),
         waypoint_errors,
