@@ -260,17 +260,6 @@ impl SkeletonStyle {
     }
 }
 
-/// The two horizontal axes of the ground for an up axis.
-pub fn ground_axes(up: DVec3) -> (DVec3, DVec3) {
-    if up.y.abs() > 0.5 {
-        (DVec3::X, DVec3::Z)
-    } else if up.z.abs() > 0.5 {
-        (DVec3::X, DVec3::Y)
-    } else {
-        (DVec3::Y, DVec3::Z)
-    }
-}
-
 /// Distinct actor colours.
 pub const ACTOR_COLORS: [Color32; 8] = [
     Color32::from_rgb(90, 170, 255),

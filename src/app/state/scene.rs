@@ -446,7 +446,7 @@ fn gallery_actors(
         }
     }
     let columns = (actors.len() as f64).sqrt().ceil().max(1.0) as usize;
-    let (ga, gb) = crate::app::scene::ground_axes(sk.up.vector());
+    let [ga, gb] = sk.up.ground_axes();
     let spacing = 0.9 * sk.height;
     let centre = (columns as f64 - 1.0) / 2.0;
     let rows = actors.len().div_ceil(columns);

@@ -9,7 +9,7 @@
 
 use glam::DVec3;
 
-use crate::app::scene::{Actor, Scene, error_color, ground_axes};
+use crate::app::scene::{Actor, Scene, error_color};
 use crate::app::state::DrawOptions;
 use crate::motion::{Side, Skeleton};
 
@@ -162,7 +162,7 @@ pub fn build(
     };
     let up = sk.up.vector();
     let h = sk.height.max(1e-9);
-    let (a, b) = ground_axes(up);
+    let [a, b] = sk.up.ground_axes();
     let s = grid_spacing.max(1e-9);
     let snap = |v: f64| (v / s).round() * s;
     let footprint = scene.footprint_radius();
@@ -484,7 +484,7 @@ mod tests {
             // The root's joint sphere is the first joint instance after the bones.
             let bones = batch.capsules.len() - sk.num_joints();
             let root = DVec3::from(glam::Vec3::from(batch.capsules[bones].a));
-            roots.push(root - up * root.dot(up));
+            roots.push(sk.up.on_ground(root));
         }
         let walked = scene.actors[0].positions[(scene.actors[0].frames - 1) * sk.num_joints()]
             .distance(scene.actors[0].positions[0]);

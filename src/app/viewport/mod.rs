@@ -280,7 +280,7 @@ impl Viewport {
             a.shown_pose_at(fraction, sk.num_joints(), up, options.in_place, &mut pose);
             let r = pose[0];
             let height = camera.target.dot(up);
-            let goal = r - up * r.dot(up) + up * height;
+            let goal = sk.up.on_ground(r) + up * height;
             let dt = ui.input(|i| i.stable_dt).min(0.1) as f64;
             camera.follow(goal, dt);
             if camera.target.distance(goal) > 1e-3 * sk.height {
