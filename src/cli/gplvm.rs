@@ -7,7 +7,7 @@ use std::path::Path;
 use super::CliResult;
 use crate::reduce::gplvm::{DiscriminativePrior, GplvmParameters, Observations, objective};
 
-use super::evaluate_npz::{Npz, read_f64};
+use super::npz::{Npz, read_f64};
 
 fn array(npz: &mut Npz, path: &Path, name: &str) -> Result<(Vec<u64>, Vec<f64>), String> {
     read_f64(npz, name).map_err(|e| format!("{}: {e}", path.display()))

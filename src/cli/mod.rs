@@ -12,6 +12,7 @@ mod gplvm;
 mod info;
 mod latent;
 mod model;
+mod npz;
 mod paper_scale;
 mod positions;
 mod reduction_args;

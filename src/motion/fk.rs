@@ -77,3 +77,12 @@ pub fn forward_kinematics(
         }
     }
 }
+
+impl Take {
+    /// World positions of all joints at frame `f` (End Sites excluded).
+    pub fn positions(&self, f: usize) -> Vec<DVec3> {
+        let mut pose = Pose::new(&self.skeleton);
+        pose.compute(self, f);
+        pose.positions
+    }
+}

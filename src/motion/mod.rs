@@ -18,6 +18,7 @@ mod fk;
 mod fk_adjoint;
 mod fk_lanes;
 mod footlock;
+mod from_bvh;
 mod name_map;
 mod names;
 mod normalize;
@@ -34,6 +35,7 @@ pub use fk::{Pose, forward_kinematics};
 pub(crate) use fk_adjoint::{FkScratch, frame_error};
 pub(crate) use fk_lanes::LaneFrames;
 pub use footlock::{FootLockParams, FootLockReport, Leg, find_leg, lock_feet};
+pub use from_bvh::detect_up_axis_and_height;
 pub use name_map::{NameFamily, NameMap};
 pub use names::{Side, find_foot, find_hand, find_upper_leg, joint_side, words};
 pub use normalize::{Placement, canonical_forward, heading, normalize_root};
@@ -43,4 +45,4 @@ pub use segment::{
     contact_frames, segment_steps, track_speeds,
 };
 pub use skeleton::{EndSite, Joint, MotionError, Skeleton, Take, VaryingTranslation};
-pub use units::{Units, UpAxis, detect_up_axis_and_height};
+pub use units::{Units, UpAxis};

@@ -3,8 +3,7 @@
 
 use glam::{DQuat, DVec3};
 
-use super::units::{Units, UpAxis, detect_up_axis_and_height};
-use crate::bvh::{Bvh, NodeKind};
+use super::units::{Units, UpAxis};
 
 /// A ROOT or JOINT node.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -114,112 +113,6 @@ pub struct Take {
 }
 
 impl Take {
-    /// Converts a parsed file. Rotations honour each joint's own channel order.
-    pub fn from_bvh(bvh: &Bvh) -> Result<Take, MotionError> {
-        let roots = bvh
-            .nodes
-            .iter()
-            .filter(|n| n.kind == NodeKind::Root)
-            .count();
-        if roots == 0 {
-            return Err(MotionError::NoJoints);
-        }
-        if roots > 1 {
-            return Err(MotionError::MultipleRoots(roots));
-        }
-        // Map node index → joint index.
-        let mut joint_of_node = vec![usize::MAX; bvh.nodes.len()];
-        let mut joints = Vec::new();
-        let mut end_sites = Vec::new();
-        let mut channel_nodes = Vec::new();
-        for (i, node) in bvh.nodes.iter().enumerate() {
-            let offset = DVec3::from_array(node.offset);
-            match node.kind {
-                NodeKind::EndSite => {
-                    let parent = joint_of_node[node.parent.expect("End Sites have parents")];
-                    end_sites.push(EndSite {
-                        name: node.name.clone(),
-                        parent,
-                        offset,
-                    });
-                }
-                _ => {
-                    joint_of_node[i] = joints.len();
-                    channel_nodes.push(i);
-                    joints.push(Joint {
-                        name: node.name.clone(),
-                        parent: node.parent.map(|p| joint_of_node[p]),
-                        bone: offset,
-                    });
-                }
-            }
-        }
-        let nj = joints.len();
-        let frames = bvh.num_frames();
-        let mut root_translation = Vec::with_capacity(frames);
-        let mut rotations = Vec::with_capacity(frames * nj);
-        let mut translations: Vec<Vec<DVec3>> = vec![Vec::new(); nj];
-        for f in 0..frames {
-            let values = bvh.frame(f);
-            for (j, &ni) in channel_nodes.iter().enumerate() {
-                let node = &bvh.nodes[ni];
-                let chans = &values[node.first_channel..node.first_channel + node.channels.len()];
-                let pairs = node.channels.iter().copied().zip(chans.iter().copied());
-                rotations.push(super::rotation::euler_to_quat(pairs.clone()));
-                let has_position = node.channels.iter().any(|c| !c.is_rotation());
-                if j == 0 || has_position {
-                    let mut t = joints[j].bone;
-                    for (c, v) in pairs.filter(|(c, _)| !c.is_rotation()) {
-                        t[c.axis()] = v;
-                    }
-                    if j == 0 {
-                        root_translation.push(t);
-                    } else {
-                        translations[j].push(t);
-                    }
-                }
-            }
-        }
-        // Constant translation channels become bone vectors; varying ones are kept.
-        let mut varying = Vec::new();
-        for (j, values) in translations.into_iter().enumerate() {
-            let Some(&first) = values.first() else {
-                continue;
-            };
-            let scale = first.abs().max_element().max(1.0);
-            let constant = values
-                .iter()
-                .all(|v| (*v - first).abs().max_element() <= 1e-9 * scale);
-            if constant {
-                joints[j].bone = first;
-            } else {
-                varying.push(VaryingTranslation { joint: j, values });
-            }
-        }
-        if frames == 0 {
-            // Without frames, a joint's position channels have no value: keep the OFFSETs.
-            root_translation.clear();
-        }
-        let mut take = Take {
-            skeleton: Skeleton {
-                joints,
-                end_sites,
-                units: Units::Unknown,
-                up: UpAxis::Y,
-                height: 0.0,
-            },
-            frame_time: bvh.frame_time,
-            root_translation,
-            rotations,
-            varying,
-        };
-        let (up, height) = detect_up_axis_and_height(&take);
-        take.skeleton.up = up;
-        take.skeleton.height = height;
-        take.skeleton.units = Units::guess_from_height(height);
-        Ok(take)
-    }
-
     pub fn num_frames(&self) -> usize {
         self.root_translation.len()
     }
@@ -230,18 +123,50 @@ impl Take {
         &self.rotations[f * nj..(f + 1) * nj]
     }
 
-    /// World positions of all joints at frame `f` (End Sites excluded).
-    pub fn positions(&self, f: usize) -> Vec<DVec3> {
-        let mut pose = super::Pose::new(&self.skeleton);
-        pose.compute(self, f);
-        pose.positions
-    }
-
     /// Names of joints whose translation channels vary (reported by `info`).
     pub fn varying_joint_names(&self) -> Vec<&str> {
         self.varying
             .iter()
             .map(|v| self.skeleton.joints[v.joint].name.as_str())
             .collect()
+    }
+}
+
+impl Take {
+    /// Rescales every length of the take (bones, End Sites, root and varying translations,
+    /// height) from its units to `to`. Both units must be known: files in unknown units are
+    /// never mixed with others unconverted.
+    ///
+    /// ```
+    /// use motion_atlas::{bvh::Bvh, motion::{Take, Units}};
+    /// let text = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0.9 0\n";
+    /// let mut take = Take::from_bvh(&Bvh::parse(text.as_bytes()).unwrap()).unwrap();
+    /// take.skeleton.units = Units::Metres;
+    /// take.convert_units(Units::Centimetres).unwrap();
+    /// assert!((take.root_translation[0].y - 90.0).abs() < 1e-9);
+    /// ```
+    pub fn convert_units(&mut self, to: Units) -> Result<(), String> {
+        let from = self.skeleton.units;
+        if from == to {
+            return Ok(());
+        }
+        let (Some(a), Some(b)) = (from.cm_per_unit(), to.cm_per_unit()) else {
+            return Err(format!(
+                "cannot convert from {} to {}: the units are unknown (set `units` in a database description)",
+                from.short_name(),
+                to.short_name()
+            ));
+        };
+        let s = a / b;
+        let sk = &mut self.skeleton;
+        sk.joints.iter_mut().for_each(|j| j.bone *= s);
+        sk.end_sites.iter_mut().for_each(|e| e.offset *= s);
+        sk.height *= s;
+        sk.units = to;
+        self.root_translation.iter_mut().for_each(|t| *t *= s);
+        for v in &mut self.varying {
+            v.values.iter_mut().for_each(|t| *t *= s);
+        }
+        Ok(())
     }
 }

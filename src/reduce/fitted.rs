@@ -2,7 +2,7 @@
 
 use super::gplvm::FittedGplvm;
 use super::pca::Reduction;
-use super::sfpca::SfpcaReport;
+use super::sfpca_report::SfpcaReport;
 use super::{Method, WeightSource};
 
 /// A fitted reduction: what [`super::ReductionParams::fit`] returns, linear (the FPCA family)

@@ -23,6 +23,7 @@
 //! `Ĉ = L⁻ᵀ (μ + (X − μ) V Vᵀ) W⁻¹` (eq. 6).
 
 mod data;
+mod error;
 mod fitted;
 pub mod gplvm;
 mod params;
@@ -31,14 +32,19 @@ mod sfpca;
 #[cfg(test)]
 mod sfpca_dense;
 mod sfpca_fit;
+mod sfpca_params;
+mod sfpca_report;
 mod spectrum;
 
 pub use data::FunctionalSet;
+pub use error::ReduceError;
 pub use fitted::FittedReduction;
-pub use params::{MethodParams, ReductionParams, SfpcaParams, SfpcaSelection, WeightSharing};
-pub use pca::{ReduceError, Reduction, normalization_weights};
-pub use sfpca::{SfpcaObjective, SfpcaReport, sfpca_objective};
+pub use params::{MethodParams, ReductionParams};
+pub use pca::{Reduction, normalization_weights};
+pub use sfpca::{SfpcaObjective, sfpca_objective};
 pub use sfpca_fit::{WEIGHT_FIT_CLIPS, fit_sfpca_on};
+pub use sfpca_params::{SfpcaParams, SfpcaSelection, WeightSharing};
+pub use sfpca_report::SfpcaReport;
 
 /// The reduction methods.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]

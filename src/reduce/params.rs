@@ -2,10 +2,12 @@
 
 use super::Method;
 use super::data::FunctionalSet;
+use super::error::ReduceError;
 use super::fitted::FittedReduction;
 use super::gplvm::{GplvmParams, fit_gplvm};
-use super::pca::{ReduceError, Reduction};
+use super::pca::Reduction;
 use super::sfpca_fit::fit_sfpca;
+use super::sfpca_params::SfpcaParams;
 use crate::progress::Progress;
 
 /// A method with its settings.
@@ -126,97 +128,5 @@ impl ReductionParams {
             fixed => Reduction::fit_fixed(set, fixed.method(), self.dims)?,
         };
         Ok(FittedReduction::Linear(linear))
-    }
-}
-
-/// How many weights SFPCA optimizes.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum WeightSharing {
-    /// One weight per feature dimension (3 + 4 J, the paper's choice).
-    #[default]
-    PerDimension,
-    /// One weight for the root translation and one per joint, shared by its 4 quaternion
-    /// components (1 + J, the authors' code).
-    PerJoint,
-}
-
-/// Which weights an SFPCA fit keeps.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SfpcaSelection {
-    /// The eq. 7 optimum found by L-BFGS-B (the paper's method).
-    #[default]
-    Optimum,
-    /// Best-of: whichever of the optimum and its two start points (all-ones, normalization)
-    /// has the lowest mean joint distance on the training clips. Eq. 7 minimizes the *squared*
-    /// distance, so a start point can have a lower *mean* distance; rows fitted this way are
-    /// named `sfpca-best`.
-    BestOf,
-}
-
-impl SfpcaSelection {
-    /// The name used by `--sfpca-select`: `optimum` or `best`.
-    pub fn name(self) -> &'static str {
-        match self {
-            SfpcaSelection::Optimum => "optimum",
-            SfpcaSelection::BestOf => "best",
-        }
-    }
-
-    pub fn from_name(s: &str) -> Option<SfpcaSelection> {
-        [SfpcaSelection::Optimum, SfpcaSelection::BestOf]
-            .into_iter()
-            .find(|m| m.name() == s)
-    }
-
-    /// The method name of rows fitted this way: `sfpca` or `sfpca-best`.
-    pub fn method_name(self) -> &'static str {
-        match self {
-            SfpcaSelection::Optimum => "sfpca",
-            SfpcaSelection::BestOf => "sfpca-best",
-        }
-    }
-
-    /// The label of figures and the GUI: `SFPCA` or `SFPCA best-of`.
-    pub fn method_label(self) -> &'static str {
-        match self {
-            SfpcaSelection::Optimum => "SFPCA",
-            SfpcaSelection::BestOf => "SFPCA best-of",
-        }
-    }
-}
-
-/// SFPCA settings (the number of dims is [`super::ReductionParams::dims`]).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SfpcaParams {
-    pub sharing: WeightSharing,
-    /// Maximum L-BFGS-B iterations.
-    pub max_iterations: usize,
-    /// Relative reduction of the objective below which it stops (L-BFGS-B `factr` × ε).
-    pub factr: f64,
-    /// Projected-gradient tolerance.
-    pub pgtol: f64,
-    /// Lower bound of every weight (the authors use 1e-4).
-    pub lower_bound: f64,
-    /// The eq. 7 optimum (default) or the best-of selection.
-    pub selection: SfpcaSelection,
-    /// Run L-BFGS-B from both start points (all-ones and normalization) and keep the lower
-    /// optimum, instead of from the better start point only.
-    #[serde(default)]
-    pub both_starts: bool,
-}
-
-impl Default for SfpcaParams {
-    fn default() -> SfpcaParams {
-        SfpcaParams {
-            sharing: WeightSharing::PerDimension,
-            max_iterations: 200,
-            factr: 1e7,
-            pgtol: 1e-10,
-            lower_bound: 1e-4,
-            selection: SfpcaSelection::Optimum,
-            both_starts: false,
-        }
     }
 }

@@ -8,39 +8,13 @@ use glam::DVec3;
 use pulp::WithSimd;
 use rayon::prelude::*;
 
-use super::WeightSource;
 use super::data::FunctionalSet;
-use super::params::SfpcaSelection;
-use super::pca::{ReduceError, coordinates};
+use super::error::ReduceError;
+use super::pca::coordinates;
 use super::spectrum::{
     EigenvectorForm, Spectrum, gram_lower, numerical_rank, spectrum_from_column_gram, thin_spectrum,
 };
 use crate::motion::{LaneFrames, features};
-
-/// What an SFPCA fit did.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SfpcaReport {
-    pub dims: usize,
-    /// Eq. 7 objective at the start point of the kept run (the better of ones and
-    /// normalization weights, or with [`super::SfpcaParams::both_starts`] the start of the lower
-    /// optimum).
-    pub objective_initial: f64,
-    /// Eq. 7 objective at the kept weights.
-    pub objective: f64,
-    /// Gradient evaluations (≈ iterations).
-    pub iterations: usize,
-    /// Objective evaluations.
-    pub evaluations: usize,
-    pub seconds: f64,
-    /// The start point: [`WeightSource::Ones`] or [`WeightSource::Normalization`].
-    pub start: WeightSource,
-    /// The kept weights: [`WeightSource::Optimum`], or with [`SfpcaSelection::BestOf`] possibly
-    /// a start point.
-    pub kept: WeightSource,
-    pub selection: SfpcaSelection,
-    /// The optimizer's stopping message.
-    pub message: String,
-}
 
 /// The eq. 7 objective on a fixed training set, with its analytic gradient.
 pub struct SfpcaObjective<'a> {

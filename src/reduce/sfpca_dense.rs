@@ -3,7 +3,7 @@
 
 use faer::Mat;
 
-use super::pca::ReduceError;
+use super::error::ReduceError;
 use super::sfpca::SfpcaObjective;
 use super::spectrum::top_eigen;
 

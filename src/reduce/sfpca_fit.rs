@@ -6,9 +6,11 @@ use std::time::Instant;
 use rand::SeedableRng as _;
 
 use super::data::FunctionalSet;
-use super::params::{SfpcaParams, SfpcaSelection, WeightSharing};
-use super::pca::{ReduceError, Reduction, method_weights};
-use super::sfpca::{SfpcaObjective, SfpcaReport, sfpca_objective};
+use super::error::ReduceError;
+use super::pca::{Reduction, method_weights};
+use super::sfpca::{SfpcaObjective, sfpca_objective};
+use super::sfpca_params::{SfpcaParams, SfpcaSelection, WeightSharing};
+use super::sfpca_report::SfpcaReport;
 use super::{Method, WeightSource};
 use crate::progress::Progress;
 

@@ -13,7 +13,7 @@ use faer::linalg::evd::{self, ComputeEigenvectors, SelfAdjointEvdParams};
 use faer::linalg::householder;
 use faer::{Conj, Mat, Side, Spec};
 
-use super::pca::ReduceError;
+use super::error::ReduceError;
 
 /// The lower triangle (diagonal included) of `A Aᵀ`, the rest zero: what
 /// `self_adjoint_eigen(Side::Lower)` reads, for half the products of the full Gram matrix.

@@ -6,7 +6,6 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::StatsError;
 use super::covariance::Covariance;
-use super::em::{FittedRun, checked_regularizer, em, fit_run};
 use crate::vector_exp::log_sum_exp;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
@@ -237,12 +236,6 @@ impl Gmm {
         lp
     }
 
-    /// Mean `log P(x)` over the rows of `data` (n × d), by blocks of points (the E step's
-    /// batched densities; equal to the mean of [`Gmm::log_density`] up to rounding).
-    pub fn mean_log_likelihood(&self, data: &[f64]) -> f64 {
-        super::em::mean_log_likelihood(self, data)
-    }
-
     /// Free parameters: `k − 1 + k d + k d (d + 1) / 2`.
     pub fn num_parameters(&self) -> usize {
         let (k, d) = (self.components(), self.dims);
@@ -298,39 +291,5 @@ impl Gmm {
         let c = self.pick_component(rng);
         self.sample_component(c, rng, out);
         c
-    }
-
-    /// Fits by EM: k-means++ labels start each run, then E and M steps until the mean
-    /// log-likelihood stops improving. Covariances get `reg` on the diagonal. Of the
-    /// `params.runs` runs the one with the highest likelihood is kept.
-    pub fn fit(data: &[f64], d: usize, params: &GmmParams) -> Result<Gmm, StatsError> {
-        let reg = checked_regularizer(data, d, params)?;
-        let (n, k) = (data.len() / d, params.components);
-        if k == 0 || k > n {
-            return Err(StatsError::Components {
-                components: k,
-                points: n,
-            });
-        }
-        let mut best: Option<FittedRun> = None;
-        for run in 0..params.runs.max(1) {
-            let fitted = fit_run(data, d, params, reg, run)?;
-            if best
-                .as_ref()
-                .is_none_or(|b| fitted.mean_log_likelihood > b.mean_log_likelihood)
-            {
-                best = Some(fitted);
-            }
-        }
-        Ok(best.expect("at least one run").gmm)
-    }
-
-    /// EM on `data` (n × d) started from this mixture instead of from k-means++: one run,
-    /// with the tolerance, iteration cap and regularizer of `params`. What
-    /// [`super::select_by_bic_with`] does on all points after choosing the number of components
-    /// on a subset ([`super::BicSearch::max_points`]).
-    pub fn refine(&self, data: &[f64], params: &GmmParams) -> Result<Gmm, StatsError> {
-        let reg = checked_regularizer(data, self.dims, params)?;
-        em(data, self.dims, self.clone(), params, reg)
     }
 }

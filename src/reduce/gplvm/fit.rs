@@ -3,8 +3,10 @@
 
 use faer::Mat;
 
-use super::bound::{GplvmParameters, Observations, bound, posterior, rbf_cross};
+use super::bound::{Observations, bound, posterior, rbf_cross};
+use super::logexp::{logexp, logexp_inverse, logexp_slope};
 use super::numpy_rng::numpy_permutation;
+use super::params::GplvmParameters;
 use super::prior::DiscriminativePrior;
 use crate::progress::Progress;
 use crate::reduce::{FunctionalSet, ReduceError};
@@ -80,19 +82,6 @@ pub fn objective(
     }
 }
 
-/// GPy's `Logexp` transform of positive parameters: x = ln(1 + eᶿ).
-pub(super) fn logexp(t: f64) -> f64 {
-    if t > 36.0 { t } else { t.exp().ln_1p() }
-}
-
-pub(super) fn logexp_inverse(x: f64) -> f64 {
-    if x > 36.0 { x } else { x.exp_m1().ln() }
-}
-
-pub(super) fn logexp_slope(t: f64) -> f64 {
-    1.0 / (1.0 + (-t).exp())
-}
-
 /// What the optimizer did (the `gplvm` entries of `evaluate-npz --json`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct GplvmReport {
@@ -129,7 +118,7 @@ pub struct FittedGplvm {
     pub seconds: f64,
     /// What projecting new clips needs, computed on first use (not saved).
     #[serde(skip)]
-    pub(super) new_point_terms: super::infer::NewPointCache,
+    pub(super) new_point_terms: super::new_point::NewPointCache,
 }
 
 /// Gram-orthonormal coordinates of every clip (N × K·D, row-major per clip: Lᵀ C).

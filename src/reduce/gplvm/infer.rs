@@ -6,32 +6,16 @@
 //! with W = β Σ⁻¹ Ψ1ᵀ Y the woodbury vector (M × P) of the training fit, by L-BFGS-B from the
 //! variational posterior of the nearest training clip (GPy's `init = "L2"`).
 
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 
 use faer::Mat;
 
-use super::bound::{GplvmParameters, Observations, posterior};
-use super::fit::{FittedGplvm, logexp, logexp_inverse, logexp_slope};
+use super::bound::{Observations, posterior};
+use super::fit::FittedGplvm;
+use super::logexp::{logexp, logexp_inverse, logexp_slope};
+use super::new_point::NewPointTerms;
+use super::params::GplvmParameters;
 use super::psi::{PsiGradient, psi_gradient, psi1, psi2};
-
-/// The parts of F* that do not depend on the new point.
-#[derive(Debug)]
-pub(super) struct NewPointTerms {
-    beta: f64,
-    /// ∂F*/∂Ψ2 = ½β (D (Kmm⁻¹ − Σ⁻¹) − W Wᵀ), M × M.
-    g_psi2: Mat<f64>,
-}
-
-/// A lazily computed [`NewPointTerms`]: not saved with the model, equal for any two models
-/// (it is a function of the rest).
-#[derive(Clone, Debug, Default)]
-pub(crate) struct NewPointCache(OnceLock<Option<Arc<NewPointTerms>>>);
-
-impl PartialEq for NewPointCache {
-    fn eq(&self, _: &NewPointCache) -> bool {
-        true
-    }
-}
 
 /// The latent distribution inferred for one new observation.
 #[derive(Clone, Debug, PartialEq)]

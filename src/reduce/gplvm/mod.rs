@@ -8,17 +8,21 @@
 mod bound;
 mod fit;
 mod infer;
+mod logexp;
+mod new_point;
 mod numpy_rng;
+mod params;
 mod prior;
 mod psi;
 
-pub use bound::{BoundError, GplvmParameters, KMM_JITTER, Observations, bound};
+pub use bound::{BoundError, KMM_JITTER, Observations, bound};
 pub use fit::{
     FittedGplvm, GplvmParams, GplvmReport, coordinates, fit_gplvm, initial_parameters, objective,
     optimize, prior_labels,
 };
 pub use infer::InferredPoint;
 pub use numpy_rng::numpy_permutation;
+pub use params::GplvmParameters;
 pub use prior::DiscriminativePrior;
 
 /// Random observations (N × P, row-major, uncentred) and parameters for the unit tests.

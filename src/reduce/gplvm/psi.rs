@@ -8,7 +8,7 @@
 use faer::linalg::matmul;
 use faer::{Accum, Mat, MatRef, Par};
 
-use super::bound::GplvmParameters;
+use super::params::GplvmParameters;
 use crate::vector_exp::{exp_in_place, exp_into};
 
 /// Ψ1 (N × M) of the RBF kernel under q(X).
