@@ -539,7 +539,7 @@ fn constraint_syntax_errors_are_clear() {
         ("Hand_R=1,2,3", "expected JOINT@FRAME"),
         ("Hand_R@last=1,2,nan", "expected JOINT@FRAME"),
     ] {
-        let e = Constraint::parse(bad, &model).unwrap_err();
+        let e = Constraint::parse(bad, &model).unwrap_err().to_string();
         assert!(e.contains(says), "{bad}: {e}");
     }
 }

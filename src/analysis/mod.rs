@@ -19,6 +19,6 @@ pub use latent::{
     trustworthiness, tsne, tsne_cached,
 };
 pub use skate::{
-    CapturedSteps, FootSkate, SkateParams, captured_steps, foot_skate, joint_tracks,
-    max_joint_displacements,
+    CapturedSteps, CapturedStepsError, FootSkate, SkateParams, captured_steps, foot_skate,
+    joint_tracks, max_joint_displacements,
 };

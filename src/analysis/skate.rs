@@ -8,7 +8,10 @@
 
 use glam::DVec3;
 
-use crate::motion::{Pose, Side, StepKind, StepParams, Take, UpAxis, find_foot, segment_steps};
+use crate::motion::{
+    MotionError, Pose, SegmentError, Side, StepKind, StepParams, Take, UpAxis, find_foot,
+    segment_steps,
+};
 
 /// Foot-skate figures of one or more feet over one or more clips.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -134,6 +137,25 @@ impl CapturedSteps {
     }
 }
 
+/// Why [`captured_steps`] cannot measure a file.
+#[derive(Debug, thiserror::Error)]
+pub enum CapturedStepsError {
+    #[error(transparent)]
+    Bvh(#[from] crate::bvh::BvhError),
+    #[error("{}: {source}", path.display())]
+    Motion {
+        path: std::path::PathBuf,
+        source: MotionError,
+    },
+    #[error("{}: {source}", path.display())]
+    Segment {
+        path: std::path::PathBuf,
+        source: SegmentError,
+    },
+    #[error("no foot joint")]
+    NoFoot,
+}
+
 /// Cuts the `side`-stance steps of `kinds` from BVH files with the default step rule (as a
 /// database's `steps` rule does) and measures them (`cm_per_unit` for the skate thresholds).
 pub fn captured_steps(
@@ -141,18 +163,25 @@ pub fn captured_steps(
     side: Side,
     kinds: &[StepKind],
     cm_per_unit: f64,
-) -> Result<CapturedSteps, String> {
+) -> Result<CapturedSteps, CapturedStepsError> {
     let mut out = CapturedSteps::default();
     let params = SkateParams::from_cm_per_unit(cm_per_unit);
     for path in files {
-        let bvh = crate::bvh::Bvh::from_path(path).map_err(|e| e.to_string())?;
-        let mut take = Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", path.display()))?;
+        let bvh = crate::bvh::Bvh::from_path(path)?;
+        let mut take = Take::from_bvh(&bvh).map_err(|source| CapturedStepsError::Motion {
+            path: path.clone(),
+            source,
+        })?;
         if let Some(promoted) = take.promote_moving_child_root() {
             take = promoted;
         }
-        let seg = segment_steps(&take, &StepParams::default())
-            .map_err(|e| format!("{}: {e}", path.display()))?;
-        let foot = find_foot(&take.skeleton, side).ok_or("no foot joint")?;
+        let seg = segment_steps(&take, &StepParams::default()).map_err(|source| {
+            CapturedStepsError::Segment {
+                path: path.clone(),
+                source,
+            }
+        })?;
+        let foot = find_foot(&take.skeleton, side).ok_or(CapturedStepsError::NoFoot)?;
         let track = &joint_tracks(&take, &[foot])[0];
         let fps = 1.0 / take.frame_time;
         for s in seg

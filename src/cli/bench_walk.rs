@@ -87,7 +87,8 @@ pub fn models_captured(models: &[&MotionModel]) -> Result<CapturedSteps, String>
         let Some(steps) = &m.steps else { continue };
         let files: Vec<PathBuf> = m.source.files.iter().map(PathBuf::from).collect();
         let cm = m.skeleton.units.cm_per_unit().unwrap_or(1.0);
-        let c = captured_steps(&files, steps.stance, &steps.kinds, cm)?;
+        let c =
+            captured_steps(&files, steps.stance, &steps.kinds, cm).map_err(|e| e.to_string())?;
         all.steps += c.steps;
         all.skate.add(c.skate);
         all.displacements.extend(c.displacements);

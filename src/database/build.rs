@@ -359,7 +359,14 @@ pub fn build_primitive(
     for (path, take, _) in &mut loaded[1..] {
         let mismatch = names
             .topology_difference(&skeleton, &take.skeleton)
-            .map_or_else(|| take.convert_units(skeleton.units).err(), Some);
+            .map_or_else(
+                || {
+                    take.convert_units(skeleton.units)
+                        .err()
+                        .map(|e| e.to_string())
+                },
+                Some,
+            );
         if let Some(reason) = mismatch {
             return Err(DatabaseError::MixedSkeletons {
                 primitive: p.name.clone(),

@@ -119,8 +119,8 @@ fn cache_file(config: &DatabaseConfig, dir: &Path) -> PathBuf {
 }
 
 /// Encodes a prepared database with header and checksum.
-pub fn encode(db: &PreparedDatabase, fingerprint: u64) -> Result<Vec<u8>, String> {
-    let payload = postcard::to_stdvec(db).map_err(|e| e.to_string())?;
+pub fn encode(db: &PreparedDatabase, fingerprint: u64) -> Result<Vec<u8>, postcard::Error> {
+    let payload = postcard::to_stdvec(db)?;
     let mut out = Vec::with_capacity(payload.len() + 20);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -130,24 +130,35 @@ pub fn encode(db: &PreparedDatabase, fingerprint: u64) -> Result<Vec<u8>, String
     Ok(out)
 }
 
+/// Why a cache file cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum CacheError {
+    #[error("not a Motion Atlas database cache")]
+    NotACache,
+    #[error("cache format {found}, this build reads {}", FORMAT_VERSION)]
+    Version { found: u32 },
+    #[error("checksum mismatch (corrupted cache)")]
+    Checksum,
+    #[error("cannot decode: {0}")]
+    Decode(#[from] postcard::Error),
+}
+
 /// Decodes a cache file; `Err` says why it cannot be used.
-pub fn decode(bytes: &[u8]) -> Result<(u64, PreparedDatabase), String> {
+pub fn decode(bytes: &[u8]) -> Result<(u64, PreparedDatabase), CacheError> {
     if bytes.len() < 20 || &bytes[..4] != MAGIC {
-        return Err("not a Motion Atlas database cache".into());
+        return Err(CacheError::NotACache);
     }
     let version = u32::from_le_bytes(bytes[4..8].try_into().expect("4 bytes"));
     if version != FORMAT_VERSION {
-        return Err(format!(
-            "cache format {version}, this build reads {FORMAT_VERSION}"
-        ));
+        return Err(CacheError::Version { found: version });
     }
     let crc = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
     let fingerprint = u64::from_le_bytes(bytes[12..20].try_into().expect("8 bytes"));
     let payload = &bytes[20..];
     if crc32fast::hash(payload) != crc {
-        return Err("checksum mismatch (corrupted cache)".into());
+        return Err(CacheError::Checksum);
     }
-    let db = postcard::from_bytes(payload).map_err(|e| format!("cannot decode: {e}"))?;
+    let db = postcard::from_bytes(payload)?;
     Ok((fingerprint, db))
 }
 
@@ -170,10 +181,12 @@ pub fn load_or_build(
         return Ok((db, CacheOutcome::Hit(file)));
     }
     let db = build_database(config, progress)?;
-    let outcome = match encode(&db, print).and_then(|bytes| {
-        std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
-        crate::fsio::write_atomic(&file, &bytes).map_err(|e| e.to_string())
-    }) {
+    let outcome = match encode(&db, print)
+        .map_err(|e| e.to_string())
+        .and_then(|bytes| {
+            std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+            crate::fsio::write_atomic(&file, &bytes).map_err(|e| e.to_string())
+        }) {
         Ok(()) => CacheOutcome::Built(file),
         Err(e) => CacheOutcome::BuiltNotCached(e),
     };

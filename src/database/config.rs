@@ -206,8 +206,8 @@ impl DatabaseConfig {
 
     /// The database's name: `name`, or the file stem.
     /// The description as TOML (what `save` writes).
-    pub fn to_toml(&self) -> Result<String, String> {
-        toml::to_string_pretty(self).map_err(|e| e.to_string())
+    pub fn to_toml(&self) -> Result<String, toml::ser::Error> {
+        toml::to_string_pretty(self)
     }
 
     /// After editing fields: regenerates `text`, which the cache fingerprints, so an edited

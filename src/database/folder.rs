@@ -28,7 +28,7 @@ use rayon::prelude::*;
 
 use super::{DatabaseConfig, DatabaseError, PreparedDatabase, Progress, Rule, load_or_build};
 use crate::bvh::Bvh;
-use crate::motion::{NameMap, Side, StepDirection, Take, Units, find_foot};
+use crate::motion::{MotionError, NameMap, Side, StepDirection, Take, Units, find_foot};
 
 /// Fewest frames a whole file needs to be a clip (a cubic B-spline fit).
 const MIN_FRAMES: usize = 4;
@@ -172,9 +172,23 @@ struct Scanned {
     frames: usize,
 }
 
-fn scan_one(path: &Path, names: &NameMap) -> Result<Scanned, String> {
-    let bvh = Bvh::from_path(path).map_err(|e| e.to_string())?;
-    let mut take = Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", path.display()))?;
+/// Why a file is left out of the scan.
+#[derive(Debug, thiserror::Error)]
+enum ScanError {
+    #[error(transparent)]
+    Bvh(#[from] crate::bvh::BvhError),
+    #[error("{}: {source}", path.display())]
+    Motion { path: PathBuf, source: MotionError },
+    #[error("cancelled")]
+    Cancelled,
+}
+
+fn scan_one(path: &Path, names: &NameMap) -> Result<Scanned, ScanError> {
+    let bvh = Bvh::from_path(path)?;
+    let mut take = Take::from_bvh(&bvh).map_err(|source| ScanError::Motion {
+        path: path.to_path_buf(),
+        source,
+    })?;
     if let Some(promoted) = take.promote_moving_child_root() {
         take = promoted;
     }
@@ -218,11 +232,11 @@ pub fn scan_files(
     let names = NameMap::new(params.joint_names.clone());
     let done = std::sync::atomic::AtomicUsize::new(0);
     progress.report("reading files", 0, files.len());
-    let scanned: Vec<Result<Scanned, String>> = files
+    let scanned: Vec<Result<Scanned, ScanError>> = files
         .par_iter()
         .map(|f| {
             if progress.is_cancelled() {
-                return Err("cancelled".into());
+                return Err(ScanError::Cancelled);
             }
             let r = scan_one(f, &names);
             let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -242,6 +256,7 @@ pub fn scan_files(
         let s = match s {
             Ok(s) => s,
             Err(reason) => {
+                let reason = reason.to_string();
                 scan.unplaced.push(UnplacedFile { file, reason });
                 continue;
             }

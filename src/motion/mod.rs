@@ -45,4 +45,4 @@ pub use segment::{
     contact_frames, segment_steps, track_speeds,
 };
 pub use skeleton::{EndSite, Joint, MotionError, Skeleton, Take, VaryingTranslation};
-pub use units::{Units, UpAxis};
+pub use units::{Units, UnitsError, UpAxis};

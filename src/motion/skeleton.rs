@@ -3,7 +3,7 @@
 
 use glam::{DQuat, DVec3};
 
-use super::units::{Units, UpAxis};
+use super::units::{Units, UnitsError, UpAxis};
 
 /// A ROOT or JOINT node.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -145,17 +145,13 @@ impl Take {
     /// take.convert_units(Units::Centimetres).unwrap();
     /// assert!((take.root_translation[0].y - 90.0).abs() < 1e-9);
     /// ```
-    pub fn convert_units(&mut self, to: Units) -> Result<(), String> {
+    pub fn convert_units(&mut self, to: Units) -> Result<(), UnitsError> {
         let from = self.skeleton.units;
         if from == to {
             return Ok(());
         }
         let (Some(a), Some(b)) = (from.cm_per_unit(), to.cm_per_unit()) else {
-            return Err(format!(
-                "cannot convert from {} to {}: the units are unknown (set `units` in a database description)",
-                from.short_name(),
-                to.short_name()
-            ));
+            return Err(UnitsError::Unknown { from, to });
         };
         let s = a / b;
         let sk = &mut self.skeleton;

@@ -2,6 +2,17 @@
 
 use glam::DVec3;
 
+/// Why a take cannot be converted to other units ([`super::Take::convert_units`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum UnitsError {
+    #[error(
+        "cannot convert from {} to {}: the units are unknown (set `units` in a database description)",
+        from.short_name(),
+        to.short_name()
+    )]
+    Unknown { from: Units, to: Units },
+}
+
 /// Length unit of a file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Units {

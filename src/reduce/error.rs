@@ -1,4 +1,5 @@
-//! [`ReduceError`]: why a reduction cannot be fitted.
+//! [`ReduceError`]: why a reduction cannot be fitted; [`InvalidReduction`]: why a decoded one
+//! is not used.
 
 /// Why a reduction cannot be fitted.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -25,4 +26,30 @@ pub enum ReduceError {
     Cancelled,
     #[error("the optimizer failed: {0}")]
     Optimizer(String),
+}
+
+/// Why a reduction read from a file is inconsistent ([`super::FittedReduction::validate`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum InvalidReduction {
+    #[error("reduction of K = {basis_size}, D = {feature_dims} for a model of K = {k}, D = {d}")]
+    Sizes {
+        basis_size: usize,
+        feature_dims: usize,
+        k: usize,
+        d: usize,
+    },
+    #[error("feature weights must be D finite positive numbers")]
+    Weights,
+    #[error("the Gram factor must be a K × K lower factor with a positive diagonal")]
+    GramFactor,
+    #[error("the reduction's mean must have K · D finite numbers")]
+    Mean,
+    #[error("principal directions must be K · D finite numbers each")]
+    Components,
+    #[error("component variances must be finite, one per direction")]
+    Variances,
+    #[error("GPLVM: inconsistent sizes")]
+    GplvmSizes,
+    #[error("GPLVM: a value is not finite or not positive")]
+    GplvmValues,
 }

@@ -1,5 +1,6 @@
 //! The fitted type of every reduction.
 
+use super::error::InvalidReduction;
 use super::gplvm::FittedGplvm;
 use super::pca::Reduction;
 use super::sfpca_report::SfpcaReport;
@@ -77,7 +78,7 @@ impl FittedReduction {
 
     /// Checks that every field is consistent with `k` basis functions and `d` feature
     /// dimensions, and finite.
-    pub fn validate(&self, k: usize, d: usize) -> Result<(), String> {
+    pub fn validate(&self, k: usize, d: usize) -> Result<(), InvalidReduction> {
         match self {
             FittedReduction::Linear(r) => r.validate(k, d),
             FittedReduction::Gplvm(g) => g.validate(k, d),

@@ -37,7 +37,7 @@ mod sfpca_report;
 mod spectrum;
 
 pub use data::FunctionalSet;
-pub use error::ReduceError;
+pub use error::{InvalidReduction, ReduceError};
 pub use fitted::FittedReduction;
 pub use params::{MethodParams, ReductionParams};
 pub use pca::{Reduction, normalization_weights};

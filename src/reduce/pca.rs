@@ -3,7 +3,7 @@
 use faer::Mat;
 
 use super::data::FunctionalSet;
-use super::error::ReduceError;
+use super::error::{InvalidReduction, ReduceError};
 use super::sfpca_report::SfpcaReport;
 use super::spectrum::{EigenvectorForm, numerical_rank, thin_spectrum};
 use super::{Method, WeightSource};
@@ -163,38 +163,38 @@ impl Reduction {
 
     /// Checks that every field is consistent and finite (a decoded file is never trusted):
     /// `k` basis functions and `d` feature dimensions expected.
-    pub fn validate(&self, k: usize, d: usize) -> Result<(), String> {
+    pub fn validate(&self, k: usize, d: usize) -> Result<(), InvalidReduction> {
         let m = k * d;
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if self.basis_size != k || self.feature_dims != d {
-            return Err(format!(
-                "reduction of K = {}, D = {} for a model of K = {k}, D = {d}",
-                self.basis_size, self.feature_dims
-            ));
+            return Err(InvalidReduction::Sizes {
+                basis_size: self.basis_size,
+                feature_dims: self.feature_dims,
+                k,
+                d,
+            });
         }
         if self.weights.len() != d || self.weights.iter().any(|w| !w.is_finite() || *w <= 0.0) {
-            return Err("feature weights must be D finite positive numbers".into());
+            return Err(InvalidReduction::Weights);
         }
         if self.gram_factor.len() != k * k
             || !finite(&self.gram_factor)
             || (0..k).any(|i| self.gram_factor[i * k + i] <= 0.0)
         {
-            return Err(
-                "the Gram factor must be a K × K lower factor with a positive diagonal".into(),
-            );
+            return Err(InvalidReduction::GramFactor);
         }
         if self.mean.len() != m || !finite(&self.mean) {
-            return Err("the reduction's mean must have K · D finite numbers".into());
+            return Err(InvalidReduction::Mean);
         }
         if self.components.is_empty() || self.components.iter().any(|c| c.len() != m || !finite(c))
         {
-            return Err("principal directions must be K · D finite numbers each".into());
+            return Err(InvalidReduction::Components);
         }
         if self.variances.len() != self.components.len()
             || self.variances.iter().any(|v| !v.is_finite() || *v < 0.0)
             || !self.total_variance.is_finite()
         {
-            return Err("component variances must be finite, one per direction".into());
+            return Err(InvalidReduction::Variances);
         }
         Ok(())
     }

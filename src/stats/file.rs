@@ -45,8 +45,8 @@ pub enum ModelFileError {
 }
 
 /// The model as bytes (header + payload).
-pub fn encode_model(model: &MotionModel) -> Result<Vec<u8>, String> {
-    let payload = postcard::to_stdvec(model).map_err(|e| e.to_string())?;
+pub fn encode_model(model: &MotionModel) -> Result<Vec<u8>, postcard::Error> {
+    let payload = postcard::to_stdvec(model)?;
     let mut out = Vec::with_capacity(HEADER + payload.len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&MODEL_FORMAT_VERSION.to_le_bytes());
@@ -91,17 +91,18 @@ pub fn decode_model(bytes: &[u8], path: &Path) -> Result<MotionModel, ModelFileE
             path: path.clone(),
             message: e.to_string(),
         })?;
-    model
-        .validate()
-        .map_err(|message| ModelFileError::Invalid { path, message })?;
+    model.validate().map_err(|e| ModelFileError::Invalid {
+        path,
+        message: e.to_string(),
+    })?;
     Ok(model)
 }
 
 /// Writes a model file atomically; returns its size in bytes.
 pub fn save_model(model: &MotionModel, path: &Path) -> Result<usize, ModelFileError> {
-    let bytes = encode_model(model).map_err(|message| ModelFileError::Decode {
+    let bytes = encode_model(model).map_err(|e| ModelFileError::Decode {
         path: path.to_path_buf(),
-        message,
+        message: e.to_string(),
     })?;
     crate::fsio::write_atomic(path, &bytes).map_err(|source| ModelFileError::Io {
         path: path.to_path_buf(),

@@ -32,16 +32,18 @@ pub use file::{
 };
 pub use gmm::{Gmm, GmmParams};
 pub use model::{
-    ModelParams, MotionModel, SampledClip, SourceSummary, build_models, normalize_quaternions,
-    take_bvh_bytes, write_take,
+    InvalidModel, ModelParams, MotionModel, SampledClip, SourceSummary, build_models,
+    normalize_quaternions, take_bvh_bytes, write_take,
 };
 pub use schedule::{expected_build_seconds, map_largest_first};
 pub use select::{
     BicSearch, CandidateScore, Selection, default_component_range, select_by_bic,
     select_by_bic_with,
 };
-pub use synthesis::{Constraint, FrameRef, Synthesis, SynthesisParams, synthesize};
-pub use temporal::{TemporalModel, TemporalParams, output_times};
+pub use synthesis::{
+    Constraint, ConstraintError, FrameRef, Synthesis, SynthesisParams, synthesize,
+};
+pub use temporal::{TemporalError, TemporalModel, TemporalParams, output_times};
 pub use walk::{Walk, WalkError, WalkModels, WalkParams, WalkStep, ground_point, synthesize_walk};
 
 /// Why a statistical model cannot be fitted or used.

@@ -11,12 +11,14 @@ use rand::Rng;
 use super::StatsError;
 use super::gmm::{Gmm, GmmParams};
 use super::select::{BicSearch, CandidateScore, default_component_range, select_by_bic_with};
-use super::temporal::{TemporalModel, TemporalParams, output_times};
+use super::temporal::{TemporalError, TemporalModel, TemporalParams, output_times};
 use crate::database::Primitive;
 use crate::functional::BSplineBasis;
 use crate::motion::{Skeleton, Take};
 use crate::progress::Progress;
-use crate::reduce::{FittedReduction, FunctionalSet, Method, ReductionParams, SfpcaReport};
+use crate::reduce::{
+    FittedReduction, FunctionalSet, InvalidReduction, Method, ReductionParams, SfpcaReport,
+};
 
 /// How to build a model.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -49,6 +51,29 @@ pub struct SourceSummary {
     /// Total size of the distinct source BVH files.
     pub bytes: u64,
     pub clips: Vec<String>,
+}
+
+/// Why a model read from a file is not used ([`MotionModel::validate`]).
+#[derive(Debug, thiserror::Error)]
+pub enum InvalidModel {
+    #[error("the skeleton is malformed (parents, bone vectors or height)")]
+    Skeleton,
+    #[error("the frame time must be a positive number")]
+    FrameTime,
+    #[error("{frames} canonical frames and K = {basis_size} do not make a spline basis")]
+    Basis { frames: usize, basis_size: usize },
+    #[error(transparent)]
+    Reduction(#[from] InvalidReduction),
+    #[error(transparent)]
+    Temporal(#[from] TemporalError),
+    #[error("the temporal scale must be a positive number")]
+    TemporalScale,
+    #[error(transparent)]
+    Mixture(#[from] StatsError),
+    #[error("a mixture of {mixture} dims for {latent} latent dims")]
+    MixtureDims { mixture: usize, latent: usize },
+    #[error("the training latent vectors are malformed")]
+    TrainingLatent,
 }
 
 /// A fitted motion model.
@@ -164,7 +189,7 @@ impl MotionModel {
     /// Checks that every field is consistent and finite: what [`super::decode_model`] runs on
     /// every file, so a corrupted model is a clear error, never NaN output. The mixture is
     /// rebuilt from its parameters (its Cholesky factors are not trusted).
-    pub fn validate(&mut self) -> Result<(), String> {
+    pub fn validate(&mut self) -> Result<(), InvalidModel> {
         let sk = &self.skeleton;
         let nj = sk.num_joints();
         if nj == 0
@@ -179,38 +204,38 @@ impl MotionModel {
                 .any(|e| e.parent >= nj || !e.offset.is_finite())
             || !(sk.height.is_finite() && sk.height > 0.0)
         {
-            return Err("the skeleton is malformed (parents, bone vectors or height)".into());
+            return Err(InvalidModel::Skeleton);
         }
         let d = crate::motion::features::dims(sk);
         if !(self.frame_time.is_finite() && self.frame_time > 0.0) {
-            return Err("the frame time must be a positive number".into());
+            return Err(InvalidModel::FrameTime);
         }
         if self.frames < 2
             || self.frames < self.basis_size
             || BSplineBasis::new(self.basis_size).is_none()
         {
-            return Err(format!(
-                "{} canonical frames and K = {} do not make a spline basis",
-                self.frames, self.basis_size
-            ));
+            return Err(InvalidModel::Basis {
+                frames: self.frames,
+                basis_size: self.basis_size,
+            });
         }
         self.reduction.validate(self.basis_size, d)?;
         self.temporal.validate(self.frames)?;
         if !(self.temporal_scale.is_finite() && self.temporal_scale > 0.0) {
-            return Err("the temporal scale must be a positive number".into());
+            return Err(InvalidModel::TemporalScale);
         }
-        self.gmm = self.gmm.revalidated().map_err(|e| e.to_string())?;
+        self.gmm = self.gmm.revalidated()?;
         let dims = self.latent_dims();
         if self.gmm.dims != dims {
-            return Err(format!(
-                "a mixture of {} dims for {dims} latent dims",
-                self.gmm.dims
-            ));
+            return Err(InvalidModel::MixtureDims {
+                mixture: self.gmm.dims,
+                latent: dims,
+            });
         }
         if !self.training_latent.len().is_multiple_of(dims)
             || self.training_latent.iter().any(|v| !v.is_finite())
         {
-            return Err("the training latent vectors are malformed".into());
+            return Err(InvalidModel::TrainingLatent);
         }
         Ok(())
     }

@@ -32,43 +32,64 @@ pub struct Constraint {
     pub orientation: Option<DQuat>,
 }
 
+/// Why a constraint's text cannot be read ([`Constraint::parse`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ConstraintError {
+    #[error("`{0}`: expected JOINT@FRAME=X,Y,Z[,QW,QX,QY,QZ], e.g. RightHand@last=10,140,30")]
+    Syntax(String),
+    #[error("`{text}`: no joint `{joint}` in the skeleton (joints: {joints})")]
+    UnknownJoint {
+        text: String,
+        joint: String,
+        joints: String,
+    },
+    #[error("`{text}`: frame `{frame}` is not a number or `last`")]
+    Frame { text: String, frame: String },
+    #[error(
+        "`{text}`: frame {frame} is past the longest clip the model makes ({longest} frames, 0..{last}); use `last` for the last frame",
+        last = .longest - 1
+    )]
+    PastTheEnd {
+        text: String,
+        frame: usize,
+        longest: usize,
+    },
+}
+
 impl Constraint {
     /// Parses `JOINT@FRAME=X,Y,Z` or `JOINT@FRAME=X,Y,Z,QW,QX,QY,QZ`; `FRAME` is a number
     /// (output frame, from 0) or `last`; positions are in file units, root-normalized space.
-    pub fn parse(text: &str, model: &MotionModel) -> Result<Constraint, String> {
-        let expected = "expected JOINT@FRAME=X,Y,Z[,QW,QX,QY,QZ], e.g. RightHand@last=10,140,30";
-        let (joint_frame, values) = text
-            .split_once('=')
-            .ok_or_else(|| format!("`{text}`: {expected}"))?;
-        let (joint, frame) = joint_frame
-            .split_once('@')
-            .ok_or_else(|| format!("`{text}`: {expected}"))?;
+    pub fn parse(text: &str, model: &MotionModel) -> Result<Constraint, ConstraintError> {
+        let syntax = || ConstraintError::Syntax(text.to_string());
+        let (joint_frame, values) = text.split_once('=').ok_or_else(syntax)?;
+        let (joint, frame) = joint_frame.split_once('@').ok_or_else(syntax)?;
         let joint = model.skeleton.joint_index(joint.trim()).ok_or_else(|| {
-            format!(
-                "`{text}`: no joint `{}` in the skeleton (joints: {})",
-                joint.trim(),
-                model
+            ConstraintError::UnknownJoint {
+                text: text.to_string(),
+                joint: joint.trim().to_string(),
+                joints: model
                     .skeleton
                     .joints
                     .iter()
                     .map(|j| j.name.as_str())
                     .collect::<Vec<_>>()
-                    .join(", ")
-            )
+                    .join(", "),
+            }
         })?;
         let frame = match frame.trim() {
             "last" => FrameRef::Last,
             f => {
-                let i: usize = f
-                    .parse()
-                    .map_err(|_| format!("`{text}`: frame `{f}` is not a number or `last`"))?;
+                let i: usize = f.parse().map_err(|_| ConstraintError::Frame {
+                    text: text.to_string(),
+                    frame: f.to_string(),
+                })?;
                 let longest = model.longest_clip_frames();
                 if i >= longest {
-                    return Err(format!(
-                        "`{text}`: frame {i} is past the longest clip the model makes \
-                         ({longest} frames, 0..{}); use `last` for the last frame",
-                        longest - 1
-                    ));
+                    return Err(ConstraintError::PastTheEnd {
+                        text: text.to_string(),
+                        frame: i,
+                        longest,
+                    });
                 }
                 FrameRef::Index(i)
             }
@@ -77,9 +98,9 @@ impl Constraint {
             .split(',')
             .map(|s| s.trim().parse::<f64>())
             .collect::<Result<_, _>>()
-            .map_err(|_| format!("`{text}`: {expected}"))?;
+            .map_err(|_| syntax())?;
         if v.iter().any(|x| !x.is_finite()) || !(v.len() == 3 || v.len() == 7) {
-            return Err(format!("`{text}`: {expected}"));
+            return Err(syntax());
         }
         let orientation =
             (v.len() == 7).then(|| DQuat::from_xyzw(v[4], v[5], v[6], v[3]).normalize());

@@ -29,6 +29,20 @@ pub struct TemporalModel {
 /// The longest clip a model may decode (source frames).
 pub const MAX_CLIP_FRAMES: f64 = 100_000.0;
 
+/// Why a temporal model is malformed ([`TemporalModel::validate`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TemporalError {
+    #[error("the temporal model must have {0} finite mean values")]
+    Mean(usize),
+    #[error("temporal components must be T finite numbers each, with variances")]
+    Components,
+    #[error(
+        "clip lengths must satisfy 1 ≤ shortest ≤ longest ≤ {} frames",
+        MAX_CLIP_FRAMES
+    )]
+    Lengths,
+}
+
 /// Temporal model settings.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TemporalParams {
@@ -130,12 +144,10 @@ impl TemporalModel {
 
     /// Checks sizes and finiteness, and bounds the clip lengths (a decoded file is never
     /// trusted: a sample's frame count comes from these).
-    pub fn validate(&self, frames: usize) -> Result<(), String> {
+    pub fn validate(&self, frames: usize) -> Result<(), TemporalError> {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         if self.frames != frames || self.mean.len() != frames || !finite(&self.mean) {
-            return Err(format!(
-                "the temporal model must have {frames} finite mean values"
-            ));
+            return Err(TemporalError::Mean(frames));
         }
         if self
             .components
@@ -144,7 +156,7 @@ impl TemporalModel {
             || self.variances.len() != self.components.len()
             || self.variances.iter().any(|v| !v.is_finite() || *v < 0.0)
         {
-            return Err("temporal components must be T finite numbers each, with variances".into());
+            return Err(TemporalError::Components);
         }
         let lengths_ok = self.min_length.is_finite()
             && self.max_length.is_finite()
@@ -152,9 +164,7 @@ impl TemporalModel {
             && self.min_length <= self.max_length
             && self.max_length <= MAX_CLIP_FRAMES;
         if !(lengths_ok && self.epsilon.is_finite() && self.epsilon > 0.0) {
-            return Err(format!(
-                "clip lengths must satisfy 1 ≤ shortest ≤ longest ≤ {MAX_CLIP_FRAMES} frames"
-            ));
+            return Err(TemporalError::Lengths);
         }
         Ok(())
     }

@@ -9,7 +9,7 @@ use super::numpy_rng::numpy_permutation;
 use super::params::GplvmParameters;
 use super::prior::DiscriminativePrior;
 use crate::progress::Progress;
-use crate::reduce::{FunctionalSet, ReduceError};
+use crate::reduce::{FunctionalSet, InvalidReduction, ReduceError};
 
 /// Settings of a DP-Bayesian GPLVM fit (defaults: the peer's, except the evaluation budget).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -495,7 +495,7 @@ impl FittedGplvm {
 
     /// Checks sizes against `k` basis functions and `d` feature dims, and that every number
     /// is finite and every variance positive (model files).
-    pub fn validate(&self, k: usize, d: usize) -> Result<(), String> {
+    pub fn validate(&self, k: usize, d: usize) -> Result<(), InvalidReduction> {
         let p = &self.params;
         let (q, m, n) = (p.dims, p.num_inducing(), p.num_points());
         let obs = k * d;
@@ -512,7 +512,7 @@ impl FittedGplvm {
             && self.variances.len() == q
             && self.training.len() == n * obs;
         if !ok {
-            return Err("GPLVM: inconsistent sizes".into());
+            return Err(InvalidReduction::GplvmSizes);
         }
         let finite = p
             .to_vector()
@@ -528,7 +528,7 @@ impl FittedGplvm {
             && p.noise_variance > 0.0
             && (0..k).all(|i| self.gram_factor[i * k + i] > 0.0);
         if !finite || !positive {
-            return Err("GPLVM: a value is not finite or not positive".into());
+            return Err(InvalidReduction::GplvmValues);
         }
         Ok(())
     }
