@@ -1,8 +1,9 @@
 //! The fitted type of every reduction.
 
+use super::error::InvalidReduction;
 use super::gplvm::FittedGplvm;
 use super::pca::Reduction;
-use super::sfpca::SfpcaReport;
+use super::sfpca_report::SfpcaReport;
 use super::{Method, WeightSource};
 
 /// A fitted reduction: what [`super::ReductionParams::fit`] returns, linear (the FPCA family)
@@ -77,7 +78,7 @@ impl FittedReduction {
 
     /// Checks that every field is consistent with `k` basis functions and `d` feature
     /// dimensions, and finite.
-    pub fn validate(&self, k: usize, d: usize) -> Result<(), String> {
+    pub fn validate(&self, k: usize, d: usize) -> Result<(), InvalidReduction> {
         match self {
             FittedReduction::Linear(r) => r.validate(k, d),
             FittedReduction::Gplvm(g) => g.validate(k, d),

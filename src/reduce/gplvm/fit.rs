@@ -3,11 +3,13 @@
 
 use faer::Mat;
 
-use super::bound::{GplvmParameters, Observations, bound, posterior, rbf_cross};
+use super::bound::{Observations, bound, posterior, rbf_cross};
+use super::logexp::{logexp, logexp_inverse, logexp_slope};
 use super::numpy_rng::numpy_permutation;
+use super::params::GplvmParameters;
 use super::prior::DiscriminativePrior;
 use crate::progress::Progress;
-use crate::reduce::{FunctionalSet, ReduceError};
+use crate::reduce::{FunctionalSet, InvalidReduction, ReduceError};
 
 /// Settings of a DP-Bayesian GPLVM fit (defaults: the peer's, except the evaluation budget).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -80,19 +82,6 @@ pub fn objective(
     }
 }
 
-/// GPy's `Logexp` transform of positive parameters: x = ln(1 + eᶿ).
-pub(super) fn logexp(t: f64) -> f64 {
-    if t > 36.0 { t } else { t.exp().ln_1p() }
-}
-
-pub(super) fn logexp_inverse(x: f64) -> f64 {
-    if x > 36.0 { x } else { x.exp_m1().ln() }
-}
-
-pub(super) fn logexp_slope(t: f64) -> f64 {
-    1.0 / (1.0 + (-t).exp())
-}
-
 /// What the optimizer did (the `gplvm` entries of `evaluate-npz --json`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct GplvmReport {
@@ -129,7 +118,7 @@ pub struct FittedGplvm {
     pub seconds: f64,
     /// What projecting new clips needs, computed on first use (not saved).
     #[serde(skip)]
-    pub(super) new_point_terms: super::infer::NewPointCache,
+    pub(super) new_point_terms: super::new_point::NewPointCache,
 }
 
 /// Gram-orthonormal coordinates of every clip (N × K·D, row-major per clip: Lᵀ C).
@@ -506,7 +495,7 @@ impl FittedGplvm {
 
     /// Checks sizes against `k` basis functions and `d` feature dims, and that every number
     /// is finite and every variance positive (model files).
-    pub fn validate(&self, k: usize, d: usize) -> Result<(), String> {
+    pub fn validate(&self, k: usize, d: usize) -> Result<(), InvalidReduction> {
         let p = &self.params;
         let (q, m, n) = (p.dims, p.num_inducing(), p.num_points());
         let obs = k * d;
@@ -523,7 +512,7 @@ impl FittedGplvm {
             && self.variances.len() == q
             && self.training.len() == n * obs;
         if !ok {
-            return Err("GPLVM: inconsistent sizes".into());
+            return Err(InvalidReduction::GplvmSizes);
         }
         let finite = p
             .to_vector()
@@ -539,7 +528,7 @@ impl FittedGplvm {
             && p.noise_variance > 0.0
             && (0..k).all(|i| self.gram_factor[i * k + i] > 0.0);
         if !finite || !positive {
-            return Err("GPLVM: a value is not finite or not positive".into());
+            return Err(InvalidReduction::GplvmValues);
         }
         Ok(())
     }
