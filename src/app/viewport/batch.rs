@@ -472,7 +472,6 @@ mod tests {
     fn in_place_keeps_the_root_over_its_start() {
         let scene = scene_of(1);
         let sk = scene.skeleton.as_ref().unwrap();
-        let up = sk.up.vector();
         let options = DrawOptions {
             in_place: true,
             ..DrawOptions::default()
