@@ -437,8 +437,8 @@ fn the_contact_rings_of_a_bandai_walk_are_the_segmenters_contacts() {
     {
         assert!(!intervals.is_empty(), "a walk has contacts");
         for &(s, e) in intervals {
-            for f in s..e {
-                expected[f][side] = true;
+            for frame in &mut expected[s..e] {
+                frame[side] = true;
             }
         }
     }
