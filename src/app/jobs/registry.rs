@@ -54,7 +54,7 @@ pub struct JobStatus {
 }
 
 impl JobStatus {
-    /// "name — stage (42 %)".
+    /// "name — stage (42 %), 12 s".
     pub fn describe(&self) -> String {
         let stage = self.progress.stage();
         let fraction = self.progress.fraction();
@@ -65,6 +65,7 @@ impl JobStatus {
         if fraction > 0.0 {
             text.push_str(&format!(" ({:.0} %)", fraction * 100.0));
         }
+        text.push_str(&format!(", {:.0} s", self.started.elapsed().as_secs_f64()));
         text
     }
 }
