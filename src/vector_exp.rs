@@ -1,7 +1,7 @@
 //! The exponential of many values at once, vectorized: the inner loops of the psi statistics
 //! (`reduce::gplvm`) and of the EM E step (`stats::em`) take one exponential per point and
-//! component: glibc's scalar `exp` took 18 % of a DP-BGPLVM fit's samples under `perf` and
-//! 7.5 % of an EM run's; this one takes a quarter to a half of that.
+//! component, where glibc's scalar `exp` is a visible share of a profile (`perf`); this one is
+//! several times cheaper per value.
 //!
 //! The loop is branch-free (Cody–Waite range reduction, a degree-13 Taylor polynomial, the
 //! power of two built from its bits), so the compiler vectorizes it; `pulp` runs it with AVX2

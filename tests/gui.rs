@@ -36,14 +36,16 @@ fn step_until(
     }
     panic!(
         "timed out waiting for {what}; log: {:?}",
-        h.state().state.log.messages
+        h.state().state.log().messages
     );
 }
 
 /// The demo loaded, FPCA at 4 dims chosen, the Walk tab open.
 fn demo_on_the_walk_tab() -> Harness<'static, MotionAtlasApp> {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the demo database", |a| {
+        a.state.data().db().is_some()
+    });
     h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
     h.state_mut().state.apply(Command::SetDims(4));
     h.get_by_label("Walk").click();
@@ -65,7 +67,9 @@ fn click_at(h: &Harness<'_, MotionAtlasApp>, pos: egui::Pos2) {
 #[test]
 fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the demo database", |a| {
+        a.state.data().db().is_some()
+    });
     let clips = h.state().state.current_primitive().unwrap().num_clips();
     assert!(clips > 50, "{clips} demo clips");
 
@@ -74,7 +78,7 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     h.state_mut().state.apply(Command::SetDims(6));
     h.step();
     h.get_by_label("Build").click();
-    step_until(&mut h, "the model", |a| !a.state.models.is_empty());
+    step_until(&mut h, "the model", |a| !a.state.models().is_empty());
     assert!(h.state().state.current_model().is_some());
 
     // Sampling: moving a slider changes the sample.
@@ -84,7 +88,7 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     let before = h
         .state()
         .state
-        .sampling
+        .sampling()
         .sample()
         .cloned()
         .expect("a sample at the mean");
@@ -92,15 +96,15 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
         .set_value_accesskit(2.0);
     h.step();
     h.step();
-    let after = h.state().state.sampling.sample().cloned().unwrap();
-    assert!((h.state().state.sampling.units()[0] - 2.0).abs() < 1e-9);
+    let after = h.state().state.sampling().sample().cloned().unwrap();
+    assert!((h.state().state.sampling().units()[0] - 2.0).abs() < 1e-9);
     assert_ne!(
         before.features, after.features,
         "the slider must change the sample"
     );
 
     // Ctrl-click in the viewport moves the constraint target there.
-    let before_target = h.state().state.sampling.constraint().target;
+    let before_target = h.state().state.sampling().constraint().target;
     let rect = h.state().viewport.last_rect.unwrap();
     let at = rect.center() + egui::vec2(rect.width() * 0.2, -rect.height() * 0.2);
     h.event(egui::Event::ModifiersChanged(egui::Modifiers::COMMAND));
@@ -116,7 +120,7 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
     h.step();
     h.step();
-    let target = h.state().state.sampling.constraint().target;
+    let target = h.state().state.sampling().constraint().target;
     assert_ne!(target, before_target, "ctrl-click must move the target");
     assert!(target.iter().all(|v| v.is_finite()));
 
@@ -129,7 +133,9 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     h.get_by_label("Export sample to folder").click();
     h.step();
     // The export runs as a background job: the UI keeps drawing until it is done.
-    step_until(&mut h, "the export", |a| a.state.files.running().is_none());
+    step_until(&mut h, "the export", |a| {
+        a.state.files().running().is_none()
+    });
     let files: Vec<PathBuf> = std::fs::read_dir(out.path())
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -145,7 +151,7 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     h.get_by_label("Latent").click();
     h.step();
     h.get_by_label("Compute latent maps").click();
-    step_until(&mut h, "the latent maps", |a| !a.state.latent.is_empty());
+    step_until(&mut h, "the latent maps", |a| !a.state.latent().is_empty());
     // Let the plots settle their bounds.
     for _ in 0..20 {
         h.step();
@@ -169,7 +175,7 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
             .fold(f32::INFINITY, f32::min)
     };
     let best = (0..points.len())
-        .filter(|&i| !h.state().state.data.selected().contains(&points[i].0))
+        .filter(|&i| !h.state().state.data().selected().contains(&points[i].0))
         .max_by(|&a, &b| isolation(a).total_cmp(&isolation(b)))
         .unwrap();
     let (clip, pos) = points[best];
@@ -178,7 +184,7 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     click_at(&h, pos);
     h.step();
     h.step();
-    let selected: Vec<usize> = h.state().state.data.selected().iter().copied().collect();
+    let selected: Vec<usize> = h.state().state.data().selected().iter().copied().collect();
     assert_eq!(
         selected,
         vec![clip],
@@ -191,11 +197,11 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
     h.state_mut()
         .state
         .apply(Command::Open(DataSource::Files(vec![bad.clone()])));
-    step_until(&mut h, "the error", |a| a.state.data.loading().is_none());
+    step_until(&mut h, "the error", |a| a.state.data().loading().is_none());
     let error = h
         .state()
         .state
-        .log
+        .log()
         .messages
         .iter()
         .rev()
@@ -222,22 +228,24 @@ fn explorer_builds_samples_selects_exports_and_reports_bad_files() {
 #[test]
 fn ui_keeps_drawing_while_sfpca_builds() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the demo database", |a| {
+        a.state.data().db().is_some()
+    });
     h.state_mut().state.apply(Command::SetMethod(Method::Sfpca));
     h.state_mut().state.apply(Command::SetDims(12));
     h.step();
     h.get_by_label("Build").click();
     h.step();
     assert!(
-        h.state().state.models.building().is_some(),
+        h.state().state.models().building().is_some(),
         "the build runs as a job"
     );
     let mut frames_during = 0;
     let mut iterations_seen = std::collections::BTreeSet::new();
-    while h.state().state.models.building().is_some() {
+    while h.state().state.models().building().is_some() {
         h.step();
         frames_during += 1;
-        if let Some((_, job)) = h.state().state.models.building()
+        if let Some((_, job)) = h.state().state.models().building()
             && let Some((it, _)) = job.progress.optimizer()
         {
             iterations_seen.insert(it);
@@ -246,9 +254,9 @@ fn ui_keeps_drawing_while_sfpca_builds() {
         assert!(frames_during < 200_000, "the build never finished");
     }
     assert!(
-        !h.state().state.models.is_empty(),
+        !h.state().state.models().is_empty(),
         "{:?}",
-        h.state().state.log.messages
+        h.state().state.log().messages
     );
     // Frames kept coming while the optimizer ran, and they showed its progress live.
     assert!(
@@ -259,61 +267,69 @@ fn ui_keeps_drawing_while_sfpca_builds() {
         iterations_seen.len() >= 2,
         "the UI saw SFPCA iterations {iterations_seen:?}"
     );
-    assert!(h.state().state.frames.during_jobs as usize >= frames_during);
+    assert!(h.state().state.frames().during_jobs as usize >= frames_during);
 }
 
 #[test]
 fn playback_keys_move_the_playhead() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the demo database", |a| {
+        a.state.data().db().is_some()
+    });
     h.key_press(egui::Key::Space);
     h.step();
-    let playing = h.state().state.playback.playing;
+    let playing = h.state().state.playback().playing;
     h.key_press(egui::Key::End);
     h.step();
-    let end = h.state().state.playback.last_frame();
-    assert_eq!(h.state().state.playback.time, end);
+    let end = h.state().state.playback().last_frame();
+    assert_eq!(h.state().state.playback().time, end);
     h.key_press(egui::Key::ArrowLeft);
     h.step();
-    assert_eq!(h.state().state.playback.time, end - 1.0);
+    assert_eq!(h.state().state.playback().time, end - 1.0);
     h.key_press(egui::Key::Home);
     h.step();
-    assert_eq!(h.state().state.playback.time, 0.0);
+    assert_eq!(h.state().state.playback().time, 0.0);
     assert!(!playing, "space pauses the initially playing clip");
 }
 
 #[test]
 fn cancel_stops_an_sfpca_build() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the demo database", |a| {
+        a.state.data().db().is_some()
+    });
     h.state_mut().state.apply(Command::SetMethod(Method::Sfpca));
     h.state_mut().state.apply(Command::SetDims(15));
     h.step();
     h.get_by_label("Build").click();
     h.step();
     h.step();
-    assert!(h.state().state.models.building().is_some());
+    assert!(h.state().state.models().building().is_some());
     h.get_by_label("Cancel").click();
     step_until(&mut h, "the cancelled job to end", |a| {
-        a.state.models.building().is_none()
+        a.state.models().building().is_none()
     });
     assert!(
-        h.state().state.models.is_empty(),
+        h.state().state.models().is_empty(),
         "a cancelled build must not leave a model"
     );
-    let last = h.state().state.log.last().unwrap();
+    let last = h.state().state.log().last().unwrap();
     assert!(last.text.contains("cancelled"), "{}", last.text);
 }
 
 #[test]
 fn the_both_starts_switch_builds_a_separate_sfpca_model() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the demo database", |a| {
+        a.state.data().db().is_some()
+    });
     h.state_mut().state.apply(Command::SetMethod(Method::Sfpca));
     h.state_mut().state.apply(Command::SetDims(3));
     h.step();
     h.get_by_label("Build").click();
-    step_until(&mut h, "the one-start model", |a| a.state.models.len() == 1);
+    step_until(&mut h, "the one-start model", |a| {
+        a.state.models().len() == 1
+    });
     let single = h
         .state()
         .state
@@ -321,14 +337,14 @@ fn the_both_starts_switch_builds_a_separate_sfpca_model() {
         .expect("the one-start model");
     h.get_by_label("SFPCA from both starts").click();
     h.step();
-    assert!(h.state().state.models.sfpca_both_starts());
+    assert!(h.state().state.models().sfpca_both_starts());
     assert!(
         h.state().state.current_model().is_none(),
         "the switch is part of the model's settings"
     );
     h.get_by_label("Build").click();
     step_until(&mut h, "the both-starts model", |a| {
-        a.state.models.len() == 2
+        a.state.models().len() == 2
     });
     let both = h
         .state()
@@ -361,15 +377,17 @@ fn the_both_starts_switch_builds_a_separate_sfpca_model() {
 #[test]
 fn researcher_views_show_weights_variance_and_mixture() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the demo database", |a| {
+        a.state.data().db().is_some()
+    });
     h.state_mut().state.apply(Command::SetMethod(Method::Sfpca));
     h.state_mut().state.apply(Command::SetDims(4));
     h.step();
     h.get_by_label("Build").click();
-    step_until(&mut h, "the SFPCA model", |a| !a.state.models.is_empty());
+    step_until(&mut h, "the SFPCA model", |a| !a.state.models().is_empty());
     let key = h.state().state.model_key();
     let model = h.state().state.current_model().unwrap();
-    let insight = h.state().state.models.insight(&key).unwrap().clone();
+    let insight = h.state().state.models().insight(&key).unwrap().clone();
     // The model panel says which weights the model uses: the eq. 7 optimum.
     h.step();
     h.get_by_label_contains("weights: optimum");
@@ -407,7 +425,7 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
     h.step();
     h.get_by_label("Path mode").click();
     h.step();
-    assert!(h.state().state.walk.path_mode());
+    assert!(h.state().state.walk().path_mode());
     h.step();
     // Click three ground points around the viewport's centre: three waypoints on the floor
     // (the visible ground, at the data's floor height).
@@ -423,8 +441,8 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
         h.step();
     }
     let up = glam::DVec3::Y;
-    let waypoints = h.state().state.walk.waypoints().to_vec();
-    let floor = h.state().state.scene.shown().floor;
+    let waypoints = h.state().state.walk().waypoints().to_vec();
+    let floor = h.state().state.scene().shown().floor;
     assert_eq!(waypoints.len(), 3, "{waypoints:?}");
     assert!(
         waypoints.iter().all(|w| (w.dot(up) - floor).abs() < 1e-6),
@@ -443,7 +461,7 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
     }
     h.step();
     h.step();
-    assert_eq!(h.state().state.walk.waypoints().len(), 2);
+    assert_eq!(h.state().state.walk().waypoints().len(), 2);
     // Make the path long enough to walk, then synthesize in the background.
     h.state_mut().state.apply(Command::SetWaypoints(vec![
         glam::DVec3::ZERO,
@@ -452,18 +470,18 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
     h.get_by_label("Synthesize walk").click();
     h.step();
     assert!(
-        h.state().state.walk.running().is_some(),
+        h.state().state.walk().running().is_some(),
         "the walk runs as a job"
     );
-    step_until(&mut h, "the walk", |a| a.state.walk.running().is_none());
-    let walk = h.state().state.walk.result().cloned().expect("a walk");
+    step_until(&mut h, "the walk", |a| a.state.walk().running().is_none());
+    let walk = h.state().state.walk().result().cloned().expect("a walk");
     assert!(walk.steps.len() >= 3, "{} steps", walk.steps.len());
     // It plays in the viewport with its footprints, on its own time axis.
-    assert_eq!(h.state().state.playback.frames, walk.take.num_frames());
-    step_until(&mut h, "the walk's scene", |a| !a.state.scene.pending());
-    assert!(!h.state().state.scene.shown().footprints.is_empty());
+    assert_eq!(h.state().state.playback().frames, walk.take.num_frames());
+    step_until(&mut h, "the walk's scene", |a| !a.state.scene().pending());
+    assert!(!h.state().state.scene().shown().footprints.is_empty());
     assert!(
-        h.state().state.scene.shown().actors[0]
+        h.state().state.scene().shown().actors[0]
             .label
             .starts_with("walk")
     );
@@ -472,12 +490,14 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
 #[test]
 fn file_operations_run_in_the_background_and_can_be_cancelled() {
     let mut h = harness(DataSource::Database(demo_toml()));
-    step_until(&mut h, "the demo database", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the demo database", |a| {
+        a.state.data().db().is_some()
+    });
     h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
     h.state_mut().state.apply(Command::SetDims(4));
     h.step();
     h.get_by_label("Build").click();
-    step_until(&mut h, "the model", |a| !a.state.models.is_empty());
+    step_until(&mut h, "the model", |a| !a.state.models().is_empty());
     let out = tempfile::tempdir().unwrap();
     // 10,000 random samples: a job; the frame returns at once, and Cancel stops it.
     h.state_mut().state.apply(Command::SetSampleCount(10_000));
@@ -485,29 +505,29 @@ fn file_operations_run_in_the_background_and_can_be_cancelled() {
         .state
         .apply(Command::ExportRandom(out.path().into()));
     assert!(
-        h.state().state.files.running().is_some(),
+        h.state().state.files().running().is_some(),
         "the export is a job"
     );
     h.step();
     h.state_mut().state.apply(Command::CancelAll);
     step_until(&mut h, "the cancelled export", |a| {
-        a.state.files.running().is_none()
+        a.state.files().running().is_none()
     });
     let written = std::fs::read_dir(out.path()).unwrap().count();
     assert!(written < 10_000, "{written} files after cancelling");
-    let last = h.state().state.log.last().unwrap().text.clone();
+    let last = h.state().state.log().last().unwrap().text.clone();
     assert!(last.contains("cancelled after"), "{last}");
     // Save and load a model file, both as jobs.
     let file = out.path().join("m.mamodel");
     h.state_mut().state.apply(Command::SaveModel(file.clone()));
-    step_until(&mut h, "the save", |a| a.state.files.running().is_none());
+    step_until(&mut h, "the save", |a| a.state.files().running().is_none());
     assert!(file.exists());
     let saved = h.state().state.current_model().unwrap();
     h.state_mut().state.apply(Command::SetDims(3));
     assert!(h.state().state.current_model().is_none());
     h.state_mut().state.apply(Command::LoadModel(file.clone()));
-    assert!(h.state().state.files.running().is_some());
-    step_until(&mut h, "the load", |a| a.state.files.running().is_none());
+    assert!(h.state().state.files().running().is_some());
+    step_until(&mut h, "the load", |a| a.state.files().running().is_none());
     // The file's model (a new copy, at its own dims) is the current model again.
     let loaded = h.state().state.current_model().expect("the loaded model");
     assert!(!std::sync::Arc::ptr_eq(&saved, &loaded));
@@ -515,7 +535,7 @@ fn file_operations_run_in_the_background_and_can_be_cancelled() {
         loaded.spatial_dims(),
         4,
         "{:?}",
-        h.state().state.log.messages
+        h.state().state.log().messages
     );
 }
 
@@ -529,18 +549,18 @@ fn opened_files_cut_into_steps_give_both_stance_sides() {
         .collect();
     assert!(!files.is_empty());
     let mut h = harness(DataSource::Files(files));
-    step_until(&mut h, "the files", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the files", |a| a.state.data().db().is_some());
     h.state_mut()
         .state
         .apply(Command::SetRule(motion_atlas::database::Rule::Steps));
     step_until(&mut h, "the steps", |a| {
-        a.state.data.loading().is_none()
-            && a.state.data.db().is_some_and(|d| d.primitives.len() == 2)
+        a.state.data().loading().is_none()
+            && a.state.data().db().is_some_and(|d| d.primitives.len() == 2)
     });
     let names: Vec<String> = h
         .state()
         .state
-        .data
+        .data()
         .db()
         .unwrap()
         .primitives
@@ -577,14 +597,14 @@ fn an_opened_folder_of_two_skeletons_shows_both_groups_and_the_files_not_used() 
     .unwrap();
     let mut h = harness(DataSource::Files(vec![root.clone()]));
     step_until(&mut h, "the folder", |a| {
-        a.state.data.loading().is_none() && a.state.data.folder().is_some()
+        a.state.data().loading().is_none() && a.state.data().folder().is_some()
     });
-    let folder = h.state().state.data.folder().cloned().unwrap();
+    let folder = h.state().state.data().folder().cloned().unwrap();
     assert_eq!(
         folder.scan.groups.len(),
         2,
         "{:?}",
-        h.state().state.log.messages
+        h.state().state.log().messages
     );
     assert_eq!(folder.scan.unplaced.len(), 1);
     h.step();
@@ -633,17 +653,19 @@ fn a_model_opened_without_its_database_is_browsable_sampled_and_exported() {
     // Sampling and export work on it.
     h.state_mut().state.apply(Command::RandomSample);
     h.step();
-    assert!(h.state().state.sampling.sample().is_some());
+    assert!(h.state().state.sampling().sample().is_some());
     h.state_mut()
         .state
         .apply(Command::ExportSampleInto(out.path().into()));
-    step_until(&mut h, "the export", |a| a.state.files.running().is_none());
+    step_until(&mut h, "the export", |a| {
+        a.state.files().running().is_none()
+    });
     let written: Vec<_> = std::fs::read_dir(out.path())
         .unwrap()
         .filter_map(|e| e.ok())
         .filter(|e| e.path().extension().is_some_and(|x| x == "bvh"))
         .collect();
-    assert_eq!(written.len(), 1, "{:?}", h.state().state.log.messages);
+    assert_eq!(written.len(), 1, "{:?}", h.state().state.log().messages);
     let _ = h.get_by_label_contains("model reach");
 }
 
@@ -665,7 +687,7 @@ fn cancel_all_stops_a_job_of_every_kind() {
     let fpca =
         MotionModel::build(&p, "demo", &ModelParams::new(Method::Fpca, 10), &NoProgress).unwrap();
     state.insert_model(state.model_key(), fpca);
-    let models_before = state.models.len();
+    let models_before = state.models().len();
     let out = tempfile::tempdir().unwrap();
     state.apply_all([
         Command::Synthesize,
@@ -682,7 +704,7 @@ fn cancel_all_stops_a_job_of_every_kind() {
         Command::SynthesizeWalk,
         Command::Open(DataSource::Database(toml)),
     ]);
-    let listed = state.jobs.list();
+    let listed = state.jobs().list();
     for kind in JobKind::ALL {
         if kind == JobKind::Dialog {
             continue; // a native dialog cannot open headless
@@ -694,15 +716,15 @@ fn cancel_all_stops_a_job_of_every_kind() {
                 .iter()
                 .map(|s| (s.kind, s.name.clone()))
                 .collect::<Vec<_>>(),
-            state.log.messages
+            state.log().messages
         );
     }
-    assert!(state.jobs.status_line().is_some());
+    assert!(state.jobs().status_line().is_some());
     state.apply(Command::CancelAll);
     // Every job's thread returns and every job leaves the registry.
     let deadline = std::time::Instant::now() + Duration::from_secs(120);
     while state.any_job_running() {
-        let left: Vec<_> = state.jobs.list().iter().map(|s| s.name.clone()).collect();
+        let left: Vec<_> = state.jobs().list().iter().map(|s| s.name.clone()).collect();
         assert!(
             std::time::Instant::now() < deadline,
             "still running two minutes after cancel-all: {left:?}"
@@ -713,12 +735,12 @@ fn cancel_all_stops_a_job_of_every_kind() {
     assert!(listed.iter().all(|s| s.progress.thread_finished()));
     state.tick(0.0);
     assert_eq!(
-        state.models.len(),
+        state.models().len(),
         models_before,
         "a cancelled build left a model"
     );
-    assert!(!state.models.has_curves() && state.latent.is_empty());
-    assert!(state.walk.result().is_none() && state.data.take().is_none());
+    assert!(!state.models().has_curves() && state.latent().is_empty());
+    assert!(state.walk().result().is_none() && state.data().take().is_none());
     let written = std::fs::read_dir(out.path()).unwrap().count();
     assert!(written < 10_000, "{written} files after cancelling");
 }
@@ -740,12 +762,12 @@ fn a_walk_with_warnings_keeps_the_panels_still_and_the_camera_frames_it() {
     ]));
     h.get_by_label("Synthesize walk").click();
     step_until(&mut h, "the walk", |a| {
-        a.state.walk.result().is_some() && !a.state.scene.pending()
+        a.state.walk().result().is_some() && !a.state.scene().pending()
     });
     for _ in 0..5 {
         h.step();
     }
-    let walk = h.state().state.walk.result().cloned().unwrap();
+    let walk = h.state().state.walk().result().cloned().unwrap();
     assert!(!walk.warnings.is_empty(), "this path should give warnings");
     let after = h.state().viewport.last_rect.unwrap();
     assert_eq!(
@@ -755,7 +777,7 @@ fn a_walk_with_warnings_keeps_the_panels_still_and_the_camera_frames_it() {
     // The camera framed the walk: its whole path is on screen.
     let rect = after;
     for p in walk.take.root_translation.iter().step_by(10) {
-        let on_floor = glam::DVec3::new(p.x, h.state().state.scene.shown().floor, p.z);
+        let on_floor = glam::DVec3::new(p.x, h.state().state.scene().shown().floor, p.z);
         let at = h.state().viewport.screen_of(on_floor).unwrap();
         assert!(rect.contains(at), "{p:?} at {at:?} is outside {rect:?}");
     }

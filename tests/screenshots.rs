@@ -57,12 +57,12 @@ fn wgpu_viewport_draws_the_skeleton() {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("shot-demo");
     let toml = motion_atlas::demo::write_demo_database(&dir).unwrap();
     let mut h = harness(DataSource::Database(toml));
-    step_until(&mut h, "the demo", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the demo", |a| a.state.data().db().is_some());
     assert!(
         h.state().viewport.wgpu,
         "the app must use the wgpu line pipeline here"
     );
-    h.state_mut().state.playback.playing = false;
+    h.state_mut().state.playback_mut().playing = false;
     h.state_mut().state.settle();
     h.step();
     h.step();
@@ -98,7 +98,9 @@ fn render_screenshots() {
     std::fs::create_dir_all(&out).unwrap();
     let db = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bandai-walk.toml");
     let mut h = harness(DataSource::Database(db));
-    step_until(&mut h, "the Bandai walks", |a| a.state.data.db().is_some());
+    step_until(&mut h, "the Bandai walks", |a| {
+        a.state.data().db().is_some()
+    });
     {
         let s = &mut h.state_mut().state;
         s.apply_all([
@@ -112,11 +114,13 @@ fn render_screenshots() {
     }
     h.step();
     h.get_by_label("Build").click();
-    step_until(&mut h, "the SFPCA model", |a| !a.state.models.is_empty());
+    step_until(&mut h, "the SFPCA model", |a| !a.state.models().is_empty());
     h.get_by_label("Compute error curves").click();
-    step_until(&mut h, "the error curves", |a| a.state.models.has_curves());
-    h.state_mut().state.playback.playing = false;
-    h.state_mut().state.playback.time = 6.0;
+    step_until(&mut h, "the error curves", |a| {
+        a.state.models().has_curves()
+    });
+    h.state_mut().state.playback_mut().playing = false;
+    h.state_mut().state.playback_mut().time = 6.0;
     h.state_mut().viewport.camera = None;
     h.state_mut().state.settle();
     for _ in 0..10 {
@@ -133,7 +137,7 @@ fn render_screenshots() {
         h.step();
         h.get_by_label("Build").click();
         step_until(&mut h, "another model", |a| {
-            a.state.models.keys().any(|k| k.method == method)
+            a.state.models().keys().any(|k| k.method == method)
         });
     }
     {
@@ -148,8 +152,8 @@ fn render_screenshots() {
     h.step();
     {
         let app = h.state_mut();
-        let scene = app.state.scene.shown().clone();
-        let fraction = app.state.playback.fraction();
+        let scene = app.state.scene().shown().clone();
+        let fraction = app.state.playback().fraction();
         if let Some(c) = &mut app.viewport.camera {
             c.preset(motion_atlas::app::viewport::camera::CameraPreset::Front);
             c.pitch = 0.3;
@@ -187,7 +191,7 @@ fn render_screenshots() {
     h.state_mut().tab = Tab::Latent;
     h.step();
     h.get_by_label("Compute latent maps").click();
-    step_until(&mut h, "the latent maps", |a| !a.state.latent.is_empty());
+    step_until(&mut h, "the latent maps", |a| !a.state.latent().is_empty());
     for _ in 0..20 {
         h.step();
     }
@@ -215,7 +219,7 @@ fn render_screenshots() {
     // A gallery of 16 SFPCA samples playing in sync, with trails.
     {
         let s = &mut h.state_mut().state;
-        let mut draw = s.view.draw;
+        let mut draw = s.view().draw;
         draw.trails = true;
         s.apply_all([
             Command::ShowGallery {
@@ -229,8 +233,8 @@ fn render_screenshots() {
     h.step();
     {
         let app = h.state_mut();
-        let scene = app.state.scene.shown().clone();
-        let fraction = app.state.playback.fraction();
+        let scene = app.state.scene().shown().clone();
+        let fraction = app.state.playback().fraction();
         app.viewport.frame_all(&scene, fraction, false);
     }
     for _ in 0..10 {
@@ -239,7 +243,7 @@ fn render_screenshots() {
     h.render().unwrap().save(out.join("gallery.png")).unwrap();
     {
         let s = &mut h.state_mut().state;
-        let mut draw = s.view.draw;
+        let mut draw = s.view().draw;
         draw.trails = false;
         s.apply_all([Command::HideGallery, Command::SetDrawOptions(draw)]);
     }
@@ -257,12 +261,12 @@ fn render_screenshots() {
     h.state_mut().tab = Tab::Walk;
     h.step();
     h.get_by_label("Synthesize walk").click();
-    step_until(&mut h, "the walk", |a| a.state.walk.result().is_some());
+    step_until(&mut h, "the walk", |a| a.state.walk().result().is_some());
     h.state_mut().viewport.camera = None;
     {
         let s = &mut h.state_mut().state;
-        s.playback.playing = false;
-        s.playback.time = 0.55 * s.playback.last_frame();
+        s.playback_mut().playing = false;
+        s.playback_mut().time = 0.55 * s.playback().last_frame();
         s.apply(Command::SetFollowRoot(true));
         s.settle();
     }

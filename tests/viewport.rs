@@ -32,18 +32,21 @@ fn harness() -> Harness<'static, MotionAtlasApp> {
         .build_eframe(move |cc| MotionAtlasApp::new(cc, source));
     for _ in 0..30_000 {
         h.step();
-        if h.state().state.data.db().is_some() {
+        if h.state().state.data().db().is_some() {
             break;
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    assert!(h.state().state.data.db().is_some(), "the demo did not load");
+    assert!(
+        h.state().state.data().db().is_some(),
+        "the demo did not load"
+    );
     assert!(
         h.state().viewport.wgpu,
         "the wgpu viewport must be installed"
     );
     let s = &mut h.state_mut().state;
-    s.playback.playing = false;
+    s.playback_mut().playing = false;
     s.apply(Command::SetCompare(Compare::Off));
     s.apply(Command::SetShowSample(false));
     s.settle();
@@ -73,13 +76,13 @@ fn render(h: &mut Harness<'_, MotionAtlasApp>) -> image::RgbaImage {
 /// Looks at the first actor's pose from the front-left, close enough that a thigh is wide.
 fn close_camera(h: &mut Harness<'_, MotionAtlasApp>, distance_in_heights: f64) {
     let app = h.state_mut();
-    let sk = app.state.scene.shown().skeleton.clone().unwrap();
+    let sk = app.state.scene().shown().skeleton.clone().unwrap();
     let up = sk.up.vector();
     let mut camera = OrbitCamera::framing(sk.height, up);
     let mut pose = Vec::new();
-    let fraction = app.state.playback.fraction();
-    app.state.scene.shown().actors[0].pose_at(fraction, sk.num_joints(), &mut pose);
-    let floor = app.state.scene.shown().floor;
+    let fraction = app.state.playback().fraction();
+    app.state.scene().shown().actors[0].pose_at(fraction, sk.num_joints(), &mut pose);
+    let floor = app.state.scene().shown().floor;
     camera.target = pose[0] - up * (pose[0].dot(up) - floor - 0.45 * sk.height);
     camera.distance = distance_in_heights * sk.height;
     app.viewport.camera = Some(camera);
@@ -91,7 +94,7 @@ fn bones_are_shaded_and_a_foot_in_contact_darkens_the_ground() {
     let mut h = harness();
     // A frame where the first clip has a foot in contact.
     let (frame, side) = {
-        let a = &h.state().state.scene.shown().actors[0];
+        let a = &h.state().state.scene().shown().actors[0];
         let f = a
             .contacts
             .iter()
@@ -101,8 +104,8 @@ fn bones_are_shaded_and_a_foot_in_contact_darkens_the_ground() {
     };
     {
         let s = &mut h.state_mut().state;
-        let frames = s.scene.shown().actors[0].frames;
-        s.playback.time = frame as f64 * (s.playback.last_frame() / (frames - 1) as f64);
+        let frames = s.scene().shown().actors[0].frames;
+        s.playback_mut().time = frame as f64 * (s.playback().last_frame() / (frames - 1) as f64);
     }
     h.step();
     close_camera(&mut h, 1.6);
@@ -110,11 +113,11 @@ fn bones_are_shaded_and_a_foot_in_contact_darkens_the_ground() {
     save(&with, "shaded.png");
 
     let app = h.state();
-    let scene = app.state.scene.shown();
+    let scene = app.state.scene().shown();
     let sk = scene.skeleton.as_ref().unwrap();
     let (nj, up, height) = (sk.num_joints(), sk.up.vector(), sk.height);
     let mut pose = Vec::new();
-    scene.actors[0].pose_at(app.state.playback.fraction(), nj, &mut pose);
+    scene.actors[0].pose_at(app.state.playback().fraction(), nj, &mut pose);
 
     // The longest bone of the legs: the thigh or the shin of the stance side.
     let foot = scene.style.feet[side].unwrap();
@@ -195,13 +198,13 @@ fn fifty_skeletons_take_a_handful_of_draw_calls() {
     let app = h.state();
     let nj = app
         .state
-        .scene
+        .scene()
         .shown()
         .skeleton
         .as_ref()
         .unwrap()
         .num_joints();
-    assert_eq!(app.state.scene.shown().actors.len(), 50);
+    assert_eq!(app.state.scene().shown().actors.len(), 50);
     let joints = app
         .viewport
         .batch()
@@ -230,19 +233,19 @@ fn the_gallery_draws_every_clip_and_a_click_selects_the_one_under_it() {
     h.step();
     {
         let app = h.state_mut();
-        let scene = app.state.scene.shown().clone();
-        let fraction = app.state.playback.fraction();
+        let scene = app.state.scene().shown().clone();
+        let fraction = app.state.playback().fraction();
         app.viewport.frame_all(&scene, fraction, false);
     }
     let image = render(&mut h);
     save(&image, "gallery.png");
-    let actors = h.state().state.scene.shown().actors.clone();
+    let actors = h.state().state.scene().shown().actors.clone();
     assert_eq!(actors.len(), 9);
     // Every clip is drawn: the ground at its pelvis changes once the gallery is hidden.
-    let sk = h.state().state.scene.shown().skeleton.clone().unwrap();
+    let sk = h.state().state.scene().shown().skeleton.clone().unwrap();
     let (nj, up) = (sk.num_joints(), sk.up.vector());
-    let fraction = h.state().state.playback.fraction();
-    let floor = h.state().state.scene.shown().floor;
+    let fraction = h.state().state.playback().fraction();
+    let floor = h.state().state.scene().shown().floor;
     let centres: Vec<(Pick, egui::Pos2)> = actors
         .iter()
         .map(|a| {
@@ -294,7 +297,7 @@ fn the_gallery_draws_every_clip_and_a_click_selects_the_one_under_it() {
         });
     }
     render(&mut h);
-    let selected: Vec<usize> = h.state().state.data.selected().iter().copied().collect();
+    let selected: Vec<usize> = h.state().state.data().selected().iter().copied().collect();
     assert_eq!(
         selected,
         vec![expected],
@@ -307,30 +310,33 @@ fn the_whole_take_plays_with_its_clips_marked() {
     use egui_kittest::kittest::Queryable;
     let _serial = serial();
     let mut h = harness();
-    let clip_frames = h.state().state.scene.shown().actors[0].frames;
+    let clip_frames = h.state().state.scene().shown().actors[0].frames;
     h.get_by_label("play the whole take").click();
     for _ in 0..3000 {
         h.step();
-        if h.state().state.data.take().is_some() && !h.state().state.scene.pending() {
+        if h.state().state.data().take().is_some() && !h.state().state.scene().pending() {
             break;
         }
         std::thread::sleep(Duration::from_millis(10));
     }
     let app = h.state();
-    let view = app.state.data.take().expect("the take loaded");
+    let view = app.state.data().take().expect("the take loaded");
     let take_frames = view.take.num_frames();
     assert!(
         take_frames > 3 * clip_frames,
         "{take_frames} vs {clip_frames}"
     );
-    assert_eq!(app.state.scene.shown().actors.len(), 1);
-    assert_eq!(app.state.scene.shown().actors[0].frames, take_frames);
-    assert_eq!(app.state.playback.frames, take_frames);
+    assert_eq!(app.state.scene().shown().actors.len(), 1);
+    assert_eq!(app.state.scene().shown().actors[0].frames, take_frames);
+    assert_eq!(app.state.playback().frames, take_frames);
     h.get_by_label("back to the clips").click();
     h.step();
     h.state_mut().state.settle();
-    assert!(h.state().state.data.take().is_none());
-    assert_eq!(h.state().state.scene.shown().actors[0].frames, clip_frames);
+    assert!(h.state().state.data().take().is_none());
+    assert_eq!(
+        h.state().state.scene().shown().actors[0].frames,
+        clip_frames
+    );
 }
 
 #[test]
@@ -373,14 +379,14 @@ fn the_cmu_walks_stand_on_the_ground() {
 fn trails_and_onion_skin_draw_over_the_clip() {
     let _serial = serial();
     let mut h = harness();
-    h.state_mut().state.playback.time = 0.5 * h.state().state.playback.last_frame();
+    h.state_mut().state.playback_mut().time = 0.5 * h.state().state.playback().last_frame();
     let plain = {
         render(&mut h);
         h.state().viewport.batch().clone()
     };
     assert!(plain.ghosts.is_empty());
     {
-        let mut o = h.state().state.view.draw;
+        let mut o = h.state().state.view().draw;
         o.trails = true;
         o.onion = true;
         h.state_mut().state.apply(Command::SetDrawOptions(o));
@@ -390,7 +396,7 @@ fn trails_and_onion_skin_draw_over_the_clip() {
     save(&image, "trails-onion.png");
     let b = h.state().viewport.batch();
     let app = h.state();
-    let actor = &app.state.scene.shown().actors[0];
+    let actor = &app.state.scene().shown().actors[0];
     // Five trails (root, two hands, two feet) over every frame, two vertices per segment.
     let trail_vertices = 5 * 2 * (actor.frames - 1);
     assert!(

@@ -72,7 +72,7 @@ impl MotionAtlasApp {
                     out.push(Command::Open(DataSource::Demo));
                 }
                 ui.menu_button("Recent", |ui| {
-                    for p in state.files.recent() {
+                    for p in state.files().recent() {
                         if ui.button(p.display().to_string()).clicked() {
                             out.push(Command::Open(DataSource::from_paths(std::slice::from_ref(
                                 p,
@@ -82,15 +82,15 @@ impl MotionAtlasApp {
                 });
             });
             ui.menu_button("View", |ui| {
-                let mut follow = state.view.follow_root;
+                let mut follow = state.view().follow_root;
                 if ui.checkbox(&mut follow, "follow root").changed() {
                     out.push(Command::SetFollowRoot(follow));
                 }
-                let mut sample = state.view.show_sample;
+                let mut sample = state.view().show_sample;
                 if ui.checkbox(&mut sample, "show the sample").changed() {
                     out.push(Command::SetShowSample(sample));
                 }
-                let mut log = state.view.show_log;
+                let mut log = state.view().show_log;
                 if ui.checkbox(&mut log, "show the log").changed() {
                     out.push(Command::SetShowLog(log));
                 }
@@ -99,8 +99,11 @@ impl MotionAtlasApp {
                 }
             });
             ui.separator();
-            ui.label(format!("Motion Atlas · {}", state.data.source().describe()));
-            if let Some(status) = state.jobs.status_line() {
+            ui.label(format!(
+                "Motion Atlas · {}",
+                state.data().source().describe()
+            ));
+            if let Some(status) = state.jobs().status_line() {
                 ui.spinner();
                 ui.label(status);
                 if ui
@@ -133,18 +136,18 @@ impl MotionAtlasApp {
         self.last_frame = Some(now);
         self.state.tick(dt);
         let mut out = Vec::new();
-        panels::playback::shortcuts(&ctx, &mut self.state.playback);
+        panels::playback::shortcuts(&ctx, self.state.playback_mut());
         panels::data::handle_drops(&ctx, &mut out);
         egui::Panel::top("menu").show(ui, |ui| self.menu(ui, &mut out));
-        let show_log = self.state.view.show_log;
+        let show_log = self.state.view().show_log;
         egui::Panel::bottom("playback")
             .resizable(true)
             .default_size(if show_log { 150.0 } else { 40.0 })
             .show(ui, |ui| {
-                panels::playback::ui(ui, &mut self.state.playback);
+                panels::playback::ui(ui, self.state.playback_mut());
                 if show_log {
                     ui.separator();
-                    panels::log::ui(ui, &self.state.log);
+                    panels::log::ui(ui, &self.state.log());
                 }
             });
         // Bounded panels: wide content (plots, long names) must not push the viewport away.
@@ -181,9 +184,11 @@ impl MotionAtlasApp {
                 }
             });
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport_ui(ui, &mut out));
-        panels::log::toasts(&ctx, &self.state.log);
+        panels::log::toasts(&ctx, &self.state.log());
         self.state.apply_all(out);
-        if self.state.playback.playing || self.state.any_job_running() || self.state.scene.pending()
+        if self.state.playback().playing
+            || self.state.any_job_running()
+            || self.state.scene().pending()
         {
             ctx.request_repaint();
         }
@@ -191,24 +196,24 @@ impl MotionAtlasApp {
 
     fn viewport_ui(&mut self, ui: &mut egui::Ui, out: &mut Vec<Command>) {
         let state = &self.state;
-        let fraction = state.playback.fraction();
+        let fraction = state.playback().fraction();
         // On the Sampling tab the constraint target is shown and ctrl-drag moves it.
         let marker = (self.tab == Tab::Sampling && state.current_model().is_some())
-            .then(|| glam::DVec3::from_array(state.sampling.constraint().target));
-        let mut waypoints = state.walk.waypoints().to_vec();
-        let mut options = state.view.draw;
+            .then(|| glam::DVec3::from_array(state.sampling().constraint().target));
+        let mut waypoints = state.walk().waypoints().to_vec();
+        let mut options = state.view().draw;
         let r = self.viewport.ui(
             ui,
             ViewportInput {
-                scene: state.scene.shown(),
+                scene: state.scene().shown(),
                 fraction,
-                follow_root: state.view.follow_root,
+                follow_root: state.view().follow_root,
                 marker,
-                path: state.walk.path_mode().then_some(&mut waypoints),
+                path: state.walk().path_mode().then_some(&mut waypoints),
                 options: &mut options,
             },
         );
-        if options != state.view.draw {
+        if options != state.view().draw {
             out.push(Command::SetDrawOptions(options));
         }
         if let Some(p) = r.marker {
@@ -221,7 +226,7 @@ impl MotionAtlasApp {
             out.push(Command::Pick(pick));
         }
         if self.state.take_frame_request() {
-            self.viewport.frame_whole(self.state.scene.shown());
+            self.viewport.frame_whole(self.state.scene().shown());
         }
     }
 }

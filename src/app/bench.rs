@@ -96,7 +96,7 @@ pub fn frame_times(
     let mut app = MotionAtlasApp::headless(state, true);
     let skeletons = {
         app.state.settle();
-        app.state.scene.shown().actors.len()
+        app.state.scene().shown().actors.len()
     };
     let background = during_tsne.map(|n| {
         std::thread::spawn(move || {
@@ -147,7 +147,7 @@ pub fn switching_frame_times(
                 .apply(Command::SelectPrimitive((f / every) % primitives));
         }
     });
-    let skeletons = app.state.scene.shown().actors.len();
+    let skeletons = app.state.scene().shown().actors.len();
     Ok((
         summary(&app, skeletons, times, cpu_mean_ms, None),
         primitives,
@@ -217,7 +217,7 @@ pub fn gallery_switching_frame_times(
             });
         }
     });
-    let skeletons = app.state.scene.shown().actors.len();
+    let skeletons = app.state.scene().shown().actors.len();
     Ok((
         summary(&app, skeletons, times, cpu_mean_ms, None),
         primitives,

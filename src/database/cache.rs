@@ -17,14 +17,14 @@ const MAGIC: &[u8; 4] = b"MADB";
 pub const FORMAT_VERSION: u32 = 2;
 
 /// Whether the cache was used.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum CacheOutcome {
     /// Loaded from this file.
     Hit(PathBuf),
     /// Built, and written to this file.
     Built(PathBuf),
-    /// Built; the cache could not be written (the reason).
-    BuiltNotCached(String),
+    /// Built; the cache could not be written (why).
+    BuiltNotCached(std::sync::Arc<CacheWriteError>),
     /// Built without looking at the cache.
     Disabled,
 }
@@ -143,6 +143,18 @@ pub enum CacheError {
     Decode(#[from] postcard::Error),
 }
 
+/// Why a built database could not be written to the cache (the database is still used).
+#[derive(Debug, thiserror::Error)]
+pub enum CacheWriteError {
+    #[error("cannot encode: {0}")]
+    Encode(#[from] postcard::Error),
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
 /// Decodes a cache file; `Err` says why it cannot be used.
 pub fn decode(bytes: &[u8]) -> Result<(u64, PreparedDatabase), CacheError> {
     if bytes.len() < 20 || &bytes[..4] != MAGIC {
@@ -181,16 +193,26 @@ pub fn load_or_build(
         return Ok((db, CacheOutcome::Hit(file)));
     }
     let db = build_database(config, progress)?;
-    let outcome = match encode(&db, print)
-        .map_err(|e| e.to_string())
-        .and_then(|bytes| {
-            std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
-            crate::fsio::write_atomic(&file, &bytes).map_err(|e| e.to_string())
-        }) {
+    let outcome = match write_cache(&db, print, dir, &file) {
         Ok(()) => CacheOutcome::Built(file),
-        Err(e) => CacheOutcome::BuiltNotCached(e),
+        Err(e) => CacheOutcome::BuiltNotCached(std::sync::Arc::new(e)),
     };
     Ok((db, outcome))
+}
+
+fn write_cache(
+    db: &PreparedDatabase,
+    print: u64,
+    dir: &Path,
+    file: &Path,
+) -> Result<(), CacheWriteError> {
+    let bytes = encode(db, print)?;
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| CacheWriteError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    crate::fsio::write_atomic(file, &bytes).map_err(io(file))
 }
 
 #[cfg(test)]

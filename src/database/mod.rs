@@ -24,7 +24,7 @@ pub use build::{
     ClipInfo, PreparedDatabase, Primitive, StepInfo, build_database, build_primitive,
     load_source_take,
 };
-pub use cache::{CacheOutcome, FORMAT_VERSION, default_cache_dir, load_or_build};
+pub use cache::{CacheOutcome, CacheWriteError, FORMAT_VERSION, default_cache_dir, load_or_build};
 pub use config::{BasisSetting, DatabaseConfig, PrimitiveConfig, ReferenceChoice, Rule};
 pub use folder::{
     FolderDatabase, FolderParams, FolderReport, FolderScan, SkeletonGroup, UnplacedFile,

@@ -38,10 +38,26 @@ pub enum ModelFileError {
     },
     #[error("{}: checksum mismatch: the file is corrupted", path.display())]
     Checksum { path: PathBuf },
-    #[error("{}: cannot decode the model: {message}", path.display())]
-    Decode { path: PathBuf, message: String },
-    #[error("{}: invalid model: {message}", path.display())]
-    Invalid { path: PathBuf, message: String },
+    #[error("{}: cannot decode the model: {source}", path.display())]
+    Decode {
+        path: PathBuf,
+        source: postcard::Error,
+    },
+    #[error("{}: cannot encode the model: {source}", path.display())]
+    Encode {
+        path: PathBuf,
+        source: postcard::Error,
+    },
+    #[error("{}: cannot write the model as JSON: {source}", path.display())]
+    Json {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    #[error("{}: invalid model: {source}", path.display())]
+    Invalid {
+        path: PathBuf,
+        source: crate::stats::InvalidModel,
+    },
 }
 
 /// The model as bytes (header + payload).
@@ -87,22 +103,21 @@ pub fn decode_model(bytes: &[u8], path: &Path) -> Result<MotionModel, ModelFileE
         return Err(ModelFileError::Checksum { path });
     }
     let mut model: MotionModel =
-        postcard::from_bytes(payload).map_err(|e| ModelFileError::Decode {
+        postcard::from_bytes(payload).map_err(|source| ModelFileError::Decode {
             path: path.clone(),
-            message: e.to_string(),
+            source,
         })?;
-    model.validate().map_err(|e| ModelFileError::Invalid {
-        path,
-        message: e.to_string(),
-    })?;
+    model
+        .validate()
+        .map_err(|source| ModelFileError::Invalid { path, source })?;
     Ok(model)
 }
 
 /// Writes a model file atomically; returns its size in bytes.
 pub fn save_model(model: &MotionModel, path: &Path) -> Result<usize, ModelFileError> {
-    let bytes = encode_model(model).map_err(|e| ModelFileError::Decode {
+    let bytes = encode_model(model).map_err(|source| ModelFileError::Encode {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        source,
     })?;
     crate::fsio::write_atomic(path, &bytes).map_err(|source| ModelFileError::Io {
         path: path.to_path_buf(),
@@ -122,9 +137,9 @@ pub fn load_model(path: &Path) -> Result<MotionModel, ModelFileError> {
 
 /// Writes the model as pretty JSON (atomically).
 pub fn export_model_json(model: &MotionModel, path: &Path) -> Result<(), ModelFileError> {
-    let text = serde_json::to_string_pretty(model).map_err(|e| ModelFileError::Decode {
+    let text = serde_json::to_string_pretty(model).map_err(|source| ModelFileError::Json {
         path: path.to_path_buf(),
-        message: e.to_string(),
+        source,
     })?;
     crate::fsio::write_atomic(path, text.as_bytes()).map_err(|source| ModelFileError::Io {
         path: path.to_path_buf(),

@@ -122,17 +122,15 @@ pub fn select_by_bic(
 /// the candidate is `Gmm::fit`'s mixture unless its best run ranked below `finished_runs` at
 /// the loose stop. Screened-only candidates keep the BIC of their loose runs.
 ///
-/// Why confirm neighbours: on 8,391 paper-scale walk steps the exhaustive search picks 20
-/// components and two screening runs rank 20 fourth, so the top 3 alone pick 19 and lose
-/// 0.17 of held-out log-likelihood per clip.
+/// Why confirm neighbours: a screening run can rank the best count below the top three, and
+/// then the top three alone pick a worse mixture (the README's paper-scale figures, from
+/// `motion-atlas bench bounded-fits … --mixture-only`).
 ///
 /// With `search.max_points` below the number of points, the candidates are fitted on a seeded
 /// random subset and scored on every point, and the winner is refined on all points. That is
-/// not the default, because the data say it loses: on 8,391 paper-scale walk steps (20 dims,
-/// `motion-atlas bench bounded-fits … --primitive walk_leftStance`) fitting the candidates on
-/// 2,000 of them takes 38 s instead of 180 s but supports only 8 components instead of 20,
-/// and the held-out log-likelihood falls from 41.02 to 38.85 per clip: a mixture of many
-/// components needs the points to fit them.
+/// not the default, because on the paper-scale walk steps it supports far fewer components and
+/// loses held-out log-likelihood (README): a mixture of many components needs the points to
+/// fit them.
 pub fn select_by_bic_with(
     data: &[f64],
     d: usize,

@@ -11,22 +11,22 @@ use crate::app::state::{AppState, CURVE_FOLDS};
 use super::methods::{CURVE_METHODS, METHOD_COLORS};
 
 pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
-    let index = state.data.primitive_index();
+    let index = state.data().primitive_index();
     ui.horizontal(|ui| {
         ui.strong("Error vs dims (Fig. 3)");
-        let busy = state.models.curves_running().is_some();
+        let busy = state.models().curves_running().is_some();
         if ui
             .add_enabled(!busy, egui::Button::new("Compute error curves"))
             .on_hover_text(format!(
                 "{CURVE_FOLDS}-fold cross-validation, dims 1..{}, each method (SFPCA weights \
                  too) fitted on the training folds",
-                state.models.curves_max_dims()
+                state.models().curves_max_dims()
             ))
             .clicked()
         {
             out.push(Command::ComputeCurves);
         }
-        let mut gplvm = state.models.curves_gplvm();
+        let mut gplvm = state.models().curves_gplvm();
         if ui
             .add_enabled(!busy, egui::Checkbox::new(&mut gplvm, "DP-BGPLVM"))
             .on_hover_text("Include the DP-Bayesian GPLVM (the slowest method to fit)")
@@ -35,16 +35,16 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
             out.push(Command::SetCurvesGplvm(gplvm));
         }
     });
-    if let Some(job) = state.models.curves_running() {
+    if let Some(job) = state.models().curves_running() {
         super::job_row(ui, &job.progress, None, JobKind::Curves, out);
     }
-    let Some(rows) = state.models.curves(index) else {
+    let Some(rows) = state.models().curves(index) else {
         return;
     };
     let cm = state
         .current_primitive()
         .and_then(|p| p.skeleton.units.cm_per_unit());
-    held_out_table(ui, rows, state.models.dims(), cm);
+    held_out_table(ui, rows, state.models().dims(), cm);
     legend(ui, rows);
     let height = ((ui.available_height() - 40.0) / 2.0).clamp(120.0, 260.0);
     for (joint, title) in [(false, "feature space"), (true, "joint space")] {

@@ -21,7 +21,7 @@ fn primitive_row(
         p.basis_size
     );
     if ui
-        .selectable_label(state.data.primitive_index() == i, text)
+        .selectable_label(state.data().primitive_index() == i, text)
         .clicked()
     {
         out.push(Command::SelectPrimitive(i));
@@ -82,7 +82,7 @@ fn groups(
 
 pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     ui.heading("Data");
-    let data = &state.data;
+    let data = &state.data();
     ui.label(format!("source: {}", data.source().describe()));
     if let Some(job) = data.loading() {
         ui.horizontal(|ui| {
@@ -186,7 +186,7 @@ fn timeline(
     p: &crate::database::Primitive,
     out: &mut Vec<Command>,
 ) {
-    let data = &state.data;
+    let data = &state.data();
     let Some(&first) = data.selected().iter().next() else {
         return;
     };
@@ -253,8 +253,8 @@ fn timeline(
     // The playhead of the whole take.
     if let Some(view) = data.take() {
         let frames = view.take.num_frames().max(1) as f32;
-        let x =
-            rect.left() + rect.width() * (state.playback.fraction() as f32 * (frames - 1.0)) / end;
+        let x = rect.left()
+            + rect.width() * (state.playback().fraction() as f32 * (frames - 1.0)) / end;
         painter.vline(
             x,
             rect.y_range(),

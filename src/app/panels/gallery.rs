@@ -10,11 +10,11 @@ pub const MAX_GALLERY: usize = 100;
 
 pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     ui.strong("Gallery");
-    let current = state.sampling.gallery();
+    let current = state.sampling().gallery();
     let mut count = current.map_or(16, |g| g.count);
     let clusters = state
-        .latent
-        .get(state.data.primitive_index(), state.models.dims())
+        .latent()
+        .get(state.data().primitive_index(), state.models().dims())
         .map_or(0, |r| r.labels.iter().max().map_or(0, |m| m + 1));
     ui.horizontal_wrapped(|ui| {
         if ui.selectable_label(current.is_none(), "off").clicked() {
@@ -45,7 +45,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         });
     }
     ui.horizontal(|ui| {
-        let dir = state.files.export_dir();
+        let dir = state.files().export_dir();
         if ui
             .button("Export these")
             .on_hover_text(format!("into {dir}"))

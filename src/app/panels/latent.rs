@@ -23,12 +23,12 @@ const MAPS_PER_ROW: usize = 2;
 pub fn ui(ui: &mut egui::Ui, state: &AppState, hits: &mut ScatterHits, out: &mut Vec<Command>) {
     hits.points.clear();
     hits.rects.clear();
-    let dims = state.models.dims();
+    let dims = state.models().dims();
     ui.horizontal(|ui| {
-        let busy = state.latent.running().is_some();
+        let busy = state.latent().running().is_some();
         if ui
             .add_enabled(
-                !busy && state.data.db().is_some(),
+                !busy && state.data().db().is_some(),
                 egui::Button::new("Compute latent maps"),
             )
             .on_hover_text("k-means++ labels, then t-SNE of FPCA, normalized FPCA and SFPCA scores")
@@ -38,10 +38,10 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, hits: &mut ScatterHits, out: &mut
         }
         ui.label(format!("{dims} dims, 3 clusters, perplexity 30"));
     });
-    if let Some(job) = state.latent.running() {
+    if let Some(job) = state.latent().running() {
         super::job_row(ui, &job.progress, None, JobKind::Latent, out);
     }
-    let Some(report) = state.latent.get(state.data.primitive_index(), dims) else {
+    let Some(report) = state.latent().get(state.data().primitive_index(), dims) else {
         return;
     };
     let names = state
@@ -57,7 +57,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, hits: &mut ScatterHits, out: &mut
     let by_height = (ui.available_height() - rows * (label_height + gap)) / rows;
     let width = by_width.min(by_height.max(140.0)).max(100.0);
     let mut clicked = None;
-    let selected = state.data.selected();
+    let selected = state.data().selected();
     egui::Grid::new("latent maps")
         .num_columns(per_row)
         .spacing([gap, gap])

@@ -44,7 +44,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, panel: &mut ModelPanel, out: &mut
         // The linear methods, then the GPLVM (not in the error curves: a fit takes seconds).
         for m in METHODS.into_iter().chain([Method::Gplvm]) {
             if ui
-                .selectable_label(state.models.method() == m, m.label())
+                .selectable_label(state.models().method() == m, m.label())
                 .clicked()
             {
                 out.push(Command::SetMethod(m));
@@ -52,15 +52,15 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, panel: &mut ModelPanel, out: &mut
         }
     });
     let max = clips.saturating_sub(1).clamp(1, 40);
-    let mut dims = state.models.dims();
+    let mut dims = state.models().dims();
     if ui
         .add(egui::Slider::new(&mut dims, 1..=max).text("dims"))
         .changed()
     {
         out.push(Command::SetDims(dims));
     }
-    let mut both = state.models.sfpca_both_starts();
-    if state.models.method() == Method::Sfpca
+    let mut both = state.models().sfpca_both_starts();
+    if state.models().method() == Method::Sfpca
         && ui
             .checkbox(&mut both, "SFPCA from both starts")
             .on_hover_text(
@@ -103,8 +103,8 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, panel: &mut ModelPanel, out: &mut
 fn build_controls(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     let key = state.model_key();
     ui.horizontal(|ui| {
-        let built = state.models.contains(&key);
-        let busy = state.models.building().is_some();
+        let built = state.models().contains(&key);
+        let busy = state.models().building().is_some();
         if ui
             .add_enabled(!built && !busy, egui::Button::new("Build"))
             .on_hover_text(
@@ -121,7 +121,7 @@ fn build_controls(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
             ui.label("built (cached for these settings)");
         }
     });
-    if let Some((_, job)) = state.models.building() {
+    if let Some((_, job)) = state.models().building() {
         let p = &job.progress;
         let mut text = format!("{} — {}", job.name, p.stage());
         if let Some((it, f)) = p.optimizer() {
@@ -168,12 +168,12 @@ fn view_controls(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
             (Compare::SideBySide, "side by side"),
             (Compare::Methods, "every method"),
         ] {
-            if ui.selectable_label(state.view.compare == c, n).clicked() {
+            if ui.selectable_label(state.view().compare == c, n).clicked() {
                 out.push(Command::SetCompare(c));
             }
         }
     });
-    let mut by_error = state.view.color_by_error;
+    let mut by_error = state.view().color_by_error;
     if ui
         .checkbox(&mut by_error, "colour joints by reconstruction error")
         .changed()

@@ -33,7 +33,7 @@ fn feature_label(i: usize, names: &[String]) -> (usize, String) {
 pub fn weights(ui: &mut egui::Ui, state: &AppState) {
     let (Some(model), Some(insight)) = (
         state.current_model(),
-        state.models.insight(&state.model_key()),
+        state.models().insight(&state.model_key()),
     ) else {
         ui.label("Build a model to see its weights.");
         return;
@@ -153,7 +153,7 @@ fn group_centre(g: usize) -> f64 {
 
 /// Explained-variance ratio per latent dimension, one curve per method.
 pub fn explained_variance(ui: &mut egui::Ui, state: &AppState) {
-    let Some(insight) = state.models.insight(&state.model_key()) else {
+    let Some(insight) = state.models().insight(&state.model_key()) else {
         ui.label("Build a model to see the explained variance of each method at its dims.");
         return;
     };

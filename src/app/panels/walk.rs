@@ -7,7 +7,7 @@ use crate::app::state::AppState;
 use crate::app::state::Command;
 
 pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
-    let Some(db) = state.data.db() else {
+    let Some(db) = state.data().db() else {
         ui.label("Load data first.");
         return;
     };
@@ -22,12 +22,12 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         );
         return;
     }
-    let walk = &state.walk;
+    let walk = &state.walk();
     ui.label(format!(
         "chains {} ({} models at {} dims, built on the way when missing)",
         names.join(" / "),
-        state.models.method().label(),
-        state.models.dims()
+        state.models().method().label(),
+        state.models().dims()
     ));
     ui.horizontal(|ui| {
         let mut path_mode = walk.path_mode();
@@ -45,7 +45,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
             out.push(Command::SetWaypoints(Vec::new()));
         }
     });
-    let mut foot_lock = state.sampling.foot_lock();
+    let mut foot_lock = state.sampling().foot_lock();
     if ui
         .checkbox(&mut foot_lock, "foot lock (samples and walks)")
         .on_hover_text("pin the stance foot with two-bone IK while it is on the ground")

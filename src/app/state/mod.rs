@@ -43,22 +43,72 @@ pub struct FrameCount {
     pub during_jobs: u64,
 }
 
-/// The whole explorer state: its parts.
+/// The whole explorer state: its parts. Each part is read through its accessor; it changes
+/// only through [`AppState::apply`] (and the playback bar and view settings, which are plain
+/// settings their panels edit in place).
 pub struct AppState {
     /// Every background job, started and listed in one place.
-    pub jobs: JobRegistry,
-    pub log: Log,
-    pub data: DataPart,
-    pub models: ModelPart,
-    pub latent: LatentPart,
-    pub sampling: SamplingPart,
-    pub walk: WalkPart,
-    pub view: ViewSettings,
-    pub playback: Playback,
-    pub files: FilesPart,
+    jobs: JobRegistry,
+    log: Log,
+    data: DataPart,
+    models: ModelPart,
+    latent: LatentPart,
+    sampling: SamplingPart,
+    walk: WalkPart,
+    view: ViewSettings,
+    playback: Playback,
+    files: FilesPart,
     /// What the viewport shows, built off the UI thread.
-    pub scene: ScenePart,
-    pub frames: FrameCount,
+    scene: ScenePart,
+    frames: FrameCount,
+}
+
+/// Read access to each part.
+impl AppState {
+    pub fn jobs(&self) -> &JobRegistry {
+        &self.jobs
+    }
+    pub fn log(&self) -> &Log {
+        &self.log
+    }
+    pub fn data(&self) -> &DataPart {
+        &self.data
+    }
+    pub fn models(&self) -> &ModelPart {
+        &self.models
+    }
+    pub fn latent(&self) -> &LatentPart {
+        &self.latent
+    }
+    pub fn sampling(&self) -> &SamplingPart {
+        &self.sampling
+    }
+    pub fn walk(&self) -> &WalkPart {
+        &self.walk
+    }
+    pub fn view(&self) -> &ViewSettings {
+        &self.view
+    }
+    pub fn playback(&self) -> &Playback {
+        &self.playback
+    }
+    pub fn files(&self) -> &FilesPart {
+        &self.files
+    }
+    pub fn scene(&self) -> &ScenePart {
+        &self.scene
+    }
+    pub fn frames(&self) -> FrameCount {
+        self.frames
+    }
+    /// The playback bar changes its own part (play, pause, scrub, speed).
+    pub fn playback_mut(&mut self) -> &mut Playback {
+        &mut self.playback
+    }
+    /// The view settings are plain settings their panels edit in place.
+    pub fn view_mut(&mut self) -> &mut ViewSettings {
+        &mut self.view
+    }
 }
 
 impl AppState {
