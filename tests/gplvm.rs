@@ -219,3 +219,110 @@ fn degenerate_input_is_a_clear_error_not_nan() {
     let err = params(2).fit(&constant, &NoProgress).unwrap_err();
     assert!(err.to_string().contains("identical"), "{err}");
 }
+
+#[test]
+fn the_standardized_start_has_unit_scores_and_gpys_lengthscales() {
+    use motion_atlas::reduce::gplvm::{GplvmInit, initial_parameters};
+    // Centred data with decreasing spread per direction (scales 30, 10, 3 plus noise).
+    let (n, p, q) = (40, 6, 3);
+    let mut y = vec![0.0; n * p];
+    let mut state = 1u64;
+    let mut noise = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for i in 0..n {
+        for (j, scale) in [30.0, 10.0, 3.0, 0.3, 0.2, 0.1].iter().enumerate() {
+            y[i * p + j] = scale * noise();
+        }
+    }
+    for j in 0..p {
+        let m = (0..n).map(|i| y[i * p + j]).sum::<f64>() / n as f64;
+        (0..n).for_each(|i| y[i * p + j] -= m);
+    }
+    let raw = initial_parameters(&y, (n, p), q, 10, 0, GplvmInit::Raw).unwrap();
+    let std = initial_parameters(&y, (n, p), q, 10, 0, GplvmInit::Standardized).unwrap();
+    assert_eq!(raw.lengthscale, vec![1.0; q]);
+    let column = |x: &[f64], k: usize| (0..n).map(|i| x[i * q + k]).collect::<Vec<_>>();
+    for k in 0..q {
+        let c = column(&std.mean, k);
+        let mean = c.iter().sum::<f64>() / n as f64;
+        let var = c.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
+        assert!(
+            mean.abs() < 1e-12 && (var - 1.0).abs() < 1e-12,
+            "{k}: {mean} {var}"
+        );
+        // GPy: lengthscale = largest variance fraction / this one = (raw sd₀ / raw sd_k)².
+        let r = column(&raw.mean, k);
+        let r0 = column(&raw.mean, 0);
+        let sd = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / n as f64).sqrt();
+        let expected = (sd(&r0) / sd(&r)).powi(2);
+        assert!(
+            (std.lengthscale[k] - expected).abs() < 1e-9 * expected,
+            "{k}: {} vs {expected}",
+            std.lengthscale[k]
+        );
+    }
+    assert!(std.lengthscale[0] == 1.0 && std.lengthscale[2] > std.lengthscale[1]);
+    // The inducing inputs are latent means of training clips, in the same (standardized) units.
+    let z0 = &std.inducing[..q];
+    assert!((0..n).any(|i| &std.mean[i * q..(i + 1) * q] == z0));
+}
+
+/// The Bandai dataset-1 walks in every direction (forward, left, right; 45 left-stance steps,
+/// K = 8): from the raw FPCA scores the fit slid to the mean clip (12.5 cm at dims 5); from
+/// GPy's own start it reconstructs its training clips at least as well as FPCA at every dims.
+#[test]
+fn the_gplvm_does_not_collapse_to_the_mean_on_walks_in_every_direction() {
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let glob = shared.join("mocap/bandai-namco/dataset-1/data/dataset-1_walk*.bvh");
+    let toml = tmp.path().join("walks.toml");
+    std::fs::write(
+        &toml,
+        format!(
+            "name = \"dataset-1-walks\"\n\n[[primitive]]\nname = \"walk_leftStance\"\n\
+             files = [\"{}\"]\nrule = \"steps\"\nside = \"left\"\nbasis = 8\n",
+            glob.display()
+        ),
+    )
+    .unwrap();
+    let db = build_database(&DatabaseConfig::from_path(&toml).unwrap(), &NoProgress).unwrap();
+    let set = FunctionalSet::from_primitive(&db.primitives[0], None);
+    assert!(set.len() >= 40, "{} steps", set.len());
+    let mean = motion_atlas::analysis::mean_clip_errors(&set);
+    for dims in [2, 5, 10] {
+        let fitted =
+            motion_atlas::reduce::gplvm::fit_gplvm(&set, dims, &Default::default(), &NoProgress)
+                .unwrap();
+        let ours = motion_atlas::analysis::gplvm_training_errors(&set, &fitted);
+        let fpca = ReductionParams::new(Method::Fpca, dims)
+            .fit(&set, &NoProgress)
+            .unwrap();
+        let fpca = motion_atlas::analysis::reconstruction_errors(&set, &fpca);
+        eprintln!(
+            "dims {dims}: GPLVM joint {:.3} feature {:.3}; FPCA joint {:.3}; mean clip joint {:.3} feature {:.3}",
+            ours.euclidean_error,
+            ours.feature_error,
+            fpca.euclidean_error,
+            mean.euclidean_error,
+            mean.feature_error
+        );
+        assert!(
+            ours.feature_error < 0.5 * mean.feature_error,
+            "dims {dims}: collapsed towards the mean: feature error {} against the mean clip's {}",
+            ours.feature_error,
+            mean.feature_error
+        );
+        assert!(
+            ours.euclidean_error <= fpca.euclidean_error,
+            "dims {dims}: GPLVM training joint error {} above FPCA's {}",
+            ours.euclidean_error,
+            fpca.euclidean_error
+        );
+    }
+}

@@ -12,6 +12,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::motion::features;
+use crate::reduce::gplvm::FittedGplvm;
 use crate::reduce::{FittedReduction, FunctionalSet};
 
 /// Mean reconstruction errors of a set of clips through a fitted reduction.
@@ -47,9 +48,14 @@ pub fn clip_reconstruction(
     i: usize,
     model: &FittedReduction,
 ) -> ClipReconstruction {
+    clip_against(set, i, &model.reconstruct(set.clip(i)))
+}
+
+/// Clip `i` of `set` against the reconstructed B-spline coefficients `coefficients` (K × D).
+fn clip_against(set: &FunctionalSet, i: usize, coefficients: &[f64]) -> ClipReconstruction {
     let (d, t, nj) = (set.dims, set.frames(), set.skeleton.num_joints());
     let y = set.curves(i);
-    let y_hat = set.fitter.evaluate(&model.reconstruct(set.clip(i)), d);
+    let y_hat = set.fitter.evaluate(coefficients, d);
     let mut joint_errors = Vec::with_capacity(t * nj);
     let mut feature_errors = Vec::with_capacity(t);
     let mut p = vec![DVec3::ZERO; nj];
@@ -76,11 +82,41 @@ pub fn clip_reconstruction(
 
 /// Reconstructs every clip of `set` through `model` and measures both errors.
 pub fn reconstruction_errors(set: &FunctionalSet, model: &FittedReduction) -> ReconstructionErrors {
+    errors_by(set, |i| model.reconstruct(set.clip(i)))
+}
+
+/// The errors of a GPLVM's training clips reconstructed from their own latent means (the
+/// clips of `set` must be the ones it was fitted on, in order): what the fit itself achieved,
+/// without projecting the clips again.
+pub fn gplvm_training_errors(set: &FunctionalSet, model: &FittedGplvm) -> ReconstructionErrors {
+    let q = model.dims();
+    errors_by(set, |i| {
+        model.back_project(&model.params.mean[i * q..(i + 1) * q])
+    })
+}
+
+/// The errors of reconstructing every clip of `set` as their mean clip: what a model that
+/// has collapsed to the mean gives.
+pub fn mean_clip_errors(set: &FunctionalSet) -> ReconstructionErrors {
+    let mut mean = vec![0.0; set.clip(0).len()];
+    for i in 0..set.len() {
+        for (m, c) in mean.iter_mut().zip(set.clip(i)) {
+            *m += c / set.len() as f64;
+        }
+    }
+    errors_by(set, |_| mean.clone())
+}
+
+/// Both errors with clip `i` reconstructed as `coefficients(i)`.
+fn errors_by(
+    set: &FunctionalSet,
+    coefficients: impl Fn(usize) -> Vec<f64> + Sync,
+) -> ReconstructionErrors {
     let (t, nj) = (set.frames(), set.skeleton.num_joints());
     let sums: Vec<(f64, f64)> = (0..set.len())
         .into_par_iter()
         .map(|i| {
-            let r = clip_reconstruction(set, i, model);
+            let r = clip_against(set, i, &coefficients(i));
             // Sums in the order of the frames, each frame's joints summed first.
             let feature = r.feature_errors.iter().fold(0.0, |acc, e| acc + e);
             let joint = r

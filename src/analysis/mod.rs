@@ -14,7 +14,8 @@ pub use curves::{
     kfold_splits, make_folds, max_dims, summarize, train_test_split,
 };
 pub use errors::{
-    ClipReconstruction, ReconstructionErrors, clip_reconstruction, reconstruction_errors,
+    ClipReconstruction, ReconstructionErrors, clip_reconstruction, gplvm_training_errors,
+    mean_clip_errors, reconstruction_errors,
 };
 pub use latent::{
     LatentError, LatentMap, LatentParams, LatentReport, clip_labels, knn_agreement, latent_maps,

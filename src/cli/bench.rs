@@ -161,6 +161,9 @@ pub enum BenchWhat {
         /// The peer's evaluation budget (default: its own, GPy's 1000).
         #[arg(long, requires = "peer", default_value_t = 1000)]
         peer_max_iterations: usize,
+        /// Where both fits start: `standardized` (GPy's own start, the default) or `raw`.
+        #[arg(long, default_value = "standardized", value_parser = super::model::parse_gplvm_init)]
+        init: crate::reduce::gplvm::GplvmInit,
     },
     /// The bounded fits of large primitives, against fitting on every training clip: SFPCA
     /// weights on at most 1,000 clips (the default) or 500 (seconds, held-out joint error), and
@@ -254,13 +257,15 @@ pub fn run(args: &BenchArgs) -> CliResult {
             max_iterations,
             peer,
             peer_max_iterations,
-        } => super::gplvm::bench_gplvm(
+            init,
+        } => super::gplvm::bench_gplvm(&super::gplvm::GplvmBench {
             db,
             primitive,
-            &dims.0,
-            *max_iterations,
-            peer.then_some(*peer_max_iterations),
-        ),
+            dims: &dims.0,
+            max_iterations: *max_iterations,
+            init: *init,
+            peer_max_iterations: peer.then_some(*peer_max_iterations),
+        }),
         BenchWhat::Walk {
             db,
             models,

@@ -182,56 +182,39 @@ pub fn compare_inference(saved_path: &Path, new_path: &Path) -> CliResult {
     Ok(())
 }
 
-/// Mean joint distance (file units) between each clip and its GPLVM reconstruction from its
-/// latent mean.
-fn training_joint_error(
-    set: &crate::reduce::FunctionalSet,
-    fitted: &crate::reduce::gplvm::FittedGplvm,
-) -> f64 {
-    let (q, d, t) = (fitted.dims(), set.dims, set.frames());
-    let j = set.skeleton.num_joints();
-    let mut a = vec![glam::DVec3::ZERO; j];
-    let mut b = vec![glam::DVec3::ZERO; j];
-    let mut sum = 0.0;
-    for n in 0..set.len() {
-        let c = fitted.back_project(&fitted.params.mean[n * q..(n + 1) * q]);
-        let rec = set.fitter.evaluate(&c, d);
-        let orig = set.curves(n);
-        for f in 0..t {
-            crate::motion::features::frame_positions(
-                &set.skeleton,
-                &orig[f * d..(f + 1) * d],
-                &mut a,
-            );
-            crate::motion::features::frame_positions(
-                &set.skeleton,
-                &rec[f * d..(f + 1) * d],
-                &mut b,
-            );
-            sum += a.iter().zip(&b).map(|(x, y)| x.distance(*y)).sum::<f64>();
-        }
-    }
-    sum / (set.len() * t * j) as f64
+/// What `bench gplvm` fits.
+pub struct GplvmBench<'a> {
+    pub db: &'a Path,
+    pub primitive: &'a str,
+    pub dims: &'a [usize],
+    pub max_iterations: usize,
+    pub init: crate::reduce::gplvm::GplvmInit,
+    /// Also run GPy's peer with this evaluation budget.
+    pub peer_max_iterations: Option<usize>,
 }
 
-pub fn bench_gplvm(
-    db: &Path,
-    primitive: &str,
-    dims: &[usize],
-    max_iterations: usize,
-    peer_max_iterations: Option<usize>,
-) -> CliResult {
-    let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
-    let p = db.primitive(primitive)?;
+/// Fits the GPLVM at every dims and prints its objective, cost and training errors beside
+/// FPCA's and the mean clip's (a fit whose feature error is above half the mean clip's has
+/// collapsed towards the mean); then, with the peer, GPy's fit of the same clips.
+pub fn bench_gplvm(bench: &GplvmBench) -> CliResult {
+    let (db, _) = super::database::prepare(bench.db, &super::database::CacheArgs::default())?;
+    let p = db.primitive(bench.primitive)?;
     let set = crate::reduce::FunctionalSet::from_primitive(p, None);
+    let mean_clip = crate::analysis::mean_clip_errors(&set);
     println!(
-        "{primitive}: {} clips, K = {}, {} observed dims; one thread",
+        "{}: {} clips, K = {}, {} observed dims; start {}; one thread; every clip as the mean \
+         clip: feature error {:.3}, joint error {:.3}",
+        bench.primitive,
         set.len(),
         set.basis_size(),
-        set.basis_size() * set.dims
+        set.basis_size() * set.dims,
+        bench.init.name(),
+        mean_clip.feature_error,
+        mean_clip.euclidean_error,
     );
     let settings = crate::reduce::gplvm::GplvmParams {
-        max_iterations,
+        max_iterations: bench.max_iterations,
+        init: bench.init,
         ..Default::default()
     };
     // The k-means++ labels of the prior, timed on their own: the peer computes them before
@@ -241,7 +224,7 @@ pub fn bench_gplvm(
     let labels = started.elapsed().as_secs_f64();
     println!("prior labels (k-means++, 10 starts): {labels:.3} s, included in `seconds`");
     println!(
-        "{:>5} {:>16} {:>16} {:>6} {:>6} {:>9} {:>16} {:>8} {:>12}",
+        "{:>5} {:>16} {:>16} {:>6} {:>6} {:>9} {:>16} {:>8} {:>12} {:>13} {:>11} {:>10}",
         "dims",
         "objective_start",
         "objective",
@@ -250,15 +233,22 @@ pub fn bench_gplvm(
         "seconds",
         "seconds−labels",
         "ms/eval",
-        "joint_error"
+        "joint_error",
+        "feature_error",
+        "fpca_joint",
+        "collapsed"
     );
     let mut ours = Vec::new();
-    for &q in dims {
+    for &q in bench.dims {
         let fitted =
             crate::reduce::gplvm::fit_gplvm(&set, q, &settings, &crate::progress::NoProgress)?;
+        let errors = crate::analysis::gplvm_training_errors(&set, &fitted);
+        let fpca = crate::reduce::ReductionParams::new(crate::reduce::Method::Fpca, q)
+            .fit(&set, &crate::progress::NoProgress)?;
+        let fpca = crate::analysis::reconstruction_errors(&set, &fpca);
         ours.push((q, fitted.objective, fitted.seconds, fitted.evaluations));
         println!(
-            "{q:>5} {:>16.3} {:>16.3} {:>6} {:>6} {:>9.2} {:>16.2} {:>8.2} {:>12.3}",
+            "{q:>5} {:>16.3} {:>16.3} {:>6} {:>6} {:>9.2} {:>16.2} {:>8.2} {:>12.3} {:>13.3} {:>11.3} {:>10}",
             fitted.objective_initial,
             fitted.objective,
             fitted.iterations,
@@ -266,46 +256,73 @@ pub fn bench_gplvm(
             fitted.seconds,
             (fitted.seconds - labels).max(0.0),
             1000.0 * fitted.seconds / fitted.evaluations.max(1) as f64,
-            training_joint_error(&set, &fitted)
+            errors.euclidean_error,
+            errors.feature_error,
+            fpca.euclidean_error,
+            if errors.feature_error > 0.5 * mean_clip.feature_error {
+                "yes"
+            } else {
+                "no"
+            },
         );
     }
-    if let Some(peer_budget) = peer_max_iterations {
+    if let Some(peer_budget) = bench.peer_max_iterations {
         let npz = std::env::temp_dir().join(format!(
-            "motion-atlas-bench-gplvm-{}-{primitive}.npz",
-            std::process::id()
+            "motion-atlas-bench-gplvm-{}-{}.npz",
+            std::process::id(),
+            bench.primitive
         ));
         crate::database::write_npz(p, &npz)?;
-        let compared = side_by_side_with_gpy(&npz, set.basis_size(), &ours, labels, peer_budget);
+        let peer = PeerRun {
+            npz: &npz,
+            basis: set.basis_size(),
+            init: bench.init,
+            max_iterations: peer_budget,
+        };
+        let compared = side_by_side_with_gpy(&peer, &ours, labels);
         let _ = std::fs::remove_file(&npz);
         compared?;
     }
     Ok(())
 }
 
-/// Runs GPy's peer on `npz` at the dims of `ours` ((dims, objective, seconds, evaluations)
-/// per row) with `max_iterations` evaluations and one BLAS thread, and prints both side by
-/// side.
-fn side_by_side_with_gpy(
-    npz: &Path,
+/// One run of GPy's peer.
+struct PeerRun<'a> {
+    npz: &'a Path,
     basis: usize,
+    init: crate::reduce::gplvm::GplvmInit,
+    max_iterations: usize,
+}
+
+/// Runs GPy's peer at the dims of `ours` ((dims, objective, seconds, evaluations) per row)
+/// from the same start, one BLAS thread, and prints both side by side.
+fn side_by_side_with_gpy(
+    peer: &PeerRun,
     ours: &[(usize, f64, f64, usize)],
     labels: f64,
-    max_iterations: usize,
 ) -> CliResult {
+    let PeerRun {
+        npz,
+        basis,
+        init,
+        max_iterations,
+    } = *peer;
     let python = std::env::var_os("MOTION_ATLAS_PYTHON").unwrap_or_else(|| "python3".into());
     let script = std::env::var_os("MOTION_ATLAS_GPLVM_PEER")
         .unwrap_or_else(|| "../shared/peer/gplvm_peer.py".into());
     let dims: Vec<String> = ours.iter().map(|r| r.0.to_string()).collect();
     println!(
-        "GPy peer ({}), same clips and dims {}, {max_iterations} evaluations at most, OMP/OPENBLAS/MKL threads = 1:",
+        "GPy peer ({}), same clips, dims {} and start ({}), {max_iterations} evaluations at most, OMP/OPENBLAS/MKL threads = 1:",
         Path::new(&script).display(),
-        dims.join(",")
+        dims.join(","),
+        init.name()
     );
     let out = std::process::Command::new(&python)
         .arg(&script)
         .arg(npz)
         .args(["--basis", &basis.to_string(), "--dims", &dims.join(",")])
         .args(["--maxiter", &max_iterations.to_string()])
+        .args(["--init", init.name()])
         .envs(["OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"].map(|v| (v, "1")))
         .output()
         .map_err(|e| format!("{}: {e}", Path::new(&python).display()))?;

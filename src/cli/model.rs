@@ -36,6 +36,9 @@ pub struct BuildArgs {
     /// time, and an optimum at least as low on the fitting clips.
     #[arg(long)]
     pub sfpca_both_starts: bool,
+    /// Where the GPLVM starts: `standardized` (GPy's own start, the default) or `raw`.
+    #[arg(long, default_value = "standardized", value_parser = parse_gplvm_init)]
+    pub gplvm_init: crate::reduce::gplvm::GplvmInit,
     /// Output folder: one `<primitive>.mamodel` each.
     #[arg(long)]
     pub out: PathBuf,
@@ -52,6 +55,11 @@ pub struct BuildArgs {
 pub(super) fn parse_method(s: &str) -> Result<Method, String> {
     Method::from_name(s)
         .ok_or_else(|| format!("unknown method `{s}` (fpca, nfpca, sfpca, pca, gplvm)"))
+}
+
+pub(super) fn parse_gplvm_init(s: &str) -> Result<crate::reduce::gplvm::GplvmInit, String> {
+    crate::reduce::gplvm::GplvmInit::from_name(s)
+        .ok_or_else(|| format!("unknown GPLVM start `{s}` (standardized, raw)"))
 }
 
 pub(super) fn parse_selection(s: &str) -> Result<SfpcaSelection, String> {
@@ -87,6 +95,10 @@ pub fn build(args: &BuildArgs) -> CliResult {
         s.selection = args.sfpca_select;
         s.both_starts = args.sfpca_both_starts;
     });
+    params.reduction.method = params
+        .reduction
+        .method
+        .with_gplvm(|g| g.init = args.gplvm_init);
     let models = build_models(&primitives, &db.name, &params, &progress);
     bars.iter().for_each(BarProgress::finish);
     println!(

@@ -1,5 +1,6 @@
 //! Options shared by the commands that fit several reductions (`evaluate`, `evaluate-npz`).
 
+use crate::reduce::gplvm::GplvmInit;
 use crate::reduce::{Method, MethodParams, SfpcaSelection};
 
 #[derive(clap::Args, Debug)]
@@ -17,6 +18,10 @@ pub struct ReductionArgs {
     /// lower eq. 7 optimum (about twice the fitting time).
     #[arg(long)]
     pub sfpca_both_starts: bool,
+    /// Where the GPLVM starts: `standardized` (GPy's own start, the default) or `raw` (the raw
+    /// FPCA scores and lengthscales 1, the earlier start).
+    #[arg(long, default_value = "standardized", value_parser = super::model::parse_gplvm_init)]
+    pub gplvm_init: GplvmInit,
     /// Maximum SFPCA iterations per fit (the GPLVM: 1000 evaluations, as the peer).
     #[arg(long, default_value_t = 200)]
     pub max_iterations: usize,
@@ -34,11 +39,13 @@ impl ReductionArgs {
         methods
             .into_iter()
             .map(|m| {
-                MethodParams::new(m).with_sfpca(|s| {
-                    s.selection = self.sfpca_select;
-                    s.max_iterations = self.max_iterations;
-                    s.both_starts = self.sfpca_both_starts;
-                })
+                MethodParams::new(m)
+                    .with_sfpca(|s| {
+                        s.selection = self.sfpca_select;
+                        s.max_iterations = self.max_iterations;
+                        s.both_starts = self.sfpca_both_starts;
+                    })
+                    .with_gplvm(|g| g.init = self.gplvm_init)
             })
             .collect()
     }

@@ -56,6 +56,14 @@ impl MethodParams {
         }
     }
 
+    /// Applies `f` to the GPLVM settings, if this is the GPLVM.
+    pub fn with_gplvm(mut self, f: impl FnOnce(&mut GplvmParams)) -> MethodParams {
+        if let MethodParams::Gplvm(p) = &mut self {
+            f(p);
+        }
+        self
+    }
+
     /// Applies `f` to the SFPCA settings, if this is SFPCA.
     pub fn with_sfpca(mut self, f: impl FnOnce(&mut SfpcaParams)) -> MethodParams {
         if let MethodParams::Sfpca(p) = &mut self {

@@ -28,6 +28,41 @@ pub struct GplvmParams {
     pub max_iterations: usize,
     /// Seed of the inducing-input permutation and of k-means++.
     pub seed: u64,
+    /// Where the latent means and lengthscales start.
+    pub init: GplvmInit,
+}
+
+/// Where a GPLVM fit starts: both from the FPCA scores (the paper's start), as GPy's own
+/// `BayesianGPLVM` prepares them or raw.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GplvmInit {
+    /// GPy's `BayesianGPLVM` start (`initialize_latent('PCA')`, the peer's default): the scores
+    /// standardized per dimension and ARD lengthscale `k` = the largest variance fraction /
+    /// dimension `k`'s, i.e. `(s₀ / s_k)²` for singular values `s`. Every clip is then within
+    /// a few lengthscales of the others, so the RBF kernel sees them all.
+    #[default]
+    Standardized,
+    /// The raw scores and lengthscales 1 (the earlier start, the peer's `--init raw`). On data in
+    /// centimetres the scores lie tens of units apart, the kernel is about 0 between any two
+    /// clips, and the fit can slide to the noise-only solution: every clip the mean.
+    Raw,
+}
+
+impl GplvmInit {
+    /// The name used by `--gplvm-init` and the peer's `--init`.
+    pub fn name(self) -> &'static str {
+        match self {
+            GplvmInit::Standardized => "standardized",
+            GplvmInit::Raw => "raw",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<GplvmInit> {
+        [GplvmInit::Standardized, GplvmInit::Raw]
+            .into_iter()
+            .find(|i| i.name() == s)
+    }
 }
 
 impl Default for GplvmParams {
@@ -39,6 +74,7 @@ impl Default for GplvmParams {
             prior: true,
             max_iterations: 1500,
             seed: 0,
+            init: GplvmInit::Standardized,
         }
     }
 }
@@ -159,16 +195,16 @@ pub fn prior_labels(
         .map_err(|e| ReduceError::Optimizer(format!("prior labels: {e}")))
 }
 
-/// The peer's start: the centred observations' scores on their leading q principal directions,
-/// variances 0.1, inducing inputs = the means of M clips of a seeded permutation, kernel and
-/// noise at GPy's defaults (all 1).
+/// The peer's start: the centred observations' scores on their leading q principal directions
+/// (prepared as `init` says), variances 0.1, inducing inputs = the means of M clips of a seeded
+/// permutation, kernel variance, white noise and noise 1.
 pub fn initial_parameters(
     y: &[f64],
-    n: usize,
-    p: usize,
+    (n, p): (usize, usize),
     q: usize,
     m: usize,
     seed: u64,
+    init: GplvmInit,
 ) -> Result<GplvmParameters, ReduceError> {
     let ym = Mat::from_fn(n, p, |i, j| y[i * p + j]);
     let svd = ym
@@ -179,6 +215,17 @@ pub fn initial_parameters(
     for i in 0..n {
         for k in 0..q {
             mean[i * q + k] = u[(i, k)] * s[k];
+        }
+    }
+    let mut lengthscale = vec![1.0; q];
+    if init == GplvmInit::Standardized {
+        standardize_columns(&mut mean, q);
+        let largest = s[0] * s[0];
+        for (k, l) in lengthscale.iter_mut().enumerate() {
+            let own = s[k] * s[k];
+            if own > 0.0 {
+                *l = largest / own;
+            }
         }
     }
     let order = numpy_permutation(n, seed as u32);
@@ -192,10 +239,33 @@ pub fn initial_parameters(
         variance: vec![0.1; n * q],
         inducing,
         rbf_variance: 1.0,
-        lengthscale: vec![1.0; q],
+        lengthscale,
         white_variance: 1.0,
         noise_variance: 1.0,
     })
+}
+
+/// Centres every column of the row-major `n × q` matrix and divides it by its standard
+/// deviation (population, as numpy's `std`); a constant column is only centred.
+fn standardize_columns(x: &mut [f64], q: usize) {
+    let n = (x.len() / q.max(1)) as f64;
+    for k in 0..q {
+        let mean = x.iter().skip(k).step_by(q).sum::<f64>() / n;
+        let var = x
+            .iter()
+            .skip(k)
+            .step_by(q)
+            .map(|v| (v - mean).powi(2))
+            .sum::<f64>()
+            / n;
+        let sd = var.sqrt();
+        for v in x.iter_mut().skip(k).step_by(q) {
+            *v -= mean;
+            if sd > 0.0 {
+                *v /= sd;
+            }
+        }
+    }
 }
 
 /// Fits the model on the clips of `set` at `dims` latent dimensions.
@@ -236,7 +306,7 @@ pub fn fit_gplvm(
     }
     let obs = Observations::new(&y, n, p);
     let m = settings.inducing.min(n).max(1);
-    let start = initial_parameters(&y, n, p, dims, m, settings.seed)?;
+    let start = initial_parameters(&y, (n, p), dims, m, settings.seed, settings.init)?;
     let labels = if settings.prior {
         prior_labels(set, settings.clusters, settings.seed)?
     } else {

@@ -17,8 +17,8 @@ mod psi;
 
 pub use bound::{BoundError, KMM_JITTER, Observations, bound};
 pub use fit::{
-    FittedGplvm, GplvmParams, GplvmReport, coordinates, fit_gplvm, initial_parameters, objective,
-    optimize, prior_labels,
+    FittedGplvm, GplvmInit, GplvmParams, GplvmReport, coordinates, fit_gplvm, initial_parameters,
+    objective, optimize, prior_labels,
 };
 pub use infer::InferredPoint;
 pub use numpy_rng::numpy_permutation;
