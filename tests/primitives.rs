@@ -570,3 +570,151 @@ fn a_whole_source_take_that_cannot_be_loaded_is_a_clear_error() {
     let e = load(&p.name, &other).unwrap_err().to_string();
     assert!(e.contains("other.bvh") && e.contains("joints"), "{e}");
 }
+
+/// Frames `from..to` of `take` are at rest: both feet in contact and the root's ground speed
+/// below 5 cm/s (the Bandai captures are in centimetres).
+fn at_rest(take: &Take, seg: &motion_atlas::motion::Segmentation, from: usize, to: usize) -> bool {
+    let planted =
+        |contacts: &[(usize, usize)], f: usize| contacts.iter().any(|&(s, e)| s <= f && f < e);
+    let feet =
+        (from..to).all(|f| planted(&seg.left_contacts, f) && planted(&seg.right_contacts, f));
+    let up = take.skeleton.up;
+    let travel = up
+        .on_ground(take.root_translation[to - 1] - take.root_translation[from])
+        .length();
+    let speed = travel * seg.fps / (to - 1 - from).max(1) as f64;
+    feet && speed < 5.0 * take.skeleton.units.cm_per_unit().map_or(1.0, |c| 1.0 / c)
+}
+
+#[test]
+fn a_bandai_walk_from_standing_has_a_start_step_from_rest_to_the_first_strike() {
+    use motion_atlas::motion::StepKind;
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let path = shared.join("mocap/bandai-namco/dataset-2/data/dataset-2_walk_normal_001.bvh");
+    let take = take(&path);
+    let seg = segment_steps(&take, &StepParams::default()).unwrap();
+    // Both feet planted and the root still for frames 0–16: one standing stretch there.
+    assert_eq!(seg.standing.len(), 1, "{:?}", seg.standing);
+    let (s0, s1) = seg.standing[0];
+    assert!(s0 == 0 && (14..=18).contains(&s1), "{:?}", seg.standing);
+    let first = &seg.steps[0];
+    assert_eq!(first.kind, StepKind::Start, "{first:?}");
+    // It ends at the first heel strike after the rest, of the foot that swung.
+    let strike = seg
+        .left_contacts
+        .iter()
+        .chain(&seg.right_contacts)
+        .map(|c| c.0)
+        .filter(|&s| s > 0)
+        .min()
+        .unwrap();
+    assert_eq!(first.end, strike);
+    let swing = if seg.right_contacts.iter().any(|c| c.0 == strike) {
+        Side::Right
+    } else {
+        Side::Left
+    };
+    assert_eq!(
+        first.side,
+        swing.other(),
+        "the stance foot is the one that stays planted"
+    );
+    // It starts at rest: its first 0.25 s inside the standing stretch.
+    let lead = (0.25 * seg.fps).round() as usize;
+    assert!(first.start >= s0 && first.start + lead <= s1, "{first:?}");
+    assert!(at_rest(&take, &seg, first.start, first.start + lead));
+    // The steps after it are cycle steps, alternating from its end.
+    assert_eq!(seg.steps[1].start, first.end);
+    assert!(seg.steps[1..].iter().all(|s| s.kind == StepKind::Cycle));
+}
+
+#[test]
+fn a_cmu_rig_take_has_end_steps_into_rest_and_standing() {
+    use motion_atlas::motion::StepKind;
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let path = shared.join("mocap/cmu-cgspeed/01_01.bvh");
+    let take = take(&path);
+    let seg = segment_steps(&take, &StepParams::default()).unwrap();
+    let stand = (0.5 * seg.fps).round() as usize;
+    assert!(!seg.standing.is_empty(), "no standing stretch");
+    for &(s, e) in &seg.standing {
+        assert!(e - s >= stand, "{s}..{e} is shorter than 0.5 s");
+        let planted = |c: &[(usize, usize)]| c.iter().any(|&(a, b)| a <= s && e <= b);
+        assert!(
+            planted(&seg.left_contacts) && planted(&seg.right_contacts),
+            "{s}..{e}"
+        );
+    }
+    let ends: Vec<_> = seg
+        .steps
+        .iter()
+        .filter(|s| s.kind == StepKind::End)
+        .collect();
+    assert!(!ends.is_empty(), "no end step in {:?}", seg.steps);
+    let lead = (0.25 * seg.fps).round() as usize;
+    for end in ends {
+        // It begins at a strike of its stance foot and its last 0.25 s are at rest (both feet
+        // planted; CMU-rig units are not centimetres, so only the feet are checked here).
+        let stance = match end.side {
+            Side::Left => &seg.left_contacts,
+            Side::Right => &seg.right_contacts,
+        };
+        assert!(stance.iter().any(|c| c.0 == end.start), "{end:?}");
+        let planted = |c: &[(usize, usize)], f: usize| c.iter().any(|&(a, b)| a <= f && f < b);
+        assert!(
+            (end.end - lead..end.end)
+                .all(|f| planted(&seg.left_contacts, f) && planted(&seg.right_contacts, f)),
+            "{end:?}"
+        );
+    }
+}
+
+#[test]
+fn a_mirrored_take_swaps_the_stance_sides_of_every_step() {
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let path = shared.join("mocap/bandai-namco/dataset-2/data/dataset-2_walk_normal_001.bvh");
+    let take = take(&path);
+    let mirror = motion_atlas::motion::mirrored(&take).unwrap();
+    // Twice is the original.
+    let twice = motion_atlas::motion::mirrored(&mirror).unwrap();
+    for f in [0, 100, 200] {
+        let (a, b) = (take.positions(f), twice.positions(f));
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0, f64::max);
+        eprintln!("frame {f}: mirrored twice, largest joint distance {worst:.2e} cm");
+        assert!(worst < 1e-9, "frame {f}: {worst} cm");
+    }
+    // The body is reflected: the mirrored left foot is where the right foot was, reflected in
+    // a vertical plane (its height the same, to the rig's own left–right differences of up to
+    // 0.04 cm per bone).
+    let sk = &take.skeleton;
+    let (l, r) = (
+        motion_atlas::motion::find_foot(sk, Side::Left).unwrap(),
+        motion_atlas::motion::find_foot(sk, Side::Right).unwrap(),
+    );
+    let up = sk.up.vector();
+    for f in [0, 50, 150] {
+        let (p, q) = (take.positions(f), mirror.positions(f));
+        let (a, b) = (p[r].dot(up), q[l].dot(up));
+        eprintln!("frame {f}: right foot height {a:.3}, mirrored left foot {b:.3}");
+        assert!((a - b).abs() < 0.05, "frame {f}: {a} vs {b}");
+    }
+    let a = segment_steps(&take, &StepParams::default()).unwrap();
+    let b = segment_steps(&mirror, &StepParams::default()).unwrap();
+    assert_eq!(a.left_contacts, b.right_contacts);
+    assert_eq!(a.right_contacts, b.left_contacts);
+    assert_eq!(a.steps.len(), b.steps.len());
+    for (x, y) in a.steps.iter().zip(&b.steps) {
+        assert_eq!((x.start, x.end, x.kind), (y.start, y.end, y.kind));
+        assert_eq!(x.side, y.side.other());
+    }
+}

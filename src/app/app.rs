@@ -147,7 +147,7 @@ impl MotionAtlasApp {
                 panels::playback::ui(ui, self.state.playback_mut());
                 if show_log {
                     ui.separator();
-                    panels::log::ui(ui, &self.state.log());
+                    panels::log::ui(ui, self.state.log());
                 }
             });
         // Bounded panels: wide content (plots, long names) must not push the viewport away.
@@ -184,7 +184,7 @@ impl MotionAtlasApp {
                 }
             });
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport_ui(ui, &mut out));
-        panels::log::toasts(&ctx, &self.state.log());
+        panels::log::toasts(&ctx, self.state.log());
         self.state.apply_all(out);
         if self.state.playback().playing
             || self.state.any_job_running()

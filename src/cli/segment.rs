@@ -8,7 +8,8 @@ use crate::motion::{StepParams, Take, segment_steps};
 pub struct SegmentArgs {
     /// A BVH file of locomotion.
     pub file: PathBuf,
-    /// Print JSON: {"fps", "left_foot", "right_foot", "left_contacts", "right_contacts", "steps"}.
+    /// Print JSON: {"fps", "left_foot", "right_foot", "left_contacts", "right_contacts", "steps"
+    /// (each with its `kind`: start / cycle / end), "standing", "speed_threshold"}.
     #[arg(long)]
     pub json: bool,
     /// Left foot joint (default: found by name).
@@ -40,6 +41,19 @@ pub fn run(args: &SegmentArgs) -> CliResult {
         let list: Vec<String> = contacts.iter().map(|(s, e)| format!("{s}..{e}")).collect();
         println!("  {name} contacts ({foot}): {}", list.join(" "));
     }
+    let list: Vec<String> = seg
+        .standing
+        .iter()
+        .map(|(s, e)| format!("{s}..{e} ({:.2} s)", (e - s) as f64 / seg.fps))
+        .collect();
+    println!(
+        "  standing: {}",
+        if list.is_empty() {
+            "none".to_string()
+        } else {
+            list.join(" ")
+        }
+    );
     println!("  steps (side, start..end exclusive, seconds, kind, direction):");
     for s in &seg.steps {
         println!(

@@ -328,7 +328,7 @@ fn cut(
                 path: path.to_path_buf(),
                 message: e.to_string(),
             })?;
-            Ok(seg
+            let mut ranges: Vec<(usize, usize)> = seg
                 .steps
                 .iter()
                 .filter(|s| {
@@ -336,11 +336,35 @@ fn cut(
                         && p.kinds.contains(&s.kind)
                         && p.directions.contains(&s.direction)
                 })
-                .map(|s| (s.start, s.end, format!("{stem}@{}-{}", s.start, s.end)))
+                .map(|s| (s.start, s.end))
+                .collect();
+            if p.kinds.contains(&crate::motion::StepKind::Stand) {
+                ranges.extend(stand_clips(&seg.standing, seg.fps));
+                ranges.sort_unstable();
+            }
+            Ok(ranges
+                .into_iter()
+                .map(|(s, e)| (s, e, format!("{stem}@{s}-{e}")))
                 .collect())
         }
     }
 }
+
+/// Standing clips of about [`STAND_CLIP_S`]: each standing stretch cut into as many equal
+/// parts as it holds whole clips (one, of its own length, when it is shorter).
+fn stand_clips(standing: &[(usize, usize)], fps: f64) -> Vec<(usize, usize)> {
+    let clip = (STAND_CLIP_S * fps).round().max(1.0) as usize;
+    let mut out = Vec::new();
+    for &(s, e) in standing {
+        let parts = ((e - s) / clip).max(1);
+        let len = (e - s) / parts;
+        out.extend((0..parts).map(|i| (s + i * len, s + (i + 1) * len)));
+    }
+    out
+}
+
+/// The length of a standing clip, in seconds.
+pub const STAND_CLIP_S: f64 = 1.0;
 
 /// Builds one primitive.
 pub fn build_primitive(
@@ -362,11 +386,27 @@ pub fn build_primitive(
             }
             let take = load_take(path, p)?;
             let ranges = cut(&take, path, p, segments)?;
+            let mut out = Vec::new();
+            if p.mirror {
+                let mirror = crate::motion::mirrored(&take).map_err(|e| DatabaseError::Motion {
+                    path: path.clone(),
+                    message: format!("mirror = true: {e}"),
+                })?;
+                let ranges = cut(&mirror, path, p, segments)?
+                    .into_iter()
+                    .map(|(s, e, name)| (s, e, format!("{name}~mirror")))
+                    .collect();
+                out.push((path.clone(), mirror, ranges));
+            }
+            out.insert(0, (path.clone(), take, ranges));
             let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress.report(&format!("{}: reading", p.name), d, total);
-            Ok((path.clone(), take, ranges))
+            Ok(out)
         })
-        .collect::<Result<_, DatabaseError>>()?;
+        .collect::<Result<Vec<Vec<Loaded>>, DatabaseError>>()?
+        .into_iter()
+        .flatten()
+        .collect();
     // 2. One skeleton per primitive.
     let (first_path, first_take, _) = loaded
         .first()

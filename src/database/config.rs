@@ -122,6 +122,10 @@ pub struct PrimitiveConfig {
     /// primitive out of the database instead of failing the build.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub optional: bool,
+    /// Also cut each take's left–right mirror image ([`crate::motion::mirrored`]): its clips
+    /// are named `…~mirror`, and a scarce kind of step then counts for both stance sides.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub mirror: bool,
 }
 
 /// A parsed database description, with the folder its paths are relative to.
@@ -180,9 +184,19 @@ impl DatabaseConfig {
                 return Err(err(format!("primitive `{}` is defined twice", p.name)));
             }
             match p.rule {
-                Rule::Steps if p.side.is_none() => {
+                Rule::Steps
+                    if p.side.is_none() && p.kinds.iter().any(|k| *k != StepKind::Stand) =>
+                {
                     return Err(err(format!(
-                        "primitive `{}`: rule = \"steps\" needs side = \"left\" or \"right\"",
+                        "primitive `{}`: rule = \"steps\" needs side = \"left\" or \"right\" \
+                         (only kinds = [\"stand\"] needs none)",
+                        p.name
+                    )));
+                }
+                Rule::Steps if p.kinds.is_empty() => {
+                    return Err(err(format!(
+                        "primitive `{}`: kinds = []: expected some of \"start\", \"cycle\", \
+                         \"end\", \"stand\"",
                         p.name
                     )));
                 }

@@ -28,7 +28,7 @@ use rayon::prelude::*;
 
 use super::{DatabaseConfig, DatabaseError, PreparedDatabase, Progress, Rule, load_or_build};
 use crate::bvh::Bvh;
-use crate::motion::{MotionError, NameMap, Side, StepDirection, Take, Units, find_foot};
+use crate::motion::{MotionError, NameMap, Side, StepDirection, StepKind, Take, Units, find_foot};
 
 /// Fewest frames a whole file needs to be a clip (a cubic B-spline fit).
 const MIN_FRAMES: usize = 4;
@@ -346,8 +346,18 @@ fn name_groups(groups: &mut [SkeletonGroup], root: &Path) {
     }
 }
 
-/// The primitives a rule asks of a group: `(name, side, direction)`.
-fn primitive_names(rule: Rule) -> Vec<(String, Option<(Side, StepDirection)>)> {
+/// How a folder's primitive is cut from its group's files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum FolderCut {
+    Whole,
+    Steps(Side, StepDirection, StepKind),
+    Stand,
+}
+
+/// The primitives a rule asks of a group: for steps, every kind of step (cycle, start, end) of
+/// each direction and stance side (`walk_leftStance`, `walkStart_leftStance`,
+/// `sidestepLeftEnd_rightStance`, …) and `stand`, all optional; else one of whole clips.
+fn primitive_names(rule: Rule) -> Vec<(String, FolderCut)> {
     match rule {
         Rule::Steps => {
             let mut out = Vec::new();
@@ -357,16 +367,19 @@ fn primitive_names(rule: Rule) -> Vec<(String, Option<(Side, StepDirection)>)> {
                 (StepDirection::Left, "sidestepLeft"),
                 (StepDirection::Right, "sidestepRight"),
             ] {
-                for side in [Side::Left, Side::Right] {
-                    out.push((
-                        format!("{stem}_{}Stance", side.name()),
-                        Some((side, direction)),
-                    ));
+                for kind in [StepKind::Cycle, StepKind::Start, StepKind::End] {
+                    for side in [Side::Left, Side::Right] {
+                        out.push((
+                            format!("{stem}{}_{}Stance", kind.name_suffix(), side.name()),
+                            FolderCut::Steps(side, direction, kind),
+                        ));
+                    }
                 }
             }
+            out.push(("stand".to_string(), FolderCut::Stand));
             out
         }
-        _ => vec![("clips".to_string(), None)],
+        _ => vec![("clips".to_string(), FolderCut::Whole)],
     }
 }
 
@@ -410,14 +423,19 @@ impl FolderScan {
                 format!("{prefix}{name}")
             ));
             match steps {
-                Some((side, direction)) => {
+                FolderCut::Steps(side, direction, kind) => {
                     let direction = serde_json::to_string(&direction).unwrap_or_default();
+                    let kind = serde_json::to_string(&kind).unwrap_or_default();
                     text.push_str(&format!(
-                        "rule = \"steps\"\nside = \"{}\"\ndirections = [{direction}]\noptional = true\n",
+                        "rule = \"steps\"\nside = \"{}\"\ndirections = [{direction}]\n\
+                         kinds = [{kind}]\noptional = true\n",
                         side.name()
                     ));
                 }
-                None => {
+                FolderCut::Stand => {
+                    text.push_str("rule = \"steps\"\nkinds = [\"stand\"]\noptional = true\n");
+                }
+                FolderCut::Whole => {
                     text.push_str("rule = \"whole\"\n");
                     if g.files.len() > MEDOID_MAX_FILES {
                         text.push_str("reference = \"mean-length\"\n");

@@ -12,8 +12,9 @@ use glam::{DQuat, DVec3};
 
 use super::fk::Pose;
 use super::names::{Side, find_foot};
-use super::segment::{StepParams, intervals, segment_steps};
+use super::segment::segment_steps;
 use super::skeleton::{Skeleton, Take};
+use super::steps::{StepParams, intervals};
 
 /// Foot-lock settings.
 #[derive(Clone, Debug, PartialEq)]

@@ -20,12 +20,14 @@ mod fk_lanes;
 mod floor;
 mod footlock;
 mod from_bvh;
+mod mirror;
 mod name_map;
 mod names;
 mod normalize;
 mod rotation;
 mod segment;
 mod skeleton;
+mod steps;
 mod to_bvh;
 mod units;
 
@@ -38,13 +40,14 @@ pub(crate) use fk_lanes::LaneFrames;
 pub use floor::{foot_chain, lowest_foot_point};
 pub use footlock::{FootLockParams, FootLockReport, Leg, find_leg, lock_feet};
 pub use from_bvh::detect_up_axis_and_height;
+pub use mirror::{MirrorError, mirrored, partners};
 pub use name_map::{NameFamily, NameMap};
 pub use names::{Side, find_foot, find_hand, find_upper_leg, joint_side, words};
 pub use normalize::{Placement, canonical_forward, heading, normalize_root};
 pub use rotation::{RotationOrder, euler_to_quat, quat_to_euler};
 pub use segment::{
-    FootContacts, Interval, SegmentError, Segmentation, Step, StepDirection, StepKind, StepParams,
-    foot_contacts, segment_steps, track_speeds,
+    FootContacts, SegmentError, Segmentation, foot_contacts, segment_steps, track_speeds,
 };
 pub use skeleton::{EndSite, Joint, MotionError, Skeleton, Take, VaryingTranslation};
+pub use steps::{Interval, Step, StepDirection, StepKind, StepParams};
 pub use units::{Units, UnitsError, UpAxis};

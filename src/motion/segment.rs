@@ -6,112 +6,32 @@
 //! lowest foot height of the take. Gaps shorter than `min_gap_s` are closed and contacts
 //! shorter than `min_contact_s` dropped.
 //!
+//! **Rest.** The body is at rest on a frame when both feet are in contact and the root's ground
+//! speed (over ±0.1 s) is below `still_speed_fraction × H` per second; gaps shorter than
+//! `min_gap_s` are closed. Rests of at least `min_rest_s` join walks to standing; those of at
+//! least `min_stand_s` are the take's *standing* stretches.
+//!
 //! **Steps (our convention).** A heel strike is the first frame of a contact (contacts already
 //! under way on frame 0 have no heel strike). A *left-stance* step runs from a left heel strike
 //! to the next right heel strike (end exclusive), i.e. the left foot carries the body; a
-//! right-stance step the other way round. Steps shorter than `min_step_s` or longer than
-//! `max_step_s` are dropped. A step is `Start` when it is the first of a chain and both feet were
-//! in contact for at least 0.25 s during the 0.5 s before it, `End` when it is the last of a chain
-//! and both feet are in contact for at least 0.25 s during the 0.5 s after it, else `Cycle`.
+//! right-stance step the other way round. These are `Cycle` steps; steps shorter than
+//! `min_step_s` or longer than `max_step_s`, and steps across a rest, are dropped.
+//! A `Start` step begins `min_rest_s` before a rest ends and runs to the first strike after it:
+//! one foot swings while the other (its stance side) stays planted. An `End` step runs from the
+//! stance foot's last strike before a rest, while the other foot closes (its strike), to
+//! `min_rest_s` into the rest; it replaces the cycle step that would start there. Both
+//! therefore begin or end at rest.
 
 use glam::DVec3;
 
 use super::Pose;
 use super::names::{Side, find_foot};
 use super::skeleton::Take;
+use super::steps::{
+    Interval, Step, StepDirection, StepParams, clean_intervals, intervals, rest_intervals,
+    steps_from_contacts,
+};
 use super::units::UpAxis;
-
-/// Thresholds of the contact detector and the step filter.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct StepParams {
-    pub height_fraction: f64,
-    pub speed_fraction: f64,
-    pub min_gap_s: f64,
-    pub min_contact_s: f64,
-    pub min_step_s: f64,
-    pub max_step_s: f64,
-    /// Override of the left foot joint name.
-    pub left_foot: Option<String>,
-    /// Override of the right foot joint name.
-    pub right_foot: Option<String>,
-}
-
-impl Default for StepParams {
-    fn default() -> Self {
-        StepParams {
-            height_fraction: 0.05,
-            speed_fraction: 0.5,
-            min_gap_s: 0.06,
-            min_contact_s: 0.06,
-            min_step_s: 0.3,
-            max_step_s: 1.2,
-            left_foot: None,
-            right_foot: None,
-        }
-    }
-}
-
-/// Where a step stands in a walk.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum StepKind {
-    Start,
-    Cycle,
-    End,
-}
-
-/// Which way a step travels, from the root's ground travel over the step against the facing
-/// (the hips' heading) at its start: within 45° of the facing `forward`, within 45° of its
-/// back `backward`, else `left` / `right` (a step that barely travels counts as forward).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum StepDirection {
-    Forward,
-    Backward,
-    Left,
-    Right,
-}
-
-impl StepDirection {
-    /// Every direction.
-    pub const ALL: [StepDirection; 4] = [
-        StepDirection::Forward,
-        StepDirection::Backward,
-        StepDirection::Left,
-        StepDirection::Right,
-    ];
-
-    /// The direction of a ground travel `travel` for a body facing `facing` (`up` the up axis).
-    pub fn of(travel: DVec3, facing: DVec3, up: UpAxis, min_travel: f64) -> StepDirection {
-        let (t, f) = (up.on_ground(travel), up.on_ground(facing));
-        let up = up.vector();
-        if t.length() < min_travel || f.length() < 1e-12 {
-            return StepDirection::Forward;
-        }
-        // Signed angle from the facing to the travel about `up`: positive is to the left.
-        let angle = f.cross(t).dot(up).atan2(f.dot(t)).to_degrees();
-        match angle {
-            a if a.abs() <= 45.0 => StepDirection::Forward,
-            a if a.abs() >= 135.0 => StepDirection::Backward,
-            a if a > 0.0 => StepDirection::Left,
-            _ => StepDirection::Right,
-        }
-    }
-}
-
-/// One stance step: frames `start..end` (end exclusive), `side` = the stance foot.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Step {
-    pub side: Side,
-    pub start: usize,
-    pub end: usize,
-    pub kind: StepKind,
-    pub direction: StepDirection,
-}
-
-/// A contact interval `start..end` (end exclusive).
-pub type Interval = (usize, usize);
 
 /// What the detector found in one take.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -122,6 +42,8 @@ pub struct Segmentation {
     pub left_contacts: Vec<Interval>,
     pub right_contacts: Vec<Interval>,
     pub steps: Vec<Step>,
+    /// Standing stretches: at rest for at least `min_stand_s`.
+    pub standing: Vec<Interval>,
     /// Per-frame foot speeds in file units per second (left, right), for inspection and tests.
     #[serde(skip)]
     pub speeds: [Vec<f64>; 2],
@@ -175,7 +97,26 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
         speeds,
         speed_threshold,
     } = foot_contacts(&tracks, fps, sk.up, sk.height, params);
-    let mut steps = steps_from_contacts(&contacts, n, fps, params);
+    let frames_of = |s: f64| (s * fps).round() as usize;
+    let mask = FootContacts {
+        contacts: contacts.clone(),
+        speeds: [Vec::new(), Vec::new()],
+        speed_threshold,
+    }
+    .mask(n);
+    let rests = rest_intervals(
+        &mask,
+        &root_ground_speeds(take, frames_of(0.1).max(1)),
+        params.still_speed_fraction * h,
+        frames_of(params.min_gap_s),
+        frames_of(params.min_rest_s).max(1),
+    );
+    let standing: Vec<Interval> = rests
+        .iter()
+        .copied()
+        .filter(|(s, e)| e - s >= frames_of(params.min_stand_s))
+        .collect();
+    let mut steps = steps_from_contacts(&contacts, &rests, n, fps, params);
     for step in &mut steps {
         pose.compute(take, step.start);
         let facing = super::normalize::heading(
@@ -194,9 +135,29 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
         left_contacts: contacts[0].clone(),
         right_contacts: contacts[1].clone(),
         steps,
+        standing,
         speeds,
         speed_threshold,
     })
+}
+
+/// Per-frame ground speed of the root (units per second), by differences over ±`half`
+/// frames (one-sided at the ends).
+fn root_ground_speeds(take: &Take, half: usize) -> Vec<f64> {
+    let n = take.num_frames();
+    let up = take.skeleton.up;
+    let fps = 1.0 / take.frame_time;
+    (0..n)
+        .map(|f| {
+            let (a, b) = (f.saturating_sub(half), (f + half).min(n.saturating_sub(1)));
+            if b > a {
+                let d = take.root_translation[b] - take.root_translation[a];
+                up.on_ground(d).length() * fps / (b - a) as f64
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// Both feet's contacts by the rule of the module docs, as [`segment_steps`] finds them.
@@ -303,121 +264,4 @@ fn contact_frames(
         .zip(speeds)
         .map(|(p, &s)| p.dot(up) - floor < height_threshold && s < speed_threshold)
         .collect()
-}
-
-/// Runs of `true`, `start..end`.
-pub(crate) fn intervals(on: &[bool]) -> Vec<Interval> {
-    let mut out = Vec::new();
-    let mut start = None;
-    for (i, &v) in on.iter().enumerate() {
-        match (v, start) {
-            (true, None) => start = Some(i),
-            (false, Some(s)) => {
-                out.push((s, i));
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    if let Some(s) = start {
-        out.push((s, on.len()));
-    }
-    out
-}
-
-/// Closes gaps shorter than `min_gap` frames, then drops intervals shorter than `min_len`.
-fn clean_intervals(raw: &[Interval], min_gap: usize, min_len: usize) -> Vec<Interval> {
-    let mut merged: Vec<Interval> = Vec::new();
-    for &(s, e) in raw {
-        match merged.last_mut() {
-            Some(last) if s - last.1 < min_gap => last.1 = e,
-            _ => merged.push((s, e)),
-        }
-    }
-    merged.retain(|(s, e)| e - s >= min_len);
-    merged
-}
-
-fn steps_from_contacts(
-    contacts: &[Vec<Interval>; 2],
-    n: usize,
-    fps: f64,
-    params: &StepParams,
-) -> Vec<Step> {
-    let sides = [Side::Left, Side::Right];
-    // Heel strikes, in time order; consecutive strikes of one foot keep the first.
-    let mut strikes: Vec<(usize, Side)> = Vec::new();
-    for (k, side) in sides.iter().enumerate() {
-        strikes.extend(
-            contacts[k]
-                .iter()
-                .filter(|(s, _)| *s > 0)
-                .map(|(s, _)| (*s, *side)),
-        );
-    }
-    strikes.sort_by_key(|&(f, s)| (f, s == Side::Right));
-    strikes.dedup_by(|b, a| a.1 == b.1);
-    let in_contact = |k: usize, f: usize| contacts[k].iter().any(|&(s, e)| s <= f && f < e);
-    let double_support = |from: usize, to: usize| -> usize {
-        (from..to.min(n))
-            .filter(|&f| in_contact(0, f) && in_contact(1, f))
-            .count()
-    };
-    let window = (0.5 * fps).round() as usize;
-    let needed = (0.25 * fps).round() as usize;
-    let mut steps: Vec<Step> = strikes
-        .windows(2)
-        .filter_map(|w| {
-            let ((start, side), (end, _)) = (w[0], w[1]);
-            let duration = (end - start) as f64 / fps;
-            (duration >= params.min_step_s && duration <= params.max_step_s).then_some(Step {
-                side,
-                start,
-                end,
-                kind: StepKind::Cycle,
-                direction: StepDirection::Forward,
-            })
-        })
-        .collect();
-    for i in 0..steps.len() {
-        let first = i == 0 || steps[i - 1].end != steps[i].start;
-        let last = i + 1 == steps.len() || steps[i + 1].start != steps[i].end;
-        let (s, e) = (steps[i].start, steps[i].end);
-        if first && double_support(s.saturating_sub(window), s) >= needed {
-            steps[i].kind = StepKind::Start;
-        } else if last && double_support(e, e + window) >= needed {
-            steps[i].kind = StepKind::End;
-        }
-    }
-    steps
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn gaps_close_and_blips_drop() {
-        let raw = [(0, 5), (6, 10), (20, 21), (30, 40)];
-        assert_eq!(clean_intervals(&raw, 2, 3), vec![(0, 10), (30, 40)]);
-    }
-
-    #[test]
-    fn steps_alternate_from_strikes() {
-        let left = vec![(10, 25), (40, 55), (70, 85)];
-        let right = vec![(0, 12), (25, 40), (55, 70)];
-        let params = StepParams::default();
-        let steps = steps_from_contacts(&[left, right], 100, 30.0, &params);
-        let got: Vec<(Side, usize, usize)> =
-            steps.iter().map(|s| (s.side, s.start, s.end)).collect();
-        assert_eq!(
-            got,
-            vec![
-                (Side::Left, 10, 25),
-                (Side::Right, 25, 40),
-                (Side::Left, 40, 55),
-                (Side::Right, 55, 70),
-            ]
-        );
-    }
 }

@@ -82,7 +82,7 @@ fn groups(
 
 pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     ui.heading("Data");
-    let data = &state.data();
+    let data = state.data();
     ui.label(format!("source: {}", data.source().describe()));
     if let Some(job) = data.loading() {
         ui.horizontal(|ui| {
@@ -186,7 +186,7 @@ fn timeline(
     p: &crate::database::Primitive,
     out: &mut Vec<Command>,
 ) {
-    let data = &state.data();
+    let data = state.data();
     let Some(&first) = data.selected().iter().next() else {
         return;
     };

@@ -17,7 +17,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         super::gallery::ui(ui, state, out);
         return;
     };
-    let s = &state.sampling();
+    let s = state.sampling();
     let mut units = s.units().to_vec();
     if units.len() != model.latent_dims() {
         units.resize(model.latent_dims(), 0.0);
@@ -100,7 +100,7 @@ fn constraint(
     model: &crate::stats::MotionModel,
     out: &mut Vec<Command>,
 ) {
-    let s = &state.sampling();
+    let s = state.sampling();
     let mut c = s.constraint();
     ui.strong("Constrained synthesis (eq. 8)");
     let joints: Vec<&str> = model
@@ -172,7 +172,7 @@ fn constraint(
 
 /// Exports of the sample and of N random samples, and model files.
 fn export(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
-    let files = &state.files();
+    let files = state.files();
     ui.strong("Export");
     ui.horizontal(|ui| {
         ui.label("folder");

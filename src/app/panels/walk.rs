@@ -22,7 +22,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         );
         return;
     }
-    let walk = &state.walk();
+    let walk = state.walk();
     ui.label(format!(
         "chains {} ({} models at {} dims, built on the way when missing)",
         names.join(" / "),
