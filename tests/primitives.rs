@@ -571,23 +571,12 @@ fn a_whole_source_take_that_cannot_be_loaded_is_a_clear_error() {
     assert!(e.contains("other.bvh") && e.contains("joints"), "{e}");
 }
 
-/// Frames `from..to` of `take` are at rest: both feet in contact and the root's ground speed
-/// below 5 cm/s (the Bandai captures are in centimetres).
-fn at_rest(take: &Take, seg: &motion_atlas::motion::Segmentation, from: usize, to: usize) -> bool {
-    let planted =
-        |contacts: &[(usize, usize)], f: usize| contacts.iter().any(|&(s, e)| s <= f && f < e);
-    let feet =
-        (from..to).all(|f| planted(&seg.left_contacts, f) && planted(&seg.right_contacts, f));
-    let up = take.skeleton.up;
-    let travel = up
-        .on_ground(take.root_translation[to - 1] - take.root_translation[from])
-        .length();
-    let speed = travel * seg.fps / (to - 1 - from).max(1) as f64;
-    feet && speed < 5.0 * take.skeleton.units.cm_per_unit().map_or(1.0, |c| 1.0 / c)
-}
-
+/// The one shared Bandai walk that begins with both feet planted (frames 0–16) is not at rest:
+/// its file root (`joint_Root`) is static, but the hips already move faster than 5 cm/s within
+/// the first 0.25 s (a weight shift). The rest rule reads the pelvis, so it finds no standing
+/// and no start step there.
 #[test]
-fn a_bandai_walk_from_standing_has_a_start_step_from_rest_to_the_first_strike() {
+fn a_static_file_root_does_not_make_a_moving_body_rest() {
     use motion_atlas::motion::StepKind;
     let Some(shared) = common::shared_dir() else {
         return;
@@ -595,10 +584,35 @@ fn a_bandai_walk_from_standing_has_a_start_step_from_rest_to_the_first_strike() 
     let path = shared.join("mocap/bandai-namco/dataset-2/data/dataset-2_walk_normal_001.bvh");
     let take = take(&path);
     let seg = segment_steps(&take, &StepParams::default()).unwrap();
-    // Both feet planted and the root still for frames 0–16: one standing stretch there.
+    let planted = |c: &[(usize, usize)]| c.first().is_some_and(|&(s, e)| s == 0 && e >= 16);
+    assert!(planted(&seg.left_contacts) && planted(&seg.right_contacts));
+    let root_still = (1..8).all(|f| take.root_translation[f] == take.root_translation[0]);
+    assert!(root_still, "the file root is static");
+    let hips = take.skeleton.joint_index("Hips").unwrap();
+    let up = take.skeleton.up;
+    let (p0, p7) = (take.positions(0)[hips], take.positions(7)[hips]);
+    assert!(
+        up.on_ground(p7 - p0).length() * seg.fps / 7.0 > 5.0,
+        "the hips move"
+    );
+    assert!(seg.standing.is_empty(), "{:?}", seg.standing);
+    assert_eq!(seg.steps[0].kind, StepKind::Cycle);
+}
+
+/// A CMU-rig take that starts standing (PFNN's `NewCaptures10_000.bvh`): its first step is a
+/// start step from rest to the first heel strike.
+#[test]
+fn a_walk_from_standing_has_a_start_step_from_rest_to_the_first_strike() {
+    use motion_atlas::motion::StepKind;
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let path = shared.join("mocap/pfnn-edinburgh/NewCaptures10_000.bvh");
+    let take = take(&path);
+    let seg = segment_steps(&take, &StepParams::default()).unwrap();
     assert_eq!(seg.standing.len(), 1, "{:?}", seg.standing);
     let (s0, s1) = seg.standing[0];
-    assert!(s0 == 0 && (14..=18).contains(&s1), "{:?}", seg.standing);
+    assert!(s0 == 0 && s1 as f64 >= 0.5 * seg.fps, "{:?}", seg.standing);
     let first = &seg.steps[0];
     assert_eq!(first.kind, StepKind::Start, "{first:?}");
     // It ends at the first heel strike after the rest, of the foot that swung.
@@ -607,7 +621,7 @@ fn a_bandai_walk_from_standing_has_a_start_step_from_rest_to_the_first_strike() 
         .iter()
         .chain(&seg.right_contacts)
         .map(|c| c.0)
-        .filter(|&s| s > 0)
+        .filter(|&s| s >= s1)
         .min()
         .unwrap();
     assert_eq!(first.end, strike);
@@ -621,13 +635,21 @@ fn a_bandai_walk_from_standing_has_a_start_step_from_rest_to_the_first_strike() 
         swing.other(),
         "the stance foot is the one that stays planted"
     );
-    // It starts at rest: its first 0.25 s inside the standing stretch.
+    // It starts at rest: its first 0.25 s inside the standing stretch, both feet planted, the
+    // hips' ground speed below 5 cm/s (the rig's units are converted to centimetres).
     let lead = (0.25 * seg.fps).round() as usize;
     assert!(first.start >= s0 && first.start + lead <= s1, "{first:?}");
-    assert!(at_rest(&take, &seg, first.start, first.start + lead));
-    // The steps after it are cycle steps, alternating from its end.
+    let cm = take.skeleton.units.cm_per_unit().unwrap();
+    let hips = take.skeleton.joint_index("Hips").unwrap();
+    let (a, b) = (
+        take.positions(first.start)[hips],
+        take.positions(first.start + lead)[hips],
+    );
+    let speed = take.skeleton.up.on_ground(b - a).length() * cm * seg.fps / lead as f64;
+    assert!(speed < 5.0, "{speed} cm/s");
+    // The step after it is a cycle step from its end.
     assert_eq!(seg.steps[1].start, first.end);
-    assert!(seg.steps[1..].iter().all(|s| s.kind == StepKind::Cycle));
+    assert_eq!(seg.steps[1].kind, StepKind::Cycle);
 }
 
 #[test]

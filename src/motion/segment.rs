@@ -6,8 +6,8 @@
 //! lowest foot height of the take. Gaps shorter than `min_gap_s` are closed and contacts
 //! shorter than `min_contact_s` dropped.
 //!
-//! **Rest.** The body is at rest on a frame when both feet are in contact and the root's ground
-//! speed (over ±0.1 s) is below `still_speed_fraction × H` per second; gaps shorter than
+//! **Rest.** The body is at rest on a frame when both feet are in contact and the pelvis's
+//! ground speed (over ±0.1 s) is below `still_speed_fraction × H` per second; gaps shorter than
 //! `min_gap_s` are closed. Rests of at least `min_rest_s` join walks to standing; those of at
 //! least `min_stand_s` are the take's *standing* stretches.
 //!
@@ -86,10 +86,13 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
     let n = take.num_frames();
     let mut pose = Pose::new(sk);
     let mut tracks: [Vec<DVec3>; 2] = [Vec::with_capacity(n), Vec::with_capacity(n)];
+    let pelvis = pelvis(sk);
+    let mut body = Vec::with_capacity(n);
     for f in 0..n {
         pose.compute(take, f);
         tracks[0].push(pose.positions[feet[0]]);
         tracks[1].push(pose.positions[feet[1]]);
+        body.push(pose.positions[pelvis]);
     }
     let h = sk.height.max(f64::EPSILON);
     let FootContacts {
@@ -106,7 +109,7 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
     .mask(n);
     let rests = rest_intervals(
         &mask,
-        &root_ground_speeds(take, frames_of(0.1).max(1)),
+        &ground_speeds(&body, sk.up, fps, frames_of(0.1).max(1)),
         params.still_speed_fraction * h,
         frames_of(params.min_gap_s),
         frames_of(params.min_rest_s).max(1),
@@ -141,18 +144,43 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
     })
 }
 
-/// Per-frame ground speed of the root (units per second), by differences over ±`half`
-/// frames (one-sided at the ends).
-fn root_ground_speeds(take: &Take, half: usize) -> Vec<f64> {
-    let n = take.num_frames();
-    let up = take.skeleton.up;
-    let fps = 1.0 / take.frame_time;
+/// The pelvis: the nearest common ancestor of the two upper legs (the root when they are not
+/// found). Its motion, not the root joint's, says whether the body is still: some rigs keep a
+/// static root above the hips (Bandai's `joint_Root`).
+fn pelvis(sk: &super::skeleton::Skeleton) -> usize {
+    let chain = |mut j: usize| {
+        let mut out = vec![j];
+        while let Some(p) = sk.joints[j].parent {
+            out.push(p);
+            j = p;
+        }
+        out
+    };
+    match (
+        super::names::find_upper_leg(sk, Side::Left),
+        super::names::find_upper_leg(sk, Side::Right),
+    ) {
+        (Some(l), Some(r)) => {
+            let right = chain(r);
+            chain(l)
+                .into_iter()
+                .skip(1)
+                .find(|j| right.contains(j))
+                .unwrap_or(0)
+        }
+        _ => 0,
+    }
+}
+
+/// Per-frame ground speed of a track (units per second), by differences over ±`half` frames
+/// (one-sided at the ends).
+fn ground_speeds(track: &[DVec3], up: UpAxis, fps: f64, half: usize) -> Vec<f64> {
+    let n = track.len();
     (0..n)
         .map(|f| {
             let (a, b) = (f.saturating_sub(half), (f + half).min(n.saturating_sub(1)));
             if b > a {
-                let d = take.root_translation[b] - take.root_translation[a];
-                up.on_ground(d).length() * fps / (b - a) as f64
+                up.on_ground(track[b] - track[a]).length() * fps / (b - a) as f64
             } else {
                 0.0
             }
