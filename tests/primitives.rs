@@ -465,7 +465,39 @@ fn segment_command_prints_the_documented_json() {
         let side = s["side"].as_str().unwrap();
         assert!(side == "left" || side == "right");
         assert!(s["start"].as_u64().unwrap() < s["end"].as_u64().unwrap());
+        let kind = s["kind"].as_str().unwrap();
+        assert!(["start", "cycle", "end"].contains(&kind), "{kind}");
     }
+    assert!(v["standing"].is_array(), "{}", v["standing"]);
+}
+
+/// A primitive with fewer clips than the dims asked is built at clips − 1 dims with a warning
+/// (the CMU scene database's start steps: 2 clips each).
+#[test]
+fn a_small_primitive_is_built_at_fewer_dims_with_a_warning() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let toml = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/cmu-scene.toml");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .args(["build", "--no-cache", "--method", "fpca", "--dims", "10"])
+        .args(["--primitive", "walkStart_leftStance,walk_leftStance"])
+        .arg("--out")
+        .arg(tmp.path())
+        .arg(&toml)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("warning: walkStart_leftStance: 2 clips allow at most 1 latent dims"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("warning: walk_leftStance"), "{stderr}");
+    let model =
+        motion_atlas::stats::load_model(&tmp.path().join("walkStart_leftStance.mamodel")).unwrap();
+    assert_eq!(model.spatial_dims(), 1);
 }
 
 /// The take played backwards in time.

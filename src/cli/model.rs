@@ -117,6 +117,7 @@ pub fn build(args: &BuildArgs) -> CliResult {
         "ratio"
     );
     let mut failures = Vec::new();
+    let mut warnings = Vec::new();
     for (p, model) in primitives.iter().zip(models) {
         let model = match model {
             Ok(m) => m,
@@ -153,8 +154,23 @@ pub fn build(args: &BuildArgs) -> CliResult {
             model.compression_ratio(bytes),
             path.display()
         );
+        if model.spatial_dims() < args.dims {
+            warnings.push(format!(
+                "warning: {}: {} clips allow at most {} latent dims (clips − 1): built at {} \
+                 instead of {}, with a mixture of {} component(s)",
+                p.name,
+                model.num_training_clips(),
+                model.num_training_clips().saturating_sub(1),
+                model.spatial_dims(),
+                args.dims,
+                model.gmm.components()
+            ));
+        }
     }
     println!("total {:.3} s", started.elapsed().as_secs_f64());
+    for w in &warnings {
+        eprintln!("{w}");
+    }
     if failures.is_empty() {
         Ok(())
     } else {
