@@ -217,6 +217,51 @@ fn sfpca_from_both_starts_keeps_the_lower_optimum() {
     );
 }
 
+/// The screened fit and the oracle (`bench sfpca-robustness`) are reproducible, report the
+/// model they return, and the oracle, which runs both starts among others, ends no higher than
+/// the default's run from the better start.
+#[test]
+fn screened_fits_and_the_oracle_are_reproducible_and_the_oracle_is_lowest() {
+    use motion_atlas::reduce::{SfpcaScreening, fit_sfpca_oracle};
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let set = primitive_set("bandai-reach.toml", "reach_rightHand");
+    let dims = 3;
+    let screened = SfpcaParams {
+        screening: Some(SfpcaScreening {
+            clips: 12,
+            iterations: 5,
+            ..SfpcaScreening::default()
+        }),
+        ..SfpcaParams::default()
+    };
+    let a = fit_sfpca_on(&set, dims, &screened, &NoProgress, set.len()).unwrap();
+    let b = fit_sfpca_on(&set, dims, &screened, &NoProgress, set.len()).unwrap();
+    assert_eq!(a.weights(), b.weights(), "the same seed, the same fit");
+    let one = fit_sfpca_on(&set, dims, &SfpcaParams::default(), &NoProgress, set.len()).unwrap();
+    let (ra, r1) = (a.sfpca_report().unwrap(), one.sfpca_report().unwrap());
+    assert!(
+        ra.evaluations > 6 * 2,
+        "the screening's evaluations are counted: {ra:?}"
+    );
+    assert!(ra.objective.is_finite() && ra.objective > 0.0, "{ra:?}");
+    let same = |model: &FittedReduction| {
+        let report = model.sfpca_report().unwrap();
+        let sq = squared_joint_error(&set, model);
+        assert!(
+            (sq - report.objective).abs() <= 1e-9 * report.objective,
+            "{sq} {report:?}"
+        );
+    };
+    same(&FittedReduction::Linear(a));
+    let oracle = fit_sfpca_oracle(&set, dims, &SfpcaParams::default(), set.len(), 4, 0).unwrap();
+    let ro = oracle.sfpca_report().unwrap().clone();
+    assert!(ro.objective <= r1.objective, "{ro:?} against {r1:?}");
+    assert!(ro.evaluations > r1.evaluations, "six full runs: {ro:?}");
+    same(&FittedReduction::Linear(oracle));
+}
+
 #[test]
 fn best_of_selection_is_explicit_and_labelled() {
     let Some(_) = common::shared_dir() else {

@@ -194,6 +194,22 @@ pub enum BenchWhat {
         #[arg(long, value_delimiter = ',', requires = "weight_clips")]
         factr: Vec<f64>,
     },
+    /// SFPCA's robustness to poor basins: every listed primitive on every 80/20 split with
+    /// today's default fit, the screened fit and an oracle (both starts + 4 random, full runs):
+    /// objective, held-out joint error, evaluations and seconds per fit, then a summary.
+    SfpcaRobustness {
+        db: PathBuf,
+        /// Comma-separated (default: every primitive).
+        #[arg(long, value_delimiter = ',')]
+        primitives: Vec<String>,
+        /// The split seeds.
+        #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
+        seeds: Vec<u64>,
+        #[arg(long, default_value_t = 20)]
+        dims: usize,
+        #[arg(long, default_value_t = 0.2)]
+        test_fraction: f64,
+    },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
         #[arg(default_value = "assets/bandai-reach.toml")]
@@ -227,6 +243,21 @@ pub fn run(args: &BenchArgs) -> CliResult {
             repeat,
             ..
         } => bench_sfpca(db, primitive, &dims.0, *repeat),
+        BenchWhat::SfpcaRobustness {
+            db,
+            primitives,
+            seeds,
+            dims,
+            test_fraction,
+        } => super::bench_robustness::bench_sfpca_robustness(
+            &super::bench_robustness::RobustnessBench {
+                db,
+                primitives,
+                seeds,
+                dims: *dims,
+                test_fraction: *test_fraction,
+            },
+        ),
         BenchWhat::BoundedFits {
             db,
             primitive,

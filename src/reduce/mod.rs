@@ -42,8 +42,8 @@ pub use fitted::FittedReduction;
 pub use params::{MethodParams, ReductionParams};
 pub use pca::{Reduction, normalization_weights};
 pub use sfpca::{SfpcaObjective, sfpca_objective};
-pub use sfpca_fit::{WEIGHT_FIT_CLIPS, fit_sfpca_on};
-pub use sfpca_params::{SfpcaParams, SfpcaSelection, WeightSharing};
+pub use sfpca_fit::{WEIGHT_FIT_CLIPS, fit_sfpca_on, fit_sfpca_oracle};
+pub use sfpca_params::{SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSharing};
 pub use sfpca_report::SfpcaReport;
 
 /// The reduction methods.
@@ -111,6 +111,8 @@ pub enum WeightSource {
     Optimum,
     /// The method has no feature weights (the GPLVM).
     None,
+    /// A seeded random SFPCA start point (screened fits and the oracle).
+    Random,
 }
 
 impl WeightSource {
@@ -122,6 +124,7 @@ impl WeightSource {
             WeightSource::Normalization => "normalization",
             WeightSource::Optimum => "optimum",
             WeightSource::None => "none",
+            WeightSource::Random => "random",
         }
     }
 }

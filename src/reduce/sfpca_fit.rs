@@ -9,7 +9,7 @@ use super::data::FunctionalSet;
 use super::error::ReduceError;
 use super::pca::{Reduction, method_weights};
 use super::sfpca::{SfpcaObjective, sfpca_objective};
-use super::sfpca_params::{SfpcaParams, SfpcaSelection, WeightSharing};
+use super::sfpca_params::{SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSharing};
 use super::sfpca_report::SfpcaReport;
 use super::{Method, WeightSource};
 use crate::progress::Progress;
@@ -52,7 +52,19 @@ pub fn fit_sfpca_on(
     let norm = method_weights(set, Method::Nfpca);
     let starts = start_points(&objective, &ones, &norm)?;
     let (_, mut start, mut f0) = starts[0];
-    let mut run = optimize_weights(&objective, &starts[0].0, f0, params, progress, 0)?;
+    let mut run = match &params.screening {
+        Some(screening) => {
+            let (w, source, done) =
+                screened_start(fit_set, dims, &starts, params, screening, progress)?;
+            start = source;
+            f0 = objective.evaluate(&w, false)?.0;
+            let mut run = optimize_weights(&objective, &w, f0, params, progress, done.gradients)?;
+            run.counts.evaluations += done.evaluations;
+            run.counts.gradients += done.gradients;
+            run
+        }
+        None => optimize_weights(&objective, &starts[0].0, f0, params, progress, 0)?,
+    };
     if params.both_starts {
         // The other start point too; the lower optimum is kept, and the report names its start.
         let (w1, start1, f1) = &starts[1];
@@ -104,6 +116,117 @@ pub fn fit_sfpca_on(
         message: run.message,
     };
     Ok(Reduction::fit_weighted(set, Method::Sfpca, w_kept, kept, dims)?.with_report(report))
+}
+
+/// The screening of [`SfpcaScreening`]: the end point of the lowest screened run, the source of
+/// its start, and the screening's evaluation counts.
+fn screened_start(
+    fit_set: &FunctionalSet,
+    dims: usize,
+    starts: &[(Vec<f64>, WeightSource, f64); 2],
+    params: &SfpcaParams,
+    screening: &SfpcaScreening,
+    progress: &dyn Progress,
+) -> Result<(Vec<f64>, WeightSource, RunCounts), ReduceError> {
+    let small = bounded(fit_set, screening.clips, dims);
+    let objective = sfpca_objective(small.as_ref().unwrap_or(fit_set), dims);
+    let short = SfpcaParams {
+        max_iterations: screening.iterations,
+        ..params.clone()
+    };
+    let mut candidates: Vec<(Vec<f64>, WeightSource)> =
+        starts.iter().map(|(w, s, _)| (w.clone(), *s)).collect();
+    for w in random_starts(
+        &starts[0].0,
+        screening.random_starts,
+        screening.seed,
+        params.lower_bound,
+    ) {
+        candidates.push((w, WeightSource::Random));
+    }
+    let mut counts = RunCounts::default();
+    let mut best: Option<(f64, Vec<f64>, WeightSource)> = None;
+    for (w, source) in candidates {
+        let f = objective.evaluate(&w, false)?.0;
+        let run = optimize_weights(&objective, &w, f, &short, progress, counts.gradients)?;
+        counts.evaluations += run.counts.evaluations + 1;
+        counts.gradients += run.counts.gradients;
+        if best.as_ref().is_none_or(|b| run.f_best < b.0) {
+            best = Some((run.f_best, run.w_best, source));
+        }
+    }
+    let (_, w, source) = best.expect("at least two candidates");
+    Ok((w, source, counts))
+}
+
+/// `n` seeded log-normal perturbations of `base` (σ = 0.5 in log weight), at least `lower`.
+fn random_starts(base: &[f64], n: usize, seed: u64, lower: f64) -> Vec<Vec<f64>> {
+    use rand::Rng as _;
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
+    (0..n)
+        .map(|_| {
+            base.iter()
+                .map(|&w| {
+                    let z: f64 = rng.sample(rand_distr::StandardNormal);
+                    (w * (0.5 * z).exp()).max(lower)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The oracle of `bench sfpca-robustness`: full runs from all-ones, normalization and
+/// `random_starts` seeded perturbations of the better of them (as [`SfpcaScreening`]'s), on
+/// at most `weight_clips` clips; the lowest optimum is kept. Costs as many full fits as starts.
+pub fn fit_sfpca_oracle(
+    set: &FunctionalSet,
+    dims: usize,
+    params: &SfpcaParams,
+    weight_clips: usize,
+    random_starts_count: usize,
+    seed: u64,
+) -> Result<Reduction, ReduceError> {
+    let started = Instant::now();
+    let subset = bounded(set, weight_clips, dims);
+    let fit_set = subset.as_ref().unwrap_or(set);
+    let objective = sfpca_objective(fit_set, dims);
+    let ones = vec![1.0; set.dims];
+    let norm = method_weights(set, Method::Nfpca);
+    let starts = start_points(&objective, &ones, &norm)?;
+    let mut candidates: Vec<(Vec<f64>, WeightSource)> =
+        starts.iter().map(|(w, s, _)| (w.clone(), *s)).collect();
+    for w in random_starts(&starts[0].0, random_starts_count, seed, params.lower_bound) {
+        candidates.push((w, WeightSource::Random));
+    }
+    let progress = crate::progress::NoProgress;
+    let mut counts = RunCounts::default();
+    let mut best: Option<(WeightRun, WeightSource, f64)> = None;
+    for (w, source) in candidates {
+        let f = objective.evaluate(&w, false)?.0;
+        let run = optimize_weights(&objective, &w, f, params, &progress, counts.gradients)?;
+        counts.evaluations += run.counts.evaluations;
+        counts.gradients += run.counts.gradients;
+        if best.as_ref().is_none_or(|b| run.f_best < b.0.f_best) {
+            best = Some((run, source, f));
+        }
+    }
+    let (run, start, f0) = best.expect("at least two candidates");
+    let report = SfpcaReport {
+        dims,
+        objective_initial: f0,
+        objective: run.f_best,
+        iterations: counts.gradients,
+        evaluations: counts.evaluations,
+        seconds: started.elapsed().as_secs_f64(),
+        start,
+        kept: WeightSource::Optimum,
+        selection: SfpcaSelection::Optimum,
+        message: run.message,
+    };
+    Ok(
+        Reduction::fit_weighted(set, Method::Sfpca, run.w_best, WeightSource::Optimum, dims)?
+            .with_report(report),
+    )
 }
 
 /// A random subset (seed 0) of at most `clips` of `set`'s clips (at least `dims + 2`), or `None`

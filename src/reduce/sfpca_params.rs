@@ -76,6 +76,33 @@ pub struct SfpcaParams {
     /// optimum, instead of from the better start point only.
     #[serde(default)]
     pub both_starts: bool,
+    /// Screen several start points cheaply before the one full run (an option; `None`: from the
+    /// better of all-ones and normalization, as the paper's code).
+    #[serde(default)]
+    pub screening: Option<SfpcaScreening>,
+}
+
+/// A screened SFPCA fit: all-ones, normalization and `random_starts` seeded log-normal
+/// perturbations of the better of them (σ = 0.5 in log weight) each run for `iterations`
+/// L-BFGS-B iterations on a seeded subset of `clips` of the fit's clips; the full run then
+/// goes on from the end point of the lowest one.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SfpcaScreening {
+    pub random_starts: usize,
+    pub clips: usize,
+    pub iterations: usize,
+    pub seed: u64,
+}
+
+impl Default for SfpcaScreening {
+    fn default() -> SfpcaScreening {
+        SfpcaScreening {
+            random_starts: 4,
+            clips: 250,
+            iterations: 25,
+            seed: 0,
+        }
+    }
 }
 
 impl Default for SfpcaParams {
@@ -88,6 +115,7 @@ impl Default for SfpcaParams {
             lower_bound: 1e-4,
             selection: SfpcaSelection::Optimum,
             both_starts: false,
+            screening: None,
         }
     }
 }
