@@ -185,6 +185,55 @@ fn a_folder_of_two_skeletons_and_a_renamed_third_in_metres_groups_by_skeleton() 
     assert_eq!(json["groups"][0]["files"][0]["clips"], 1);
 }
 
+/// Takes that start from standing, opened as a folder cut into steps: every kind present gets
+/// its own primitive (start steps of both stance sides here, and standing).
+#[test]
+fn opened_takes_that_start_standing_give_start_and_stand_primitives() {
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    for name in ["NewCaptures10_000.bvh", "LocomotionFlat09_000.bvh"] {
+        std::fs::copy(
+            shared.join("mocap/pfnn-edinburgh").join(name),
+            tmp.path().join(name),
+        )
+        .unwrap();
+    }
+    let folder = build_folder(
+        &[tmp.path().to_path_buf()],
+        &FolderParams {
+            rule: Rule::Steps,
+            ..FolderParams::default()
+        },
+        &NoProgress,
+    )
+    .unwrap();
+    let find = |name: &str| folder.db.primitives.iter().find(|p| p.name == name);
+    let names: Vec<&str> = folder
+        .db
+        .primitives
+        .iter()
+        .map(|p| p.name.as_str())
+        .collect();
+    for name in ["walkStart_leftStance", "walkStart_rightStance"] {
+        let p = find(name).unwrap_or_else(|| panic!("{name} missing from {names:?}"));
+        let steps = p.steps.as_ref().unwrap();
+        assert_eq!(
+            steps.kinds,
+            vec![motion_atlas::motion::StepKind::Start],
+            "{name}"
+        );
+    }
+    let stand = find("stand").unwrap_or_else(|| panic!("stand missing from {names:?}"));
+    assert!(
+        stand.num_clips() >= 2,
+        "{} standing clips",
+        stand.num_clips()
+    );
+    assert!(find("walk_leftStance").is_some() && find("walk_rightStance").is_some());
+}
+
 #[test]
 fn opened_walks_cut_into_steps_split_by_direction() {
     let tmp = tempfile::tempdir().unwrap();
