@@ -420,7 +420,27 @@ fn bad_descriptions_name_the_problem() {
             "line",
         ),
         ("name = \"nothing\"\n", "no [[primitive]]"),
+        (
+            "[[primitive]]\nname = \"a\"\nrule = \"steps\"\nside = \"left\"\nkinds = []\nfiles = [\"x\"]\n",
+            "kinds = []",
+        ),
+        (
+            "[[primitive]]\nname = \"a\"\nrule = \"steps\"\nkinds = [\"stand\", \"cycle\"]\nfiles = [\"x\"]\n",
+            "side",
+        ),
+        (
+            "[[primitive]]\nname = \"a\"\nrule = \"steps\"\nkinds = [\"sit\"]\nfiles = [\"x\"]\n",
+            "sit",
+        ),
+        (
+            "[[primitive]]\nname = \"a\"\nrule = \"whole\"\nmirror = \"yes\"\nfiles = [\"x\"]\n",
+            "mirror",
+        ),
     ];
+    // Standing needs no stance side.
+    let stand =
+        "[[primitive]]\nname = \"a\"\nrule = \"steps\"\nkinds = [\"stand\"]\nfiles = [\"x\"]\n";
+    assert!(DatabaseConfig::from_str(stand, Path::new("db.toml")).is_ok());
     for (text, needle) in cases {
         let err = DatabaseConfig::from_str(text, Path::new("db.toml"))
             .unwrap_err()

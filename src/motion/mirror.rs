@@ -234,4 +234,30 @@ mod tests {
         assert!(has("upperarm_l", "upperarm_r"));
         assert!(!has("Hips", "Hips"));
     }
+
+    fn take_of(text: &str) -> Take {
+        let bvh = crate::bvh::Bvh::parse(text.as_bytes()).unwrap();
+        Take::from_bvh(&bvh).unwrap()
+    }
+
+    const LEGS: &str = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n JOINT LeftUpLeg\n {\n  OFFSET 10 0 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {\n   OFFSET 0 -40 0\n  }\n }\n JOINT RightUpLeg\n {\n  OFFSET RIGHT 0 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {\n   OFFSET 0 -40 0\n  }\n }\n}\nMOTION\nFrames: 1\nFrame Time: 0.033333\n5 90 0 0 0 0 0 30 0 0 0 0\n";
+
+    #[test]
+    fn an_asymmetric_rig_or_a_missing_partner_is_a_clear_error() {
+        let lopsided = take_of(&LEGS.replace("RIGHT", "-25"));
+        let err = mirrored(&lopsided).unwrap_err();
+        assert!(matches!(err, MirrorError::Asymmetric { .. }), "{err}");
+        assert!(err.to_string().contains("Hips"), "{err}");
+        let lone = take_of(
+            &LEGS
+                .replace("RIGHT", "-10")
+                .replace("RightUpLeg", "RightThigh"),
+        );
+        let err = mirrored(&lone).unwrap_err();
+        assert!(
+            matches!(err, MirrorError::NoPartner(ref j) if j == "LeftUpLeg"),
+            "{err}"
+        );
+        assert!(mirrored(&take_of(&LEGS.replace("RIGHT", "-10"))).is_ok());
+    }
 }

@@ -95,18 +95,14 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
         body.push(pose.positions[pelvis]);
     }
     let h = sk.height.max(f64::EPSILON);
+    let found = foot_contacts(&tracks, fps, sk.up, sk.height, params);
+    let mask = found.mask(n);
     let FootContacts {
         contacts,
         speeds,
         speed_threshold,
-    } = foot_contacts(&tracks, fps, sk.up, sk.height, params);
+    } = found;
     let frames_of = |s: f64| (s * fps).round() as usize;
-    let mask = FootContacts {
-        contacts: contacts.clone(),
-        speeds: [Vec::new(), Vec::new()],
-        speed_threshold,
-    }
-    .mask(n);
     let rests = rest_intervals(
         &mask,
         &ground_speeds(&body, sk.up, fps, frames_of(0.1).max(1)),

@@ -134,45 +134,58 @@ fn screened_start(
         max_iterations: screening.iterations,
         ..params.clone()
     };
-    let mut candidates: Vec<(Vec<f64>, WeightSource)> =
-        starts.iter().map(|(w, s, _)| (w.clone(), *s)).collect();
-    for w in random_starts(
-        &starts[0].0,
-        screening.random_starts,
-        screening.seed,
-        params.lower_bound,
-    ) {
-        candidates.push((w, WeightSource::Random));
-    }
-    let mut counts = RunCounts::default();
-    let mut best: Option<(f64, Vec<f64>, WeightSource)> = None;
-    for (w, source) in candidates {
-        let f = objective.evaluate(&w, false)?.0;
-        let run = optimize_weights(&objective, &w, f, &short, progress, counts.gradients)?;
-        counts.evaluations += run.counts.evaluations + 1;
-        counts.gradients += run.counts.gradients;
-        if best.as_ref().is_none_or(|b| run.f_best < b.0) {
-            best = Some((run.f_best, run.w_best, source));
-        }
-    }
-    let (_, w, source) = best.expect("at least two candidates");
-    Ok((w, source, counts))
+    let candidates = candidate_starts(starts, screening.random_starts, screening.seed, params);
+    let (run, source, _, counts) = lowest_run(&objective, candidates, &short, progress)?;
+    Ok((run.w_best, source, counts))
 }
 
-/// `n` seeded log-normal perturbations of `base` (σ = 0.5 in log weight), at least `lower`.
-fn random_starts(base: &[f64], n: usize, seed: u64, lower: f64) -> Vec<Vec<f64>> {
+/// Both start points and `random` seeded log-normal perturbations of the better one (σ = 0.5 in
+/// log weight, each weight at least `params.lower_bound`).
+fn candidate_starts(
+    starts: &[(Vec<f64>, WeightSource, f64); 2],
+    random: usize,
+    seed: u64,
+    params: &SfpcaParams,
+) -> Vec<(Vec<f64>, WeightSource)> {
     use rand::Rng as _;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
-    (0..n)
-        .map(|_| {
-            base.iter()
-                .map(|&w| {
-                    let z: f64 = rng.sample(rand_distr::StandardNormal);
-                    (w * (0.5 * z).exp()).max(lower)
-                })
-                .collect()
-        })
-        .collect()
+    let mut out: Vec<(Vec<f64>, WeightSource)> =
+        starts.iter().map(|(w, s, _)| (w.clone(), *s)).collect();
+    for _ in 0..random {
+        let w = starts[0]
+            .0
+            .iter()
+            .map(|&w| {
+                let z: f64 = rng.sample(rand_distr::StandardNormal);
+                (w * (0.5 * z).exp()).max(params.lower_bound)
+            })
+            .collect();
+        out.push((w, WeightSource::Random));
+    }
+    out
+}
+
+/// L-BFGS-B from every candidate: the lowest run, its start's source and objective, and the
+/// evaluation counts of all runs (each start's own evaluation included).
+fn lowest_run(
+    objective: &SfpcaObjective,
+    candidates: Vec<(Vec<f64>, WeightSource)>,
+    params: &SfpcaParams,
+    progress: &dyn Progress,
+) -> Result<(WeightRun, WeightSource, f64, RunCounts), ReduceError> {
+    let mut counts = RunCounts::default();
+    let mut best: Option<(WeightRun, WeightSource, f64)> = None;
+    for (w, source) in candidates {
+        let f = objective.evaluate(&w, false)?.0;
+        let run = optimize_weights(objective, &w, f, params, progress, counts.gradients)?;
+        counts.evaluations += run.counts.evaluations + 1;
+        counts.gradients += run.counts.gradients;
+        if best.as_ref().is_none_or(|b| run.f_best < b.0.f_best) {
+            best = Some((run, source, f));
+        }
+    }
+    let (run, source, f) = best.ok_or_else(|| ReduceError::Optimizer("no start point".into()))?;
+    Ok((run, source, f, counts))
 }
 
 /// The oracle of `bench sfpca-robustness`: full runs from all-ones, normalization and
@@ -183,7 +196,7 @@ pub fn fit_sfpca_oracle(
     dims: usize,
     params: &SfpcaParams,
     weight_clips: usize,
-    random_starts_count: usize,
+    random_starts: usize,
     seed: u64,
 ) -> Result<Reduction, ReduceError> {
     let started = Instant::now();
@@ -193,24 +206,9 @@ pub fn fit_sfpca_oracle(
     let ones = vec![1.0; set.dims];
     let norm = method_weights(set, Method::Nfpca);
     let starts = start_points(&objective, &ones, &norm)?;
-    let mut candidates: Vec<(Vec<f64>, WeightSource)> =
-        starts.iter().map(|(w, s, _)| (w.clone(), *s)).collect();
-    for w in random_starts(&starts[0].0, random_starts_count, seed, params.lower_bound) {
-        candidates.push((w, WeightSource::Random));
-    }
+    let candidates = candidate_starts(&starts, random_starts, seed, params);
     let progress = crate::progress::NoProgress;
-    let mut counts = RunCounts::default();
-    let mut best: Option<(WeightRun, WeightSource, f64)> = None;
-    for (w, source) in candidates {
-        let f = objective.evaluate(&w, false)?.0;
-        let run = optimize_weights(&objective, &w, f, params, &progress, counts.gradients)?;
-        counts.evaluations += run.counts.evaluations;
-        counts.gradients += run.counts.gradients;
-        if best.as_ref().is_none_or(|b| run.f_best < b.0.f_best) {
-            best = Some((run, source, f));
-        }
-    }
-    let (run, start, f0) = best.expect("at least two candidates");
+    let (run, start, f0, counts) = lowest_run(&objective, candidates, params, &progress)?;
     let report = SfpcaReport {
         dims,
         objective_initial: f0,
