@@ -1,5 +1,5 @@
-//! `synthesize`: a walk along a ground path from the stance-step models of a folder, as one
-//! continuous BVH.
+//! `synthesize`: a scene (walks along ground paths, reaches, stands) or one walk along a path,
+//! from the models of a folder, as one continuous BVH.
 
 use std::path::{Path, PathBuf};
 
@@ -9,19 +9,29 @@ use super::CliResult;
 use super::model::parse_on_off;
 use crate::motion::UpAxis;
 use crate::stats::{
-    MODEL_EXTENSION, MotionModel, Walk, WalkModels, WalkParams, ground_point, load_model,
-    synthesize_walk, write_take,
+    MODEL_EXTENSION, MotionModel, Scene, SceneModels, SceneParams, Shot, WalkModels, WalkParams,
+    ground_point, load_model, synthesize_scene, write_take,
 };
 
 #[derive(clap::Args, Debug)]
 pub struct SynthesizeArgs {
-    /// A folder of model files written by `build` (its stance-step primitives).
+    /// A folder of model files written by `build` (its stance-step primitives, reaches and
+    /// `stand`).
     pub models: PathBuf,
     /// Ground waypoints in the models' file units, e.g. "0,0 0,500 500,500" (X,Z for Y-up data;
     /// the ground axes of the up axis otherwise). The walk starts at the first, facing the
-    /// second.
-    #[arg(long, allow_hyphen_values = true)]
-    pub path: String,
+    /// second. The one-walk scene.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        required_unless_present = "scene",
+        conflicts_with = "scene"
+    )]
+    pub path: Option<String>,
+    /// A scene file: `[[action]]` tables of `walk = [[x, z], …]`, `reach = "PRIMITIVE"` (with
+    /// `joint`, `target = [x, y, z]`, `at = "apex"` or seconds) and `stand = SECONDS`.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
     /// The BVH file to write.
     #[arg(long)]
     pub out: PathBuf,
@@ -137,42 +147,73 @@ pub fn walk_models<'a>(
 }
 
 /// The `--json` report.
-pub fn walk_json(walk: &Walk) -> serde_json::Value {
+pub fn shot_json(shot: &Shot) -> serde_json::Value {
     serde_json::json!({
-        "steps": walk.steps,
-        "waypoint_errors": walk.waypoint_errors,
-        "warnings": walk.warnings,
-        "frames": walk.take.num_frames(),
-        "seconds": walk.seconds,
+        "actions": shot.actions,
+        "steps": shot.steps,
+        "waypoint_errors": shot.waypoint_errors,
+        "warnings": shot.warnings,
+        "frames": shot.take.num_frames(),
+        "seconds": shot.seconds,
     })
 }
 
 pub fn run(args: &SynthesizeArgs) -> CliResult {
     let models = load_models(&args.models)?;
-    let walk_models = walk_models(&models, &args.sequence, &args.models)?;
-    let skeleton = &walk_models.cycle[0].skeleton;
-    let path = parse_path(&args.path, skeleton.up)?;
-    let params = WalkParams {
-        seed: args.seed,
-        foot_lock: args.foot_lock,
-        ..WalkParams::default()
+    let all: Vec<&MotionModel> = models.iter().map(|(_, m)| m).collect();
+    let skeleton = &all[0].skeleton;
+    let (scene, scene_models) = match (&args.path, &args.scene) {
+        (Some(path), _) => {
+            let walk = walk_models(&models, &args.sequence, &args.models)?;
+            let scene = Scene::walk(parse_path(path, skeleton.up)?);
+            let all = walk
+                .cycle
+                .iter()
+                .chain(&walk.start)
+                .chain(&walk.end)
+                .copied()
+                .collect();
+            (scene, SceneModels { walk, all })
+        }
+        (None, Some(file)) => {
+            let scene = Scene::from_path(file, skeleton.up)?;
+            let mut scene_models = SceneModels::from_models(&all);
+            if !args.sequence.is_empty() {
+                scene_models.walk = walk_models(&models, &args.sequence, &args.models)?;
+            }
+            (scene, scene_models)
+        }
+        (None, None) => return Err("give --path or --scene".into()),
     };
-    let walk = synthesize_walk(&walk_models, &path, &params, &crate::progress::NoProgress)?;
-    for w in &walk.warnings {
+    let params = SceneParams {
+        walk: WalkParams {
+            seed: args.seed,
+            foot_lock: args.foot_lock,
+            ..WalkParams::default()
+        },
+        ..SceneParams::default()
+    };
+    let shot = synthesize_scene(scene_models, &scene, &params, &crate::progress::NoProgress)
+        .map_err(|e| match &args.scene {
+            Some(file) => format!("{}: {e}", file.display()),
+            None => e.to_string(),
+        })?;
+    for w in &shot.warnings {
         eprintln!("warning: {w}");
     }
-    write_take(&walk.take, &args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    write_take(&shot.take, &args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&walk_json(&walk))?);
+        println!("{}", serde_json::to_string_pretty(&shot_json(&shot))?);
     } else {
         println!(
-            "wrote {}: {} steps, {} frames ({:.1} s of motion) in {:.3} s; largest waypoint error {:.2} file units",
+            "wrote {}: {} actions, {} steps, {} frames ({:.1} s of motion) in {:.3} s; largest waypoint error {:.2} file units",
             args.out.display(),
-            walk.steps.len(),
-            walk.take.num_frames(),
-            walk.take.num_frames() as f64 * walk.take.frame_time,
-            walk.seconds,
-            walk.waypoint_errors.iter().fold(0.0f64, |a, b| a.max(*b))
+            shot.actions.len(),
+            shot.steps.len(),
+            shot.take.num_frames(),
+            shot.take.num_frames() as f64 * shot.take.frame_time,
+            shot.seconds,
+            shot.waypoint_errors.iter().fold(0.0f64, |a, b| a.max(*b))
         );
     }
     Ok(())

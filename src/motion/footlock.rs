@@ -5,7 +5,9 @@
 //! motion itself ([`super::segment_steps`]), plus the frames where the caller says the foot
 //! carries the body (the stance foot of a step) and the ankle is within the contact height
 //! band. Each run of locked frames is pinned to the mean ground position of the ankle over the
-//! run; its vertical motion is kept. The toes are kept above the floor (the lowest toe height
+//! run; its vertical motion is kept, except where the caller says both feet carry the body
+//! (standing, reaching): there the ankle's height is pinned too (to its mean over the stretch,
+//! blended in and out like the lock). The toes are kept above the floor (the lowest toe height
 //! of the unlocked motion).
 
 use glam::{DQuat, DVec3};
@@ -77,6 +79,20 @@ pub fn lock_feet(
     stance: &[Option<Side>],
     params: &FootLockParams,
 ) -> FootLockReport {
+    let planted: Vec<[bool; 2]> = stance
+        .iter()
+        .map(|s| [*s == Some(Side::Left), *s == Some(Side::Right)])
+        .collect();
+    lock_planted_feet(take, &planted, params)
+}
+
+/// Locks the feet of `take` in place. `planted[f]` says which feet (`[left, right]`) carry the
+/// body on frame `f`: both while standing or reaching, the stance foot during a step.
+pub fn lock_planted_feet(
+    take: &mut Take,
+    planted: &[[bool; 2]],
+    params: &FootLockParams,
+) -> FootLockReport {
     let n = take.num_frames();
     let sk = take.skeleton.clone();
     let legs = [find_leg(&sk, Side::Left), find_leg(&sk, Side::Right)];
@@ -113,8 +129,20 @@ pub fn lock_feet(
     // Per foot and frame: (weight, pinned ground position).
     let mut targets: [Vec<(f64, DVec3)>; 2] =
         [vec![(0.0, DVec3::ZERO); n], vec![(0.0, DVec3::ZERO); n]];
+    // Per foot and frame: (weight, pinned height) where both feet carry the body.
+    let mut heights: [Vec<(f64, f64)>; 2] = [vec![(0.0, 0.0); n], vec![(0.0, 0.0); n]];
+    let weight_near = |f: usize, a: usize, b: usize| {
+        if f >= a && f < b {
+            1.0
+        } else if f < a && a - f <= blend {
+            smoothstep(1.0 - (a - f) as f64 / (blend + 1) as f64)
+        } else if f >= b && f + 1 - b <= blend {
+            smoothstep(1.0 - (f + 1 - b) as f64 / (blend + 1) as f64)
+        } else {
+            0.0
+        }
+    };
     for side in 0..2 {
-        let this = if side == 0 { Side::Left } else { Side::Right };
         let mut on = vec![false; n];
         if let Some(seg) = &detected {
             let contacts = if side == 0 {
@@ -127,9 +155,7 @@ pub fn lock_feet(
             }
         }
         for f in 0..n {
-            if stance.get(f).copied().flatten() == Some(this)
-                && ankles[side][f].dot(up) - floor < band
-            {
+            if planted.get(f).is_some_and(|p| p[side]) && ankles[side][f].dot(up) - floor < band {
                 on[f] = true;
             }
         }
@@ -137,17 +163,21 @@ pub fn lock_feet(
         for &(a, b) in &runs {
             let pin = ankles[side][a..b].iter().map(|p| flat(*p)).sum::<DVec3>() / (b - a) as f64;
             for (f, target) in targets[side].iter_mut().enumerate() {
-                let w = if f >= a && f < b {
-                    1.0
-                } else if f < a && a - f <= blend {
-                    smoothstep(1.0 - (a - f) as f64 / (blend + 1) as f64)
-                } else if f >= b && f + 1 - b <= blend {
-                    smoothstep(1.0 - (f + 1 - b) as f64 / (blend + 1) as f64)
-                } else {
-                    0.0
-                };
+                let w = weight_near(f, a, b);
                 if w > target.0 {
                     *target = (w, pin);
+                }
+            }
+        }
+        let both: Vec<bool> = (0..n)
+            .map(|f| on[f] && planted.get(f).is_some_and(|p| p[0] && p[1]))
+            .collect();
+        for (a, b) in intervals(&both) {
+            let h = ankles[side][a..b].iter().map(|p| p.dot(up)).sum::<f64>() / (b - a) as f64;
+            for (f, height) in heights[side].iter_mut().enumerate() {
+                let w = weight_near(f, a, b);
+                if w > height.0 {
+                    *height = (w, h);
                 }
             }
         }
@@ -163,7 +193,8 @@ pub fn lock_feet(
             }
             let leg = legs[side];
             let a = ankles[side][f];
-            let mut goal = a + (pin - flat(a)) * w;
+            let (wh, h) = heights[side][f];
+            let mut goal = a + (pin - flat(a)) * w + up * ((h - a.dot(up)) * wh);
             for _ in 0..2 {
                 pose.compute(take, f);
                 let rotations = &mut take.rotations[f * nj..(f + 1) * nj];

@@ -38,7 +38,7 @@ pub use fk::{Pose, forward_kinematics};
 pub(crate) use fk_adjoint::{FkScratch, frame_error};
 pub(crate) use fk_lanes::LaneFrames;
 pub use floor::{foot_chain, lowest_foot_point};
-pub use footlock::{FootLockParams, FootLockReport, Leg, find_leg, lock_feet};
+pub use footlock::{FootLockParams, FootLockReport, Leg, find_leg, lock_feet, lock_planted_feet};
 pub use from_bvh::detect_up_axis_and_height;
 pub use mirror::{MirrorError, mirrored, partners};
 pub use name_map::{NameFamily, NameMap};

@@ -19,8 +19,9 @@
 //! A `Start` step begins `min_rest_s` before a rest ends and runs to the first strike after it:
 //! one foot swings while the other (its stance side) stays planted. An `End` step runs from the
 //! stance foot's last strike before a rest, while the other foot closes (its strike), to
-//! `min_rest_s` into the rest; it replaces the cycle step that would start there. Both
-//! therefore begin or end at rest.
+//! `min_rest_s` into the rest; the rest may come at once (within `max_step_s`) or after a
+//! settle of up to `max_settle_s` on both feet. It replaces the cycle step that would start
+//! there. Both therefore begin or end at rest.
 
 use glam::DVec3;
 

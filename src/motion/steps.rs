@@ -23,6 +23,9 @@ pub struct StepParams {
     pub min_rest_s: f64,
     /// Shortest standing stretch.
     pub min_stand_s: f64,
+    /// Longest settle an end step may end with: after its closing strike both feet stay
+    /// planted while the body comes to rest (a weight shift before standing still).
+    pub max_settle_s: f64,
     /// Override of the left foot joint name.
     pub left_foot: Option<String>,
     /// Override of the right foot joint name.
@@ -41,6 +44,7 @@ impl Default for StepParams {
             still_speed_fraction: 0.06,
             min_rest_s: 0.25,
             min_stand_s: 0.5,
+            max_settle_s: 2.5,
             left_foot: None,
             right_foot: None,
         }
@@ -202,6 +206,7 @@ pub(crate) fn steps_from_contacts(
     let strikes = strikes(contacts);
     let frames_of = |s: f64| (s * fps).round() as usize;
     let (min_step, max_step) = (frames_of(params.min_step_s), frames_of(params.max_step_s));
+    let max_settle = frames_of(params.max_settle_s);
     let lead = frames_of(params.min_rest_s);
     let across_rest = |s: usize, e: usize| rests.iter().any(|&(a, b)| a < e && b > s);
     let step = |side, start, end, kind| Step {
@@ -234,14 +239,21 @@ pub(crate) fn steps_from_contacts(
             }
         }
         // End: from the stance foot's last strike, the other foot closes (its strike) and the
-        // body comes to rest; the step takes the rest's first `lead` frames too.
+        // body comes to rest, at once or after a settle on both feet; the step takes the
+        // rest's first `lead` frames too.
         let before: Vec<&(usize, Side)> = strikes
             .iter()
             .filter(|&&(f, _)| f <= s0 && f >= previous_end)
             .collect();
+        let settles = |from: usize, to: usize| {
+            let both = (from..to)
+                .filter(|&f| in_contact(0, f) && in_contact(1, f))
+                .count();
+            to - from <= max_settle && 5 * both >= 4 * (to - from)
+        };
         if let [.., &(k_prev, stance), &(k_last, _)] = before[..]
             && (min_step..=max_step).contains(&(k_last - k_prev))
-            && s0 - k_last <= max_step
+            && (s0 - k_last <= max_step || settles(k_last, s0))
         {
             steps.retain(|s| s.start != k_prev);
             let end = (s0 + lead).min(s1);

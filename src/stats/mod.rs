@@ -19,6 +19,7 @@ mod file;
 mod gmm;
 mod mahalanobis;
 mod model;
+mod scene;
 mod schedule;
 mod select;
 mod synthesis;
@@ -35,6 +36,10 @@ pub use model::{
     InvalidModel, ModelParams, MotionModel, SampledClip, SourceSummary, build_models,
     normalize_quaternions, take_bvh_bytes, write_take,
 };
+pub use scene::{
+    Action, ActionReport, ReachAt, Scene, SceneContext, SceneError, SceneFileError, SceneModels,
+    SceneParams, SceneSolution, Shot, synthesize_scene,
+};
 pub use schedule::{expected_build_seconds, map_largest_first};
 pub use select::{
     BicSearch, CandidateScore, Selection, default_component_range, select_by_bic,
@@ -44,7 +49,10 @@ pub use synthesis::{
     Constraint, ConstraintError, FrameRef, Synthesis, SynthesisParams, synthesize,
 };
 pub use temporal::{TemporalError, TemporalModel, TemporalParams, output_times};
-pub use walk::{Walk, WalkError, WalkModels, WalkParams, WalkStep, ground_point, synthesize_walk};
+pub use walk::{
+    Walk, WalkContext, WalkEnds, WalkError, WalkModels, WalkParams, WalkStep, WalkedPath,
+    ground_point, synthesize_walk,
+};
 
 /// Why a statistical model cannot be fitted or used.
 #[derive(Debug, thiserror::Error)]

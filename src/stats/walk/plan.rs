@@ -27,13 +27,41 @@ pub(super) struct Planned {
     pub(super) waypoint: bool,
 }
 
-/// The planned steps: every segment divided into whole steps of about `stride`.
-pub(super) fn plan(waypoints: &[DVec3], stride: f64) -> Vec<Planned> {
+/// The planned steps: every segment divided into whole steps of about `stride`; the first
+/// (last) step of the path about `first` (`last`) long where given (a start or end step);
+/// `extra` more cycle steps in the last segment (to put the last step on the other foot).
+pub(super) fn plan(
+    waypoints: &[DVec3],
+    stride: f64,
+    first: Option<f64>,
+    last: Option<f64>,
+    extra: usize,
+) -> Vec<Planned> {
     let mut targets = Vec::new();
-    for w in waypoints.windows(2) {
-        let n = ((w[1] - w[0]).length() / stride).round().max(1.0) as usize;
-        for j in 1..=n {
-            targets.push(w[0] + (w[1] - w[0]) * (j as f64 / n as f64));
+    let segments = waypoints.len() - 1;
+    for (s, w) in waypoints.windows(2).enumerate() {
+        let length = (w[1] - w[0]).length();
+        let head = first.filter(|_| s == 0);
+        let tail = last.filter(|_| s + 1 == segments);
+        let fixed = head.unwrap_or(0.0) + tail.unwrap_or(0.0);
+        let specials = usize::from(head.is_some()) + usize::from(tail.is_some());
+        let cycles = ((length - fixed).max(0.0) / stride).round() as usize;
+        let cycles = if cycles + specials == 0 { 1 } else { cycles };
+        let cycles = cycles + if s + 1 == segments { extra } else { 0 };
+        // Nominal lengths, scaled so they add up to the segment.
+        let mut lengths: Vec<f64> = head.into_iter().collect();
+        lengths.extend(std::iter::repeat_n(stride, cycles));
+        lengths.extend(tail);
+        let scale = length / lengths.iter().sum::<f64>();
+        let mut along = 0.0;
+        let count = lengths.len();
+        for (i, l) in lengths.into_iter().enumerate() {
+            along += l * scale;
+            targets.push(if i + 1 == count {
+                w[1]
+            } else {
+                w[0] + (w[1] - w[0]) * (along / length)
+            });
         }
     }
     let last_dir = (waypoints[waypoints.len() - 1] - waypoints[waypoints.len() - 2]).normalize();
@@ -96,7 +124,7 @@ mod tests {
             DVec3::new(0.0, 0.0, 300.0),
             DVec3::new(300.0, 0.0, 300.0),
         ];
-        let p = plan(&w, 70.0);
+        let p = plan(&w, 70.0, None, None, 0);
         assert_eq!(p.len(), 4 + 4);
         assert!(p[3].target.distance(w[1]) < 1e-9 && p[7].target.distance(w[2]) < 1e-9);
         assert!(p[3].waypoint && p[7].waypoint && !p[2].waypoint);
@@ -104,6 +132,15 @@ mod tests {
         let corner = p[3].direction;
         assert!(p[4].direction.x > corner.x && p[4].direction.x < 1.0);
         assert!((corner.x - corner.z).abs() < 1e-9 && corner.x > 0.0);
+        // A start step of 30 and an end step of 20 take their own share of the path.
+        let p = plan(&w, 70.0, Some(30.0), Some(20.0), 0);
+        assert_eq!(p.len(), 5 + 5);
+        let first = p[0].target.length();
+        assert!((first - 30.0 * 300.0 / 310.0).abs() < 1e-9, "{first}");
+        let last = p[9].target.distance(p[8].target);
+        assert!((last - 20.0 * 300.0 / 300.0).abs() < 1e-9, "{last}");
+        assert!(p[4].waypoint && p[9].waypoint && !p[8].waypoint);
+        assert_eq!(plan(&w, 70.0, Some(30.0), Some(20.0), 1).len(), 11);
         assert_eq!(ground_point(UpAxis::Y, 1.0, 2.0), DVec3::new(1.0, 0.0, 2.0));
         assert_eq!(ground_point(UpAxis::Z, 1.0, 2.0), DVec3::new(1.0, 2.0, 0.0));
     }

@@ -234,7 +234,7 @@ impl StepEnergy<'_, '_> {
 
 /// Adds `(∂p/∂row)ᵀ g_pos` to `g_row` through the FK adjoint: with targets `p − g/2`,
 /// `Σ |p − t|²` has gradient `Σ (∂p/∂row)ᵀ g` at `row`.
-fn pullback(
+pub(crate) fn pullback(
     sk: &Skeleton,
     row: &[f64],
     positions: &[DVec3],
@@ -250,22 +250,43 @@ fn pullback(
     frame_error(sk, row, &targets, scratch, Some(g_row));
 }
 
-/// How many standard deviations of each latent coordinate a step may go.
+/// How many standard deviations of each latent coordinate a clip may go.
 const LATENT_BOX: f64 = 5.0;
 
-/// Best latent vector of one step under its goal (eq. 8 MAP), from the best starting points.
+/// Best latent vector of one step under its goal (eq. 8 MAP), from the best starting points
+/// (or from `warm` alone).
 pub(super) fn solve_step(
     energy: &StepEnergy<'_, '_>,
     params: &WalkParams,
+    warm: Option<&[f64]>,
     rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
 ) -> Result<Vec<f64>, WalkError> {
     let model = energy.step.model;
     let dims = model.latent_dims();
-    let starts = best_starts(model, params.starts, params.optimized_starts, rng, |x| {
-        energy.evaluate(x, None)
-    });
-    // The search stays within ±LATENT_BOX standard deviations of the data: a path the data
-    // cannot follow then misses its targets (and says so) instead of leaving the motion space.
+    let starts = match warm {
+        Some(x) if x.len() == dims => vec![x.to_vec()],
+        _ => best_starts(model, params.starts, params.optimized_starts, rng, |x| {
+            energy.evaluate(x, None)
+        }),
+    };
+    Ok(minimize_in_box(
+        model,
+        starts,
+        params.max_iterations,
+        |x, g| energy.evaluate(x, g),
+    )?)
+}
+
+/// The lowest point of `energy` (value, and gradient when asked) found by bounded L-BFGS from
+/// each of `starts`. The search stays within ±[`LATENT_BOX`] standard deviations of the data: a
+/// goal the data cannot meet is then missed (and reported) instead of leaving the motion space.
+pub(crate) fn minimize_in_box(
+    model: &MotionModel,
+    starts: Vec<Vec<f64>>,
+    max_iterations: usize,
+    energy: impl Fn(&[f64], Option<&mut [f64]>) -> f64,
+) -> Result<Vec<f64>, StatsError> {
+    let dims = model.latent_dims();
     let std = model.latent_std();
     let lower: Vec<f64> = std.iter().map(|s| -LATENT_BOX * s).collect();
     let upper: Vec<f64> = std.iter().map(|s| LATENT_BOX * s).collect();
@@ -289,12 +310,12 @@ pub(super) fn solve_step(
                 return (*e, g.clone());
             }
             let mut g = vec![0.0; x.len()];
-            let e = energy.evaluate(x, Some(&mut g));
+            let e = energy(x, Some(&mut g));
             *cache.borrow_mut() = Some((x.to_vec(), e, g.clone()));
             (e, g)
         };
         let mut control = rcompat_lbfgsb::OptimControl::default_for_dimension(dims);
-        control.maxit = params.max_iterations;
+        control.maxit = max_iterations;
         control.factr = 1e5;
         control.pgtol = 0.0;
         let result = rcompat_lbfgsb::optim_lbfgsb_with_gradient(
@@ -310,5 +331,5 @@ pub(super) fn solve_step(
         }
     }
     best.map(|(_, x)| x)
-        .ok_or_else(|| StatsError::Optimizer("no finite optimum".into()).into())
+        .ok_or_else(|| StatsError::Optimizer("no finite optimum".into()))
 }
