@@ -3,7 +3,7 @@
 
 use motion_atlas::database::{DatabaseConfig, NoProgress, build_database};
 use motion_atlas::demo::{demo_takes, walk_take, write_demo_database};
-use motion_atlas::motion::{StepParams, segment_steps};
+use motion_atlas::motion::{StepKind, StepParams, segment_steps};
 
 #[test]
 fn demo_database_builds_walk_steps_and_reaches() {
@@ -26,19 +26,34 @@ fn demo_database_builds_walk_steps_and_reaches() {
     let names: Vec<&str> = db.primitives.iter().map(|p| p.name.as_str()).collect();
     assert_eq!(
         names,
-        ["walk_leftStance", "walk_rightStance", "reach_rightHand"]
+        [
+            "walk_leftStance",
+            "walk_rightStance",
+            "walkStart_leftStance",
+            "walkStart_rightStance",
+            "walkEnd_leftStance",
+            "walkEnd_rightStance",
+            "stand",
+            "reach_rightHand"
+        ]
     );
     let (walks, reaches) = demo_takes();
     for p in &db.primitives[..2] {
-        // About 5 cycle steps per side and take.
+        // About 3 cycle steps per side and take.
         assert!(
-            p.num_clips() >= 4 * walks.len(),
+            p.num_clips() >= 2 * walks.len(),
             "{}: {} steps",
             p.name,
             p.num_clips()
         );
     }
-    assert_eq!(db.primitives[2].num_clips(), reaches.len());
+    // Every take starts and stops: one start and one end step each, sides alternating.
+    for p in &db.primitives[2..6] {
+        assert_eq!(p.num_clips(), walks.len() / 2, "{}", p.name);
+    }
+    // Standing before and after every walk.
+    assert!(db.primitives[6].num_clips() >= 2 * walks.len(), "stand");
+    assert_eq!(db.primitives[7].num_clips(), reaches.len());
 }
 
 #[test]
@@ -47,9 +62,12 @@ fn demo_walkers_plant_their_feet() {
     for w in walks.iter().take(4) {
         let take = walk_take(w);
         let seg = segment_steps(&take, &StepParams::default()).unwrap();
-        // Steps alternate and last about half a gait cycle.
-        assert!(seg.steps.len() >= 10, "{} steps", seg.steps.len());
-        for s in &seg.steps {
+        // Steps alternate and last about half a gait cycle; the walk starts and ends standing.
+        assert!(seg.steps.len() >= 7, "{} steps", seg.steps.len());
+        assert_eq!(seg.steps[0].kind, StepKind::Start);
+        assert_eq!(seg.steps[seg.steps.len() - 1].kind, StepKind::End);
+        assert_eq!(seg.standing.len(), 2, "{:?}", seg.standing);
+        for s in seg.steps.iter().filter(|s| s.kind == StepKind::Cycle) {
             let seconds = (s.end - s.start) as f64 * take.frame_time;
             assert!(
                 (seconds - w.cycle / 2.0).abs() < 0.1,
@@ -57,13 +75,19 @@ fn demo_walkers_plant_their_feet() {
                 w.cycle
             );
         }
-        // During a contact the foot barely moves.
+        // During a contact of the walk between its start and end steps the foot barely moves
+        // (the start's and the stop's slowed swings count as contacts by the speed rule).
         let foot = take.skeleton.joint_index("Foot_L").unwrap();
-        for &(a, b) in &seg.left_contacts {
+        let (from, to) = (seg.steps[0].end, seg.steps[seg.steps.len() - 1].start);
+        for &(a, b) in seg
+            .left_contacts
+            .iter()
+            .filter(|(a, b)| *a >= from && *b <= to)
+        {
             let (p, q) = (take.positions(a)[foot], take.positions(b - 1)[foot]);
             assert!(
                 p.distance(q) < 3.0,
-                "the planted foot slid {} cm",
+                "the planted foot slid {} cm over {a}..{b} ({w:?})",
                 p.distance(q)
             );
         }

@@ -22,7 +22,11 @@ use motion_atlas::stats::{ModelParams, MotionModel, save_model};
 /// once into a folder.
 fn models_of(toml: &str, name: &str) -> (PathBuf, Vec<MotionModel>) {
     let toml = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(toml);
-    let db = build_database(&DatabaseConfig::from_path(&toml).unwrap(), &NoProgress).unwrap();
+    models_of_path(&toml, name)
+}
+
+fn models_of_path(toml: &Path, name: &str) -> (PathBuf, Vec<MotionModel>) {
+    let db = build_database(&DatabaseConfig::from_path(toml).unwrap(), &NoProgress).unwrap();
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
@@ -42,6 +46,16 @@ fn models_of(toml: &str, name: &str) -> (PathBuf, Vec<MotionModel>) {
 fn cmu_models() -> &'static (PathBuf, Vec<MotionModel>) {
     static MODELS: OnceLock<(PathBuf, Vec<MotionModel>)> = OnceLock::new();
     MODELS.get_or_init(|| models_of("assets/cmu-scene.toml", "cmu-scene-models"))
+}
+
+/// The built-in demo database's models (SFPCA, 10 dims).
+fn demo_models() -> &'static (PathBuf, Vec<MotionModel>) {
+    static MODELS: OnceLock<(PathBuf, Vec<MotionModel>)> = OnceLock::new();
+    MODELS.get_or_init(|| {
+        let data = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("scene-demo-data");
+        let toml = motion_atlas::demo::write_demo_database(&data).unwrap();
+        models_of_path(&toml, "demo-scene-models")
+    })
 }
 
 fn bandai_models() -> &'static (PathBuf, Vec<MotionModel>) {
@@ -258,13 +272,13 @@ fn cmu_scene() -> (serde_json::Value, Take, f64) {
     (json, take, cm)
 }
 
-/// Known gaps: the synthesized start step moves over its first 0.25 s (the captured start
-/// clips do not; its MAP search has no term that keeps the rest part still under the warp),
-/// its join to the first cycle step moves a joint 2.0 cm against a captured p99 of 1.0 cm, and
+/// Known gaps on these takes (two start clips per side, so the start models have one spatial
+/// dimension): the synthesized start step's root still moves 5.4 cm/s over its first 0.25 s,
+/// its join to the first cycle step moves a joint 1.8 cm against a captured p99 of 1.0 cm, and
 /// with no end-step model the walk ends mid-stride, so the stand after it begins with a foot
 /// in the air.
 #[test]
-#[ignore = "issue 32: the CMU scene's start step is not yet at rest nor joined within p99, and it has no end steps"]
+#[ignore = "issue 32: on the CMU takes the start step is not yet at rest nor joined within p99, and there are no end steps"]
 fn a_cmu_scene_starts_and_ends_at_rest_with_smooth_joins() {
     let Some(_) = common::shared_dir() else {
         return;
@@ -272,8 +286,8 @@ fn a_cmu_scene_starts_and_ends_at_rest_with_smooth_joins() {
     let (_, models) = cmu_models();
     let (json, take, cm) = cmu_scene();
     let p99 = captured(models, cm).displacement_quantile(0.99);
-    assert_joins_within(&take, &json, p99, cm);
     assert_at_rest(&take, cm, &["start", "end"]);
+    assert_joins_within(&take, &json, p99, cm);
 }
 
 fn cmu_scene_checks(models: &[MotionModel], json: &serde_json::Value, take: &Take, cm: f64) {
@@ -460,6 +474,90 @@ fn a_bandai_walk_then_reach_joins_within_the_captured_jumps() {
     assert!(jump <= p99, "join {jump} cm > p99 {p99} cm");
     let error = json["actions"][1]["target_error"].as_f64().unwrap();
     assert!(error < 2.0, "hand {error} cm from the target");
+}
+
+/// The built-in demo, the whole scene: start → about 6 m with two 90° turns → end → reach
+/// with the right hand 10 cm from a demo reach's apex, where the walk ends → stand 1 s.
+#[test]
+fn the_demo_makes_the_whole_scene() {
+    let (dir, models) = demo_models();
+    let reach = models.iter().find(|m| m.name == "reach_rightHand").unwrap();
+    let hand = reach.skeleton.joint_index("Hand_R").unwrap();
+    let apex = captured_apexes(reach, hand)[0];
+    let out = tempfile::tempdir().unwrap();
+    let scene = |target: DVec3| {
+        format!(
+            "[[action]]\nwalk = [[0, 0], [0, 200], [200, 200], [200, 400]]\n[[action]]\n\
+             reach = \"reach_rightHand\"\njoint = \"Hand_R\"\ntarget = [{}, {}, {}]\n\
+             [[action]]\nstand = 1.0\n",
+            target.x, target.y, target.z
+        )
+    };
+    let (first, take) = synthesize(dir, &scene(apex), out.path());
+    let start = first["actions"][1]["start_frame"].as_u64().unwrap() as usize;
+    let (rotation, offset) = placement_at(&take, start);
+    let target = rotation * (apex + DVec3::new(0.0, 6.0, 8.0)) + offset;
+    let (json, take) = synthesize(dir, &scene(target), out.path());
+    let steps = json["steps"].as_array().unwrap();
+    let names: Vec<&str> = steps
+        .iter()
+        .map(|s| s["primitive"].as_str().unwrap())
+        .collect();
+    eprintln!("steps: {names:?}");
+    assert!(names[0].starts_with("walkStart_"), "{names:?}");
+    assert!(names[names.len() - 1].starts_with("walkEnd_"), "{names:?}");
+    assert_at_rest(&take, 1.0, &["start", "end"]);
+    let errors: Vec<f64> = json["waypoint_errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    eprintln!("waypoint errors (cm) {errors:.2?}");
+    assert!(
+        errors.iter().all(|e| *e <= 10.0),
+        "waypoint errors (cm) {errors:?}"
+    );
+    for s in steps {
+        let model = models.iter().find(|m| m.name == s["primitive"]).unwrap();
+        let mut ll = model.training_log_likelihoods();
+        ll.sort_by(f64::total_cmp);
+        let floor = ll[ll.len() / 100];
+        let got = s["log_likelihood"].as_f64().unwrap();
+        assert!(
+            got >= floor,
+            "{}: log-likelihood {got} < 1st percentile {floor}",
+            s["primitive"]
+        );
+    }
+    let action = &json["actions"][1];
+    let frame = action["reach_frame"].as_u64().unwrap() as usize;
+    let mut pose = Pose::new(&take.skeleton);
+    pose.compute(&take, frame);
+    let error = pose.positions[hand].distance(target);
+    eprintln!("reach: hand {error:.3} cm from the target");
+    assert!(error < 2.0, "hand {error} cm from the target");
+    let captured = captured(models, 1.0);
+    let skate = stance_skate(&take, steps, 1.0);
+    let (slide, fast) = (skate.mean_slide(), skate.fast_share());
+    let (c_slide, c_fast) = (captured.skate.mean_slide(), captured.skate.fast_share());
+    eprintln!(
+        "skate (cm / fast share): captured {c_slide:.3} / {c_fast:.4}, scene {slide:.3} / {fast:.4}"
+    );
+    assert!(
+        slide <= 1.2 * c_slide,
+        "slide {slide} vs captured {c_slide}"
+    );
+    assert!(
+        fast <= 2.0 * c_fast,
+        "fast share {fast} vs captured {c_fast}"
+    );
+    let range = action["start_frame"].as_u64().unwrap() as usize..take.num_frames();
+    let travel = feet_travel(&take, range, 1.0);
+    eprintln!("feet travel during the reach and the stand: {travel:.3?} cm");
+    assert!(travel.iter().all(|t| *t < 0.5), "{travel:?}");
+    let p99 = captured.displacement_quantile(0.99);
+    assert_joins_within(&take, &json, p99, 1.0);
 }
 
 #[test]

@@ -140,6 +140,16 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
     },
+    /// A whole scene (start → about 6 m with two 90° turns → end → reach → stand 1 s) from
+    /// scratch, then warm re-solves after moving the last waypoint by 20 cm and the reach
+    /// target by 5 cm (20 times each), and a 16-step walk's: ms per solve on one core.
+    Scene {
+        /// A folder of model files, or a database to build SFPCA models (10 dims) of; default:
+        /// the built-in demo.
+        source: Option<PathBuf>,
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
     /// DP-Bayesian GPLVM fits (the paper's baseline): objective, iterations, seconds and
     /// training joint error per dims.
     Gplvm {
@@ -303,6 +313,9 @@ pub fn run(args: &BenchArgs) -> CliResult {
             dims,
             repeat,
         } => super::bench_walk::bench_walk(db, models.as_deref(), *dims, *repeat),
+        BenchWhat::Scene { source, repeat } => {
+            super::bench_scene::bench_scene(source.as_deref(), *repeat)
+        }
         BenchWhat::Sample {
             db,
             primitive,

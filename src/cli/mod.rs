@@ -5,6 +5,7 @@ mod bench;
 mod bench_bounded;
 mod bench_model;
 mod bench_robustness;
+mod bench_scene;
 mod bench_walk;
 mod database;
 mod evaluate;

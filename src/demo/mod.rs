@@ -21,10 +21,10 @@ use rand::{Rng, SeedableRng};
 use crate::motion::RotationOrder;
 
 /// Bumped when the generated data changes (regenerates cached demo folders).
-pub const DEMO_VERSION: u32 = 1;
+pub const DEMO_VERSION: u32 = 2;
 
 /// Walk takes of the demo.
-pub const DEMO_WALKS: usize = 16;
+pub const DEMO_WALKS: usize = 32;
 /// Reach takes of the demo.
 pub const DEMO_REACHES: usize = 40;
 
@@ -32,15 +32,23 @@ pub const DEMO_REACHES: usize = 40;
 pub fn demo_takes() -> (Vec<WalkParams>, Vec<ReachParams>) {
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2016);
     let walks = (0..DEMO_WALKS)
-        .map(|_| {
+        .map(|i| {
             let cycle = rng.gen_range(0.95..1.2);
+            // Straight to sharply turning paths: up to 90° per metre.
+            let curvature = rng.gen_range(-60.0..60.0_f64);
+            let curvature_wave = rng.gen_range(0.0..(90.0 - curvature.abs()).min(45.0));
             WalkParams {
                 speed: rng.gen_range(75.0..105.0_f64).min(105.0 / cycle),
                 cycle,
-                turn_rate: rng.gen_range(-18.0..18.0),
+                curvature,
+                curvature_wave,
                 arm_swing: rng.gen_range(8.0..28.0),
                 lean: rng.gen_range(0.0..8.0),
-                seconds: 7.0,
+                rest_before: rng.gen_range(0.7..1.1),
+                rest_after: rng.gen_range(0.7..1.1),
+                walking: rng.gen_range(3.0..4.0),
+                right_first: i % 2 == 1,
+                stop_on_left: (i / 2) % 2 == 0,
             }
         })
         .collect();
@@ -72,6 +80,45 @@ name = "walk_rightStance"
 files = ["walk_*.bvh"]
 rule = "steps"
 side = "right"
+
+[[primitive]]
+name = "walkStart_leftStance"
+files = ["walk_*.bvh"]
+rule = "steps"
+side = "left"
+kinds = ["start"]
+optional = true
+
+[[primitive]]
+name = "walkStart_rightStance"
+files = ["walk_*.bvh"]
+rule = "steps"
+side = "right"
+kinds = ["start"]
+optional = true
+
+[[primitive]]
+name = "walkEnd_leftStance"
+files = ["walk_*.bvh"]
+rule = "steps"
+side = "left"
+kinds = ["end"]
+optional = true
+
+[[primitive]]
+name = "walkEnd_rightStance"
+files = ["walk_*.bvh"]
+rule = "steps"
+side = "right"
+kinds = ["end"]
+optional = true
+
+[[primitive]]
+name = "stand"
+files = ["walk_*.bvh"]
+rule = "steps"
+kinds = ["stand"]
+optional = true
 
 [[primitive]]
 name = "reach_rightHand"

@@ -1,6 +1,6 @@
-//! Procedural motion for the demo character: walks that vary in speed, cadence, turning and
-//! arm swing, with planted feet (two-bone IK onto footstep positions), and right-hand reaches
-//! towards varied targets.
+//! Procedural motion for the demo character: walks from standing to standing that vary in
+//! speed, cadence, turning and arm swing, with planted feet (two-bone IK onto footstep
+//! positions), and right-hand reaches towards varied targets.
 
 use glam::{DQuat, DVec3};
 
@@ -10,20 +10,51 @@ use crate::motion::{Skeleton, Take};
 /// Frames per second of the demo takes.
 pub const FPS: f64 = 30.0;
 
-/// One walk take.
+/// One walk take: standing, a start, a walk along a curving path, a stop, standing.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WalkParams {
-    /// cm / s.
+    /// cm / s at full pace.
     pub speed: f64,
     /// Seconds per gait cycle (two steps).
     pub cycle: f64,
-    /// Degrees per second of turning (positive: to the left).
-    pub turn_rate: f64,
+    /// Mean curvature of the path (degrees per metre; positive: to the left).
+    pub curvature: f64,
+    /// Amplitude of the curvature's variation along the path (degrees per metre; the path's
+    /// curvature is `curvature + curvature_wave · sin(2π d / 3 m)` at distance d).
+    pub curvature_wave: f64,
     /// Peak arm swing (degrees).
     pub arm_swing: f64,
     /// Forward lean of the spine (degrees).
     pub lean: f64,
-    pub seconds: f64,
+    /// Seconds standing before the walk starts and after it stops.
+    pub rest_before: f64,
+    pub rest_after: f64,
+    /// Seconds of walking at full pace (between the speed-up and the slow-down).
+    pub walking: f64,
+    /// The right foot leads (swings first) instead of the left.
+    pub right_first: bool,
+    /// The walk stops with the left foot just planted (else the right).
+    pub stop_on_left: bool,
+}
+
+/// Seconds to speed up from standing to full pace, and to slow down.
+const RAMP: f64 = 0.8;
+
+impl WalkParams {
+    /// The take's length in seconds.
+    pub fn seconds(&self) -> f64 {
+        self.rest_before + self.walking_clock() + RAMP + self.rest_after
+    }
+
+    /// The gait clock at the stop (seconds of full-pace walking the take covers), chosen so
+    /// that both feet are planted there.
+    fn walking_clock(&self) -> f64 {
+        let start = if self.right_first { 0.5 } else { 0.0 };
+        // Both feet planted: the left foot's phase in [0, 0.1) or [0.5, 0.6).
+        let end_phase = if self.stop_on_left { 0.05 } else { 0.55 };
+        let cycles = ((self.walking + RAMP) / self.cycle + start - end_phase).round();
+        (cycles + end_phase - start).max(0.6) * self.cycle
+    }
 }
 
 /// One reach take: the right wrist goes to `target` (world, cm) and holds.
@@ -113,35 +144,80 @@ impl PoseBuilder {
     }
 }
 
-/// A walk: the root follows a path turning at a constant rate; each foot is planted on a
-/// footstep for 60 % of the cycle and swings to the next one; legs reach their feet by IK.
+/// The ground path of a walk, by distance: positions and headings every centimetre, straight
+/// backwards before its start.
+struct GroundPath {
+    points: Vec<(DVec3, f64)>,
+}
+
+impl GroundPath {
+    fn new(p: &WalkParams, length: f64) -> GroundPath {
+        let mut points = Vec::with_capacity(length.ceil() as usize + 2);
+        let (mut pos, mut psi) = (DVec3::ZERO, 0.0f64);
+        for i in 0..=(length.ceil() as usize + 1) {
+            points.push((pos, psi));
+            let d = i as f64;
+            let kappa = p.curvature + p.curvature_wave * (std::f64::consts::TAU * d / 300.0).sin();
+            psi += kappa.to_radians() / 100.0;
+            pos += DVec3::new(psi.sin(), 0.0, psi.cos());
+        }
+        GroundPath { points }
+    }
+
+    /// Position and heading at distance `d` (cm).
+    fn at(&self, d: f64) -> (DVec3, f64) {
+        if d <= 0.0 {
+            return (DVec3::new(0.0, 0.0, d), 0.0);
+        }
+        let i = (d.floor() as usize).min(self.points.len() - 2);
+        let w = (d - i as f64).min(1.0);
+        let (a, b) = (self.points[i], self.points[i + 1]);
+        (a.0.lerp(b.0, w), a.1 + (b.1 - a.1) * w)
+    }
+}
+
+/// The gait clock (seconds of full-pace walking) at time `t`: still while standing, then
+/// speeding up and slowing down with smoothsteps over [`RAMP`].
+fn gait_clock(p: &WalkParams, t: f64) -> f64 {
+    let t0 = p.rest_before;
+    let total = p.walking_clock();
+    // Integral of the smoothstep ramp from 0 to x (in ramps): x³ − x⁴ / 2.
+    let ramp = |x: f64| {
+        let x = x.clamp(0.0, 1.0);
+        RAMP * (x * x * x - 0.5 * x * x * x * x)
+    };
+    let t1 = t0 + total;
+    if t <= t0 {
+        0.0
+    } else if t < t0 + RAMP {
+        ramp((t - t0) / RAMP)
+    } else if t < t1 {
+        RAMP / 2.0 + (t - t0 - RAMP)
+    } else if t < t1 + RAMP {
+        total - RAMP / 2.0 + (RAMP / 2.0 - ramp(1.0 - (t - t1) / RAMP))
+    } else {
+        total
+    }
+}
+
+/// A walk: the root follows a curving path; the gait clock starts from standing and stops at
+/// standing; each foot is planted on a footstep for 60 % of the cycle and swings to the next
+/// one; legs reach their feet by IK. Arm swing and the hips' bob follow the pace.
 pub fn walk_take(p: &WalkParams) -> Take {
     let dt = 1.0 / FPS;
-    let frames = (p.seconds * FPS).round() as usize;
-    // The root path, sampled finely enough to look up footsteps before the take starts.
-    let lead = 2.0 * p.cycle;
-    let path_at = |t: f64| -> (DVec3, f64) {
-        // Closed form of a constant-rate turn.
-        let psi = (p.turn_rate.to_radians()) * t;
-        let w = p.turn_rate.to_radians();
-        let pos = if w.abs() < 1e-9 {
-            DVec3::new(0.0, 0.0, p.speed * t)
-        } else {
-            DVec3::new(
-                p.speed / w * (1.0 - psi.cos()),
-                0.0,
-                p.speed / w * psi.sin(),
-            )
-        };
-        (pos, psi)
-    };
+    let frames = (p.seconds() * FPS).round() as usize;
+    let total = p.walking_clock();
+    let path = GroundPath::new(p, p.speed * (total + p.cycle));
+    let start = if p.right_first { 0.5 } else { 0.0 };
+    // Root ground position and heading at gait clock τ.
+    let path_at = |tau: f64| path.at(p.speed * tau);
     let stance = 0.6;
-    let foot = |t: f64, offset: f64, side: f64| -> DVec3 {
-        let x = t / p.cycle + offset;
+    let foot = |tau: f64, offset: f64, side: f64| -> DVec3 {
+        let x = tau / p.cycle + offset + start;
         let c = x.floor();
         let u = x - c;
         let plant = |c: f64| {
-            let tp = (c + stance / 2.0 - offset) * p.cycle;
+            let tp = (c + stance / 2.0 - offset - start) * p.cycle;
             let (pos, psi) = path_at(tp);
             let left = DVec3::new(psi.cos(), 0.0, -psi.sin());
             pos + left * (9.0 * side) + DVec3::Y * ANKLE_HEIGHT
@@ -154,25 +230,28 @@ pub fn walk_take(p: &WalkParams) -> Take {
             plant(c).lerp(plant(c + 1.0), w) + DVec3::Y * lift
         }
     };
-    let _ = lead;
     let mut b = PoseBuilder::new();
     for f in 0..frames {
         let t = f as f64 * dt;
-        let phase = std::f64::consts::TAU * t / p.cycle;
-        let (pos, psi) = path_at(t);
+        let tau = gait_clock(p, t);
+        // The pace: 0 standing, 1 at full pace.
+        let pace =
+            ((gait_clock(p, t + 0.5 * dt) - gait_clock(p, t - 0.5 * dt)) / dt).clamp(0.0, 1.0);
+        let phase = std::f64::consts::TAU * (tau / p.cycle + start);
+        let (pos, psi) = path_at(tau);
         let yaw = DQuat::from_rotation_y(psi);
-        let hip_height = 2.0 * LEG + ANKLE_HEIGHT - 8.0 + 1.5 * (2.0 * phase).cos();
+        let hip_height = 2.0 * LEG + ANKLE_HEIGHT - 8.0 + 1.5 * pace * (2.0 * phase).cos();
         let root = pos + DVec3::Y * hip_height;
-        let pelvis = yaw * DQuat::from_rotation_y(0.07 * phase.sin());
+        let pelvis = yaw * DQuat::from_rotation_y(0.07 * pace * phase.sin());
         b.world[joint::HIPS] = pelvis;
-        let lean = DQuat::from_rotation_x(p.lean.to_radians());
+        let lean = DQuat::from_rotation_x((p.lean * pace).to_radians());
         b.world[joint::SPINE] = pelvis * lean;
-        b.world[joint::CHEST] = yaw * DQuat::from_rotation_y(-0.05 * phase.sin()) * lean;
-        b.world[joint::NECK] = yaw * DQuat::from_rotation_x(-0.5 * p.lean.to_radians());
+        b.world[joint::CHEST] = yaw * DQuat::from_rotation_y(-0.05 * pace * phase.sin()) * lean;
+        b.world[joint::NECK] = yaw * DQuat::from_rotation_x(-0.5 * (p.lean * pace).to_radians());
         b.world[joint::HEAD] = b.world[joint::NECK];
         for (leg, offset, side) in [(joint::LEG_L, 0.0, 1.0), (joint::LEG_R, 0.5, -1.0)] {
             let hip = root + pelvis * DVec3::new(9.0 * side, 0.0, 0.0);
-            let ankle = foot(t, offset, side);
+            let ankle = foot(tau, offset, side);
             let (knee, ankle) = two_bone(hip, ankle, LEG, LEG, yaw * DVec3::Z);
             b.world[leg] = aim(pelvis, DVec3::NEG_Y, knee - hip);
             b.world[leg + 1] = aim(b.world[leg], DVec3::NEG_Y, ankle - knee);
@@ -181,7 +260,7 @@ pub fn walk_take(p: &WalkParams) -> Take {
         }
         for (arm, side) in [(joint::ARM_L, 1.0), (joint::ARM_R, -1.0)] {
             // Arms swing against the legs: the left arm forward while the right foot is.
-            let swing = side * p.arm_swing.to_radians() * (phase + 0.9).sin();
+            let swing = side * pace * p.arm_swing.to_radians() * (phase + 0.9).sin();
             let chest = b.world[joint::CHEST];
             b.world[arm] = chest;
             let upper =

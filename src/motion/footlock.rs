@@ -4,7 +4,7 @@
 //! Which frames are locked, per foot: the frames the segmenter's contact rule finds on the
 //! motion itself ([`super::segment_steps`]), plus the frames where the caller says the foot
 //! carries the body (the stance foot of a step) and the ankle is within the contact height
-//! band. Each run of locked frames is pinned to the mean ground position of the ankle over the
+//! band above the floor (the 2nd percentile of the ankle heights). Each run of locked frames is pinned to the mean ground position of the ankle over the
 //! run; its vertical motion is kept, except where the caller says both feet carry the body
 //! (standing, reaching): there the ankle's height is pinned too (to its mean over the stretch,
 //! blended in and out like the lock). The toes are kept above the floor (the lowest toe height
@@ -117,11 +117,11 @@ pub fn lock_planted_feet(
             floor_toe = floor_toe.min(toe.dot(up));
         }
     }
-    let floor = ankles
-        .iter()
-        .flatten()
-        .map(|p| p.dot(up))
-        .fold(f64::INFINITY, f64::min);
+    // The floor: a low percentile of the ankle heights, not their minimum, so that one clip
+    // dipping below the others does not lift the contact band off every other foot.
+    let mut heights: Vec<f64> = ankles.iter().flatten().map(|p| p.dot(up)).collect();
+    heights.sort_by(f64::total_cmp);
+    let floor = heights[heights.len() * FLOOR_PERCENT / 100];
     let band = params.contacts.height_fraction * sk.height.max(f64::EPSILON);
     let detected = segment_steps(take, &params.contacts).ok();
     let fps = 1.0 / take.frame_time;
@@ -214,6 +214,9 @@ pub fn lock_planted_feet(
     }
     report
 }
+
+/// The percentile of the ankle heights taken as the floor.
+const FLOOR_PERCENT: usize = 2;
 
 fn smoothstep(t: f64) -> f64 {
     let t = t.clamp(0.0, 1.0);

@@ -16,10 +16,11 @@
 //! to the next right heel strike (end exclusive), i.e. the left foot carries the body; a
 //! right-stance step the other way round. These are `Cycle` steps; steps shorter than
 //! `min_step_s` or longer than `max_step_s`, and steps across a rest, are dropped.
-//! A `Start` step begins `min_rest_s` before a rest ends and runs to the first strike after it:
+//! A `Start` step begins `lead_s` before a rest ends (or where the rest begins, when it is
+//! shorter) and runs to the first strike after it:
 //! one foot swings while the other (its stance side) stays planted. An `End` step runs from the
 //! stance foot's last strike before a rest, while the other foot closes (its strike), to
-//! `min_rest_s` into the rest; the rest may come at once (within `max_step_s`) or after a
+//! `lead_s` into the rest (or its end); the rest may come at once (within `max_step_s`) or after a
 //! settle of up to `max_settle_s` on both feet. It replaces the cycle step that would start
 //! there. Both therefore begin or end at rest.
 

@@ -19,8 +19,11 @@ pub struct StepParams {
     pub max_step_s: f64,
     /// The root is still below this fraction of the standing height per second.
     pub still_speed_fraction: f64,
-    /// Shortest rest that starts or ends a walk, and the rest a start (end) step keeps.
+    /// Shortest rest that starts or ends a walk.
     pub min_rest_s: f64,
+    /// How much of the rest a start (end) step keeps before (after) it, where the rest is that
+    /// long: a clip that begins well inside the stillness, not where the body starts to move.
+    pub lead_s: f64,
     /// Shortest standing stretch.
     pub min_stand_s: f64,
     /// Longest settle an end step may end with: after its closing strike both feet stay
@@ -43,6 +46,7 @@ impl Default for StepParams {
             max_step_s: 1.2,
             still_speed_fraction: 0.06,
             min_rest_s: 0.25,
+            lead_s: 0.5,
             min_stand_s: 0.5,
             max_settle_s: 2.5,
             left_foot: None,
@@ -207,7 +211,7 @@ pub(crate) fn steps_from_contacts(
     let frames_of = |s: f64| (s * fps).round() as usize;
     let (min_step, max_step) = (frames_of(params.min_step_s), frames_of(params.max_step_s));
     let max_settle = frames_of(params.max_settle_s);
-    let lead = frames_of(params.min_rest_s);
+    let lead = frames_of(params.lead_s.max(params.min_rest_s));
     let across_rest = |s: usize, e: usize| rests.iter().any(|&(a, b)| a < e && b > s);
     let step = |side, start, end, kind| Step {
         side,
@@ -228,7 +232,7 @@ pub(crate) fn steps_from_contacts(
     for (r, &(s0, s1)) in rests.iter().enumerate() {
         let previous_end = if r > 0 { rests[r - 1].1 } else { 0 };
         let next_start = rests.get(r + 1).map_or(n, |x| x.0);
-        // Start: the rest's last `lead` frames, then one foot swings to the first strike while
+        // Start: the rest's last `lead` frames (or all of it), then one foot swings to the first strike while
         // the other stays planted.
         if let Some(&(e1, swing)) = strikes.iter().find(|&&(f, _)| f >= s1 && f < next_start) {
             let stance = swing.other();
@@ -307,14 +311,14 @@ mod tests {
             .iter()
             .map(|s| (s.side, s.start, s.end, s.kind))
             .collect();
-        // The start step keeps the rest's last 0.25 s (8 frames); the end step its first.
+        // The start step keeps the rest's last 0.5 s (15 frames); the end step its first.
         assert_eq!(
             got,
             vec![
-                (Side::Left, 22, 45, StepKind::Start),
+                (Side::Left, 15, 45, StepKind::Start),
                 (Side::Right, 45, 60, StepKind::Cycle),
                 (Side::Left, 60, 75, StepKind::Cycle),
-                (Side::Right, 75, 103, StepKind::End),
+                (Side::Right, 75, 110, StepKind::End),
             ]
         );
     }

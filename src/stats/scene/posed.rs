@@ -181,7 +181,8 @@ pub(crate) struct PosedSearch {
     pub(crate) max_iterations: usize,
 }
 
-/// The eq. 8 MAP latent vector of a posed clip, from the best starting points (or `warm`).
+/// The eq. 8 MAP latent vector of a posed clip, from the best starting points (or `warm` and
+/// the best component mean).
 pub(crate) fn solve_posed(
     curves: &AffineCurves<'_>,
     goal: &PosedGoal,
@@ -191,8 +192,14 @@ pub(crate) fn solve_posed(
 ) -> Result<Vec<f64>, StatsError> {
     let model = curves.model;
     let energy = PosedEnergy { curves, goal };
+    // Warm: the previous solution and the best component mean (a moved placement can move
+    // the target in the clip's frame enough to change basins; both searches are short).
     let starts = match warm {
-        Some(x) if x.len() == model.latent_dims() => vec![x.to_vec()],
+        Some(x) if x.len() == model.latent_dims() => {
+            let mut starts = vec![x.to_vec()];
+            starts.extend(best_starts(model, 0, 1, rng, |x| energy.evaluate(x, None)));
+            starts
+        }
         _ => best_starts(model, search.starts, search.optimized_starts, rng, |x| {
             energy.evaluate(x, None)
         }),

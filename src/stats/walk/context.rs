@@ -204,6 +204,7 @@ impl<'a> WalkContext<'a> {
                     * if planned_step.waypoint { 4.0 } else { 1.0 },
                 inv_var_heading: 1.0 / (params.sigma_heading * params.sigma_heading),
                 inv_var_pose: sigma(params.sigma_pose_cm),
+                inv_var_rest: sigma(params.sigma_rest_cm),
             };
             let x = solve_step(&energy, params, warm.map(|w| w[m].as_slice()), rng)?;
             let clip = model.decode(&x);

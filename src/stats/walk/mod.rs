@@ -54,6 +54,8 @@ pub struct WalkParams {
     pub sigma_heading: f64,
     /// Tolerance of the continuity of each joint with the previous step (cm).
     pub sigma_pose_cm: f64,
+    /// Tolerance of a start (end) step's root moving over its first (last) 0.3 s (cm).
+    pub sigma_rest_cm: f64,
     /// Mixture samples scored as starting points (the component means always are).
     pub starts: usize,
     /// How many of the best starting points are optimized.
@@ -70,6 +72,7 @@ impl Default for WalkParams {
             sigma_target_cm: 1.0,
             sigma_heading: 0.02,
             sigma_pose_cm: 2.0,
+            sigma_rest_cm: 1.0,
             starts: 16,
             optimized_starts: 2,
             max_iterations: 150,

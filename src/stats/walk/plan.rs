@@ -27,9 +27,13 @@ pub(super) struct Planned {
     pub(super) waypoint: bool,
 }
 
-/// The planned steps: every segment divided into whole steps of about `stride`; the first
-/// (last) step of the path about `first` (`last`) long where given (a start or end step);
-/// `extra` more cycle steps in the last segment (to put the last step on the other foot).
+/// The planned steps along a smooth curve through the waypoints (a cubic Hermite curve per
+/// segment, each waypoint's tangent the bisector of its two segments, scaled by the segment's
+/// length): every segment is divided by arc length into whole steps of about `stride`; the
+/// first (last) step of the path about `first` (`last`) long where given (a start or end step);
+/// `extra` more cycle steps in the last segment (to put the last step on the other foot). Each
+/// step's direction is the curve's tangent at its target, so a corner's turn is spread over the
+/// steps around it while every waypoint stays a step's target.
 pub(super) fn plan(
     waypoints: &[DVec3],
     stride: f64,
@@ -37,10 +41,54 @@ pub(super) fn plan(
     last: Option<f64>,
     extra: usize,
 ) -> Vec<Planned> {
-    let mut targets = Vec::new();
     let segments = waypoints.len() - 1;
-    for (s, w) in waypoints.windows(2).enumerate() {
-        let length = (w[1] - w[0]).length();
+    let direction = |a: DVec3, b: DVec3| (b - a).normalize_or_zero();
+    let tangent = |i: usize| -> DVec3 {
+        let before = (i > 0).then(|| direction(waypoints[i - 1], waypoints[i]));
+        let after = (i < segments).then(|| direction(waypoints[i], waypoints[i + 1]));
+        match (before, after) {
+            (Some(b), Some(a)) => (a + b).normalize_or(a),
+            (Some(b), None) => b,
+            (None, Some(a)) => a,
+            (None, None) => DVec3::ZERO,
+        }
+    };
+    let mut out = Vec::new();
+    for s in 0..segments {
+        let (p0, p1) = (waypoints[s], waypoints[s + 1]);
+        let chord = (p1 - p0).length();
+        let (m0, m1) = (tangent(s) * chord, tangent(s + 1) * chord);
+        let point = |u: f64| {
+            let (u2, u3) = (u * u, u * u * u);
+            p0 * (2.0 * u3 - 3.0 * u2 + 1.0)
+                + m0 * (u3 - 2.0 * u2 + u)
+                + p1 * (-2.0 * u3 + 3.0 * u2)
+                + m1 * (u3 - u2)
+        };
+        let slope = |u: f64| {
+            let u2 = u * u;
+            p0 * (6.0 * u2 - 6.0 * u)
+                + m0 * (3.0 * u2 - 4.0 * u + 1.0)
+                + p1 * (-6.0 * u2 + 6.0 * u)
+                + m1 * (3.0 * u2 - 2.0 * u)
+        };
+        // Arc length table.
+        const SAMPLES: usize = 200;
+        let mut arc = vec![0.0; SAMPLES + 1];
+        for k in 1..=SAMPLES {
+            let (a, b) = (
+                point((k - 1) as f64 / SAMPLES as f64),
+                point(k as f64 / SAMPLES as f64),
+            );
+            arc[k] = arc[k - 1] + a.distance(b);
+        }
+        let length = arc[SAMPLES];
+        let at_length = |l: f64| -> f64 {
+            let k = arc.partition_point(|a| *a < l).clamp(1, SAMPLES);
+            let (a, b) = (arc[k - 1], arc[k]);
+            let w = if b > a { (l - a) / (b - a) } else { 0.0 };
+            ((k - 1) as f64 + w.clamp(0.0, 1.0)) / SAMPLES as f64
+        };
         let head = first.filter(|_| s == 0);
         let tail = last.filter(|_| s + 1 == segments);
         let fixed = head.unwrap_or(0.0) + tail.unwrap_or(0.0);
@@ -57,44 +105,26 @@ pub(super) fn plan(
         let count = lengths.len();
         for (i, l) in lengths.into_iter().enumerate() {
             along += l * scale;
-            targets.push(if i + 1 == count {
-                w[1]
+            let (target, u) = if i + 1 == count {
+                (p1, 1.0)
             } else {
-                w[0] + (w[1] - w[0]) * (along / length)
+                let u = at_length(along);
+                (point(u), u)
+            };
+            let d = slope(u).normalize_or_zero();
+            out.push(Planned {
+                target,
+                direction: if d == DVec3::ZERO {
+                    direction(p0, p1)
+                } else {
+                    d
+                },
+                waypoint: i + 1 == count,
             });
         }
     }
-    let last_dir = (waypoints[waypoints.len() - 1] - waypoints[waypoints.len() - 2]).normalize();
-    let first_dir = (waypoints[1] - waypoints[0]).normalize();
-    // The heading of step m: the direction from 2 targets before to 2 after, so a corner's
-    // turn is spread over about four steps.
-    let at = |i: isize| -> DVec3 {
-        if i < 0 {
-            waypoints[0] + first_dir * (stride * i as f64)
-        } else if (i as usize) < targets.len() {
-            targets[i as usize]
-        } else {
-            targets[targets.len() - 1]
-                + last_dir * (stride * (i as usize + 1 - targets.len()) as f64)
-        }
-    };
-    (0..targets.len())
-        .map(|m| {
-            let m = m as isize;
-            let dir = (at(m + HEADING_REACH) - at(m - HEADING_REACH)).normalize_or_zero();
-            let dir = if dir == DVec3::ZERO { last_dir } else { dir };
-            let target = targets[m as usize];
-            Planned {
-                target,
-                direction: dir,
-                waypoint: waypoints.iter().any(|w| w.distance(target) < 1e-9),
-            }
-        })
-        .collect()
+    out
 }
-
-/// How many steps ahead and behind the heading of a step looks along the path.
-const HEADING_REACH: isize = 2;
 
 #[cfg(test)]
 mod tests {
@@ -125,22 +155,28 @@ mod tests {
             DVec3::new(300.0, 0.0, 300.0),
         ];
         let p = plan(&w, 70.0, None, None, 0);
-        assert_eq!(p.len(), 4 + 4);
-        assert!(p[3].target.distance(w[1]) < 1e-9 && p[7].target.distance(w[2]) < 1e-9);
-        assert!(p[3].waypoint && p[7].waypoint && !p[2].waypoint);
+        let corner = p.iter().position(|s| s.waypoint).unwrap();
+        assert!(p[corner].target.distance(w[1]) < 1e-9 && p[p.len() - 1].target == w[2]);
+        assert_eq!(p.iter().filter(|s| s.waypoint).count(), 2);
+        // Whole steps of about the stride along the curve.
+        let gaps: Vec<f64> = std::iter::once(p[0].target.distance(w[0]))
+            .chain(p.windows(2).map(|a| a[0].target.distance(a[1].target)))
+            .collect();
+        assert!(gaps.iter().all(|g| (55.0..85.0).contains(g)), "{gaps:?}");
         // At the corner the heading is half way round; the turn is spread over its neighbours.
-        let corner = p[3].direction;
-        assert!(p[4].direction.x > corner.x && p[4].direction.x < 1.0);
-        assert!((corner.x - corner.z).abs() < 1e-9 && corner.x > 0.0);
+        let heading = p[corner].direction;
+        assert!((heading.x - heading.z).abs() < 1e-9 && heading.x > 0.0);
+        let before = p[corner - 1].direction;
+        let after = p[corner + 1].direction;
+        assert!(before.x > 0.0 && before.x < heading.x, "{before}");
+        assert!(after.x > heading.x && after.x < 1.0, "{after}");
         // A start step of 30 and an end step of 20 take their own share of the path.
-        let p = plan(&w, 70.0, Some(30.0), Some(20.0), 0);
-        assert_eq!(p.len(), 5 + 5);
-        let first = p[0].target.length();
-        assert!((first - 30.0 * 300.0 / 310.0).abs() < 1e-9, "{first}");
-        let last = p[9].target.distance(p[8].target);
-        assert!((last - 20.0 * 300.0 / 300.0).abs() < 1e-9, "{last}");
-        assert!(p[4].waypoint && p[9].waypoint && !p[8].waypoint);
-        assert_eq!(plan(&w, 70.0, Some(30.0), Some(20.0), 1).len(), 11);
+        let q = plan(&w, 70.0, Some(30.0), Some(20.0), 0);
+        let first = q[0].target.length();
+        assert!((20.0..40.0).contains(&first), "{first}");
+        let last = q[q.len() - 1].target.distance(q[q.len() - 2].target);
+        assert!((14.0..26.0).contains(&last), "{last}");
+        assert_eq!(plan(&w, 70.0, Some(30.0), Some(20.0), 1).len(), q.len() + 1);
         assert_eq!(ground_point(UpAxis::Y, 1.0, 2.0), DVec3::new(1.0, 0.0, 2.0));
         assert_eq!(ground_point(UpAxis::Z, 1.0, 2.0), DVec3::new(1.0, 2.0, 0.0));
     }

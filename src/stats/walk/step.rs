@@ -7,10 +7,13 @@ use glam::DVec3;
 use super::{WalkError, WalkParams, signed_angle};
 use crate::functional::BSplineBasis;
 use crate::motion::{FkScratch, frame_error};
-use crate::motion::{Side, Skeleton, canonical_forward, features, find_upper_leg, heading};
+use crate::motion::{
+    Side, Skeleton, StepKind, canonical_forward, features, find_upper_leg, heading,
+};
 use crate::stats::StatsError;
 use crate::stats::model::MotionModel;
 use crate::stats::synthesis::best_starts;
+use crate::stats::temporal::output_times;
 
 /// A step model with what the walk needs precomputed.
 pub(super) struct StepModel<'a> {
@@ -19,8 +22,8 @@ pub(super) struct StepModel<'a> {
     pub(super) hips: [usize; 2],
     /// Raw (unnormalized) features at canonical frames 0 and T − 1: `f0 + J s`, J is D × p
     /// row-major by feature.
-    pub(super) first: (Vec<f64>, Vec<f64>),
-    pub(super) last: (Vec<f64>, Vec<f64>),
+    pub(super) first: Affine,
+    pub(super) last: Affine,
     /// Median ground displacement of a step (frame 0 to the frame after the last).
     pub(super) stride: f64,
     /// Mean signed angle from the step's travel direction to its hips' heading at the last
@@ -30,7 +33,17 @@ pub(super) struct StepModel<'a> {
     pub(super) travel_angle: f64,
     /// The 1st percentile of the training clips' log-likelihoods.
     pub(super) unlikely_below: f64,
+    /// A start (end) step's still stretch: raw features at its two ends, its first (last)
+    /// [`REST_SECONDS`] on the mean clip's timing.
+    pub(super) rest: Option<[Affine; 2]>,
 }
+
+/// Raw features at one canonical time: `f0 + J s`, J is D × p row-major by feature.
+pub(super) type Affine = (Vec<f64>, Vec<f64>);
+
+/// How long a start step begins, and an end step ends, at rest (seconds; the "at rest" test's
+/// 0.25 s with a margin).
+const REST_SECONDS: f64 = 0.3;
 
 impl<'a> StepModel<'a> {
     pub(super) fn new(model: &'a MotionModel) -> Result<StepModel<'a>, WalkError> {
@@ -66,7 +79,26 @@ impl<'a> StepModel<'a> {
             (f0, jac)
         };
         let first = affine(0.0);
-        let last = affine((model.frames.max(1) - 1) as f64);
+        let last_tau = (model.frames.max(1) - 1) as f64;
+        let last = affine(last_tau);
+        // Start and end steps: the canonical times of their still stretch on the mean clip.
+        let kinds = model
+            .steps
+            .as_ref()
+            .map(|s| s.kinds.clone())
+            .unwrap_or_default();
+        let mean_times = output_times(&model.warp(&vec![0.0; model.latent_dims()]));
+        let rest_frames = (REST_SECONDS / model.frame_time.max(1e-9)).round() as usize;
+        let rest = if kinds.contains(&StepKind::Cycle) || mean_times.len() <= rest_frames {
+            None
+        } else if kinds.contains(&StepKind::Start) {
+            Some([first.clone(), affine(mean_times[rest_frames])])
+        } else if kinds.contains(&StepKind::End) {
+            let k = mean_times.len() - 1 - rest_frames;
+            Some([affine(mean_times[k]), last.clone()])
+        } else {
+            None
+        };
         let up = sk.up.vector();
         let forward = canonical_forward(sk.up);
         // Typical stride and headings from the training clips' decoded latents.
@@ -111,12 +143,13 @@ impl<'a> StepModel<'a> {
             end_heading_offset: mean(&offsets),
             travel_angle: mean(&travels),
             unlikely_below,
+            rest,
         })
     }
 }
 
 /// `f0 + J s` for a D × p row-major J.
-fn affine_row(a: &(Vec<f64>, Vec<f64>), s: &[f64], out: &mut [f64]) {
+fn affine_row(a: &Affine, s: &[f64], out: &mut [f64]) {
     let p = s.len();
     for (f, o) in out.iter_mut().enumerate() {
         *o = a.0[f]
@@ -129,7 +162,7 @@ fn affine_row(a: &(Vec<f64>, Vec<f64>), s: &[f64], out: &mut [f64]) {
 }
 
 /// `Jᵀ g` added into `out` (length p).
-fn affine_pullback(a: &(Vec<f64>, Vec<f64>), g: &[f64], out: &mut [f64]) {
+fn affine_pullback(a: &Affine, g: &[f64], out: &mut [f64]) {
     let p = out.len();
     for (f, gf) in g.iter().enumerate() {
         if *gf == 0.0 {
@@ -157,6 +190,8 @@ pub(super) struct StepEnergy<'a, 'b> {
     pub(super) inv_var_target: f64,
     pub(super) inv_var_heading: f64,
     pub(super) inv_var_pose: f64,
+    /// Weight of a start (end) step's root staying still over its first (last) stretch.
+    pub(super) inv_var_rest: f64,
 }
 
 impl StepEnergy<'_, '_> {
@@ -223,6 +258,23 @@ impl StepEnergy<'_, '_> {
                 g_row.iter_mut().for_each(|v| *v = 0.0);
                 pullback(sk, &row, &positions, &g_pos, &mut scratch, &mut g_row);
                 affine_pullback(&self.step.first, &g_row, &mut g_x[..p]);
+            }
+        }
+        // Start and end steps: the root's ground position still over the rest stretch.
+        if let Some([a, b]) = &self.step.rest {
+            affine_row(a, s, &mut row);
+            let from = DVec3::new(row[0], row[1], row[2]);
+            affine_row(b, s, &mut row);
+            let moved = sk.up.on_ground(DVec3::new(row[0], row[1], row[2]) - from);
+            energy += 0.5 * self.inv_var_rest * moved.length_squared();
+            if want_grad {
+                g_row.iter_mut().for_each(|v| *v = 0.0);
+                for k in 0..3 {
+                    g_row[k] = self.inv_var_rest * moved[k];
+                }
+                affine_pullback(b, &g_row, &mut g_x[..p]);
+                g_row[..3].iter_mut().for_each(|v| *v = -*v);
+                affine_pullback(a, &g_row, &mut g_x[..p]);
             }
         }
         if let Some(g) = grad {
