@@ -2,6 +2,7 @@
 //! build, sampling sliders, the latent scatter, export, and a malformed file.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Duration;
 
 use egui_kittest::Harness;
@@ -484,6 +485,92 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
         h.state().state.scene().shown().actors[0]
             .label
             .starts_with("walk")
+    );
+}
+
+/// A solved walk follows a dragged waypoint: live re-solves arrive while the mouse is held,
+/// and releasing it runs the full solve.
+#[test]
+fn dragging_a_waypoint_re_solves_the_walk_before_the_mouse_is_released() {
+    let mut h = demo_on_the_walk_tab();
+    h.step();
+    h.get_by_label("Path mode").click();
+    h.step();
+    h.state_mut().state.apply(Command::SetWaypoints(vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(0.0, 0.0, 300.0),
+    ]));
+    h.get_by_label("Synthesize walk").click();
+    h.step();
+    step_until(&mut h, "the walk", |a| a.state.walk().running().is_none());
+    let first = h.state().state.walk().result().cloned().expect("a walk");
+    let end = |w: &motion_atlas::stats::Walk| *w.take.root_translation.last().unwrap();
+    step_until(&mut h, "the walk's scene", |a| !a.state.scene().pending());
+    // The camera frames the new walk once; pick the waypoint in the framed view.
+    for _ in 0..3 {
+        h.step();
+    }
+    let p = h
+        .state()
+        .viewport
+        .screen_of(glam::DVec3::new(0.0, 0.0, 300.0))
+        .expect("the last waypoint is on screen");
+    h.event(egui::Event::PointerMoved(p));
+    h.event(egui::Event::PointerButton {
+        pos: p,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    // Drag sideways over several frames, the button held.
+    let mut changed_while_held = 0;
+    let mut at = p;
+    for _ in 0..60 {
+        at += egui::vec2(3.0, 0.0);
+        h.event(egui::Event::PointerMoved(at));
+        h.step();
+        std::thread::sleep(Duration::from_millis(15));
+        let shown = h.state().state.walk().result().cloned().unwrap();
+        if !Arc::ptr_eq(&shown, &first) && end(&shown).distance(end(&first)) > 1.0 {
+            changed_while_held += 1;
+        }
+    }
+    assert!(
+        h.state().state.walk().waypoints()[1].x.abs() > 5.0,
+        "the waypoint moved"
+    );
+    assert!(
+        changed_while_held > 0,
+        "no live walk arrived while the waypoint was dragged; log: {:?}",
+        h.state().state.log().messages
+    );
+    h.event(egui::Event::PointerButton {
+        pos: at,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    h.step();
+    assert!(
+        h.state().state.walk().running().is_some(),
+        "releasing the mouse runs the full solve"
+    );
+    step_until(&mut h, "the full solve", |a| {
+        a.state.walk().running().is_none()
+    });
+    let last = h.state().state.walk().result().cloned().unwrap();
+    let target = h.state().state.walk().waypoints()[1];
+    let miss = last
+        .take
+        .root_translation
+        .iter()
+        .map(|r| glam::DVec3::new(r.x - target.x, 0.0, r.z - target.z).length())
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        miss < 10.0,
+        "the full solve passes the moved waypoint at {miss} cm"
     );
 }
 

@@ -220,7 +220,15 @@ impl MotionAtlasApp {
             out.push(Command::SetTarget(p.to_array()));
         }
         if r.path_changed {
-            out.push(Command::SetWaypoints(waypoints));
+            out.push(if r.path_dragging {
+                Command::DragWaypoints(waypoints)
+            } else {
+                Command::SetWaypoints(waypoints)
+            });
+        }
+        // A drag of a solved walk's waypoint ends with the full solve.
+        if r.path_released && state.walk().result().is_some() && state.walk().running().is_none() {
+            out.push(Command::SynthesizeWalk);
         }
         if let Some(pick) = r.picked {
             out.push(Command::Pick(pick));

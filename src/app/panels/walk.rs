@@ -34,7 +34,8 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         if ui
             .toggle_value(&mut path_mode, "Path mode")
             .on_hover_text(
-                "click the ground to add a waypoint, drag one to move it, right-click deletes it",
+                "click the ground to add a waypoint, drag one to move it (a solved walk follows \
+                 live), right-click deletes it",
             )
             .changed()
         {

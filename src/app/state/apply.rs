@@ -120,6 +120,10 @@ impl AppState {
                 self.scene.set_path(w.clone());
                 self.walk.set_waypoints(w);
             }
+            DragWaypoints(w) => {
+                self.scene.set_path(w.clone());
+                self.walk.drag_waypoints(&self.jobs, w);
+            }
             SynthesizeWalk => self.synthesize_walk()?,
             ShowWalk(show) => {
                 if self.walk.set_show(show)

@@ -79,6 +79,8 @@ pub enum Command {
     // ---- walk ---------------------------------------------------------------------------
     SetPathMode(bool),
     SetWaypoints(Vec<DVec3>),
+    /// The waypoints while one is dragged: the walk is re-solved live.
+    DragWaypoints(Vec<DVec3>),
     SynthesizeWalk,
     ShowWalk(bool),
     // ---- files --------------------------------------------------------------------------
@@ -116,7 +118,7 @@ impl Command {
             // The gallery of clips follows the filter.
             SetFilter(_) => true,
             // The path is drawn from the walk part; the walk shown does not change.
-            SetWaypoints(_) | SetPathMode(_) => false,
+            SetWaypoints(_) | SetPathMode(_) | DragWaypoints(_) => false,
             Open(_) | SetRule(_) | PlayTake | BuildModel | ComputeCurves | SetCurvesGplvm(_) => {
                 false
             }

@@ -11,6 +11,7 @@ mod apply;
 mod command;
 mod data;
 mod files;
+mod live;
 mod models;
 mod parts;
 mod sampling;

@@ -79,6 +79,17 @@ impl AppState {
             Some((name, _, Err(e))) => self.log.error(format!("{name}: {e}")),
             None => {}
         }
+        match self.walk.poll_live() {
+            Some(Ok(())) => {
+                if let Some(walk) = self.walk.result() {
+                    let fps = 1.0 / walk.take.frame_time;
+                    self.playback.set_frames(walk.take.num_frames(), fps);
+                }
+                self.scene.invalidate();
+            }
+            Some(Err(e)) => self.log.error(e),
+            None => {}
+        }
         match self.walk.poll() {
             Some(Ok((built, line))) => {
                 self.models.insert_built(built);

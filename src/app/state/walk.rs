@@ -1,21 +1,26 @@
 //! The walk part: ground waypoints placed in the viewport, a walk synthesized from the
 //! database's stance-step primitives in the background (their models built on the way, at the
-//! current method and dims), and whether it is shown.
+//! current method and dims), live re-solves while a waypoint is dragged ([`LiveWalk`]), and
+//! whether the walk is shown.
 
 use std::sync::Arc;
 
 use glam::DVec3;
 
 use super::ModelKey;
+use super::live::{LiveSeed, LiveWalk};
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::database::PreparedDatabase;
-use crate::stats::{MotionModel, Walk, WalkModels, WalkParams, synthesize_walk};
+use crate::stats::{
+    MotionModel, Scene, SceneModels, SceneParams, Walk, WalkModels, WalkParams, synthesize_scene,
+};
 
 /// Models a walk job had to build on the way (cached afterwards).
 pub type BuiltModels = Vec<(ModelKey, MotionModel)>;
 
-/// What a walk job returns: the walk and the models it had to build.
-pub type WalkOutcome = (Walk, BuiltModels);
+/// What a walk job returns: the walk, the models it had to build, and what a live re-solve
+/// starts from.
+pub type WalkOutcome = (Walk, BuiltModels, LiveSeed);
 
 /// The walk part.
 #[derive(Default)]
@@ -28,6 +33,7 @@ pub struct WalkPart {
     result: Option<Arc<Walk>>,
     /// Show the walk (instead of the selected clips) while there is one.
     show: bool,
+    live: LiveWalk,
 }
 
 /// The stance-step models of a walk: each primitive with its cached model, if built.
@@ -63,6 +69,32 @@ impl WalkPart {
         self.waypoints = waypoints;
     }
 
+    /// Whether a live re-solve is under way (a waypoint is being dragged).
+    pub fn live(&self) -> bool {
+        self.live.running()
+    }
+
+    /// Moves the waypoints while one is dragged: once a walk has been solved, it is re-solved
+    /// live from the previous solution (the newest request replacing stale ones).
+    pub(super) fn drag_waypoints(&mut self, jobs: &JobRegistry, waypoints: Vec<DVec3>) {
+        self.waypoints = waypoints;
+        if self.job.is_none() && self.live.has_seed() {
+            self.live.request(jobs, self.waypoints.clone());
+        }
+    }
+
+    /// The newest live walk, shown at once: true when one arrived.
+    pub(super) fn poll_live(&mut self) -> Option<Result<(), String>> {
+        Some(match self.live.poll()? {
+            Ok(walk) => {
+                self.result = Some(Arc::new(walk));
+                self.show = true;
+                Ok(())
+            }
+            Err(e) => Err(format!("live walk: {e}")),
+        })
+    }
+
     /// Shows or hides the walk; false when there is none to show.
     pub(super) fn set_show(&mut self, show: bool) -> bool {
         self.show = show && self.result.is_some();
@@ -93,6 +125,7 @@ impl WalkPart {
                     .into(),
             );
         }
+        self.live.stop();
         let waypoints = self.waypoints.clone();
         self.job = Some(jobs.spawn(JobKind::Walk, "walk", None, move |progress| {
             let mut built = Vec::new();
@@ -116,9 +149,22 @@ impl WalkPart {
             }
             let refs: Vec<&MotionModel> = models.iter().map(|m| m.as_ref()).collect();
             let walk_models = WalkModels::from_models(&refs);
-            let walk = synthesize_walk(&walk_models, &waypoints, &params, progress)
+            let params = SceneParams {
+                walk: params,
+                ..SceneParams::default()
+            };
+            let scene_models = SceneModels {
+                walk: walk_models,
+                all: refs.clone(),
+            };
+            let shot = synthesize_scene(scene_models, &Scene::walk(waypoints), &params, progress)
                 .map_err(|e| e.to_string())?;
-            Ok((walk, built))
+            let seed = LiveSeed {
+                models: Arc::new(models.clone()),
+                solution: shot.solution.clone(),
+                params,
+            };
+            Ok((shot.to_walk(), built, seed))
         }));
         Ok(())
     }
@@ -128,7 +174,8 @@ impl WalkPart {
     pub(super) fn poll(&mut self) -> Option<Result<(BuiltModels, String), String>> {
         let (name, seconds, result) = crate::app::jobs::poll(&mut self.job)?;
         Some(match result {
-            Ok((walk, built)) => {
+            Ok((walk, built, seed)) => {
+                self.live.set_seed(Some(seed));
                 let line = format!(
                     "{name}: {} steps, {} frames in {seconds:.1} s; largest waypoint error {:.2}",
                     walk.steps.len(),

@@ -52,6 +52,10 @@ pub struct ViewportResponse {
     pub marker: Option<DVec3>,
     /// Whether a waypoint was added, moved or deleted.
     pub path_changed: bool,
+    /// Whether the change is a waypoint being dragged (a live edit).
+    pub path_dragging: bool,
+    /// Whether a waypoint drag ended this frame.
+    pub path_released: bool,
     /// The actor a click picked (gallery clips and samples, compared clips).
     pub picked: Option<Pick>,
 }
@@ -236,10 +240,13 @@ impl Viewport {
         let up = sk.up.vector();
         self.last_floor = scene.floor;
         let path_mode = path.is_some();
+        let was_dragging = self.dragging.is_some();
         let path_changed = match path {
             Some(waypoints) => self.edit_path(&response, waypoints, up),
             None => false,
         };
+        let path_dragging = path_changed && self.dragging.is_some();
+        let path_released = was_dragging && self.dragging.is_none();
         if self.camera.is_none() {
             // A new camera looks at what is shown.
             let mut camera = OrbitCamera::framing(sk.height.max(1e-6), up);
@@ -348,6 +355,8 @@ impl Viewport {
         ViewportResponse {
             marker: moved,
             path_changed,
+            path_dragging,
+            path_released,
             picked,
         }
     }

@@ -234,8 +234,9 @@ struct SolvedAction {
     report: ActionReport,
     steps: Vec<WalkStep>,
     warnings: Vec<String>,
-    /// The pre-lock frames of a walk and its waypoints (for the waypoint errors).
+    /// A walk's waypoints (for the waypoint errors) and step targets.
     waypoints: Vec<DVec3>,
+    targets: Vec<DVec3>,
 }
 
 /// A synthesized scene.
@@ -258,6 +259,38 @@ pub struct Shot {
     pub seconds: f64,
     /// What a warm re-solve starts from.
     pub solution: SceneSolution,
+}
+
+impl Shot {
+    /// The shot as a walk (stance per frame, footprints, step targets), for what shows and
+    /// exports walks.
+    pub fn to_walk(&self) -> super::Walk {
+        let stance: Vec<Option<crate::motion::Side>> = self
+            .planted
+            .iter()
+            .map(|p| match p {
+                [true, false] => Some(crate::motion::Side::Left),
+                [false, true] => Some(crate::motion::Side::Right),
+                _ => None,
+            })
+            .collect();
+        super::Walk {
+            footprints: super::walk::footprints(&self.take, &stance),
+            take: self.take.clone(),
+            unlocked: self.unlocked.clone(),
+            steps: self.steps.clone(),
+            stance,
+            targets: self
+                .solution
+                .parts
+                .iter()
+                .flat_map(|p| p.targets.iter().copied())
+                .collect(),
+            waypoint_errors: self.waypoint_errors.clone(),
+            warnings: self.warnings.clone(),
+            seconds: self.seconds,
+        }
+    }
 }
 
 /// The prepared models of a scene (prepare once, solve many times while editing).
@@ -388,6 +421,7 @@ impl<'a> SceneContext<'a> {
                 steps: part.steps,
                 warnings: part.warnings,
                 waypoints: part.waypoints,
+                targets: part.targets,
             });
         }
         progress.report("scene", scene.actions.len(), scene.actions.len());
@@ -557,6 +591,7 @@ impl<'a> SceneContext<'a> {
             steps: walked.steps,
             warnings: walked.warnings,
             waypoints: waypoints.to_vec(),
+            targets: walked.targets,
         })
     }
 
@@ -836,6 +871,7 @@ struct ActionPart {
     steps: Vec<WalkStep>,
     warnings: Vec<String>,
     waypoints: Vec<DVec3>,
+    targets: Vec<DVec3>,
 }
 
 impl ActionPart {
@@ -846,6 +882,7 @@ impl ActionPart {
             steps: Vec::new(),
             warnings: Vec::new(),
             waypoints: Vec::new(),
+            targets: Vec::new(),
         }
     }
 }

@@ -37,6 +37,7 @@ use crate::motion::{FootLockParams, Side, StepKind, Take, UpAxis, features, lock
 use crate::progress::Progress;
 pub use context::{WalkContext, WalkEnds, WalkedPath, skeleton_difference};
 
+pub(crate) use footprints::footprints;
 pub(crate) use step::{minimize_in_box, pullback};
 use track::Track;
 

@@ -221,7 +221,13 @@ mod tests {
             .collect();
         join(&previous, &mut world, d, 0.01, 0.25);
         assert!((world[0] - 5.0).abs() < 1e-12);
-        assert!((world[d] - world[0] - 1.0).abs() < 0.05, "{}", world[d]);
+        // The offset decays from 5 with the previous velocity (1 per frame = 100 per second).
+        let expected = inertialize(5.0, 100.0, 0.25, 0.01);
+        assert!(
+            (world[d] - expected).abs() < 1e-9,
+            "{} vs {expected}",
+            world[d]
+        );
         assert!(world[39 * d].abs() < 1e-9);
         assert!(world.chunks(d).all(|r| (r[3] - 1.0).abs() < 1e-12));
     }

@@ -1,0 +1,155 @@
+//! Live re-solves while a waypoint is dragged: one background job (from the registry) holds
+//! the walk's models and the last solution, takes the newest waypoints from a slot (a request
+//! replaces a stale one), re-solves warm (paper eq. 8 per step from the previous latent
+//! vectors; see [`crate::stats::SceneContext::solve`]) and sends each walk back as it is made.
+//! It ends when cancelled or after a second without requests.
+
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use glam::DVec3;
+
+use crate::app::jobs::{Job, JobKind, JobRegistry};
+use crate::progress::Progress;
+use crate::stats::{
+    MotionModel, Scene, SceneContext, SceneModels, SceneParams, SceneSolution, Walk, WalkModels,
+};
+
+/// What a live re-solve starts from: the models of the last full solve and its solution.
+#[derive(Clone)]
+pub struct LiveSeed {
+    pub models: Arc<Vec<Arc<MotionModel>>>,
+    pub solution: SceneSolution,
+    pub params: SceneParams,
+}
+
+/// The live re-solver of the walk part.
+#[derive(Default)]
+pub struct LiveWalk {
+    seed: Option<LiveSeed>,
+    /// The newest waypoints not yet taken by the worker.
+    request: Arc<Mutex<Option<Vec<DVec3>>>>,
+    results: Option<Receiver<Result<Walk, String>>>,
+    job: Option<Job<()>>,
+}
+
+/// How long the worker waits for a new request before it ends.
+const IDLE: Duration = Duration::from_secs(1);
+
+impl LiveWalk {
+    /// The models and solution a re-solve starts from (after each full solve).
+    pub fn set_seed(&mut self, seed: Option<LiveSeed>) {
+        self.stop();
+        self.seed = seed;
+    }
+
+    pub fn has_seed(&self) -> bool {
+        self.seed.is_some()
+    }
+
+    pub fn running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    /// Asks for a re-solve along `waypoints`, replacing any request not yet taken; starts the
+    /// worker when it is not running. Returns false without a seed (no walk solved yet).
+    pub fn request(&mut self, jobs: &JobRegistry, waypoints: Vec<DVec3>) -> bool {
+        let Some(seed) = &self.seed else {
+            return false;
+        };
+        if waypoints.len() < 2 {
+            return false;
+        }
+        if let Ok(mut slot) = self.request.lock() {
+            *slot = Some(waypoints);
+        }
+        if self.job.as_ref().is_some_and(|j| j.is_finished()) {
+            self.job = None;
+        }
+        if self.job.is_none() {
+            let (tx, rx) = channel();
+            self.results = Some(rx);
+            let seed = seed.clone();
+            let request = self.request.clone();
+            self.job = Some(
+                jobs.spawn(JobKind::Walk, "live walk", None, move |progress| {
+                    worker(&seed, &request, &tx, progress);
+                    Ok(())
+                }),
+            );
+        }
+        true
+    }
+
+    /// The newest walk made since the last call, if any (older ones are dropped).
+    pub fn poll(&mut self) -> Option<Result<Walk, String>> {
+        let rx = self.results.as_ref()?;
+        let mut newest = None;
+        while let Ok(r) = rx.try_recv() {
+            newest = Some(r);
+        }
+        if self.job.as_ref().is_some_and(|j| j.is_finished()) {
+            self.job = None;
+        }
+        newest
+    }
+
+    /// Cancels the worker (a full solve follows, or the walk was cleared).
+    pub fn stop(&mut self) {
+        if let Some(job) = &self.job {
+            job.progress.cancel();
+        }
+        self.job = None;
+        self.results = None;
+        if let Ok(mut slot) = self.request.lock() {
+            *slot = None;
+        }
+    }
+}
+
+/// The worker's loop: prepare the models once, then re-solve each newest request warm.
+fn worker(
+    seed: &LiveSeed,
+    request: &Mutex<Option<Vec<DVec3>>>,
+    tx: &Sender<Result<Walk, String>>,
+    progress: &dyn Progress,
+) {
+    let refs: Vec<&MotionModel> = seed.models.iter().map(|m| m.as_ref()).collect();
+    let walk = WalkModels::from_models(&refs);
+    let context = match SceneContext::new(SceneModels { walk, all: refs }) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = tx.send(Err(e.to_string()));
+            return;
+        }
+    };
+    let mut solution = seed.solution.clone();
+    let mut idle_since = Instant::now();
+    while !progress.is_cancelled() {
+        let next = request.lock().ok().and_then(|mut r| r.take());
+        let Some(waypoints) = next else {
+            if idle_since.elapsed() > IDLE {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+            continue;
+        };
+        let scene = Scene::walk(waypoints);
+        let result = context.solve(&scene, &seed.params, Some(&solution), progress);
+        match result {
+            Ok(shot) => {
+                let walk = shot.to_walk();
+                solution = shot.solution;
+                if tx.send(Ok(walk)).is_err() {
+                    return;
+                }
+            }
+            Err(crate::stats::SceneError::Cancelled) => return,
+            Err(e) => {
+                let _ = tx.send(Err(e.to_string()));
+            }
+        }
+        idle_since = Instant::now();
+    }
+}
