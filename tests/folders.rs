@@ -268,7 +268,8 @@ fn opened_walks_cut_into_steps_split_by_direction() {
             "{expected} missing from {names:?}"
         );
     }
-    for p in &folder.db.primitives {
+    // Standing comes from both takes; every step primitive from one direction.
+    for p in folder.db.primitives.iter().filter(|p| p.name != "stand") {
         let back = p.name.starts_with("walkBack");
         for c in &p.clips {
             assert_eq!(

@@ -49,7 +49,7 @@ fn demo_on_the_walk_tab() -> Harness<'static, MotionAtlasApp> {
     });
     h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
     h.state_mut().state.apply(Command::SetDims(4));
-    h.get_by_label("Walk").click();
+    h.get_by_label("Scene").click();
     h
 }
 
@@ -468,7 +468,7 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
         glam::DVec3::ZERO,
         glam::DVec3::new(0.0, 0.0, 300.0),
     ]));
-    h.get_by_label("Synthesize walk").click();
+    h.get_by_label("Synthesize scene").click();
     h.step();
     assert!(
         h.state().state.walk().running().is_some(),
@@ -500,7 +500,7 @@ fn dragging_a_waypoint_re_solves_the_walk_before_the_mouse_is_released() {
         glam::DVec3::ZERO,
         glam::DVec3::new(0.0, 0.0, 300.0),
     ]));
-    h.get_by_label("Synthesize walk").click();
+    h.get_by_label("Synthesize scene").click();
     h.step();
     step_until(&mut h, "the walk", |a| a.state.walk().running().is_none());
     let first = h.state().state.walk().result().cloned().expect("a walk");
@@ -572,6 +572,95 @@ fn dragging_a_waypoint_re_solves_the_walk_before_the_mouse_is_released() {
         miss < 10.0,
         "the full solve passes the moved waypoint at {miss} cm"
     );
+}
+
+/// The Scene tab: a walk, then a reach and a stand; ctrl-dragging the reach target re-solves
+/// the scene live (the walk reused), and releasing runs the full solve.
+#[test]
+fn a_scene_with_a_reach_follows_its_dragged_target() {
+    let mut h = demo_on_the_walk_tab();
+    h.step();
+    h.state_mut().state.apply(Command::SetWaypoints(vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(0.0, 0.0, 300.0),
+    ]));
+    h.step();
+    h.get_by_label("+ Reach").click();
+    h.step();
+    h.get_by_label("+ Stand").click();
+    h.step();
+    assert_eq!(h.state().state.walk().after().len(), 2);
+    let target = h
+        .state()
+        .state
+        .walk()
+        .reach_target()
+        .expect("the new reach is selected");
+    h.get_by_label("Synthesize scene").click();
+    h.step();
+    step_until(&mut h, "the scene", |a| a.state.walk().running().is_none());
+    let first = h.state().state.walk().result().cloned().expect("a scene");
+    let walk_frames = first.steps.last().unwrap().end_frame;
+    assert!(
+        first.take.num_frames() > walk_frames + 30,
+        "the reach and the stand follow the walk"
+    );
+    for _ in 0..3 {
+        h.step();
+    }
+    // Ctrl-drag the target marker upwards over several frames.
+    let p = h
+        .state()
+        .viewport
+        .screen_of(target)
+        .expect("the target is on screen");
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::COMMAND));
+    h.event(egui::Event::PointerMoved(p));
+    h.event(egui::Event::PointerButton {
+        pos: p,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::COMMAND,
+    });
+    h.step();
+    let mut changed_while_held = 0;
+    let mut at = p;
+    for _ in 0..40 {
+        at += egui::vec2(0.0, -2.0);
+        h.event(egui::Event::PointerMoved(at));
+        h.step();
+        std::thread::sleep(Duration::from_millis(15));
+        let shown = h.state().state.walk().result().cloned().unwrap();
+        if !Arc::ptr_eq(&shown, &first) {
+            changed_while_held += 1;
+        }
+    }
+    let moved = h.state().state.walk().reach_target().unwrap();
+    assert!(
+        moved.distance(target) > 1.0,
+        "the target moved: {target} → {moved}"
+    );
+    assert!(
+        changed_while_held > 0,
+        "no live scene arrived while the target was dragged; log: {:?}",
+        h.state().state.log().messages
+    );
+    h.event(egui::Event::PointerButton {
+        pos: at,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::COMMAND,
+    });
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    h.step();
+    h.step();
+    assert!(
+        h.state().state.walk().running().is_some(),
+        "releasing the mouse runs the full solve"
+    );
+    step_until(&mut h, "the full solve", |a| {
+        a.state.walk().running().is_none()
+    });
 }
 
 #[test]
@@ -847,7 +936,7 @@ fn a_walk_with_warnings_keeps_the_panels_still_and_the_camera_frames_it() {
         glam::DVec3::new(40.0, 0.0, 600.0),
         glam::DVec3::new(40.0, 0.0, 0.0),
     ]));
-    h.get_by_label("Synthesize walk").click();
+    h.get_by_label("Synthesize scene").click();
     step_until(&mut h, "the walk", |a| {
         a.state.walk().result().is_some() && !a.state.scene().pending()
     });

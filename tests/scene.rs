@@ -33,6 +33,7 @@ fn models_of_path(toml: &Path, name: &str) -> (PathBuf, Vec<MotionModel>) {
     let models = db
         .primitives
         .iter()
+        .filter(|p| p.num_clips() >= 2)
         .map(|p| {
             let params = ModelParams::new(Method::Sfpca, 10);
             let m = MotionModel::build(p, &db.name, &params, &NoProgress).unwrap();

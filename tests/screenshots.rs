@@ -258,9 +258,9 @@ fn render_screenshots() {
             glam::DVec3::new(90.0, 0.0, 520.0),
         ]));
     }
-    h.state_mut().tab = Tab::Walk;
+    h.state_mut().tab = Tab::Scene;
     h.step();
-    h.get_by_label("Synthesize walk").click();
+    h.get_by_label("Synthesize scene").click();
     step_until(&mut h, "the walk", |a| a.state.walk().result().is_some());
     h.state_mut().viewport.camera = None;
     {

@@ -15,7 +15,7 @@ pub enum Tab {
     Model,
     Latent,
     Sampling,
-    Walk,
+    Scene,
 }
 
 /// The Motion Atlas explorer: the state, the viewport, and the panels' own view state.
@@ -167,7 +167,7 @@ impl MotionAtlasApp {
                         (Tab::Model, "Model"),
                         (Tab::Latent, "Latent"),
                         (Tab::Sampling, "Sampling"),
-                        (Tab::Walk, "Walk"),
+                        (Tab::Scene, "Scene"),
                     ] {
                         if ui.selectable_label(self.tab == tab, name).clicked() {
                             self.tab = tab;
@@ -180,7 +180,7 @@ impl MotionAtlasApp {
                     Tab::Model => panels::model::ui(ui, s, &mut self.model_panel, &mut out),
                     Tab::Latent => panels::latent::ui(ui, s, &mut self.scatter, &mut out),
                     Tab::Sampling => panels::sampling::ui(ui, s, &mut out),
-                    Tab::Walk => panels::walk::ui(ui, s, &mut out),
+                    Tab::Scene => panels::walk::ui(ui, s, &mut out),
                 }
             });
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport_ui(ui, &mut out));
@@ -197,9 +197,15 @@ impl MotionAtlasApp {
     fn viewport_ui(&mut self, ui: &mut egui::Ui, out: &mut Vec<Command>) {
         let state = &self.state;
         let fraction = state.playback().fraction();
-        // On the Sampling tab the constraint target is shown and ctrl-drag moves it.
-        let marker = (self.tab == Tab::Sampling && state.current_model().is_some())
-            .then(|| glam::DVec3::from_array(state.sampling().constraint().target));
+        // On the Sampling tab the constraint target is shown and ctrl-drag moves it; on the
+        // Scene tab the selected reach's target.
+        let marker = match self.tab {
+            Tab::Sampling if state.current_model().is_some() => Some(glam::DVec3::from_array(
+                state.sampling().constraint().target,
+            )),
+            Tab::Scene => state.walk().reach_target(),
+            _ => None,
+        };
         let mut waypoints = state.walk().waypoints().to_vec();
         let mut options = state.view().draw;
         let r = self.viewport.ui(
@@ -217,7 +223,11 @@ impl MotionAtlasApp {
             out.push(Command::SetDrawOptions(options));
         }
         if let Some(p) = r.marker {
-            out.push(Command::SetTarget(p.to_array()));
+            out.push(if self.tab == Tab::Scene {
+                Command::DragReachTarget(p)
+            } else {
+                Command::SetTarget(p.to_array())
+            });
         }
         if r.path_changed {
             out.push(if r.path_dragging {

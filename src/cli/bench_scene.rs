@@ -32,7 +32,11 @@ fn models(source: Option<&Path>) -> Result<Vec<MotionModel>, Box<dyn std::error:
     };
     let started = Instant::now();
     let db = build_database(&DatabaseConfig::from_path(&toml)?, &NoProgress)?;
-    let primitives: Vec<&crate::database::Primitive> = db.primitives.iter().collect();
+    let primitives: Vec<&crate::database::Primitive> = db
+        .primitives
+        .iter()
+        .filter(|p| p.num_clips() >= 2)
+        .collect();
     let progress: Vec<&dyn crate::progress::Progress> =
         primitives.iter().map(|_| &NoProgress as _).collect();
     let models = build_models(

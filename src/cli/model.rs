@@ -75,8 +75,23 @@ pub fn model_path(dir: &Path, primitive: &str) -> PathBuf {
 pub fn build(args: &BuildArgs) -> CliResult {
     let started = Instant::now();
     let (db, _) = prepare(&args.db, &args.cache)?;
+    let mut skipped = Vec::new();
     let primitives: Vec<&crate::database::Primitive> = if args.primitive.is_empty() {
-        db.primitives.iter().collect()
+        // A primitive of one clip (a scarce start or end step) cannot make a model.
+        db.primitives
+            .iter()
+            .filter(|p| {
+                let enough = p.num_clips() >= 2;
+                if !enough {
+                    skipped.push(format!(
+                        "warning: {}: {} clip; a model needs at least 2: skipped",
+                        p.name,
+                        p.num_clips()
+                    ));
+                }
+                enough
+            })
+            .collect()
     } else {
         args.primitive
             .iter()
@@ -117,7 +132,7 @@ pub fn build(args: &BuildArgs) -> CliResult {
         "ratio"
     );
     let mut failures = Vec::new();
-    let mut warnings = Vec::new();
+    let mut warnings = skipped;
     for (p, model) in primitives.iter().zip(models) {
         let model = match model {
             Ok(m) => m,

@@ -456,10 +456,8 @@ pub fn build_primitive(
             clips.push(clip);
         }
     }
-    // An optional primitive of one clip is left out too: a model needs two.
-    if clips.is_empty() || (p.optional && clips.len() < 2) {
+    if clips.is_empty() {
         let what = match p.rule {
-            _ if !clips.is_empty() => "only 1 clip (a model needs 2) was found".to_string(),
             Rule::Steps => format!("no {}-stance step was found", side_name(p.side)),
             _ => "no clip".to_string(),
         };

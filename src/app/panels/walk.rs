@@ -1,10 +1,11 @@
-//! The walk panel: Path mode (waypoints on the ground in the viewport), Synthesize walk in the
-//! background with progress and Cancel, the result's figures, foot lock, and export.
+//! The Scene panel: a walk along waypoints (Path mode: placed and dragged on the ground in the
+//! viewport, a solved scene following live), then reaches and stands in order; Synthesize
+//! scene in the background with progress and Cancel, the result's figures, foot lock, and
+//! export.
 
 use crate::app::dialogs::DialogAction;
 use crate::app::jobs::JobKind;
-use crate::app::state::AppState;
-use crate::app::state::Command;
+use crate::app::state::{AfterWalk, AppState, Command};
 
 pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     let Some(db) = state.data().db() else {
@@ -46,6 +47,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
             out.push(Command::SetWaypoints(Vec::new()));
         }
     });
+    after_walk_ui(ui, state, out);
     let mut foot_lock = state.sampling().foot_lock();
     if ui
         .checkbox(&mut foot_lock, "foot lock (samples and walks)")
@@ -58,7 +60,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         let busy = walk.running().is_some();
         let ready = walk.waypoints().len() >= 2;
         if ui
-            .add_enabled(!busy && ready, egui::Button::new("Synthesize walk"))
+            .add_enabled(!busy && ready, egui::Button::new("Synthesize scene"))
             .clicked()
         {
             out.push(Command::SynthesizeWalk);
@@ -75,7 +77,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     let (scale, units) = cm.map_or((1.0, "file units"), |c| (c, "cm"));
     ui.separator();
     ui.label(format!(
-        "walk: {} steps, {} frames ({:.1} s), synthesized in {:.2} s",
+        "scene: {} steps, {} frames ({:.1} s), synthesized in {:.2} s",
         result.steps.len(),
         result.take.num_frames(),
         result.take.num_frames() as f64 * result.take.frame_time,
@@ -107,11 +109,71 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     }
     ui.horizontal(|ui| {
         let mut show = walk.shown().is_some();
-        if ui.checkbox(&mut show, "show the walk").changed() {
+        if ui.checkbox(&mut show, "show the scene").changed() {
             out.push(Command::ShowWalk(show));
         }
-        if ui.button("Export walk as BVH…").clicked() {
+        if ui.button("Export scene as BVH…").clicked() {
             out.push(Command::OpenDialog(DialogAction::ExportWalk));
+        }
+    });
+}
+
+/// The actions after the walk: each reach (selected: ctrl-drag moves its target) and stand,
+/// with move-up and delete; buttons to add them.
+fn after_walk_ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
+    let walk = state.walk();
+    ui.label("then:");
+    for (i, action) in walk.after().iter().enumerate() {
+        ui.horizontal(|ui| {
+            match action {
+                AfterWalk::Reach { target } => {
+                    let selected = walk.selected_reach() == Some(i);
+                    if ui
+                        .radio(selected, format!("reach {}", i + 1))
+                        .on_hover_text("the right hand to the target; ctrl-drag moves it")
+                        .clicked()
+                    {
+                        out.push(Command::SelectReach(Some(i)));
+                    }
+                    ui.label(format!(
+                        "target {:.0}, {:.0}, {:.0}",
+                        target.x, target.y, target.z
+                    ));
+                }
+                AfterWalk::Stand { seconds } => {
+                    ui.label(format!("stand {}", i + 1));
+                    let mut s = *seconds;
+                    if ui
+                        .add(
+                            egui::DragValue::new(&mut s)
+                                .speed(0.05)
+                                .range(0.1..=30.0)
+                                .suffix(" s"),
+                        )
+                        .changed()
+                    {
+                        out.push(Command::SetStandSeconds(i, s));
+                    }
+                }
+            }
+            if ui.add_enabled(i > 0, egui::Button::new("⏶")).clicked() {
+                out.push(Command::MoveAfterWalkUp(i));
+            }
+            if ui.button("✕").on_hover_text("delete").clicked() {
+                out.push(Command::RemoveAfterWalk(i));
+            }
+        });
+    }
+    ui.horizontal(|ui| {
+        if ui
+            .button("+ Reach")
+            .on_hover_text("the right hand to a target after the walk (ctrl-drag moves it)")
+            .clicked()
+        {
+            out.push(Command::AddReach);
+        }
+        if ui.button("+ Stand").clicked() {
+            out.push(Command::AddStand);
         }
     });
 }

@@ -3,6 +3,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
+use super::{AfterWalk, ReachModel};
 use super::{AppState, Command, DataSource, Gallery, GallerySource, ModelKey};
 use crate::app::dialogs::DialogAction;
 use crate::app::scene::Pick;
@@ -122,7 +123,40 @@ impl AppState {
             }
             DragWaypoints(w) => {
                 self.scene.set_path(w.clone());
-                self.walk.drag_waypoints(&self.jobs, w);
+                let reach = self.reach_model();
+                self.walk.drag_waypoints(&self.jobs, w, reach.as_ref());
+            }
+            AddReach => {
+                self.reach_model().ok_or(
+                    "the database has no reach primitive (a `reach…` primitive of whole clips)",
+                )?;
+                let target = self.default_reach_target();
+                self.walk
+                    .edit_after(|a| a.push(AfterWalk::Reach { target }));
+            }
+            AddStand => self
+                .walk
+                .edit_after(|a| a.push(AfterWalk::Stand { seconds: 1.0 })),
+            RemoveAfterWalk(i) => self.walk.edit_after(|a| {
+                if i < a.len() {
+                    a.remove(i);
+                }
+            }),
+            MoveAfterWalkUp(i) => self.walk.edit_after(|a| {
+                if i > 0 && i < a.len() {
+                    a.swap(i - 1, i);
+                }
+            }),
+            SetStandSeconds(i, seconds) => self.walk.edit_after(|a| {
+                if let Some(AfterWalk::Stand { seconds: s }) = a.get_mut(i) {
+                    *s = seconds.clamp(0.1, 30.0);
+                }
+            }),
+            SelectReach(i) => self.walk.select_reach(i),
+            DragReachTarget(target) => {
+                let reach = self.reach_model();
+                self.walk
+                    .drag_reach_target(&self.jobs, target, reach.as_ref());
             }
             SynthesizeWalk => self.synthesize_walk()?,
             ShowWalk(show) => {
@@ -431,9 +465,14 @@ impl AppState {
     fn synthesize_walk(&mut self) -> Result<(), String> {
         let db = self.data.db().cloned().ok_or("no database loaded")?;
         let base = self.model_key();
-        let cached = self
-            .data
-            .step_primitives()
+        let reach = self.reach_model();
+        // The step primitives, `stand` and the reach primitive, each with its cached model.
+        let mut primitives = self.data.step_primitives();
+        primitives.extend(db.primitives.iter().position(|p| p.name == "stand"));
+        primitives.extend(reach.as_ref().map(|r| r.primitive));
+        // A primitive of one clip (a scarce start or end step) cannot make a model.
+        primitives.retain(|&i| db.primitives[i].num_clips() >= 2);
+        let cached = primitives
             .into_iter()
             .map(|i| {
                 let key = ModelKey {
@@ -448,6 +487,42 @@ impl AppState {
             seed: self.sampling.seed(),
             ..WalkParams::default()
         };
-        self.walk.synthesize(&self.jobs, db, base, cached, params)
+        self.walk
+            .synthesize(&self.jobs, db, base, cached, params, reach.as_ref())
+    }
+
+    /// The reach primitive scenes use: the first primitive of whole clips named `reach…`, and
+    /// its right hand.
+    pub(super) fn reach_model(&self) -> Option<ReachModel> {
+        let db = self.data.db()?;
+        let (i, p) = db
+            .primitives
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.steps.is_none() && p.name.to_lowercase().starts_with("reach"))?;
+        let hand = crate::motion::find_hand(&p.skeleton, crate::motion::Side::Right)?;
+        Some(ReachModel {
+            primitive: i,
+            name: p.name.clone(),
+            joint: p.skeleton.joints[hand].name.clone(),
+        })
+    }
+
+    /// A new reach's target: 35 cm ahead of where the path ends, at 80 % of the standing
+    /// height.
+    fn default_reach_target(&self) -> glam::DVec3 {
+        let w = self.walk.waypoints();
+        let Some(db) = self.data.db() else {
+            return glam::DVec3::ZERO;
+        };
+        let sk = &db.primitives[0].skeleton;
+        let cm = sk.units.cm_per_unit().unwrap_or(1.0);
+        let up = sk.up.vector();
+        let (end, dir) = match w {
+            [.., a, b] => (*b, sk.up.on_ground(*b - *a).normalize_or_zero()),
+            [b] => (*b, crate::motion::canonical_forward(sk.up)),
+            [] => (glam::DVec3::ZERO, crate::motion::canonical_forward(sk.up)),
+        };
+        sk.up.on_ground(end) + dir * (35.0 / cm) + up * (0.8 * sk.height)
     }
 }

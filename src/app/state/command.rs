@@ -81,6 +81,17 @@ pub enum Command {
     SetWaypoints(Vec<DVec3>),
     /// The waypoints while one is dragged: the walk is re-solved live.
     DragWaypoints(Vec<DVec3>),
+    /// Scene actions after the walk: a reach (target where the walk ends), a stand.
+    AddReach,
+    AddStand,
+    RemoveAfterWalk(usize),
+    /// Moves an action after the walk one place earlier.
+    MoveAfterWalkUp(usize),
+    SetStandSeconds(usize, f64),
+    /// The reach whose target ctrl-drag moves.
+    SelectReach(Option<usize>),
+    /// The selected reach's target while it is dragged: the scene is re-solved live.
+    DragReachTarget(DVec3),
     SynthesizeWalk,
     ShowWalk(bool),
     // ---- files --------------------------------------------------------------------------
@@ -119,6 +130,8 @@ impl Command {
             SetFilter(_) => true,
             // The path is drawn from the walk part; the walk shown does not change.
             SetWaypoints(_) | SetPathMode(_) | DragWaypoints(_) => false,
+            AddReach | AddStand | RemoveAfterWalk(_) | MoveAfterWalkUp(_) => false,
+            SetStandSeconds(..) | SelectReach(_) | DragReachTarget(_) => false,
             Open(_) | SetRule(_) | PlayTake | BuildModel | ComputeCurves | SetCurvesGplvm(_) => {
                 false
             }

@@ -1,14 +1,13 @@
-//! Live re-solves while a waypoint is dragged: one background job (from the registry) holds
-//! the walk's models and the last solution, takes the newest waypoints from a slot (a request
-//! replaces a stale one), re-solves warm (paper eq. 8 per step from the previous latent
-//! vectors; see [`crate::stats::SceneContext::solve`]) and sends each walk back as it is made.
-//! It ends when cancelled or after a second without requests.
+//! Live re-solves while a waypoint or a reach target is dragged: one background job (from the
+//! registry) holds the scene's models and the last solution, takes the newest scene from a
+//! slot (a request replaces a stale one), re-solves it warm (paper eq. 8 per clip from the
+//! previous latent vectors, unchanged actions reused; see
+//! [`crate::stats::SceneContext::solve`]) and sends each result back as it is made. It ends
+//! when cancelled or after a second without requests.
 
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-
-use glam::DVec3;
 
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::progress::Progress;
@@ -28,8 +27,8 @@ pub struct LiveSeed {
 #[derive(Default)]
 pub struct LiveWalk {
     seed: Option<LiveSeed>,
-    /// The newest waypoints not yet taken by the worker.
-    request: Arc<Mutex<Option<Vec<DVec3>>>>,
+    /// The newest scene not yet taken by the worker.
+    request: Arc<Mutex<Option<Scene>>>,
     results: Option<Receiver<Result<Walk, String>>>,
     job: Option<Job<()>>,
 }
@@ -52,17 +51,14 @@ impl LiveWalk {
         self.job.is_some()
     }
 
-    /// Asks for a re-solve along `waypoints`, replacing any request not yet taken; starts the
-    /// worker when it is not running. Returns false without a seed (no walk solved yet).
-    pub fn request(&mut self, jobs: &JobRegistry, waypoints: Vec<DVec3>) -> bool {
+    /// Asks for a re-solve of `scene`, replacing any request not yet taken; starts the worker
+    /// when it is not running. Returns false without a seed (no scene solved yet).
+    pub fn request(&mut self, jobs: &JobRegistry, scene: Scene) -> bool {
         let Some(seed) = &self.seed else {
             return false;
         };
-        if waypoints.len() < 2 {
-            return false;
-        }
         if let Ok(mut slot) = self.request.lock() {
-            *slot = Some(waypoints);
+            *slot = Some(scene);
         }
         if self.job.as_ref().is_some_and(|j| j.is_finished()) {
             self.job = None;
@@ -111,7 +107,7 @@ impl LiveWalk {
 /// The worker's loop: prepare the models once, then re-solve each newest request warm.
 fn worker(
     seed: &LiveSeed,
-    request: &Mutex<Option<Vec<DVec3>>>,
+    request: &Mutex<Option<Scene>>,
     tx: &Sender<Result<Walk, String>>,
     progress: &dyn Progress,
 ) {
@@ -128,14 +124,13 @@ fn worker(
     let mut idle_since = Instant::now();
     while !progress.is_cancelled() {
         let next = request.lock().ok().and_then(|mut r| r.take());
-        let Some(waypoints) = next else {
+        let Some(scene) = next else {
             if idle_since.elapsed() > IDLE {
                 return;
             }
             std::thread::sleep(Duration::from_millis(2));
             continue;
         };
-        let scene = Scene::walk(waypoints);
         let result = context.solve(&scene, &seed.params, Some(&solution), progress);
         match result {
             Ok(shot) => {

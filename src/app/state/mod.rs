@@ -25,7 +25,7 @@ pub use models::{BuiltModel, CURVE_FOLDS, ModelInsight, ModelKey, ModelPart};
 pub use parts::{Compare, DrawOptions, LatentPart, ViewSettings};
 pub use sampling::{ConstraintInput, Gallery, GallerySource, SamplingPart};
 pub use scene::{SceneInputs, ScenePart};
-pub use walk::{WalkOutcome, WalkPart};
+pub use walk::{AfterWalk, ReachModel, WalkOutcome, WalkPart};
 
 pub use command::Command;
 

@@ -12,7 +12,8 @@ use super::live::{LiveSeed, LiveWalk};
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::database::PreparedDatabase;
 use crate::stats::{
-    MotionModel, Scene, SceneModels, SceneParams, Walk, WalkModels, WalkParams, synthesize_scene,
+    Action, MotionModel, ReachAt, Scene, SceneModels, SceneParams, Walk, WalkModels, WalkParams,
+    synthesize_scene,
 };
 
 /// Models a walk job had to build on the way (cached afterwards).
@@ -22,9 +23,31 @@ pub type BuiltModels = Vec<(ModelKey, MotionModel)>;
 /// starts from.
 pub type WalkOutcome = (Walk, BuiltModels, LiveSeed);
 
-/// The walk part.
+/// An action of the scene after its walk.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AfterWalk {
+    /// Reach with the right hand to `target` (world, file units), with the database's reach
+    /// primitive.
+    Reach { target: DVec3 },
+    /// Stand for `seconds`.
+    Stand { seconds: f64 },
+}
+
+/// The reach primitive and joint a scene's reaches use.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReachModel {
+    pub primitive: usize,
+    pub name: String,
+    pub joint: String,
+}
+
+/// The walk part: a scene of one walk along the waypoints, then the actions after it.
 #[derive(Default)]
 pub struct WalkPart {
+    /// What follows the walk, in order.
+    after: Vec<AfterWalk>,
+    /// The reach whose target the viewport's marker edits (ctrl-drag).
+    selected_reach: Option<usize>,
     /// Clicks in the viewport place waypoints (drag moves one, right-click deletes one).
     path_mode: bool,
     /// Ground waypoints in file units.
@@ -46,6 +69,79 @@ impl WalkPart {
 
     pub fn waypoints(&self) -> &[DVec3] {
         &self.waypoints
+    }
+
+    pub fn after(&self) -> &[AfterWalk] {
+        &self.after
+    }
+
+    pub fn selected_reach(&self) -> Option<usize> {
+        self.selected_reach
+            .filter(|i| matches!(self.after.get(*i), Some(AfterWalk::Reach { .. })))
+    }
+
+    /// The selected reach's target (the viewport's marker on the Scene tab).
+    pub fn reach_target(&self) -> Option<DVec3> {
+        match self.after.get(self.selected_reach()?) {
+            Some(AfterWalk::Reach { target }) => Some(*target),
+            _ => None,
+        }
+    }
+
+    /// The scene: the walk along the waypoints, then the actions after it.
+    pub fn scene(&self, reach: Option<&ReachModel>) -> Scene {
+        let mut actions = vec![Action::Walk {
+            waypoints: self.waypoints.clone(),
+        }];
+        for a in &self.after {
+            match (a, reach) {
+                (AfterWalk::Reach { target }, Some(r)) => actions.push(Action::Reach {
+                    primitive: r.name.clone(),
+                    joint: r.joint.clone(),
+                    target: *target,
+                    at: ReachAt::Apex,
+                }),
+                (AfterWalk::Reach { .. }, None) => {}
+                (AfterWalk::Stand { seconds }, _) => actions.push(Action::Stand {
+                    seconds: *seconds,
+                    primitive: None,
+                }),
+            }
+        }
+        Scene { actions }
+    }
+
+    /// Edits the actions after the walk (the caller re-solves).
+    pub(super) fn edit_after(&mut self, edit: impl FnOnce(&mut Vec<AfterWalk>)) {
+        edit(&mut self.after);
+        if self.selected_reach().is_none() {
+            self.selected_reach = self
+                .after
+                .iter()
+                .position(|a| matches!(a, AfterWalk::Reach { .. }));
+        }
+    }
+
+    pub(super) fn select_reach(&mut self, i: Option<usize>) {
+        self.selected_reach = i;
+    }
+
+    /// Moves the selected reach's target while it is dragged: re-solved live once a scene has
+    /// been solved.
+    pub(super) fn drag_reach_target(
+        &mut self,
+        jobs: &JobRegistry,
+        target: DVec3,
+        reach: Option<&ReachModel>,
+    ) {
+        if let Some(i) = self.selected_reach()
+            && let Some(AfterWalk::Reach { target: t }) = self.after.get_mut(i)
+        {
+            *t = target;
+        }
+        if self.job.is_none() && self.live.has_seed() && self.waypoints.len() >= 2 {
+            self.live.request(jobs, self.scene(reach));
+        }
     }
 
     pub fn running(&self) -> Option<&Job<WalkOutcome>> {
@@ -76,10 +172,15 @@ impl WalkPart {
 
     /// Moves the waypoints while one is dragged: once a walk has been solved, it is re-solved
     /// live from the previous solution (the newest request replacing stale ones).
-    pub(super) fn drag_waypoints(&mut self, jobs: &JobRegistry, waypoints: Vec<DVec3>) {
+    pub(super) fn drag_waypoints(
+        &mut self,
+        jobs: &JobRegistry,
+        waypoints: Vec<DVec3>,
+        reach: Option<&ReachModel>,
+    ) {
         self.waypoints = waypoints;
-        if self.job.is_none() && self.live.has_seed() {
-            self.live.request(jobs, self.waypoints.clone());
+        if self.job.is_none() && self.live.has_seed() && self.waypoints.len() >= 2 {
+            self.live.request(jobs, self.scene(reach));
         }
     }
 
@@ -110,6 +211,7 @@ impl WalkPart {
         base: ModelKey,
         cached: StepModels,
         params: WalkParams,
+        reach: Option<&ReachModel>,
     ) -> Result<(), String> {
         if self.job.is_some() {
             return Ok(());
@@ -126,7 +228,7 @@ impl WalkPart {
             );
         }
         self.live.stop();
-        let waypoints = self.waypoints.clone();
+        let scene = self.scene(reach);
         self.job = Some(jobs.spawn(JobKind::Walk, "walk", None, move |progress| {
             let mut built = Vec::new();
             let mut models: Vec<Arc<MotionModel>> = Vec::new();
@@ -157,7 +259,7 @@ impl WalkPart {
                 walk: walk_models,
                 all: refs.clone(),
             };
-            let shot = synthesize_scene(scene_models, &Scene::walk(waypoints), &params, progress)
+            let shot = synthesize_scene(scene_models, &scene, &params, progress)
                 .map_err(|e| e.to_string())?;
             let seed = LiveSeed {
                 models: Arc::new(models.clone()),

@@ -39,6 +39,8 @@ pub struct Viewport {
     batch: Arc<FrameBatch>,
     /// The waypoint being dragged in path mode.
     dragging: Option<usize>,
+    /// Whether the marker was being dragged last frame.
+    marker_dragging: bool,
     /// The projection of the last frame (for picking).
     last_view_proj: Option<(glam::DMat4, DVec3)>,
     /// The floor height of the last frame.
@@ -56,6 +58,9 @@ pub struct ViewportResponse {
     pub path_dragging: bool,
     /// Whether a waypoint drag ended this frame.
     pub path_released: bool,
+    /// Whether the marker is being dragged (ctrl-drag), and whether that drag ended.
+    pub marker_dragging: bool,
+    pub marker_released: bool,
     /// The actor a click picked (gallery clips and samples, compared clips).
     pub picked: Option<Pick>,
 }
@@ -83,6 +88,7 @@ impl Viewport {
             last_rect: None,
             batch: Arc::new(FrameBatch::default()),
             dragging: None,
+            marker_dragging: false,
             last_view_proj: None,
             last_floor: 0.0,
         }
@@ -308,12 +314,15 @@ impl Viewport {
         let eye = camera.eye();
         self.last_view_proj = Some((view_proj, eye));
         let mut moved = None;
+        let was_marker_dragging = self.marker_dragging;
+        self.marker_dragging = false;
         if let Some(m) = marker {
             if ctrl
                 && (response.clicked() || response.dragged_by(egui::PointerButton::Primary))
                 && let Some(at) = response.interact_pointer_pos()
             {
                 moved = unproject_on_plane(view_proj, rect, at, m, eye);
+                self.marker_dragging = response.dragged_by(egui::PointerButton::Primary);
             }
             let m = moved.unwrap_or(m);
             let r = 0.04 * sk.height.max(1e-9);
@@ -357,6 +366,8 @@ impl Viewport {
             path_changed,
             path_dragging,
             path_released,
+            marker_dragging: self.marker_dragging,
+            marker_released: was_marker_dragging && !self.marker_dragging,
             picked,
         }
     }
