@@ -587,9 +587,17 @@ fn a_scene_with_a_reach_follows_its_dragged_target() {
     h.step();
     h.get_by_label("+ Reach").click();
     h.step();
+    h.step();
     h.get_by_label("+ Stand").click();
     h.step();
-    assert_eq!(h.state().state.walk().after().len(), 2);
+    h.step();
+    assert_eq!(
+        h.state().state.walk().after().len(),
+        2,
+        "{:?}; log: {:?}",
+        h.state().state.walk().after(),
+        h.state().state.log().messages
+    );
     let target = h
         .state()
         .state
@@ -652,14 +660,17 @@ fn a_scene_with_a_reach_follows_its_dragged_target() {
         modifiers: egui::Modifiers::COMMAND,
     });
     h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
-    h.step();
-    h.step();
-    assert!(
-        h.state().state.walk().running().is_some(),
-        "releasing the mouse runs the full solve"
-    );
+    // Releasing the mouse runs the full solve (logged like the first one).
+    let solves = |a: &MotionAtlasApp| {
+        a.state
+            .log()
+            .messages
+            .iter()
+            .filter(|m| m.text.starts_with("walk: "))
+            .count()
+    };
     step_until(&mut h, "the full solve", |a| {
-        a.state.walk().running().is_none()
+        solves(a) == 2 && a.state.walk().running().is_none()
     });
 }
 
@@ -731,7 +742,7 @@ fn opened_files_cut_into_steps_give_both_stance_sides() {
         .apply(Command::SetRule(motion_atlas::database::Rule::Steps));
     step_until(&mut h, "the steps", |a| {
         a.state.data().loading().is_none()
-            && a.state.data().db().is_some_and(|d| d.primitives.len() == 2)
+            && a.state.data().db().is_some_and(|d| d.primitives.len() > 1)
     });
     let names: Vec<String> = h
         .state()
@@ -743,7 +754,17 @@ fn opened_files_cut_into_steps_give_both_stance_sides() {
         .iter()
         .map(|p| p.name.clone())
         .collect();
-    assert_eq!(names, ["walk_leftStance", "walk_rightStance"]);
+    // The demo walks start and stop: cycle steps of both sides, start and end steps, standing.
+    for expected in ["walk_leftStance", "walk_rightStance", "stand"] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "{expected} missing from {names:?}"
+        );
+    }
+    assert!(
+        names.iter().any(|n| n.starts_with("walkStart_")),
+        "{names:?}"
+    );
 }
 
 #[test]

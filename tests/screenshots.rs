@@ -275,3 +275,52 @@ fn render_screenshots() {
     }
     h.render().unwrap().save(out.join("walk.png")).unwrap();
 }
+
+/// The Scene tab on the built-in demo: a walk with two turns, then a reach and a stand.
+#[test]
+#[ignore = "renders screenshots/scene.png; run with UPDATE_SCREENSHOTS=1"]
+fn render_scene_screenshot() {
+    let out = if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("screenshots")
+    } else {
+        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("screenshots")
+    };
+    std::fs::create_dir_all(&out).unwrap();
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("shot-scene-demo");
+    let toml = motion_atlas::demo::write_demo_database(&dir).unwrap();
+    let mut h = harness(DataSource::Database(toml));
+    step_until(&mut h, "the demo", |a| a.state.data().db().is_some());
+    {
+        let s = &mut h.state_mut().state;
+        s.apply_all([
+            Command::SetMethod(Method::Sfpca),
+            Command::SetDims(10),
+            Command::SetWaypoints(vec![
+                glam::DVec3::ZERO,
+                glam::DVec3::new(0.0, 0.0, 200.0),
+                glam::DVec3::new(200.0, 0.0, 200.0),
+                glam::DVec3::new(200.0, 0.0, 400.0),
+            ]),
+            Command::AddReach,
+            Command::AddStand,
+            Command::SetPathMode(true),
+        ]);
+    }
+    h.state_mut().tab = Tab::Scene;
+    h.step();
+    h.get_by_label("Synthesize scene").click();
+    step_until(&mut h, "the scene", |a| {
+        a.state.walk().result().is_some() && a.state.walk().running().is_none()
+    });
+    h.state_mut().viewport.camera = None;
+    {
+        let s = &mut h.state_mut().state;
+        s.playback_mut().playing = false;
+        s.playback_mut().time = 0.8 * s.playback().last_frame();
+        s.settle();
+    }
+    for _ in 0..10 {
+        h.step();
+    }
+    h.render().unwrap().save(out.join("scene.png")).unwrap();
+}

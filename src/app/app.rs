@@ -236,8 +236,9 @@ impl MotionAtlasApp {
                 Command::SetWaypoints(waypoints)
             });
         }
-        // A drag of a solved walk's waypoint ends with the full solve.
-        if r.path_released && state.walk().result().is_some() && state.walk().running().is_none() {
+        // A drag of a solved scene's waypoint or reach target ends with the full solve.
+        let released = r.path_released || (r.marker_released && self.tab == Tab::Scene);
+        if released && state.walk().result().is_some() && state.walk().running().is_none() {
             out.push(Command::SynthesizeWalk);
         }
         if let Some(pick) = r.picked {

@@ -156,10 +156,14 @@ fn after_walk_ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
                     }
                 }
             }
-            if ui.add_enabled(i > 0, egui::Button::new("⏶")).clicked() {
+            if ui
+                .add_enabled(i > 0, egui::Button::new("Up"))
+                .on_hover_text("one place earlier")
+                .clicked()
+            {
                 out.push(Command::MoveAfterWalkUp(i));
             }
-            if ui.button("✕").on_hover_text("delete").clicked() {
+            if ui.button("Delete").clicked() {
                 out.push(Command::RemoveAfterWalk(i));
             }
         });
