@@ -1,0 +1,383 @@
+//! Solving each kind of action onto the scene's track: a walk (its steps, from standing or
+//! from where the previous action left the character), a reach (eq. 8 placed at the
+//! character's root and heading) and a stand.
+
+use glam::DVec3;
+
+use super::posed::{
+    self, AffineCurves, PosedGoal, PosedSearch, apex, canonical_time_of_mean_frame, frame_nearest,
+    solve_posed,
+};
+use super::{ActionReport, BOTH, ReachAt, SceneContext, SceneError, SceneParams};
+use crate::motion::features;
+use crate::progress::Progress;
+use crate::stats::model::MotionModel;
+use crate::stats::walk::track::{Continuation, Track, join, place, resample};
+use crate::stats::walk::{WalkEnds, WalkError, WalkStep, skeleton_difference};
+
+impl<'a> SceneContext<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn walk_action(
+        &self,
+        action: usize,
+        waypoints: &[DVec3],
+        from: Option<&Continuation>,
+        ends: WalkEnds,
+        params: &SceneParams,
+        warm: Option<&[Vec<f64>]>,
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+        track: &mut Track,
+        progress: &dyn Progress,
+    ) -> Result<ActionPart, SceneError> {
+        let walk_err = |source| SceneError::Walk {
+            action: action + 1,
+            source,
+        };
+        let context = self
+            .walk
+            .as_ref()
+            .ok_or_else(|| walk_err(WalkError::NoModels))?;
+        let sk = &context.skeleton;
+        // After another action the walk starts where the character stands; a first waypoint
+        // within half a stride of it is taken as that position.
+        let path: Vec<DVec3> = match from {
+            Some(c) => {
+                let here = sk.up.on_ground(DVec3::new(c.next[0], c.next[1], c.next[2]));
+                let rest = match waypoints.first() {
+                    Some(w) if sk.up.on_ground(*w).distance(here) < 0.5 * context.stride => {
+                        &waypoints[1..]
+                    }
+                    _ => waypoints,
+                };
+                std::iter::once(here).chain(rest.iter().copied()).collect()
+            }
+            None => waypoints.to_vec(),
+        };
+        let walked = context
+            .walk_into(&path, from, ends, &params.walk, warm, rng, track, progress)
+            .map_err(|e| match e {
+                WalkError::Cancelled => SceneError::Cancelled,
+                e => walk_err(e),
+            })?;
+        let report = ActionReport {
+            kind: "walk",
+            primitive: None,
+            primitives: Some(walked.steps.iter().map(|s| s.primitive.clone()).collect()),
+            start_frame: 0,
+            end_frame: 0,
+            log_likelihood: walked
+                .steps
+                .iter()
+                .map(|s| s.log_likelihood)
+                .reduce(f64::min),
+            target_error: None,
+            reach_frame: None,
+        };
+        Ok(ActionPart {
+            latents: walked.latents,
+            report,
+            steps: walked.steps,
+            warnings: walked.warnings,
+            waypoints: waypoints.to_vec(),
+            targets: walked.targets,
+        })
+    }
+
+    /// The placement of a posed clip: after `from`, or at the origin facing the canonical
+    /// direction.
+    fn placement(&self, from: Option<&Continuation>) -> (glam::DQuat, DVec3) {
+        let sk = &self.first.skeleton;
+        from.map_or((glam::DQuat::IDENTITY, DVec3::ZERO), |c| c.placement(sk))
+    }
+
+    fn model_for(&self, action: usize, name: &str) -> Result<&'a MotionModel, SceneError> {
+        let model = self
+            .models
+            .named(name)
+            .ok_or_else(|| SceneError::UnknownPrimitive {
+                action: action + 1,
+                name: name.to_string(),
+                models: self.models.names(),
+            })?;
+        if let Some(difference) = skeleton_difference(&self.first.skeleton, &model.skeleton) {
+            return Err(SceneError::DifferentSkeletons {
+                first: self.first.name.clone(),
+                other: model.name.clone(),
+                difference,
+            });
+        }
+        Ok(model)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn reach_action(
+        &self,
+        action: usize,
+        (name, joint_name, target, at): (&str, &str, DVec3, ReachAt),
+        from: Option<&Continuation>,
+        params: &SceneParams,
+        warm: Option<&[Vec<f64>]>,
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+        track: &mut Track,
+    ) -> Result<ActionPart, SceneError> {
+        let model = self.model_for(action, name)?;
+        if model.steps.is_some() {
+            let reaches: Vec<&str> = self
+                .models
+                .all
+                .iter()
+                .filter(|m| m.steps.is_none() && m.name != "stand")
+                .map(|m| m.name.as_str())
+                .collect();
+            return Err(SceneError::NotReach {
+                action: action + 1,
+                name: name.to_string(),
+                reaches: reaches.join(", "),
+            });
+        }
+        let sk = &model.skeleton;
+        let joint = sk
+            .joint_index(joint_name)
+            .ok_or_else(|| SceneError::UnknownJoint {
+                action: action + 1,
+                joint: joint_name.to_string(),
+                model: name.to_string(),
+                joints: sk
+                    .joints
+                    .iter()
+                    .map(|j| j.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?;
+        let tau = match at {
+            ReachAt::Apex => apex(model, joint).1,
+            ReachAt::Seconds(s) => {
+                let frame = (s / model.frame_time).round() as usize;
+                canonical_time_of_mean_frame(model, frame).ok_or_else(|| {
+                    let mean = posed::mixture_mean(model);
+                    SceneError::PastTheEnd {
+                        action: action + 1,
+                        seconds: s,
+                        model: name.to_string(),
+                        length: model.decode(&mean).num_frames as f64 * model.frame_time,
+                    }
+                })?
+            }
+        };
+        let (rotation, offset) = self.placement(from);
+        let curves = AffineCurves::new(model)?;
+        let sigma = |cm: f64| {
+            let s = self.to_units(cm);
+            1.0 / (s * s)
+        };
+        let goal = PosedGoal {
+            first_pose: from.map(|c| c.local_pose(rotation, offset)),
+            target: Some((joint, tau, rotation.inverse() * (target - offset))),
+            inv_var_pose: sigma(params.walk.sigma_pose_cm),
+            inv_var_target: sigma(params.sigma_reach_cm),
+        };
+        let x = solve_posed(
+            &curves,
+            &goal,
+            &self.search(params),
+            warm.and_then(|w| w.first()).map(Vec::as_slice),
+            rng,
+        )?;
+        let start = track.frames(features::dims(sk));
+        self.push_clip(model, &x, rotation, offset, from, params, track);
+        let report = ActionReport {
+            kind: "reach",
+            primitive: Some(name.to_string()),
+            primitives: None,
+            start_frame: 0,
+            end_frame: 0,
+            log_likelihood: Some(model.log_likelihood(&x)),
+            target_error: None,
+            reach_frame: Some(start + frame_nearest(model, &x, tau)),
+        };
+        let mut warnings = Vec::new();
+        let unlikely = unlikely_below(model);
+        if model.log_likelihood(&x) < unlikely {
+            warnings.push(format!(
+                "the reach is unlikely under `{name}`: log-likelihood {:.1}, below {unlikely:.1} \
+                 (1 % of its training clips); the target asks for a reach the data hardly contain",
+                model.log_likelihood(&x)
+            ));
+        }
+        Ok(ActionPart {
+            latents: vec![x],
+            warnings,
+            ..ActionPart::new(report)
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn stand_action(
+        &self,
+        action: usize,
+        seconds: f64,
+        primitive: Option<&str>,
+        from: Option<&Continuation>,
+        params: &SceneParams,
+        warm: Option<&[Vec<f64>]>,
+        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
+        track: &mut Track,
+    ) -> Result<ActionPart, SceneError> {
+        let sk = &self.first.skeleton;
+        let d = features::dims(sk);
+        let frame_time = self.first.frame_time;
+        let frames = ((seconds / frame_time).round() as usize).max(1);
+        let model = match primitive {
+            Some(name) => Some(self.model_for(action, name)?),
+            None => self
+                .models
+                .named("stand")
+                .map(|_| self.model_for(action, "stand"))
+                .transpose()?,
+        };
+        let Some(model) = model else {
+            // No stand model: the last pose held (or the first model's mean pose at the start).
+            let still = match from {
+                Some(c) => Continuation {
+                    velocity: vec![0.0; d],
+                    ..c.clone()
+                },
+                None => {
+                    let mean = posed::mixture_mean(self.first);
+                    let clip = self.first.decode(&mean);
+                    Continuation::at_rest(sk, &clip.features[..d])
+                }
+            };
+            let mut world: Vec<f64> = std::iter::repeat_n(still.next.clone(), frames)
+                .flatten()
+                .collect();
+            if let Some(c) = from {
+                join(c, &mut world, d, frame_time, params.walk.blend_seconds);
+            }
+            track.push(&world, d, BOTH);
+            let report = ActionReport {
+                kind: "stand",
+                primitive: None,
+                primitives: None,
+                start_frame: 0,
+                end_frame: 0,
+                log_likelihood: None,
+                target_error: None,
+                reach_frame: None,
+            };
+            return Ok(ActionPart::new(report));
+        };
+        let curves = AffineCurves::new(model)?;
+        let clip_frames = model.decode(&posed::mixture_mean(model)).num_frames.max(2);
+        // One clip played at up to a third of its speed; longer stands chain clips.
+        let count = frames.div_ceil(3 * clip_frames).max(1);
+        let mut latents = Vec::new();
+        let mut previous = from.cloned();
+        let mut lowest = f64::INFINITY;
+        for c in 0..count {
+            let (rotation, offset) = self.placement(previous.as_ref());
+            let goal = PosedGoal {
+                first_pose: previous.as_ref().map(|p| p.local_pose(rotation, offset)),
+                target: None,
+                inv_var_pose: {
+                    let s = self.to_units(params.walk.sigma_pose_cm);
+                    1.0 / (s * s)
+                },
+                inv_var_target: 0.0,
+            };
+            let warm_x = warm.and_then(|w| w.get(c)).map(Vec::as_slice);
+            let x = solve_posed(&curves, &goal, &self.search(params), warm_x, rng)?;
+            // This clip's share of the stand's frames.
+            let share = frames * (c + 1) / count - frames * c / count;
+            let decoded = model.decode(&x);
+            let local = resample(&decoded.features, d, share.max(1));
+            let mut world = place(&local, d, rotation, offset);
+            if let Some(p) = &previous {
+                join(p, &mut world, d, frame_time, params.walk.blend_seconds);
+            }
+            track.push(&world, d, BOTH);
+            previous = Some(Continuation::after(sk, &track.rows));
+            lowest = lowest.min(model.log_likelihood(&x));
+            latents.push(x);
+        }
+        let report = ActionReport {
+            kind: "stand",
+            primitive: Some(model.name.clone()),
+            primitives: None,
+            start_frame: 0,
+            end_frame: 0,
+            log_likelihood: Some(lowest),
+            target_error: None,
+            reach_frame: None,
+        };
+        Ok(ActionPart {
+            latents,
+            ..ActionPart::new(report)
+        })
+    }
+
+    fn search(&self, params: &SceneParams) -> PosedSearch {
+        PosedSearch {
+            starts: params.starts,
+            optimized_starts: params.optimized_starts,
+            max_iterations: params.max_iterations,
+        }
+    }
+
+    /// Decodes, places and joins one clip onto the track with both feet planted.
+    #[allow(clippy::too_many_arguments)]
+    fn push_clip(
+        &self,
+        model: &MotionModel,
+        x: &[f64],
+        rotation: glam::DQuat,
+        offset: DVec3,
+        from: Option<&Continuation>,
+        params: &SceneParams,
+        track: &mut Track,
+    ) {
+        let d = features::dims(&model.skeleton);
+        let clip = model.decode(x);
+        let mut world = place(&clip.features, d, rotation, offset);
+        if let Some(c) = from {
+            join(
+                c,
+                &mut world,
+                d,
+                model.frame_time,
+                params.walk.blend_seconds,
+            );
+        }
+        track.push(&world, d, BOTH);
+    }
+}
+
+/// What solving one action gives.
+pub(super) struct ActionPart {
+    pub(super) latents: Vec<Vec<f64>>,
+    pub(super) report: ActionReport,
+    pub(super) steps: Vec<WalkStep>,
+    pub(super) warnings: Vec<String>,
+    pub(super) waypoints: Vec<DVec3>,
+    pub(super) targets: Vec<DVec3>,
+}
+
+impl ActionPart {
+    fn new(report: ActionReport) -> ActionPart {
+        ActionPart {
+            latents: Vec::new(),
+            report,
+            steps: Vec::new(),
+            warnings: Vec::new(),
+            waypoints: Vec::new(),
+            targets: Vec::new(),
+        }
+    }
+}
+
+/// The 1st percentile of a model's training log-likelihoods.
+fn unlikely_below(model: &MotionModel) -> f64 {
+    let mut ll = model.training_log_likelihoods();
+    ll.sort_by(f64::total_cmp);
+    ll.get(ll.len() / 100).copied().unwrap_or(f64::NEG_INFINITY)
+}
