@@ -8,10 +8,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use glam::DVec3;
-use motion_atlas::analysis::{
-    CapturedSteps, FootSkate, SkateParams, captured_steps, foot_skate, joint_tracks,
-    max_joint_displacements,
-};
+use motion_atlas::analysis::{joint_tracks, max_joint_displacements};
 use motion_atlas::bvh::Bvh;
 use motion_atlas::database::{DatabaseConfig, NoProgress, build_database};
 use motion_atlas::motion::{Pose, Side, Take, find_foot};
@@ -153,47 +150,6 @@ fn assert_at_rest(take: &Take, cm: f64, ends: &[&str]) {
     }
 }
 
-/// Each step's stance foot over the step's frames.
-fn stance_skate(take: &Take, steps: &[serde_json::Value], cm: f64) -> FootSkate {
-    let params = SkateParams::from_cm_per_unit(cm);
-    let feet: Vec<usize> = [Side::Left, Side::Right]
-        .iter()
-        .map(|s| find_foot(&take.skeleton, *s).unwrap())
-        .collect();
-    let tracks = tracks(take, &feet);
-    let mut out = FootSkate::default();
-    for s in steps {
-        let side = if s["stance"] == "left" { 0 } else { 1 };
-        let (a, b) = (
-            s["start_frame"].as_u64().unwrap() as usize,
-            s["end_frame"].as_u64().unwrap() as usize,
-        );
-        out.add(foot_skate(
-            &tracks[side][a..b],
-            take.skeleton.up,
-            1.0 / take.frame_time,
-            &params,
-        ));
-    }
-    out
-}
-
-fn captured(models: &[MotionModel], cm: f64) -> CapturedSteps {
-    let mut all = CapturedSteps::default();
-    for m in models {
-        let Some(steps) = m.steps.as_ref() else {
-            continue;
-        };
-        let files: Vec<PathBuf> = m.source.files.iter().map(PathBuf::from).collect();
-        let c = captured_steps(&files, steps.stance, &steps.kinds, cm).unwrap();
-        all.steps += c.steps;
-        all.skate.add(c.skate);
-        all.displacements.extend(c.displacements);
-    }
-    all.displacements.sort_by(f64::total_cmp);
-    all
-}
-
 /// The frames where one action or step ends and the next begins.
 fn joins(json: &serde_json::Value) -> Vec<usize> {
     let mut out: Vec<usize> = json["actions"]
@@ -286,7 +242,7 @@ fn a_cmu_scene_starts_and_ends_at_rest_with_smooth_joins() {
     };
     let (_, models) = cmu_models();
     let (json, take, cm) = cmu_scene();
-    let p99 = captured(models, cm).displacement_quantile(0.99);
+    let p99 = common::captured_steps_of(models, cm).displacement_quantile(0.99);
     assert_at_rest(&take, cm, &["start", "end"]);
     assert_joins_within(&take, &json, p99, cm);
 }
@@ -315,8 +271,8 @@ fn cmu_scene_checks(models: &[MotionModel], json: &serde_json::Value, take: &Tak
         errors.iter().all(|e| *e <= 10.0),
         "waypoint errors (cm) {errors:?}"
     );
-    let captured = captured(models, cm);
-    let skate = stance_skate(take, steps, cm);
+    let captured = common::captured_steps_of(models, cm);
+    let skate = common::stance_skate(take, steps, cm);
     let (slide, fast) = (skate.mean_slide(), skate.fast_share());
     let (c_slide, c_fast) = (captured.skate.mean_slide(), captured.skate.fast_share());
     eprintln!(
@@ -426,7 +382,7 @@ fn a_bandai_reach_meets_its_target_with_the_feet_still() {
     let travel = feet_travel(&take, range, 1.0);
     eprintln!("feet travel during the reach and the stand: {travel:.3?} cm");
     assert!(travel.iter().all(|t| *t < 0.5), "{travel:?}");
-    let captured = captured(models, 1.0);
+    let captured = common::captured_steps_of(models, 1.0);
     let p99 = captured.displacement_quantile(0.99);
     assert_joins_within(&take, &json, p99, 1.0);
 }
@@ -471,7 +427,7 @@ fn a_bandai_walk_then_reach_joins_within_the_captured_jumps() {
         speed(b - 1),
         speed(b + quarter)
     );
-    let p99 = captured(models, 1.0).displacement_quantile(0.99);
+    let p99 = common::captured_steps_of(models, 1.0).displacement_quantile(0.99);
     assert!(jump <= p99, "join {jump} cm > p99 {p99} cm");
     let error = json["actions"][1]["target_error"].as_f64().unwrap();
     assert!(error < 2.0, "hand {error} cm from the target");
@@ -538,8 +494,8 @@ fn the_demo_makes_the_whole_scene() {
     let error = pose.positions[hand].distance(target);
     eprintln!("reach: hand {error:.3} cm from the target");
     assert!(error < 2.0, "hand {error} cm from the target");
-    let captured = captured(models, 1.0);
-    let skate = stance_skate(&take, steps, 1.0);
+    let captured = common::captured_steps_of(models, 1.0);
+    let skate = common::stance_skate(&take, steps, 1.0);
     let (slide, fast) = (skate.mean_slide(), skate.fast_share());
     let (c_slide, c_fast) = (captured.skate.mean_slide(), captured.skate.fast_share());
     eprintln!(

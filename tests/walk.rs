@@ -8,8 +8,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 use motion_atlas::analysis::{
-    CapturedSteps, FootSkate, SkateParams, captured_steps, foot_skate, joint_tracks,
-    max_joint_displacements,
+    FootSkate, SkateParams, foot_skate, joint_tracks, max_joint_displacements,
 };
 use motion_atlas::bvh::Bvh;
 use motion_atlas::database::{DatabaseConfig, NoProgress, build_database};
@@ -55,45 +54,6 @@ fn read_take(path: &Path) -> Take {
     let mut take = Take::from_bvh(&Bvh::from_path(path).unwrap()).unwrap();
     take.skeleton.units = motion_atlas::motion::Units::Centimetres;
     take
-}
-
-/// Each step's stance foot over the step's frames, as the captured steps are measured.
-fn stance_feet(take: &Take, steps: &[serde_json::Value]) -> FootSkate {
-    let params = SkateParams::from_cm_per_unit(1.0);
-    let feet: Vec<usize> = [Side::Left, Side::Right]
-        .iter()
-        .map(|s| find_foot(&take.skeleton, *s).unwrap())
-        .collect();
-    let tracks = joint_tracks(take, &feet);
-    let mut out = FootSkate::default();
-    for s in steps {
-        let side = if s["stance"] == "left" { 0 } else { 1 };
-        let (a, b) = (
-            s["start_frame"].as_u64().unwrap() as usize,
-            s["end_frame"].as_u64().unwrap() as usize,
-        );
-        out.add(foot_skate(
-            &tracks[side][a..b],
-            take.skeleton.up,
-            1.0 / take.frame_time,
-            &params,
-        ));
-    }
-    out
-}
-
-fn captured(models: &[MotionModel]) -> CapturedSteps {
-    let mut all = CapturedSteps::default();
-    for m in models {
-        let steps = m.steps.as_ref().unwrap();
-        let files: Vec<PathBuf> = m.source.files.iter().map(PathBuf::from).collect();
-        let c = captured_steps(&files, steps.stance, &steps.kinds, 1.0).unwrap();
-        all.steps += c.steps;
-        all.skate.add(c.skate);
-        all.displacements.extend(c.displacements);
-    }
-    all.displacements.sort_by(f64::total_cmp);
-    all
 }
 
 const PATH: &str = "0,0 0,250 0,500 500,500";
@@ -153,8 +113,8 @@ fn a_walk_with_a_turn_follows_the_path_without_skating_or_jumps() {
         );
     }
     // Foot skating against the captured steps the models were built from.
-    let captured = captured(models);
-    let walk = stance_feet(&take, steps);
+    let captured = common::captured_steps_of(models, 1.0);
+    let walk = common::stance_skate(&take, steps, 1.0);
     let (slide, fast) = (walk.mean_slide(), walk.fast_share());
     let (c_slide, c_fast) = (captured.skate.mean_slide(), captured.skate.fast_share());
     eprintln!(
@@ -193,7 +153,7 @@ fn foot_locked_samples_skate_no_more_than_the_captured_steps() {
         return;
     };
     let (dir, models) = walk_models();
-    let captured = captured(models);
+    let captured = common::captured_steps_of(models, 1.0);
     let out = tempfile::tempdir().unwrap();
     let model = dir.join("walk_leftStance.mamodel");
     for lock in ["on", "off"] {

@@ -13,6 +13,7 @@
 //! # let _ = (bvh, ModelParams::new(Method::Sfpca, 20));
 //! ```
 
+mod affine;
 mod covariance;
 mod em;
 mod file;

@@ -461,6 +461,17 @@ impl MotionModel {
         self.gmm.log_density(latent)
     }
 
+    /// The `percent`-th percentile of the training clips' log-likelihoods (what a synthesized
+    /// clip below it is warned about: the data hardly contain it).
+    pub fn log_likelihood_percentile(&self, percent: usize) -> f64 {
+        let mut ll = self.training_log_likelihoods();
+        ll.sort_by(f64::total_cmp);
+        ll.get(ll.len() * percent.min(100) / 100)
+            .or(ll.last())
+            .copied()
+            .unwrap_or(f64::NEG_INFINITY)
+    }
+
     /// `log P(x)` of every training clip.
     pub fn training_log_likelihoods(&self) -> Vec<f64> {
         self.training_latent

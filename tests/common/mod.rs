@@ -71,3 +71,57 @@ pub fn run_python_check(
     );
     Some(String::from_utf8_lossy(&out.stdout).into_owned())
 }
+
+/// The skate of each step's stance foot over the step's frames (steps as `synthesize --json`
+/// reports them), as the captured steps are measured; `cm` centimetres per file unit.
+pub fn stance_skate(
+    take: &motion_atlas::motion::Take,
+    steps: &[serde_json::Value],
+    cm: f64,
+) -> motion_atlas::analysis::FootSkate {
+    use motion_atlas::analysis::{FootSkate, SkateParams, foot_skate, joint_tracks};
+    use motion_atlas::motion::{Side, find_foot};
+    let params = SkateParams::from_cm_per_unit(cm);
+    let feet: Vec<usize> = [Side::Left, Side::Right]
+        .iter()
+        .map(|s| find_foot(&take.skeleton, *s).unwrap())
+        .collect();
+    let tracks = joint_tracks(take, &feet);
+    let mut out = FootSkate::default();
+    for s in steps {
+        let side = if s["stance"] == "left" { 0 } else { 1 };
+        let (a, b) = (
+            s["start_frame"].as_u64().unwrap() as usize,
+            s["end_frame"].as_u64().unwrap() as usize,
+        );
+        out.add(foot_skate(
+            &tracks[side][a..b],
+            take.skeleton.up,
+            1.0 / take.frame_time,
+            &params,
+        ));
+    }
+    out
+}
+
+/// Skate and frame-to-frame joint displacements of the captured steps the step models were
+/// built from (models without steps are left out); `cm` centimetres per file unit.
+pub fn captured_steps_of(
+    models: &[motion_atlas::stats::MotionModel],
+    cm: f64,
+) -> motion_atlas::analysis::CapturedSteps {
+    use motion_atlas::analysis::{CapturedSteps, captured_steps};
+    let mut all = CapturedSteps::default();
+    for m in models {
+        let Some(steps) = m.steps.as_ref() else {
+            continue;
+        };
+        let files: Vec<PathBuf> = m.source.files.iter().map(PathBuf::from).collect();
+        let c = captured_steps(&files, steps.stance, &steps.kinds, cm).unwrap();
+        all.steps += c.steps;
+        all.skate.add(c.skate);
+        all.displacements.extend(c.displacements);
+    }
+    all.displacements.sort_by(f64::total_cmp);
+    all
+}

@@ -6,7 +6,7 @@
 //! when cancelled or after a second without requests.
 
 use std::sync::mpsc::{Receiver, Sender, channel};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use crate::app::jobs::{Job, JobKind, JobRegistry};
@@ -27,14 +27,42 @@ pub struct LiveSeed {
 #[derive(Default)]
 pub struct LiveWalk {
     seed: Option<LiveSeed>,
-    /// The newest scene not yet taken by the worker.
-    request: Arc<Mutex<Option<Scene>>>,
+    /// The newest scene not yet taken by the worker, and its wake-up.
+    request: Arc<Slot>,
     results: Option<Receiver<Result<Walk, String>>>,
     job: Option<Job<()>>,
 }
 
+/// A request slot: the newest scene, and the condition the worker waits on.
+#[derive(Default)]
+struct Slot {
+    scene: Mutex<Option<Scene>>,
+    ready: Condvar,
+}
+
+impl Slot {
+    fn put(&self, scene: Option<Scene>) {
+        if let Ok(mut slot) = self.scene.lock() {
+            *slot = scene;
+            self.ready.notify_one();
+        }
+    }
+
+    /// The newest scene, waiting up to `wait` for one.
+    fn take(&self, wait: Duration) -> Option<Scene> {
+        let slot = self.scene.lock().ok()?;
+        let (mut slot, _) = self
+            .ready
+            .wait_timeout_while(slot, wait, |s| s.is_none())
+            .ok()?;
+        slot.take()
+    }
+}
+
 /// How long the worker waits for a new request before it ends.
 const IDLE: Duration = Duration::from_secs(1);
+/// How often a waiting worker looks at its cancel flag.
+const CANCEL_CHECK: Duration = Duration::from_millis(50);
 
 impl LiveWalk {
     /// The models and solution a re-solve starts from (after each full solve).
@@ -57,9 +85,7 @@ impl LiveWalk {
         let Some(seed) = &self.seed else {
             return false;
         };
-        if let Ok(mut slot) = self.request.lock() {
-            *slot = Some(scene);
-        }
+        self.request.put(Some(scene));
         if self.job.as_ref().is_some_and(|j| j.is_finished()) {
             self.job = None;
         }
@@ -98,16 +124,14 @@ impl LiveWalk {
         }
         self.job = None;
         self.results = None;
-        if let Ok(mut slot) = self.request.lock() {
-            *slot = None;
-        }
+        self.request.put(None);
     }
 }
 
 /// The worker's loop: prepare the models once, then re-solve each newest request warm.
 fn worker(
     seed: &LiveSeed,
-    request: &Mutex<Option<Scene>>,
+    request: &Slot,
     tx: &Sender<Result<Walk, String>>,
     progress: &dyn Progress,
 ) {
@@ -123,12 +147,10 @@ fn worker(
     let mut solution = seed.solution.clone();
     let mut idle_since = Instant::now();
     while !progress.is_cancelled() {
-        let next = request.lock().ok().and_then(|mut r| r.take());
-        let Some(scene) = next else {
+        let Some(scene) = request.take(CANCEL_CHECK) else {
             if idle_since.elapsed() > IDLE {
                 return;
             }
-            std::thread::sleep(Duration::from_millis(2));
             continue;
         };
         let result = context.solve(&scene, &seed.params, Some(&solution), progress);

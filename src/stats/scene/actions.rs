@@ -5,12 +5,12 @@
 use glam::DVec3;
 
 use super::posed::{
-    self, AffineCurves, PosedGoal, PosedSearch, apex, canonical_time_of_mean_frame, frame_nearest,
-    solve_posed,
+    self, PosedGoal, PosedSearch, apex, canonical_time_of_mean_frame, frame_nearest, solve_posed,
 };
 use super::{ActionReport, BOTH, ReachAt, SceneContext, SceneError, SceneParams};
 use crate::motion::features;
 use crate::progress::Progress;
+use crate::stats::affine::AffineCurves;
 use crate::stats::model::MotionModel;
 use crate::stats::walk::track::{Continuation, Track, join, place, resample};
 use crate::stats::walk::{WalkEnds, WalkError, WalkStep, skeleton_difference};
@@ -165,7 +165,8 @@ impl<'a> SceneContext<'a> {
             }
         };
         let (rotation, offset) = self.placement(from);
-        let curves = AffineCurves::new(model)?;
+        let curves =
+            AffineCurves::new(model).ok_or_else(|| SceneError::NotLinear(model.name.clone()))?;
         let sigma = |cm: f64| {
             let s = self.to_units(cm);
             1.0 / (s * s)
@@ -196,7 +197,7 @@ impl<'a> SceneContext<'a> {
             reach_frame: Some(start + frame_nearest(model, &x, tau)),
         };
         let mut warnings = Vec::new();
-        let unlikely = unlikely_below(model);
+        let unlikely = model.log_likelihood_percentile(1);
         if model.log_likelihood(&x) < unlikely {
             warnings.push(format!(
                 "the reach is unlikely under `{name}`: log-likelihood {:.1}, below {unlikely:.1} \
@@ -267,7 +268,8 @@ impl<'a> SceneContext<'a> {
             };
             return Ok(ActionPart::new(report));
         };
-        let curves = AffineCurves::new(model)?;
+        let curves =
+            AffineCurves::new(model).ok_or_else(|| SceneError::NotLinear(model.name.clone()))?;
         let clip_frames = model.decode(&posed::mixture_mean(model)).num_frames.max(2);
         // One clip played at up to a third of its speed; longer stands chain clips.
         let count = frames.div_ceil(3 * clip_frames).max(1);
@@ -373,11 +375,4 @@ impl ActionPart {
             targets: Vec::new(),
         }
     }
-}
-
-/// The 1st percentile of a model's training log-likelihoods.
-fn unlikely_below(model: &MotionModel) -> f64 {
-    let mut ll = model.training_log_likelihoods();
-    ll.sort_by(f64::total_cmp);
-    ll.get(ll.len() / 100).copied().unwrap_or(f64::NEG_INFINITY)
 }

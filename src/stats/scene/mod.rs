@@ -470,12 +470,8 @@ impl<'a> SceneContext<'a> {
             );
             match &part.action {
                 Action::Walk { .. } => {
-                    let range = report.start_frame..report.end_frame;
-                    let walked = Take {
-                        root_translation: take.root_translation[range].to_vec(),
-                        ..unlocked.clone()
-                    };
-                    let errors = nearest_approaches(&walked, &part.waypoints);
+                    let roots = &take.root_translation[report.start_frame..report.end_frame];
+                    let errors = nearest_approaches(roots, sk.up, &part.waypoints);
                     if let Some(context) = &self.walk {
                         warnings.extend(
                             waypoint_warnings(context, &errors)

@@ -7,101 +7,13 @@
 
 use glam::DVec3;
 
-use super::SceneError;
-use crate::functional::BSplineBasis;
 use crate::motion::{FkScratch, features};
 use crate::stats::StatsError;
+use crate::stats::affine::AffineCurves;
 use crate::stats::model::MotionModel;
 use crate::stats::synthesis::best_starts;
 use crate::stats::temporal::output_times;
 use crate::stats::walk::{minimize_in_box, pullback};
-
-/// A model's spline coefficients as an affine map of its spatial scores: `c0 + W s`, stored
-/// per basis function (K blocks of D, and of D × p).
-pub(crate) struct AffineCurves<'a> {
-    model: &'a MotionModel,
-    basis: BSplineBasis,
-    c0: Vec<f64>,
-    w: Vec<f64>,
-    d: usize,
-    p: usize,
-}
-
-impl<'a> AffineCurves<'a> {
-    pub(crate) fn new(model: &'a MotionModel) -> Result<AffineCurves<'a>, SceneError> {
-        let linear = model
-            .reduction
-            .linear()
-            .ok_or_else(|| SceneError::NotLinear(model.name.clone()))?;
-        let basis = BSplineBasis::new(model.basis_size)
-            .ok_or_else(|| StatsError::BadData(format!("{}: basis size", model.name)))?;
-        let p = linear.dims();
-        let d = linear.feature_dims();
-        let k = model.basis_size;
-        let c0 = linear.back_project(&vec![0.0; p]);
-        let mut w = vec![0.0; k * d * p];
-        for i in 0..p {
-            let mut e = vec![0.0; p];
-            e[i] = 1.0;
-            let c = linear.back_project(&e);
-            for (r, (a, b)) in c.iter().zip(&c0).enumerate() {
-                w[r * p + i] = a - b;
-            }
-        }
-        Ok(AffineCurves {
-            model,
-            basis,
-            c0,
-            w,
-            d,
-            p,
-        })
-    }
-
-    /// The basis span and values at canonical time `tau` (canonical frames).
-    fn weights(&self, tau: f64) -> (usize, Vec<f64>) {
-        let denom = (self.model.frames.max(2) - 1) as f64;
-        let (span, values) = self.basis.nonzero((tau / denom).clamp(0.0, 1.0));
-        (span - 3, values.to_vec())
-    }
-
-    /// The raw (unnormalized) feature row at `tau` for spatial scores `s`.
-    pub(crate) fn row_at(&self, tau: f64, s: &[f64], out: &mut [f64]) {
-        let (first, values) = self.weights(tau);
-        let (d, p) = (self.d, self.p);
-        out.iter_mut().for_each(|v| *v = 0.0);
-        for (r, b) in values.iter().enumerate() {
-            let block = first + r;
-            for (f, o) in out.iter_mut().enumerate() {
-                let row = block * d + f;
-                let lin: f64 = self.w[row * p..(row + 1) * p]
-                    .iter()
-                    .zip(s)
-                    .map(|(a, v)| a * v)
-                    .sum();
-                *o += b * (self.c0[row] + lin);
-            }
-        }
-    }
-
-    /// Adds `(∂row(tau)/∂s)ᵀ g_row` into `out` (length p).
-    pub(crate) fn pullback(&self, tau: f64, g_row: &[f64], out: &mut [f64]) {
-        let (first, values) = self.weights(tau);
-        let (d, p) = (self.d, self.p);
-        for (r, b) in values.iter().enumerate() {
-            let block = first + r;
-            for (f, g) in g_row.iter().enumerate() {
-                if *g == 0.0 {
-                    continue;
-                }
-                let row = block * d + f;
-                for (o, a) in out.iter_mut().zip(&self.w[row * p..(row + 1) * p]) {
-                    *o += b * g * a;
-                }
-            }
-        }
-    }
-}
 
 /// The goal of a posed clip, in its local (root-normalized) frame.
 pub(crate) struct PosedGoal {
@@ -121,10 +33,10 @@ struct PosedEnergy<'a, 'b> {
 impl PosedEnergy<'_, '_> {
     /// `−log P(x) − log P(c | x)` of eq. 8 and (when asked) its gradient.
     fn evaluate(&self, x: &[f64], grad: Option<&mut [f64]>) -> f64 {
-        let model = self.curves.model;
+        let model = self.curves.model();
         let sk = &model.skeleton;
         let nj = sk.num_joints();
-        let (p, d) = (self.curves.p, self.curves.d);
+        let (p, d) = self.curves.dims();
         let s = &x[..p];
         let want_grad = grad.is_some();
         let mut g_x = vec![0.0; x.len()];
@@ -190,7 +102,7 @@ pub(crate) fn solve_posed(
     warm: Option<&[f64]>,
     rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
 ) -> Result<Vec<f64>, StatsError> {
-    let model = curves.model;
+    let model = curves.model();
     let energy = PosedEnergy { curves, goal };
     // Warm: the previous solution and the best component mean (a moved placement can move
     // the target in the clip's frame enough to change basins; both searches are short).
@@ -288,6 +200,12 @@ mod tests {
         let expected = model.curves_at(&coefficients, &[tau]);
         let mut row = vec![0.0; d];
         curves.row_at(tau, &x[..p], &mut row);
+        // The same row as `f0 + J s` (what a walk's steps use).
+        let (f0, jac) = curves.affine_at(tau);
+        for (f, v) in row.iter().enumerate() {
+            let a = f0[f] + (0..p).map(|i| jac[f * p + i] * x[i]).sum::<f64>();
+            assert!((a - v).abs() < 1e-9, "{a} vs {v}");
+        }
         crate::stats::normalize_quaternions(&mut row);
         for (a, b) in row.iter().zip(&expected) {
             assert!((a - b).abs() < 1e-9, "{a} vs {b}");

@@ -232,7 +232,7 @@ pub fn synthesize_walk(
     if params.foot_lock {
         lock_feet(&mut take, &stance, &FootLockParams::default());
     }
-    let waypoint_errors = nearest_approaches(&take, waypoints);
+    let waypoint_errors = nearest_approaches(&take.root_translation, take.skeleton.up, waypoints);
     let mut warnings = walked.warnings;
     warnings.extend(waypoint_warnings(&context, &waypoint_errors));
     let footprints = footprints::footprints(&take, &stance);
@@ -274,13 +274,12 @@ pub fn take_of_rows(
     Ok(take)
 }
 
-/// Per waypoint: the root's nearest ground approach (file units).
-pub fn nearest_approaches(take: &Take, waypoints: &[DVec3]) -> Vec<f64> {
-    let up = take.skeleton.up;
+/// Per waypoint: the nearest ground approach of the root positions `roots` (file units).
+pub fn nearest_approaches(roots: &[DVec3], up: UpAxis, waypoints: &[DVec3]) -> Vec<f64> {
     waypoints
         .iter()
         .map(|w| {
-            take.root_translation
+            roots
                 .iter()
                 .map(|r| up.on_ground(*r - up.on_ground(*w)).length())
                 .fold(f64::INFINITY, f64::min)

@@ -5,12 +5,12 @@
 use glam::DVec3;
 
 use super::{WalkError, WalkParams, signed_angle};
-use crate::functional::BSplineBasis;
 use crate::motion::{FkScratch, frame_error};
 use crate::motion::{
     Side, Skeleton, StepKind, canonical_forward, features, find_upper_leg, heading,
 };
 use crate::stats::StatsError;
+use crate::stats::affine::{Affine, AffineCurves};
 use crate::stats::model::MotionModel;
 use crate::stats::synthesis::best_starts;
 use crate::stats::temporal::output_times;
@@ -38,19 +38,12 @@ pub(super) struct StepModel<'a> {
     pub(super) rest: Option<[Affine; 2]>,
 }
 
-/// Raw features at one canonical time: `f0 + J s`, J is D × p row-major by feature.
-pub(super) type Affine = (Vec<f64>, Vec<f64>);
-
 /// How long a start step begins, and an end step ends, at rest (seconds; the "at rest" test's
 /// 0.25 s with a margin).
 const REST_SECONDS: f64 = 0.3;
 
 impl<'a> StepModel<'a> {
     pub(super) fn new(model: &'a MotionModel) -> Result<StepModel<'a>, WalkError> {
-        let linear = model
-            .reduction
-            .linear()
-            .ok_or_else(|| WalkError::NotLinear(model.name.clone()))?;
         let sk = &model.skeleton;
         let hips = match (
             find_upper_leg(sk, Side::Left),
@@ -59,25 +52,10 @@ impl<'a> StepModel<'a> {
             (Some(l), Some(r)) => [l, r],
             _ => return Err(WalkError::NoHips(model.name.clone())),
         };
-        let basis = BSplineBasis::new(model.basis_size)
-            .ok_or_else(|| StatsError::BadData(format!("{}: basis size", model.name)))?;
-        let p = linear.dims();
-        let d = linear.feature_dims();
-        let affine = |tau: f64| {
-            let mut f0 = vec![0.0; d];
-            model.raw_row_into(&basis, &linear.back_project(&vec![0.0; p]), tau, &mut f0);
-            let mut jac = vec![0.0; d * p];
-            let mut row = vec![0.0; d];
-            for i in 0..p {
-                let mut e = vec![0.0; p];
-                e[i] = 1.0;
-                model.raw_row_into(&basis, &linear.back_project(&e), tau, &mut row);
-                for f in 0..d {
-                    jac[f * p + i] = row[f] - f0[f];
-                }
-            }
-            (f0, jac)
-        };
+        let curves =
+            AffineCurves::new(model).ok_or_else(|| WalkError::NotLinear(model.name.clone()))?;
+        let (_, d) = curves.dims();
+        let affine = |tau: f64| curves.affine_at(tau);
         let first = affine(0.0);
         let last_tau = (model.frames.max(1) - 1) as f64;
         let last = affine(last_tau);
@@ -130,9 +108,7 @@ impl<'a> StepModel<'a> {
         }
         strides.sort_by(f64::total_cmp);
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-        let mut ll = model.training_log_likelihoods();
-        ll.sort_by(f64::total_cmp);
-        let unlikely_below = ll.get(ll.len() / 100).copied().unwrap_or(f64::NEG_INFINITY);
+        let unlikely_below = model.log_likelihood_percentile(1);
         Ok(StepModel {
             model,
             stance: model.steps.as_ref().map(|s| s.stance),
