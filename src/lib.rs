@@ -8,7 +8,8 @@
 //!   writes), [`vector_exp`] (vectorized exponential, log-sum-exp), [`cluster`] (k-means++);
 //! - [`bvh`]: the BVH file format, read and written;
 //! - [`motion`]: skeletons, forward kinematics, rotations, units, segmentation, foot locking;
-//! - [`functional`]: B-spline curves of the motion and its registration (warps);
+//! - [`functional`]: B-spline curves of the motion and its registration (warps); [`export`]:
+//!   takes written as BVH or binary glTF;
 //! - [`database`]: database descriptions, primitives, the prepared-data cache;
 //! - [`reduce`]: FPCA, normalized FPCA, SFPCA, PCA and the DP-BGPLVM;
 //! - [`stats`]: the Gaussian mixture, sampling, constrained synthesis, walks, model files;
@@ -27,6 +28,7 @@ pub mod cli;
 pub mod cluster;
 pub mod database;
 pub mod demo;
+pub mod export;
 pub mod fsio;
 pub mod functional;
 pub mod fuzzing;

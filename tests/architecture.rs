@@ -22,8 +22,8 @@ const LEVELS: &[&[&str]] = &[
     &["bvh"],
     // Skeletons, forward kinematics, rotations, segmentation.
     &["motion"],
-    // Splines, registration (warps).
-    &["functional"],
+    // Splines, registration (warps); takes written as BVH or glTF.
+    &["functional", "export"],
     // Database descriptions, primitives, the cache.
     &["database"],
     // FPCA, normalized FPCA, SFPCA, PCA, the DP-BGPLVM.

@@ -374,3 +374,87 @@ fn a_joint_name_table_in_the_database_lets_renamed_rigs_share_a_primitive() {
     let db = build(&text("\n[joint_names]\nTorso = \"Spine\"\n")).unwrap();
     assert_eq!(db.primitives[0].num_clips(), 2);
 }
+
+/// A take at `every`-th frame of `source` (plain decimation: the frame time grows by `every`).
+fn decimated(source: &Path, out: &Path, every: usize) {
+    let mut bvh = motion_atlas::bvh::Bvh::from_path(source).unwrap();
+    let c = bvh.num_channels;
+    let frames: Vec<usize> = (0..bvh.frames).step_by(every).collect();
+    bvh.values = frames
+        .iter()
+        .flat_map(|&f| bvh.values[f * c..(f + 1) * c].to_vec())
+        .collect();
+    bvh.frames = frames.len();
+    bvh.frame_time *= every as f64;
+    std::fs::write(out, bvh.to_bvh_string()).unwrap();
+}
+
+#[test]
+fn one_take_at_120_and_at_30_fps_gives_steps_of_one_duration_in_one_primitive() {
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let source = shared.join("mocap/pfnn-edinburgh/NewCaptures10_000.bvh");
+    std::fs::copy(&source, tmp.path().join("a_120fps.bvh")).unwrap();
+    decimated(&source, &tmp.path().join("b_30fps.bvh"), 4);
+    let folder = build_folder(
+        &[tmp.path().to_path_buf()],
+        &FolderParams {
+            rule: Rule::Steps,
+            ..FolderParams::default()
+        },
+        &NoProgress,
+    )
+    .unwrap();
+    assert_eq!(folder.report.scan.groups.len(), 1, "one skeleton group");
+    let group = &folder.report.scan.groups[0];
+    let rates: Vec<i64> = group.file_fps.iter().map(|f| f.round() as i64).collect();
+    assert_eq!(rates, [120, 30]);
+    assert!(
+        (group.fps - 120.0).abs() < 0.01,
+        "the group's rate {}",
+        group.fps
+    );
+    let p = folder
+        .db
+        .primitives
+        .iter()
+        .find(|p| p.name == "walk_leftStance")
+        .expect("walk_leftStance");
+    assert!((1.0 / p.frame_time - 120.0).abs() < 0.01);
+    let (a, b): (Vec<_>, Vec<_>) = p.clips.iter().partition(|c| c.source.contains("a_120fps"));
+    assert!(
+        a.len() >= 5 && b.len() >= 5,
+        "{} and {} clips",
+        a.len(),
+        b.len()
+    );
+    let seconds = |frames: usize| frames as f64 * p.frame_time;
+    let frame_30 = 1.0 / 30.0;
+    let mut matched = 0;
+    let mut worst: f64 = 0.0;
+    for cb in &b {
+        let Some(ca) = a
+            .iter()
+            .min_by_key(|ca| ca.start.abs_diff(cb.start))
+            .filter(|ca| seconds(ca.start.abs_diff(cb.start)) <= frame_30)
+        else {
+            continue;
+        };
+        matched += 1;
+        worst = worst.max((seconds(ca.end - ca.start) - seconds(cb.end - cb.start)).abs());
+    }
+    eprintln!(
+        "{matched} of {} steps of the 30 fps copy start within a frame of the 120 fps take's; \
+         largest duration difference {:.4} s",
+        b.len(),
+        worst
+    );
+    assert!(
+        matched * 10 >= b.len() * 9,
+        "{matched} of {} steps matched",
+        b.len()
+    );
+    assert!(worst <= frame_30 + 1e-9, "durations differ by {worst} s");
+}

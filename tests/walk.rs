@@ -206,6 +206,164 @@ fn foot_locked_samples_skate_no_more_than_the_captured_steps() {
 }
 
 #[test]
+fn a_walk_on_the_cmu_rig_as_glb_is_valid_gltf_with_our_poses() {
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let (dir, _) = walk_models();
+    let character = shared.join("mocap/cmu-bvh11/131_01.bvh");
+    let out = tempfile::tempdir().unwrap();
+    let (glb, bvh) = (out.path().join("walk.glb"), out.path().join("walk.bvh"));
+    for file in [&glb, &bvh] {
+        let run = cli(&[
+            "synthesize".as_ref(),
+            dir.as_os_str(),
+            "--path".as_ref(),
+            PATH.as_ref(),
+            "--character".as_ref(),
+            character.as_os_str(),
+            "--out".as_ref(),
+            file.as_os_str(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+    common::assert_valid_gltf(&[&glb]);
+    // The same walk as BVH on the same rig: its FK is what the glTF nodes must give.
+    let take = Take::from_bvh(&Bvh::from_path(&bvh).unwrap()).unwrap();
+    let rig = Take::from_bvh(&Bvh::from_path(&character).unwrap()).unwrap();
+    assert_eq!(take.skeleton.num_joints(), rig.skeleton.num_joints());
+    let metres = rig.skeleton.units.cm_per_unit().unwrap() / 100.0;
+    let poses = common::GlbPoses::read(&glb);
+    assert_eq!(poses.frames, take.num_frames());
+    let names: Vec<&str> = take
+        .skeleton
+        .joints
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect();
+    assert_eq!(poses.names, names);
+    let n = take.num_frames();
+    let mut worst: f64 = 0.0;
+    for f in [0, n / 2, n - 1] {
+        let ours = take.positions(f);
+        for (a, b) in ours.iter().zip(poses.positions(f)) {
+            worst = worst.max((*a * metres).distance(b));
+        }
+    }
+    eprintln!(
+        "glTF joints vs BVH FK: largest difference {:.4} cm",
+        worst * 100.0
+    );
+    assert!(worst < 0.001, "{worst} m");
+    // Blender's importer: bone heads at the first, middle and last frame (its Z-up axes are
+    // glTF's (x, -z, y)).
+    let fps = (1.0 / take.frame_time).round() as u32;
+    let frames = [0, n / 2, n - 1];
+    if let Some(heads) = common::blender_bone_heads(&glb, fps, &frames) {
+        let mut worst: f64 = 0.0;
+        for f in frames {
+            let ours = take.positions(f);
+            for (joint, p) in take.skeleton.joints.iter().zip(ours) {
+                let h = &heads[f.to_string()][&joint.name];
+                let h: Vec<f64> = h
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|v| v.as_f64().unwrap())
+                    .collect();
+                let p = p * metres;
+                worst = worst.max(glam::DVec3::new(h[0], h[2], -h[1]).distance(p));
+            }
+        }
+        eprintln!(
+            "Blender's bone heads vs our FK: largest difference {:.4} cm",
+            worst * 100.0
+        );
+        assert!(worst < 0.001, "{} cm", worst * 100.0);
+    }
+}
+
+#[test]
+fn a_sample_at_60_fps_has_twice_the_frames_of_one_at_30_and_the_same_duration() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let (dir, models) = walk_models();
+    let model = dir.join(format!("{}.mamodel", models[0].name));
+    let out = tempfile::tempdir().unwrap();
+    let mut takes = Vec::new();
+    for (fps, format) in [("30", "bvh"), ("60", "bvh"), ("60", "glb")] {
+        let folder = out.path().join(format!("{fps}-{format}"));
+        let run = cli(&[
+            "sample".as_ref(),
+            model.as_os_str(),
+            "--out".as_ref(),
+            folder.as_os_str(),
+            "--fps".as_ref(),
+            fps.as_ref(),
+            "--format".as_ref(),
+            format.as_ref(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let file = std::fs::read_dir(&folder)
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap()
+            .path();
+        if format == "glb" {
+            common::assert_valid_gltf(&[&file]);
+            assert_eq!(
+                common::GlbPoses::read(&file).frames,
+                takes.last().map_or(0, Take::num_frames)
+            );
+        } else {
+            takes.push(read_take(&file));
+        }
+    }
+    let (a, b) = (&takes[0], &takes[1]);
+    assert!((a.frame_time - 1.0 / 30.0).abs() < 1e-6 && (b.frame_time - 1.0 / 60.0).abs() < 1e-6);
+    assert_eq!(
+        b.num_frames(),
+        2 * a.num_frames() - 1,
+        "frames at 60 and at 30 fps"
+    );
+    let duration = |t: &Take| (t.num_frames() - 1) as f64 * t.frame_time;
+    assert!(
+        (duration(a) - duration(b)).abs() < 1e-4,
+        "{} s and {} s",
+        duration(a),
+        duration(b)
+    );
+    // Every other frame at 60 fps is a frame at 30 fps.
+    for f in 0..a.num_frames() {
+        let d = (a.root_translation[f] - b.root_translation[2 * f]).length();
+        assert!(d < 1e-3, "frame {f}: {d}");
+    }
+    // A rate of zero is refused before anything is written.
+    let bad = out.path().join("zero");
+    let run = cli(&[
+        "sample".as_ref(),
+        model.as_os_str(),
+        "--out".as_ref(),
+        bad.as_os_str(),
+        "--fps".as_ref(),
+        "0".as_ref(),
+    ]);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success() && err.contains("--fps 0"), "{err}");
+    assert!(!bad.exists());
+}
+
+#[test]
 fn synthesize_rejects_bad_input_and_leaves_no_file() {
     let Some(_) = common::shared_dir() else {
         return;
@@ -225,6 +383,14 @@ fn synthesize_rejects_bad_input_and_leaves_no_file() {
     };
     fail(&["--path", "0,0 0,abc"], "waypoint 2 `0,abc`: expected X,Z");
     fail(&["--path", "0,0"], "at least 2 waypoints");
+    fail(
+        &["--path", "0,0 0,500", "--fps", "0"],
+        "--fps 0: expected a positive number",
+    );
+    fail(
+        &["--path", "0,0 0,500", "--fps", "-30"],
+        "--fps -30: expected a positive number",
+    );
     fail(
         &["--path", "0,0 0,0 5,5"],
         "waypoints 0 and 1 are the same point",

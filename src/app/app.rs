@@ -71,6 +71,18 @@ impl MotionAtlasApp {
                 if ui.button("Open the demo").clicked() {
                     out.push(Command::Open(DataSource::Demo));
                 }
+                ui.separator();
+                panels::dialog_buttons(ui, &[("Character…", DialogAction::OpenCharacter)], out);
+                if let Some((path, _)) = state.files().character() {
+                    let name = path.file_name().unwrap_or_default().to_string_lossy();
+                    if ui
+                        .button(format!("Clear the character ({name})"))
+                        .on_hover_text("exports go back to the captures' skeleton")
+                        .clicked()
+                    {
+                        out.push(Command::ClearCharacter);
+                    }
+                }
                 ui.menu_button("Recent", |ui| {
                     for p in state.files().recent() {
                         if ui.button(p.display().to_string()).clicked() {

@@ -18,6 +18,7 @@ pub enum DialogAction {
     ExportWalk,
     SaveModel,
     LoadModel,
+    OpenCharacter,
 }
 
 /// Opens the dialog for `action`; the job yields the chosen paths (empty if cancelled).
@@ -43,14 +44,21 @@ pub fn open(action: DialogAction, jobs: &JobRegistry) -> Job<Vec<PathBuf>> {
                 .save_file()
                 .into_iter()
                 .collect(),
+            DialogAction::OpenCharacter => d
+                .add_filter("character (BVH)", &["bvh"])
+                .pick_file()
+                .into_iter()
+                .collect(),
             DialogAction::ExportSample => d
                 .add_filter("BVH", &["bvh"])
+                .add_filter("glTF binary", &["glb"])
                 .set_file_name("sample.bvh")
                 .save_file()
                 .into_iter()
                 .collect(),
             DialogAction::ExportWalk => d
                 .add_filter("BVH", &["bvh"])
+                .add_filter("glTF binary", &["glb"])
                 .set_file_name("walk.bvh")
                 .save_file()
                 .into_iter()

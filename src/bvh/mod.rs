@@ -147,6 +147,29 @@ impl Bvh {
         })
     }
 
+    /// The `Frame Time:` of a file, read from its header only (the hierarchy and the two motion
+    /// header lines), without parsing the motion; `None` when the file cannot be read or has
+    /// no valid frame time (the full parse then says why).
+    pub fn frame_time_in_header(path: impl AsRef<Path>) -> Option<f64> {
+        use std::io::BufRead;
+        let file = std::fs::File::open(path).ok()?;
+        for line in std::io::BufReader::new(file).lines() {
+            let line = line.ok()?;
+            let t = line.trim();
+            if let Some(v) = t
+                .strip_prefix("Frame Time:")
+                .or_else(|| t.strip_prefix("Frame time:"))
+            {
+                return v
+                    .trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite() && *v > 0.0);
+            }
+        }
+        None
+    }
+
     pub fn num_frames(&self) -> usize {
         self.frames
     }

@@ -220,6 +220,24 @@ pub enum BenchWhat {
         #[arg(long, default_value_t = 0.2)]
         test_fraction: f64,
     },
+    /// Retargeting a take onto other rigs (ms per take and µs per frame, with and without
+    /// the foot pins) and writing the result as BVH and as `.glb` (ms per file).
+    Retarget {
+        /// The take to retarget.
+        #[arg(
+            default_value = "../shared/mocap/bandai-namco/dataset-2/data/dataset-2_walk_normal_001.bvh"
+        )]
+        take: PathBuf,
+        /// The characters (default: the CMU, iClone and pymo rigs of `../shared/mocap`).
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "../shared/mocap/cmu-bvh11/131_01.bvh,../shared/mocap/cmu-iclone/002_01.bvh,../shared/mocap/pymo/AV_8Walk_Meredith_HVHA_Rep1.bvh"
+        )]
+        characters: Vec<PathBuf>,
+        #[arg(long, default_value_t = 20)]
+        repeat: usize,
+    },
     /// Constrained synthesis time and accuracy, targets = training clips' end positions.
     Synthesis {
         #[arg(default_value = "assets/bandai-reach.toml")]
@@ -313,6 +331,11 @@ pub fn run(args: &BenchArgs) -> CliResult {
             dims,
             repeat,
         } => super::bench_walk::bench_walk(db, models.as_deref(), *dims, *repeat),
+        BenchWhat::Retarget {
+            take,
+            characters,
+            repeat,
+        } => super::bench_retarget::bench_retarget(take, characters, *repeat),
         BenchWhat::Scene { source, repeat } => {
             super::bench_scene::bench_scene(source.as_deref(), *repeat)
         }

@@ -4,12 +4,14 @@
 mod bench;
 mod bench_bounded;
 mod bench_model;
+mod bench_retarget;
 mod bench_robustness;
 mod bench_scene;
 mod bench_walk;
 mod database;
 mod evaluate;
 mod evaluate_npz;
+mod export;
 mod gplvm;
 mod info;
 mod latent;
@@ -18,6 +20,7 @@ mod npz;
 mod paper_scale;
 mod positions;
 mod reduction_args;
+mod retarget;
 mod segment;
 mod walk;
 
@@ -57,6 +60,8 @@ pub enum Command {
     Sample(model::SampleArgs),
     /// A walk along a ground path from the stance-step models of a folder, as one BVH.
     Synthesize(walk::SynthesizeArgs),
+    /// Move a take onto another rig (the animator's character), as BVH or glTF.
+    Retarget(retarget::RetargetArgs),
     /// Write the built-in demo database (procedural BVH files + demo.toml) into a folder.
     Demo(DemoArgs),
     /// Open the desktop explorer on a database (TOML), a folder or BVH files, or a model file (default: the demo).
@@ -84,6 +89,7 @@ pub fn main() -> ExitCode {
         Some(Command::Build(args)) => model::build(&args),
         Some(Command::Sample(args)) => model::sample(&args),
         Some(Command::Synthesize(args)) => walk::run(&args),
+        Some(Command::Retarget(args)) => retarget::run(&args),
         Some(Command::Bench(args)) => bench::run(&args),
     };
     match result {

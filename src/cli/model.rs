@@ -220,6 +220,13 @@ pub struct SampleArgs {
     /// Pin the stance foot (and any contact found on the clip) with two-bone IK.
     #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set)]
     pub foot_lock: bool,
+    /// The files' format.
+    #[arg(long, default_value = "bvh", value_parser = ["bvh", "glb"])]
+    pub format: String,
+    #[command(flatten)]
+    pub character: super::export::CharacterOption,
+    #[command(flatten)]
+    pub output: super::export::OutputArgs,
 }
 
 /// `on` / `off`.
@@ -253,6 +260,8 @@ pub fn sample(args: &SampleArgs) -> CliResult {
                 .into(),
         );
     }
+    args.output.check()?;
+    let character = args.character.load()?;
     let model = load_model(&args.model)?;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     if let Some(c) = args.component
@@ -309,17 +318,20 @@ pub fn sample(args: &SampleArgs) -> CliResult {
             let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
             (model.sample(&mut rng, args.component), String::new())
         };
-        let path = args.out.join(format!("{}_{seed}.bvh", model.name));
+        let path = args
+            .out
+            .join(format!("{}_{seed}.{}", model.name, args.format));
         let take = if args.foot_lock {
             model.foot_locked_take(&clip)
         } else {
             model.to_take(&clip)
         };
-        crate::stats::write_take(&take, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let take = super::export::on_character(take, character.as_ref())?;
+        let written = super::export::write_output(&take, &path, &args.output)?;
         println!(
             "wrote {}: {} frames, component {}, log-likelihood {:.3} {extra}",
             path.display(),
-            clip.num_frames,
+            written.num_frames(),
             clip.component.map_or("-".to_string(), |c| c.to_string()),
             model.log_likelihood(&clip.latent),
         );

@@ -10,7 +10,7 @@ use super::model::parse_on_off;
 use crate::motion::UpAxis;
 use crate::stats::{
     MODEL_EXTENSION, MotionModel, Scene, SceneModels, SceneParams, Shot, WalkModels, WalkParams,
-    ground_point, load_model, synthesize_scene, write_take,
+    ground_point, load_model, synthesize_scene,
 };
 
 #[derive(clap::Args, Debug)]
@@ -32,7 +32,7 @@ pub struct SynthesizeArgs {
     /// `joint`, `target = [x, y, z]`, `at = "apex"` or seconds) and `stand = SECONDS`.
     #[arg(long)]
     pub scene: Option<PathBuf>,
-    /// The BVH file to write.
+    /// The file to write: `.bvh`, or `.glb` (binary glTF 2.0).
     #[arg(long)]
     pub out: PathBuf,
     /// Primitives to alternate (default: the folder's left / right stance cycle steps).
@@ -46,6 +46,10 @@ pub struct SynthesizeArgs {
     /// Print steps, errors, frames and time as JSON.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub character: super::export::CharacterOption,
+    #[command(flatten)]
+    pub output: super::export::OutputArgs,
 }
 
 /// Parses `"X,Z X,Z …"` into ground points of `up`.
@@ -159,6 +163,8 @@ pub fn shot_json(shot: &Shot) -> serde_json::Value {
 }
 
 pub fn run(args: &SynthesizeArgs) -> CliResult {
+    args.output.check()?;
+    let character = args.character.load()?;
     let models = load_models(&args.models)?;
     let all: Vec<&MotionModel> = models.iter().map(|(_, m)| m).collect();
     let skeleton = &all[0].skeleton;
@@ -201,17 +207,21 @@ pub fn run(args: &SynthesizeArgs) -> CliResult {
     for w in &shot.warnings {
         eprintln!("warning: {w}");
     }
-    write_take(&shot.take, &args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let take = super::export::on_character(shot.take.clone(), character.as_ref())?;
+    let written = super::export::write_output(&take, &args.out, &args.output)?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&shot_json(&shot))?);
+        let mut json = shot_json(&shot);
+        json["written_frames"] = written.num_frames().into();
+        json["fps"] = (1.0 / written.frame_time).into();
+        println!("{}", serde_json::to_string_pretty(&json)?);
     } else {
         println!(
             "wrote {}: {} actions, {} steps, {} frames ({:.1} s of motion) in {:.3} s; largest waypoint error {:.2} file units",
             args.out.display(),
             shot.actions.len(),
             shot.steps.len(),
-            shot.take.num_frames(),
-            shot.take.num_frames() as f64 * shot.take.frame_time,
+            written.num_frames(),
+            written.num_frames() as f64 * written.frame_time,
             shot.seconds,
             shot.waypoint_errors.iter().fold(0.0f64, |a, b| a.max(*b))
         );

@@ -290,6 +290,32 @@ fn load_take(path: &Path, p: &PrimitiveConfig) -> Result<Take, DatabaseError> {
     Ok(take)
 }
 
+/// A take resampled to the database's rate (when it has another), with its annotated frame
+/// ranges moved to the new frames; durations in seconds are kept.
+fn at_rate(
+    take: Take,
+    fps: Option<f64>,
+    segments: &Option<Vec<Segment>>,
+) -> (Take, Option<Vec<Segment>>) {
+    let Some(fps) = fps.filter(|f| (f - take.fps()).abs() > 1e-6 * f) else {
+        return (take, segments.clone());
+    };
+    let ratio = fps / take.fps();
+    let Ok(resampled) = take.resampled(fps) else {
+        return (take, segments.clone());
+    };
+    let moved = segments.as_ref().map(|list| {
+        list.iter()
+            .map(|s| Segment {
+                start: (s.start as f64 * ratio).round() as usize,
+                end: (s.end as f64 * ratio).round() as usize,
+                ..s.clone()
+            })
+            .collect()
+    });
+    (resampled, moved)
+}
+
 /// Cuts one take into (start, end, name) ranges.
 fn cut(
     take: &Take,
@@ -375,6 +401,10 @@ pub fn build_primitive(
     let started = Instant::now();
     let sources = sources(config, p)?;
     let total = sources.len();
+    let fps = match p.fps {
+        Some(f) => Some(f),
+        None => config.target_fps()?,
+    };
     let done = std::sync::atomic::AtomicUsize::new(0);
     progress.report(&format!("{}: reading", p.name), 0, total);
     // 1. Load and cut, in parallel.
@@ -384,7 +414,8 @@ pub fn build_primitive(
             if progress.is_cancelled() {
                 return Err(DatabaseError::Cancelled);
             }
-            let take = load_take(path, p)?;
+            let (take, segments) = at_rate(load_take(path, p)?, fps, segments);
+            let segments = &segments;
             let ranges = cut(&take, path, p, segments)?;
             let mut out = Vec::new();
             if p.mirror {

@@ -9,12 +9,12 @@ use std::path::{Path, PathBuf};
 use xxhash_rust::xxh3::Xxh3;
 
 use super::build::{PreparedDatabase, build_database};
-use super::config::{DatabaseConfig, Rule, relative};
+use super::config::DatabaseConfig;
 use super::{DatabaseError, Progress};
 
 const MAGIC: &[u8; 4] = b"MADB";
 /// Bumped whenever the prepared data or the way it is computed changes.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 
 /// Whether the cache was used.
 #[derive(Clone, Debug)]
@@ -57,31 +57,7 @@ fn fingerprint(config: &DatabaseConfig) -> Result<u64, DatabaseError> {
     let mut h = Xxh3::new();
     h.update(&FORMAT_VERSION.to_le_bytes());
     field(&mut h, config.text.as_bytes());
-    let mut files: Vec<PathBuf> = Vec::new();
-    for p in &config.primitives {
-        if p.rule == Rule::Segments {
-            for f in p.segments.iter().chain(&p.annotations) {
-                files.push(relative(&config.base_dir, f));
-            }
-            // The annotated BVH files are listed inside; hash them too.
-            for s in p
-                .segments
-                .iter()
-                .map(|f| super::read_segments_csv(&relative(&config.base_dir, f)))
-                .chain(
-                    p.annotations
-                        .iter()
-                        .map(|f| super::read_annotations(&relative(&config.base_dir, f))),
-                )
-            {
-                files.extend(s?.into_iter().map(|s| s.file));
-            }
-        } else {
-            files.extend(config.resolve_files(p)?);
-        }
-    }
-    files.sort();
-    files.dedup();
+    let files = config.source_files()?;
     for f in files {
         let meta = std::fs::metadata(&f).map_err(|source| DatabaseError::Io {
             path: f.clone(),

@@ -126,6 +126,9 @@ pub struct PrimitiveConfig {
     /// are named `…~mirror`, and a scarce kind of step then counts for both stance sides.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub mirror: bool,
+    /// The frame rate this primitive's takes are resampled to (default: the database's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fps: Option<f64>,
 }
 
 /// A parsed database description, with the folder its paths are relative to.
@@ -138,6 +141,10 @@ pub struct DatabaseConfig {
     /// `[joint_names]` then `"pelvis" = "Hips"` lines.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub joint_names: std::collections::BTreeMap<String, String>,
+    /// The frame rate every take is resampled to before cutting (default: the most common
+    /// rate among the database's files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fps: Option<f64>,
     #[serde(rename = "primitive", default)]
     pub primitives: Vec<PrimitiveConfig>,
     #[serde(skip)]
@@ -179,7 +186,22 @@ impl DatabaseConfig {
         if config.primitives.is_empty() {
             return Err(err("no [[primitive]] tables".into()));
         }
+        if let Some(fps) = config.fps
+            && !(fps.is_finite() && fps > 0.0)
+        {
+            return Err(err(format!(
+                "fps = {fps}: expected a positive number of frames per second"
+            )));
+        }
         for (i, p) in config.primitives.iter().enumerate() {
+            if let Some(fps) = p.fps
+                && !(fps.is_finite() && fps > 0.0)
+            {
+                return Err(err(format!(
+                    "primitive `{}`: fps = {fps}: expected a positive number of frames per second",
+                    p.name
+                )));
+            }
             if config.primitives[..i].iter().any(|q| q.name == p.name) {
                 return Err(err(format!("primitive `{}` is defined twice", p.name)));
             }
@@ -268,6 +290,61 @@ impl DatabaseConfig {
 
     pub fn primitive(&self, name: &str) -> Option<&PrimitiveConfig> {
         self.primitives.iter().find(|p| p.name == name)
+    }
+
+    /// Every BVH file the database reads (and the annotation files of `segments` primitives),
+    /// sorted, deduplicated.
+    pub fn source_files(&self) -> Result<Vec<PathBuf>, DatabaseError> {
+        let mut files: Vec<PathBuf> = Vec::new();
+        for p in &self.primitives {
+            if p.rule == Rule::Segments {
+                for f in p.segments.iter().chain(&p.annotations) {
+                    files.push(relative(&self.base_dir, f));
+                }
+                // The annotated BVH files are listed inside.
+                for s in p
+                    .segments
+                    .iter()
+                    .map(|f| super::read_segments_csv(&relative(&self.base_dir, f)))
+                    .chain(
+                        p.annotations
+                            .iter()
+                            .map(|f| super::read_annotations(&relative(&self.base_dir, f))),
+                    )
+                {
+                    files.extend(s?.into_iter().map(|s| s.file));
+                }
+            } else {
+                files.extend(self.resolve_files(p)?);
+            }
+        }
+        files.sort();
+        files.dedup();
+        Ok(files)
+    }
+
+    /// The rate every take is resampled to: `fps`, else the most common rate among the
+    /// database's BVH files (read from their headers; ties go to the higher rate).
+    pub fn target_fps(&self) -> Result<Option<f64>, DatabaseError> {
+        if self.fps.is_some() {
+            return Ok(self.fps);
+        }
+        let mut votes: Vec<(i64, usize, f64)> = Vec::new();
+        for f in self.source_files()? {
+            let Some(t) = crate::bvh::Bvh::frame_time_in_header(&f) else {
+                continue;
+            };
+            // Rates within 0.01 fps are one rate.
+            let key = (100.0 / t).round() as i64;
+            match votes.iter_mut().find(|v| v.0 == key) {
+                Some(v) => v.1 += 1,
+                None => votes.push((key, 1, 1.0 / t)),
+            }
+        }
+        Ok(votes
+            .iter()
+            .max_by(|a, b| a.1.cmp(&b.1).then(a.0.cmp(&b.0)))
+            .map(|v| v.2))
     }
 
     /// Expands a primitive's glob patterns (sorted, deduplicated).

@@ -69,6 +69,10 @@ pub struct SkeletonGroup {
     /// The naming family recognized in the first file (`bandai`, `cmu-asf`, …).
     pub family: String,
     pub files: Vec<PathBuf>,
+    /// Each file's own frame rate.
+    pub file_fps: Vec<f64>,
+    /// The rate every take of the group is resampled to: the most common among its files.
+    pub fps: f64,
 }
 
 /// A file that is in no group, and why.
@@ -170,6 +174,7 @@ struct Scanned {
     family: &'static str,
     feet: bool,
     frames: usize,
+    fps: f64,
 }
 
 /// Why a file is left out of the scan.
@@ -205,6 +210,7 @@ fn scan_one(path: &Path, names: &NameMap) -> Result<Scanned, ScanError> {
         family: crate::motion::NameFamily::detect(&raw).name(),
         feet: find_foot(sk, Side::Left).is_some() && find_foot(sk, Side::Right).is_some(),
         frames: take.num_frames(),
+        fps: take.fps(),
     })
 }
 
@@ -285,6 +291,8 @@ pub fn scan_files(
                 units: s.units,
                 family: s.family.to_string(),
                 files: vec![file],
+                file_fps: vec![s.fps],
+                fps: s.fps,
             });
             continue;
         };
@@ -303,9 +311,26 @@ pub fn scan_files(
             continue;
         }
         group.files.push(file);
+        group.file_fps.push(s.fps);
+    }
+    for g in &mut scan.groups {
+        g.fps = most_common_rate(&g.file_fps);
     }
     name_groups(&mut scan.groups, &root);
     Ok(scan)
+}
+
+/// The most common of some frame rates (rates within 0.01 fps are one; ties go to the higher).
+fn most_common_rate(rates: &[f64]) -> f64 {
+    let key = |r: f64| (r * 100.0).round() as i64;
+    rates
+        .iter()
+        .copied()
+        .max_by(|a, b| {
+            let count = |r: f64| rates.iter().filter(|x| key(**x) == key(r)).count();
+            count(*a).cmp(&count(*b)).then(key(*a).cmp(&key(*b)))
+        })
+        .unwrap_or(30.0)
 }
 
 /// Names the groups by the stable rule of the module documentation.
@@ -419,8 +444,9 @@ impl FolderScan {
             .join(", ");
         for (name, steps) in primitive_names(params.rule) {
             text.push_str(&format!(
-                "\n[[primitive]]\nname = {:?}\nfiles = [{files}]\n",
-                format!("{prefix}{name}")
+                "\n[[primitive]]\nname = {:?}\nfiles = [{files}]\nfps = {:?}\n",
+                format!("{prefix}{name}"),
+                g.fps
             ));
             match steps {
                 FolderCut::Steps(side, direction, kind) => {

@@ -131,17 +131,7 @@ pub fn lock_planted_feet(
         [vec![(0.0, DVec3::ZERO); n], vec![(0.0, DVec3::ZERO); n]];
     // Per foot and frame: (weight, pinned height) where both feet carry the body.
     let mut heights: [Vec<(f64, f64)>; 2] = [vec![(0.0, 0.0); n], vec![(0.0, 0.0); n]];
-    let weight_near = |f: usize, a: usize, b: usize| {
-        if f >= a && f < b {
-            1.0
-        } else if f < a && a - f <= blend {
-            smoothstep(1.0 - (a - f) as f64 / (blend + 1) as f64)
-        } else if f >= b && f + 1 - b <= blend {
-            smoothstep(1.0 - (f + 1 - b) as f64 / (blend + 1) as f64)
-        } else {
-            0.0
-        }
-    };
+    let weight_near = |f: usize, a: usize, b: usize| blend_weight(f, (a, b), blend);
     for side in 0..2 {
         let mut on = vec![false; n];
         if let Some(seg) = &detected {
@@ -218,6 +208,20 @@ pub fn lock_planted_feet(
 /// The percentile of the ankle heights taken as the floor.
 const FLOOR_PERCENT: usize = 2;
 
+/// The weight of a lock over `a..b` on frame `f`: 1 inside, easing to 0 over `blend` frames
+/// before and after.
+pub(crate) fn blend_weight(f: usize, (a, b): (usize, usize), blend: usize) -> f64 {
+    if f >= a && f < b {
+        1.0
+    } else if f < a && a - f <= blend {
+        smoothstep(1.0 - (a - f) as f64 / (blend + 1) as f64)
+    } else if f >= b && f + 1 - b <= blend {
+        smoothstep(1.0 - (f + 1 - b) as f64 / (blend + 1) as f64)
+    } else {
+        0.0
+    }
+}
+
 fn smoothstep(t: f64) -> f64 {
     let t = t.clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
@@ -226,7 +230,7 @@ fn smoothstep(t: f64) -> f64 {
 /// Two-bone IK on one frame: bends the knee in its current plane so the hip–ankle distance
 /// is the goal's, swings the hip onto the goal, and keeps the ankle's world orientation.
 /// Updates the local rotations of hip, knee and ankle; returns the bend-plane normal used.
-fn two_bone_ik(
+pub(crate) fn two_bone_ik(
     sk: &Skeleton,
     leg: Leg,
     pose: &Pose,

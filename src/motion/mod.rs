@@ -24,6 +24,8 @@ mod mirror;
 mod name_map;
 mod names;
 mod normalize;
+mod resample;
+pub mod retarget;
 mod rotation;
 mod segment;
 mod skeleton;
@@ -44,6 +46,7 @@ pub use mirror::{MirrorError, mirrored, partners};
 pub use name_map::{NameFamily, NameMap};
 pub use names::{Side, find_foot, find_hand, find_upper_leg, joint_side, words};
 pub use normalize::{Placement, canonical_forward, heading, normalize_root};
+pub use resample::ResampleError;
 pub use rotation::{RotationOrder, euler_to_quat, quat_to_euler};
 pub use segment::{
     FootContacts, SegmentError, Segmentation, foot_contacts, segment_steps, track_speeds,

@@ -516,32 +516,21 @@ impl MotionModel {
     }
 }
 
-/// Writes a take as BVH (ZXY rotations, atomically); refuses non-finite values (in the take or
-/// in the Euler angles made from it), so no file with `NaN` or `inf` is ever written.
+/// Writes a take as BVH or `.glb` by the path's extension (atomically); refuses non-finite
+/// values, so no file with `NaN` or `inf` is ever written.
 pub fn write_take(take: &Take, path: &std::path::Path) -> std::io::Result<()> {
-    let bytes = take_bvh_bytes(take)?;
-    crate::fsio::write_atomic(path, &bytes)
+    crate::export::write_take(take, path, &crate::export::ExportOptions::default()).map_err(|e| {
+        match e {
+            crate::export::ExportError::Io { source, .. } => source,
+            other => std::io::Error::new(std::io::ErrorKind::InvalidData, other.to_string()),
+        }
+    })
 }
 
 /// A take as BVH text (ZXY rotations), refused with `InvalidData` when any value is
 /// non-finite: nothing non-finite ever reaches a BVH file.
 pub fn take_bvh_bytes(take: &Take) -> std::io::Result<Vec<u8>> {
-    let bvh = take.to_bvh(crate::motion::RotationOrder::ZXY);
-    let finite = bvh.values.iter().all(|v| v.is_finite())
-        && bvh
-            .nodes
-            .iter()
-            .all(|n| n.offset.iter().all(|v| v.is_finite()))
-        && bvh.frame_time.is_finite();
-    if !finite {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            "the motion has non-finite values; nothing was written",
-        ));
-    }
-    let mut bytes = Vec::new();
-    crate::bvh::write_bvh(&bvh, &mut bytes)?;
-    Ok(bytes)
+    crate::export::bvh_bytes(take)
 }
 
 /// Normalizes each joint's quaternion of a feature row in place.

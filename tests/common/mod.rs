@@ -125,3 +125,214 @@ pub fn captured_steps_of(
     all.displacements.sort_by(f64::total_cmp);
     all
 }
+
+/// Validates glTF files with the Khronos glTF validator: `tests/node/validate_gltf.cjs` run by
+/// `node` with the npm package from `$MOTION_ATLAS_GLTF_VALIDATOR` (a `node_modules` folder;
+/// CI sets it, and then the check must run). Returns the report per file, or `None` outside CI
+/// when the validator is not installed.
+pub fn validate_gltf(files: &[&std::path::Path]) -> Option<serde_json::Value> {
+    let modules = match std::env::var_os("MOTION_ATLAS_GLTF_VALIDATOR") {
+        Some(m) => PathBuf::from(m),
+        None if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!(
+                "CI=true but MOTION_ATLAS_GLTF_VALIDATOR is not set: the glTF validator must run in CI"
+            )
+        }
+        None => {
+            eprintln!(
+                "note: set MOTION_ATLAS_GLTF_VALIDATOR to a node_modules folder with gltf-validator to validate glTF output"
+            );
+            return None;
+        }
+    };
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/node/validate_gltf.cjs");
+    let out = std::process::Command::new("node")
+        .arg(script)
+        .arg(modules)
+        .args(files)
+        .output()
+        .expect("run node");
+    assert!(
+        out.status.success(),
+        "the glTF validator failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Some(serde_json::from_slice(&out.stdout).expect("validator JSON"))
+}
+
+/// Asserts that the validator finds no error (and prints its warnings).
+pub fn assert_valid_gltf(files: &[&std::path::Path]) {
+    let Some(report) = validate_gltf(files) else {
+        return;
+    };
+    for f in files {
+        let r = &report[f.to_str().unwrap()];
+        eprintln!(
+            "{}: {} errors, {} warnings, {} infos",
+            f.display(),
+            r["errors"],
+            r["warnings"],
+            r["infos"]
+        );
+        assert_eq!(
+            r["errors"].as_u64(),
+            Some(0),
+            "{}: {}",
+            f.display(),
+            r["messages"]
+        );
+    }
+}
+
+/// A `.glb` read back with `gltf-json`: per animated frame, every joint node's world position
+/// (metres), by the node hierarchy and the animation's samplers (one key per frame).
+pub struct GlbPoses {
+    pub names: Vec<String>,
+    pub frames: usize,
+    root: gltf_json::Root,
+    bin: Vec<u8>,
+}
+
+impl GlbPoses {
+    pub fn read(path: &std::path::Path) -> GlbPoses {
+        let bytes = std::fs::read(path).unwrap();
+        assert_eq!(&bytes[..4], b"glTF");
+        let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap()) as usize;
+        assert_eq!(u32_at(8), bytes.len(), "GLB length");
+        let json_len = u32_at(12);
+        assert_eq!(&bytes[16..20], b"JSON");
+        let root = gltf_json::Root::from_slice(&bytes[20..20 + json_len]).unwrap();
+        let bin_at = 20 + json_len;
+        let bin_len = u32_at(bin_at);
+        assert_eq!(&bytes[bin_at + 4..bin_at + 8], b"BIN\0");
+        let bin = bytes[bin_at + 8..bin_at + 8 + bin_len].to_vec();
+        let skin = &root.skins[0];
+        let names = skin
+            .joints
+            .iter()
+            .map(|j| root.nodes[j.value()].name.clone().unwrap_or_default())
+            .collect();
+        let anim = &root.animations[0];
+        let input = &root.accessors[anim.samplers[0].input.value()];
+        GlbPoses {
+            names,
+            frames: input.count.0 as usize,
+            root,
+            bin,
+        }
+    }
+
+    fn floats(&self, accessor: usize) -> Vec<f32> {
+        let a = &self.root.accessors[accessor];
+        let view = &self.root.buffer_views[a.buffer_view.unwrap().value()];
+        let start = view.byte_offset.map_or(0, |o| o.0 as usize)
+            + a.byte_offset.map_or(0, |o| o.0 as usize);
+        let len = view.byte_length.0 as usize;
+        self.bin[start..start + len]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    }
+
+    /// World positions (metres) of the skin's joints at frame `f`.
+    pub fn positions(&self, f: usize) -> Vec<glam::DVec3> {
+        use gltf_json::animation::Property;
+        let n = self.root.nodes.len();
+        let mut t: Vec<glam::DVec3> = self
+            .root
+            .nodes
+            .iter()
+            .map(|node| glam::Vec3::from_array(node.translation.unwrap_or([0.0; 3])).as_dvec3())
+            .collect();
+        let mut r: Vec<glam::DQuat> = self
+            .root
+            .nodes
+            .iter()
+            .map(|node| {
+                let q = node.rotation.map_or([0.0, 0.0, 0.0, 1.0], |q| q.0);
+                glam::Quat::from_array(q).as_dquat()
+            })
+            .collect();
+        let anim = &self.root.animations[0];
+        for c in &anim.channels {
+            let s = &anim.samplers[c.sampler.value()];
+            let values = self.floats(s.output.value());
+            let node = c.target.node.value();
+            match c.target.path.as_ref().unwrap() {
+                Property::Translation => {
+                    t[node] = glam::Vec3::from_slice(&values[f * 3..f * 3 + 3]).as_dvec3()
+                }
+                Property::Rotation => {
+                    r[node] = glam::Quat::from_slice(&values[f * 4..f * 4 + 4]).as_dquat()
+                }
+                _ => {}
+            }
+        }
+        let mut parent = vec![None; n];
+        for (i, node) in self.root.nodes.iter().enumerate() {
+            for c in node.children.iter().flatten() {
+                parent[c.value()] = Some(i);
+            }
+        }
+        let world = |mut i: usize| {
+            let mut p = glam::DVec3::ZERO;
+            loop {
+                p = r[i] * p + t[i];
+                match parent[i] {
+                    Some(q) => i = q,
+                    None => return p,
+                }
+            }
+        };
+        self.root.skins[0]
+            .joints
+            .iter()
+            .map(|j| world(j.value()))
+            .collect()
+    }
+}
+
+/// Bone heads of a `.glb` as Blender's glTF importer makes them: `tests/blender/gltf_bone_heads.py`
+/// run by `$MOTION_ATLAS_BLENDER` (CI sets it, and then the check must run). Per take frame,
+/// bone name → head position (metres, Blender's Z-up axes); `None` outside CI without Blender.
+pub fn blender_bone_heads(
+    glb: &std::path::Path,
+    fps: u32,
+    frames: &[usize],
+) -> Option<serde_json::Value> {
+    let blender = match std::env::var_os("MOTION_ATLAS_BLENDER") {
+        Some(b) => b,
+        None if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!(
+                "CI=true but MOTION_ATLAS_BLENDER is not set: Blender's glTF importer must run in CI"
+            )
+        }
+        None => {
+            eprintln!(
+                "note: set MOTION_ATLAS_BLENDER to a blender binary to read glTF output with Blender"
+            );
+            return None;
+        }
+    };
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/blender/gltf_bone_heads.py");
+    let list: Vec<String> = frames.iter().map(|f| f.to_string()).collect();
+    let out = std::process::Command::new(blender)
+        .args(["--background", "--factory-startup", "--python"])
+        .arg(script)
+        .arg("--")
+        .arg(glb)
+        .arg(fps.to_string())
+        .arg(list.join(","))
+        .output()
+        .expect("run blender");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout.lines().find_map(|l| l.strip_prefix("HEADS"));
+    match line {
+        Some(json) if out.status.success() => Some(serde_json::from_str(json).expect("heads JSON")),
+        _ => panic!(
+            "Blender did not import {}:\n{stdout}\n{}",
+            glb.display(),
+            String::from_utf8_lossy(&out.stderr)
+        ),
+    }
+}

@@ -40,12 +40,13 @@ fn groups(
     for (g, group) in folder.scan.groups.iter().enumerate() {
         ui.label(
             egui::RichText::new(format!(
-                "group {} · {} files · {} joints · {} · {} names",
+                "group {} · {} files · {} joints · {} · {} names · {} fps",
                 group.name,
                 group.files.len(),
                 group.joints,
                 group.units.short_name(),
-                group.family
+                group.family,
+                rate(group.fps)
             ))
             .color(ui.visuals().strong_text_color()),
         );
@@ -56,9 +57,19 @@ fn groups(
             egui::CollapsingHeader::new(format!("files of {}", group.name))
                 .id_salt(("group files", g))
                 .show(ui, |ui| {
-                    for (f, clips) in group.files.iter().zip(&folder.file_clips[g]) {
+                    for ((f, clips), fps) in group
+                        .files
+                        .iter()
+                        .zip(&folder.file_clips[g])
+                        .zip(&group.file_fps)
+                    {
                         let name = f.file_name().unwrap_or_default().to_string_lossy();
-                        ui.label(format!("{name}: {clips} clips"))
+                        let resampled = if (fps - group.fps).abs() > 1e-6 * group.fps {
+                            format!(", {} fps resampled", rate(*fps))
+                        } else {
+                            String::new()
+                        };
+                        ui.label(format!("{name}: {clips} clips{resampled}"))
                             .on_hover_text(f.display().to_string());
                     }
                 });
@@ -284,4 +295,13 @@ pub fn handle_drops(ctx: &egui::Context, out: &mut Vec<Command>) {
         return;
     }
     out.push(Command::Open(DataSource::from_paths(&dropped)));
+}
+
+/// A frame rate for display: whole rates without decimals (`120`, `29.97`).
+fn rate(fps: f64) -> String {
+    if (fps - fps.round()).abs() < 0.005 {
+        format!("{}", fps.round())
+    } else {
+        format!("{fps:.2}")
+    }
 }

@@ -191,6 +191,11 @@ impl AppState {
                 self.files.save_model(&jobs, model, &path)?;
             }
             LoadModel(path) => self.files.load_model(&jobs, &path)?,
+            LoadCharacter(path) => self.files.load_character(&jobs, &path)?,
+            ClearCharacter => {
+                self.files.set_character(None);
+                self.log.info("exports are on the captures' skeleton again");
+            }
             SaveDatabase(path) => {
                 let config = self.data.config().cloned().ok_or("no database to save")?;
                 self.files.save_config(&jobs, &config, &path)?;
@@ -220,6 +225,7 @@ impl AppState {
             DialogAction::ExportWalk => Command::ExportWalk(first),
             DialogAction::SaveModel => Command::SaveModel(first),
             DialogAction::LoadModel => Command::LoadModel(first),
+            DialogAction::OpenCharacter => Command::LoadCharacter(first),
         };
         self.apply(command);
     }

@@ -105,6 +105,10 @@ pub enum Command {
     ExportWalk(PathBuf),
     SaveModel(PathBuf),
     LoadModel(PathBuf),
+    /// Read a character (BVH); every export and the walk shown are then on it.
+    LoadCharacter(PathBuf),
+    /// Back to the captures' own skeleton.
+    ClearCharacter,
     SaveDatabase(PathBuf),
     OpenDialog(DialogAction),
     // ---- viewport and jobs --------------------------------------------------------------
@@ -126,6 +130,9 @@ impl Command {
             SetCompare(_) | SetColorByError(_) | SetShowSample(_) => true,
             SetComponent(_) | SetLatent(_) | RandomSample | ResetSample | SetFootLock(_) => true,
             ShowGallery { .. } | HideGallery | ShowWalk(_) | Pick(_) => true,
+            // The character shows in the viewport (loading one changes it when it finishes).
+            ClearCharacter => true,
+            LoadCharacter(_) => false,
             // The gallery of clips follows the filter.
             SetFilter(_) => true,
             // The path is drawn from the walk part; the walk shown does not change.

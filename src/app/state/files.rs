@@ -1,7 +1,8 @@
 //! The files part: the explorer's file I/O as background jobs with progress and cancel
-//! (sample, gallery and walk exports, N random samples, model files, database descriptions),
-//! the native file dialog, the export folder and the recent files. The UI thread only starts
-//! them and collects the outcome.
+//! (sample, gallery and walk exports, N random samples, model files, database descriptions,
+//! the animator's character), the native file dialog, the export folder and the recent files.
+//! The UI thread only starts them and collects the outcome. With a character loaded, every
+//! export is retargeted onto it; `.glb` paths are written as binary glTF.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -9,6 +10,8 @@ use std::sync::Arc;
 use crate::app::dialogs::{self, DialogAction};
 use crate::app::jobs::{Job, JobKind, JobProgress, JobRegistry};
 use crate::database::{DatabaseConfig, Primitive};
+use crate::motion::Take;
+use crate::motion::retarget::{Character, RestPose, RetargetParams, retarget};
 use crate::progress::Progress as _;
 use crate::stats::{MotionModel, SampledClip, Walk, write_take};
 
@@ -21,7 +24,15 @@ pub enum FileOutcome {
         path: PathBuf,
         model: Box<MotionModel>,
     },
+    /// A character file was read; every export is retargeted onto it.
+    Character {
+        path: PathBuf,
+        character: Arc<Character>,
+    },
 }
+
+/// The animator's character: the file it came from and the rig.
+pub type LoadedCharacter = (PathBuf, Arc<Character>);
 
 /// The files part.
 pub struct FilesPart {
@@ -31,13 +42,28 @@ pub struct FilesPart {
     recent: Vec<PathBuf>,
     /// The native dialog open, and what its paths are for.
     dialog: Option<(DialogAction, Job<Vec<PathBuf>>)>,
+    /// The animator's character, when one is loaded.
+    character: Option<LoadedCharacter>,
 }
 
-/// Writes a clip as BVH, its stance foot locked when `foot_lock`.
+/// Writes a take (BVH or `.glb` by the extension), retargeted onto `character` when given.
+fn write_on(take: &Take, character: Option<&Character>, path: &Path) -> Result<(), String> {
+    let shown = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    match character {
+        Some(c) => {
+            let r = retarget(take, c, &RetargetParams::default()).map_err(|e| shown(&e))?;
+            write_take(&r.take, path).map_err(|e| shown(&e))
+        }
+        None => write_take(take, path).map_err(|e| shown(&e)),
+    }
+}
+
+/// Writes a clip, its stance foot locked when `foot_lock`.
 fn write_clip(
     model: &MotionModel,
     clip: &SampledClip,
     foot_lock: bool,
+    character: Option<&Character>,
     path: &Path,
 ) -> Result<(), String> {
     let take = if foot_lock {
@@ -45,7 +71,7 @@ fn write_clip(
     } else {
         model.to_take(clip)
     };
-    write_take(&take, path).map_err(|e| format!("{}: {e}", path.display()))
+    write_on(&take, character, path)
 }
 
 fn create_dir(dir: &Path) -> Result<(), String> {
@@ -62,6 +88,7 @@ impl Default for FilesPart {
                 .to_string(),
             recent: load_recent(),
             dialog: None,
+            character: None,
         }
     }
 }
@@ -81,6 +108,30 @@ impl FilesPart {
 
     pub fn dialog_open(&self) -> bool {
         self.dialog.is_some()
+    }
+
+    /// The animator's character, when one is loaded.
+    pub fn character(&self) -> Option<&LoadedCharacter> {
+        self.character.as_ref()
+    }
+
+    pub(super) fn set_character(&mut self, character: Option<LoadedCharacter>) {
+        self.character = character;
+    }
+
+    fn character_rig(&self) -> Option<Arc<Character>> {
+        self.character.as_ref().map(|(_, c)| c.clone())
+    }
+
+    /// Reads a character file in the background.
+    pub(super) fn load_character(&mut self, jobs: &JobRegistry, path: &Path) -> Result<(), String> {
+        let path = path.to_path_buf();
+        self.spawn(jobs, "load character", move |_| {
+            let character = Character::read(&path, RestPose::Zero, None)
+                .map(Arc::new)
+                .map_err(|e| e.to_string())?;
+            Ok(FileOutcome::Character { path, character })
+        })
     }
 
     pub(super) fn set_export_dir(&mut self, dir: String) {
@@ -138,11 +189,12 @@ impl FilesPart {
         if let Some(dir) = path.parent() {
             self.export_dir = dir.display().to_string();
         }
+        let character = self.character_rig();
         self.spawn(jobs, "export sample", move |_| {
             if let Some(dir) = path.parent() {
                 create_dir(dir)?;
             }
-            write_clip(&model, &clip, foot_lock, &path)?;
+            write_clip(&model, &clip, foot_lock, character.as_deref(), &path)?;
             Ok(FileOutcome::Message(format!("exported {}", path.display())))
         })
     }
@@ -156,6 +208,7 @@ impl FilesPart {
         dir: &Path,
     ) -> Result<(), String> {
         let dir = dir.to_path_buf();
+        let character = self.character_rig();
         self.spawn(jobs, "export the gallery", move |progress| {
             create_dir(&dir)?;
             for (n, &i) in clips.iter().enumerate() {
@@ -170,7 +223,7 @@ impl FilesPart {
                 );
                 let name = p.clips[i].name.replace(['/', '\\', ':'], "_");
                 let path = dir.join(format!("{name}.bvh"));
-                write_take(&take, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+                write_on(&take, character.as_deref(), &path)?;
             }
             progress.report("export", clips.len(), clips.len());
             Ok(FileOutcome::Message(format!(
@@ -192,6 +245,7 @@ impl FilesPart {
         count: usize,
     ) -> Result<(), String> {
         let dir = dir.to_path_buf();
+        let character = self.character_rig();
         self.spawn(jobs, "export random samples", move |progress| {
             create_dir(&dir)?;
             for i in 0..count {
@@ -205,6 +259,7 @@ impl FilesPart {
                     &model,
                     &clip,
                     foot_lock,
+                    character.as_deref(),
                     &dir.join(format!("{}_{seed}.bvh", model.name)),
                 )?;
             }
@@ -216,7 +271,7 @@ impl FilesPart {
         })
     }
 
-    /// Writes the walk as BVH (atomically).
+    /// Writes the walk (atomically; BVH or `.glb` by the extension).
     pub(super) fn export_walk(
         &mut self,
         jobs: &JobRegistry,
@@ -224,8 +279,9 @@ impl FilesPart {
         path: &Path,
     ) -> Result<(), String> {
         let path = path.to_path_buf();
+        let character = self.character_rig();
         self.spawn(jobs, "export walk", move |_| {
-            write_take(&walk.take, &path).map_err(|e| format!("{}: {e}", path.display()))?;
+            write_on(&walk.take, character.as_deref(), &path)?;
             Ok(FileOutcome::Message(format!(
                 "exported the walk to {}",
                 path.display()

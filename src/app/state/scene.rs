@@ -10,6 +10,7 @@ use glam::DVec3;
 use super::{AppState, Compare, Gallery, GallerySource, TakeView};
 use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Scene};
 use crate::database::{PreparedDatabase, Primitive};
+use crate::motion::retarget::{Character, RetargetParams, retarget};
 use crate::reduce::{FunctionalSet, Method};
 use crate::stats::{MotionModel, SampledClip, Walk};
 
@@ -34,6 +35,8 @@ pub struct SceneInputs {
     pub walk: Option<Arc<Walk>>,
     pub take: Option<TakeView>,
     pub path: Vec<DVec3>,
+    /// The animator's character: the walk is shown on it.
+    pub character: Option<Arc<Character>>,
 }
 
 impl AppState {
@@ -60,6 +63,7 @@ impl AppState {
             walk: self.walk.shown().cloned(),
             take: self.data.take().cloned(),
             path: self.walk.waypoints().to_vec(),
+            character: self.files.character().map(|(_, c)| c.clone()),
         }
     }
 }
@@ -284,6 +288,11 @@ pub fn build_scene(inputs: &SceneInputs) -> Scene {
     let nj = sk.num_joints();
     let mut scene = Scene::for_skeleton(sk.clone(), p.frame_time);
     scene.path = inputs.path.clone();
+    if let (Some(walk), Some(character)) = (&inputs.walk, &inputs.character)
+        && let Some(scene) = walk_on_character(walk, character, &inputs.path)
+    {
+        return scene;
+    }
     if let Some(walk) = &inputs.walk
         && walk.take.skeleton.num_joints() == nj
     {
@@ -323,6 +332,36 @@ pub fn build_scene(inputs: &SceneInputs) -> Scene {
     );
     scene.finish_with_floor(Some(inputs.floor));
     scene
+}
+
+/// The walk retargeted onto the animator's character, drawn at the walk's leg length and in
+/// its units, so the path, the footprints and waypoint editing keep their coordinates; `None`
+/// when it cannot be retargeted or the rigs' up axes differ (the walk is then shown on its own
+/// skeleton).
+fn walk_on_character(walk: &Walk, character: &Character, path: &[DVec3]) -> Option<Scene> {
+    let from = &walk.take.skeleton;
+    if from.up != character.skeleton.up {
+        return None;
+    }
+    let r = retarget(&walk.take, character, &RetargetParams::default()).ok()?;
+    let mut take = r.take;
+    take.convert_units(from.units).ok()?;
+    let k = 1.0 / r.scale.max(1e-9);
+    let sk = &mut take.skeleton;
+    sk.joints.iter_mut().for_each(|j| j.bone *= k);
+    sk.end_sites.iter_mut().for_each(|e| e.offset *= k);
+    sk.height *= k;
+    take.root_translation.iter_mut().for_each(|t| *t *= k);
+    let mut scene = Scene::for_skeleton(take.skeleton.clone(), walk.take.frame_time);
+    scene.path = path.to_vec();
+    scene.footprints = walk.footprints.clone();
+    scene.actors.push(Actor::from_take(
+        &take,
+        format!("walk: {} steps, on the character", walk.steps.len()),
+        egui::Color32::from_rgb(255, 200, 80),
+    ));
+    scene.finish();
+    Some(scene)
 }
 
 /// The selected clips, with their reconstructions overlaid or beside them, and the sample.

@@ -109,6 +109,15 @@ impl AppState {
         match self.files.poll() {
             Some(Ok(FileOutcome::Message(m))) => self.log.info(m),
             Some(Ok(FileOutcome::Model { path, model })) => self.attach_model(&path, *model),
+            Some(Ok(FileOutcome::Character { path, character })) => {
+                self.log.info(format!(
+                    "character {} ({} joints): exports and the walk shown are retargeted onto it",
+                    path.display(),
+                    character.skeleton.num_joints()
+                ));
+                self.files.set_character(Some((path, character)));
+                self.scene.invalidate();
+            }
             Some(Err(e)) => self.log.error(e),
             None => {}
         }

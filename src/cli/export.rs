@@ -1,0 +1,118 @@
+//! What every command that writes a take shares: `--fps` (resampling before writing), `--mesh`
+//! (the `.glb` figure), `--character` (retargeting onto the animator's rig), and the format by
+//! the output's extension.
+
+use std::path::{Path, PathBuf};
+
+use crate::bvh::Bvh;
+use crate::export::{ExportOptions, GlbOptions, write_take};
+use crate::motion::retarget::{Character, RestPose, RetargetParams, retarget};
+use crate::motion::{Take, Units};
+
+/// Output options of a written take.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct OutputArgs {
+    /// Write at this frame rate (frames per second; the duration is kept).
+    #[arg(long, allow_hyphen_values = true)]
+    pub fps: Option<f64>,
+    /// In a `.glb`, a skinned capsule per bone so that a viewer shows a figure.
+    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
+    pub mesh: String,
+}
+
+impl OutputArgs {
+    /// Checks the options before any work is done.
+    pub fn check(&self) -> Result<(), String> {
+        match self.fps {
+            Some(f) if !(f.is_finite() && f > 0.0) => Err(format!(
+                "--fps {f}: expected a positive number of frames per second"
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The animator's character for `sample` and `synthesize`.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct CharacterOption {
+    /// Retarget the output onto this character (a BVH file whose hierarchy and offsets define
+    /// the rig) before writing.
+    #[arg(long)]
+    pub character: Option<PathBuf>,
+    #[command(flatten)]
+    pub read: CharacterArgs,
+}
+
+impl CharacterOption {
+    /// The character, read once.
+    pub fn load(&self) -> Result<Option<Character>, String> {
+        self.character
+            .as_ref()
+            .map(|p| read_character(p, &self.read))
+            .transpose()
+    }
+}
+
+/// Retargets `take` onto `character` (when given).
+pub fn on_character(take: Take, character: Option<&Character>) -> Result<Take, String> {
+    match character {
+        Some(c) => retarget(&take, c, &RetargetParams::default())
+            .map(|r| r.take)
+            .map_err(|e| format!("retargeting onto the character: {e}")),
+        None => Ok(take),
+    }
+}
+
+/// Resamples (with `--fps`) and writes a take in the format of `path`'s extension; returns
+/// the take as written.
+pub fn write_output(take: &Take, path: &Path, args: &OutputArgs) -> Result<Take, String> {
+    args.check()?;
+    let take = match args.fps {
+        Some(fps) => take.resampled(fps).map_err(|e| format!("--fps: {e}"))?,
+        None => take.clone(),
+    };
+    let options = ExportOptions {
+        glb: GlbOptions {
+            mesh: args.mesh == "on",
+        },
+    };
+    write_take(&take, path, &options).map_err(|e| e.to_string())?;
+    Ok(take)
+}
+
+/// How a character file is read (shared by `retarget`, `sample` and `synthesize`).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct CharacterArgs {
+    /// The character's rest pose: every rotation zero, or the file's first frame.
+    #[arg(long, default_value = "zero", value_parser = ["zero", "first-frame"])]
+    pub rest: String,
+    /// The character's length units where they cannot be guessed (m, cm, mm, in, cmu).
+    #[arg(long)]
+    pub units: Option<String>,
+}
+
+/// Reads a BVH file as a take (a static `joint_Root` above moving hips re-rooted).
+pub(super) fn read_take(path: &Path) -> Result<Take, String> {
+    let bvh = Bvh::from_path(path).map_err(|e| e.to_string())?;
+    let take = Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(take.promote_moving_child_root().unwrap_or(take))
+}
+
+/// Reads a character file.
+pub(super) fn read_character(path: &Path, args: &CharacterArgs) -> Result<Character, String> {
+    let units = args
+        .units
+        .as_ref()
+        .map(|u| {
+            Units::from_short_name(u)
+                .filter(|u| *u != Units::Unknown)
+                .ok_or_else(|| format!("--units {u}: expected m, cm, mm, in or cmu"))
+        })
+        .transpose()?;
+    let rest = if args.rest == "first-frame" {
+        RestPose::FirstFrame
+    } else {
+        RestPose::Zero
+    };
+    Character::read(path, rest, units).map_err(|e| e.to_string())
+}
