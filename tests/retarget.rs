@@ -385,6 +385,13 @@ fn a_bandai_walk_retargets_onto_four_rigs() {
                 r["frames"].as_u64().unwrap() as usize,
                 read(out).num_frames()
             );
+            // bvhio's bones keep the character's lengths on every frame.
+            let error = r["bone_length_error"].as_f64().unwrap();
+            assert!(
+                error < 1e-3,
+                "{}: bone lengths off by {error}",
+                out.display()
+            );
         }
     }
 }

@@ -232,8 +232,19 @@ fn a_walk_on_the_cmu_rig_as_glb_is_valid_gltf_with_our_poses() {
         );
     }
     common::assert_valid_gltf(&[&glb]);
-    // The same walk as BVH on the same rig: its FK is what the glTF nodes must give.
+    // The same walk as BVH on the same rig: its FK is what the glTF nodes must give, and
+    // bvhio reads it.
     let take = Take::from_bvh(&Bvh::from_path(&bvh).unwrap()).unwrap();
+    if let Some(report) = common::run_python_check("check_bvh.py", &[bvh.as_os_str()], &["bvhio"]) {
+        let report: serde_json::Value = serde_json::from_str(&report).unwrap();
+        let r = &report[bvh.to_str().unwrap()];
+        assert_eq!(r["frames"].as_u64().unwrap() as usize, take.num_frames());
+        assert!(
+            r["bone_length_error"].as_f64().unwrap() < 1e-3,
+            "{}",
+            r["bone_length_error"]
+        );
+    }
     let rig = Take::from_bvh(&Bvh::from_path(&character).unwrap()).unwrap();
     assert_eq!(take.skeleton.num_joints(), rig.skeleton.num_joints());
     let metres = rig.skeleton.units.cm_per_unit().unwrap() / 100.0;
