@@ -653,3 +653,64 @@ fn bounded_fits_refuses_a_bad_factr() {
         );
     }
 }
+
+#[test]
+fn sfpca_robustness_refuses_an_unknown_fit() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .args(["bench", "sfpca-robustness", "no-such-db.toml"])
+        .args(["--fits", "default,best"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success()
+            && stderr.contains(
+                "--fits: unknown fit \"best\", expected some of default, screened, oracle"
+            )
+            && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+}
+
+/// `build --sfpca-screen` fits with the screened start (`SfpcaParams::screening`) and says so
+/// in the model's settings; without it the model has none.
+#[test]
+fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
+    use motion_atlas::reduce::{MethodParams, SfpcaScreening};
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let reach = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bandai-reach.toml");
+    let screening = |extra: &[&str]| {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+            .args(["build", "--no-cache", "--method", "sfpca", "--dims", "3"])
+            .args(["--primitive", "reach_rightHand"])
+            .args(extra)
+            .arg("--out")
+            .arg(tmp.path())
+            .arg(&reach)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let model =
+            motion_atlas::stats::load_model(&tmp.path().join("reach_rightHand.mamodel")).unwrap();
+        let MethodParams::Sfpca(s) = model.params.reduction.method else {
+            panic!("{:?}", model.params.reduction.method);
+        };
+        let evaluations = model.reduction.sfpca_report().unwrap().evaluations;
+        (s.screening, evaluations)
+    };
+    let (screened, screened_evaluations) = screening(&["--sfpca-screen"]);
+    assert_eq!(screened, Some(SfpcaScreening::default()));
+    let (plain, plain_evaluations) = screening(&[]);
+    assert_eq!(plain, None);
+    assert!(
+        screened_evaluations > plain_evaluations,
+        "the screening's evaluations: {screened_evaluations} against {plain_evaluations}"
+    );
+}

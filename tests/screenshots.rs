@@ -324,3 +324,63 @@ fn render_scene_screenshot() {
     }
     h.render().unwrap().save(out.join("scene.png")).unwrap();
 }
+
+/// The demo's walk shown on an animator's character (the iClone `CC_Base_` rig of the shared
+/// captures), loaded with File → Character….
+#[test]
+#[ignore = "renders screenshots/character.png; run with UPDATE_SCREENSHOTS=1"]
+fn render_character_screenshot() {
+    let out = if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("screenshots")
+    } else {
+        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("screenshots")
+    };
+    std::fs::create_dir_all(&out).unwrap();
+    let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap");
+    let rig = shared.join("cmu-iclone/002_01.bvh");
+    assert!(rig.exists(), "the screenshots need ../shared");
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("shot-character-demo");
+    let toml = motion_atlas::demo::write_demo_database(&dir).unwrap();
+    let mut h = harness(DataSource::Database(toml));
+    step_until(&mut h, "the demo", |a| a.state.data().db().is_some());
+    {
+        let s = &mut h.state_mut().state;
+        s.apply_all([
+            Command::SetMethod(Method::Sfpca),
+            Command::SetDims(10),
+            Command::LoadCharacter(rig),
+            Command::SetWaypoints(vec![
+                glam::DVec3::ZERO,
+                glam::DVec3::new(0.0, 0.0, 250.0),
+                glam::DVec3::new(150.0, 0.0, 400.0),
+            ]),
+        ]);
+    }
+    step_until(&mut h, "the character", |a| {
+        a.state.files().character().is_some()
+    });
+    h.state_mut().tab = Tab::Scene;
+    h.step();
+    h.get_by_label("Synthesize scene").click();
+    step_until(&mut h, "the walk on the character", |a| {
+        a.state.walk().running().is_none()
+            && !a.state.scene().pending()
+            && a.state
+                .scene()
+                .shown()
+                .actors
+                .first()
+                .is_some_and(|x| x.label.ends_with("on the character"))
+    });
+    h.state_mut().viewport.camera = None;
+    {
+        let s = &mut h.state_mut().state;
+        s.playback_mut().playing = false;
+        s.playback_mut().time = 0.45 * s.playback().last_frame();
+        s.settle();
+    }
+    for _ in 0..10 {
+        h.step();
+    }
+    h.render().unwrap().save(out.join("character.png")).unwrap();
+}

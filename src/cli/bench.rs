@@ -219,6 +219,9 @@ pub enum BenchWhat {
         dims: usize,
         #[arg(long, default_value_t = 0.2)]
         test_fraction: f64,
+        /// The fits (comma-separated): default, screened, oracle.
+        #[arg(long, value_delimiter = ',', default_value = "default,screened,oracle")]
+        fits: Vec<String>,
     },
     /// Retargeting a take onto other rigs (ms per take and µs per frame, with and without
     /// the foot pins) and writing the result as BVH and as `.glb` (ms per file).
@@ -277,6 +280,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             seeds,
             dims,
             test_fraction,
+            fits,
         } => super::bench_robustness::bench_sfpca_robustness(
             &super::bench_robustness::RobustnessBench {
                 db,
@@ -284,6 +288,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
                 seeds,
                 dims: *dims,
                 test_fraction: *test_fraction,
+                fits,
             },
         ),
         BenchWhat::BoundedFits {

@@ -23,6 +23,8 @@ pub struct RobustnessBench<'a> {
     pub seeds: &'a [u64],
     pub dims: usize,
     pub test_fraction: f64,
+    /// Which of [`VARIANTS`] to fit, by name.
+    pub fits: &'a [String],
 }
 
 const VARIANTS: [&str; 3] = ["default", "screened", "oracle"];
@@ -36,6 +38,19 @@ struct Row {
 }
 
 pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
+    let mut chosen = Vec::new();
+    for fit in bench.fits {
+        let v = VARIANTS.iter().position(|v| v == fit).ok_or_else(|| {
+            format!(
+                "--fits: unknown fit {fit:?}, expected some of {}",
+                VARIANTS.join(", ")
+            )
+        })?;
+        if !chosen.contains(&v) {
+            chosen.push(v);
+        }
+    }
+    chosen.sort_unstable();
     let (db, _) = super::database::prepare(bench.db, &super::database::CacheArgs::default())?;
     let names: Vec<String> = if bench.primitives.is_empty() {
         db.primitives.iter().map(|p| p.name.clone()).collect()
@@ -68,7 +83,8 @@ pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
             }
             let train_set = FunctionalSet::from_primitive(p, Some(&train));
             let test_set = FunctionalSet::from_primitive(p, Some(&test));
-            for (v, label) in VARIANTS.iter().enumerate() {
+            for &v in &chosen {
+                let label = VARIANTS[v];
                 let started = Instant::now();
                 let reduction = fit_variant(v, &train_set, bench.dims)?;
                 let seconds = started.elapsed().as_secs_f64();
@@ -92,7 +108,7 @@ pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
             }
         }
     }
-    summarize(&names, &all);
+    summarize(&names, &chosen, &all);
     Ok(())
 }
 
@@ -115,21 +131,26 @@ fn fit_variant(
     }
 }
 
-/// Per variant: fits within 2 % of the oracle's objective, mean held-out error, total seconds;
-/// per primitive: the held-out spread over the splits (max − min).
-fn summarize(names: &[String], all: &[Vec<(String, Row)>]) {
-    let oracle = &all[VARIANTS.len() - 1];
+/// Per chosen variant: fits within 2 % of the oracle's objective (when the oracle ran), mean
+/// held-out error, total seconds; per primitive: the held-out spread over the splits (max − min).
+fn summarize(names: &[String], chosen: &[usize], all: &[Vec<(String, Row)>]) {
+    let oracle = chosen
+        .contains(&(VARIANTS.len() - 1))
+        .then(|| &all[VARIANTS.len() - 1]);
     println!("summary:");
     println!(
         "{:<9} {:>6} {:>18} {:>14} {:>11}",
         "fit", "fits", "within 2% of oracle", "mean held out", "seconds"
     );
-    for (v, rows) in all.iter().enumerate() {
-        let within = rows
-            .iter()
-            .zip(oracle)
-            .filter(|(r, o)| r.1.objective <= 1.02 * o.1.objective)
-            .count();
+    for &v in chosen {
+        let rows = &all[v];
+        let within = oracle.map_or("-".to_string(), |oracle| {
+            rows.iter()
+                .zip(oracle)
+                .filter(|(r, o)| r.1.objective <= 1.02 * o.1.objective)
+                .count()
+                .to_string()
+        });
         let n = rows.len().max(1) as f64;
         println!(
             "{:<9} {:>6} {:>18} {:>14.4} {:>11.1}",
@@ -141,10 +162,9 @@ fn summarize(names: &[String], all: &[Vec<(String, Row)>]) {
         );
     }
     println!("held-out spread over the splits (max − min):");
-    println!(
-        "{:<24} {:>10} {:>10} {:>10}",
-        "primitive", VARIANTS[0], VARIANTS[1], VARIANTS[2]
-    );
+    print!("{:<24}", "primitive");
+    chosen.iter().for_each(|&v| print!(" {:>10}", VARIANTS[v]));
+    println!();
     for name in names {
         let spread = |rows: &[(String, Row)]| {
             let e: Vec<f64> = rows
@@ -155,11 +175,10 @@ fn summarize(names: &[String], all: &[Vec<(String, Row)>]) {
             e.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
                 - e.iter().cloned().fold(f64::INFINITY, f64::min)
         };
-        println!(
-            "{name:<24} {:>10.4} {:>10.4} {:>10.4}",
-            spread(&all[0]),
-            spread(&all[1]),
-            spread(&all[2])
-        );
+        print!("{name:<24}");
+        chosen
+            .iter()
+            .for_each(|&v| print!(" {:>10.4}", spread(&all[v])));
+        println!();
     }
 }

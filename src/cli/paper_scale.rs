@@ -343,10 +343,12 @@ fn growth(db: &PreparedDatabase, out: &Path) -> Result<(), String> {
             files.push(source.clone());
             got += count;
         }
+        // The sources as absolute paths: the TOML's own folder is where relative ones resolve.
         let list = files
             .iter()
-            .map(|f| format!("{f:?}"))
-            .collect::<Vec<_>>()
+            .map(|f| std::path::absolute(f).map(|f| format!("{f:?}")))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| format!("{}: {e}", out.display()))?
             .join(", ");
         let toml = out.join(format!("growth-{n}.toml"));
         let text = format!(

@@ -1,7 +1,7 @@
 //! Options shared by the commands that fit several reductions (`evaluate`, `evaluate-npz`).
 
 use crate::reduce::gplvm::GplvmInit;
-use crate::reduce::{Method, MethodParams, SfpcaSelection};
+use crate::reduce::{Method, MethodParams, SfpcaScreening, SfpcaSelection};
 
 #[derive(clap::Args, Debug)]
 pub struct ReductionArgs {
@@ -18,6 +18,10 @@ pub struct ReductionArgs {
     /// lower eq. 7 optimum (about twice the fitting time).
     #[arg(long)]
     pub sfpca_both_starts: bool,
+    /// SFPCA: screen 6 start points (all-ones, normalization, 4 seeded perturbations) for 25
+    /// iterations on 250 clips, then fit fully from the best end point (about 1.7x the time).
+    #[arg(long)]
+    pub sfpca_screen: bool,
     /// Where the GPLVM starts: `standardized` (GPy's own start, the default) or `raw` (the raw
     /// FPCA scores and lengthscales 1, the earlier start).
     #[arg(long, default_value = "standardized", value_parser = super::model::parse_gplvm_init)]
@@ -44,6 +48,7 @@ impl ReductionArgs {
                         s.selection = self.sfpca_select;
                         s.max_iterations = self.max_iterations;
                         s.both_starts = self.sfpca_both_starts;
+                        s.screening = self.sfpca_screen.then(SfpcaScreening::default);
                     })
                     .with_gplvm(|g| g.init = self.gplvm_init)
             })

@@ -112,7 +112,11 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         if ui.checkbox(&mut show, "show the scene").changed() {
             out.push(Command::ShowWalk(show));
         }
-        if ui.button("Export scene as BVH…").clicked() {
+        if ui
+            .button("Export scene…")
+            .on_hover_text("as BVH or binary glTF (.glb), on the character when one is loaded")
+            .clicked()
+        {
             out.push(Command::OpenDialog(DialogAction::ExportWalk));
         }
     });

@@ -52,6 +52,9 @@ pub(crate) enum Rule {
         from: SourcePoint,
         to: SourcePoint,
     },
+    /// A joint above the hips (a ground-level root bone): its bone to `child` turned upright,
+    /// so it stays under the hips whatever the rig's zero pose.
+    Upright { child: usize },
 }
 
 /// The per-joint rules of one source rig onto one character.
@@ -245,6 +248,16 @@ impl Plan {
                 rules[*j] = a.map_or(Rule::Keep, Rule::Follow);
             }
         }
+        // Joints above the hips (iClone's `RL_BoneRoot`, a game rig's `root`) stand upright.
+        if let Some(h) = trig.get(Landmark::Hips) {
+            let mut child = h;
+            while let Some(p) = tsk.joints[child].parent {
+                if matches!(rules[p], Rule::Keep) {
+                    rules[p] = Rule::Upright { child };
+                }
+                child = p;
+            }
+        }
         for &(s, t) in direct {
             let first_child = |sk: &Skeleton, j: usize| {
                 (0..sk.num_joints())
@@ -309,20 +322,28 @@ impl Plan {
                         _ => candidate,
                     }
                 }
-                Rule::Direction { child, from, to } => {
-                    let current = candidate * tsk.joints[*child].bone;
-                    let wanted = to.at(source) - from.at(source);
-                    if current.length() > 1e-9 && wanted.length() > 1e-9 {
-                        DQuat::from_rotation_arc(current.normalize(), wanted.normalize())
-                            * candidate
-                    } else {
-                        candidate
-                    }
+                Rule::Direction { child, from, to } => turned(
+                    candidate,
+                    tsk.joints[*child].bone,
+                    to.at(source) - from.at(source),
+                ),
+                Rule::Upright { child } => {
+                    turned(candidate, tsk.joints[*child].bone, tsk.up.vector())
                 }
             };
             world[j] = g.normalize();
             local[j] = (parent.inverse() * world[j]).normalize();
         }
+    }
+}
+
+/// `rotation` turned by the smallest rotation that takes `bone` (in its frame) onto `wanted`
+/// (a world direction); unchanged where either is degenerate.
+fn turned(rotation: DQuat, bone: DVec3, wanted: DVec3) -> DQuat {
+    let current = rotation * bone;
+    match (current.try_normalize(), wanted.try_normalize()) {
+        (Some(c), Some(w)) => DQuat::from_rotation_arc(c, w) * rotation,
+        _ => rotation,
     }
 }
 
