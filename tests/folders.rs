@@ -95,6 +95,15 @@ fn file_name(p: &Path) -> String {
     p.file_name().unwrap().to_string_lossy().into_owned()
 }
 
+/// The folder at `dir` cut by the `steps` rule.
+fn steps_folder(dir: &Path) -> motion_atlas::database::FolderDatabase {
+    let params = FolderParams {
+        rule: Rule::Steps,
+        ..FolderParams::default()
+    };
+    build_folder(&[dir.to_path_buf()], &params, &NoProgress).unwrap()
+}
+
 #[test]
 fn a_folder_of_two_skeletons_and_a_renamed_third_in_metres_groups_by_skeleton() {
     let Some(shared) = common::shared_dir() else {
@@ -200,15 +209,7 @@ fn opened_takes_that_start_standing_give_start_and_stand_primitives() {
         )
         .unwrap();
     }
-    let folder = build_folder(
-        &[tmp.path().to_path_buf()],
-        &FolderParams {
-            rule: Rule::Steps,
-            ..FolderParams::default()
-        },
-        &NoProgress,
-    )
-    .unwrap();
+    let folder = steps_folder(tmp.path());
     let find = |name: &str| folder.db.primitives.iter().find(|p| p.name == name);
     let names: Vec<&str> = folder
         .db
@@ -242,15 +243,7 @@ fn opened_walks_cut_into_steps_split_by_direction() {
     std::fs::create_dir_all(&root).unwrap();
     std::fs::copy(&walks[0], root.join("forward.bvh")).unwrap();
     reversed(&walks[0], &root.join("backward.bvh"));
-    let folder = build_folder(
-        std::slice::from_ref(&root),
-        &FolderParams {
-            rule: Rule::Steps,
-            ..FolderParams::default()
-        },
-        &NoProgress,
-    )
-    .unwrap();
+    let folder = steps_folder(&root);
     let names: Vec<&str> = folder
         .db
         .primitives
@@ -398,15 +391,7 @@ fn one_take_at_120_and_at_30_fps_gives_steps_of_one_duration_in_one_primitive() 
     let source = shared.join("mocap/pfnn-edinburgh/NewCaptures10_000.bvh");
     std::fs::copy(&source, tmp.path().join("a_120fps.bvh")).unwrap();
     decimated(&source, &tmp.path().join("b_30fps.bvh"), 4);
-    let folder = build_folder(
-        &[tmp.path().to_path_buf()],
-        &FolderParams {
-            rule: Rule::Steps,
-            ..FolderParams::default()
-        },
-        &NoProgress,
-    )
-    .unwrap();
+    let folder = steps_folder(tmp.path());
     assert_eq!(folder.report.scan.groups.len(), 1, "one skeleton group");
     let group = &folder.report.scan.groups[0];
     let rates: Vec<i64> = group.file_fps.iter().map(|f| f.round() as i64).collect();

@@ -664,9 +664,8 @@ fn sfpca_robustness_refuses_an_unknown_fit() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         !out.status.success()
-            && stderr.contains(
-                "--fits: unknown fit \"best\", expected some of default, screened, oracle"
-            )
+            && stderr.contains("invalid value 'best' for '--fits <FITS>'")
+            && stderr.contains("possible values: default, screened, oracle")
             && !stderr.contains("panicked"),
         "{stderr}"
     );

@@ -24,8 +24,18 @@ struct Joints {
     limbs: [[String; 6]; 2],
 }
 
-fn joints(hips: &'static str, f: impl Fn(&str, &str) -> String) -> Joints {
-    let side = |s: &str| ["thigh", "knee", "ankle", "arm", "elbow", "wrist"].map(|part| f(s, part));
+/// A rig's [`Joints`]: the hips, the base names of hip, knee, ankle, upper arm, elbow and wrist,
+/// and how a side is written (`{n}` the base, `{Side}` Left / Right, `{s}` L / R).
+fn joints(hips: &'static str, bases: [&str; 6], sided: &str) -> Joints {
+    let side = |s: &str| {
+        let long = if s == "L" { "Left" } else { "Right" };
+        bases.map(|n| {
+            sided
+                .replace("{n}", n)
+                .replace("{Side}", long)
+                .replace("{s}", s)
+        })
+    };
     Joints {
         hips,
         limbs: [side("L"), side("R")],
@@ -33,61 +43,26 @@ fn joints(hips: &'static str, f: impl Fn(&str, &str) -> String) -> Joints {
 }
 
 fn bandai() -> Joints {
-    joints("Hips", |s, p| {
-        let name = match p {
-            "thigh" => "UpperLeg",
-            "knee" => "LowerLeg",
-            "ankle" => "Foot",
-            "arm" => "UpperArm",
-            "elbow" => "LowerArm",
-            _ => "Hand",
-        };
-        format!("{name}_{s}")
-    })
+    let bases = [
+        "UpperLeg", "LowerLeg", "Foot", "UpperArm", "LowerArm", "Hand",
+    ];
+    joints("Hips", bases, "{n}_{s}")
 }
 
 fn cmu() -> Joints {
-    joints("Hips", |s, p| {
-        let side = if s == "L" { "Left" } else { "Right" };
-        let name = match p {
-            "thigh" => "Hip",
-            "knee" => "Knee",
-            "ankle" => "Ankle",
-            "arm" => "Shoulder",
-            "elbow" => "Elbow",
-            _ => "Wrist",
-        };
-        format!("{side}{name}")
-    })
+    let bases = ["Hip", "Knee", "Ankle", "Shoulder", "Elbow", "Wrist"];
+    joints("Hips", bases, "{Side}{n}")
 }
 
 fn iclone() -> Joints {
-    joints("CC_Base_Hip", |s, p| {
-        let name = match p {
-            "thigh" => "Thigh",
-            "knee" => "Calf",
-            "ankle" => "Foot",
-            "arm" => "Upperarm",
-            "elbow" => "Forearm",
-            _ => "Hand",
-        };
-        format!("CC_Base_{s}_{name}")
-    })
+    let bases = ["Thigh", "Calf", "Foot", "Upperarm", "Forearm", "Hand"];
+    joints("CC_Base_Hip", bases, "CC_Base_{s}_{n}")
 }
 
-fn canonical(prefix: &'static str) -> impl Fn(&str, &str) -> String {
-    move |s, p| {
-        let side = if s == "L" { "Left" } else { "Right" };
-        let name = match p {
-            "thigh" => "UpLeg",
-            "knee" => "Leg",
-            "ankle" => "Foot",
-            "arm" => "Arm",
-            "elbow" => "ForeArm",
-            _ => "Hand",
-        };
-        format!("{prefix}{side}{name}")
-    }
+/// The pymo rig's limb names (Mixamo's without the `mixamorig:` prefix), written as `sided`.
+fn canonical(hips: &'static str, sided: &str) -> Joints {
+    let bases = ["UpLeg", "Leg", "Foot", "Arm", "ForeArm", "Hand"];
+    joints(hips, bases, sided)
 }
 
 /// A Mixamo-named rig from the pymo one: `mixamorig:` names, the arms lowered 45° into an
@@ -347,11 +322,11 @@ fn a_bandai_walk_retargets_onto_four_rigs() {
     let rigs: [(&str, PathBuf, Joints); 4] = [
         ("cmu", mocap.join("cmu-bvh11/131_01.bvh"), cmu()),
         ("iclone", mocap.join("cmu-iclone/002_01.bvh"), iclone()),
-        ("pymo", pymo.clone(), joints("Hips", canonical(""))),
+        ("pymo", pymo.clone(), canonical("Hips", "{Side}{n}")),
         (
             "mixamo",
             mixamo,
-            joints("mixamorig:Hips", canonical("mixamorig:")),
+            canonical("mixamorig:Hips", "mixamorig:{Side}{n}"),
         ),
     ];
     let mut outs = Vec::new();

@@ -37,6 +37,26 @@ fn step_until(
     panic!("timed out waiting for {what}");
 }
 
+/// Where the screenshots go: `screenshots/` with `UPDATE_SCREENSHOTS` set, else a folder
+/// under the target directory (created).
+fn screenshot_dir() -> PathBuf {
+    let out = if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("screenshots")
+    } else {
+        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("screenshots")
+    };
+    std::fs::create_dir_all(&out).unwrap();
+    out
+}
+
+/// Lets the frame settle (a few steps), then renders it to `path`.
+fn save(h: &mut Harness<'static, MotionAtlasApp>, path: &std::path::Path) {
+    for _ in 0..10 {
+        h.step();
+    }
+    h.render().unwrap().save(path).unwrap();
+}
+
 /// Pixels of the viewport area that differ from its background.
 fn drawn_pixels(image: &image::RgbaImage, rect: egui::Rect) -> usize {
     let bg = [24u8, 26, 30];
@@ -90,12 +110,7 @@ fn render_screenshots() {
     let Some(_) = common::shared_dir() else {
         panic!("the screenshots need ../shared");
     };
-    let out = if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("screenshots")
-    } else {
-        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("screenshots")
-    };
-    std::fs::create_dir_all(&out).unwrap();
+    let out = screenshot_dir();
     let db = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bandai-walk.toml");
     let mut h = harness(DataSource::Database(db));
     step_until(&mut h, "the Bandai walks", |a| {
@@ -123,13 +138,7 @@ fn render_screenshots() {
     h.state_mut().state.playback_mut().time = 6.0;
     h.state_mut().viewport.camera = None;
     h.state_mut().state.settle();
-    for _ in 0..10 {
-        h.step();
-    }
-    h.render()
-        .unwrap()
-        .save(out.join("model-reconstruction.png"))
-        .unwrap();
+    save(&mut h, &out.join("model-reconstruction.png"));
 
     // Compare scalings: one walk step and its reconstruction by every method at 5 dims.
     for method in [Method::Fpca, Method::Nfpca, Method::Gplvm] {
@@ -160,13 +169,7 @@ fn render_screenshots() {
         }
         app.viewport.frame_all(&scene, fraction, false);
     }
-    for _ in 0..10 {
-        h.step();
-    }
-    h.render()
-        .unwrap()
-        .save(out.join("compare-scalings.png"))
-        .unwrap();
+    save(&mut h, &out.join("compare-scalings.png"));
     {
         let s = &mut h.state_mut().state;
         s.apply_all([
@@ -211,10 +214,7 @@ fn render_screenshots() {
     h.state_mut().tab = Tab::Sampling;
     h.step();
     h.get_by_label("Random sample").click();
-    for _ in 0..10 {
-        h.step();
-    }
-    h.render().unwrap().save(out.join("sampling.png")).unwrap();
+    save(&mut h, &out.join("sampling.png"));
 
     // A gallery of 16 SFPCA samples playing in sync, with trails.
     {
@@ -237,10 +237,7 @@ fn render_screenshots() {
         let fraction = app.state.playback().fraction();
         app.viewport.frame_all(&scene, fraction, false);
     }
-    for _ in 0..10 {
-        h.step();
-    }
-    h.render().unwrap().save(out.join("gallery.png")).unwrap();
+    save(&mut h, &out.join("gallery.png"));
     {
         let s = &mut h.state_mut().state;
         let mut draw = s.view().draw;
@@ -270,22 +267,14 @@ fn render_screenshots() {
         s.apply(Command::SetFollowRoot(true));
         s.settle();
     }
-    for _ in 0..10 {
-        h.step();
-    }
-    h.render().unwrap().save(out.join("walk.png")).unwrap();
+    save(&mut h, &out.join("walk.png"));
 }
 
 /// The Scene tab on the built-in demo: a walk with two turns, then a reach and a stand.
 #[test]
 #[ignore = "renders screenshots/scene.png; run with UPDATE_SCREENSHOTS=1"]
 fn render_scene_screenshot() {
-    let out = if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("screenshots")
-    } else {
-        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("screenshots")
-    };
-    std::fs::create_dir_all(&out).unwrap();
+    let out = screenshot_dir();
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("shot-scene-demo");
     let toml = motion_atlas::demo::write_demo_database(&dir).unwrap();
     let mut h = harness(DataSource::Database(toml));
@@ -319,10 +308,7 @@ fn render_scene_screenshot() {
         s.playback_mut().time = 0.8 * s.playback().last_frame();
         s.settle();
     }
-    for _ in 0..10 {
-        h.step();
-    }
-    h.render().unwrap().save(out.join("scene.png")).unwrap();
+    save(&mut h, &out.join("scene.png"));
 }
 
 /// The demo's walk shown on an animator's character (the iClone `CC_Base_` rig of the shared
@@ -330,12 +316,7 @@ fn render_scene_screenshot() {
 #[test]
 #[ignore = "renders screenshots/character.png; run with UPDATE_SCREENSHOTS=1"]
 fn render_character_screenshot() {
-    let out = if std::env::var_os("UPDATE_SCREENSHOTS").is_some() {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("screenshots")
-    } else {
-        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("screenshots")
-    };
-    std::fs::create_dir_all(&out).unwrap();
+    let out = screenshot_dir();
     let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap");
     let rig = shared.join("cmu-iclone/002_01.bvh");
     assert!(rig.exists(), "the screenshots need ../shared");
@@ -379,8 +360,5 @@ fn render_character_screenshot() {
         s.playback_mut().time = 0.45 * s.playback().last_frame();
         s.settle();
     }
-    for _ in 0..10 {
-        h.step();
-    }
-    h.render().unwrap().save(out.join("character.png")).unwrap();
+    save(&mut h, &out.join("character.png"));
 }

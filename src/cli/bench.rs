@@ -219,9 +219,14 @@ pub enum BenchWhat {
         dims: usize,
         #[arg(long, default_value_t = 0.2)]
         test_fraction: f64,
-        /// The fits (comma-separated): default, screened, oracle.
-        #[arg(long, value_delimiter = ',', default_value = "default,screened,oracle")]
-        fits: Vec<String>,
+        /// The fits (comma-separated).
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "default,screened,oracle"
+        )]
+        fits: Vec<super::bench_robustness::Fit>,
     },
     /// Retargeting a take onto other rigs (ms per take and µs per frame, with and without
     /// the foot pins) and writing the result as BVH and as `.glb` (ms per file).

@@ -11,8 +11,8 @@ use super::CliResult;
 use crate::analysis::{reconstruction_errors, train_test_split};
 use crate::progress::NoProgress;
 use crate::reduce::{
-    FittedReduction, FunctionalSet, Reduction, SfpcaParams, SfpcaScreening, WEIGHT_FIT_CLIPS,
-    fit_sfpca_on, fit_sfpca_oracle,
+    FittedReduction, FunctionalSet, ReduceError, Reduction, SfpcaParams, SfpcaScreening,
+    WEIGHT_FIT_CLIPS, fit_sfpca_on, fit_sfpca_oracle,
 };
 
 /// What `bench sfpca-robustness` fits.
@@ -23,11 +23,47 @@ pub struct RobustnessBench<'a> {
     pub seeds: &'a [u64],
     pub dims: usize,
     pub test_fraction: f64,
-    /// Which of [`VARIANTS`] to fit, by name.
-    pub fits: &'a [String],
+    /// The fits to run, each once, in [`Fit`]'s order.
+    pub fits: &'a [Fit],
 }
 
-const VARIANTS: [&str; 3] = ["default", "screened", "oracle"];
+/// One kind of fit of `bench sfpca-robustness` (`--fits`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
+pub enum Fit {
+    /// Today's default: L-BFGS-B from the better of all-ones and normalization.
+    Default,
+    /// [`SfpcaScreening::default`] before the full run.
+    Screened,
+    /// Full runs from both starts and 4 random ones, the lowest kept.
+    Oracle,
+}
+
+impl Fit {
+    const ALL: [Fit; 3] = [Fit::Default, Fit::Screened, Fit::Oracle];
+
+    fn name(self) -> &'static str {
+        match self {
+            Fit::Default => "default",
+            Fit::Screened => "screened",
+            Fit::Oracle => "oracle",
+        }
+    }
+
+    fn fit(self, set: &FunctionalSet, dims: usize) -> Result<Reduction, ReduceError> {
+        let defaults = SfpcaParams::default();
+        match self {
+            Fit::Default => fit_sfpca_on(set, dims, &defaults, &NoProgress, WEIGHT_FIT_CLIPS),
+            Fit::Screened => {
+                let screened = SfpcaParams {
+                    screening: Some(SfpcaScreening::default()),
+                    ..defaults
+                };
+                fit_sfpca_on(set, dims, &screened, &NoProgress, WEIGHT_FIT_CLIPS)
+            }
+            Fit::Oracle => fit_sfpca_oracle(set, dims, &defaults, WEIGHT_FIT_CLIPS, 4, 0),
+        }
+    }
+}
 
 /// One fit's figures.
 struct Row {
@@ -38,19 +74,9 @@ struct Row {
 }
 
 pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
-    let mut chosen = Vec::new();
-    for fit in bench.fits {
-        let v = VARIANTS.iter().position(|v| v == fit).ok_or_else(|| {
-            format!(
-                "--fits: unknown fit {fit:?}, expected some of {}",
-                VARIANTS.join(", ")
-            )
-        })?;
-        if !chosen.contains(&v) {
-            chosen.push(v);
-        }
-    }
+    let mut chosen = bench.fits.to_vec();
     chosen.sort_unstable();
+    chosen.dedup();
     let (db, _) = super::database::prepare(bench.db, &super::database::CacheArgs::default())?;
     let names: Vec<String> = if bench.primitives.is_empty() {
         db.primitives.iter().map(|p| p.name.clone()).collect()
@@ -68,8 +94,8 @@ pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
         "{:<24} {:>5} {:>6} {:<9} {:>12} {:>10} {:>7} {:>9}",
         "primitive", "seed", "train", "fit", "objective", "held out", "evals", "seconds"
     );
-    // Per variant: every row, by primitive.
-    let mut all: Vec<Vec<(String, Row)>> = (0..VARIANTS.len()).map(|_| Vec::new()).collect();
+    // Per fit (by `Fit as usize`): every row, by primitive.
+    let mut all: Vec<Vec<(String, Row)>> = Fit::ALL.iter().map(|_| Vec::new()).collect();
     for name in &names {
         let p = db.primitive(name)?;
         for &seed in bench.seeds {
@@ -83,10 +109,10 @@ pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
             }
             let train_set = FunctionalSet::from_primitive(p, Some(&train));
             let test_set = FunctionalSet::from_primitive(p, Some(&test));
-            for &v in &chosen {
-                let label = VARIANTS[v];
+            for &fit in &chosen {
+                let label = fit.name();
                 let started = Instant::now();
-                let reduction = fit_variant(v, &train_set, bench.dims)?;
+                let reduction = fit.fit(&train_set, bench.dims)?;
                 let seconds = started.elapsed().as_secs_f64();
                 let report = reduction.sfpca_report().cloned();
                 let fitted = FittedReduction::Linear(reduction);
@@ -104,7 +130,7 @@ pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
                     row.evaluations,
                     row.seconds
                 );
-                all[v].push((name.clone(), row));
+                all[fit as usize].push((name.clone(), row));
             }
         }
     }
@@ -112,38 +138,19 @@ pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
     Ok(())
 }
 
-fn fit_variant(
-    variant: usize,
-    set: &FunctionalSet,
-    dims: usize,
-) -> Result<Reduction, crate::reduce::ReduceError> {
-    let defaults = SfpcaParams::default();
-    match variant {
-        0 => fit_sfpca_on(set, dims, &defaults, &NoProgress, WEIGHT_FIT_CLIPS),
-        1 => {
-            let screened = SfpcaParams {
-                screening: Some(SfpcaScreening::default()),
-                ..defaults
-            };
-            fit_sfpca_on(set, dims, &screened, &NoProgress, WEIGHT_FIT_CLIPS)
-        }
-        _ => fit_sfpca_oracle(set, dims, &defaults, WEIGHT_FIT_CLIPS, 4, 0),
-    }
-}
-
-/// Per chosen variant: fits within 2 % of the oracle's objective (when the oracle ran), mean
+/// Per chosen fit: fits within 2 % of the oracle's objective (when the oracle ran), mean
 /// held-out error, total seconds; per primitive: the held-out spread over the splits (max − min).
-fn summarize(names: &[String], chosen: &[usize], all: &[Vec<(String, Row)>]) {
+fn summarize(names: &[String], chosen: &[Fit], all: &[Vec<(String, Row)>]) {
     let oracle = chosen
-        .contains(&(VARIANTS.len() - 1))
-        .then(|| &all[VARIANTS.len() - 1]);
+        .contains(&Fit::Oracle)
+        .then(|| &all[Fit::Oracle as usize]);
     println!("summary:");
     println!(
         "{:<9} {:>6} {:>18} {:>14} {:>11}",
         "fit", "fits", "within 2% of oracle", "mean held out", "seconds"
     );
-    for &v in chosen {
-        let rows = &all[v];
+    for &fit in chosen {
+        let rows = &all[fit as usize];
         let within = oracle.map_or("-".to_string(), |oracle| {
             rows.iter()
                 .zip(oracle)
@@ -154,7 +161,7 @@ fn summarize(names: &[String], chosen: &[usize], all: &[Vec<(String, Row)>]) {
         let n = rows.len().max(1) as f64;
         println!(
             "{:<9} {:>6} {:>18} {:>14.4} {:>11.1}",
-            VARIANTS[v],
+            fit.name(),
             rows.len(),
             within,
             rows.iter().map(|r| r.1.held_out).sum::<f64>() / n,
@@ -163,7 +170,7 @@ fn summarize(names: &[String], chosen: &[usize], all: &[Vec<(String, Row)>]) {
     }
     println!("held-out spread over the splits (max − min):");
     print!("{:<24}", "primitive");
-    chosen.iter().for_each(|&v| print!(" {:>10}", VARIANTS[v]));
+    chosen.iter().for_each(|fit| print!(" {:>10}", fit.name()));
     println!();
     for name in names {
         let spread = |rows: &[(String, Row)]| {
@@ -178,7 +185,7 @@ fn summarize(names: &[String], chosen: &[usize], all: &[Vec<(String, Row)>]) {
         print!("{name:<24}");
         chosen
             .iter()
-            .for_each(|&v| print!(" {:>10.4}", spread(&all[v])));
+            .for_each(|&fit| print!(" {:>10.4}", spread(&all[fit as usize])));
         println!();
     }
 }

@@ -312,8 +312,36 @@ mod tests {
         rig(&rows)
     }
 
-    /// A family's name of a body part on a side (`""`, `"L"`, `"R"`).
-    type Namer = Box<dyn Fn(&str, &str) -> String>;
+    /// The body parts of [`body`], in the order of [`Family::bases`].
+    const PARTS: [&str; 12] = [
+        "hips", "spine", "chest", "head", "clavicle", "upperarm", "forearm", "hand", "thigh",
+        "shin", "foot", "toe",
+    ];
+
+    /// A rig family's joint names: each part's base name, and how a name is written on a side
+    /// (`{n}` the base, `{Side}` Left / Right, `{s}` L / R, `{sl}` l / r) and on the midline.
+    struct Family {
+        family: &'static str,
+        bases: [&'static str; 12],
+        sided: &'static str,
+        midline: &'static str,
+    }
+
+    impl Family {
+        /// The name of `part` on `side` (`""`, `"L"`, `"R"`).
+        fn name(&self, part: &str, side: &str) -> String {
+            let i = PARTS.iter().position(|p| *p == part).unwrap();
+            if side.is_empty() {
+                return self.midline.replace("{n}", self.bases[i]);
+            }
+            let long = if side == "L" { "Left" } else { "Right" };
+            self.sided
+                .replace("{n}", self.bases[i])
+                .replace("{Side}", long)
+                .replace("{sl}", &side.to_lowercase())
+                .replace("{s}", side)
+        }
+    }
 
     fn named(sk: &Skeleton, rig: &BodyRig, l: Landmark) -> Option<String> {
         rig.get(l).map(|j| sk.joints[j].name.clone())
@@ -321,142 +349,84 @@ mod tests {
 
     #[test]
     fn landmarks_of_the_common_rig_families() {
-        let families: [(&str, Namer); 6] = [
-            (
-                "mixamo",
-                Box::new(|p: &str, s: &str| {
-                    let side = if s == "L" { "Left" } else { "Right" };
-                    let n = match p {
-                        "hips" => "Hips".into(),
-                        "spine" => "Spine".into(),
-                        "chest" => "Spine1".into(),
-                        "head" => "Head".into(),
-                        "clavicle" => format!("{side}Shoulder"),
-                        "upperarm" => format!("{side}Arm"),
-                        "forearm" => format!("{side}ForeArm"),
-                        "hand" => format!("{side}Hand"),
-                        "thigh" => format!("{side}UpLeg"),
-                        "shin" => format!("{side}Leg"),
-                        "foot" => format!("{side}Foot"),
-                        _ => format!("{side}ToeBase"),
-                    };
-                    format!("mixamorig:{n}")
-                }),
-            ),
-            (
-                "cmu-asf",
-                Box::new(|p: &str, s: &str| {
-                    let side = if s == "L" { "Left" } else { "Right" };
-                    match p {
-                        "hips" => "Hips".into(),
-                        "spine" => "lowerback".into(),
-                        "chest" => "Chest".into(),
-                        "head" => "Head".into(),
-                        "clavicle" => format!("{side}Collar"),
-                        "upperarm" => format!("{side}Shoulder"),
-                        "forearm" => format!("{side}Elbow"),
-                        "hand" => format!("{side}Wrist"),
-                        "thigh" => format!("{side}Hip"),
-                        "shin" => format!("{side}Knee"),
-                        "foot" => format!("{side}Ankle"),
-                        _ => format!("{side}Toe"),
-                    }
-                }),
-            ),
-            (
-                "rigify",
-                Box::new(|p: &str, s: &str| {
-                    let n = match p {
-                        "hips" => "spine",
-                        "spine" => "spine.001",
-                        "chest" => "spine.003",
-                        "head" => "head",
-                        "clavicle" => "shoulder",
-                        "upperarm" => "upper_arm",
-                        "forearm" => "forearm",
-                        "hand" => "hand",
-                        "thigh" => "thigh",
-                        "shin" => "shin",
-                        "foot" => "foot",
-                        _ => "toe",
-                    };
-                    if s.is_empty() {
-                        n.into()
-                    } else {
-                        format!("DEF-{n}.{s}")
-                    }
-                }),
-            ),
-            (
-                "biped",
-                Box::new(|p: &str, s: &str| {
-                    let n = match p {
-                        "hips" => "Pelvis",
-                        "spine" => "Spine",
-                        "chest" => "Spine1",
-                        "head" => "Head",
-                        "clavicle" => "Clavicle",
-                        "upperarm" => "UpperArm",
-                        "forearm" => "Forearm",
-                        "hand" => "Hand",
-                        "thigh" => "Thigh",
-                        "shin" => "Calf",
-                        "foot" => "Foot",
-                        _ => "Toe0",
-                    };
-                    if s.is_empty() {
-                        format!("Bip01 {n}")
-                    } else {
-                        format!("Bip01 {s} {n}")
-                    }
-                }),
-            ),
-            (
-                "unreal",
-                Box::new(|p: &str, s: &str| {
-                    let n = match p {
-                        "hips" => "pelvis",
-                        "spine" => "spine_01",
-                        "chest" => "spine_03",
-                        "head" => "head",
-                        "clavicle" => "clavicle",
-                        "upperarm" => "upperarm",
-                        "forearm" => "lowerarm",
-                        "hand" => "hand",
-                        "thigh" => "thigh",
-                        "shin" => "calf",
-                        "foot" => "foot",
-                        _ => "ball",
-                    };
-                    if s.is_empty() {
-                        n.into()
-                    } else {
-                        format!("{n}_{}", s.to_lowercase())
-                    }
-                }),
-            ),
-            (
-                "anatomical",
-                Box::new(|p: &str, s: &str| {
-                    let side = if s == "L" { "Left" } else { "Right" };
-                    match p {
-                        "hips" => "Pelvis".into(),
-                        "spine" => "Spine".into(),
-                        "chest" => "Chest".into(),
-                        "head" => "Head".into(),
-                        "clavicle" => format!("{side}Clavicle"),
-                        "upperarm" => format!("{side}Shoulder"),
-                        "forearm" => format!("{side}Elbow"),
-                        "hand" => format!("{side}Wrist"),
-                        "thigh" => format!("{side}Hip"),
-                        "shin" => format!("{side}Knee"),
-                        "foot" => format!("{side}Ankle"),
-                        _ => format!("{side}Toe"),
-                    }
-                }),
-            ),
+        let families = [
+            Family {
+                family: "mixamo",
+                bases: [
+                    "Hips", "Spine", "Spine1", "Head", "Shoulder", "Arm", "ForeArm", "Hand",
+                    "UpLeg", "Leg", "Foot", "ToeBase",
+                ],
+                sided: "mixamorig:{Side}{n}",
+                midline: "mixamorig:{n}",
+            },
+            Family {
+                family: "cmu-asf",
+                bases: [
+                    "Hips",
+                    "lowerback",
+                    "Chest",
+                    "Head",
+                    "Collar",
+                    "Shoulder",
+                    "Elbow",
+                    "Wrist",
+                    "Hip",
+                    "Knee",
+                    "Ankle",
+                    "Toe",
+                ],
+                sided: "{Side}{n}",
+                midline: "{n}",
+            },
+            Family {
+                family: "rigify",
+                bases: [
+                    "spine",
+                    "spine.001",
+                    "spine.003",
+                    "head",
+                    "shoulder",
+                    "upper_arm",
+                    "forearm",
+                    "hand",
+                    "thigh",
+                    "shin",
+                    "foot",
+                    "toe",
+                ],
+                sided: "DEF-{n}.{s}",
+                midline: "{n}",
+            },
+            Family {
+                family: "biped",
+                bases: [
+                    "Pelvis", "Spine", "Spine1", "Head", "Clavicle", "UpperArm", "Forearm", "Hand",
+                    "Thigh", "Calf", "Foot", "Toe0",
+                ],
+                sided: "Bip01 {s} {n}",
+                midline: "Bip01 {n}",
+            },
+            Family {
+                family: "unreal",
+                bases: [
+                    "pelvis", "spine_01", "spine_03", "head", "clavicle", "upperarm", "lowerarm",
+                    "hand", "thigh", "calf", "foot", "ball",
+                ],
+                sided: "{n}_{sl}",
+                midline: "{n}",
+            },
+            Family {
+                family: "anatomical",
+                bases: [
+                    "Pelvis", "Spine", "Chest", "Head", "Clavicle", "Shoulder", "Elbow", "Wrist",
+                    "Hip", "Knee", "Ankle", "Toe",
+                ],
+                sided: "{Side}{n}",
+                midline: "{n}",
+            },
         ];
-        for (family, name) in &families {
+        for names in &families {
+            let (family, name) = (names.family, |p: &str, s: &str| names.name(p, s));
             // Twist bones beside the limbs, and (Rigify) a forearm in two segments.
             let extra: Vec<(String, String)> = vec![(
                 format!("{}_twist", name("upperarm", "L")),
