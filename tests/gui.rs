@@ -615,15 +615,19 @@ fn a_scene_with_a_reach_follows_its_dragged_target() {
         first.take.num_frames() > walk_frames + 30,
         "the reach and the stand follow the walk"
     );
+    // The camera frames the new scene once it is shown; take the marker in the framed view.
+    step_until(&mut h, "the scene shown", |a| !a.state.scene().pending());
     for _ in 0..3 {
         h.step();
     }
     // Ctrl-drag the target marker upwards over several frames.
-    let p = h
-        .state()
-        .viewport
-        .screen_of(target)
-        .expect("the target is on screen");
+    let viewport = &h.state().viewport;
+    let p = viewport.screen_of(target).expect("the target is in front");
+    let rect = viewport.last_rect.expect("a drawn viewport");
+    assert!(
+        rect.contains(p),
+        "the target at {p:?} is outside the viewport {rect:?}"
+    );
     h.event(egui::Event::ModifiersChanged(egui::Modifiers::COMMAND));
     h.event(egui::Event::PointerMoved(p));
     h.event(egui::Event::PointerButton {
