@@ -665,7 +665,7 @@ fn sfpca_robustness_refuses_an_unknown_fit() {
     assert!(
         !out.status.success()
             && stderr.contains("invalid value 'best' for '--fits <FITS>'")
-            && stderr.contains("possible values: default, screened, oracle")
+            && stderr.contains("possible values: default, screened, both, oracle")
             && !stderr.contains("panicked"),
         "{stderr}"
     );

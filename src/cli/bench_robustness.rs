@@ -1,8 +1,9 @@
 //! `bench sfpca-robustness`: how far the eq. 7 weight fit lands from its best basin. Every
 //! listed primitive is fitted on every 80/20 split with today's default (the better of
 //! all-ones and normalization), the screened fit ([`SfpcaScreening`]) and an oracle (full
-//! runs from both starts and 4 random ones, the lowest kept), and each fit prints its eq. 7
-//! objective, held-out joint error, evaluations and seconds.
+//! runs from both starts and 4 random ones, the lowest kept), or any of them and `both`
+//! (`--sfpca-both-starts`) by `--fits`, and each fit prints its eq. 7 objective, held-out joint
+//! error, evaluations and seconds.
 
 use std::path::Path;
 use std::time::Instant;
@@ -34,17 +35,20 @@ pub enum Fit {
     Default,
     /// [`SfpcaScreening::default`] before the full run.
     Screened,
+    /// Full runs from both starts, the lower kept (`--sfpca-both-starts`).
+    Both,
     /// Full runs from both starts and 4 random ones, the lowest kept.
     Oracle,
 }
 
 impl Fit {
-    const ALL: [Fit; 3] = [Fit::Default, Fit::Screened, Fit::Oracle];
+    const ALL: [Fit; 4] = [Fit::Default, Fit::Screened, Fit::Both, Fit::Oracle];
 
     fn name(self) -> &'static str {
         match self {
             Fit::Default => "default",
             Fit::Screened => "screened",
+            Fit::Both => "both",
             Fit::Oracle => "oracle",
         }
     }
@@ -59,6 +63,13 @@ impl Fit {
                     ..defaults
                 };
                 fit_sfpca_on(set, dims, &screened, &NoProgress, WEIGHT_FIT_CLIPS)
+            }
+            Fit::Both => {
+                let both = SfpcaParams {
+                    both_starts: true,
+                    ..defaults
+                };
+                fit_sfpca_on(set, dims, &both, &NoProgress, WEIGHT_FIT_CLIPS)
             }
             Fit::Oracle => fit_sfpca_oracle(set, dims, &defaults, WEIGHT_FIT_CLIPS, 4, 0),
         }
