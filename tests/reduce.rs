@@ -262,6 +262,62 @@ fn screened_fits_and_the_oracle_are_reproducible_and_the_oracle_is_lowest() {
     same(&FittedReduction::Linear(oracle));
 }
 
+/// The continuation from fewer clips (`SfpcaScreening::continuation`, the default): on a set no
+/// larger than its subset it has no cheaper stage and is the single run from the better start,
+/// weight for weight; on a larger one (a 12-clip subset here) it ends no higher than where its
+/// screening ended, its report names the winning start's objective, and it is reproducible.
+#[test]
+fn the_continuation_is_the_single_start_on_small_sets_and_reproducible() {
+    use motion_atlas::reduce::SfpcaScreening;
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let set = primitive_set("bandai-reach.toml", "reach_rightHand");
+    assert!(
+        set.len() <= SfpcaScreening::continuation().clips,
+        "{}",
+        set.len()
+    );
+    let dims = 3;
+    let fit = |params: &SfpcaParams| fit_sfpca_on(&set, dims, params, &NoProgress, set.len());
+    let single = SfpcaParams {
+        screening: None,
+        ..SfpcaParams::default()
+    };
+    let (c, one) = (fit(&SfpcaParams::default()).unwrap(), fit(&single).unwrap());
+    assert_eq!(c.weights(), one.weights(), "the same single run");
+    assert_eq!(
+        c.sfpca_report().unwrap().objective,
+        one.sfpca_report().unwrap().objective
+    );
+    // The continuation from a 12-clip subset, with `full` iterations on every clip after it.
+    let on_subset = |full: usize| SfpcaParams {
+        screening: Some(SfpcaScreening {
+            clips: 12,
+            full_iterations: Some(full),
+            ..SfpcaScreening::continuation()
+        }),
+        ..SfpcaParams::default()
+    };
+    let (subset, none) = (on_subset(5), on_subset(0));
+    let (a, again, stop) = (
+        fit(&subset).unwrap(),
+        fit(&subset).unwrap(),
+        fit(&none).unwrap(),
+    );
+    assert_eq!(a.weights(), again.weights(), "the same seed, the same fit");
+    let (ra, rs) = (a.sfpca_report().unwrap(), stop.sfpca_report().unwrap());
+    assert!(ra.objective <= rs.objective, "{ra:?} against {rs:?}");
+    assert!(ra.evaluations > rs.evaluations, "{ra:?} against {rs:?}");
+    assert_report_is_the_model(&set, &FittedReduction::Linear(a), dims, "reach_rightHand");
+    assert_report_is_the_model(
+        &set,
+        &FittedReduction::Linear(stop),
+        dims,
+        "reach_rightHand",
+    );
+}
+
 #[test]
 fn best_of_selection_is_explicit_and_labelled() {
     let Some(_) = common::shared_dir() else {
@@ -665,14 +721,15 @@ fn sfpca_robustness_refuses_an_unknown_fit() {
     assert!(
         !out.status.success()
             && stderr.contains("invalid value 'best' for '--fits <FITS>'")
-            && stderr.contains("possible values: default, screened, both, oracle")
+            && stderr.contains("possible values: single, default, screened, both, oracle")
             && !stderr.contains("panicked"),
         "{stderr}"
     );
 }
 
 /// `build --sfpca-screen` fits with the screened start (`SfpcaParams::screening`) and says so
-/// in the model's settings; without it the model has none.
+/// in the model's settings; `--sfpca-continue` and no flag with the continuation (the default),
+/// `--sfpca-single-start` with none; `--sfpca-screen` and `--sfpca-continue` are refused together.
 #[test]
 fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
     use motion_atlas::reduce::{MethodParams, SfpcaScreening};
@@ -706,10 +763,30 @@ fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
     };
     let (screened, screened_evaluations) = screening(&["--sfpca-screen"]);
     assert_eq!(screened, Some(SfpcaScreening::default()));
-    let (plain, plain_evaluations) = screening(&[]);
-    assert_eq!(plain, None);
+    let (continued, _) = screening(&["--sfpca-continue"]);
+    assert_eq!(continued, Some(SfpcaScreening::continuation()));
+    let (default, _) = screening(&[]);
+    assert_eq!(default, Some(SfpcaScreening::continuation()), "the default");
+    let both = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .args([
+            "build",
+            "--sfpca-screen",
+            "--sfpca-continue",
+            "--out",
+            "unused",
+        ])
+        .arg(&reach)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&both.stderr);
     assert!(
-        screened_evaluations > plain_evaluations,
-        "the screening's evaluations: {screened_evaluations} against {plain_evaluations}"
+        !both.status.success() && stderr.contains("cannot be used with"),
+        "{stderr}"
+    );
+    let (single, single_evaluations) = screening(&["--sfpca-single-start"]);
+    assert_eq!(single, None);
+    assert!(
+        screened_evaluations > single_evaluations,
+        "the screening's evaluations: {screened_evaluations} against {single_evaluations}"
     );
 }

@@ -4,6 +4,7 @@ use std::time::Instant;
 use super::CliResult;
 use crate::bvh::Bvh;
 use crate::motion::{Pose, Take};
+use crate::reduce::SfpcaScreening;
 
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
@@ -204,9 +205,10 @@ pub enum BenchWhat {
         #[arg(long, value_delimiter = ',', requires = "weight_clips")]
         factr: Vec<f64>,
     },
-    /// SFPCA's robustness to poor basins: every listed primitive on every 80/20 split with
-    /// today's default fit, the screened fit and an oracle (both starts + 4 random, full runs):
-    /// objective, held-out joint error, evaluations and seconds per fit, then a summary.
+    /// SFPCA's robustness to poor basins: every listed primitive on every 80/20 split with the
+    /// earlier default (single start), today's default (continuation from 250 clips) and an
+    /// oracle (both starts + 4 random, full runs): objective, held-out joint error,
+    /// evaluations and seconds per fit, then a summary.
     SfpcaRobustness {
         db: PathBuf,
         /// Comma-separated (default: every primitive).
@@ -224,9 +226,23 @@ pub enum BenchWhat {
             long,
             value_enum,
             value_delimiter = ',',
-            default_value = "default,screened,oracle"
+            default_value = "single,default,oracle"
         )]
         fits: Vec<super::bench_robustness::Fit>,
+        /// The screened fit's random starts (besides all-ones and normalization).
+        #[arg(long, default_value_t = SfpcaScreening::default().random_starts)]
+        screen_random: usize,
+        /// The screened fit's subset of clips.
+        #[arg(long, default_value_t = SfpcaScreening::default().clips)]
+        screen_clips: usize,
+        /// The screened fit's L-BFGS-B iterations per start on that subset (200, the full
+        /// budget: every start runs to convergence there, a continuation from fewer clips).
+        #[arg(long, default_value_t = SfpcaScreening::default().iterations)]
+        screen_iterations: usize,
+        /// The screened fit's iterations on the fit's clips after the screening (default: the
+        /// full budget, 200; 0: the screening's weights are kept).
+        #[arg(long)]
+        screen_full_iterations: Option<usize>,
     },
     /// Retargeting a take onto other rigs (ms per take and µs per frame, with and without
     /// the foot pins) and writing the result as BVH and as `.glb` (ms per file).
@@ -286,6 +302,10 @@ pub fn run(args: &BenchArgs) -> CliResult {
             dims,
             test_fraction,
             fits,
+            screen_random,
+            screen_clips,
+            screen_iterations,
+            screen_full_iterations,
         } => super::bench_robustness::bench_sfpca_robustness(
             &super::bench_robustness::RobustnessBench {
                 db,
@@ -294,6 +314,13 @@ pub fn run(args: &BenchArgs) -> CliResult {
                 dims: *dims,
                 test_fraction: *test_fraction,
                 fits,
+                screening: SfpcaScreening {
+                    random_starts: *screen_random,
+                    clips: *screen_clips,
+                    iterations: *screen_iterations,
+                    full_iterations: *screen_full_iterations,
+                    ..SfpcaScreening::default()
+                },
             },
         ),
         BenchWhat::BoundedFits {

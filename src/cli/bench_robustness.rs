@@ -1,7 +1,8 @@
 //! `bench sfpca-robustness`: how far the eq. 7 weight fit lands from its best basin. Every
-//! listed primitive is fitted on every 80/20 split with today's default (the better of
-//! all-ones and normalization), the screened fit ([`SfpcaScreening`]) and an oracle (full
-//! runs from both starts and 4 random ones, the lowest kept), or any of them and `both`
+//! listed primitive is fitted on every 80/20 split with the earlier default (`single`: one
+//! run from the better of all-ones and normalization), today's default (the continuation from
+//! 250 clips, [`SfpcaScreening::continuation`]) and an oracle (full runs from both starts and
+//! 4 random ones, the lowest kept), or any of them, `screened` and `both`
 //! (`--sfpca-both-starts`) by `--fits`, and each fit prints its eq. 7 objective, held-out joint
 //! error, evaluations and seconds.
 
@@ -26,14 +27,21 @@ pub struct RobustnessBench<'a> {
     pub test_fraction: f64,
     /// The fits to run, each once, in [`Fit`]'s order.
     pub fits: &'a [Fit],
+    /// The screened fit's settings (`--screen-random`, `--screen-clips`, `--screen-iterations`).
+    pub screening: SfpcaScreening,
 }
 
 /// One kind of fit of `bench sfpca-robustness` (`--fits`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
 pub enum Fit {
-    /// Today's default: L-BFGS-B from the better of all-ones and normalization.
+    /// The default until 2026-12-22 (`--sfpca-single-start`): one L-BFGS-B run on the fit's
+    /// clips from the better of all-ones and normalization.
+    Single,
+    /// Today's default, [`SfpcaScreening::continuation`]: both starts to convergence on 250
+    /// clips, then at most 30 iterations on the fit's clips.
     Default,
-    /// [`SfpcaScreening::default`] before the full run.
+    /// The screening of `--screen-*` ([`SfpcaScreening::default`] unless given) before the
+    /// full run.
     Screened,
     /// Full runs from both starts, the lower kept (`--sfpca-both-starts`).
     Both,
@@ -42,10 +50,17 @@ pub enum Fit {
 }
 
 impl Fit {
-    const ALL: [Fit; 4] = [Fit::Default, Fit::Screened, Fit::Both, Fit::Oracle];
+    const ALL: [Fit; 5] = [
+        Fit::Single,
+        Fit::Default,
+        Fit::Screened,
+        Fit::Both,
+        Fit::Oracle,
+    ];
 
     fn name(self) -> &'static str {
         match self {
+            Fit::Single => "single",
             Fit::Default => "default",
             Fit::Screened => "screened",
             Fit::Both => "both",
@@ -53,25 +68,37 @@ impl Fit {
         }
     }
 
-    fn fit(self, set: &FunctionalSet, dims: usize) -> Result<Reduction, ReduceError> {
+    /// The fit's settings (the oracle's: those of its every run).
+    fn params(self, screening: &SfpcaScreening) -> SfpcaParams {
         let defaults = SfpcaParams::default();
         match self {
-            Fit::Default => fit_sfpca_on(set, dims, &defaults, &NoProgress, WEIGHT_FIT_CLIPS),
-            Fit::Screened => {
-                let screened = SfpcaParams {
-                    screening: Some(SfpcaScreening::default()),
-                    ..defaults
-                };
-                fit_sfpca_on(set, dims, &screened, &NoProgress, WEIGHT_FIT_CLIPS)
-            }
-            Fit::Both => {
-                let both = SfpcaParams {
-                    both_starts: true,
-                    ..defaults
-                };
-                fit_sfpca_on(set, dims, &both, &NoProgress, WEIGHT_FIT_CLIPS)
-            }
-            Fit::Oracle => fit_sfpca_oracle(set, dims, &defaults, WEIGHT_FIT_CLIPS, 4, 0),
+            Fit::Default | Fit::Oracle => defaults,
+            Fit::Single => SfpcaParams {
+                screening: None,
+                ..defaults
+            },
+            Fit::Screened => SfpcaParams {
+                screening: Some(screening.clone()),
+                ..defaults
+            },
+            Fit::Both => SfpcaParams {
+                both_starts: true,
+                screening: None,
+                ..defaults
+            },
+        }
+    }
+
+    fn fit(
+        self,
+        set: &FunctionalSet,
+        dims: usize,
+        screening: &SfpcaScreening,
+    ) -> Result<Reduction, ReduceError> {
+        let params = self.params(screening);
+        match self {
+            Fit::Oracle => fit_sfpca_oracle(set, dims, &params, WEIGHT_FIT_CLIPS, 4, 0),
+            _ => fit_sfpca_on(set, dims, &params, &NoProgress, WEIGHT_FIT_CLIPS),
         }
     }
 }
@@ -99,7 +126,7 @@ pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
         db.name,
         bench.dims,
         rayon::current_num_threads(),
-        SfpcaScreening::default()
+        bench.screening
     );
     println!(
         "{:<24} {:>5} {:>6} {:<9} {:>12} {:>10} {:>7} {:>9}",
@@ -123,7 +150,7 @@ pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
             for &fit in &chosen {
                 let label = fit.name();
                 let started = Instant::now();
-                let reduction = fit.fit(&train_set, bench.dims)?;
+                let reduction = fit.fit(&train_set, bench.dims, &bench.screening)?;
                 let seconds = started.elapsed().as_secs_f64();
                 let report = reduction.sfpca_report().cloned();
                 let fitted = FittedReduction::Linear(reduction);

@@ -9,7 +9,7 @@ use rand::SeedableRng as _;
 use super::CliResult;
 use super::database::{BarProgress, CacheArgs, prepare};
 use crate::progress::Progress;
-use crate::reduce::{Method, SfpcaScreening, SfpcaSelection};
+use crate::reduce::{Method, SfpcaSelection};
 use crate::stats::{
     Constraint, MODEL_EXTENSION, ModelParams, SynthesisParams, build_models, export_model_json,
     load_model, save_model, synthesize,
@@ -31,15 +31,8 @@ pub struct BuildArgs {
     /// distance on the training clips; labelled `sfpca-best`).
     #[arg(long, default_value = "optimum", value_parser = parse_selection)]
     pub sfpca_select: SfpcaSelection,
-    /// Fit the SFPCA weights from both start points (all-ones and normalization) and keep the
-    /// lower eq. 7 optimum, instead of from the better start only: about twice the fitting
-    /// time, and an optimum at least as low on the fitting clips.
-    #[arg(long)]
-    pub sfpca_both_starts: bool,
-    /// SFPCA: screen 6 start points (all-ones, normalization, 4 seeded perturbations) for 25
-    /// iterations on 250 clips, then fit fully from the best end point (about 1.7x the time).
-    #[arg(long)]
-    pub sfpca_screen: bool,
+    #[command(flatten)]
+    pub sfpca_start: super::reduction_args::SfpcaStartArgs,
     /// Where the GPLVM starts: `standardized` (GPy's own start, the default) or `raw`.
     #[arg(long, default_value = "standardized", value_parser = parse_gplvm_init)]
     pub gplvm_init: crate::reduce::gplvm::GplvmInit,
@@ -112,8 +105,7 @@ pub fn build(args: &BuildArgs) -> CliResult {
     let mut params = ModelParams::new(args.method, args.dims);
     params.reduction.method = params.reduction.method.with_sfpca(|s| {
         s.selection = args.sfpca_select;
-        s.both_starts = args.sfpca_both_starts;
-        s.screening = args.sfpca_screen.then(SfpcaScreening::default);
+        args.sfpca_start.apply(s);
     });
     params.reduction.method = params
         .reduction

@@ -52,13 +52,42 @@ pub fn fit_sfpca_on(
     let norm = method_weights(set, Method::Nfpca);
     let starts = start_points(&objective, &ones, &norm)?;
     let (_, mut start, mut f0) = starts[0];
-    let mut run = match &params.screening {
+    let mut run = match params
+        .screening
+        .as_ref()
+        .filter(|s| !s.redundant(fit_set.len(), dims, params))
+    {
         Some(screening) => {
-            let (w, source, done) =
-                screened_start(fit_set, dims, &starts, params, screening, progress)?;
-            start = source;
-            f0 = objective.evaluate(&w, false)?.0;
-            let mut run = optimize_weights(&objective, &w, f0, params, progress, done.gradients)?;
+            let screened = screened_start(fit_set, dims, &starts, params, screening, progress)?;
+            start = screened.source;
+            // The report's initial objective is that of the named start, on the fit's clips.
+            f0 = match starts.iter().find(|(_, s, _)| *s == start) {
+                Some((_, _, f)) => *f,
+                None => objective.evaluate(&screened.start, false)?.0,
+            };
+            let f_end = objective.evaluate(&screened.end, false)?.0;
+            let full = SfpcaParams {
+                max_iterations: screening.full_iterations.unwrap_or(params.max_iterations),
+                ..params.clone()
+            };
+            let done = screened.counts;
+            let mut run = if full.max_iterations == 0 {
+                WeightRun {
+                    f_best: f_end,
+                    w_best: screened.end,
+                    counts: RunCounts::default(),
+                    message: "the screening's weights (no run on the fit's clips)".into(),
+                }
+            } else {
+                optimize_weights(
+                    &objective,
+                    &screened.end,
+                    f_end,
+                    &full,
+                    progress,
+                    done.gradients,
+                )?
+            };
             run.counts.evaluations += done.evaluations;
             run.counts.gradients += done.gradients;
             run
@@ -118,8 +147,16 @@ pub fn fit_sfpca_on(
     Ok(Reduction::fit_weighted(set, Method::Sfpca, w_kept, kept, dims)?.with_report(report))
 }
 
-/// The screening of [`SfpcaScreening`]: the end point of the lowest screened run, the source of
-/// its start, and the screening's evaluation counts.
+/// What [`screened_start`] found: the end point of the lowest screened run, its start point
+/// and that start's source, and the screening's evaluation counts.
+struct Screened {
+    end: Vec<f64>,
+    start: Vec<f64>,
+    source: WeightSource,
+    counts: RunCounts,
+}
+
+/// The screening of [`SfpcaScreening`] on its subset of `fit_set`.
 fn screened_start(
     fit_set: &FunctionalSet,
     dims: usize,
@@ -127,7 +164,7 @@ fn screened_start(
     params: &SfpcaParams,
     screening: &SfpcaScreening,
     progress: &dyn Progress,
-) -> Result<(Vec<f64>, WeightSource, RunCounts), ReduceError> {
+) -> Result<Screened, ReduceError> {
     let small = bounded(fit_set, screening.clips, dims);
     let objective = sfpca_objective(small.as_ref().unwrap_or(fit_set), dims);
     let short = SfpcaParams {
@@ -135,8 +172,13 @@ fn screened_start(
         ..params.clone()
     };
     let candidates = candidate_starts(starts, screening.random_starts, screening.seed, params);
-    let (run, source, _, counts) = lowest_run(&objective, candidates, &short, progress)?;
-    Ok((run.w_best, source, counts))
+    let lowest = lowest_run(&objective, candidates, &short, progress)?;
+    Ok(Screened {
+        end: lowest.run.w_best,
+        start: lowest.start,
+        source: lowest.source,
+        counts: lowest.counts,
+    })
 }
 
 /// Both start points and `random` seeded log-normal perturbations of the better one (σ = 0.5 in
@@ -165,27 +207,44 @@ fn candidate_starts(
     out
 }
 
-/// L-BFGS-B from every candidate: the lowest run, its start's source and objective, and the
-/// evaluation counts of all runs (each start's own evaluation included).
+/// The lowest of several L-BFGS-B runs ([`lowest_run`]).
+struct LowestRun {
+    run: WeightRun,
+    /// Its start point, that start's source and objective.
+    start: Vec<f64>,
+    source: WeightSource,
+    f_start: f64,
+    /// The evaluation counts of all runs (each start's own evaluation included).
+    counts: RunCounts,
+}
+
+/// L-BFGS-B from every candidate; the lowest run is kept.
 fn lowest_run(
     objective: &SfpcaObjective,
     candidates: Vec<(Vec<f64>, WeightSource)>,
     params: &SfpcaParams,
     progress: &dyn Progress,
-) -> Result<(WeightRun, WeightSource, f64, RunCounts), ReduceError> {
+) -> Result<LowestRun, ReduceError> {
     let mut counts = RunCounts::default();
-    let mut best: Option<(WeightRun, WeightSource, f64)> = None;
+    let mut best: Option<LowestRun> = None;
     for (w, source) in candidates {
         let f = objective.evaluate(&w, false)?.0;
         let run = optimize_weights(objective, &w, f, params, progress, counts.gradients)?;
         counts.evaluations += run.counts.evaluations + 1;
         counts.gradients += run.counts.gradients;
-        if best.as_ref().is_none_or(|b| run.f_best < b.0.f_best) {
-            best = Some((run, source, f));
+        if best.as_ref().is_none_or(|b| run.f_best < b.run.f_best) {
+            best = Some(LowestRun {
+                run,
+                start: w,
+                source,
+                f_start: f,
+                counts: RunCounts::default(),
+            });
         }
     }
-    let (run, source, f) = best.ok_or_else(|| ReduceError::Optimizer("no start point".into()))?;
-    Ok((run, source, f, counts))
+    let mut lowest = best.ok_or_else(|| ReduceError::Optimizer("no start point".into()))?;
+    lowest.counts = counts;
+    Ok(lowest)
 }
 
 /// The oracle of `bench sfpca-robustness`: full runs from all-ones, normalization and
@@ -208,21 +267,22 @@ pub fn fit_sfpca_oracle(
     let starts = start_points(&objective, &ones, &norm)?;
     let candidates = candidate_starts(&starts, random_starts, seed, params);
     let progress = crate::progress::NoProgress;
-    let (run, start, f0, counts) = lowest_run(&objective, candidates, params, &progress)?;
+    let lowest = lowest_run(&objective, candidates, params, &progress)?;
     let report = SfpcaReport {
         dims,
-        objective_initial: f0,
-        objective: run.f_best,
-        iterations: counts.gradients,
-        evaluations: counts.evaluations,
+        objective_initial: lowest.f_start,
+        objective: lowest.run.f_best,
+        iterations: lowest.counts.gradients,
+        evaluations: lowest.counts.evaluations,
         seconds: started.elapsed().as_secs_f64(),
-        start,
+        start: lowest.source,
         kept: WeightSource::Optimum,
         selection: SfpcaSelection::Optimum,
-        message: run.message,
+        message: lowest.run.message,
     };
+    let w = lowest.run.w_best;
     Ok(
-        Reduction::fit_weighted(set, Method::Sfpca, run.w_best, WeightSource::Optimum, dims)?
+        Reduction::fit_weighted(set, Method::Sfpca, w, WeightSource::Optimum, dims)?
             .with_report(report),
     )
 }

@@ -72,12 +72,15 @@ pub struct SfpcaParams {
     pub lower_bound: f64,
     /// The eq. 7 optimum (default) or the best-of selection.
     pub selection: SfpcaSelection,
-    /// Run L-BFGS-B from both start points (all-ones and normalization) and keep the lower
-    /// optimum, instead of from the better start point only.
+    /// Also run L-BFGS-B on the fit's clips from the other start point (all-ones or
+    /// normalization) and keep the lower optimum; with `screening` `None`, full runs from both
+    /// start points (`--sfpca-both-starts`).
     #[serde(default)]
     pub both_starts: bool,
-    /// Screen several start points cheaply before the one full run (an option; `None`: from the
-    /// better of all-ones and normalization, as the paper's code).
+    /// How the start point is found: by default [`SfpcaScreening::continuation`] (both starts
+    /// run to convergence on 250 clips, then a short run on the fit's clips); `None`: one run
+    /// from the better of all-ones and normalization, as the paper's code (the default until
+    /// 2026-12-22, and what a model saved without this field was fitted with).
     #[serde(default)]
     pub screening: Option<SfpcaScreening>,
 }
@@ -85,13 +88,51 @@ pub struct SfpcaParams {
 /// A screened SFPCA fit: all-ones, normalization and `random_starts` seeded log-normal
 /// perturbations of the better of them (σ = 0.5 in log weight) each run for `iterations`
 /// L-BFGS-B iterations on a seeded subset of `clips` of the fit's clips; the full run then
-/// goes on from the end point of the lowest one.
+/// goes on from the end point of the lowest one, for at most `full_iterations` iterations
+/// (`None`: [`SfpcaParams::max_iterations`]; `Some(0)`: none, the weights are the screening's).
+///
+/// `iterations` at the full budget (200) makes it a continuation from fewer clips: every start
+/// runs to convergence on the subset.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SfpcaScreening {
     pub random_starts: usize,
     pub clips: usize,
     pub iterations: usize,
     pub seed: u64,
+    #[serde(default)]
+    pub full_iterations: Option<usize>,
+}
+
+impl SfpcaScreening {
+    /// Whether this screening is skipped on a fit of `clips` clips: when its subset is every
+    /// clip and its runs are full ones, it would be a multi-start fit, not a cheaper stage, and
+    /// the fit is the single run from the better start instead.
+    pub fn redundant(&self, clips: usize, dims: usize, params: &SfpcaParams) -> bool {
+        clips <= self.clips.max(dims + 2) && self.iterations >= params.max_iterations
+    }
+
+    /// A continuation from fewer clips (the default; `--sfpca-continue`): all-ones and normalization each
+    /// run to convergence on a seeded 250-clip subset of the fit's clips (about a seventh of
+    /// the cost per evaluation at 1,000 clips), then at most 30 iterations on the fit's clips
+    /// from the lower end point. Where the fit has no more than 250 clips there is no cheaper
+    /// stage, and the fit is the single run from the better start ([`Self::redundant`]).
+    ///
+    /// ```
+    /// use motion_atlas::reduce::{SfpcaParams, SfpcaScreening};
+    /// assert_eq!(SfpcaParams::default().screening, Some(SfpcaScreening::continuation()));
+    /// // The paper code's single run from the better start:
+    /// let single = SfpcaParams { screening: None, ..SfpcaParams::default() };
+    /// assert!(!single.both_starts);
+    /// ```
+    pub fn continuation() -> SfpcaScreening {
+        SfpcaScreening {
+            random_starts: 0,
+            clips: 250,
+            iterations: 200,
+            seed: 0,
+            full_iterations: Some(30),
+        }
+    }
 }
 
 impl Default for SfpcaScreening {
@@ -101,6 +142,7 @@ impl Default for SfpcaScreening {
             clips: 250,
             iterations: 25,
             seed: 0,
+            full_iterations: None,
         }
     }
 }
@@ -115,7 +157,7 @@ impl Default for SfpcaParams {
             lower_bound: 1e-4,
             selection: SfpcaSelection::Optimum,
             both_starts: false,
-            screening: None,
+            screening: Some(SfpcaScreening::continuation()),
         }
     }
 }

@@ -9,7 +9,7 @@ pub struct SfpcaReport {
     pub dims: usize,
     /// Eq. 7 objective at the start point of the kept run (the better of ones and
     /// normalization weights, or with [`super::SfpcaParams::both_starts`] the start of the lower
-    /// optimum).
+    /// optimum, or with a screening the start of the screened run that won), on the fit's clips.
     pub objective_initial: f64,
     /// Eq. 7 objective at the kept weights.
     pub objective: f64,
@@ -18,7 +18,8 @@ pub struct SfpcaReport {
     /// Objective evaluations.
     pub evaluations: usize,
     pub seconds: f64,
-    /// The start point: [`WeightSource::Ones`] or [`WeightSource::Normalization`].
+    /// The start point: [`WeightSource::Ones`] or [`WeightSource::Normalization`] (or, with a
+    /// screening's random starts, [`WeightSource::Random`]).
     pub start: WeightSource,
     /// The kept weights: [`WeightSource::Optimum`], or with [`SfpcaSelection::BestOf`] possibly
     /// a start point.

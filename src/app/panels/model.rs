@@ -64,8 +64,9 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, panel: &mut ModelPanel, out: &mut
         && ui
             .checkbox(&mut both, "SFPCA from both starts")
             .on_hover_text(
-                "fit the eq. 7 weights from all-ones and from the normalization weights and keep \
-                 the lower optimum: about twice the fitting time, sometimes a lower error",
+                "fit the eq. 7 weights by full runs from all-ones and from the normalization \
+                 weights on every clip and keep the lower optimum, instead of the default \
+                 continuation from 250 clips (the same fit on primitives of at most 250 clips)",
             )
             .changed()
     {

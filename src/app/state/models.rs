@@ -17,8 +17,9 @@ pub struct ModelKey {
     pub primitive: usize,
     pub method: Method,
     pub dims: usize,
-    /// SFPCA only: the weights fitted from both start points, the lower optimum kept
-    /// ([`crate::reduce::SfpcaParams::both_starts`]); false for the other methods.
+    /// SFPCA only: the weights fitted by full runs from both start points on every clip, the
+    /// lower optimum kept ([`crate::reduce::SfpcaParams::both_starts`]), instead of the default
+    /// continuation from 250 clips; false for the other methods.
     pub sfpca_both_starts: bool,
 }
 
@@ -26,10 +27,13 @@ impl ModelKey {
     /// The build settings this key stands for.
     pub fn params(&self) -> ModelParams {
         let mut params = ModelParams::new(self.method, self.dims);
-        params.reduction.method = params
-            .reduction
-            .method
-            .with_sfpca(|s| s.both_starts = self.sfpca_both_starts);
+        params.reduction.method = params.reduction.method.with_sfpca(|s| {
+            if self.sfpca_both_starts {
+                // Full runs from both starts, as `--sfpca-both-starts`.
+                s.both_starts = true;
+                s.screening = None;
+            }
+        });
         params
     }
 }
