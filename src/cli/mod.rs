@@ -22,6 +22,7 @@ mod positions;
 mod reduction_args;
 mod retarget;
 mod segment;
+mod sfpca_start;
 mod walk;
 
 use std::process::ExitCode;

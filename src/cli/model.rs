@@ -32,7 +32,7 @@ pub struct BuildArgs {
     #[arg(long, default_value = "optimum", value_parser = parse_selection)]
     pub sfpca_select: SfpcaSelection,
     #[command(flatten)]
-    pub sfpca_start: super::reduction_args::SfpcaStartArgs,
+    pub sfpca_start: super::sfpca_start::SfpcaStartArgs,
     /// Where the GPLVM starts: `standardized` (GPy's own start, the default) or `raw`.
     #[arg(long, default_value = "standardized", value_parser = parse_gplvm_init)]
     pub gplvm_init: crate::reduce::gplvm::GplvmInit,
