@@ -65,8 +65,9 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, panel: &mut ModelPanel, out: &mut
             .checkbox(&mut both, "SFPCA from both starts")
             .on_hover_text(
                 "fit the eq. 7 weights by full runs from all-ones and from the normalization \
-                 weights on every clip and keep the lower optimum, instead of the default \
-                 continuation from 250 clips (the same fit on primitives of at most 250 clips)",
+                 weights on every clip and keep the lower optimum, instead of the default (a \
+                 continuation from 250 clips; on primitives of at most 250 clips, one run from \
+                 the better start): about twice the time of one run",
             )
             .changed()
     {

@@ -19,7 +19,8 @@ pub struct ModelKey {
     pub dims: usize,
     /// SFPCA only: the weights fitted by full runs from both start points on every clip, the
     /// lower optimum kept ([`crate::reduce::SfpcaParams::both_starts`]), instead of the default
-    /// continuation from 250 clips; false for the other methods.
+    /// continuation from 250 clips (at most 250 clips: one run from the better start); false
+    /// for the other methods.
     pub sfpca_both_starts: bool,
 }
 
