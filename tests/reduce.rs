@@ -280,10 +280,7 @@ fn the_continuation_is_the_single_start_on_small_sets_and_reproducible() {
     );
     let dims = 3;
     let fit = |params: &SfpcaParams| fit_sfpca_on(&set, dims, params, &NoProgress, set.len());
-    let single = SfpcaParams {
-        screening: None,
-        ..SfpcaParams::default()
-    };
+    let single = SfpcaParams::default().with_single_start();
     let (c, one) = (fit(&SfpcaParams::default()).unwrap(), fit(&single).unwrap());
     assert_eq!(c.weights(), one.weights(), "the same single run");
     assert_eq!(

@@ -27,7 +27,8 @@ pub struct RobustnessBench<'a> {
     pub test_fraction: f64,
     /// The fits to run, each once, in [`Fit`]'s order.
     pub fits: &'a [Fit],
-    /// The screened fit's settings (`--screen-random`, `--screen-clips`, `--screen-iterations`).
+    /// The screened fit's settings (`--screen-random`, `--screen-clips`, `--screen-iterations`,
+    /// `--screen-full-iterations`).
     pub screening: SfpcaScreening,
 }
 
@@ -73,19 +74,12 @@ impl Fit {
         let defaults = SfpcaParams::default();
         match self {
             Fit::Default | Fit::Oracle => defaults,
-            Fit::Single => SfpcaParams {
-                screening: None,
-                ..defaults
-            },
+            Fit::Single => defaults.with_single_start(),
             Fit::Screened => SfpcaParams {
                 screening: Some(screening.clone()),
                 ..defaults
             },
-            Fit::Both => SfpcaParams {
-                both_starts: true,
-                screening: None,
-                ..defaults
-            },
+            Fit::Both => defaults.with_both_starts(),
         }
     }
 

@@ -29,13 +29,23 @@ pub struct SfpcaStartArgs {
 impl SfpcaStartArgs {
     /// Sets `s.both_starts` and `s.screening` from the flags.
     pub fn apply(&self, s: &mut SfpcaParams) {
-        s.both_starts = self.sfpca_both_starts;
-        s.screening = if self.sfpca_screen {
-            Some(SfpcaScreening::default())
-        } else if self.sfpca_both_starts || self.sfpca_single_start {
-            None
+        let given = s.clone();
+        *s = if self.sfpca_screen {
+            SfpcaParams {
+                screening: Some(SfpcaScreening::default()),
+                both_starts: self.sfpca_both_starts,
+                ..given
+            }
+        } else if self.sfpca_both_starts {
+            given.with_both_starts()
+        } else if self.sfpca_single_start {
+            given.with_single_start()
         } else {
-            Some(SfpcaScreening::continuation())
+            SfpcaParams {
+                screening: Some(SfpcaScreening::continuation()),
+                both_starts: false,
+                ..given
+            }
         };
     }
 }

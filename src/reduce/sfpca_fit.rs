@@ -9,7 +9,9 @@ use super::data::FunctionalSet;
 use super::error::ReduceError;
 use super::pca::{Reduction, method_weights};
 use super::sfpca::{SfpcaObjective, sfpca_objective};
-use super::sfpca_params::{SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSharing};
+use super::sfpca_params::{
+    SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSharing, subset_clips,
+};
 use super::sfpca_report::SfpcaReport;
 use super::{Method, WeightSource};
 use crate::progress::Progress;
@@ -290,7 +292,7 @@ pub fn fit_sfpca_oracle(
 /// A random subset (seed 0) of at most `clips` of `set`'s clips (at least `dims + 2`), or `None`
 /// when `set` is no larger.
 fn bounded(set: &FunctionalSet, clips: usize, dims: usize) -> Option<FunctionalSet> {
-    let clips = clips.max(dims + 2);
+    let clips = subset_clips(clips, dims);
     if set.len() <= clips {
         return None;
     }

@@ -108,7 +108,7 @@ impl SfpcaScreening {
     /// clip and its runs are full ones, it would be a multi-start fit, not a cheaper stage, and
     /// the fit is the single run from the better start instead.
     pub fn redundant(&self, clips: usize, dims: usize, params: &SfpcaParams) -> bool {
-        clips <= self.clips.max(dims + 2) && self.iterations >= params.max_iterations
+        clips <= subset_clips(self.clips, dims) && self.iterations >= params.max_iterations
     }
 
     /// A continuation from fewer clips (the default; `--sfpca-continue`): all-ones and normalization each
@@ -121,8 +121,8 @@ impl SfpcaScreening {
     /// use motion_atlas::reduce::{SfpcaParams, SfpcaScreening};
     /// assert_eq!(SfpcaParams::default().screening, Some(SfpcaScreening::continuation()));
     /// // The paper code's single run from the better start:
-    /// let single = SfpcaParams { screening: None, ..SfpcaParams::default() };
-    /// assert!(!single.both_starts);
+    /// let single = SfpcaParams::default().with_single_start();
+    /// assert_eq!((single.screening, single.both_starts), (None, false));
     /// ```
     pub fn continuation() -> SfpcaScreening {
         SfpcaScreening {
@@ -147,6 +147,28 @@ impl Default for SfpcaScreening {
     }
 }
 
+impl SfpcaParams {
+    /// These settings with one run on the fit's clips from the better of all-ones and
+    /// normalization (`--sfpca-single-start`; the default until 2026-12-22).
+    pub fn with_single_start(self) -> SfpcaParams {
+        SfpcaParams {
+            screening: None,
+            both_starts: false,
+            ..self
+        }
+    }
+
+    /// These settings with full runs on the fit's clips from both start points, the lower
+    /// optimum kept (`--sfpca-both-starts`).
+    pub fn with_both_starts(self) -> SfpcaParams {
+        SfpcaParams {
+            screening: None,
+            both_starts: true,
+            ..self
+        }
+    }
+}
+
 impl Default for SfpcaParams {
     fn default() -> SfpcaParams {
         SfpcaParams {
@@ -160,4 +182,10 @@ impl Default for SfpcaParams {
             screening: Some(SfpcaScreening::continuation()),
         }
     }
+}
+
+/// The clips of a bounded subset of a fit's clips (the weight fit's and a screening's):
+/// `clips`, but at least `dims + 2`.
+pub(super) fn subset_clips(clips: usize, dims: usize) -> usize {
+    clips.max(dims + 2)
 }

@@ -28,13 +28,12 @@ impl ModelKey {
     /// The build settings this key stands for.
     pub fn params(&self) -> ModelParams {
         let mut params = ModelParams::new(self.method, self.dims);
-        params.reduction.method = params.reduction.method.with_sfpca(|s| {
-            if self.sfpca_both_starts {
-                // Full runs from both starts, as `--sfpca-both-starts`.
-                s.both_starts = true;
-                s.screening = None;
-            }
-        });
+        if self.sfpca_both_starts {
+            params.reduction.method = params
+                .reduction
+                .method
+                .with_sfpca(|s| *s = s.clone().with_both_starts());
+        }
         params
     }
 }
