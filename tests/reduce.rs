@@ -315,6 +315,60 @@ fn the_continuation_is_the_single_start_on_small_sets_and_reproducible() {
     );
 }
 
+/// A continuation in log steps ([`WeightSteps::Log`]) keeps every weight of its subset stage
+/// within a factor [`LOG_STEP_BOX`] of the start it names, is reproducible, and is not the
+/// continuation in linear steps; its report is its model.
+#[test]
+fn log_steps_stay_within_their_box_of_the_start() {
+    use motion_atlas::reduce::{
+        LOG_STEP_BOX, SfpcaScreening, WeightSource, WeightSteps, normalization_weights,
+    };
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let set = primitive_set("bandai-reach.toml", "reach_rightHand");
+    let dims = 3;
+    let fit = |steps: WeightSteps, full: usize| {
+        let params = SfpcaParams {
+            screening: Some(SfpcaScreening {
+                clips: 12,
+                full_iterations: Some(full),
+                steps,
+                ..SfpcaScreening::continuation()
+            }),
+            ..SfpcaParams::default()
+        };
+        fit_sfpca_on(&set, dims, &params, &NoProgress, set.len()).unwrap()
+    };
+    // The subset's weights only: one run per start, each within the box of its start.
+    let boxed = fit(WeightSteps::Log, 0);
+    let start = match boxed.sfpca_report().unwrap().start {
+        WeightSource::Ones => vec![1.0; set.dims],
+        WeightSource::Normalization => normalization_weights(&set),
+        other => panic!("a continuation starts from ones or normalization, not {other:?}"),
+    };
+    let lower = SfpcaParams::default().lower_bound;
+    for (i, (&w, &w0)) in boxed.weights().iter().zip(&start).enumerate() {
+        let (low, high) = ((w0 / LOG_STEP_BOX).max(lower), w0 * LOG_STEP_BOX);
+        assert!(
+            w >= low * (1.0 - 1e-9) && w <= high * (1.0 + 1e-9),
+            "weight {i}: {w} outside [{low}, {high}]"
+        );
+    }
+    let (log, again, linear) = (
+        fit(WeightSteps::Log, 5),
+        fit(WeightSteps::Log, 5),
+        fit(WeightSteps::Linear, 5),
+    );
+    assert_eq!(
+        log.weights(),
+        again.weights(),
+        "the same seed, the same fit"
+    );
+    assert_ne!(log.weights(), linear.weights(), "log steps are other steps");
+    assert_report_is_the_model(&set, &FittedReduction::Linear(log), dims, "reach_rightHand");
+}
+
 #[test]
 fn best_of_selection_is_explicit_and_labelled() {
     let Some(_) = common::shared_dir() else {
@@ -726,10 +780,12 @@ fn sfpca_robustness_refuses_an_unknown_fit() {
 
 /// `build --sfpca-screen` fits with the screened start (`SfpcaParams::screening`) and says so
 /// in the model's settings; `--sfpca-continue` and no flag with the continuation (the default),
-/// `--sfpca-single-start` with none; `--sfpca-screen` and `--sfpca-continue` are refused together.
+/// `--sfpca-steps linear` with the continuation in linear steps, `--sfpca-single-start` with
+/// none; `--sfpca-screen` and `--sfpca-continue` are refused together, as are
+/// `--sfpca-single-start` and `--sfpca-steps`.
 #[test]
 fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
-    use motion_atlas::reduce::{MethodParams, SfpcaScreening};
+    use motion_atlas::reduce::{MethodParams, SfpcaScreening, WeightSteps};
     let Some(_) = common::shared_dir() else {
         return;
     };
@@ -778,6 +834,25 @@ fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
     let stderr = String::from_utf8_lossy(&both.stderr);
     assert!(
         !both.status.success() && stderr.contains("cannot be used with"),
+        "{stderr}"
+    );
+    let (linear, _) = screening(&["--sfpca-steps", "linear"]);
+    assert_eq!(
+        linear,
+        Some(SfpcaScreening {
+            steps: WeightSteps::Linear,
+            ..SfpcaScreening::continuation()
+        })
+    );
+    let refused = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .args(["build", "--sfpca-single-start", "--sfpca-steps", "log"])
+        .args(["--out", "unused"])
+        .arg(&reach)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && stderr.contains("cannot be used with"),
         "{stderr}"
     );
     let (single, single_evaluations) = screening(&["--sfpca-single-start"]);

@@ -243,6 +243,9 @@ pub enum BenchWhat {
         /// full budget, 200; 0: the screening's weights are kept).
         #[arg(long)]
         screen_full_iterations: Option<usize>,
+        /// The screened fit's L-BFGS-B variables: the weights or their logarithms.
+        #[arg(long, value_enum, default_value = "linear")]
+        screen_steps: super::sfpca_start::StepsArg,
     },
     /// Retargeting a take onto other rigs (ms per take and µs per frame, with and without
     /// the foot pins) and writing the result as BVH and as `.glb` (ms per file).
@@ -306,6 +309,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             screen_clips,
             screen_iterations,
             screen_full_iterations,
+            screen_steps,
         } => super::bench_robustness::bench_sfpca_robustness(
             &super::bench_robustness::RobustnessBench {
                 db,
@@ -319,6 +323,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
                     clips: *screen_clips,
                     iterations: *screen_iterations,
                     full_iterations: *screen_full_iterations,
+                    steps: (*screen_steps).into(),
                     ..SfpcaScreening::default()
                 },
             },

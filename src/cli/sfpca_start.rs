@@ -1,6 +1,6 @@
 //! The SFPCA start flags of `build`, `evaluate`, `evaluate-npz` and `latent`.
 
-use crate::reduce::{SfpcaParams, SfpcaScreening};
+use crate::reduce::{SfpcaParams, SfpcaScreening, WeightSteps};
 
 /// How the SFPCA weight fit starts (`build`, `evaluate`, `evaluate-npz`, `latent`). Without a
 /// flag: [`SfpcaScreening::continuation`], the default of [`SfpcaParams`].
@@ -17,18 +17,47 @@ pub struct SfpcaStartArgs {
     pub sfpca_screen: bool,
     /// SFPCA: the continuation from fewer clips (the default, said explicitly): both start
     /// points run to convergence on 250 clips, then at most 30 iterations on the fit's clips
-    /// from the lower end point.
+    /// from the lower end point, in log steps (see `--sfpca-steps`).
     #[arg(long, conflicts_with_all = ["sfpca_screen", "sfpca_both_starts", "sfpca_single_start"])]
     pub sfpca_continue: bool,
     /// SFPCA: one run on the fit's clips from the better of all-ones and normalization (the
     /// default until 2026-12-22; often stops in a poorer basin).
     #[arg(long, conflicts_with_all = ["sfpca_screen", "sfpca_both_starts"])]
     pub sfpca_single_start: bool,
+    /// SFPCA: the variables the screened fit's L-BFGS-B runs step in (the continuation's or
+    /// `--sfpca-screen`'s): the weights (`linear`) or their logarithms (`log`, each run keeping
+    /// every weight within a factor 100 of its start). Default: `log` for the continuation,
+    /// `linear` for `--sfpca-screen`; unscreened runs always step in the weights.
+    #[arg(long, value_enum, conflicts_with_all = ["sfpca_single_start", "sfpca_both_starts"])]
+    pub sfpca_steps: Option<StepsArg>,
+}
+
+/// `--sfpca-steps` and `bench sfpca-robustness --screen-steps`: [`WeightSteps`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum StepsArg {
+    Linear,
+    Log,
+}
+
+impl From<StepsArg> for WeightSteps {
+    fn from(arg: StepsArg) -> WeightSteps {
+        match arg {
+            StepsArg::Linear => WeightSteps::Linear,
+            StepsArg::Log => WeightSteps::Log,
+        }
+    }
 }
 
 impl SfpcaStartArgs {
-    /// Sets `s.both_starts` and `s.screening` from the flags.
+    /// Sets `s.both_starts` and `s.screening` (with its steps) from the flags.
     pub fn apply(&self, s: &mut SfpcaParams) {
+        self.apply_starts(s);
+        if let (Some(steps), Some(screening)) = (self.sfpca_steps, s.screening.as_mut()) {
+            screening.steps = steps.into();
+        }
+    }
+
+    fn apply_starts(&self, s: &mut SfpcaParams) {
         let given = s.clone();
         *s = if self.sfpca_screen {
             SfpcaParams {

@@ -34,6 +34,7 @@ mod sfpca_dense;
 mod sfpca_fit;
 mod sfpca_params;
 mod sfpca_report;
+mod sfpca_steps;
 mod spectrum;
 
 pub use data::FunctionalSet;
@@ -43,7 +44,9 @@ pub use params::{MethodParams, ReductionParams};
 pub use pca::{Reduction, normalization_weights};
 pub use sfpca::{SfpcaObjective, sfpca_objective};
 pub use sfpca_fit::{WEIGHT_FIT_CLIPS, fit_sfpca_on, fit_sfpca_oracle};
-pub use sfpca_params::{SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSharing};
+pub use sfpca_params::{
+    LOG_STEP_BOX, SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSharing, WeightSteps,
+};
 pub use sfpca_report::SfpcaReport;
 
 /// The reduction methods.

@@ -9,10 +9,9 @@ use super::data::FunctionalSet;
 use super::error::ReduceError;
 use super::pca::{Reduction, method_weights};
 use super::sfpca::{SfpcaObjective, sfpca_objective};
-use super::sfpca_params::{
-    SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSharing, subset_clips,
-};
+use super::sfpca_params::{SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSteps, subset_clips};
 use super::sfpca_report::SfpcaReport;
+use super::sfpca_steps::StepVariables;
 use super::{Method, WeightSource};
 use crate::progress::Progress;
 
@@ -83,9 +82,9 @@ pub fn fit_sfpca_on(
             } else {
                 optimize_weights(
                     &objective,
-                    &screened.end,
-                    f_end,
+                    (&screened.end, f_end),
                     &full,
+                    screening.steps,
                     progress,
                     done.gradients,
                 )?
@@ -94,13 +93,27 @@ pub fn fit_sfpca_on(
             run.counts.gradients += done.gradients;
             run
         }
-        None => optimize_weights(&objective, &starts[0].0, f0, params, progress, 0)?,
+        None => optimize_weights(
+            &objective,
+            (&starts[0].0, f0),
+            params,
+            WeightSteps::Linear,
+            progress,
+            0,
+        )?,
     };
     if params.both_starts {
         // The other start point too; the lower optimum is kept, and the report names its start.
         let (w1, start1, f1) = &starts[1];
         let done = run.counts.gradients;
-        let other = optimize_weights(&objective, w1, *f1, params, progress, done)?;
+        let other = optimize_weights(
+            &objective,
+            (w1, *f1),
+            params,
+            WeightSteps::Linear,
+            progress,
+            done,
+        )?;
         let counts = RunCounts {
             evaluations: run.counts.evaluations + other.counts.evaluations,
             gradients: run.counts.gradients + other.counts.gradients,
@@ -174,7 +187,7 @@ fn screened_start(
         ..params.clone()
     };
     let candidates = candidate_starts(starts, screening.random_starts, screening.seed, params);
-    let lowest = lowest_run(&objective, candidates, &short, progress)?;
+    let lowest = lowest_run(&objective, candidates, &short, screening.steps, progress)?;
     Ok(Screened {
         end: lowest.run.w_best,
         start: lowest.start,
@@ -225,13 +238,21 @@ fn lowest_run(
     objective: &SfpcaObjective,
     candidates: Vec<(Vec<f64>, WeightSource)>,
     params: &SfpcaParams,
+    steps: WeightSteps,
     progress: &dyn Progress,
 ) -> Result<LowestRun, ReduceError> {
     let mut counts = RunCounts::default();
     let mut best: Option<LowestRun> = None;
     for (w, source) in candidates {
         let f = objective.evaluate(&w, false)?.0;
-        let run = optimize_weights(objective, &w, f, params, progress, counts.gradients)?;
+        let run = optimize_weights(
+            objective,
+            (&w, f),
+            params,
+            steps,
+            progress,
+            counts.gradients,
+        )?;
         counts.evaluations += run.counts.evaluations + 1;
         counts.gradients += run.counts.gradients;
         if best.as_ref().is_none_or(|b| run.f_best < b.run.f_best) {
@@ -269,7 +290,13 @@ pub fn fit_sfpca_oracle(
     let starts = start_points(&objective, &ones, &norm)?;
     let candidates = candidate_starts(&starts, random_starts, seed, params);
     let progress = crate::progress::NoProgress;
-    let lowest = lowest_run(&objective, candidates, params, &progress)?;
+    let lowest = lowest_run(
+        &objective,
+        candidates,
+        params,
+        WeightSteps::Linear,
+        &progress,
+    )?;
     let report = SfpcaReport {
         dims,
         objective_initial: lowest.f_start,
@@ -336,21 +363,26 @@ struct WeightRun {
     message: String,
 }
 
-/// Minimizes `objective` by L-BFGS-B from `w0` (objective `f0`), each weight at least
-/// `params.lower_bound`. `progress` gets the objective after every gradient evaluation,
+/// Minimizes `objective` by L-BFGS-B from `w0` (objective `f0`) in the variables of `steps`,
+/// each weight at least `params.lower_bound`. `progress` gets the objective after every gradient evaluation,
 /// numbered on from `earlier` iterations of the fit, and is polled for cancellation.
 fn optimize_weights(
     objective: &SfpcaObjective,
-    w0: &[f64],
-    f0: f64,
+    (w0, f0): (&[f64], f64),
     params: &SfpcaParams,
+    steps: WeightSteps,
     progress: &dyn Progress,
     earlier: usize,
 ) -> Result<WeightRun, ReduceError> {
     let d = w0.len();
-    let theta0 = compress(w0, params.sharing);
+    let steps = StepVariables {
+        steps,
+        sharing: params.sharing,
+        d,
+    };
+    let (theta0, lower, upper) = steps.start(w0, params.lower_bound);
     let np = theta0.len();
-    let bounds = rcompat_lbfgsb::Bounds::new(vec![params.lower_bound; np], vec![f64::INFINITY; np])
+    let bounds = rcompat_lbfgsb::Bounds::new(lower, upper)
         .map_err(|e| ReduceError::Optimizer(format!("{e:?}")))?;
     let mut control = rcompat_lbfgsb::OptimControl::default_for_dimension(np);
     control.maxit = params.max_iterations;
@@ -374,7 +406,7 @@ fn optimize_weights(
             return f64::NAN;
         }
         evaluations.set(evaluations.get() + 1);
-        let w = expand(theta, params.sharing, d);
+        let w = steps.weights(theta);
         // The optimizer asks for the gradient at the same point right after the value: compute
         // both at once (the gradient costs less than a second evaluation).
         match objective.evaluate(&w, true) {
@@ -402,15 +434,15 @@ fn optimize_weights(
             if !on_iter(gradients.get(), f) {
                 cancelled.set(true);
             }
-            return reduce_gradient(&g, params.sharing);
+            return steps.gradient(theta, &g);
         }
-        let w = expand(theta, params.sharing, d);
+        let w = steps.weights(theta);
         match objective.evaluate(&w, true) {
             Ok((f, Some(g))) => {
                 if !on_iter(gradients.get(), f) {
                     cancelled.set(true);
                 }
-                reduce_gradient(&g, params.sharing)
+                steps.gradient(theta, &g)
             }
             Ok(_) => vec![0.0; theta.len()],
             Err(e) => {
@@ -440,46 +472,4 @@ fn optimize_weights(
         },
         message,
     })
-}
-
-/// Maps optimizer parameters to per-dimension weights.
-fn expand(theta: &[f64], sharing: WeightSharing, d: usize) -> Vec<f64> {
-    match sharing {
-        WeightSharing::PerDimension => theta.to_vec(),
-        WeightSharing::PerJoint => (0..d)
-            .map(|i| {
-                if i < 3 {
-                    theta[0]
-                } else {
-                    theta[1 + (i - 3) / 4]
-                }
-            })
-            .collect(),
-    }
-}
-
-fn reduce_gradient(g: &[f64], sharing: WeightSharing) -> Vec<f64> {
-    match sharing {
-        WeightSharing::PerDimension => g.to_vec(),
-        WeightSharing::PerJoint => {
-            let nj = (g.len() - 3) / 4;
-            let mut out = vec![0.0; 1 + nj];
-            for (i, v) in g.iter().enumerate() {
-                out[if i < 3 { 0 } else { 1 + (i - 3) / 4 }] += v;
-            }
-            out
-        }
-    }
-}
-
-fn compress(w: &[f64], sharing: WeightSharing) -> Vec<f64> {
-    match sharing {
-        WeightSharing::PerDimension => w.to_vec(),
-        WeightSharing::PerJoint => {
-            let nj = (w.len() - 3) / 4;
-            let mut out = vec![w[0]];
-            out.extend((0..nj).map(|j| w[3 + 4 * j]));
-            out
-        }
-    }
 }

@@ -85,6 +85,29 @@ pub struct SfpcaParams {
     pub screening: Option<SfpcaScreening>,
 }
 
+/// The variables in which L-BFGS-B minimizes eq. 7.
+///
+/// Eq. 7's objective does not change when every weight is scaled by one factor, and a weight's
+/// effect on it is relative (doubling a weight of 0.01 matters as much as doubling one of 10),
+/// so steps in ln w do not depend on the start point's units (all-ones against one over each
+/// feature's standard deviation) where steps in w do.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum WeightSteps {
+    /// The weights themselves, each at least [`SfpcaParams::lower_bound`] (the paper's code;
+    /// every unscreened run, and what a screening saved without this field was fitted with).
+    #[default]
+    Linear,
+    /// θ = ln w, the gradient `g_w ⊙ w`; each run keeps every weight within a factor
+    /// [`LOG_STEP_BOX`] of the run's start point (and at least [`SfpcaParams::lower_bound`]).
+    Log,
+}
+
+/// How far (a factor either way) one run in [`WeightSteps::Log`] may move a weight from its
+/// start point. Without a box a line search's trial step can raise one weight by orders of
+/// magnitude in one step, and the weighted clips then fall below the numerical rank (a fit
+/// error, measured on every pilot fit before the box).
+pub const LOG_STEP_BOX: f64 = 100.0;
+
 /// A screened SFPCA fit: all-ones, normalization and `random_starts` seeded log-normal
 /// perturbations of the better of them (σ = 0.5 in log weight) each run for `iterations`
 /// L-BFGS-B iterations on a seeded subset of `clips` of the fit's clips; the full run then
@@ -101,6 +124,10 @@ pub struct SfpcaScreening {
     pub seed: u64,
     #[serde(default)]
     pub full_iterations: Option<usize>,
+    /// The variables of every L-BFGS-B run of the screened fit, on the subset and on the fit's
+    /// clips.
+    #[serde(default)]
+    pub steps: WeightSteps,
 }
 
 impl SfpcaScreening {
@@ -114,8 +141,9 @@ impl SfpcaScreening {
     /// A continuation from fewer clips (the default; `--sfpca-continue`): all-ones and normalization each
     /// run to convergence on a seeded 250-clip subset of the fit's clips (about a seventh of
     /// the cost per evaluation at 1,000 clips), then at most 30 iterations on the fit's clips
-    /// from the lower end point. Where the fit has no more than 250 clips there is no cheaper
-    /// stage, and the fit is the single run from the better start ([`Self::redundant`]).
+    /// from the lower end point, every run in log steps ([`WeightSteps::Log`]). Where the fit
+    /// has no more than 250 clips there is no cheaper stage, and the fit is the single run
+    /// from the better start, in the weights ([`Self::redundant`]).
     ///
     /// ```
     /// use motion_atlas::reduce::{SfpcaParams, SfpcaScreening};
@@ -131,6 +159,7 @@ impl SfpcaScreening {
             iterations: 200,
             seed: 0,
             full_iterations: Some(30),
+            steps: WeightSteps::Log,
         }
     }
 }
@@ -143,6 +172,7 @@ impl Default for SfpcaScreening {
             iterations: 25,
             seed: 0,
             full_iterations: None,
+            steps: WeightSteps::Linear,
         }
     }
 }
