@@ -820,22 +820,23 @@ fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
     assert_eq!(continued, Some(SfpcaScreening::continuation()));
     let (default, _) = screening(&[]);
     assert_eq!(default, Some(SfpcaScreening::continuation()), "the default");
-    let both = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
-        .args([
-            "build",
-            "--sfpca-screen",
-            "--sfpca-continue",
-            "--out",
-            "unused",
-        ])
-        .arg(&reach)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&both.stderr);
-    assert!(
-        !both.status.success() && stderr.contains("cannot be used with"),
-        "{stderr}"
-    );
+    // Contradictory flags are refused by clap before any work.
+    let refused = |flags: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+            .arg("build")
+            .args(flags)
+            .args(["--out", "unused"])
+            .arg(&reach)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success() && stderr.contains("cannot be used with"),
+            "{flags:?}: {stderr}"
+        );
+    };
+    refused(&["--sfpca-screen", "--sfpca-continue"]);
+    refused(&["--sfpca-single-start", "--sfpca-steps", "log"]);
     let (linear, _) = screening(&["--sfpca-steps", "linear"]);
     assert_eq!(
         linear,
@@ -843,17 +844,6 @@ fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
             steps: WeightSteps::Linear,
             ..SfpcaScreening::continuation()
         })
-    );
-    let refused = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
-        .args(["build", "--sfpca-single-start", "--sfpca-steps", "log"])
-        .args(["--out", "unused"])
-        .arg(&reach)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&refused.stderr);
-    assert!(
-        !refused.status.success() && stderr.contains("cannot be used with"),
-        "{stderr}"
     );
     let (single, single_evaluations) = screening(&["--sfpca-single-start"]);
     assert_eq!(single, None);
