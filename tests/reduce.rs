@@ -315,46 +315,65 @@ fn the_continuation_is_the_single_start_on_small_sets_and_reproducible() {
     );
 }
 
-/// A continuation in log steps ([`WeightSteps::Log`]) keeps every weight of its subset stage
-/// within a factor [`LOG_STEP_BOX`] of the start it names, is reproducible, and is not the
-/// continuation in linear steps; its report is its model.
-#[test]
-fn log_steps_stay_within_their_box_of_the_start() {
-    use motion_atlas::reduce::{
-        LOG_STEP_BOX, SfpcaScreening, WeightSource, WeightSteps, normalization_weights,
+/// The continuation ([`SfpcaScreening::continuation`], changed by `adjust`) from a 12-clip
+/// subset of `set`, with at most `full` iterations on all of `set` after it.
+fn small_continuation(
+    set: &FunctionalSet,
+    dims: usize,
+    full: usize,
+    adjust: impl FnOnce(&mut motion_atlas::reduce::SfpcaScreening),
+) -> motion_atlas::reduce::Reduction {
+    let mut screening = motion_atlas::reduce::SfpcaScreening {
+        clips: 12,
+        full_iterations: Some(full),
+        ..motion_atlas::reduce::SfpcaScreening::continuation()
     };
-    let Some(_) = common::shared_dir() else {
-        return;
+    adjust(&mut screening);
+    let params = SfpcaParams {
+        screening: Some(screening),
+        ..SfpcaParams::default()
     };
-    let set = primitive_set("bandai-reach.toml", "reach_rightHand");
-    let dims = 3;
-    let fit = |steps: WeightSteps, full: usize| {
-        let params = SfpcaParams {
-            screening: Some(SfpcaScreening {
-                clips: 12,
-                full_iterations: Some(full),
-                steps,
-                ..SfpcaScreening::continuation()
-            }),
-            ..SfpcaParams::default()
-        };
-        fit_sfpca_on(&set, dims, &params, &NoProgress, set.len()).unwrap()
-    };
-    // The subset's weights only: one run per start, each within the box of its start.
-    let boxed = fit(WeightSteps::Log, 0);
-    let start = match boxed.sfpca_report().unwrap().start {
+    fit_sfpca_on(set, dims, &params, &NoProgress, set.len()).unwrap()
+}
+
+/// Every weight of `fit`, a continuation stopped at its subset stage in log steps, lies within
+/// a factor [`LOG_STEP_BOX`] of the start its report names (and at or above the lower bound).
+fn assert_within_the_log_box_of_its_start(
+    set: &FunctionalSet,
+    fit: &motion_atlas::reduce::Reduction,
+) {
+    use motion_atlas::reduce::{LOG_STEP_BOX, normalization_weights};
+    let start = match fit.sfpca_report().unwrap().start {
         WeightSource::Ones => vec![1.0; set.dims],
-        WeightSource::Normalization => normalization_weights(&set),
+        WeightSource::Normalization => normalization_weights(set),
         other => panic!("a continuation starts from ones or normalization, not {other:?}"),
     };
     let lower = SfpcaParams::default().lower_bound;
-    for (i, (&w, &w0)) in boxed.weights().iter().zip(&start).enumerate() {
+    for (i, (&w, &w0)) in fit.weights().iter().zip(&start).enumerate() {
         let (low, high) = ((w0 / LOG_STEP_BOX).max(lower), w0 * LOG_STEP_BOX);
         assert!(
             w >= low * (1.0 - 1e-9) && w <= high * (1.0 + 1e-9),
             "weight {i}: {w} outside [{low}, {high}]"
         );
     }
+}
+
+/// A continuation in log steps ([`WeightSteps::Log`]) keeps every weight of its subset stage
+/// within a factor [`LOG_STEP_BOX`] of the start it names, is reproducible, and is not the
+/// continuation in linear steps; its report is its model.
+#[test]
+fn log_steps_stay_within_their_box_of_the_start() {
+    use motion_atlas::reduce::WeightSteps;
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let set = primitive_set("bandai-reach.toml", "reach_rightHand");
+    let dims = 3;
+    let fit =
+        |steps: WeightSteps, full: usize| small_continuation(&set, dims, full, |s| s.steps = steps);
+    // The subset's weights only: one run per start, each within the box of its start.
+    let boxed = fit(WeightSteps::Log, 0);
+    assert_within_the_log_box_of_its_start(&set, &boxed);
     let (log, again, linear) = (
         fit(WeightSteps::Log, 5),
         fit(WeightSteps::Log, 5),
@@ -367,6 +386,49 @@ fn log_steps_stay_within_their_box_of_the_start() {
     );
     assert_ne!(log.weights(), linear.weights(), "log steps are other steps");
     assert_report_is_the_model(&set, &FittedReduction::Linear(log), dims, "reach_rightHand");
+}
+
+/// The continuation's subsets ([`ScreeningSubsets`]): one per start (the default) is
+/// reproducible, is not the shared subset's fit, keeps its subset stage within the box of the
+/// start it names, and its report is its model; two subsets for every start include the
+/// shared subset's runs, so the end they hand on is no higher on the fit's clips than the
+/// shared subset's.
+#[test]
+fn subsets_per_start_and_two_hand_on_the_end_lowest_on_the_fit_clips() {
+    use motion_atlas::reduce::{ScreeningSubsets, SfpcaScreening};
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let set = primitive_set("bandai-reach.toml", "reach_rightHand");
+    let dims = 3;
+    let fit = |subsets: ScreeningSubsets, full: usize| {
+        small_continuation(&set, dims, full, |s| s.subsets = subsets)
+    };
+    assert_eq!(
+        SfpcaScreening::continuation().subsets,
+        ScreeningSubsets::PerStart,
+        "the default"
+    );
+    let per_start = fit(ScreeningSubsets::PerStart, 0);
+    assert_within_the_log_box_of_its_start(&set, &per_start);
+    let shared = fit(ScreeningSubsets::Shared, 0);
+    assert_ne!(per_start.weights(), shared.weights(), "other subsets");
+    let two = fit(ScreeningSubsets::Two, 0);
+    let objective = |r: &motion_atlas::reduce::Reduction| r.sfpca_report().unwrap().objective;
+    assert!(
+        objective(&two) <= objective(&shared),
+        "two subsets {} against the shared one's {}",
+        objective(&two),
+        objective(&shared)
+    );
+    let (a, again) = (
+        fit(ScreeningSubsets::PerStart, 5),
+        fit(ScreeningSubsets::PerStart, 5),
+    );
+    assert_eq!(a.weights(), again.weights(), "the same seeds, the same fit");
+    assert!(objective(&a) <= objective(&per_start));
+    assert_report_is_the_model(&set, &FittedReduction::Linear(a), dims, "reach_rightHand");
+    assert_report_is_the_model(&set, &FittedReduction::Linear(two), dims, "reach_rightHand");
 }
 
 #[test]
@@ -780,12 +842,13 @@ fn sfpca_robustness_refuses_an_unknown_fit() {
 
 /// `build --sfpca-screen` fits with the screened start (`SfpcaParams::screening`) and says so
 /// in the model's settings; `--sfpca-continue` and no flag with the continuation (the default),
-/// `--sfpca-steps linear` with the continuation in linear steps, `--sfpca-single-start` with
-/// none; `--sfpca-screen` and `--sfpca-continue` are refused together, as are
-/// `--sfpca-single-start` and `--sfpca-steps`.
+/// `--sfpca-steps linear` with the continuation in linear steps, `--sfpca-subsets shared`
+/// with the continuation on one subset, `--sfpca-single-start` with none; `--sfpca-screen`
+/// and `--sfpca-continue` are refused together, as are `--sfpca-single-start` and
+/// `--sfpca-steps`, and `--sfpca-both-starts` and `--sfpca-subsets`.
 #[test]
 fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
-    use motion_atlas::reduce::{MethodParams, SfpcaScreening, WeightSteps};
+    use motion_atlas::reduce::{MethodParams, ScreeningSubsets, SfpcaScreening, WeightSteps};
     let Some(_) = common::shared_dir() else {
         return;
     };
@@ -845,6 +908,15 @@ fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
             ..SfpcaScreening::continuation()
         })
     );
+    let (shared, _) = screening(&["--sfpca-subsets", "shared"]);
+    assert_eq!(
+        shared,
+        Some(SfpcaScreening {
+            subsets: ScreeningSubsets::Shared,
+            ..SfpcaScreening::continuation()
+        })
+    );
+    refused(&["--sfpca-both-starts", "--sfpca-subsets", "two"]);
     let (single, single_evaluations) = screening(&["--sfpca-single-start"]);
     assert_eq!(single, None);
     assert!(

@@ -246,6 +246,10 @@ pub enum BenchWhat {
         /// The screened fit's L-BFGS-B variables: the weights or their logarithms.
         #[arg(long, value_enum, default_value = "linear")]
         screen_steps: super::sfpca_start::StepsArg,
+        /// The screened fit's subsets: one shared by every start, one per start, or two for
+        /// every start.
+        #[arg(long, value_enum, default_value = "shared")]
+        screen_subsets: super::sfpca_start::SubsetsArg,
     },
     /// Retargeting a take onto other rigs (ms per take and µs per frame, with and without
     /// the foot pins) and writing the result as BVH and as `.glb` (ms per file).
@@ -310,6 +314,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             screen_iterations,
             screen_full_iterations,
             screen_steps,
+            screen_subsets,
         } => super::bench_robustness::bench_sfpca_robustness(
             &super::bench_robustness::RobustnessBench {
                 db,
@@ -324,6 +329,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
                     iterations: *screen_iterations,
                     full_iterations: *screen_full_iterations,
                     steps: (*screen_steps).into(),
+                    subsets: (*screen_subsets).into(),
                     ..SfpcaScreening::default()
                 },
             },

@@ -38,8 +38,10 @@ pub enum Fit {
     /// The default until 2026-12-22 (`--sfpca-single-start`): one L-BFGS-B run on the fit's
     /// clips from the better of all-ones and normalization.
     Single,
-    /// Today's default, [`SfpcaScreening::continuation`]: both starts to convergence on 250
-    /// clips, then at most 30 iterations on the fit's clips.
+    /// Today's default, [`SfpcaScreening::continuation`]: each start to convergence on its own
+    /// 250-clip subset, then at most 30 iterations on the fit's clips (the shared subset of
+    /// the default until 2026-12-23: `screened` with `--screen-random 0 --screen-iterations
+    /// 200 --screen-full-iterations 30 --screen-steps log`).
     Default,
     /// The screening of `--screen-*` ([`SfpcaScreening::default`] unless given) before the
     /// full run.

@@ -1,6 +1,6 @@
 //! The SFPCA start flags of `build`, `evaluate`, `evaluate-npz` and `latent`.
 
-use crate::reduce::{SfpcaParams, SfpcaScreening, WeightSteps};
+use crate::reduce::{ScreeningSubsets, SfpcaParams, SfpcaScreening, WeightSteps};
 
 /// How the SFPCA weight fit starts (`build`, `evaluate`, `evaluate-npz`, `latent`). Without a
 /// flag: [`SfpcaScreening::continuation`], the default of [`SfpcaParams`].
@@ -15,9 +15,10 @@ pub struct SfpcaStartArgs {
     /// iterations on 250 clips, then fit fully from the best end point.
     #[arg(long)]
     pub sfpca_screen: bool,
-    /// SFPCA: the continuation from fewer clips (the default, said explicitly): both start
-    /// points run to convergence on 250 clips, then at most 30 iterations on the fit's clips
-    /// from the lower end point, in log steps (see `--sfpca-steps`).
+    /// SFPCA: the continuation from fewer clips (the default, said explicitly): each start
+    /// point runs to convergence on its own seeded 250-clip subset, then at most 30 iterations
+    /// on the fit's clips from the end point that is lower on them, in log steps (see
+    /// `--sfpca-steps` and `--sfpca-subsets`).
     #[arg(long, conflicts_with_all = ["sfpca_screen", "sfpca_both_starts", "sfpca_single_start"])]
     pub sfpca_continue: bool,
     /// SFPCA: one run on the fit's clips from the better of all-ones and normalization (the
@@ -30,6 +31,13 @@ pub struct SfpcaStartArgs {
     /// `linear` for `--sfpca-screen`; unscreened runs always step in the weights.
     #[arg(long, value_enum, conflicts_with_all = ["sfpca_single_start", "sfpca_both_starts"])]
     pub sfpca_steps: Option<StepsArg>,
+    /// SFPCA: the subsets of the screened fit's runs on fewer clips (the continuation's or
+    /// `--sfpca-screen`'s): one `shared` by every start (the lower end on it handed on),
+    /// one per start (`per-start`), or `two` for every start (the end lowest on the fit's
+    /// clips handed on). Default: `per-start` for the continuation, `shared` for
+    /// `--sfpca-screen`.
+    #[arg(long, value_enum, conflicts_with_all = ["sfpca_single_start", "sfpca_both_starts"])]
+    pub sfpca_subsets: Option<SubsetsArg>,
 }
 
 /// `--sfpca-steps` and `bench sfpca-robustness --screen-steps`: [`WeightSteps`].
@@ -48,12 +56,35 @@ impl From<StepsArg> for WeightSteps {
     }
 }
 
+/// `--sfpca-subsets` and `bench sfpca-robustness --screen-subsets`: [`ScreeningSubsets`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SubsetsArg {
+    Shared,
+    PerStart,
+    Two,
+}
+
+impl From<SubsetsArg> for ScreeningSubsets {
+    fn from(arg: SubsetsArg) -> ScreeningSubsets {
+        match arg {
+            SubsetsArg::Shared => ScreeningSubsets::Shared,
+            SubsetsArg::PerStart => ScreeningSubsets::PerStart,
+            SubsetsArg::Two => ScreeningSubsets::Two,
+        }
+    }
+}
+
 impl SfpcaStartArgs {
-    /// Sets `s.both_starts` and `s.screening` (with its steps) from the flags.
+    /// Sets `s.both_starts` and `s.screening` (with its steps and subsets) from the flags.
     pub fn apply(&self, s: &mut SfpcaParams) {
         self.apply_starts(s);
-        if let (Some(steps), Some(screening)) = (self.sfpca_steps, s.screening.as_mut()) {
-            screening.steps = steps.into();
+        if let Some(screening) = s.screening.as_mut() {
+            if let Some(steps) = self.sfpca_steps {
+                screening.steps = steps.into();
+            }
+            if let Some(subsets) = self.sfpca_subsets {
+                screening.subsets = subsets.into();
+            }
         }
     }
 

@@ -9,7 +9,9 @@ use super::data::FunctionalSet;
 use super::error::ReduceError;
 use super::pca::{Reduction, method_weights};
 use super::sfpca::{SfpcaObjective, sfpca_objective};
-use super::sfpca_params::{SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSteps, subset_clips};
+use super::sfpca_params::{
+    ScreeningSubsets, SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSteps, subset_clips,
+};
 use super::sfpca_report::SfpcaReport;
 use super::sfpca_steps::StepVariables;
 use super::{Method, WeightSource};
@@ -59,7 +61,9 @@ pub fn fit_sfpca_on(
         .filter(|s| !s.redundant(fit_set.len(), dims, params))
     {
         Some(screening) => {
-            let screened = screened_start(fit_set, dims, &starts, params, screening, progress)?;
+            let screened = screened_start(
+                fit_set, &objective, dims, &starts, params, screening, progress,
+            )?;
             start = screened.source;
             // The report's initial objective is that of the named start, on the fit's clips.
             f0 = match starts.iter().find(|(_, s, _)| *s == start) {
@@ -162,6 +166,9 @@ pub fn fit_sfpca_on(
     Ok(Reduction::fit_weighted(set, Method::Sfpca, w_kept, kept, dims)?.with_report(report))
 }
 
+/// Start points of L-BFGS-B runs and where each comes from.
+type StartPoints = Vec<(Vec<f64>, WeightSource)>;
+
 /// What [`screened_start`] found: the end point of the lowest screened run, its start point
 /// and that start's source, and the screening's evaluation counts.
 struct Screened {
@@ -171,29 +178,72 @@ struct Screened {
     counts: RunCounts,
 }
 
-/// The screening of [`SfpcaScreening`] on its subset of `fit_set`.
+/// The screening of [`SfpcaScreening`] on its subsets of `fit_set` (`objective` is the fit's
+/// clips').
 fn screened_start(
     fit_set: &FunctionalSet,
+    objective: &SfpcaObjective,
     dims: usize,
     starts: &[(Vec<f64>, WeightSource, f64); 2],
     params: &SfpcaParams,
     screening: &SfpcaScreening,
     progress: &dyn Progress,
 ) -> Result<Screened, ReduceError> {
-    let small = bounded(fit_set, screening.clips, dims);
-    let objective = sfpca_objective(small.as_ref().unwrap_or(fit_set), dims);
     let short = SfpcaParams {
         max_iterations: screening.iterations,
         ..params.clone()
     };
     let candidates = candidate_starts(starts, screening.random_starts, screening.seed, params);
-    let lowest = lowest_run(&objective, candidates, &short, screening.steps, progress)?;
-    Ok(Screened {
-        end: lowest.run.w_best,
-        start: lowest.start,
-        source: lowest.source,
-        counts: lowest.counts,
-    })
+    let on_subset = |seed: u64, candidates: StartPoints, done: usize| {
+        let small = bounded_seeded(fit_set, screening.clips, dims, seed);
+        let objective = sfpca_objective(small.as_ref().unwrap_or(fit_set), dims);
+        lowest_run(
+            &objective,
+            candidates,
+            &short,
+            screening.steps,
+            progress,
+            done,
+        )
+    };
+    let plan: Vec<(u64, StartPoints)> = match screening.subsets {
+        ScreeningSubsets::Shared => {
+            let lowest = on_subset(0, candidates, 0)?;
+            return Ok(Screened {
+                end: lowest.run.w_best,
+                start: lowest.start,
+                source: lowest.source,
+                counts: lowest.counts,
+            });
+        }
+        ScreeningSubsets::PerStart => candidates
+            .into_iter()
+            .enumerate()
+            .map(|(j, c)| (j as u64, vec![c]))
+            .collect(),
+        ScreeningSubsets::Two => vec![(0, candidates.clone()), (1, candidates)],
+    };
+    // Ends on different subsets are compared on the fit's clips (one evaluation each).
+    let mut counts = RunCounts::default();
+    let mut best: Option<(f64, Screened)> = None;
+    for (seed, candidates) in plan {
+        let lowest = on_subset(seed, candidates, counts.gradients)?;
+        counts.evaluations += lowest.counts.evaluations + 1;
+        counts.gradients += lowest.counts.gradients;
+        let f = objective.evaluate(&lowest.run.w_best, false)?.0;
+        if best.as_ref().is_none_or(|(b, _)| f < *b) {
+            let screened = Screened {
+                end: lowest.run.w_best,
+                start: lowest.start,
+                source: lowest.source,
+                counts: RunCounts::default(),
+            };
+            best = Some((f, screened));
+        }
+    }
+    let (_, mut screened) = best.ok_or_else(|| ReduceError::Optimizer("no start point".into()))?;
+    screened.counts = counts;
+    Ok(screened)
 }
 
 /// Both start points and `random` seeded log-normal perturbations of the better one (σ = 0.5 in
@@ -203,11 +253,10 @@ fn candidate_starts(
     random: usize,
     seed: u64,
     params: &SfpcaParams,
-) -> Vec<(Vec<f64>, WeightSource)> {
+) -> StartPoints {
     use rand::Rng as _;
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut out: Vec<(Vec<f64>, WeightSource)> =
-        starts.iter().map(|(w, s, _)| (w.clone(), *s)).collect();
+    let mut out: StartPoints = starts.iter().map(|(w, s, _)| (w.clone(), *s)).collect();
     for _ in 0..random {
         let w = starts[0]
             .0
@@ -233,13 +282,15 @@ struct LowestRun {
     counts: RunCounts,
 }
 
-/// L-BFGS-B from every candidate; the lowest run is kept.
+/// L-BFGS-B from every candidate; the lowest run is kept. `done`: the gradient evaluations
+/// before these runs, where `progress` counts on from.
 fn lowest_run(
     objective: &SfpcaObjective,
-    candidates: Vec<(Vec<f64>, WeightSource)>,
+    candidates: StartPoints,
     params: &SfpcaParams,
     steps: WeightSteps,
     progress: &dyn Progress,
+    done: usize,
 ) -> Result<LowestRun, ReduceError> {
     let mut counts = RunCounts::default();
     let mut best: Option<LowestRun> = None;
@@ -251,7 +302,7 @@ fn lowest_run(
             params,
             steps,
             progress,
-            counts.gradients,
+            done + counts.gradients,
         )?;
         counts.evaluations += run.counts.evaluations + 1;
         counts.gradients += run.counts.gradients;
@@ -296,6 +347,7 @@ pub fn fit_sfpca_oracle(
         params,
         WeightSteps::Linear,
         &progress,
+        0,
     )?;
     let report = SfpcaReport {
         dims,
@@ -319,11 +371,21 @@ pub fn fit_sfpca_oracle(
 /// A random subset (seed 0) of at most `clips` of `set`'s clips (at least `dims + 2`), or `None`
 /// when `set` is no larger.
 fn bounded(set: &FunctionalSet, clips: usize, dims: usize) -> Option<FunctionalSet> {
+    bounded_seeded(set, clips, dims, 0)
+}
+
+/// [`bounded`] with the subset's seed.
+fn bounded_seeded(
+    set: &FunctionalSet,
+    clips: usize,
+    dims: usize,
+    seed: u64,
+) -> Option<FunctionalSet> {
     let clips = subset_clips(clips, dims);
     if set.len() <= clips {
         return None;
     }
-    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(0);
+    let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut rows = rand::seq::index::sample(&mut rng, set.len(), clips).into_vec();
     rows.sort_unstable();
     Some(set.subset(&rows))

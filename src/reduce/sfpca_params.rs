@@ -128,6 +128,26 @@ pub struct SfpcaScreening {
     /// clips.
     #[serde(default)]
     pub steps: WeightSteps,
+    /// Which seeded subsets of the fit's clips the runs on fewer clips use.
+    #[serde(default)]
+    pub subsets: ScreeningSubsets,
+}
+
+/// The subsets of [`SfpcaScreening`]'s runs on fewer clips.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum ScreeningSubsets {
+    /// One subset (seed 0) for every start; the end point lowest on it is handed on (the
+    /// continuation's until 2026-12-23, and `--sfpca-screen`'s).
+    #[default]
+    Shared,
+    /// Start j on its own subset (seed j: the better start on seed 0's); the end point
+    /// lowest on the fit's clips is handed on. The continuation's: a basin of one subset's
+    /// objective that is poor on the fit's clips then catches one start only (the README's
+    /// 27-fit run).
+    PerStart,
+    /// Every start on two subsets (seeds 0 and 1); the end point lowest on the fit's clips is
+    /// handed on.
+    Two,
 }
 
 impl SfpcaScreening {
@@ -138,12 +158,13 @@ impl SfpcaScreening {
         clips <= subset_clips(self.clips, dims) && self.iterations >= params.max_iterations
     }
 
-    /// A continuation from fewer clips (the default; `--sfpca-continue`): all-ones and normalization each
-    /// run to convergence on a seeded 250-clip subset of the fit's clips (about a seventh of
-    /// the cost per evaluation at 1,000 clips), then at most 30 iterations on the fit's clips
-    /// from the lower end point, every run in log steps ([`WeightSteps::Log`]). Where the fit
-    /// has no more than 250 clips there is no cheaper stage, and the fit is the single run
-    /// from the better start, in the weights ([`Self::redundant`]).
+    /// A continuation from fewer clips (the default; `--sfpca-continue`): all-ones and
+    /// normalization each run to convergence on its own seeded 250-clip subset of the fit's
+    /// clips (about a seventh of the cost per evaluation at 1,000 clips;
+    /// [`ScreeningSubsets::PerStart`]), then at most 30 iterations on the fit's clips from the
+    /// end point lower there, every run in log steps ([`WeightSteps::Log`]). Where the fit has
+    /// no more than 250 clips there is no cheaper stage, and the fit is the single run from
+    /// the better start, in the weights ([`Self::redundant`]).
     ///
     /// ```
     /// use motion_atlas::reduce::{SfpcaParams, SfpcaScreening};
@@ -160,6 +181,7 @@ impl SfpcaScreening {
             seed: 0,
             full_iterations: Some(30),
             steps: WeightSteps::Log,
+            subsets: ScreeningSubsets::PerStart,
         }
     }
 }
@@ -173,6 +195,7 @@ impl Default for SfpcaScreening {
             seed: 0,
             full_iterations: None,
             steps: WeightSteps::Linear,
+            subsets: ScreeningSubsets::Shared,
         }
     }
 }
