@@ -287,21 +287,9 @@ fn the_continuation_is_the_single_start_on_small_sets_and_reproducible() {
         c.sfpca_report().unwrap().objective,
         one.sfpca_report().unwrap().objective
     );
-    // The continuation from a 12-clip subset, with `full` iterations on every clip after it.
-    let on_subset = |full: usize| SfpcaParams {
-        screening: Some(SfpcaScreening {
-            clips: 12,
-            full_iterations: Some(full),
-            ..SfpcaScreening::continuation()
-        }),
-        ..SfpcaParams::default()
-    };
-    let (subset, none) = (on_subset(5), on_subset(0));
-    let (a, again, stop) = (
-        fit(&subset).unwrap(),
-        fit(&subset).unwrap(),
-        fit(&none).unwrap(),
-    );
+    // The continuation from a 12-clip subset, with 5 or no iterations on every clip after it.
+    let on_subset = |full: usize| small_continuation(&set, dims, full, |_| {});
+    let (a, again, stop) = (on_subset(5), on_subset(5), on_subset(0));
     assert_eq!(a.weights(), again.weights(), "the same seed, the same fit");
     let (ra, rs) = (a.sfpca_report().unwrap(), stop.sfpca_report().unwrap());
     assert!(ra.objective <= rs.objective, "{ra:?} against {rs:?}");

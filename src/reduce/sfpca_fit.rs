@@ -70,7 +70,10 @@ pub fn fit_sfpca_on(
                 Some((_, _, f)) => *f,
                 None => objective.evaluate(&screened.start, false)?.0,
             };
-            let f_end = objective.evaluate(&screened.end, false)?.0;
+            let f_end = match screened.f_end {
+                Some(f) => f,
+                None => objective.evaluate(&screened.end, false)?.0,
+            };
             let full = SfpcaParams {
                 max_iterations: screening.full_iterations.unwrap_or(params.max_iterations),
                 ..params.clone()
@@ -173,6 +176,8 @@ type StartPoints = Vec<(Vec<f64>, WeightSource)>;
 /// and that start's source, and the screening's evaluation counts.
 struct Screened {
     end: Vec<f64>,
+    /// The end point's objective on the fit's clips, where the screening compared ends there.
+    f_end: Option<f64>,
     start: Vec<f64>,
     source: WeightSource,
     counts: RunCounts,
@@ -194,28 +199,28 @@ fn screened_start(
         ..params.clone()
     };
     let candidates = candidate_starts(starts, screening.random_starts, screening.seed, params);
+    // The lowest run on the subset of `seed`, its objective not yet known on the fit's clips.
     let on_subset = |seed: u64, candidates: StartPoints, done: usize| {
         let small = bounded_seeded(fit_set, screening.clips, dims, seed);
         let objective = sfpca_objective(small.as_ref().unwrap_or(fit_set), dims);
-        lowest_run(
+        let lowest = lowest_run(
             &objective,
             candidates,
             &short,
             screening.steps,
             progress,
             done,
-        )
+        )?;
+        Ok::<_, ReduceError>(Screened {
+            end: lowest.run.w_best,
+            f_end: None,
+            start: lowest.start,
+            source: lowest.source,
+            counts: lowest.counts,
+        })
     };
     let plan: Vec<(u64, StartPoints)> = match screening.subsets {
-        ScreeningSubsets::Shared => {
-            let lowest = on_subset(0, candidates, 0)?;
-            return Ok(Screened {
-                end: lowest.run.w_best,
-                start: lowest.start,
-                source: lowest.source,
-                counts: lowest.counts,
-            });
-        }
+        ScreeningSubsets::Shared => return on_subset(0, candidates, 0),
         ScreeningSubsets::PerStart => candidates
             .into_iter()
             .enumerate()
@@ -225,23 +230,21 @@ fn screened_start(
     };
     // Ends on different subsets are compared on the fit's clips (one evaluation each).
     let mut counts = RunCounts::default();
-    let mut best: Option<(f64, Screened)> = None;
+    let mut best: Option<Screened> = None;
     for (seed, candidates) in plan {
-        let lowest = on_subset(seed, candidates, counts.gradients)?;
-        counts.evaluations += lowest.counts.evaluations + 1;
-        counts.gradients += lowest.counts.gradients;
-        let f = objective.evaluate(&lowest.run.w_best, false)?.0;
-        if best.as_ref().is_none_or(|(b, _)| f < *b) {
-            let screened = Screened {
-                end: lowest.run.w_best,
-                start: lowest.start,
-                source: lowest.source,
-                counts: RunCounts::default(),
-            };
-            best = Some((f, screened));
+        let mut screened = on_subset(seed, candidates, counts.gradients)?;
+        counts.evaluations += screened.counts.evaluations + 1;
+        counts.gradients += screened.counts.gradients;
+        let f = objective.evaluate(&screened.end, false)?.0;
+        if best
+            .as_ref()
+            .is_none_or(|b| b.f_end.is_none_or(|fb| f < fb))
+        {
+            screened.f_end = Some(f);
+            best = Some(screened);
         }
     }
-    let (_, mut screened) = best.ok_or_else(|| ReduceError::Optimizer("no start point".into()))?;
+    let mut screened = best.ok_or_else(|| ReduceError::Optimizer("no start point".into()))?;
     screened.counts = counts;
     Ok(screened)
 }
