@@ -247,11 +247,82 @@ fn a_bic_search_with_a_loose_first_stop_finishes_the_winner_to_the_tolerance() {
         assert_eq!(l.components, e.components);
         assert!(e.bic <= l.bic + 1e-9 * e.bic.abs(), "{l:?} below {e:?}");
     }
-    // The default search stops loosely too, and finds the same mixture here.
+    // The default search stops loosely too, and finds the same mixture here; so does it with
+    // every run from one k-means++ clustering (the first run's too).
     let default = select_by_bic_with(&data, 3, 1..=6, &params, &BicSearch::default()).unwrap();
     assert!(BicSearch::default().loose_tolerance > params.tolerance);
     assert_eq!(default.gmm.components(), 4);
     assert_eq!(default.gmm.iterations, exhaustive.gmm.iterations);
+    let one_start = BicSearch {
+        first_kmeans_starts: 1,
+        ..BicSearch::default()
+    };
+    let one = select_by_bic_with(&data, 3, 1..=6, &params, &one_start).unwrap();
+    assert_eq!(one.gmm.components(), 4);
+    assert!(close(
+        default.gmm.mean_log_likelihood(&data),
+        one.gmm.mean_log_likelihood(&data)
+    ));
+}
+
+/// A candidate's first EM run starts from the best of `first_kmeans_starts` k-means++
+/// clusterings: with one run per candidate and six overlapping groups, one clustering and the
+/// best of ten start EM at different labels for some count, and the exhaustive search (ten,
+/// as `Gmm::fit`) is `Gmm::fit`'s mixture for each count.
+#[test]
+fn the_first_em_run_starts_from_the_chosen_number_of_clusterings() {
+    let data = clusters(
+        &[
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [0.0, 2.0, 1.0],
+            [2.0, 2.0, -1.0],
+            [1.0, 1.0, 2.0],
+            [3.0, 1.0, 1.0],
+        ],
+        60,
+        11,
+    );
+    let params = GmmParams {
+        runs: 1,
+        ..GmmParams::new(1)
+    };
+    let scores = |starts: usize| -> Vec<(usize, f64)> {
+        let search = BicSearch {
+            first_kmeans_starts: starts,
+            ..BicSearch::exhaustive()
+        };
+        select_by_bic_with(&data, 3, 1..=8, &params, &search)
+            .unwrap()
+            .scores
+            .iter()
+            .map(|s| (s.components, s.mean_log_likelihood))
+            .collect()
+    };
+    let (one, ten) = (scores(1), scores(10));
+    assert_eq!(one.len(), 8);
+    assert_eq!(ten.len(), 8);
+    assert_eq!(one[0], ten[0], "one component has one clustering");
+    assert!(
+        one.iter().zip(&ten).any(|(a, b)| a != b),
+        "one clustering and the best of ten start every count alike: {one:?} {ten:?}"
+    );
+    for &(components, likelihood) in &ten {
+        let fit = Gmm::fit(
+            &data,
+            3,
+            &GmmParams {
+                components,
+                ..params.clone()
+            },
+        )
+        .unwrap();
+        let expected = fit.mean_log_likelihood(&data);
+        assert!(
+            (likelihood - expected).abs() <= 1e-9 * expected.abs().max(1.0),
+            "{components} components: {likelihood} against Gmm::fit's {expected}"
+        );
+    }
 }
 
 #[test]

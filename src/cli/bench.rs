@@ -127,6 +127,10 @@ pub enum BenchWhat {
         /// The shared captures.
         #[arg(long, default_value = "../shared/mocap")]
         mocap: PathBuf,
+        /// How the SFPCA models' weight fits start, as `build`'s flags (default: the
+        /// continuation), e.g. `--sfpca-single-start` for the default until 2026-12-22.
+        #[command(flatten)]
+        sfpca_start: super::sfpca_start::SfpcaStartArgs,
     },
     /// A 10 m walk with a 90° turn on SFPCA stance-step models: time per step and per walk on
     /// one core, foot skating captured / unlocked / locked, waypoint errors.
@@ -204,6 +208,11 @@ pub enum BenchWhat {
         /// (default: the fit's own, 1e7), e.g. `1e7,1e10`.
         #[arg(long, value_delimiter = ',', requires = "weight_clips")]
         factr: Vec<f64>,
+        /// With `--mixture-only`: instead of the mixture variants, one row of the screened
+        /// search per count of k-means++ clusterings that start each candidate's first EM run
+        /// (default 10), e.g. `10,1`.
+        #[arg(long, value_delimiter = ',', requires = "mixture_only")]
+        kmeans_starts: Vec<usize>,
     },
     /// SFPCA's robustness to poor basins: every listed primitive on every 80/20 split with the
     /// earlier default (single start), today's default (continuation from 250 clips) and an
@@ -344,6 +353,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             sfpca_only,
             weight_clips,
             factr,
+            kmeans_starts,
         } => super::bench_bounded::bench_bounded_fits(
             db,
             primitive,
@@ -355,6 +365,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
                 sfpca_only: *sfpca_only,
                 weight_clips: weight_clips.clone(),
                 factr: factr.clone(),
+                kmeans_starts: kmeans_starts.clone(),
             },
         ),
         BenchWhat::Gplvm {
@@ -500,9 +511,12 @@ pub fn run(args: &BenchArgs) -> CliResult {
             }
             Ok(())
         }
-        BenchWhat::PaperScale { frames, out, mocap } => {
-            super::paper_scale::bench_paper_scale(*frames, out, mocap)
-        }
+        BenchWhat::PaperScale {
+            frames,
+            out,
+            mocap,
+            sfpca_start,
+        } => super::paper_scale::bench_paper_scale(*frames, out, mocap, sfpca_start),
         BenchWhat::Synthesis {
             db,
             primitive,

@@ -29,6 +29,9 @@ pub struct BoundedRows {
     /// With `weight_clips`: one row per count and per L-BFGS-B `factr` of this list (empty:
     /// the default's).
     pub factr: Vec<f64>,
+    /// When not empty, the mixture rows are the screened search with each of these counts of
+    /// k-means++ clusterings starting a candidate's first EM run.
+    pub kmeans_starts: Vec<usize>,
 }
 
 pub fn bench_bounded_fits(
@@ -157,10 +160,45 @@ pub fn bench_bounded_fits(
         range.end()
     );
     println!(
-        "{:<28} {:>7} {:>9} {:>11} {:>11} {:>12} {:>12}",
+        "{:<32} {:>7} {:>9} {:>11} {:>11} {:>12} {:>12}",
         "candidates fitted on", "points", "seconds", "components", "EM iters", "train", "held out"
     );
     let defaults = GmmParams::new(1);
+    let variants: Vec<(String, BicSearch)> = if rows.kmeans_starts.is_empty() {
+        fixed_mixture_variants()
+    } else {
+        rows.kmeans_starts
+            .iter()
+            .map(|&starts| {
+                (
+                    format!("screened, {starts} k-means start(s)"),
+                    BicSearch {
+                        first_kmeans_starts: starts,
+                        ..BicSearch::default()
+                    },
+                )
+            })
+            .collect()
+    };
+    for (label, search) in variants {
+        let started = Instant::now();
+        let selection = select_by_bic_with(&latent_train, q, range.clone(), &defaults, &search)?;
+        println!(
+            "{label:<32} {:>7} {:>9.1} {:>11} {:>11} {:>12.4} {:>12.4}",
+            selection.fitted_on,
+            started.elapsed().as_secs_f64(),
+            selection.gmm.components(),
+            selection.gmm.iterations,
+            selection.gmm.mean_log_likelihood(&latent_train),
+            selection.gmm.mean_log_likelihood(&latent_test),
+        );
+    }
+    Ok(())
+}
+
+/// The mixture searches compared by default: every run on every point (with and without the
+/// loose first stop), screened (without and with it, the default), and on a subset.
+fn fixed_mixture_variants() -> Vec<(String, BicSearch)> {
     let subset = BicSearch {
         max_points: MIXTURE_SUBSET,
         ..BicSearch::exhaustive()
@@ -170,7 +208,7 @@ pub fn bench_bounded_fits(
         finished_runs,
         ..search
     };
-    let variants = [
+    [
         ("every run on all points", BicSearch::exhaustive()),
         (
             "every run, loose stop",
@@ -186,19 +224,8 @@ pub fn bench_bounded_fits(
         ),
         ("screened (the default)", BicSearch::default()),
         ("subset (an option)", subset),
-    ];
-    for (label, search) in variants {
-        let started = Instant::now();
-        let selection = select_by_bic_with(&latent_train, q, range.clone(), &defaults, &search)?;
-        println!(
-            "{label:<28} {:>7} {:>9.1} {:>11} {:>11} {:>12.4} {:>12.4}",
-            selection.fitted_on,
-            started.elapsed().as_secs_f64(),
-            selection.gmm.components(),
-            selection.gmm.iterations,
-            selection.gmm.mean_log_likelihood(&latent_train),
-            selection.gmm.mean_log_likelihood(&latent_test),
-        );
-    }
-    Ok(())
+    ]
+    .into_iter()
+    .map(|(label, search)| (label.to_string(), search))
+    .collect()
 }

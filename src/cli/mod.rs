@@ -246,4 +246,37 @@ mod tests {
         assert!(p("1..4000000000").unwrap_err().contains("at most 10000"));
         assert!(p("20000").unwrap_err().contains("at most 10000"));
     }
+
+    /// `bench paper-scale` takes `build`'s SFPCA start flags (with their conflicts) and its
+    /// header names the choice.
+    #[test]
+    fn the_paper_scale_bench_takes_the_sfpca_start_flags() {
+        use clap::Parser as _;
+        let start = |args: &[&str]| -> Result<String, clap::Error> {
+            let all = [&["motion-atlas", "bench", "paper-scale"], args].concat();
+            match super::Cli::try_parse_from(all)?.command {
+                Some(super::Command::Bench(bench)) => match bench.what {
+                    super::bench::BenchWhat::PaperScale { sfpca_start, .. } => {
+                        Ok(sfpca_start.label())
+                    }
+                    other => panic!("not paper-scale: {other:?}"),
+                },
+                other => panic!("not bench: {other:?}"),
+            }
+        };
+        assert_eq!(start(&[]).unwrap(), "the continuation (the default)");
+        assert_eq!(
+            start(&["--sfpca-single-start"]).unwrap(),
+            "one run from the better start"
+        );
+        assert_eq!(
+            start(&["--sfpca-both-starts"]).unwrap(),
+            "full runs from both starts"
+        );
+        assert_eq!(
+            start(&["--sfpca-subsets", "shared"]).unwrap(),
+            "screened (Shared subsets, Log steps)"
+        );
+        assert!(start(&["--sfpca-single-start", "--sfpca-subsets", "two"]).is_err());
+    }
 }

@@ -14,6 +14,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use super::CliResult;
+use super::sfpca_start::SfpcaStartArgs;
 use crate::bvh::Bvh;
 use crate::database::{DatabaseConfig, NoProgress, PreparedDatabase, build_database};
 use crate::reduce::{FunctionalSet, Method, sfpca_objective};
@@ -252,7 +253,13 @@ impl crate::progress::Progress for MixtureClock {
 /// Builds one method's models for every primitive, the primitives in parallel and the largest
 /// expected first as `build` does ([`crate::stats::build_models`]): each primitive's line
 /// gives its own wall time, which overlaps the others'.
-fn build_models(db: &PreparedDatabase, method: Method) -> Result<Stage, String> {
+fn build_models(
+    db: &PreparedDatabase,
+    method: Method,
+    sfpca_start: &SfpcaStartArgs,
+) -> Result<Stage, String> {
+    let mut params = ModelParams::new(method, DIMS);
+    params.reduction.method = params.reduction.method.with_sfpca(|s| sfpca_start.apply(s));
     reset_peak();
     let t = Instant::now();
     let built: Vec<Result<String, String>> = crate::stats::map_largest_first(
@@ -262,13 +269,12 @@ fn build_models(db: &PreparedDatabase, method: Method) -> Result<Stage, String> 
             let dims = DIMS.min(p.num_clips().saturating_sub(1)).max(1);
             let started = Instant::now();
             let mixture_started = MixtureClock(std::sync::Mutex::new(None));
-            let model = MotionModel::build(
-                p,
-                &db.name,
-                &ModelParams::new(method, dims),
-                &mixture_started,
-            )
-            .map_err(|e| format!("{} {}: {e}", method.name(), p.name))?;
+            let params = ModelParams {
+                reduction: params.reduction.with_dims(dims),
+                ..params.clone()
+            };
+            let model = MotionModel::build(p, &db.name, &params, &mixture_started)
+                .map_err(|e| format!("{} {}: {e}", method.name(), p.name))?;
             let seconds = started.elapsed().as_secs_f64();
             let mixture = mixture_started
                 .0
@@ -393,7 +399,12 @@ fn growth(db: &PreparedDatabase, out: &Path) -> Result<(), String> {
     Ok(())
 }
 
-pub fn bench_paper_scale(frames: usize, out: &Path, mocap: &Path) -> CliResult {
+pub fn bench_paper_scale(
+    frames: usize,
+    out: &Path,
+    mocap: &Path,
+    sfpca_start: &SfpcaStartArgs,
+) -> CliResult {
     let mut stages = Vec::new();
     reset_peak();
     let t = Instant::now();
@@ -416,6 +427,7 @@ pub fn bench_paper_scale(frames: usize, out: &Path, mocap: &Path) -> CliResult {
         manifest.frames,
         rayon::current_num_threads()
     );
+    println!("SFPCA weight fits: {}", sfpca_start.label());
     let config = DatabaseConfig::from_path(&toml)?;
     reset_peak();
     let t = Instant::now();
@@ -438,7 +450,7 @@ pub fn bench_paper_scale(frames: usize, out: &Path, mocap: &Path) -> CliResult {
         );
     }
     for method in [Method::Fpca, Method::Nfpca, Method::Sfpca] {
-        stages.push(build_models(&db, method)?);
+        stages.push(build_models(&db, method, sfpca_start)?);
     }
     let total: f64 = stages[1..].iter().map(|s| s.seconds).sum();
     let peak = stages[1..].iter().map(|s| s.peak_mb).fold(0.0, f64::max);

@@ -88,6 +88,30 @@ impl SfpcaStartArgs {
         }
     }
 
+    /// What the flags choose, in words, for a bench's header: e.g. `the continuation (the
+    /// default)` or `one run from the better start`.
+    pub fn label(&self) -> String {
+        let mut s = SfpcaParams::default();
+        self.apply(&mut s);
+        match (&s.screening, s.both_starts) {
+            (None, false) => "one run from the better start".into(),
+            (None, true) => "full runs from both starts".into(),
+            (Some(screening), false) if *screening == SfpcaScreening::continuation() => {
+                "the continuation (the default)".into()
+            }
+            (Some(screening), both) => format!(
+                "screened ({:?} subsets, {:?} steps{})",
+                screening.subsets,
+                screening.steps,
+                if both {
+                    ", and a full run from the other start"
+                } else {
+                    ""
+                }
+            ),
+        }
+    }
+
     fn apply_starts(&self, s: &mut SfpcaParams) {
         let given = s.clone();
         *s = if self.sfpca_screen {

@@ -77,22 +77,30 @@ pub(super) fn checked_regularizer(
     Ok(regularizer(data, d, params))
 }
 
+/// The k-means++ starts of [`Gmm::fit`]'s first run: the lowest inertia of 10 clusterings
+/// (linfa's default) starts it.
+pub(super) const FIRST_RUN_KMEANS_STARTS: usize = 10;
+
 /// Run `run` (0-based) of [`Gmm::fit`] on data already checked by [`checked_regularizer`], with
 /// `1 ≤ components ≤ n`: seed
-/// `params.seed + run`. The first run starts from the best of several k-means++ clusterings,
-/// later runs from a single k-means++ start each, so that they explore other optima.
+/// `params.seed + run`. The first run starts from the best of `first_kmeans_starts` k-means++
+/// clusterings ([`FIRST_RUN_KMEANS_STARTS`] in [`Gmm::fit`]), later runs from a single
+/// k-means++ start each, so that they explore other optima.
 pub(super) fn fit_run(
     data: &[f64],
     d: usize,
     params: &GmmParams,
     reg: f64,
     run: usize,
+    first_kmeans_starts: usize,
 ) -> Result<FittedRun, StatsError> {
     let (n, k) = (data.len() / d, params.components);
     let mut km = KMeansParams::new(k, params.seed.wrapping_add(run as u64));
-    if run > 0 {
-        km.runs = 1;
-    }
+    km.runs = if run == 0 {
+        first_kmeans_starts.max(1)
+    } else {
+        1
+    };
     let labels = kmeans_labels(data, n, d, &km)?;
     let mut resp = vec![0.0; n * k];
     for (i, l) in labels.iter().enumerate() {
@@ -416,7 +424,7 @@ impl Gmm {
         }
         let mut best: Option<FittedRun> = None;
         for run in 0..params.runs.max(1) {
-            let fitted = fit_run(data, d, params, reg, run)?;
+            let fitted = fit_run(data, d, params, reg, run, FIRST_RUN_KMEANS_STARTS)?;
             if best
                 .as_ref()
                 .is_none_or(|b| fitted.mean_log_likelihood > b.mean_log_likelihood)
@@ -532,8 +540,8 @@ mod tests {
         };
         let reg = checked_regularizer(&data, d, &tight).unwrap();
         for run in 0..2 {
-            let direct = fit_run(&data, d, &tight, reg, run).unwrap();
-            let early = fit_run(&data, d, &loose, reg, run).unwrap();
+            let direct = fit_run(&data, d, &tight, reg, run, FIRST_RUN_KMEANS_STARTS).unwrap();
+            let early = fit_run(&data, d, &loose, reg, run, FIRST_RUN_KMEANS_STARTS).unwrap();
             assert!(
                 early.gmm.iterations + 5 < direct.gmm.iterations,
                 "the loose run stops earlier: {} against {}",

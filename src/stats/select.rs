@@ -4,7 +4,7 @@ use rand::SeedableRng as _;
 use rayon::prelude::*;
 
 use super::StatsError;
-use super::em::{FittedRun, checked_regularizer, continue_run, fit_run};
+use super::em::{FIRST_RUN_KMEANS_STARTS, FittedRun, checked_regularizer, continue_run, fit_run};
 use super::gmm::{Gmm, GmmParams};
 
 /// One candidate number of components.
@@ -53,6 +53,12 @@ pub struct BicSearch {
     pub loose_tolerance: f64,
     /// Runs per candidate taken from `loose_tolerance` on to the mixture's tolerance.
     pub finished_runs: usize,
+    /// The k-means++ clusterings whose lowest inertia starts each candidate's first EM run
+    /// (every later run starts from one): 10, as [`Gmm::fit`]. 1 starts every run from one
+    /// clustering, as scikit-learn's `GaussianMixture` does: a quarter less search time on the
+    /// paper-scale primitives, but not the default (the README's `--kmeans-starts` figures:
+    /// it picked another component count on one of three full models checked).
+    pub first_kmeans_starts: usize,
 }
 
 impl Default for BicSearch {
@@ -65,6 +71,7 @@ impl Default for BicSearch {
             max_points: usize::MAX,
             loose_tolerance: 1e-3,
             finished_runs: 2,
+            first_kmeans_starts: FIRST_RUN_KMEANS_STARTS,
         }
     }
 }
@@ -79,6 +86,7 @@ impl BicSearch {
             max_points: usize::MAX,
             loose_tolerance: 0.0,
             finished_runs: 1,
+            first_kmeans_starts: FIRST_RUN_KMEANS_STARTS,
         }
     }
 }
@@ -107,10 +115,11 @@ pub fn select_by_bic(
 /// Screening: every candidate is fitted with `search.screening_runs` runs. Confirmation: the
 /// `search.confirmed` candidates of lowest screened BIC get the remaining runs of
 /// `params.runs`, so each of them is [`Gmm::fit`]'s mixture (same seeds, best likelihood kept;
-/// equal up to the rounding of parallel sums); then the neighbours (one component more, one
-/// less) of the best confirmed candidate, until both of its neighbours are confirmed. The
-/// winner is the confirmed candidate of lowest BIC: a local minimum of the BIC among the counts
-/// fitted with every run. The other candidates keep their screened scores in
+/// equal up to the rounding of parallel sums; with `search.first_kmeans_starts` below 10
+/// its first run starts otherwise); then the neighbours (one component more, one less) of the best confirmed candidate, until both of
+/// its neighbours are confirmed. The winner is the confirmed candidate of lowest BIC: a local
+/// minimum of the BIC among the counts fitted with every run. The other candidates keep their
+/// screened scores in
 /// [`Selection::scores`], with the BIC of fewer runs (at least the BIC with every run, when
 /// fitted and scored on the same points).
 ///
@@ -220,6 +229,7 @@ fn fit_and_score(
             ..params.clone()
         },
         reg: checked_regularizer(fit, d, params)?,
+        first_kmeans_starts: search.first_kmeans_starts,
         kept: if search.loose_tolerance > params.tolerance {
             search.finished_runs.max(1)
         } else {
@@ -328,6 +338,8 @@ struct Jobs<'a> {
     reg: f64,
     /// Runs kept per candidate until it is finished.
     kept: usize,
+    /// [`BicSearch::first_kmeans_starts`].
+    first_kmeans_starts: usize,
 }
 
 impl Jobs<'_> {
@@ -346,7 +358,14 @@ impl Jobs<'_> {
             .map(|&(i, run)| {
                 let mut p = self.loose.clone();
                 p.components = pool[i].components;
-                fit_run(self.fit, self.d, &p, self.reg, run)
+                fit_run(
+                    self.fit,
+                    self.d,
+                    &p,
+                    self.reg,
+                    run,
+                    self.first_kmeans_starts,
+                )
             })
             .collect();
         for (&(i, _), result) in jobs.iter().zip(results) {
