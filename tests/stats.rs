@@ -834,3 +834,50 @@ fn a_model_only_fits_the_primitive_it_was_built_for() {
         "{why}"
     );
 }
+
+/// `bench sample --kmeans-starts 10,1` refits the held-out model's mixture once per count: with
+/// 10 (the default search's) it is the model's own mixture, to the printed digit.
+#[test]
+fn bench_sample_refits_the_mixture_per_count_of_kmeans_starts() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["bench", "sample", "assets/bandai-walk.toml", "--n", "10"])
+        .args(["--kmeans-starts", "10,1"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let held: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("held-out"))
+        .collect();
+    assert_eq!(held.len(), 3, "{stdout}");
+    let figures = |line: &str| {
+        line.split_once(": ")
+            .unwrap()
+            .1
+            .split(", mixture")
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    assert!(
+        held[1].starts_with("held-out (10 k-means start(s)): "),
+        "{}",
+        held[1]
+    );
+    assert!(
+        held[2].starts_with("held-out (1 k-means start(s)): "),
+        "{}",
+        held[2]
+    );
+    assert_eq!(figures(held[0]), figures(held[1]), "{stdout}");
+    assert!(held[1].contains(", mixture search ") && !held[0].contains("mixture search"));
+}

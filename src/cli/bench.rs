@@ -57,6 +57,11 @@ pub enum BenchWhat {
         dims: usize,
         #[arg(long, default_value_t = 20000)]
         n: usize,
+        /// Also refit the held-out model's mixture with the screened search's first EM runs
+        /// started from each of these counts of k-means++ clusterings (the default is 10),
+        /// e.g. `10,1`: one held-out line each.
+        #[arg(long, value_delimiter = ',')]
+        kmeans_starts: Vec<usize>,
     },
     /// t-SNE of clustered points (10 Gaussian clusters); `--npy` also saves them for
     /// running another implementation on the same input.
@@ -403,7 +408,8 @@ pub fn run(args: &BenchArgs) -> CliResult {
             primitive,
             dims,
             n,
-        } => super::bench_model::bench_sample(db, primitive, *dims, *n),
+            kmeans_starts,
+        } => super::bench_model::bench_sample(db, primitive, *dims, *n, kmeans_starts),
         BenchWhat::Tsne {
             points,
             dims,

@@ -11,10 +11,21 @@ use super::database::{CacheArgs, prepare};
 use crate::analysis::train_test_split;
 use crate::progress::NoProgress;
 use crate::reduce::{FunctionalSet, Method};
-use crate::stats::{Constraint, FrameRef, ModelParams, MotionModel, SynthesisParams, synthesize};
+use crate::stats::{
+    BicSearch, Constraint, FrameRef, ModelParams, MotionModel, SynthesisParams,
+    default_component_range, select_by_bic_with, synthesize,
+};
 
-/// Sampling throughput (no file output) and held-out log-likelihood on a primitive.
-pub fn bench_sample(db: &Path, primitive: &str, dims: usize, n: usize) -> CliResult {
+/// Sampling throughput (no file output) and held-out log-likelihood on a primitive; with
+/// `kmeans_starts`, also the held-out log-likelihood of the mixture refitted with each count of
+/// k-means++ clusterings starting the BIC search's first EM runs.
+pub fn bench_sample(
+    db: &Path,
+    primitive: &str,
+    dims: usize,
+    n: usize,
+    kmeans_starts: &[usize],
+) -> CliResult {
     let (db, _) = prepare(db, &CacheArgs::default())?;
     let p = db.primitive(primitive)?;
     let t = Instant::now();
@@ -55,20 +66,53 @@ pub fn bench_sample(db: &Path, primitive: &str, dims: usize, n: usize) -> CliRes
         &NoProgress,
     )?;
     let test_set = FunctionalSet::from_primitive(p, Some(&test));
-    let lls: Vec<f64> = test
+    let test_latent: Vec<Vec<f64>> = test
         .iter()
         .enumerate()
-        .map(|(j, &i)| held.log_likelihood(&held.encode(test_set.clip(j), &p.clips[i].warp)))
+        .map(|(j, &i)| held.encode(test_set.clip(j), &p.clips[i].warp))
         .collect();
-    let train_ll = held.training_log_likelihoods();
-    println!(
-        "held-out: {} components by BIC on {} training clips; mean log-likelihood {:.3} on {} held-out clips (training {:.3})",
-        held.gmm.components(),
-        train.len(),
-        lls.iter().sum::<f64>() / lls.len().max(1) as f64,
-        test.len(),
-        train_ll.iter().sum::<f64>() / train_ll.len().max(1) as f64
-    );
+    let report = |label: &str, model: &MotionModel, seconds: Option<f64>| {
+        let lls: Vec<f64> = test_latent
+            .iter()
+            .map(|x| model.log_likelihood(x))
+            .collect();
+        let train_ll = model.training_log_likelihoods();
+        println!(
+            "held-out{label}: {} components by BIC on {} training clips; mean log-likelihood {:.3} on {} held-out clips (training {:.3}){}",
+            model.gmm.components(),
+            train.len(),
+            lls.iter().sum::<f64>() / lls.len().max(1) as f64,
+            test.len(),
+            train_ll.iter().sum::<f64>() / train_ll.len().max(1) as f64,
+            seconds.map_or(String::new(), |s| format!(", mixture search {s:.2} s"))
+        );
+    };
+    report("", &held, None);
+    for &starts in kmeans_starts {
+        let d = held.latent_dims();
+        let range = match held.params.components {
+            Some((a, b)) => a..=b,
+            None => default_component_range(train.len(), d),
+        };
+        let search = BicSearch {
+            first_kmeans_starts: starts,
+            ..BicSearch::default()
+        };
+        let t = Instant::now();
+        let selection =
+            select_by_bic_with(&held.training_latent, d, range, &held.params.gmm, &search)?;
+        let seconds = t.elapsed().as_secs_f64();
+        let refitted = MotionModel {
+            gmm: selection.gmm,
+            gmm_scores: selection.scores,
+            ..held.clone()
+        };
+        report(
+            &format!(" ({starts} k-means start(s))"),
+            &refitted,
+            Some(seconds),
+        );
+    }
     Ok(())
 }
 
@@ -170,7 +214,7 @@ pub fn bench_mixture(
     iterations: usize,
     search: bool,
 ) -> CliResult {
-    use crate::stats::{BicSearch, Gmm, GmmParams, select_by_bic_with};
+    use crate::stats::{Gmm, GmmParams};
     let (x, _) = crate::analysis::clustered_points(points, dims, 11);
     let one_run = GmmParams {
         runs: 1,
