@@ -881,3 +881,35 @@ fn bench_sample_refits_the_mixture_per_count_of_kmeans_starts() {
     assert_eq!(figures(held[0]), figures(held[1]), "{stdout}");
     assert!(held[1].contains(", mixture search ") && !held[0].contains("mixture search"));
 }
+
+/// `--kmeans-starts 0` is refused with the value and what was expected, before reading the
+/// database, by `bench sample` and `bench bounded-fits`.
+#[test]
+fn benches_refuse_zero_kmeans_starts() {
+    for bench in [
+        &["sample", "no-such-db.toml"][..],
+        &[
+            "bounded-fits",
+            "no-such-db.toml",
+            "--primitive",
+            "walk",
+            "--mixture-only",
+        ][..],
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+            .arg("bench")
+            .args(bench)
+            .args(["--kmeans-starts", "10,0"])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            !out.status.success()
+                && stderr.contains(
+                    "--kmeans-starts 0: expected counts of k-means++ clusterings of at least 1"
+                )
+                && !stderr.contains("panicked"),
+            "{bench:?}: {stderr}"
+        );
+    }
+}

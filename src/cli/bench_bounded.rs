@@ -41,6 +41,7 @@ pub fn bench_bounded_fits(
     rows: &BoundedRows,
 ) -> CliResult {
     let (test_fraction, seed) = (rows.test_fraction, rows.seed);
+    super::bench_model::check_kmeans_starts(&rows.kmeans_starts)?;
     if let Some(bad) = rows.factr.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
         return Err(
             format!("--factr {bad}: expected positive finite values, e.g. 1e7,1e10").into(),

@@ -12,8 +12,8 @@ use crate::analysis::train_test_split;
 use crate::progress::NoProgress;
 use crate::reduce::{FunctionalSet, Method};
 use crate::stats::{
-    BicSearch, Constraint, FrameRef, ModelParams, MotionModel, SynthesisParams,
-    default_component_range, select_by_bic_with, synthesize,
+    BicSearch, Constraint, FrameRef, ModelParams, MotionModel, SynthesisParams, select_by_bic_with,
+    synthesize,
 };
 
 /// Sampling throughput (no file output) and held-out log-likelihood on a primitive; with
@@ -26,6 +26,7 @@ pub fn bench_sample(
     n: usize,
     kmeans_starts: &[usize],
 ) -> CliResult {
+    check_kmeans_starts(kmeans_starts)?;
     let (db, _) = prepare(db, &CacheArgs::default())?;
     let p = db.primitive(primitive)?;
     let t = Instant::now();
@@ -88,19 +89,21 @@ pub fn bench_sample(
         );
     };
     report("", &held, None);
+    let d = held.latent_dims();
+    let range = held.params.component_range(train.len(), d);
     for &starts in kmeans_starts {
-        let d = held.latent_dims();
-        let range = match held.params.components {
-            Some((a, b)) => a..=b,
-            None => default_component_range(train.len(), d),
-        };
         let search = BicSearch {
             first_kmeans_starts: starts,
             ..BicSearch::default()
         };
         let t = Instant::now();
-        let selection =
-            select_by_bic_with(&held.training_latent, d, range, &held.params.gmm, &search)?;
+        let selection = select_by_bic_with(
+            &held.training_latent,
+            d,
+            range.clone(),
+            &held.params.gmm,
+            &search,
+        )?;
         let seconds = t.elapsed().as_secs_f64();
         let refitted = MotionModel {
             gmm: selection.gmm,
@@ -111,6 +114,17 @@ pub fn bench_sample(
             &format!(" ({starts} k-means start(s))"),
             &refitted,
             Some(seconds),
+        );
+    }
+    Ok(())
+}
+
+/// `--kmeans-starts`: every count at least 1 (a clear error before any work otherwise).
+pub(super) fn check_kmeans_starts(starts: &[usize]) -> CliResult {
+    if starts.contains(&0) {
+        return Err(
+            "--kmeans-starts 0: expected counts of k-means++ clusterings of at least 1, e.g. 10,1"
+                .into(),
         );
     }
     Ok(())

@@ -40,6 +40,15 @@ impl ModelParams {
             components: None,
         }
     }
+
+    /// The candidate component counts for a mixture of `points` latent vectors of `dims`:
+    /// [`Self::components`] or [`default_component_range`].
+    pub fn component_range(&self, points: usize, dims: usize) -> std::ops::RangeInclusive<usize> {
+        match self.components {
+            Some((a, b)) => a..=b,
+            None => default_component_range(points, dims),
+        }
+    }
 }
 
 /// Where a model's training data came from.
@@ -163,14 +172,10 @@ impl MotionModel {
             return Err(StatsError::Cancelled);
         }
         progress.report("mixture", 2, 3);
-        let range = match params.components {
-            Some((a, b)) => a..=b,
-            None => default_component_range(n, model.latent_dims()),
-        };
         let selection = select_by_bic_with(
             &latent,
             model.latent_dims(),
-            range,
+            params.component_range(n, model.latent_dims()),
             &params.gmm,
             &BicSearch::default(),
         )?;
