@@ -1,9 +1,9 @@
+//! `motion-atlas bench …`: every benchmark's arguments and their dispatch; the benchmarks
+//! themselves live in the `bench_*` files beside this one.
+
 use std::path::PathBuf;
-use std::time::Instant;
 
 use super::CliResult;
-use crate::bvh::Bvh;
-use crate::motion::{Pose, Take};
 use crate::reduce::SfpcaScreening;
 
 #[derive(clap::Args, Debug)]
@@ -300,22 +300,24 @@ pub enum BenchWhat {
 
 pub fn run(args: &BenchArgs) -> CliResult {
     match &args.what {
-        BenchWhat::Parse { dir, repeat } => bench_parse(dir, *repeat),
-        BenchWhat::BuildDb { db, repeat } => bench_build_db(db, *repeat),
+        BenchWhat::Parse { dir, repeat } => super::bench_database::bench_parse(dir, *repeat),
+        BenchWhat::BuildDb { db, repeat } => super::bench_database::bench_build_db(db, *repeat),
         BenchWhat::Sfpca {
             db,
             primitive,
             dims,
             repeat,
             clips,
-        } if !clips.is_empty() => bench_sfpca_growth(db, primitive, &dims.0, clips, *repeat),
+        } if !clips.is_empty() => {
+            super::bench_sfpca::bench_sfpca_growth(db, primitive, &dims.0, clips, *repeat)
+        }
         BenchWhat::Sfpca {
             db,
             primitive,
             dims,
             repeat,
             ..
-        } => bench_sfpca(db, primitive, &dims.0, *repeat),
+        } => super::bench_sfpca::bench_sfpca(db, primitive, &dims.0, *repeat),
         BenchWhat::SfpcaRobustness {
             db,
             primitives,
@@ -531,210 +533,4 @@ pub fn run(args: &BenchArgs) -> CliResult {
             count,
         } => super::bench_model::bench_synthesis(db, primitive, joint, *dims, *count),
     }
-}
-
-fn bench_parse(dir: &std::path::Path, repeat: usize) -> CliResult {
-    let files = crate::fsio::find_bvh_files(dir);
-    if files.is_empty() {
-        return Err(format!("no .bvh files under {}", dir.display()).into());
-    }
-    let mut loaded: Vec<(PathBuf, Vec<u8>)> = files
-        .iter()
-        .map(|p| std::fs::read(p).map(|b| (p.clone(), b)))
-        .collect::<Result<_, _>>()?;
-    loaded.sort_by_key(|(_, b)| std::cmp::Reverse(b.len()));
-    let total_bytes: usize = loaded.iter().map(|(_, b)| b.len()).sum();
-
-    // 1. Throughput on the 5 largest files, one thread, best of `repeat`.
-    println!("parse throughput (one core, best of {repeat}):");
-    for (path, bytes) in loaded.iter().take(5) {
-        let mut best = f64::INFINITY;
-        for _ in 0..repeat.max(1) {
-            let t = Instant::now();
-            let bvh = Bvh::parse(bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-            std::hint::black_box(&bvh);
-            best = best.min(t.elapsed().as_secs_f64());
-        }
-        println!(
-            "  {:>8.1} MB/s  {:>7.2} ms  {:>6.2} MB  {}",
-            bytes.len() as f64 / 1e6 / best,
-            best * 1e3,
-            bytes.len() as f64 / 1e6,
-            path.display()
-        );
-    }
-
-    // 2. Parse + quaternions + FK of every frame of every file, one thread, from memory.
-    let t = Instant::now();
-    let mut joint_frames = 0usize;
-    let mut checksum = 0.0;
-    for (path, bytes) in &loaded {
-        let bvh = Bvh::parse(bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-        let take = Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut pose = Pose::new(&take.skeleton);
-        for f in 0..take.num_frames() {
-            pose.compute(&take, f);
-            checksum += pose.positions[pose.positions.len() - 1].x;
-            joint_frames += pose.positions.len();
-        }
-    }
-    let dt = t.elapsed().as_secs_f64();
-    std::hint::black_box(checksum);
-    println!(
-        "parse + FK of all {} files ({:.1} MB, {} joint-frames): {:.3} s ({:.1} MB/s, {:.1} M joint positions/s)",
-        loaded.len(),
-        total_bytes as f64 / 1e6,
-        joint_frames,
-        dt,
-        total_bytes as f64 / 1e6 / dt,
-        joint_frames as f64 / 1e6 / dt
-    );
-    Ok(())
-}
-
-fn bench_build_db(db: &std::path::Path, repeat: usize) -> CliResult {
-    let config = crate::database::DatabaseConfig::from_path(db)?;
-    let mut times = Vec::new();
-    let mut summary = String::new();
-    for _ in 0..repeat.max(1) {
-        let t = Instant::now();
-        let prepared = crate::database::build_database(&config, &crate::database::NoProgress)?;
-        times.push(t.elapsed().as_secs_f64());
-        summary = prepared
-            .primitives
-            .iter()
-            .map(|p| {
-                format!(
-                    "{} ({} clips, T={}, K={})",
-                    p.name,
-                    p.num_clips(),
-                    p.frames,
-                    p.basis_size
-                )
-            })
-            .collect::<Vec<_>>()
-            .join(", ");
-    }
-    let best = times.iter().copied().fold(f64::INFINITY, f64::min);
-    let mean = times.iter().sum::<f64>() / times.len() as f64;
-    println!(
-        "cold build of {} ({} threads): best {:.3} s, mean {:.3} s over {} runs: {summary}",
-        db.display(),
-        rayon::current_num_threads(),
-        best,
-        mean,
-        times.len()
-    );
-    Ok(())
-}
-
-/// The fastest of `repeat` SFPCA evaluations at `w`, in seconds.
-fn best_time(
-    objective: &crate::reduce::SfpcaObjective<'_>,
-    w: &[f64],
-    gradient: bool,
-    repeat: usize,
-) -> Result<f64, Box<dyn std::error::Error>> {
-    let mut best = f64::INFINITY;
-    for _ in 0..repeat.max(1) {
-        let t = Instant::now();
-        objective.evaluate(w, gradient)?;
-        best = best.min(t.elapsed().as_secs_f64());
-    }
-    Ok(best)
-}
-
-/// Seconds of one SFPCA objective + gradient evaluation per clip count (the issue's growth
-/// check: cost ∝ N means 4× from 1,000 to 4,000 clips).
-fn bench_sfpca_growth(
-    db: &std::path::Path,
-    primitive: &str,
-    dims: &[usize],
-    clips: &[usize],
-    repeat: usize,
-) -> CliResult {
-    use crate::reduce::{FunctionalSet, sfpca_objective};
-    let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
-    let p = db.primitive(primitive)?;
-    let base = FunctionalSet::from_primitive(p, None);
-    println!(
-        "SFPCA cost growth on {} / {}: {} distinct clips repeated cyclically, K = {}, D = {}, \
-         M = K·D = {}, {} threads; best of {repeat}",
-        db.name,
-        p.name,
-        base.len(),
-        base.basis_size(),
-        base.dims,
-        base.basis_size() * base.dims,
-        rayon::current_num_threads()
-    );
-    println!(
-        "{:>7} {:>5} {:>14} {:>20} {:>16}",
-        "clips", "dims", "objective ms", "objective+grad ms", "growth vs prev"
-    );
-    let w = vec![1.0; base.dims];
-    for &d in dims {
-        let mut previous: Option<(usize, f64)> = None;
-        for &n in clips {
-            let indices: Vec<usize> = (0..n).map(|i| i % base.len()).collect();
-            let set = base.subset(&indices);
-            let objective = sfpca_objective(&set, d);
-            let (value, full) = (
-                best_time(&objective, &w, false, repeat)?,
-                best_time(&objective, &w, true, repeat)?,
-            );
-            let growth = previous.map_or(String::from("-"), |(pn, pt)| {
-                format!("{:.2}× for {:.2}× clips", full / pt, n as f64 / pn as f64)
-            });
-            println!(
-                "{n:>7} {d:>5} {:>14.2} {:>20.2} {:>16}",
-                value * 1e3,
-                full * 1e3,
-                growth
-            );
-            previous = Some((n, full));
-        }
-    }
-    Ok(())
-}
-
-fn bench_sfpca(db: &std::path::Path, primitive: &str, dims: &[usize], repeat: usize) -> CliResult {
-    use crate::progress::NoProgress;
-    use crate::reduce::{FunctionalSet, Method, ReductionParams, sfpca_objective};
-    let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
-    let p = db.primitive(primitive)?;
-    let set = FunctionalSet::from_primitive(p, None);
-    println!(
-        "SFPCA on {} / {}: {} clips, T = {}, K = {}, D = {}, {} threads",
-        db.name,
-        p.name,
-        set.len(),
-        set.frames(),
-        set.basis_size(),
-        set.dims,
-        rayon::current_num_threads()
-    );
-    let w = vec![1.0; set.dims];
-    for &d in dims {
-        let objective = sfpca_objective(&set, d);
-        let value = best_time(&objective, &w, false, repeat)?;
-        let with_gradient = best_time(&objective, &w, true, repeat)?;
-        let fitted = ReductionParams::new(Method::Sfpca, d).fit(&set, &NoProgress)?;
-        let report = fitted.sfpca_report().ok_or("SFPCA fits report")?;
-        println!(
-            "dims {d:>3}: objective {:.3} ms, objective + gradient {:.3} ms (best of {repeat}); \
-             fit {:.3} s, {} iterations, {} evaluations, objective {:.6} -> {:.6} ({}; from {}, kept {})",
-            value * 1e3,
-            with_gradient * 1e3,
-            report.seconds,
-            report.iterations,
-            report.evaluations,
-            report.objective_initial,
-            report.objective,
-            report.message,
-            report.start.name(),
-            report.kept.name()
-        );
-    }
-    Ok(())
 }

@@ -3,10 +3,12 @@
 
 mod bench;
 mod bench_bounded;
+mod bench_database;
 mod bench_model;
 mod bench_retarget;
 mod bench_robustness;
 mod bench_scene;
+mod bench_sfpca;
 mod bench_walk;
 mod database;
 mod evaluate;
