@@ -11,6 +11,7 @@ mod infer;
 mod logexp;
 mod new_point;
 mod numpy_rng;
+mod optimize;
 mod params;
 mod prior;
 mod psi;
@@ -18,10 +19,11 @@ mod psi;
 pub use bound::{BoundError, KMM_JITTER, Observations, bound};
 pub use fit::{
     FittedGplvm, GplvmInit, GplvmParams, GplvmReport, coordinates, fit_gplvm, initial_parameters,
-    objective, optimize, prior_labels,
+    prior_labels,
 };
 pub use infer::InferredPoint;
 pub use numpy_rng::numpy_permutation;
+pub use optimize::{Optimized, objective, optimize};
 pub use params::GplvmParameters;
 pub use prior::DiscriminativePrior;
 
