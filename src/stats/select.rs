@@ -54,10 +54,11 @@ pub struct BicSearch {
     /// Runs per candidate taken from `loose_tolerance` on to the mixture's tolerance.
     pub finished_runs: usize,
     /// The k-means++ clusterings whose lowest inertia starts each candidate's first EM run
-    /// (every later run starts from one): 10, as [`Gmm::fit`]. 1 starts every run from one
-    /// clustering, as scikit-learn's `GaussianMixture` does: a quarter less search time on the
-    /// paper-scale primitives, but not the default (the README's `--kmeans-starts` figures:
-    /// it picked another component count on one of three full models checked).
+    /// (every later run starts from one; 0 counts as 1): 10, as [`Gmm::fit`]. 1 starts every
+    /// run from one clustering, as scikit-learn's `GaussianMixture` does: a quarter less search
+    /// time on the paper-scale primitives, but not the default (the README's `--kmeans-starts`
+    /// figures: it picked another component count on one of three full models checked, 0.6
+    /// nats per held-out clip lower on raise_rightHand).
     pub first_kmeans_starts: usize,
 }
 
@@ -115,13 +116,13 @@ pub fn select_by_bic(
 /// Screening: every candidate is fitted with `search.screening_runs` runs. Confirmation: the
 /// `search.confirmed` candidates of lowest screened BIC get the remaining runs of
 /// `params.runs`, so each of them is [`Gmm::fit`]'s mixture (same seeds, best likelihood kept;
-/// equal up to the rounding of parallel sums; with `search.first_kmeans_starts` below 10
-/// its first run starts otherwise); then the neighbours (one component more, one less) of the best confirmed candidate, until both of
-/// its neighbours are confirmed. The winner is the confirmed candidate of lowest BIC: a local
-/// minimum of the BIC among the counts fitted with every run. The other candidates keep their
-/// screened scores in
-/// [`Selection::scores`], with the BIC of fewer runs (at least the BIC with every run, when
-/// fitted and scored on the same points).
+/// equal up to the rounding of parallel sums; with `search.first_kmeans_starts` other than 10
+/// its first run starts otherwise); then the neighbours (one component more, one less) of the
+/// best confirmed candidate, until both of its neighbours are confirmed. The winner is the
+/// confirmed candidate of lowest BIC: a local minimum of the BIC among the counts fitted with
+/// every run. The other candidates keep their screened scores in [`Selection::scores`], with
+/// the BIC of fewer runs (at least the BIC with every run, when fitted and scored on the same
+/// points).
 ///
 /// Every run first stops at `search.loose_tolerance` (scikit-learn's default tolerance, 1e-3
 /// per point, in [`BicSearch::default`]); a candidate keeps its `search.finished_runs` best
