@@ -13,6 +13,7 @@
 //! assert_eq!(bvh.frame(0), &[1.0, 2.0, 3.0, 0.0, 0.0, 90.0]);
 //! ```
 
+mod cursor;
 mod error;
 mod parse;
 mod write;

@@ -17,21 +17,21 @@ mod build;
 mod cache;
 mod config;
 mod folder;
+mod folder_scan;
 mod npz;
 mod segments;
+mod sources;
 
-pub use build::{
-    ClipInfo, PreparedDatabase, Primitive, StepInfo, build_database, build_primitive,
-    load_source_take,
-};
+pub use build::{ClipInfo, PreparedDatabase, Primitive, StepInfo, build_database, build_primitive};
 pub use cache::{CacheOutcome, CacheWriteError, FORMAT_VERSION, default_cache_dir, load_or_build};
 pub use config::{BasisSetting, DatabaseConfig, PrimitiveConfig, ReferenceChoice, Rule};
-pub use folder::{
-    FolderDatabase, FolderParams, FolderReport, FolderScan, SkeletonGroup, UnplacedFile,
-    build_folder, bvh_files, scan_files,
+pub use folder::{FolderDatabase, FolderReport, build_folder};
+pub use folder_scan::{
+    FolderParams, FolderScan, SkeletonGroup, UnplacedFile, bvh_files, scan_files,
 };
 pub use npz::write_npz;
 pub use segments::{Segment, read_annotations, read_segments_csv};
+pub use sources::load_source_take;
 
 use std::path::PathBuf;
 
