@@ -1,0 +1,300 @@
+//! Scenes in the viewport: waypoints placed by clicks, walks re-solved while a waypoint or a
+//! reach target is dragged, and a walk with warnings framed by the camera.
+
+use super::*;
+
+#[test]
+fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
+    let mut h = demo_on_the_walk_tab();
+    h.step();
+    h.get_by_label("Path mode").click();
+    h.step();
+    assert!(h.state().state.walk().path_mode());
+    h.step();
+    // Click three ground points around the viewport's centre: three waypoints on the floor
+    // (the visible ground, at the data's floor height).
+    let rect = h
+        .state()
+        .viewport
+        .last_rect
+        .expect("the viewport was laid out");
+    let c = rect.center();
+    for dx in [-120.0, 0.0, 120.0] {
+        click_at(&h, c + egui::vec2(dx, 60.0 - dx.abs() * 0.3));
+        h.step();
+        h.step();
+    }
+    let up = glam::DVec3::Y;
+    let waypoints = h.state().state.walk().waypoints().to_vec();
+    let floor = h.state().state.scene().shown().floor;
+    assert_eq!(waypoints.len(), 3, "{waypoints:?}");
+    assert!(
+        waypoints.iter().all(|w| (w.dot(up) - floor).abs() < 1e-6),
+        "on the ground at {floor}: {waypoints:?}"
+    );
+    // A right-click on a waypoint deletes it.
+    let p = h.state().viewport.screen_of(waypoints[2]).unwrap();
+    h.event(egui::Event::PointerMoved(p));
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: p,
+            button: egui::PointerButton::Secondary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+    }
+    h.step();
+    h.step();
+    assert_eq!(h.state().state.walk().waypoints().len(), 2);
+    // Make the path long enough to walk, then synthesize in the background.
+    h.state_mut().state.apply(Command::SetWaypoints(vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(0.0, 0.0, 300.0),
+    ]));
+    h.get_by_label("Synthesize scene").click();
+    h.step();
+    assert!(
+        h.state().state.walk().running().is_some(),
+        "the walk runs as a job"
+    );
+    step_until(&mut h, "the walk", |a| a.state.walk().running().is_none());
+    let walk = h.state().state.walk().result().cloned().expect("a walk");
+    assert!(walk.steps.len() >= 3, "{} steps", walk.steps.len());
+    // It plays in the viewport with its footprints, on its own time axis.
+    assert_eq!(h.state().state.playback().frames, walk.take.num_frames());
+    step_until(&mut h, "the walk's scene", |a| !a.state.scene().pending());
+    assert!(!h.state().state.scene().shown().footprints.is_empty());
+    assert!(
+        h.state().state.scene().shown().actors[0]
+            .label
+            .starts_with("walk")
+    );
+}
+
+/// A solved walk follows a dragged waypoint: live re-solves arrive while the mouse is held,
+/// and releasing it runs the full solve.
+#[test]
+fn dragging_a_waypoint_re_solves_the_walk_before_the_mouse_is_released() {
+    let mut h = demo_on_the_walk_tab();
+    h.step();
+    h.get_by_label("Path mode").click();
+    h.step();
+    h.state_mut().state.apply(Command::SetWaypoints(vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(0.0, 0.0, 300.0),
+    ]));
+    h.get_by_label("Synthesize scene").click();
+    h.step();
+    step_until(&mut h, "the walk", |a| a.state.walk().running().is_none());
+    let first = h.state().state.walk().result().cloned().expect("a walk");
+    let end = |w: &motion_atlas::stats::Walk| *w.take.root_translation.last().unwrap();
+    step_until(&mut h, "the walk's scene", |a| !a.state.scene().pending());
+    // The camera frames the new walk once; pick the waypoint in the framed view.
+    for _ in 0..3 {
+        h.step();
+    }
+    let p = h
+        .state()
+        .viewport
+        .screen_of(glam::DVec3::new(0.0, 0.0, 300.0))
+        .expect("the last waypoint is on screen");
+    h.event(egui::Event::PointerMoved(p));
+    h.event(egui::Event::PointerButton {
+        pos: p,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    // Drag sideways over several frames, the button held.
+    let mut changed_while_held = 0;
+    let mut at = p;
+    for _ in 0..60 {
+        at += egui::vec2(3.0, 0.0);
+        h.event(egui::Event::PointerMoved(at));
+        h.step();
+        std::thread::sleep(Duration::from_millis(15));
+        let shown = h.state().state.walk().result().cloned().unwrap();
+        if !Arc::ptr_eq(&shown, &first) && end(&shown).distance(end(&first)) > 1.0 {
+            changed_while_held += 1;
+        }
+    }
+    assert!(
+        h.state().state.walk().waypoints()[1].x.abs() > 5.0,
+        "the waypoint moved"
+    );
+    assert!(
+        changed_while_held > 0,
+        "no live walk arrived while the waypoint was dragged; log: {:?}",
+        h.state().state.log().messages
+    );
+    h.event(egui::Event::PointerButton {
+        pos: at,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    h.step();
+    assert!(
+        h.state().state.walk().running().is_some(),
+        "releasing the mouse runs the full solve"
+    );
+    step_until(&mut h, "the full solve", |a| {
+        a.state.walk().running().is_none()
+    });
+    let last = h.state().state.walk().result().cloned().unwrap();
+    let target = h.state().state.walk().waypoints()[1];
+    let miss = last
+        .take
+        .root_translation
+        .iter()
+        .map(|r| glam::DVec3::new(r.x - target.x, 0.0, r.z - target.z).length())
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        miss < 10.0,
+        "the full solve passes the moved waypoint at {miss} cm"
+    );
+}
+
+/// The Scene tab: a walk, then a reach and a stand; ctrl-dragging the reach target re-solves
+/// the scene live (the walk reused), and releasing runs the full solve.
+#[test]
+fn a_scene_with_a_reach_follows_its_dragged_target() {
+    let mut h = demo_on_the_walk_tab();
+    h.step();
+    h.state_mut().state.apply(Command::SetWaypoints(vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(0.0, 0.0, 300.0),
+    ]));
+    h.step();
+    h.get_by_label("+ Reach").click();
+    h.step();
+    h.step();
+    h.get_by_label("+ Stand").click();
+    h.step();
+    h.step();
+    assert_eq!(
+        h.state().state.walk().after().len(),
+        2,
+        "{:?}; log: {:?}",
+        h.state().state.walk().after(),
+        h.state().state.log().messages
+    );
+    let target = h
+        .state()
+        .state
+        .walk()
+        .reach_target()
+        .expect("the new reach is selected");
+    h.get_by_label("Synthesize scene").click();
+    h.step();
+    step_until(&mut h, "the scene", |a| a.state.walk().running().is_none());
+    let first = h.state().state.walk().result().cloned().expect("a scene");
+    let walk_frames = first.steps.last().unwrap().end_frame;
+    assert!(
+        first.take.num_frames() > walk_frames + 30,
+        "the reach and the stand follow the walk"
+    );
+    // The camera frames the new scene once it is shown; take the marker in the framed view.
+    step_until(&mut h, "the scene shown", |a| !a.state.scene().pending());
+    for _ in 0..3 {
+        h.step();
+    }
+    // Ctrl-drag the target marker upwards over several frames.
+    let viewport = &h.state().viewport;
+    let p = viewport.screen_of(target).expect("the target is in front");
+    let rect = viewport.last_rect.expect("a drawn viewport");
+    assert!(
+        rect.contains(p),
+        "the target at {p:?} is outside the viewport {rect:?}"
+    );
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::COMMAND));
+    h.event(egui::Event::PointerMoved(p));
+    h.event(egui::Event::PointerButton {
+        pos: p,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::COMMAND,
+    });
+    h.step();
+    let mut changed_while_held = 0;
+    let mut at = p;
+    for _ in 0..40 {
+        at += egui::vec2(0.0, -2.0);
+        h.event(egui::Event::PointerMoved(at));
+        h.step();
+        std::thread::sleep(Duration::from_millis(15));
+        let shown = h.state().state.walk().result().cloned().unwrap();
+        if !Arc::ptr_eq(&shown, &first) {
+            changed_while_held += 1;
+        }
+    }
+    let moved = h.state().state.walk().reach_target().unwrap();
+    assert!(
+        moved.distance(target) > 1.0,
+        "the target moved: {target} → {moved}"
+    );
+    assert!(
+        changed_while_held > 0,
+        "no live scene arrived while the target was dragged; log: {:?}",
+        h.state().state.log().messages
+    );
+    h.event(egui::Event::PointerButton {
+        pos: at,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::COMMAND,
+    });
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    // Releasing the mouse runs the full solve (logged like the first one).
+    let solves = |a: &MotionAtlasApp| {
+        a.state
+            .log()
+            .messages
+            .iter()
+            .filter(|m| m.text.starts_with("walk: "))
+            .count()
+    };
+    step_until(&mut h, "the full solve", |a| {
+        solves(a) == 2 && a.state.walk().running().is_none()
+    });
+}
+
+#[test]
+fn a_walk_with_warnings_keeps_the_panels_still_and_the_camera_frames_it() {
+    let mut h = demo_on_the_walk_tab();
+    for _ in 0..3 {
+        h.step();
+    }
+    let before = h.state().viewport.last_rect.unwrap();
+    // Two sharp turns and a short leg: the demo's walks cannot follow it exactly, so the
+    // result comes with warnings.
+    h.state_mut().state.apply(Command::SetWaypoints(vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(0.0, 0.0, 600.0),
+        glam::DVec3::new(40.0, 0.0, 600.0),
+        glam::DVec3::new(40.0, 0.0, 0.0),
+    ]));
+    h.get_by_label("Synthesize scene").click();
+    step_until(&mut h, "the walk", |a| {
+        a.state.walk().result().is_some() && !a.state.scene().pending()
+    });
+    for _ in 0..5 {
+        h.step();
+    }
+    let walk = h.state().state.walk().result().cloned().unwrap();
+    assert!(!walk.warnings.is_empty(), "this path should give warnings");
+    let after = h.state().viewport.last_rect.unwrap();
+    assert_eq!(
+        before, after,
+        "the viewport moved when the warnings appeared"
+    );
+    // The camera framed the walk: its whole path is on screen.
+    let rect = after;
+    for p in walk.take.root_translation.iter().step_by(10) {
+        let on_floor = glam::DVec3::new(p.x, h.state().state.scene().shown().floor, p.z);
+        let at = h.state().viewport.screen_of(on_floor).unwrap();
+        assert!(rect.contains(at), "{p:?} at {at:?} is outside {rect:?}");
+    }
+}
