@@ -264,6 +264,12 @@ pub enum BenchWhat {
         /// every start.
         #[arg(long, value_enum, default_value = "shared")]
         screen_subsets: super::sfpca_start::SubsetsArg,
+        /// The screened fit's handoff: with subsets per start or two, both end points go on to
+        /// the fit's clips when the runner-up's objective there is within FRACTION of the
+        /// lowest's (0: only the lowest, as `--sfpca-screen`).
+        #[arg(long, value_name = "FRACTION", default_value_t = 0.0,
+              value_parser = super::sfpca_start::parse_fraction)]
+        screen_both_ends_within: f64,
     },
     /// Retargeting a take onto other rigs (ms per take and µs per frame, with and without
     /// the foot pins) and writing the result as BVH and as `.glb` (ms per file).
@@ -331,6 +337,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             screen_full_iterations,
             screen_steps,
             screen_subsets,
+            screen_both_ends_within,
         } => super::bench_robustness::bench_sfpca_robustness(
             &super::bench_robustness::RobustnessBench {
                 db,
@@ -346,6 +353,9 @@ pub fn run(args: &BenchArgs) -> CliResult {
                     full_iterations: *screen_full_iterations,
                     steps: (*screen_steps).into(),
                     subsets: (*screen_subsets).into(),
+                    both_ends_within: super::sfpca_start::both_ends_within(
+                        *screen_both_ends_within,
+                    ),
                     ..SfpcaScreening::default()
                 },
             },

@@ -28,7 +28,8 @@ pub struct RobustnessBench<'a> {
     /// The fits to run, each once, in [`Fit`]'s order.
     pub fits: &'a [Fit],
     /// The screened fit's settings (`--screen-random`, `--screen-clips`, `--screen-iterations`,
-    /// `--screen-full-iterations`).
+    /// `--screen-full-iterations`, `--screen-steps`, `--screen-subsets`,
+    /// `--screen-both-ends-within`).
     pub screening: SfpcaScreening,
 }
 
@@ -39,9 +40,11 @@ pub enum Fit {
     /// clips from the better of all-ones and normalization.
     Single,
     /// Today's default, [`SfpcaScreening::continuation`]: each start to convergence on its own
-    /// 250-clip subset, then at most 30 iterations on the fit's clips (the shared subset of
-    /// the default until 2026-12-23: `screened` with `--screen-random 0 --screen-iterations
-    /// 200 --screen-full-iterations 30 --screen-steps log`).
+    /// 250-clip subset, then at most 30 iterations on the fit's clips from the end lower there,
+    /// and from the other too where it is within 5 % (the one-end handoff of 2026-12-23/24:
+    /// `screened` with `--screen-random 0 --screen-iterations 200 --screen-full-iterations 30
+    /// --screen-steps log --screen-subsets per-start`; the shared subset of the default until
+    /// 2026-12-23: the same with `--screen-subsets shared`).
     Default,
     /// The screening of `--screen-*` ([`SfpcaScreening::default`] unless given) before the
     /// full run.

@@ -277,8 +277,24 @@ mod tests {
         );
         assert_eq!(
             start(&["--sfpca-subsets", "shared"]).unwrap(),
-            "screened (Shared subsets, Log steps)"
+            "screened (Shared subsets, Log steps, both ends on within 0.05)"
+        );
+        assert_eq!(
+            start(&["--sfpca-both-ends-within", "0.05"]).unwrap(),
+            "the continuation (the default)"
+        );
+        assert_eq!(
+            start(&["--sfpca-both-ends-within", "0"]).unwrap(),
+            "screened (PerStart subsets, Log steps, the lowest end on)"
         );
         assert!(start(&["--sfpca-single-start", "--sfpca-subsets", "two"]).is_err());
+        assert!(start(&["--sfpca-both-starts", "--sfpca-both-ends-within", "0.1"]).is_err());
+        let refused = start(&["--sfpca-both-ends-within=-1"]).unwrap_err();
+        assert!(
+            refused
+                .to_string()
+                .contains("expected a fraction of at least 0"),
+            "{refused}"
+        );
     }
 }

@@ -17,8 +17,9 @@ pub struct SfpcaStartArgs {
     pub sfpca_screen: bool,
     /// SFPCA: the continuation from fewer clips (the default, said explicitly): each start
     /// point runs to convergence on its own seeded 250-clip subset, then at most 30 iterations
-    /// on the fit's clips from the end point that is lower on them, in log steps (see
-    /// `--sfpca-steps` and `--sfpca-subsets`).
+    /// on the fit's clips from the end point that is lower on them (from both, the lower
+    /// optimum kept, where they are within 5 % of each other there), in log steps (see
+    /// `--sfpca-steps`, `--sfpca-subsets` and `--sfpca-both-ends-within`).
     #[arg(long, conflicts_with_all = ["sfpca_screen", "sfpca_both_starts", "sfpca_single_start"])]
     pub sfpca_continue: bool,
     /// SFPCA: one run on the fit's clips from the better of all-ones and normalization (the
@@ -38,6 +39,28 @@ pub struct SfpcaStartArgs {
     /// `--sfpca-screen`.
     #[arg(long, value_enum, conflicts_with_all = ["sfpca_single_start", "sfpca_both_starts"])]
     pub sfpca_subsets: Option<SubsetsArg>,
+    /// SFPCA: with subsets per start or two, both subset end points go on to the fit's clips
+    /// when the runner-up's objective there is within FRACTION of the lowest's (the lower
+    /// optimum kept); 0: only the lowest goes on (the continuation of 2026-12-23). Default:
+    /// 0.05 for the continuation, 0 for `--sfpca-screen`.
+    #[arg(long, value_name = "FRACTION", value_parser = parse_fraction,
+          conflicts_with_all = ["sfpca_single_start", "sfpca_both_starts"])]
+    pub sfpca_both_ends_within: Option<f64>,
+}
+
+/// A finite fraction of at least 0 (`--sfpca-both-ends-within`, `--screen-both-ends-within`).
+pub(super) fn parse_fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!(
+            "`{s}`: expected a fraction of at least 0, e.g. 0.05"
+        )),
+    }
+}
+
+/// [`SfpcaScreening::both_ends_within`] of a fraction from the command line (0: `None`).
+pub(super) fn both_ends_within(fraction: f64) -> Option<f64> {
+    (fraction > 0.0).then_some(fraction)
 }
 
 /// `--sfpca-steps` and `bench sfpca-robustness --screen-steps`: [`WeightSteps`].
@@ -85,6 +108,9 @@ impl SfpcaStartArgs {
             if let Some(subsets) = self.sfpca_subsets {
                 screening.subsets = subsets.into();
             }
+            if let Some(fraction) = self.sfpca_both_ends_within {
+                screening.both_ends_within = both_ends_within(fraction);
+            }
         }
     }
 
@@ -100,9 +126,13 @@ impl SfpcaStartArgs {
                 "the continuation (the default)".into()
             }
             (Some(screening), both) => format!(
-                "screened ({:?} subsets, {:?} steps{})",
+                "screened ({:?} subsets, {:?} steps, {}{})",
                 screening.subsets,
                 screening.steps,
+                match screening.both_ends_within {
+                    Some(fraction) => format!("both ends on within {fraction}"),
+                    None => "the lowest end on".into(),
+                },
                 if both {
                     ", and a full run from the other start"
                 } else {

@@ -45,8 +45,8 @@ pub use pca::{Reduction, normalization_weights};
 pub use sfpca::{SfpcaObjective, sfpca_objective};
 pub use sfpca_fit::{WEIGHT_FIT_CLIPS, fit_sfpca_on, fit_sfpca_oracle};
 pub use sfpca_params::{
-    LOG_STEP_BOX, ScreeningSubsets, SfpcaParams, SfpcaScreening, SfpcaSelection, WeightSharing,
-    WeightSteps,
+    CONTINUATION_BOTH_ENDS_WITHIN, LOG_STEP_BOX, ScreeningSubsets, SfpcaParams, SfpcaScreening,
+    SfpcaSelection, WeightSharing, WeightSteps,
 };
 pub use sfpca_report::SfpcaReport;
 

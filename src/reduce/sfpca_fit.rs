@@ -98,6 +98,40 @@ pub fn fit_sfpca_on(
             };
             run.counts.evaluations += done.evaluations;
             run.counts.gradients += done.gradients;
+            if let Some((other_end, f_other)) = screened
+                .runner_up
+                .as_ref()
+                .and_then(|r| Some((r, r.f_end?)))
+            {
+                let close = screening
+                    .both_ends_within
+                    .is_some_and(|delta| f_other <= (1.0 + delta) * f_end);
+                if close && full.max_iterations > 0 {
+                    // Two close ends: which lies in the better basin is not known at the
+                    // handoff, so both go on and the lower optimum is kept.
+                    let other = optimize_weights(
+                        &objective,
+                        (&other_end.end, f_other),
+                        &full,
+                        screening.steps,
+                        progress,
+                        run.counts.gradients,
+                    )?;
+                    let counts = RunCounts {
+                        evaluations: run.counts.evaluations + other.counts.evaluations,
+                        gradients: run.counts.gradients + other.counts.gradients,
+                    };
+                    if other.f_best < run.f_best {
+                        run = other;
+                        start = other_end.source;
+                        f0 = match starts.iter().find(|(_, s, _)| *s == start) {
+                            Some((_, _, f)) => *f,
+                            None => objective.evaluate(&other_end.start, false)?.0,
+                        };
+                    }
+                    run.counts = counts;
+                }
+            }
             run
         }
         None => optimize_weights(
@@ -181,6 +215,9 @@ struct Screened {
     start: Vec<f64>,
     source: WeightSource,
     counts: RunCounts,
+    /// The lowest of the other subsets' end points (`None` with one subset), its objective on
+    /// the fit's clips in its `f_end`.
+    runner_up: Option<Box<Screened>>,
 }
 
 /// The screening of [`SfpcaScreening`] on its subsets of `fit_set` (`objective` is the fit's
@@ -217,6 +254,7 @@ fn screened_start(
             start: lowest.start,
             source: lowest.source,
             counts: lowest.counts,
+            runner_up: None,
         })
     };
     let plan: Vec<(u64, StartPoints)> = match screening.subsets {
@@ -229,23 +267,28 @@ fn screened_start(
         ScreeningSubsets::Two => vec![(0, candidates.clone()), (1, candidates)],
     };
     // Ends on different subsets are compared on the fit's clips (one evaluation each).
+    let on_fit_clips = |s: &Screened| s.f_end.unwrap_or(f64::INFINITY);
     let mut counts = RunCounts::default();
     let mut best: Option<Screened> = None;
+    let mut others: Vec<Screened> = Vec::new();
     for (seed, candidates) in plan {
         let mut screened = on_subset(seed, candidates, counts.gradients)?;
         counts.evaluations += screened.counts.evaluations + 1;
         counts.gradients += screened.counts.gradients;
         let f = objective.evaluate(&screened.end, false)?.0;
-        if best
-            .as_ref()
-            .is_none_or(|b| b.f_end.is_none_or(|fb| f < fb))
-        {
-            screened.f_end = Some(f);
-            best = Some(screened);
+        screened.f_end = Some(f);
+        if best.as_ref().is_none_or(|b| f < on_fit_clips(b)) {
+            others.extend(best.replace(screened));
+        } else {
+            others.push(screened);
         }
     }
     let mut screened = best.ok_or_else(|| ReduceError::Optimizer("no start point".into()))?;
     screened.counts = counts;
+    screened.runner_up = others
+        .into_iter()
+        .min_by(|a, b| on_fit_clips(a).total_cmp(&on_fit_clips(b)))
+        .map(Box::new);
     Ok(screened)
 }
 

@@ -108,6 +108,12 @@ pub enum WeightSteps {
 /// error, measured on every pilot fit before the box).
 pub const LOG_STEP_BOX: f64 = 100.0;
 
+/// The continuation's [`SfpcaScreening::both_ends_within`]: where the two starts' subset end
+/// points are within 5 % of each other on the fit's clips, both go on there. Which of two
+/// close ends lies in the better basin is as much luck as which is lower at the handoff (the
+/// README's 27-fit runs); 11 of those 27 fits were this close.
+pub const CONTINUATION_BOTH_ENDS_WITHIN: f64 = 0.05;
+
 /// A screened SFPCA fit: all-ones, normalization and `random_starts` seeded log-normal
 /// perturbations of the better of them (σ = 0.5 in log weight) each run for `iterations`
 /// L-BFGS-B iterations on a seeded subset of `clips` of the fit's clips; the full run then
@@ -131,6 +137,12 @@ pub struct SfpcaScreening {
     /// Which seeded subsets of the fit's clips the runs on fewer clips use.
     #[serde(default)]
     pub subsets: ScreeningSubsets,
+    /// With subsets other than [`ScreeningSubsets::Shared`]: when the runner-up end point's
+    /// objective on the fit's clips is within this fraction of the lowest's
+    /// (`f_other ≤ (1 + δ) f_lowest`), both go on for `full_iterations` there and the lower
+    /// optimum is kept; `None`: only the lowest goes on. The continuation's is 0.05.
+    #[serde(default)]
+    pub both_ends_within: Option<f64>,
 }
 
 /// The subsets of [`SfpcaScreening`]'s runs on fewer clips.
@@ -162,7 +174,9 @@ impl SfpcaScreening {
     /// normalization each run to convergence on its own seeded 250-clip subset of the fit's
     /// clips (about a seventh of the cost per evaluation at 1,000 clips;
     /// [`ScreeningSubsets::PerStart`]), then at most 30 iterations on the fit's clips from the
-    /// end point lower there, every run in log steps ([`WeightSteps::Log`]). Where the fit has
+    /// end point lower there (from both, the lower optimum kept, where they are within
+    /// [`CONTINUATION_BOTH_ENDS_WITHIN`] of each other there), every run in log steps
+    /// ([`WeightSteps::Log`]). Where the fit has
     /// no more than 250 clips there is no cheaper stage, and the fit is the single run from
     /// the better start, in the weights ([`Self::redundant`]).
     ///
@@ -182,6 +196,7 @@ impl SfpcaScreening {
             full_iterations: Some(30),
             steps: WeightSteps::Log,
             subsets: ScreeningSubsets::PerStart,
+            both_ends_within: Some(CONTINUATION_BOTH_ENDS_WITHIN),
         }
     }
 }
@@ -196,6 +211,7 @@ impl Default for SfpcaScreening {
             full_iterations: None,
             steps: WeightSteps::Linear,
             subsets: ScreeningSubsets::Shared,
+            both_ends_within: None,
         }
     }
 }

@@ -383,6 +383,44 @@ fn subsets_per_start_and_two_hand_on_the_end_lowest_on_the_fit_clips() {
     assert_report_is_the_model(&set, &FittedReduction::Linear(two), dims, "reach_rightHand");
 }
 
+/// Both close ends on ([`SfpcaScreening::both_ends_within`]): the run from the end lower at
+/// the handoff is the one-end fit's own, so with both ends on the fit is no higher than with
+/// the lowest only and costs the other end's run; the continuation's 5 % gate gives one of the
+/// two, and the report names the start of the end kept.
+#[test]
+fn both_close_ends_go_on_and_the_lower_optimum_is_kept() {
+    use motion_atlas::reduce::{CONTINUATION_BOTH_ENDS_WITHIN, SfpcaScreening};
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let set = primitive_set("bandai-reach.toml", "reach_rightHand");
+    let dims = 3;
+    let fit =
+        |within: Option<f64>| small_continuation(&set, dims, 5, |s| s.both_ends_within = within);
+    assert_eq!(
+        SfpcaScreening::continuation().both_ends_within,
+        Some(CONTINUATION_BOTH_ENDS_WITHIN),
+        "the default"
+    );
+    let report = |r: &motion_atlas::reduce::Reduction| r.sfpca_report().unwrap().clone();
+    let (one, both) = (fit(None), fit(Some(f64::INFINITY)));
+    assert!(
+        report(&both).objective <= report(&one).objective,
+        "both ends {} against the lowest end's {}",
+        report(&both).objective,
+        report(&one).objective
+    );
+    assert!(report(&both).evaluations > report(&one).evaluations);
+    let gated = fit(Some(CONTINUATION_BOTH_ENDS_WITHIN));
+    assert!(gated.weights() == one.weights() || gated.weights() == both.weights());
+    assert_report_is_the_model(
+        &set,
+        &FittedReduction::Linear(both),
+        dims,
+        "reach_rightHand",
+    );
+}
+
 #[test]
 fn best_of_selection_is_explicit_and_labelled() {
     let Some(_) = common::shared_dir() else {
