@@ -111,7 +111,8 @@ pub const LOG_STEP_BOX: f64 = 100.0;
 /// The continuation's [`SfpcaScreening::both_ends_within`]: where the two starts' subset end
 /// points are within 5 % of each other on the fit's clips, both go on there. Which of two
 /// close ends lies in the better basin is as much luck as which is lower at the handoff (the
-/// README's 27-fit runs); 11 of those 27 fits were this close.
+/// README's 27-fit runs; 11 of those 27 fits were this close). 5 % is the smallest of 2, 5,
+/// 10 and 20 % that includes the one fit the one-end handoff missed (its ends 2.4 % apart).
 pub const CONTINUATION_BOTH_ENDS_WITHIN: f64 = 0.05;
 
 /// A screened SFPCA fit: all-ones, normalization and `random_starts` seeded log-normal
@@ -176,9 +177,9 @@ impl SfpcaScreening {
     /// [`ScreeningSubsets::PerStart`]), then at most 30 iterations on the fit's clips from the
     /// end point lower there (from both, the lower optimum kept, where they are within
     /// [`CONTINUATION_BOTH_ENDS_WITHIN`] of each other there), every run in log steps
-    /// ([`WeightSteps::Log`]). Where the fit has
-    /// no more than 250 clips there is no cheaper stage, and the fit is the single run from
-    /// the better start, in the weights ([`Self::redundant`]).
+    /// ([`WeightSteps::Log`]). Where the fit has no more than 250 clips there is no cheaper
+    /// stage, and the fit is the single run from the better start, in the weights
+    /// ([`Self::redundant`]).
     ///
     /// ```
     /// use motion_atlas::reduce::{SfpcaParams, SfpcaScreening};
