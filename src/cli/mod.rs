@@ -277,7 +277,7 @@ mod tests {
         );
         assert_eq!(
             start(&["--sfpca-subsets", "shared"]).unwrap(),
-            "screened (Shared subsets, Log steps, both ends on within 0.05)"
+            "screened (Shared subsets, Log steps)"
         );
         assert_eq!(
             start(&["--sfpca-both-ends-within", "0.05"]).unwrap(),

@@ -126,12 +126,14 @@ impl SfpcaStartArgs {
                 "the continuation (the default)".into()
             }
             (Some(screening), both) => format!(
-                "screened ({:?} subsets, {:?} steps, {}{})",
+                "screened ({:?} subsets, {:?} steps{}{})",
                 screening.subsets,
                 screening.steps,
-                match screening.both_ends_within {
-                    Some(fraction) => format!("both ends on within {fraction}"),
-                    None => "the lowest end on".into(),
+                // One subset has one end: the gate does not apply there.
+                match (screening.subsets, screening.both_ends_within) {
+                    (ScreeningSubsets::Shared, _) => String::new(),
+                    (_, Some(fraction)) => format!(", both ends on within {fraction}"),
+                    (_, None) => ", the lowest end on".into(),
                 },
                 if both {
                     ", and a full run from the other start"

@@ -64,12 +64,12 @@ pub fn fit_sfpca_on(
             let screened = screened_start(
                 fit_set, &objective, dims, &starts, params, screening, progress,
             )?;
-            start = screened.source;
             // The report's initial objective is that of the named start, on the fit's clips.
-            f0 = match starts.iter().find(|(_, s, _)| *s == start) {
-                Some((_, _, f)) => *f,
-                None => objective.evaluate(&screened.start, false)?.0,
+            let initial = |s: &Screened| match starts.iter().find(|(_, w, _)| *w == s.source) {
+                Some((_, _, f)) => Ok(*f),
+                None => objective.evaluate(&s.start, false).map(|(f, _)| f),
             };
+            (start, f0) = (screened.source, initial(&screened)?);
             let f_end = match screened.f_end {
                 Some(f) => f,
                 None => objective.evaluate(&screened.end, false)?.0,
@@ -98,38 +98,27 @@ pub fn fit_sfpca_on(
             };
             run.counts.evaluations += done.evaluations;
             run.counts.gradients += done.gradients;
-            if let Some((other_end, f_other)) = screened
-                .runner_up
-                .as_ref()
-                .and_then(|r| Some((r, r.f_end?)))
-            {
+            if let Some((other_end, f_other)) = screened.runner_up.as_deref().and_then(|r| {
+                let f = r.f_end?;
                 let close = screening
                     .both_ends_within
-                    .is_some_and(|delta| f_other <= (1.0 + delta) * f_end);
-                if close && full.max_iterations > 0 {
-                    // Two close ends: which lies in the better basin is not known at the
-                    // handoff, so both go on and the lower optimum is kept.
-                    let other = optimize_weights(
-                        &objective,
-                        (&other_end.end, f_other),
-                        &full,
-                        screening.steps,
-                        progress,
-                        run.counts.gradients,
-                    )?;
-                    let counts = RunCounts {
-                        evaluations: run.counts.evaluations + other.counts.evaluations,
-                        gradients: run.counts.gradients + other.counts.gradients,
-                    };
-                    if other.f_best < run.f_best {
-                        run = other;
-                        start = other_end.source;
-                        f0 = match starts.iter().find(|(_, s, _)| *s == start) {
-                            Some((_, _, f)) => *f,
-                            None => objective.evaluate(&other_end.start, false)?.0,
-                        };
-                    }
-                    run.counts = counts;
+                    .is_some_and(|delta| f <= (1.0 + delta) * f_end);
+                (close && full.max_iterations > 0).then_some((r, f))
+            }) {
+                // Two close ends: which lies in the better basin is not known at the
+                // handoff, so both go on and the lower optimum is kept.
+                let other = optimize_weights(
+                    &objective,
+                    (&other_end.end, f_other),
+                    &full,
+                    screening.steps,
+                    progress,
+                    run.counts.gradients,
+                )?;
+                let other_lower;
+                (run, other_lower) = run.lower_of(other);
+                if other_lower {
+                    (start, f0) = (other_end.source, initial(other_end)?);
                 }
             }
             run
@@ -155,14 +144,11 @@ pub fn fit_sfpca_on(
             progress,
             done,
         )?;
-        let counts = RunCounts {
-            evaluations: run.counts.evaluations + other.counts.evaluations,
-            gradients: run.counts.gradients + other.counts.gradients,
-        };
-        if other.f_best < run.f_best {
-            (run, start, f0) = (other, *start1, *f1);
+        let other_lower;
+        (run, other_lower) = run.lower_of(other);
+        if other_lower {
+            (start, f0) = (*start1, *f1);
         }
-        run.counts = counts;
     }
     let (f_best, w_best) = (run.f_best, run.w_best);
     let (w_kept, kept) = match params.selection {
@@ -469,6 +455,20 @@ struct WeightRun {
     counts: RunCounts,
     /// The optimizer's stopping message.
     message: String,
+}
+
+impl WeightRun {
+    /// The lower optimum of two runs, with both runs' counts, and whether it is `other`'s.
+    fn lower_of(self, other: WeightRun) -> (WeightRun, bool) {
+        let counts = RunCounts {
+            evaluations: self.counts.evaluations + other.counts.evaluations,
+            gradients: self.counts.gradients + other.counts.gradients,
+        };
+        let other_lower = other.f_best < self.f_best;
+        let mut kept = if other_lower { other } else { self };
+        kept.counts = counts;
+        (kept, other_lower)
+    }
 }
 
 /// Minimizes `objective` by L-BFGS-B from `w0` (objective `f0`) in the variables of `steps`,
