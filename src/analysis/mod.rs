@@ -5,6 +5,7 @@
 mod curves;
 mod errors;
 mod latent;
+mod quality;
 mod skate;
 mod tsne;
 pub use tsne::clustered_points;
@@ -20,6 +21,11 @@ pub use errors::{
 pub use latent::{
     LatentError, LatentMap, LatentParams, LatentReport, clip_labels, knn_agreement, latent_maps,
     trustworthiness, tsne, tsne_cached,
+};
+pub use quality::{
+    CaptureFigures, DEFAULT_POP_ACCELERATION_CM, MIN_REST_SECONDS, MotionQuality, Peaks, Pop,
+    QualityError, QualityParams, QualityRatios, REST_SPEED_CM, RestStretch, SkateFigures,
+    TakeMotion, capture_figures, quantile,
 };
 pub use skate::{
     CapturedSteps, CapturedStepsError, FootSkate, SkateParams, captured_steps, foot_skate,

@@ -21,6 +21,7 @@ mod model;
 mod npz;
 mod paper_scale;
 mod positions;
+mod quality;
 mod reduction_args;
 mod retarget;
 mod segment;
@@ -45,6 +46,8 @@ pub enum Command {
     Info(info::InfoArgs),
     /// Print world joint positions as CSV `frame,joint,x,y,z` (file units, End Sites excluded).
     Positions(positions::PositionsArgs),
+    /// How BVH files move: joint speed and acceleration, foot skate, pops, rest; against captures.
+    Quality(quality::QualityArgs),
     /// Detect foot contacts and stance steps in a locomotion file.
     Segment(segment::SegmentArgs),
     /// Prepare a motion database (cut, align, fit splines); cached on disk.
@@ -83,6 +86,7 @@ pub fn main() -> ExitCode {
         Some(Command::Demo(args)) => demo(&args),
         Some(Command::Info(args)) => info::run(&args),
         Some(Command::Positions(args)) => positions::run(&args),
+        Some(Command::Quality(args)) => quality::run(&args),
         Some(Command::Segment(args)) => segment::run(&args),
         Some(Command::BuildDb(args)) => database::build_db(&args),
         Some(Command::ExportNpz(args)) => database::export_npz(&args),
