@@ -13,7 +13,7 @@ use super::config::{
 };
 use super::sources::{Loaded, at_rate, cut, load_take, sources};
 use super::{DatabaseError, Progress};
-use crate::functional::{BSplineBasis, KneeChoice, SplineFitter, choose_basis_size};
+use crate::functional::{BSplineBasis, KneeChoice, SplineFitter, choose_basis_size, smooth_warp};
 use crate::motion::{
     Clip, Placement, Skeleton, align, align_across_clips, features, make_continuous,
     normalize_root, resample,
@@ -313,14 +313,17 @@ pub fn build_primitive(
             format!("the reference clip has {frames} frames; cubic B-splines need at least 4"),
         ));
     }
-    // 5. DTW onto the reference and resampling.
+    // 5. DTW onto the reference, the warp made smooth (DTW's staircase would repeat and skip
+    //    source frames), and resampling along it.
     let aligned: Vec<Aligned> = clips
         .par_iter()
         .zip(&positions)
         .map(|(clip, pos)| {
             let a = align(&positions[reference], pos, nj);
-            let (root, rot) = resample(&clip.root, &clip.rotations, nj, &a.warp);
-            (root, rot, a.warp, a.cost)
+            let last = clip.num_frames().saturating_sub(1) as f64;
+            let warp = smooth_warp(&a.warp, last);
+            let (root, rot) = resample(&clip.root, &clip.rotations, nj, &warp);
+            (root, rot, warp, a.cost)
         })
         .collect();
     let mut rotations: Vec<Vec<DQuat>> = aligned.iter().map(|a| a.1.clone()).collect();

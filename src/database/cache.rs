@@ -14,7 +14,7 @@ use super::{DatabaseError, Progress};
 
 const MAGIC: &[u8; 4] = b"MADB";
 /// Bumped whenever the prepared data or the way it is computed changes.
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 
 /// Whether the cache was used.
 #[derive(Clone, Debug)]

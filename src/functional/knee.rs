@@ -167,8 +167,8 @@ mod tests {
             .collect()
     }
 
-    /// The blocked matrix-product form gives the clip-by-clip curve to 1e-12 of e(4) (at K = T
-    /// both are rounding noise) and the same K, on every demo primitive with its clips repeated
+    /// The blocked matrix-product form gives the clip-by-clip curve to 1e-12 of e(4), or of 1 cm²
+    /// where the clips hardly move (at K = T both are rounding noise) and the same K, on every demo primitive with its clips repeated
     /// past two blocks (the third one partial).
     #[test]
     fn the_blocked_curve_equals_the_clip_by_clip_curve() {
@@ -191,7 +191,7 @@ mod tests {
             assert_eq!(choice.curve.len(), reference.len(), "{}", p.name);
             for (&(k, e), r) in choice.curve.iter().zip(&reference) {
                 assert!(
-                    (e - r).abs() <= 1e-12 * reference[0],
+                    (e - r).abs() <= 1e-12 * reference[0].max(1.0),
                     "{}: K = {k}: {e} vs {r}",
                     p.name
                 );

@@ -5,6 +5,11 @@
 //! start). It is stored as `[w_0, log(w_1 − w_0), …, log(w_{T−1} − w_{T−2})]`, with each
 //! difference floored at `epsilon` frames first; any vector of that form decodes to a strictly
 //! increasing warp, so sampled clips never run backwards. The PCA is plain (unweighted).
+//!
+//! A Gaussian over the scores reaches paces no training clip has: a mixture of quick and slow
+//! takes (the Bandai reaches, normal and elderly) samples raises quicker than the quickest.
+//! Each log step of a decoded warp is therefore kept within the training warps' range at that
+//! canonical frame (`pace_low`, `pace_high`), as the whole clip's length is kept within theirs.
 
 use faer::{Mat, Side};
 
@@ -24,6 +29,10 @@ pub struct TemporalModel {
     /// Shortest and longest training clip, in source frames.
     pub min_length: f64,
     pub max_length: f64,
+    /// The smallest and largest log step of the training warps at each canonical step
+    /// (`T − 1` each): a decoded warp's steps stay within them.
+    pub pace_low: Vec<f64>,
+    pub pace_high: Vec<f64>,
 }
 
 /// The longest clip a model may decode (source frames).
@@ -41,6 +50,8 @@ pub enum TemporalError {
         MAX_CLIP_FRAMES
     )]
     Lengths,
+    #[error("the temporal model must have {0} finite pace bounds, each low ≤ high")]
+    Paces(usize),
 }
 
 /// Temporal model settings.
@@ -112,7 +123,14 @@ impl TemporalModel {
             variances.push(v);
         }
         let lengths: Vec<f64> = warps.iter().map(|w| w[t - 1] - w[0] + 1.0).collect();
+        let pace = |pick: fn(f64, f64) -> f64, start: f64| -> Vec<f64> {
+            (1..t)
+                .map(|j| rows.iter().map(|r| r[j]).fold(start, pick))
+                .collect()
+        };
         Ok(TemporalModel {
+            pace_low: pace(f64::min, f64::INFINITY),
+            pace_high: pace(f64::max, f64::NEG_INFINITY),
             frames: t,
             epsilon: eps,
             mean,
@@ -166,17 +184,33 @@ impl TemporalModel {
         if !(lengths_ok && self.epsilon.is_finite() && self.epsilon > 0.0) {
             return Err(TemporalError::Lengths);
         }
+        let paces_ok = self.pace_low.len() + 1 == frames
+            && self.pace_high.len() + 1 == frames
+            && finite(&self.pace_low)
+            && finite(&self.pace_high)
+            && self
+                .pace_low
+                .iter()
+                .zip(&self.pace_high)
+                .all(|(l, h)| l <= h);
+        if !paces_ok {
+            return Err(TemporalError::Paces(frames.saturating_sub(1)));
+        }
         Ok(())
     }
 
-    /// The strictly increasing warp of some scores (missing scores count as 0). Its length
-    /// is kept within the training clips' range by scaling time about the first frame.
+    /// The strictly increasing warp of some scores (missing scores count as 0). Each step is
+    /// kept within the training warps' steps at its canonical frame, and the length within the
+    /// training clips' range by scaling time about the first frame.
     pub fn warp(&self, scores: &[f64]) -> Vec<f64> {
         let mut r = self.mean.clone();
         for (c, s) in self.components.iter().zip(scores) {
             for (v, cv) in r.iter_mut().zip(c) {
                 *v += s * cv;
             }
+        }
+        for ((v, low), high) in r[1..].iter_mut().zip(&self.pace_low).zip(&self.pace_high) {
+            *v = v.clamp(*low, *high);
         }
         let mut w = decode(&r);
         let (first, last) = (w[0], w[w.len() - 1]);
@@ -260,6 +294,20 @@ mod tests {
         // Extreme scores still give increasing time.
         let w = m.warp(&[-40.0 * m.variances[0].sqrt()]);
         assert!(w.windows(2).all(|p| p[1] > p[0]));
+        // ... no quicker and no slower at any frame than the quickest and slowest training
+        // warp there (before the length is scaled into the training range: at most ×1.07).
+        for (j, p) in w.windows(2).enumerate() {
+            let steps = warps.iter().map(|t| t[j + 1] - t[j]);
+            let (low, high) = steps.fold((f64::INFINITY, 0.0f64), |(l, h), s| (l.min(s), h.max(s)));
+            assert!(
+                p[1] - p[0] >= low / 1.07 && p[1] - p[0] <= high * 1.07,
+                "step {j}"
+            );
+        }
+        assert!(m.validate(16).is_ok());
+        let mut broken = m.clone();
+        broken.pace_low.pop();
+        assert_eq!(broken.validate(16), Err(TemporalError::Paces(15)));
         let times = output_times(&warps[0]);
         assert_eq!(times.len(), 16);
         assert!(times.windows(2).all(|p| p[1] >= p[0]));
