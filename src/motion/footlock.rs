@@ -229,7 +229,14 @@ fn smoothstep(t: f64) -> f64 {
 
 /// Two-bone IK on one frame: bends the knee in its current plane so the hip–ankle distance
 /// is the goal's, swings the hip onto the goal, and keeps the ankle's world orientation.
-/// Updates the local rotations of hip, knee and ankle; returns the bend-plane normal used.
+/// Updates the local rotations of hip, knee and ankle; returns the bend-plane normal used, in
+/// the thigh's frame, for the next frame.
+///
+/// Near a straight leg the plane of hip, knee and ankle is ill-defined: its normal turns
+/// quickly and can flip, and a flipped normal bends the knee backwards for a frame (a pop of
+/// the knee at heel strike). Within [`STRAIGHT_KNEE_DEGREES`] of straight the previous frame's
+/// normal, carried in the thigh's frame, is kept, and the knee's angle is measured about it
+/// (signed), so the leg passes through straight without a jump.
 pub(crate) fn two_bone_ik(
     sk: &Skeleton,
     leg: Leg,
@@ -258,20 +265,30 @@ pub(crate) fn two_bone_ik(
     if !(l1 > 0.0 && l2 > 0.0 && l1.is_finite() && l2.is_finite() && reach.is_finite()) {
         return fallback;
     }
-    let c = reach
+    let c = soft_reach(reach, l1 + l2)
         .max((l1 - l2).abs() + 1e-6 * (l1 + l2))
         .min((l1 + l2) * (1.0 - 1e-6));
-    let angle = |u: DVec3, v: DVec3| u.angle_between(v);
-    let beta0 = angle(h - k, a - k);
     let beta = ((l1 * l1 + l2 * l2 - c * c) / (2.0 * l1 * l2))
         .clamp(-1.0, 1.0)
         .acos();
-    let mut normal = (h - k).cross(a - k);
-    if normal.length() < 1e-6 * l1 * l2 {
-        // A straight leg has no bend plane: keep the last one (or the hips' left-right axis).
-        normal = previous_normal.unwrap_or_else(|| wh * DVec3::X);
-    }
-    let normal = normal.normalize();
+    let (thigh, shin) = (h - k, a - k);
+    let cross = thigh.cross(shin);
+    let nearly_straight = cross.length() < STRAIGHT_KNEE_DEGREES.to_radians().sin() * l1 * l2;
+    let carried = previous_normal
+        .map(|n| wh * n)
+        .map(|n| (n - thigh * (n.dot(thigh) / (l1 * l1))).normalize_or_zero())
+        .filter(|n| *n != DVec3::ZERO);
+    let normal = match carried {
+        Some(n) if nearly_straight => n,
+        _ if cross.length() >= 1e-6 * l1 * l2 => cross.normalize(),
+        // A straight leg with no history: the hips' left-right axis.
+        _ => (wh * DVec3::X).normalize(),
+    };
+    // The knee's angle about the normal, in [0, 2π): above π the leg is bent the other way.
+    let beta0 = cross
+        .dot(normal)
+        .atan2(thigh.dot(shin))
+        .rem_euclid(std::f64::consts::TAU);
     let bend = DQuat::from_axis_angle(normal, beta - beta0);
     let wk1 = bend * wk;
     let a1 = k + bend * (a - k);
@@ -286,7 +303,30 @@ pub(crate) fn two_bone_ik(
     local[leg.hip] = (parent.inverse() * wh2).normalize();
     local[leg.knee] = (wh2.inverse() * wk2).normalize();
     local[leg.ankle] = (wk2.inverse() * wa).normalize();
-    normal
+    // In the thigh's frame: the swing turns the plane with the thigh.
+    wh.inverse() * normal
+}
+
+/// Within this many degrees of a straight leg the knee keeps the previous frame's bend plane.
+const STRAIGHT_KNEE_DEGREES: f64 = 10.0;
+
+/// The share of the leg's length over which a reach towards full extension is softened.
+pub(crate) const SOFT_REACH_FRACTION: f64 = 0.01;
+
+/// Soft IK: the hip–ankle distance the leg is given for a goal `reach` away. Up to
+/// `(1 − SOFT_REACH_FRACTION) · length` it is the reach itself; beyond, it approaches the full
+/// length exponentially (value and slope continuous), so a goal moving past the leg's reach
+/// never snaps the knee straight. Near full extension the knee angle changes as the square
+/// root of the distance still to go, so a hard clamp makes the knee jump in the frames around
+/// a heel strike.
+pub(crate) fn soft_reach(reach: f64, length: f64) -> f64 {
+    let soft = SOFT_REACH_FRACTION * length;
+    let start = length - soft;
+    if reach <= start || soft <= 0.0 {
+        reach
+    } else {
+        start + soft * (1.0 - (-(reach - start) / soft).exp())
+    }
 }
 
 #[cfg(test)]
@@ -346,16 +386,66 @@ mod tests {
         assert!((thigh - (45.0f64 * 45.0 + 64.0).sqrt()).abs() < 1e-9);
     }
 
+    /// A goal passing beyond the leg's reach and back, half a centimetre per frame: the knee
+    /// moves smoothly (soft reach, the bend plane kept through straight), never jumps.
+    #[test]
+    fn the_knee_passes_through_a_straight_leg_without_a_jump() {
+        let sk = leg_skeleton();
+        let leg = find_leg(&sk, Side::Left).unwrap();
+        let take = Take {
+            skeleton: sk.clone(),
+            frame_time: 1.0 / 30.0,
+            root_translation: vec![DVec3::new(0.0, 95.0, 0.0)],
+            rotations: vec![DQuat::IDENTITY; 9],
+            varying: Vec::new(),
+        };
+        let mut pose = Pose::new(&sk);
+        pose.compute(&take, 0);
+        let hip = pose.positions[leg.hip];
+        let mut knees = Vec::new();
+        let mut normal = None;
+        for f in 0..120 {
+            // Along the floor under the hip, from 40 cm behind to 40 cm ahead (beyond reach
+            // at both ends: the leg is 91.4 cm, the hip 90 cm up).
+            let z = -40.0 + 80.0 * (f as f64 / 119.0);
+            let goal = DVec3::new(hip.x, hip.y - 90.0, z);
+            let mut rotations = take.rotations.clone();
+            normal = Some(two_bone_ik(&sk, leg, &pose, goal, &mut rotations, normal));
+            let solved = Take {
+                rotations,
+                ..take.clone()
+            };
+            let mut p = Pose::new(&sk);
+            p.compute(&solved, 0);
+            knees.push(p.positions[leg.knee]);
+            let reached = p.positions[leg.ankle].distance(goal);
+            let short = (goal - hip).length() - p.positions[leg.ankle].distance(hip);
+            assert!(reached < 1e-6 || short > 0.0, "frame {f}: off by {reached}");
+        }
+        let jump = knees
+            .windows(3)
+            .map(|k| (k[2] - 2.0 * k[1] + k[0]).length())
+            .fold(0.0, f64::max);
+        assert!(jump < 0.2, "the knee jumps {jump} cm per frame²");
+        assert!(soft_reach(80.0, 91.0) == 80.0 && soft_reach(95.0, 91.0) < 91.0);
+    }
+
     #[test]
     fn a_sliding_stance_foot_is_pinned_and_the_root_stays() {
         let sk = leg_skeleton();
         let n = 20;
-        // The body moves forward 1 cm per frame with the legs straight: both feet slide.
+        // The body moves forward 1 cm per frame with the knees bent: both feet slide.
+        let bent: Vec<DQuat> = (0..9)
+            .map(|j| match j {
+                2 | 6 => DQuat::from_rotation_x(0.5),
+                _ => DQuat::IDENTITY,
+            })
+            .collect();
         let mut take = Take {
             skeleton: sk.clone(),
             frame_time: 1.0 / 30.0,
             root_translation: (0..n).map(|f| DVec3::new(0.0, 95.0, f as f64)).collect(),
-            rotations: vec![DQuat::IDENTITY; 9 * n],
+            rotations: bent.repeat(n),
             varying: Vec::new(),
         };
         let root = take.root_translation.clone();
