@@ -226,9 +226,11 @@ fn opened_takes_that_start_standing_give_start_and_stand_primitives() {
             "{name}"
         );
     }
+    // Standing is the whole body still: `LocomotionFlat09_000` stands at its start, while
+    // `NewCaptures10_000` moves its hands over planted feet, so its rest gives no stand clip.
     let stand = find("stand").unwrap_or_else(|| panic!("stand missing from {names:?}"));
     assert!(
-        stand.num_clips() >= 2,
+        stand.num_clips() == 1,
         "{} standing clips",
         stand.num_clips()
     );

@@ -52,5 +52,5 @@ pub use segment::{
     FootContacts, SegmentError, Segmentation, foot_contacts, segment_steps, track_speeds,
 };
 pub use skeleton::{EndSite, Joint, MotionError, Skeleton, Take, VaryingTranslation};
-pub use steps::{Interval, Step, StepDirection, StepKind, StepParams};
+pub use steps::{Interval, REST_SPEED_CM, Step, StepDirection, StepKind, StepParams};
 pub use units::{Units, UnitsError, UpAxis};

@@ -9,7 +9,9 @@
 //! **Rest.** The body is at rest on a frame when both feet are in contact and the pelvis's
 //! ground speed (over ±0.1 s) is below `still_speed_fraction × H` per second; gaps shorter than
 //! `min_gap_s` are closed. Rests of at least `min_rest_s` join walks to standing; those of at
-//! least `min_stand_s` are the take's *standing* stretches.
+//! least `min_stand_s` in which, besides, every joint moves slower than `stand_speed_cm`
+//! (over ±0.1 s) are the take's *standing* stretches: the whole body still, not a hand raise
+//! over planted feet.
 //!
 //! **Steps (our convention).** A heel strike is the first frame of a contact (contacts already
 //! under way on frame 0 have no heel strike). A *left-stance* step runs from a left heel strike
@@ -66,6 +68,30 @@ pub enum SegmentError {
     NoFrameRate,
 }
 
+/// Per frame: whether every joint moves slower than `limit` (file units per second), each
+/// speed taken over `±half` frames (a per-frame difference at 120 fps is mostly capture
+/// jitter). `positions` is frame-major, `joints` per frame.
+fn whole_body_still(
+    positions: &[DVec3],
+    joints: usize,
+    fps: f64,
+    half: usize,
+    limit: f64,
+) -> Vec<bool> {
+    let n = positions.len() / joints.max(1);
+    (0..n)
+        .map(|f| {
+            let (a, b) = (f.saturating_sub(half), (f + half).min(n.saturating_sub(1)));
+            if b == a {
+                return true;
+            }
+            let dt = (b - a) as f64 / fps;
+            (0..joints)
+                .all(|j| positions[b * joints + j].distance(positions[a * joints + j]) / dt < limit)
+        })
+        .collect()
+}
+
 /// Finds contacts and steps in a take.
 pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, SegmentError> {
     let sk = &take.skeleton;
@@ -90,11 +116,13 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
     let mut tracks: [Vec<DVec3>; 2] = [Vec::with_capacity(n), Vec::with_capacity(n)];
     let pelvis = pelvis(sk);
     let mut body = Vec::with_capacity(n);
+    let mut all = Vec::with_capacity(n * sk.num_joints());
     for f in 0..n {
         pose.compute(take, f);
         tracks[0].push(pose.positions[feet[0]]);
         tracks[1].push(pose.positions[feet[1]]);
         body.push(pose.positions[pelvis]);
+        all.extend_from_slice(&pose.positions);
     }
     let h = sk.height.max(f64::EPSILON);
     let found = foot_contacts(&tracks, fps, sk.up, sk.height, params);
@@ -112,9 +140,22 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
         frames_of(params.min_gap_s),
         frames_of(params.min_rest_s).max(1),
     );
+    let cm_per_unit = sk.units.cm_per_unit().unwrap_or(170.0 / h);
+    let still = whole_body_still(
+        &all,
+        sk.num_joints(),
+        fps,
+        frames_of(0.1).max(1),
+        params.stand_speed_cm / cm_per_unit,
+    );
     let standing: Vec<Interval> = rests
         .iter()
-        .copied()
+        .flat_map(|&(s, e)| {
+            let inside: Vec<bool> = (s..e).map(|f| still[f]).collect();
+            intervals(&inside)
+                .into_iter()
+                .map(move |(a, b)| (s + a, s + b))
+        })
         .filter(|(s, e)| e - s >= frames_of(params.min_stand_s))
         .collect();
     let mut steps = steps_from_contacts(&contacts, &rests, n, fps, params);

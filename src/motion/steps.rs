@@ -7,6 +7,10 @@ use glam::DVec3;
 use super::names::Side;
 use super::units::UpAxis;
 
+/// Every joint slower than this (cm/s) means the whole body is at rest: what a standing
+/// stretch (the `stand` primitive's clips) requires, and what the quality report calls rest.
+pub const REST_SPEED_CM: f64 = 20.0;
+
 /// Thresholds of the contact detector and the step filter.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -26,6 +30,9 @@ pub struct StepParams {
     pub lead_s: f64,
     /// Shortest standing stretch.
     pub min_stand_s: f64,
+    /// A standing stretch has every joint slower than this (cm/s, over ±0.1 s), not only the
+    /// feet planted and the hips still: a hand being raised is not standing.
+    pub stand_speed_cm: f64,
     /// Longest settle an end step may end with: after its closing strike both feet stay
     /// planted while the body comes to rest (a weight shift before standing still).
     pub max_settle_s: f64,
@@ -48,6 +55,7 @@ impl Default for StepParams {
             min_rest_s: 0.25,
             lead_s: 0.5,
             min_stand_s: 0.5,
+            stand_speed_cm: REST_SPEED_CM,
             max_settle_s: 2.5,
             left_foot: None,
             right_foot: None,
