@@ -442,7 +442,8 @@ fn synthesize_rejects_bad_input_and_leaves_no_file() {
         "{stderr}"
     );
     assert!(!out.exists());
-    // An unreachable path: waypoints 5 cm apart. A warning with the achieved error, a file.
+    // Waypoints 5 cm apart, much shorter than a step: a file, and either a warning with the
+    // achieved error or every waypoint met, with no step below its model's floor.
     let run = cli(&[
         "synthesize".as_ref(),
         dir.as_os_str(),
@@ -450,13 +451,23 @@ fn synthesize_rejects_bad_input_and_leaves_no_file() {
         "0,0 0,5 5,5".as_ref(),
         "--out".as_ref(),
         out.as_os_str(),
+        "--json".as_ref(),
     ]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "{stderr}");
-    assert!(
-        stderr.contains("warning: the walk passes waypoint")
-            || stderr.contains("is unlikely under its model"),
-        "{stderr}"
-    );
+    let json: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let warned = stderr.contains("warning: the walk passes waypoint")
+        || stderr.contains("is unlikely under its model");
+    if !warned {
+        let errors = json["waypoint_errors"].as_array().unwrap();
+        assert!(errors.iter().all(|e| e.as_f64().unwrap() <= 10.0), "{json}");
+        for step in json["steps"].as_array().unwrap() {
+            let (l, floor) = (
+                step["log_likelihood"].as_f64().unwrap(),
+                step["floor"].as_f64().unwrap(),
+            );
+            assert!(l >= floor, "step below its floor without a warning: {step}");
+        }
+    }
     assert!(out.exists());
 }

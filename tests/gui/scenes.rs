@@ -268,13 +268,14 @@ fn a_walk_with_warnings_keeps_the_panels_still_and_the_camera_frames_it() {
         h.step();
     }
     let before = h.state().viewport.last_rect.unwrap();
-    // Two sharp turns and a short leg: the demo's walks cannot follow it exactly, so the
-    // result comes with warnings.
+    // A square of 40 cm legs, shorter than a step: the demo's walks miss its corners rather
+    // than leave their data, so the result comes with warnings.
     h.state_mut().state.apply(Command::SetWaypoints(vec![
         glam::DVec3::ZERO,
-        glam::DVec3::new(0.0, 0.0, 600.0),
-        glam::DVec3::new(40.0, 0.0, 600.0),
+        glam::DVec3::new(0.0, 0.0, 40.0),
+        glam::DVec3::new(40.0, 0.0, 40.0),
         glam::DVec3::new(40.0, 0.0, 0.0),
+        glam::DVec3::new(80.0, 0.0, 0.0),
     ]));
     h.get_by_label("Synthesize scene").click();
     step_until(&mut h, "the walk", |a| {

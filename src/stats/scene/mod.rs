@@ -36,8 +36,8 @@ use super::StatsError;
 use super::model::MotionModel;
 use super::walk::track::{Continuation, Planted, Track};
 use super::walk::{
-    WalkContext, WalkEnds, WalkError, WalkModels, WalkParams, WalkStep, nearest_approaches,
-    take_of_rows, waypoint_warnings,
+    WalkContext, WalkEnds, WalkError, WalkModels, WalkParams, WalkSpan, WalkStep,
+    nearest_approaches, take_of_rows, waypoint_warnings,
 };
 use crate::motion::{FootLockParams, Take, features, lock_planted_feet};
 use crate::progress::Progress;
@@ -474,9 +474,18 @@ impl<'a> SceneContext<'a> {
                     let errors = nearest_approaches(roots, sk.up, &part.waypoints);
                     if let Some(context) = &self.walk {
                         warnings.extend(
-                            waypoint_warnings(context, &errors)
-                                .into_iter()
-                                .map(|w| format!("{}{w}", prefix(i, "walk"))),
+                            waypoint_warnings(
+                                context,
+                                &errors,
+                                &WalkSpan {
+                                    roots,
+                                    first_frame: report.start_frame,
+                                    waypoints: &part.waypoints,
+                                    steps: &part.steps,
+                                },
+                            )
+                            .into_iter()
+                            .map(|w| format!("{}{w}", prefix(i, "walk"))),
                         );
                     }
                     report.target_error = Some(errors.iter().fold(0.0, |a: f64, b| a.max(*b)));

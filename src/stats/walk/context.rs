@@ -205,6 +205,7 @@ impl<'a> WalkContext<'a> {
                 inv_var_heading: 1.0 / (params.sigma_heading * params.sigma_heading),
                 inv_var_pose: sigma(params.sigma_pose_cm),
                 inv_var_rest: sigma(params.sigma_rest_cm),
+                inv_var_floor: 1.0 / (params.sigma_floor * params.sigma_floor),
             };
             let x = solve_step(&energy, params, warm.map(|w| w[m].as_slice()), rng)?;
             let clip = model.decode(&x);
@@ -236,6 +237,7 @@ impl<'a> WalkContext<'a> {
                 start_frame,
                 end_frame: start_frame + n,
                 log_likelihood,
+                floor: step.unlikely_below,
                 target_error,
             });
             let next = Continuation::after(sk, &world);

@@ -57,6 +57,10 @@ pub struct WalkParams {
     pub sigma_pose_cm: f64,
     /// Tolerance of a start (end) step's root moving over its first (last) 0.3 s (cm).
     pub sigma_rest_cm: f64,
+    /// Tolerance of a step's log-likelihood below its model's 1st percentile plus
+    /// [`FLOOR_MARGIN`] (nats): the likelihood floor, near hard (at the 1st percentile itself
+    /// the penalty costs what a 50 cm miss of a waypoint does).
+    pub sigma_floor: f64,
     /// Mixture samples scored as starting points (the component means always are).
     pub starts: usize,
     /// How many of the best starting points are optimized.
@@ -74,12 +78,17 @@ impl Default for WalkParams {
             sigma_heading: 0.02,
             sigma_pose_cm: 2.0,
             sigma_rest_cm: 1.0,
+            sigma_floor: 0.01,
             starts: 16,
             optimized_starts: 2,
             max_iterations: 150,
         }
     }
 }
+
+/// How far above the 1st-percentile log-likelihood (nats) the floor's penalty begins, so that
+/// the steps it holds up stay above the percentile itself.
+pub const FLOOR_MARGIN: f64 = 1.0;
 
 /// Why a walk cannot be made.
 #[derive(Debug, thiserror::Error)]
@@ -162,6 +171,9 @@ pub struct WalkStep {
     pub start_frame: usize,
     pub end_frame: usize,
     pub log_likelihood: f64,
+    /// The model's 1st-percentile log-likelihood over its training clips: the floor the step
+    /// search holds a step above (a step at it is as unlikely as the search allows).
+    pub floor: f64,
     /// Ground distance from the root at the step's last frame to its target (file units).
     pub target_error: f64,
 }
@@ -234,7 +246,16 @@ pub fn synthesize_walk(
     }
     let waypoint_errors = nearest_approaches(&take.root_translation, take.skeleton.up, waypoints);
     let mut warnings = walked.warnings;
-    warnings.extend(waypoint_warnings(&context, &waypoint_errors));
+    warnings.extend(waypoint_warnings(
+        &context,
+        &waypoint_errors,
+        &WalkSpan {
+            roots: &take.root_translation,
+            first_frame: 0,
+            waypoints,
+            steps: &walked.steps,
+        },
+    ));
     let footprints = footprints::footprints(&take, &stance);
     Ok(Walk {
         take,
@@ -287,16 +308,63 @@ pub fn nearest_approaches(roots: &[DVec3], up: UpAxis, waypoints: &[DVec3]) -> V
         .collect()
 }
 
-/// A warning per waypoint missed by more than 10 cm.
-pub(crate) fn waypoint_warnings(context: &WalkContext<'_>, errors: &[f64]) -> Vec<String> {
+/// A walk's frames as the waypoint check sees them: its root positions, where they start in
+/// the output, its waypoints and its steps (whose frames count from the output's first).
+pub(crate) struct WalkSpan<'a> {
+    pub roots: &'a [DVec3],
+    pub first_frame: usize,
+    pub waypoints: &'a [DVec3],
+    pub steps: &'a [WalkStep],
+}
+
+/// A step at most this far above its floor (nats) is held there by the search.
+const AT_FLOOR_NATS: f64 = FLOOR_MARGIN + 0.5;
+
+/// A warning per waypoint missed by more than 10 cm, naming the steps about the nearest
+/// approach that the likelihood floor held (the steps that could not turn or stretch further).
+pub(crate) fn waypoint_warnings(
+    context: &WalkContext<'_>,
+    errors: &[f64],
+    span: &WalkSpan<'_>,
+) -> Vec<String> {
     let tolerance = context.to_units(10.0);
+    let up = context.skeleton.up;
     errors
         .iter()
         .enumerate()
         .filter(|(_, e)| **e > tolerance)
         .map(|(i, e)| {
+            let held = span.waypoints.get(i).map_or(String::new(), |w| {
+                let nearest = (0..span.roots.len())
+                    .min_by(|&a, &b| {
+                        let d = |f: usize| up.on_ground(span.roots[f] - up.on_ground(*w)).length();
+                        d(a).total_cmp(&d(b))
+                    })
+                    .unwrap_or(0)
+                    + span.first_frame;
+                let around = span
+                    .steps
+                    .iter()
+                    .position(|s| nearest < s.end_frame)
+                    .unwrap_or(span.steps.len().saturating_sub(1));
+                let held: Vec<String> = (around.saturating_sub(1)..(around + 2).min(span.steps.len()))
+                    .filter(|&s| {
+                        span.steps[s].log_likelihood < span.steps[s].floor + AT_FLOOR_NATS
+                    })
+                    .map(|s| format!("step {}", s + 1))
+                    .collect();
+                if held.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; {} could not turn or stretch further without leaving the data (held at \
+                         the likelihood floor)",
+                        held.join(" and ")
+                    )
+                }
+            });
             format!(
-                "the walk passes waypoint {} at {e:.2} file units (more than {tolerance:.2}); \
+                "the walk passes waypoint {} at {e:.2} file units (more than {tolerance:.2}){held}; \
                  segments much shorter than a step ({:.1} file units) cannot be walked exactly",
                 i + 1,
                 context.stride

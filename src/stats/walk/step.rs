@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 
-use super::{WalkError, WalkParams, signed_angle};
+use super::{FLOOR_MARGIN, WalkError, WalkParams, signed_angle};
 use crate::motion::{FkScratch, frame_error};
 use crate::motion::{
     Side, Skeleton, StepKind, canonical_forward, features, find_upper_leg, heading,
@@ -168,6 +168,9 @@ pub(super) struct StepEnergy<'a, 'b> {
     pub(super) inv_var_pose: f64,
     /// Weight of a start (end) step's root staying still over its first (last) stretch.
     pub(super) inv_var_rest: f64,
+    /// Weight of the likelihood floor: `½ w (floor − log p)²` below the step model's
+    /// 1st-percentile log-likelihood plus [`FLOOR_MARGIN`], nothing above it.
+    pub(super) inv_var_floor: f64,
 }
 
 impl StepEnergy<'_, '_> {
@@ -189,6 +192,15 @@ impl StepEnergy<'_, '_> {
             model.log_likelihood(x)
         };
         let mut energy = -log_p;
+        // The likelihood floor: a step stays as likely as 99 % of its training clips, so a
+        // goal the data cannot meet is missed rather than met by a step off the data.
+        let deficit = (self.step.unlikely_below + FLOOR_MARGIN - log_p).max(0.0);
+        if deficit > 0.0 {
+            energy += 0.5 * self.inv_var_floor * deficit * deficit;
+            // d/dx of ½ w δ² is w δ (−∇log p), and g_x holds −∇log p.
+            let scale = 1.0 + self.inv_var_floor * deficit;
+            g_x.iter_mut().for_each(|v| *v *= scale);
+        }
         let mut scratch = FkScratch::default();
         let mut positions = vec![DVec3::ZERO; nj];
         let mut g_pos = vec![DVec3::ZERO; nj];
