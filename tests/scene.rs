@@ -189,6 +189,22 @@ fn feet_travel(take: &Take, frames: std::ops::Range<usize>, cm: f64) -> [f64; 2]
     out
 }
 
+/// The fastest joint's speed (cm/s, frame to frame) over `frames`.
+fn fastest_joint(take: &Take, frames: std::ops::Range<usize>, cm: f64) -> f64 {
+    let fps = 1.0 / take.frame_time;
+    frames
+        .collect::<Vec<_>>()
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (take.positions(w[0]), take.positions(w[1]));
+            a.iter()
+                .zip(&b)
+                .map(|(p, q)| p.distance(*q) * cm * fps)
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+}
+
 /// Real starts and stops: start → 4 m → 90° turn → 3 m → (end, where the takes give a model)
 /// → stand 1 s, on the CMU rig.
 #[test]
@@ -382,9 +398,43 @@ fn a_bandai_reach_meets_its_target_with_the_feet_still() {
     let travel = feet_travel(&take, range, 1.0);
     eprintln!("feet travel during the reach and the stand: {travel:.3?} cm");
     assert!(travel.iter().all(|t| *t < 0.5), "{travel:?}");
+    // How still the stands are (asserted in `bandai_stands_keep_every_joint_still`).
+    for i in [0, 2] {
+        let a = &json["actions"][i];
+        assert_eq!(a["kind"], "stand");
+        let range =
+            a["start_frame"].as_u64().unwrap() as usize..a["end_frame"].as_u64().unwrap() as usize;
+        let fastest = fastest_joint(&take, range.clone(), 1.0);
+        eprintln!("stand {range:?}: fastest joint {fastest:.1} cm/s");
+    }
     let captured = common::captured_steps_of(models, 1.0);
     let p99 = captured.displacement_quantile(0.99);
     assert_joins_within(&take, &json, p99, 1.0);
+}
+
+/// Stands that stand: stand 0.5 s → stand 1 s on the Bandai models, every joint slower than
+/// 20 cm/s. Not yet met: the stand clip's first frames still carry the hand coming to rest
+/// (43.5 cm/s on the first frame, under 20 cm/s from the fourth).
+#[test]
+#[ignore = "issue 47: a stand clip's first frames still move the hand (43.5 cm/s)"]
+fn bandai_stands_keep_every_joint_still() {
+    let Some(_) = common::shared_dir() else {
+        return;
+    };
+    let (dir, _) = bandai_models();
+    let out = tempfile::tempdir().unwrap();
+    let (json, take) = synthesize(
+        dir,
+        "[[action]]\nstand = 0.5\n[[action]]\nstand = 1.0\n",
+        out.path(),
+    );
+    for a in json["actions"].as_array().unwrap() {
+        let range =
+            a["start_frame"].as_u64().unwrap() as usize..a["end_frame"].as_u64().unwrap() as usize;
+        let fastest = fastest_joint(&take, range.clone(), 1.0);
+        eprintln!("stand {range:?}: fastest joint {fastest:.1} cm/s");
+        assert!(fastest < 20.0, "stand {range:?}: a joint at {fastest} cm/s");
+    }
 }
 
 /// Walk → reach on the Bandai models (no end steps there): what the join does.
