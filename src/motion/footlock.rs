@@ -235,8 +235,9 @@ fn smoothstep(t: f64) -> f64 {
 /// Near a straight leg the plane of hip, knee and ankle is ill-defined: its normal turns
 /// quickly and can flip, and a flipped normal bends the knee backwards for a frame (a pop of
 /// the knee at heel strike). Within [`STRAIGHT_KNEE_DEGREES`] of straight the previous frame's
-/// normal, carried in the thigh's frame, is kept, and the knee's angle is measured about it
-/// (signed), so the leg passes through straight without a jump.
+/// normal, carried in the thigh's frame, is kept, from twice that the pose's own is taken
+/// (blended smoothly between), and the knee's angle is measured about it (signed), so the leg
+/// passes through straight without a jump.
 pub(crate) fn two_bone_ik(
     sk: &Skeleton,
     leg: Leg,
@@ -273,16 +274,30 @@ pub(crate) fn two_bone_ik(
         .acos();
     let (thigh, shin) = (h - k, a - k);
     let cross = thigh.cross(shin);
-    let nearly_straight = cross.length() < STRAIGHT_KNEE_DEGREES.to_radians().sin() * l1 * l2;
     let carried = previous_normal
         .map(|n| wh * n)
         .map(|n| (n - thigh * (n.dot(thigh) / (l1 * l1))).normalize_or_zero())
         .filter(|n| *n != DVec3::ZERO);
-    let normal = match carried {
-        Some(n) if nearly_straight => n,
-        _ if cross.length() >= 1e-6 * l1 * l2 => cross.normalize(),
+    let current = if cross.length() >= 1e-6 * l1 * l2 {
+        Some(cross.normalize())
+    } else {
+        None
+    };
+    // How much the pose's own plane is trusted: nothing within STRAIGHT_KNEE_DEGREES of
+    // straight, fully from twice that, smoothly between (a hard switch would alternate between
+    // the two planes on frames either side of the threshold and swing the knee across).
+    let sin_bend = cross.length() / (l1 * l2);
+    let (lo, hi) = (
+        STRAIGHT_KNEE_DEGREES.to_radians().sin(),
+        (2.0 * STRAIGHT_KNEE_DEGREES).to_radians().sin(),
+    );
+    let trust = smoothstep((sin_bend - lo) / (hi - lo));
+    let normal = match (carried, current) {
+        (Some(n), Some(c)) => (n * (1.0 - trust) + c * trust).try_normalize().unwrap_or(c),
+        (Some(n), None) => n,
+        (None, Some(c)) => c,
         // A straight leg with no history: the hips' left-right axis.
-        _ => (wh * DVec3::X).normalize(),
+        (None, None) => (wh * DVec3::X).normalize(),
     };
     // The knee's angle about the normal, in [0, 2π): above π the leg is bent the other way.
     let beta0 = cross
@@ -307,7 +322,8 @@ pub(crate) fn two_bone_ik(
     wh.inverse() * normal
 }
 
-/// Within this many degrees of a straight leg the knee keeps the previous frame's bend plane.
+/// Within this many degrees of a straight leg the knee keeps the previous frame's bend plane;
+/// from twice as many on it takes the pose's own, blended smoothly between.
 const STRAIGHT_KNEE_DEGREES: f64 = 10.0;
 
 /// The share of the leg's length over which a reach towards full extension is softened.
