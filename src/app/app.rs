@@ -154,9 +154,10 @@ impl MotionAtlasApp {
         let show_log = self.state.view().show_log;
         egui::Panel::bottom("playback")
             .resizable(true)
-            .default_size(if show_log { 150.0 } else { 40.0 })
+            .default_size(if show_log { 170.0 } else { 60.0 })
             .show(ui, |ui| {
-                panels::playback::ui(ui, self.state.playback_mut());
+                let marks = self.state.timeline_marks();
+                panels::playback::ui(ui, self.state.playback_mut(), &marks);
                 if show_log {
                     ui.separator();
                     panels::log::ui(ui, self.state.log());

@@ -270,3 +270,49 @@ fn cancel_all_stops_a_job_of_every_kind() {
     let written = std::fs::read_dir(out.path()).unwrap().count();
     assert!(written < 10_000, "{written} files after cancelling");
 }
+
+/// A take with one planted pop (the root jumps 40 cm for one frame): played whole, its pop is
+/// marked on the timeline, and clicking the mark takes the playhead to that frame.
+#[test]
+fn a_planted_pop_is_marked_on_the_timeline_and_a_click_goes_to_it() {
+    use motion_atlas::bvh::{Bvh, Channel, write_bvh};
+    let toml = demo_toml();
+    let walk = motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
+        .into_iter()
+        .find(|p| p.to_string_lossy().contains("walk"))
+        .unwrap();
+    let mut bvh = Bvh::from_path(&walk).unwrap();
+    let root = &bvh.nodes[0];
+    let x = root.first_channel
+        + root
+            .channels
+            .iter()
+            .position(|c| *c == Channel::Xposition)
+            .unwrap();
+    let popped = 40;
+    assert!(bvh.frames > 2 * popped);
+    bvh.values[popped * bvh.num_channels + x] += 40.0;
+    let tmp = tempfile::tempdir().unwrap();
+    let fixture = tmp.path().join("popped_walk.bvh");
+    write_bvh(&bvh, &mut std::fs::File::create(&fixture).unwrap()).unwrap();
+
+    let mut h = harness(DataSource::Files(vec![fixture]));
+    step_until(&mut h, "the file", |a| {
+        a.state.data().db().is_some() && a.state.data().loading().is_none()
+    });
+    h.state_mut().state.apply(Command::PlayTake);
+    step_until(&mut h, "the whole take", |a| {
+        a.state.data().take().is_some()
+    });
+    h.step();
+    let marks = h.state().state.timeline_marks();
+    let frames: Vec<usize> = marks.iter().map(|m| m.frame).collect();
+    assert_eq!(frames, vec![popped], "{marks:?}");
+    h.state_mut().state.playback_mut().time = 0.0;
+    h.get_by_label(&format!("pop {popped}")).click();
+    h.step();
+    let pb = h.state().state.playback();
+    assert_eq!(pb.time, popped as f64);
+    assert!(!pb.playing);
+    let _ = h.get_by_label_contains("1 pop (marked on the timeline)");
+}

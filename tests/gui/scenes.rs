@@ -69,6 +69,23 @@ fn path_mode_clicks_place_waypoints_and_a_walk_is_synthesized() {
             .label
             .starts_with("walk")
     );
+    // Its quality line: measured against the demo takes its steps were cut from.
+    let quality = h
+        .state()
+        .state
+        .walk()
+        .quality()
+        .cloned()
+        .expect("the walk's quality");
+    assert!(quality.captures > 0, "{quality:?}");
+    let ratios = quality
+        .report
+        .ratios
+        .as_ref()
+        .expect("ratios to the captures");
+    assert!(ratios.acceleration_p99.is_finite() && ratios.acceleration_p99 > 0.0);
+    h.step();
+    let _ = h.get_by_label_contains("motion: acceleration p99");
 }
 
 /// A solved walk follows a dragged waypoint: live re-solves arrive while the mouse is held,

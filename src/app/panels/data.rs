@@ -232,6 +232,12 @@ fn timeline(
         "{name}: {} clips on the take's timeline",
         clips.len()
     ));
+    if let Some(q) = data.take().and_then(|t| t.quality.as_ref()) {
+        ui.add(egui::Label::new(q.line()).wrap()).on_hover_text(
+            "the largest joint acceleration of each frame, from the take's forward kinematics; a \
+             pop is a frame above 15,000 cm/s²",
+        );
+    }
     let (rect, response) =
         ui.allocate_exact_size(egui::vec2(ui.available_width(), 16.0), egui::Sense::click());
     let painter = ui.painter_at(rect);

@@ -1,10 +1,14 @@
 //! The playback bar: play/pause, scrubber, frame steps, speed, loop; keyboard space, ←/→,
-//! Home/End.
+//! Home/End; the pops of what is played marked on the scrubber, each a button to its frame.
 
 use crate::app::playback::Playback;
+use crate::app::state::TimelineMark;
+
+/// At most this many pop buttons are listed (all are marked on the scrubber).
+const LISTED_MARKS: usize = 12;
 
 /// The playback bar; the playhead is its own part, so the bar changes it directly.
-pub fn ui(ui: &mut egui::Ui, pb: &mut Playback) {
+pub fn ui(ui: &mut egui::Ui, pb: &mut Playback, marks: &[TimelineMark]) {
     ui.horizontal(|ui| {
         if ui
             .button("|<")
@@ -48,7 +52,55 @@ pub fn ui(ui: &mut egui::Ui, pb: &mut Playback) {
         if r.dragged() {
             pb.playing = false;
         }
+        paint_marks(ui, &r, pb, marks);
     });
+    // Always one row, so the viewport keeps its size when marks come and go.
+    ui.horizontal(|ui| {
+        if marks.is_empty() {
+            ui.label(" ");
+            return;
+        }
+        ui.label(egui::RichText::new("pops:").color(MARK_COLOR));
+        for m in marks.iter().take(LISTED_MARKS) {
+            if ui
+                .small_button(format!("pop {}", m.frame))
+                .on_hover_text(&m.label)
+                .clicked()
+            {
+                pb.playing = false;
+                pb.time = (m.frame as f64).min(pb.last_frame());
+            }
+        }
+        if marks.len() > LISTED_MARKS {
+            ui.label(format!(
+                "and {} more on the scrubber",
+                marks.len() - LISTED_MARKS
+            ));
+        }
+    });
+}
+
+const MARK_COLOR: egui::Color32 = egui::Color32::from_rgb(235, 90, 70);
+
+/// A tick on the scrubber's rail at each mark's frame (the rail spans the slider's width less
+/// its handle).
+fn paint_marks(ui: &egui::Ui, slider: &egui::Response, pb: &Playback, marks: &[TimelineMark]) {
+    if marks.is_empty() || pb.frames < 2 {
+        return;
+    }
+    let rect = slider.rect;
+    let rail = ui.spacing().slider_width.min(rect.width());
+    let handle = rect.height() / 2.5;
+    let (left, right) = (rect.left() + handle, rect.left() + rail - handle);
+    let painter = ui.painter();
+    for m in marks {
+        let t = (m.frame as f32 / pb.last_frame() as f32).clamp(0.0, 1.0);
+        let x = left + t * (right - left);
+        painter.line_segment(
+            [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
+            egui::Stroke::new(2.0, MARK_COLOR),
+        );
+    }
 }
 
 /// Keyboard shortcuts (ignored while a text field has focus).

@@ -92,6 +92,12 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
             .collect::<Vec<_>>()
             .join(", ")
     ));
+    if let Some(q) = state.walk().quality() {
+        ui.add(egui::Label::new(q.line()).wrap()).on_hover_text(
+            "the largest joint acceleration of each frame against the takes the primitives were \
+             cut from (pooled); a pop is a frame above the captures' largest",
+        );
+    }
     // The first few warnings, the rest folded: a walk far off its models can have one per
     // step.
     const SHOWN: usize = 3;

@@ -3,6 +3,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
+use super::walk::WalkRequest;
 use super::{AfterWalk, ReachModel};
 use super::{AppState, Command, DataSource, Gallery, GallerySource, ModelKey};
 use crate::app::dialogs::DialogAction;
@@ -493,8 +494,14 @@ impl AppState {
             seed: self.sampling.seed(),
             ..WalkParams::default()
         };
-        self.walk
-            .synthesize(&self.jobs, db, base, cached, params, reach.as_ref())
+        let request = WalkRequest {
+            db,
+            config: self.data.config().cloned(),
+            base,
+            cached,
+            params,
+        };
+        self.walk.synthesize(&self.jobs, request, reach.as_ref())
     }
 
     /// The reach primitive scenes use: the first primitive of whole clips named `reach…`, and

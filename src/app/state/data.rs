@@ -81,6 +81,8 @@ pub struct TakeView {
     /// The source file, as the clips record it.
     pub source: String,
     pub take: Arc<crate::motion::Take>,
+    /// How the take moves (its pops against the default threshold), measured as it loads.
+    pub quality: Option<Arc<super::ShownQuality>>,
 }
 
 /// The data part.
@@ -338,9 +340,11 @@ impl DataPart {
                 &p.skeleton,
             )
             .map_err(|e| e.to_string())?;
+            let quality = super::ShownQuality::measure(&take, &source, None).map(Arc::new);
             Ok(TakeView {
                 source,
                 take: Arc::new(take),
+                quality,
             })
         }));
         Ok(())

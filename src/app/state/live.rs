@@ -9,11 +9,15 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
+use super::quality::{Captures, ShownQuality};
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::progress::Progress;
 use crate::stats::{
     MotionModel, Scene, SceneContext, SceneModels, SceneParams, SceneSolution, Walk, WalkModels,
 };
+
+/// A live re-solve's walk and how it moves.
+pub type LiveResult = (Walk, Option<ShownQuality>);
 
 /// What a live re-solve starts from: the models of the last full solve and its solution.
 #[derive(Clone)]
@@ -21,6 +25,9 @@ pub struct LiveSeed {
     pub models: Arc<Vec<Arc<MotionModel>>>,
     pub solution: SceneSolution,
     pub params: SceneParams,
+    /// The primitives' capture figures (keyed by the primitives) each live walk is measured
+    /// against.
+    pub captures: Option<(Vec<usize>, Captures)>,
 }
 
 /// The live re-solver of the walk part.
@@ -29,7 +36,7 @@ pub struct LiveWalk {
     seed: Option<LiveSeed>,
     /// The newest scene not yet taken by the worker, and its wake-up.
     request: Arc<Slot>,
-    results: Option<Receiver<Result<Walk, String>>>,
+    results: Option<Receiver<Result<LiveResult, String>>>,
     job: Option<Job<()>>,
 }
 
@@ -105,7 +112,7 @@ impl LiveWalk {
     }
 
     /// The newest walk made since the last call, if any (older ones are dropped).
-    pub fn poll(&mut self) -> Option<Result<Walk, String>> {
+    pub fn poll(&mut self) -> Option<Result<LiveResult, String>> {
         let rx = self.results.as_ref()?;
         let mut newest = None;
         while let Ok(r) = rx.try_recv() {
@@ -132,7 +139,7 @@ impl LiveWalk {
 fn worker(
     seed: &LiveSeed,
     request: &Slot,
-    tx: &Sender<Result<Walk, String>>,
+    tx: &Sender<Result<LiveResult, String>>,
     progress: &dyn Progress,
 ) {
     let refs: Vec<&MotionModel> = seed.models.iter().map(|m| m.as_ref()).collect();
@@ -157,8 +164,10 @@ fn worker(
         match result {
             Ok(shot) => {
                 let walk = shot.to_walk();
+                let captures = seed.captures.as_ref().map(|(_, c)| c);
+                let quality = ShownQuality::measure(&walk.take, "walk", captures);
                 solution = shot.solution;
-                if tx.send(Ok(walk)).is_err() {
+                if tx.send(Ok((walk, quality))).is_err() {
                     return;
                 }
             }

@@ -9,8 +9,9 @@ use glam::DVec3;
 
 use super::ModelKey;
 use super::live::{LiveSeed, LiveWalk};
+use super::quality::{Captures, ShownQuality, captures_of};
 use crate::app::jobs::{Job, JobKind, JobRegistry};
-use crate::database::PreparedDatabase;
+use crate::database::{DatabaseConfig, PreparedDatabase};
 use crate::stats::{
     Action, MotionModel, ReachAt, Scene, SceneModels, SceneParams, Walk, WalkModels, WalkParams,
     synthesize_scene,
@@ -19,9 +20,16 @@ use crate::stats::{
 /// Models a walk job had to build on the way (cached afterwards).
 pub type BuiltModels = Vec<(ModelKey, MotionModel)>;
 
-/// What a walk job returns: the walk, the models it had to build, and what a live re-solve
-/// starts from.
-pub type WalkOutcome = (Walk, BuiltModels, LiveSeed);
+/// What a walk job returns.
+pub struct WalkOutcome {
+    pub walk: Walk,
+    /// The models it had to build on the way.
+    pub built: BuiltModels,
+    /// What a live re-solve starts from.
+    pub seed: LiveSeed,
+    /// How the walk moves, against the takes its primitives were cut from.
+    pub quality: Option<ShownQuality>,
+}
 
 /// An action of the scene after its walk.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,9 +62,26 @@ pub struct WalkPart {
     waypoints: Vec<DVec3>,
     job: Option<Job<WalkOutcome>>,
     result: Option<Arc<Walk>>,
+    /// How the shown walk moves (live re-solves measure theirs too).
+    quality: Option<Arc<ShownQuality>>,
+    /// The captures a walk of these primitives is measured against, kept for the next walk.
+    captures: Option<(Vec<usize>, Captures)>,
     /// Show the walk (instead of the selected clips) while there is one.
     show: bool,
     live: LiveWalk,
+}
+
+/// What a walk job takes from the rest of the explorer.
+pub(super) struct WalkRequest {
+    pub db: Arc<PreparedDatabase>,
+    /// The description the database was built from: the captures a walk is measured against
+    /// are loaded through it.
+    pub config: Option<DatabaseConfig>,
+    /// The method and dims of the models.
+    pub base: ModelKey,
+    /// The primitives a scene uses, each with its cached model.
+    pub cached: StepModels,
+    pub params: WalkParams,
 }
 
 /// The stance-step models of a walk: each primitive with its cached model, if built.
@@ -152,6 +177,11 @@ impl WalkPart {
         self.result.as_ref()
     }
 
+    /// How the last walk moves, when it could be measured.
+    pub fn quality(&self) -> Option<&Arc<ShownQuality>> {
+        self.quality.as_ref().filter(|_| self.result.is_some())
+    }
+
     /// The walk when it is shown.
     pub fn shown(&self) -> Option<&Arc<Walk>> {
         self.result.as_ref().filter(|_| self.show)
@@ -187,8 +217,9 @@ impl WalkPart {
     /// The newest live walk, shown at once: true when one arrived.
     pub(super) fn poll_live(&mut self) -> Option<Result<(), String>> {
         Some(match self.live.poll()? {
-            Ok(walk) => {
+            Ok((walk, quality)) => {
                 self.result = Some(Arc::new(walk));
+                self.quality = quality.map(Arc::new);
                 self.show = true;
                 Ok(())
             }
@@ -207,12 +238,16 @@ impl WalkPart {
     pub(super) fn synthesize(
         &mut self,
         jobs: &JobRegistry,
-        db: Arc<PreparedDatabase>,
-        base: ModelKey,
-        cached: StepModels,
-        params: WalkParams,
+        request: WalkRequest,
         reach: Option<&ReachModel>,
     ) -> Result<(), String> {
+        let WalkRequest {
+            db,
+            config,
+            base,
+            cached,
+            params,
+        } = request;
         if self.job.is_some() {
             return Ok(());
         }
@@ -229,6 +264,12 @@ impl WalkPart {
         }
         self.live.stop();
         let scene = self.scene(reach);
+        let primitives: Vec<usize> = cached.iter().map(|(i, _)| *i).collect();
+        let known = self
+            .captures
+            .as_ref()
+            .filter(|(key, _)| *key == primitives)
+            .map(|(_, c)| c.clone());
         self.job = Some(jobs.spawn(JobKind::Walk, "walk", None, move |progress| {
             let mut built = Vec::new();
             let mut models: Vec<Arc<MotionModel>> = Vec::new();
@@ -261,12 +302,26 @@ impl WalkPart {
             };
             let shot = synthesize_scene(scene_models, &scene, &params, progress)
                 .map_err(|e| e.to_string())?;
+            // The captures are the takes the walk's primitives were cut from; a database
+            // without its description (or with a take that no longer reads) is measured alone.
+            let captures = known.or_else(|| {
+                let config = config.as_ref()?;
+                captures_of(config, &db, &primitives).ok()
+            });
+            let walk = shot.to_walk();
+            let quality = ShownQuality::measure(&walk.take, "walk", captures.as_ref());
             let seed = LiveSeed {
                 models: Arc::new(models.clone()),
                 solution: shot.solution.clone(),
                 params,
+                captures: captures.map(|c| (primitives, c)),
             };
-            Ok((shot.to_walk(), built, seed))
+            Ok(WalkOutcome {
+                walk,
+                built,
+                seed,
+                quality,
+            })
         }));
         Ok(())
     }
@@ -276,7 +331,14 @@ impl WalkPart {
     pub(super) fn poll(&mut self) -> Option<Result<(BuiltModels, String), String>> {
         let (name, seconds, result) = crate::app::jobs::poll(&mut self.job)?;
         Some(match result {
-            Ok((walk, built, seed)) => {
+            Ok(WalkOutcome {
+                walk,
+                built,
+                seed,
+                quality,
+            }) => {
+                self.captures = seed.captures.clone();
+                self.quality = quality.map(Arc::new);
                 self.live.set_seed(Some(seed));
                 let line = format!(
                     "{name}: {} steps, {} frames in {seconds:.1} s; largest waypoint error {:.2}",
