@@ -9,7 +9,7 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
-use super::quality::{Captures, ShownQuality};
+use super::quality::{CapturedFrom, ShownQuality};
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::progress::Progress;
 use crate::stats::{
@@ -25,9 +25,8 @@ pub struct LiveSeed {
     pub models: Arc<Vec<Arc<MotionModel>>>,
     pub solution: SceneSolution,
     pub params: SceneParams,
-    /// The primitives' capture figures (keyed by the primitives) each live walk is measured
-    /// against.
-    pub captures: Option<(Vec<usize>, Captures)>,
+    /// The capture figures each live walk is measured against.
+    pub captures: Option<CapturedFrom>,
 }
 
 /// The live re-solver of the walk part.
@@ -164,7 +163,7 @@ fn worker(
         match result {
             Ok(shot) => {
                 let walk = shot.to_walk();
-                let captures = seed.captures.as_ref().map(|(_, c)| c);
+                let captures = seed.captures.as_ref().map(|c| &c.figures);
                 let quality = ShownQuality::measure(&walk.take, "walk", captures);
                 solution = shot.solution;
                 if tx.send(Ok((walk, quality))).is_err() {

@@ -24,7 +24,7 @@ pub use data::{DataPart, DataSource, LoadedData, TakeView};
 pub use files::{FileOutcome, FilesPart};
 pub use models::{BuiltModel, CURVE_FOLDS, ModelInsight, ModelKey, ModelPart};
 pub use parts::{Compare, DrawOptions, LatentPart, ViewSettings};
-pub use quality::{Captures, ShownQuality, TimelineMark, pop_marks};
+pub use quality::{CapturedFrom, Captures, ShownQuality, TimelineMark, pop_marks};
 pub use sampling::{ConstraintInput, Gallery, GallerySource, SamplingPart};
 pub use scene::{SceneInputs, ScenePart};
 pub use walk::{AfterWalk, ReachModel, WalkOutcome, WalkPart};

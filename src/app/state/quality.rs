@@ -14,6 +14,22 @@ use crate::motion::Take;
 /// The captures' pooled figures and their centimetres per file unit.
 pub type Captures = Arc<(CaptureFigures, f64)>;
 
+/// Capture figures with what they were measured from: the database and its primitives (a
+/// walk on other primitives, or on a reloaded database, measures its own).
+#[derive(Clone, Debug)]
+pub struct CapturedFrom {
+    pub db: Arc<PreparedDatabase>,
+    pub primitives: Vec<usize>,
+    pub figures: Captures,
+}
+
+impl CapturedFrom {
+    /// Whether these figures are those of `primitives` of `db`.
+    pub fn is_of(&self, db: &Arc<PreparedDatabase>, primitives: &[usize]) -> bool {
+        Arc::ptr_eq(&self.db, db) && self.primitives == primitives
+    }
+}
+
 /// A report of what is shown, and what it was measured against.
 #[derive(Clone, Debug)]
 pub struct ShownQuality {
@@ -155,6 +171,29 @@ mod tests {
             joint: "Hips".into(),
             value,
         }
+    }
+
+    #[test]
+    fn captures_are_reused_only_for_the_same_database_and_primitives() {
+        let take = crate::demo::walk_take(&crate::demo::demo_takes().0[0]);
+        let motion = vec![("walk".to_string(), TakeMotion::measure(&take))];
+        let figures = Arc::new(capture_figures(&motion, &QualityParams::default()).unwrap());
+        let db = || {
+            Arc::new(PreparedDatabase {
+                name: "demo".into(),
+                primitives: Vec::new(),
+            })
+        };
+        let (a, b) = (db(), db());
+        let from = CapturedFrom {
+            db: a.clone(),
+            primitives: vec![0, 1],
+            figures,
+        };
+        assert!(from.is_of(&a, &[0, 1]));
+        assert!(!from.is_of(&a, &[0, 2]));
+        // A reloaded database of the same name and content is another database.
+        assert!(!from.is_of(&b, &[0, 1]));
     }
 
     #[test]

@@ -9,7 +9,7 @@ use glam::DVec3;
 
 use super::ModelKey;
 use super::live::{LiveSeed, LiveWalk};
-use super::quality::{Captures, ShownQuality, captures_of};
+use super::quality::{CapturedFrom, ShownQuality, captures_of};
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::database::{DatabaseConfig, PreparedDatabase};
 use crate::stats::{
@@ -65,7 +65,7 @@ pub struct WalkPart {
     /// How the shown walk moves (live re-solves measure theirs too).
     quality: Option<Arc<ShownQuality>>,
     /// The captures a walk of these primitives is measured against, kept for the next walk.
-    captures: Option<(Vec<usize>, Captures)>,
+    captures: Option<CapturedFrom>,
     /// Show the walk (instead of the selected clips) while there is one.
     show: bool,
     live: LiveWalk,
@@ -268,8 +268,8 @@ impl WalkPart {
         let known = self
             .captures
             .as_ref()
-            .filter(|(key, _)| *key == primitives)
-            .map(|(_, c)| c.clone());
+            .filter(|c| c.is_of(&db, &primitives))
+            .map(|c| c.figures.clone());
         self.job = Some(jobs.spawn(JobKind::Walk, "walk", None, move |progress| {
             let mut built = Vec::new();
             let mut models: Vec<Arc<MotionModel>> = Vec::new();
@@ -314,7 +314,11 @@ impl WalkPart {
                 models: Arc::new(models.clone()),
                 solution: shot.solution.clone(),
                 params,
-                captures: captures.map(|c| (primitives, c)),
+                captures: captures.map(|figures| CapturedFrom {
+                    db: db.clone(),
+                    primitives,
+                    figures,
+                }),
             };
             Ok(WalkOutcome {
                 walk,
