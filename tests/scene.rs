@@ -190,18 +190,12 @@ fn feet_travel(take: &Take, frames: std::ops::Range<usize>, cm: f64) -> [f64; 2]
 }
 
 /// The fastest joint's speed (cm/s, frame to frame) over `frames`.
-fn fastest_joint(take: &Take, frames: std::ops::Range<usize>, cm: f64) -> f64 {
-    let fps = 1.0 / take.frame_time;
-    frames
-        .collect::<Vec<_>>()
-        .windows(2)
-        .map(|w| {
-            let (a, b) = (take.positions(w[0]), take.positions(w[1]));
-            a.iter()
-                .zip(&b)
-                .map(|(p, q)| p.distance(*q) * cm * fps)
-                .fold(0.0, f64::max)
-        })
+fn fastest_joint(take: &Take, frames: std::ops::Range<usize>) -> f64 {
+    // The quality report's speed `k` joins frames `k` and `k + 1`.
+    let motion = motion_atlas::analysis::TakeMotion::measure(take);
+    motion.speed[frames.start..frames.end.saturating_sub(1)]
+        .iter()
+        .map(|(v, _)| v * motion.cm_per_unit)
         .fold(0.0, f64::max)
 }
 
@@ -404,7 +398,7 @@ fn a_bandai_reach_meets_its_target_with_the_feet_still() {
         assert_eq!(a["kind"], "stand");
         let range =
             a["start_frame"].as_u64().unwrap() as usize..a["end_frame"].as_u64().unwrap() as usize;
-        let fastest = fastest_joint(&take, range.clone(), 1.0);
+        let fastest = fastest_joint(&take, range.clone());
         eprintln!("stand {range:?}: fastest joint {fastest:.1} cm/s");
     }
     let captured = common::captured_steps_of(models, 1.0);
@@ -431,7 +425,7 @@ fn bandai_stands_keep_every_joint_still() {
     for a in json["actions"].as_array().unwrap() {
         let range =
             a["start_frame"].as_u64().unwrap() as usize..a["end_frame"].as_u64().unwrap() as usize;
-        let fastest = fastest_joint(&take, range.clone(), 1.0);
+        let fastest = fastest_joint(&take, range.clone());
         eprintln!("stand {range:?}: fastest joint {fastest:.1} cm/s");
         assert!(fastest < 20.0, "stand {range:?}: a joint at {fastest} cm/s");
     }

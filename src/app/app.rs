@@ -156,8 +156,10 @@ impl MotionAtlasApp {
             .resizable(true)
             .default_size(if show_log { 170.0 } else { 60.0 })
             .show(ui, |ui| {
-                let marks = self.state.timeline_marks();
-                panels::playback::ui(ui, self.state.playback_mut(), &marks);
+                // The report is shared: the bar borrows the playhead while it draws the marks.
+                let quality = self.state.shown_quality().cloned();
+                let marks = quality.as_ref().map_or(&[][..], |q| &q.marks[..]);
+                panels::playback::ui(ui, self.state.playback_mut(), marks);
                 if show_log {
                     ui.separator();
                     panels::log::ui(ui, self.state.log());

@@ -305,7 +305,7 @@ fn a_planted_pop_is_marked_on_the_timeline_and_a_click_goes_to_it() {
         a.state.data().take().is_some()
     });
     h.step();
-    let marks = h.state().state.timeline_marks();
+    let marks = h.state().state.timeline_marks().to_vec();
     let frames: Vec<usize> = marks.iter().map(|m| m.frame).collect();
     assert_eq!(frames, vec![popped], "{marks:?}");
     h.state_mut().state.playback_mut().time = 0.0;

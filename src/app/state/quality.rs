@@ -34,6 +34,8 @@ impl CapturedFrom {
 #[derive(Clone, Debug)]
 pub struct ShownQuality {
     pub report: MotionQuality,
+    /// The report's pops as timeline marks (made once, drawn every frame).
+    pub marks: Vec<TimelineMark>,
     /// How many capture takes the ratios and the pop threshold come from (0: none, the default
     /// threshold).
     pub captures: usize,
@@ -48,6 +50,7 @@ impl ShownQuality {
             .quality(name, &QualityParams::default(), against)
             .ok()?;
         Some(ShownQuality {
+            marks: pop_marks(&report),
             report,
             captures: captures.map_or(0, |c| c.0.files),
         })
@@ -57,7 +60,7 @@ impl ShownQuality {
     /// the pops.
     pub fn line(&self) -> String {
         let r = &self.report;
-        let pops = match pop_marks(r).len() {
+        let pops = match self.marks.len() {
             0 => "no pops".to_string(),
             1 => "1 pop (marked on the timeline)".to_string(),
             n => format!("{n} pops (marked on the timeline)"),
@@ -154,9 +157,8 @@ impl super::AppState {
     }
 
     /// The pops of what is played, as marks on the playback timeline.
-    pub fn timeline_marks(&self) -> Vec<TimelineMark> {
-        self.shown_quality()
-            .map_or_else(Vec::new, |q| pop_marks(&q.report))
+    pub fn timeline_marks(&self) -> &[TimelineMark] {
+        self.shown_quality().map_or(&[], |q| &q.marks)
     }
 }
 
