@@ -190,7 +190,7 @@ pub fn gallery_switching_frame_times(
             primitive: i,
             method: Method::Fpca,
             dims,
-            sfpca_both_starts: false,
+            sfpca_start: crate::reduce::SfpcaStart::Default,
         };
         state.insert_model(key, model);
     }

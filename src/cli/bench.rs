@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 
 use super::CliResult;
-use crate::reduce::SfpcaScreening;
 
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
@@ -132,8 +131,7 @@ pub enum BenchWhat {
         /// The shared captures.
         #[arg(long, default_value = "../shared/mocap")]
         mocap: PathBuf,
-        /// How the SFPCA models' weight fits start, as `build`'s flags (default: the
-        /// continuation), e.g. `--sfpca-single-start` for the default until 2026-12-22.
+        /// How the SFPCA models' weight fits start, as `build`'s `--sfpca-start`.
         #[command(flatten)]
         sfpca_start: super::sfpca_start::SfpcaStartArgs,
     },
@@ -219,10 +217,10 @@ pub enum BenchWhat {
         #[arg(long, value_delimiter = ',', requires = "mixture_only")]
         kmeans_starts: Vec<usize>,
     },
-    /// SFPCA's robustness to poor basins: every listed primitive on every 80/20 split with the
-    /// earlier default (single start), today's default (continuation from 250 clips) and an
-    /// oracle (both starts + 4 random, full runs): objective, held-out joint error,
-    /// evaluations and seconds per fit, then a summary.
+    /// SFPCA's robustness to poor basins: every listed primitive on every 80/20 split and at
+    /// every dims with the single start, the default and an oracle (both starts + 4 random,
+    /// full runs), or any of `--fits`: objective, held-out joint error, evaluations and
+    /// seconds per fit, then a summary against the oracle.
     SfpcaRobustness {
         db: PathBuf,
         /// Comma-separated (default: every primitive).
@@ -231,8 +229,9 @@ pub enum BenchWhat {
         /// The split seeds.
         #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
         seeds: Vec<u64>,
-        #[arg(long, default_value_t = 20)]
-        dims: usize,
+        /// Latent dims, e.g. `5,10,20` or `1..4`.
+        #[arg(long, default_value = "20")]
+        dims: super::DimsList,
         #[arg(long, default_value_t = 0.2)]
         test_fraction: f64,
         /// The fits (comma-separated).
@@ -243,33 +242,9 @@ pub enum BenchWhat {
             default_value = "single,default,oracle"
         )]
         fits: Vec<super::bench_robustness::Fit>,
-        /// The screened fit's random starts (besides all-ones and normalization).
-        #[arg(long, default_value_t = SfpcaScreening::default().random_starts)]
-        screen_random: usize,
-        /// The screened fit's subset of clips.
-        #[arg(long, default_value_t = SfpcaScreening::default().clips)]
-        screen_clips: usize,
-        /// The screened fit's L-BFGS-B iterations per start on that subset (200, the full
-        /// budget: every start runs to convergence there, a continuation from fewer clips).
-        #[arg(long, default_value_t = SfpcaScreening::default().iterations)]
-        screen_iterations: usize,
-        /// The screened fit's iterations on the fit's clips after the screening (default: the
-        /// full budget, 200; 0: the screening's weights are kept).
-        #[arg(long)]
-        screen_full_iterations: Option<usize>,
-        /// The screened fit's L-BFGS-B variables: the weights or their logarithms.
-        #[arg(long, value_enum, default_value = "linear")]
-        screen_steps: super::sfpca_start::StepsArg,
-        /// The screened fit's subsets: one shared by every start, one per start, or two for
-        /// every start.
-        #[arg(long, value_enum, default_value = "shared")]
-        screen_subsets: super::sfpca_start::SubsetsArg,
-        /// The screened fit's handoff: with subsets per start or two, both end points go on to
-        /// the fit's clips when the runner-up's objective there is within FRACTION of the
-        /// lowest's (0: only the lowest, as `--sfpca-screen`).
-        #[arg(long, value_name = "FRACTION", default_value_t = 0.0,
-              value_parser = super::sfpca_start::parse_fraction)]
-        screen_both_ends_within: f64,
+        /// The plan of the `study` fit.
+        #[command(flatten)]
+        study: super::bench_robustness::StudyArgs,
     },
     /// Retargeting a take onto other rigs (ms per take and µs per frame, with and without
     /// the foot pins) and writing the result as BVH and as `.glb` (ms per file).
@@ -331,33 +306,16 @@ pub fn run(args: &BenchArgs) -> CliResult {
             dims,
             test_fraction,
             fits,
-            screen_random,
-            screen_clips,
-            screen_iterations,
-            screen_full_iterations,
-            screen_steps,
-            screen_subsets,
-            screen_both_ends_within,
+            study,
         } => super::bench_robustness::bench_sfpca_robustness(
             &super::bench_robustness::RobustnessBench {
                 db,
                 primitives,
                 seeds,
-                dims: *dims,
+                dims: &dims.0,
                 test_fraction: *test_fraction,
                 fits,
-                screening: SfpcaScreening {
-                    random_starts: *screen_random,
-                    clips: *screen_clips,
-                    iterations: *screen_iterations,
-                    full_iterations: *screen_full_iterations,
-                    steps: (*screen_steps).into(),
-                    subsets: (*screen_subsets).into(),
-                    both_ends_within: super::sfpca_start::both_ends_within(
-                        *screen_both_ends_within,
-                    ),
-                    ..SfpcaScreening::default()
-                },
+                study: study.study()?,
             },
         ),
         BenchWhat::BoundedFits {

@@ -82,10 +82,7 @@ pub fn bench_bounded_fits(
         factr,
         ..defaults.clone()
     };
-    let both = SfpcaParams {
-        both_starts: true,
-        ..defaults.clone()
-    };
+    let both = defaults.clone().with_start(crate::reduce::SfpcaStart::Both);
     let limits: Vec<(String, usize, SfpcaParams)> = if !rows.weight_clips.is_empty() {
         let factrs = if rows.factr.is_empty() {
             vec![defaults.factr]

@@ -79,7 +79,19 @@ pub enum Command {
 /// Runs the CLI with the process arguments.
 pub fn main() -> ExitCode {
     quiet_on_closed_pipe();
-    let cli = Cli::parse();
+    let args: Vec<String> = std::env::args_os()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
+    let cli = match Cli::try_parse_from(&args) {
+        Ok(cli) => cli,
+        Err(error) => match sfpca_start::replaced_flag(&args) {
+            Some(replaced) => {
+                eprintln!("error: {replaced}");
+                return ExitCode::from(2);
+            }
+            None => error.exit(),
+        },
+    };
     let result = match cli.command {
         None => gui(&GuiArgs { paths: Vec::new() }),
         Some(Command::Gui(args)) => gui(&args),
@@ -253,12 +265,11 @@ mod tests {
         assert!(p("20000").unwrap_err().contains("at most 10000"));
     }
 
-    /// `bench paper-scale` takes `build`'s SFPCA start flags (with their conflicts) and its
-    /// header names the choice.
+    /// `bench paper-scale` takes `build`'s `--sfpca-start`, and its header names the choice.
     #[test]
-    fn the_paper_scale_bench_takes_the_sfpca_start_flags() {
+    fn the_paper_scale_bench_takes_the_sfpca_start() {
         use clap::Parser as _;
-        let start = |args: &[&str]| -> Result<String, clap::Error> {
+        let start = |args: &[&str]| -> Result<&'static str, clap::Error> {
             let all = [&["motion-atlas", "bench", "paper-scale"], args].concat();
             match super::Cli::try_parse_from(all)?.command {
                 Some(super::Command::Bench(bench)) => match bench.what {
@@ -270,34 +281,13 @@ mod tests {
                 other => panic!("not bench: {other:?}"),
             }
         };
-        assert_eq!(start(&[]).unwrap(), "the continuation (the default)");
-        assert_eq!(
-            start(&["--sfpca-single-start"]).unwrap(),
-            "one run from the better start"
-        );
-        assert_eq!(
-            start(&["--sfpca-both-starts"]).unwrap(),
-            "full runs from both starts"
-        );
-        assert_eq!(
-            start(&["--sfpca-subsets", "shared"]).unwrap(),
-            "screened (Shared subsets, Log steps)"
-        );
-        assert_eq!(
-            start(&["--sfpca-both-ends-within", "0.05"]).unwrap(),
-            "the continuation (the default)"
-        );
-        assert_eq!(
-            start(&["--sfpca-both-ends-within", "0"]).unwrap(),
-            "screened (PerStart subsets, Log steps, the lowest end on)"
-        );
-        assert!(start(&["--sfpca-single-start", "--sfpca-subsets", "two"]).is_err());
-        assert!(start(&["--sfpca-both-starts", "--sfpca-both-ends-within", "0.1"]).is_err());
-        let refused = start(&["--sfpca-both-ends-within=-1"]).unwrap_err();
+        assert_eq!(start(&[]).unwrap(), "default");
+        for name in ["single", "both", "oracle", "default"] {
+            assert_eq!(start(&["--sfpca-start", name]).unwrap(), name);
+        }
+        let refused = start(&["--sfpca-start", "twice"]).unwrap_err().to_string();
         assert!(
-            refused
-                .to_string()
-                .contains("expected a fraction of at least 0"),
+            refused.contains("default, single, both, oracle"),
             "{refused}"
         );
     }

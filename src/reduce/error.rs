@@ -26,6 +26,8 @@ pub enum ReduceError {
     Cancelled,
     #[error("the optimizer failed: {0}")]
     Optimizer(String),
+    #[error("SFPCA study: {0}")]
+    Study(#[from] super::sfpca::StudyError),
 }
 
 /// Why a reduction read from a file is inconsistent ([`super::FittedReduction::validate`]).

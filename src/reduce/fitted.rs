@@ -3,7 +3,7 @@
 use super::error::InvalidReduction;
 use super::gplvm::FittedGplvm;
 use super::pca::Reduction;
-use super::sfpca_report::SfpcaReport;
+use super::sfpca::SfpcaReport;
 use super::{Method, WeightSource};
 
 /// A fitted reduction: what [`super::ReductionParams::fit`] returns, linear (the FPCA family)

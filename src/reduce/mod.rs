@@ -28,13 +28,7 @@ mod fitted;
 pub mod gplvm;
 mod params;
 mod pca;
-mod sfpca;
-#[cfg(test)]
-mod sfpca_dense;
-mod sfpca_fit;
-mod sfpca_params;
-mod sfpca_report;
-mod sfpca_steps;
+pub mod sfpca;
 mod spectrum;
 
 pub use data::FunctionalSet;
@@ -42,13 +36,12 @@ pub use error::{InvalidReduction, ReduceError};
 pub use fitted::FittedReduction;
 pub use params::{MethodParams, ReductionParams};
 pub use pca::{Reduction, normalization_weights};
-pub use sfpca::{SfpcaObjective, sfpca_objective};
-pub use sfpca_fit::{WEIGHT_FIT_CLIPS, fit_sfpca_on, fit_sfpca_oracle};
-pub use sfpca_params::{
-    CONTINUATION_BOTH_ENDS_WITHIN, LOG_STEP_BOX, ScreeningSubsets, SfpcaParams, SfpcaScreening,
-    SfpcaSelection, WeightSharing, WeightSteps,
+pub use sfpca::{
+    CONTINUATION_BOTH_ENDS_WITHIN, CONTINUATION_CLIPS, CheckedStudy, LOG_STEP_BOX, Screening,
+    ScreeningSubsets, SfpcaObjective, SfpcaParams, SfpcaReport, SfpcaSelection, SfpcaStart,
+    SfpcaStudy, StudyError, WEIGHT_FIT_CLIPS, WeightSharing, WeightSteps, fit_sfpca_on,
+    fit_sfpca_study, sfpca_objective,
 };
-pub use sfpca_report::SfpcaReport;
 
 /// The reduction methods.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -117,6 +110,8 @@ pub enum WeightSource {
     None,
     /// A seeded random SFPCA start point (screened fits and the oracle).
     Random,
+    /// An SFPCA start point between all-ones and normalization ([`SfpcaStudy::segment_starts`]).
+    Segment,
 }
 
 impl WeightSource {
@@ -129,6 +124,7 @@ impl WeightSource {
             WeightSource::Optimum => "optimum",
             WeightSource::None => "none",
             WeightSource::Random => "random",
+            WeightSource::Segment => "segment",
         }
     }
 }

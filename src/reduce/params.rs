@@ -6,8 +6,7 @@ use super::error::ReduceError;
 use super::fitted::FittedReduction;
 use super::gplvm::{GplvmParams, fit_gplvm};
 use super::pca::Reduction;
-use super::sfpca_fit::fit_sfpca;
-use super::sfpca_params::SfpcaParams;
+use super::sfpca::{SfpcaParams, fit_sfpca};
 use crate::progress::Progress;
 
 /// A method with its settings.

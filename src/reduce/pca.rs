@@ -4,7 +4,7 @@ use faer::Mat;
 
 use super::data::FunctionalSet;
 use super::error::{InvalidReduction, ReduceError};
-use super::sfpca_report::SfpcaReport;
+use super::sfpca::SfpcaReport;
 use super::spectrum::{EigenvectorForm, numerical_rank, thin_spectrum};
 use super::{Method, WeightSource};
 

@@ -9,7 +9,7 @@ use super::model::MotionModel;
 
 const MAGIC: &[u8; 4] = b"MAMM";
 /// Bumped whenever the model layout changes.
-pub const MODEL_FORMAT_VERSION: u32 = 7;
+pub const MODEL_FORMAT_VERSION: u32 = 8;
 /// The model file extension.
 pub const MODEL_EXTENSION: &str = "mamodel";
 const HEADER: usize = 20;

@@ -257,7 +257,8 @@ fn cancel_stops_an_sfpca_build() {
 }
 
 #[test]
-fn the_both_starts_switch_builds_a_separate_sfpca_model() {
+fn the_sfpca_start_choice_builds_a_separate_sfpca_model() {
+    use motion_atlas::reduce::SfpcaStart;
     let mut h = harness(DataSource::Database(demo_toml()));
     step_until(&mut h, "the demo database", |a| {
         a.state.data().db().is_some()
@@ -266,51 +267,39 @@ fn the_both_starts_switch_builds_a_separate_sfpca_model() {
     h.state_mut().state.apply(Command::SetDims(3));
     h.step();
     h.get_by_label("Build").click();
-    step_until(&mut h, "the one-start model", |a| {
-        a.state.models().len() == 1
-    });
-    let single = h
-        .state()
-        .state
-        .current_model()
-        .expect("the one-start model");
-    h.get_by_label("SFPCA from both starts").click();
+    step_until(&mut h, "the default model", |a| a.state.models().len() == 1);
+    let default = h.state().state.current_model().expect("the default model");
+    h.get_by_label("oracle").click();
     h.step();
-    assert!(h.state().state.models().sfpca_both_starts());
+    assert_eq!(h.state().state.models().sfpca_start(), SfpcaStart::Oracle);
     assert!(
         h.state().state.current_model().is_none(),
-        "the switch is part of the model's settings"
+        "the start is part of the model's settings"
     );
     h.get_by_label("Build").click();
-    step_until(&mut h, "the both-starts model", |a| {
-        a.state.models().len() == 2
-    });
-    let both = h
-        .state()
-        .state
-        .current_model()
-        .expect("the both-starts model");
-    let sfpca = |m: &motion_atlas::stats::MotionModel| match &m.params.reduction.method {
-        MethodParams::Sfpca(p) => p.both_starts,
+    step_until(&mut h, "the oracle model", |a| a.state.models().len() == 2);
+    let oracle = h.state().state.current_model().expect("the oracle model");
+    let start = |m: &motion_atlas::stats::MotionModel| match &m.params.reduction.method {
+        MethodParams::Sfpca(p) => p.start,
         other => panic!("not SFPCA: {other:?}"),
     };
-    assert!(!sfpca(&single) && sfpca(&both));
-    let (r1, r2) = (single.sfpca_report().unwrap(), both.sfpca_report().unwrap());
-    assert!(
-        r2.iterations > r1.iterations,
-        "{} vs {}",
-        r2.iterations,
-        r1.iterations
+    assert_eq!(
+        (start(&default), start(&oracle)),
+        (SfpcaStart::Default, SfpcaStart::Oracle)
+    );
+    let (rd, ro) = (
+        default.sfpca_report().unwrap(),
+        oracle.sfpca_report().unwrap(),
     );
     assert!(
-        r2.objective <= r1.objective,
-        "{} vs {}",
-        r2.objective,
-        r1.objective
+        ro.evaluations > rd.evaluations,
+        "six full runs: {} against {}",
+        ro.evaluations,
+        rd.evaluations
     );
-    // Other methods ignore the switch.
+    // Other methods ignore the choice.
     h.state_mut().state.apply(Command::SetMethod(Method::Fpca));
-    assert!(!h.state().state.model_key().sfpca_both_starts);
+    assert_eq!(h.state().state.model_key().sfpca_start, SfpcaStart::Default);
 }
 
 #[test]

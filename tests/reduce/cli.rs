@@ -219,26 +219,22 @@ fn sfpca_robustness_refuses_an_unknown_fit() {
     assert!(
         !out.status.success()
             && stderr.contains("invalid value 'best' for '--fits <FITS>'")
-            && stderr.contains("possible values: single, default, screened, both, oracle")
+            && stderr.contains("possible values: single, default, both, study, oracle")
             && !stderr.contains("panicked"),
         "{stderr}"
     );
 }
 
-/// `build --sfpca-screen` fits with the screened start (`SfpcaParams::screening`) and says so
-/// in the model's settings; `--sfpca-continue` and no flag with the continuation (the default),
-/// `--sfpca-steps linear` with the continuation in linear steps, `--sfpca-subsets shared`
-/// with the continuation on one subset, `--sfpca-single-start` with none; `--sfpca-screen`
-/// and `--sfpca-continue` are refused together, as are `--sfpca-single-start` and
-/// `--sfpca-steps`, and `--sfpca-both-starts` and `--sfpca-subsets`.
+/// `build --sfpca-start` fits with the chosen start and keeps it in the model's settings (no
+/// flag: `default`); the oracle's six full runs cost more evaluations than the single start.
 #[test]
-fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
-    use motion_atlas::reduce::{MethodParams, ScreeningSubsets, SfpcaScreening, WeightSteps};
+fn build_keeps_the_sfpca_start_in_the_model() {
+    use motion_atlas::reduce::{MethodParams, SfpcaStart};
     let Some(_) = common::shared_dir() else {
         return;
     };
     let reach = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bandai-reach.toml");
-    let screening = |extra: &[&str]| {
+    let fitted = |extra: &[&str]| {
         let tmp = tempfile::tempdir().unwrap();
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
             .args(["build", "--no-cache", "--method", "sfpca", "--dims", "3"])
@@ -260,52 +256,77 @@ fn build_with_sfpca_screen_keeps_the_screening_in_the_model() {
             panic!("{:?}", model.params.reduction.method);
         };
         let evaluations = model.reduction.sfpca_report().unwrap().evaluations;
-        (s.screening, evaluations)
+        (s.start, evaluations)
     };
-    let (screened, screened_evaluations) = screening(&["--sfpca-screen"]);
-    assert_eq!(screened, Some(SfpcaScreening::default()));
-    let (continued, _) = screening(&["--sfpca-continue"]);
-    assert_eq!(continued, Some(SfpcaScreening::continuation()));
-    let (default, _) = screening(&[]);
-    assert_eq!(default, Some(SfpcaScreening::continuation()), "the default");
-    // Contradictory flags are refused by clap before any work.
-    let refused = |flags: &[&str]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
-            .arg("build")
-            .args(flags)
-            .args(["--out", "unused"])
-            .arg(&reach)
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(
-            !out.status.success() && stderr.contains("cannot be used with"),
-            "{flags:?}: {stderr}"
-        );
-    };
-    refused(&["--sfpca-screen", "--sfpca-continue"]);
-    refused(&["--sfpca-single-start", "--sfpca-steps", "log"]);
-    let (linear, _) = screening(&["--sfpca-steps", "linear"]);
-    assert_eq!(
-        linear,
-        Some(SfpcaScreening {
-            steps: WeightSteps::Linear,
-            ..SfpcaScreening::continuation()
-        })
-    );
-    let (shared, _) = screening(&["--sfpca-subsets", "shared"]);
-    assert_eq!(
-        shared,
-        Some(SfpcaScreening {
-            subsets: ScreeningSubsets::Shared,
-            ..SfpcaScreening::continuation()
-        })
-    );
-    refused(&["--sfpca-both-starts", "--sfpca-subsets", "two"]);
-    let (single, single_evaluations) = screening(&["--sfpca-single-start"]);
-    assert_eq!(single, None);
+    assert_eq!(fitted(&[]).0, SfpcaStart::Default, "the default");
+    let (oracle, oracle_evaluations) = fitted(&["--sfpca-start", "oracle"]);
+    assert_eq!(oracle, SfpcaStart::Oracle);
+    let (single, single_evaluations) = fitted(&["--sfpca-start", "single"]);
+    assert_eq!(single, SfpcaStart::Single);
     assert!(
-        screened_evaluations > single_evaluations,
-        "the screening's evaluations: {screened_evaluations} against {single_evaluations}"
+        oracle_evaluations > single_evaluations,
+        "the oracle's evaluations: {oracle_evaluations} against {single_evaluations}"
+    );
+}
+
+/// The start flags `--sfpca-start` replaced are refused by every fitting command before any
+/// work, and the error names what to write instead.
+#[test]
+fn the_replaced_sfpca_flags_name_sfpca_start() {
+    let cases: [(&[&str], &str); 7] = [
+        (&["--sfpca-both-starts"], "`--sfpca-start both`"),
+        (&["--sfpca-single-start"], "`--sfpca-start single`"),
+        (&["--sfpca-continue"], "`--sfpca-start default`"),
+        (&["--sfpca-screen"], "bench sfpca-robustness --study-"),
+        (&["--sfpca-steps", "log"], "bench sfpca-robustness --study-"),
+        (
+            &["--sfpca-subsets", "two"],
+            "bench sfpca-robustness --study-",
+        ),
+        (
+            &["--sfpca-both-ends-within=0.1"],
+            "bench sfpca-robustness --study-",
+        ),
+    ];
+    let commands: [&[&str]; 5] = [
+        &["build", "db.toml", "--out", "unused"],
+        &["evaluate", "db.toml"],
+        &["evaluate-npz", "clips.npz"],
+        &["latent", "db.toml"],
+        &["bench", "paper-scale"],
+    ];
+    for (flag, says) in cases {
+        for command in commands {
+            let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+                .args(command)
+                .args(flag)
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{command:?} {flag:?}: {stderr}");
+            assert!(
+                stderr.contains(flag[0].split('=').next().unwrap())
+                    && stderr.contains("--sfpca-start")
+                    && stderr.contains(says),
+                "{command:?} {flag:?}: {stderr}"
+            );
+        }
+    }
+    // A start that does not exist is refused with the ones that do.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+        .args([
+            "build",
+            "db.toml",
+            "--out",
+            "unused",
+            "--sfpca-start",
+            "twice",
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("default, single, both, oracle"),
+        "{stderr}"
     );
 }

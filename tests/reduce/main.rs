@@ -20,8 +20,9 @@ use motion_atlas::analysis::{
 use motion_atlas::database::{DatabaseConfig, NoProgress, build_database};
 use motion_atlas::progress::Progress;
 use motion_atlas::reduce::{
-    FittedReduction, FunctionalSet, Method, ReduceError, ReductionParams, SfpcaParams,
-    SfpcaSelection, WeightSource, fit_sfpca_on, sfpca_objective,
+    CONTINUATION_CLIPS, CheckedStudy, FittedReduction, FunctionalSet, Method, ReduceError,
+    ReductionParams, Screening, ScreeningSubsets, SfpcaParams, SfpcaSelection, SfpcaStart,
+    SfpcaStudy, WEIGHT_FIT_CLIPS, WeightSource, fit_sfpca_on, fit_sfpca_study, sfpca_objective,
 };
 
 fn primitive_set(toml: &str, name: &str) -> FunctionalSet {

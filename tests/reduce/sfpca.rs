@@ -81,6 +81,14 @@ fn assert_report_is_the_model(
     let start = match report.start {
         WeightSource::Ones => Method::Fpca,
         WeightSource::Normalization => Method::Nfpca,
+        WeightSource::Segment | WeightSource::Random => {
+            // A start of a plan's own (between the two, or random): its run only descends.
+            assert!(
+                report.objective <= report.objective_initial,
+                "{name} dims {dims}: {report:?}"
+            );
+            return;
+        }
         other => panic!("start point {other:?}"),
     };
     let initial = squared_joint_error(set, &fit(set, start, dims));
@@ -101,13 +109,17 @@ fn sfpca_weights_fitted_on_a_subset_stay_close_to_the_full_fit() {
         return;
     };
     let set = primitive_set("bandai-walk.toml", "walk_leftStance");
-    let params = SfpcaParams::default();
+    // The single start on both sides, so that the bound is what differs (the default's
+    // screening picks its basin on each set of clips on its own).
+    let params = SfpcaParams::default().with_start(SfpcaStart::Single);
     let dims = 5;
     let full =
         FittedReduction::Linear(fit_sfpca_on(&set, dims, &params, &NoProgress, set.len()).unwrap());
     assert_eq!(
         full.weights().unwrap(),
-        fit(&set, Method::Sfpca, dims).weights().unwrap(),
+        fit_sfpca_on(&set, dims, &params, &NoProgress, WEIGHT_FIT_CLIPS)
+            .unwrap()
+            .weights(),
         "no bound in effect: the ordinary fit"
     );
     let third = set.len() / 3;
@@ -128,9 +140,9 @@ fn sfpca_weights_fitted_on_a_subset_stay_close_to_the_full_fit() {
     );
 }
 
-/// `both_starts` runs L-BFGS-B from the all-ones and the normalization weights and keeps the
-/// lower optimum: never above the single run from the better start, more iterations, and the
-/// report names the start of the kept run, whose objective it gives.
+/// The `both` start runs L-BFGS-B from the all-ones and the normalization weights and keeps
+/// the lower optimum: never above the single run from the better start, more iterations, and
+/// the report names the start of the kept run, whose objective it gives.
 #[test]
 fn sfpca_from_both_starts_keeps_the_lower_optimum() {
     let Some(_) = common::shared_dir() else {
@@ -144,12 +156,9 @@ fn sfpca_from_both_starts_keeps_the_lower_optimum() {
         ("bandai-reach.toml", "reach_rightHand", 2),
     ] {
         let set = primitive_set(toml, name);
-        let one =
-            fit_sfpca_on(&set, dims, &SfpcaParams::default(), &NoProgress, set.len()).unwrap();
-        let both_params = SfpcaParams {
-            both_starts: true,
-            ..SfpcaParams::default()
-        };
+        let single = SfpcaParams::default().with_start(SfpcaStart::Single);
+        let one = fit_sfpca_on(&set, dims, &single, &NoProgress, set.len()).unwrap();
+        let both_params = SfpcaParams::default().with_start(SfpcaStart::Both);
         let both = fit_sfpca_on(&set, dims, &both_params, &NoProgress, set.len()).unwrap();
         let (r1, r2) = (
             one.sfpca_report().unwrap().clone(),
@@ -181,75 +190,90 @@ fn sfpca_from_both_starts_keeps_the_lower_optimum() {
     );
 }
 
-/// The screened fit and the oracle (`bench sfpca-robustness`) are reproducible, report the
+/// A screened study and the oracle (`bench sfpca-robustness`) are reproducible, report the
 /// model they return, and the oracle, which runs both starts among others, ends no higher than
-/// the default's run from the better start.
+/// the run from the better start.
 #[test]
-fn screened_fits_and_the_oracle_are_reproducible_and_the_oracle_is_lowest() {
-    use motion_atlas::reduce::{SfpcaScreening, fit_sfpca_oracle};
+fn screened_studies_and_the_oracle_are_reproducible_and_the_oracle_is_lowest() {
     let Some(_) = common::shared_dir() else {
         return;
     };
     let set = primitive_set("bandai-reach.toml", "reach_rightHand");
     let dims = 3;
-    let screened = SfpcaParams {
-        screening: Some(SfpcaScreening {
-            clips: 12,
+    let params = SfpcaParams::default();
+    let screened = SfpcaStudy {
+        random_starts: 4,
+        screening: Some(Screening {
+            clips: Some(12),
+            subsets: ScreeningSubsets::Shared,
             iterations: 5,
-            ..SfpcaScreening::default()
+            keep: 1,
+            keep_within: None,
         }),
-        ..SfpcaParams::default()
+        ..SfpcaStudy::both()
+    }
+    .check()
+    .unwrap();
+    let study = |study: &CheckedStudy| {
+        fit_sfpca_study(&set, dims, &params, study, &NoProgress, set.len()).unwrap()
     };
-    let a = fit_sfpca_on(&set, dims, &screened, &NoProgress, set.len()).unwrap();
-    let b = fit_sfpca_on(&set, dims, &screened, &NoProgress, set.len()).unwrap();
+    let (a, b) = (study(&screened), study(&screened));
     assert_eq!(a.weights(), b.weights(), "the same seed, the same fit");
-    let one = fit_sfpca_on(&set, dims, &SfpcaParams::default(), &NoProgress, set.len()).unwrap();
+    let single = params.clone().with_start(SfpcaStart::Single);
+    let one = fit_sfpca_on(&set, dims, &single, &NoProgress, set.len()).unwrap();
     let (ra, r1) = (a.sfpca_report().unwrap(), one.sfpca_report().unwrap());
     assert!(
         ra.evaluations > 6 * 2,
         "the screening's evaluations are counted: {ra:?}"
     );
     assert!(ra.objective.is_finite() && ra.objective > 0.0, "{ra:?}");
-    let same = |model: &FittedReduction| {
-        let report = model.sfpca_report().unwrap();
-        let sq = squared_joint_error(&set, model);
-        assert!(
-            (sq - report.objective).abs() <= 1e-9 * report.objective,
-            "{sq} {report:?}"
-        );
-    };
-    same(&FittedReduction::Linear(a));
-    let oracle = fit_sfpca_oracle(&set, dims, &SfpcaParams::default(), set.len(), 4, 0).unwrap();
+    assert_report_is_the_model(&set, &FittedReduction::Linear(a), dims, "reach_rightHand");
+    let oracle_params = params.clone().with_start(SfpcaStart::Oracle);
+    let oracle = fit_sfpca_on(&set, dims, &oracle_params, &NoProgress, set.len()).unwrap();
     let ro = oracle.sfpca_report().unwrap().clone();
     assert!(ro.objective <= r1.objective, "{ro:?} against {r1:?}");
     assert!(ro.evaluations > r1.evaluations, "six full runs: {ro:?}");
-    same(&FittedReduction::Linear(oracle));
+    assert_report_is_the_model(
+        &set,
+        &FittedReduction::Linear(oracle),
+        dims,
+        "reach_rightHand",
+    );
 }
 
-/// The continuation from fewer clips (`SfpcaScreening::continuation`, the default): on a set no
-/// larger than its subset it has no cheaper stage and is the single run from the better start,
-/// weight for weight; on a larger one (a 12-clip subset here) it ends no higher than where its
-/// screening ended, its report names the winning start's objective, and it is reproducible.
+/// The default start runs [`SfpcaStudy::small_fit`] on sets of at most
+/// [`CONTINUATION_CLIPS`] clips, weight for weight, with its six starts' screening counted,
+/// and is reproducible; the continuation from fewer clips (a 12-clip subset here) ends no
+/// higher than where its screening ended, and its report names the winning start's objective.
 #[test]
-fn the_continuation_is_the_single_start_on_small_sets_and_reproducible() {
-    use motion_atlas::reduce::SfpcaScreening;
+fn the_default_is_the_small_fit_on_small_sets_and_the_continuation_is_reproducible() {
     let Some(_) = common::shared_dir() else {
         return;
     };
     let set = primitive_set("bandai-reach.toml", "reach_rightHand");
-    assert!(
-        set.len() <= SfpcaScreening::continuation().clips,
-        "{}",
-        set.len()
-    );
+    assert!(set.len() <= CONTINUATION_CLIPS, "{}", set.len());
     let dims = 3;
-    let fit = |params: &SfpcaParams| fit_sfpca_on(&set, dims, params, &NoProgress, set.len());
-    let single = SfpcaParams::default().with_single_start();
-    let (c, one) = (fit(&SfpcaParams::default()).unwrap(), fit(&single).unwrap());
-    assert_eq!(c.weights(), one.weights(), "the same single run");
-    assert_eq!(
-        c.sfpca_report().unwrap().objective,
-        one.sfpca_report().unwrap().objective
+    let params = SfpcaParams::default();
+    let by_start = |start: SfpcaStart| {
+        let params = params.clone().with_start(start);
+        fit_sfpca_on(&set, dims, &params, &NoProgress, set.len()).unwrap()
+    };
+    let small = SfpcaStudy::small_fit().check().unwrap();
+    let study = fit_sfpca_study(&set, dims, &params, &small, &NoProgress, set.len()).unwrap();
+    let (default, again) = (by_start(SfpcaStart::Default), by_start(SfpcaStart::Default));
+    assert_eq!(default.weights(), study.weights(), "the small fit's plan");
+    assert_eq!(default.weights(), again.weights(), "reproducible");
+    let single = by_start(SfpcaStart::Single);
+    let (rd, r1) = (
+        default.sfpca_report().unwrap(),
+        single.sfpca_report().unwrap(),
+    );
+    assert!(rd.evaluations > r1.evaluations, "{rd:?} against {r1:?}");
+    assert_report_is_the_model(
+        &set,
+        &FittedReduction::Linear(default),
+        dims,
+        "reach_rightHand",
     );
     // The continuation from a 12-clip subset, with 5 or no iterations on every clip after it.
     let on_subset = |full: usize| small_continuation(&set, dims, full, |_| {});
@@ -267,25 +291,36 @@ fn the_continuation_is_the_single_start_on_small_sets_and_reproducible() {
     );
 }
 
-/// The continuation ([`SfpcaScreening::continuation`], changed by `adjust`) from a 12-clip
-/// subset of `set`, with at most `full` iterations on all of `set` after it.
+/// The continuation ([`SfpcaStudy::continuation`], changed by `adjust`) from a 12-clip subset
+/// of `set`, with at most `full` iterations on all of `set` after it.
 fn small_continuation(
     set: &FunctionalSet,
     dims: usize,
     full: usize,
-    adjust: impl FnOnce(&mut motion_atlas::reduce::SfpcaScreening),
+    adjust: impl FnOnce(&mut SfpcaStudy),
 ) -> motion_atlas::reduce::Reduction {
-    let mut screening = motion_atlas::reduce::SfpcaScreening {
-        clips: 12,
+    let mut study = SfpcaStudy {
         full_iterations: Some(full),
-        ..motion_atlas::reduce::SfpcaScreening::continuation()
+        ..SfpcaStudy::continuation()
     };
-    adjust(&mut screening);
-    let params = SfpcaParams {
-        screening: Some(screening),
-        ..SfpcaParams::default()
-    };
-    fit_sfpca_on(set, dims, &params, &NoProgress, set.len()).unwrap()
+    if let Some(s) = study.screening.as_mut() {
+        s.clips = Some(12);
+        if full == 0 {
+            // No run after the screening: only its lowest end counts.
+            s.keep_within = None;
+        }
+    }
+    adjust(&mut study);
+    let study = study.check().unwrap();
+    fit_sfpca_study(
+        set,
+        dims,
+        &SfpcaParams::default(),
+        &study,
+        &NoProgress,
+        set.len(),
+    )
+    .unwrap()
 }
 
 /// Every weight of `fit`, a continuation stopped at its subset stage in log steps, lies within
@@ -347,32 +382,36 @@ fn log_steps_stay_within_their_box_of_the_start() {
 /// shared subset's.
 #[test]
 fn subsets_per_start_and_two_hand_on_the_end_lowest_on_the_fit_clips() {
-    use motion_atlas::reduce::{ScreeningSubsets, SfpcaScreening};
     let Some(_) = common::shared_dir() else {
         return;
     };
     let set = primitive_set("bandai-reach.toml", "reach_rightHand");
     let dims = 3;
     let fit = |subsets: ScreeningSubsets, full: usize| {
-        small_continuation(&set, dims, full, |s| s.subsets = subsets)
+        small_continuation(&set, dims, full, |s| {
+            s.screening.as_mut().unwrap().subsets = subsets;
+        })
     };
     assert_eq!(
-        SfpcaScreening::continuation().subsets,
+        SfpcaStudy::continuation().screening.unwrap().subsets,
         ScreeningSubsets::PerStart,
-        "the default"
+        "the continuation's"
     );
     let per_start = fit(ScreeningSubsets::PerStart, 0);
     assert_within_the_log_box_of_its_start(&set, &per_start);
     let shared = fit(ScreeningSubsets::Shared, 0);
-    assert_ne!(per_start.weights(), shared.weights(), "other subsets");
     let two = fit(ScreeningSubsets::Two, 0);
     let objective = |r: &motion_atlas::reduce::Reduction| r.sfpca_report().unwrap().objective;
-    assert!(
-        objective(&two) <= objective(&shared),
-        "two subsets {} against the shared one's {}",
-        objective(&two),
-        objective(&shared)
-    );
+    // Two subsets for every start run every start on seed 0's subset (the shared one's runs)
+    // and on seed 1's (start 1's own): the end handed on is no higher than either's.
+    for (other, name) in [(&shared, "shared"), (&per_start, "per-start")] {
+        assert!(
+            objective(&two) <= objective(other),
+            "two subsets {} against the {name} subsets' {}",
+            objective(&two),
+            objective(other)
+        );
+    }
     let (a, again) = (
         fit(ScreeningSubsets::PerStart, 5),
         fit(ScreeningSubsets::PerStart, 5),
@@ -383,27 +422,31 @@ fn subsets_per_start_and_two_hand_on_the_end_lowest_on_the_fit_clips() {
     assert_report_is_the_model(&set, &FittedReduction::Linear(two), dims, "reach_rightHand");
 }
 
-/// Both close ends on ([`SfpcaScreening::both_ends_within`]): the run from the end lower at
+/// Both close ends on ([`Screening::keep_within`]): the run from the end lower at
 /// the handoff is the one-end fit's own, so with both ends on the fit is no higher than with
 /// the lowest only and costs the other end's run; the continuation's 5 % gate gives one of the
 /// two, and the report names the start of the end kept.
 #[test]
 fn both_close_ends_go_on_and_the_lower_optimum_is_kept() {
-    use motion_atlas::reduce::{CONTINUATION_BOTH_ENDS_WITHIN, SfpcaScreening};
+    use motion_atlas::reduce::CONTINUATION_BOTH_ENDS_WITHIN;
     let Some(_) = common::shared_dir() else {
         return;
     };
     let set = primitive_set("bandai-reach.toml", "reach_rightHand");
     let dims = 3;
-    let fit =
-        |within: Option<f64>| small_continuation(&set, dims, 5, |s| s.both_ends_within = within);
+    let fit = |within: Option<f64>| {
+        small_continuation(&set, dims, 5, |s| {
+            s.screening.as_mut().unwrap().keep_within = within;
+        })
+    };
     assert_eq!(
-        SfpcaScreening::continuation().both_ends_within,
+        SfpcaStudy::continuation().screening.unwrap().keep_within,
         Some(CONTINUATION_BOTH_ENDS_WITHIN),
-        "the default"
+        "the continuation's"
     );
     let report = |r: &motion_atlas::reduce::Reduction| r.sfpca_report().unwrap().clone();
-    let (one, both) = (fit(None), fit(Some(f64::INFINITY)));
+    // A fraction no end misses: both go on.
+    let (one, both) = (fit(None), fit(Some(1e12)));
     assert!(
         report(&both).objective <= report(&one).objective,
         "both ends {} against the lowest end's {}",

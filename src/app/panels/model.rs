@@ -5,7 +5,7 @@
 use crate::app::jobs::JobKind;
 use crate::app::state::Command;
 use crate::app::state::{AppState, Compare};
-use crate::reduce::Method;
+use crate::reduce::{Method, SfpcaStart};
 
 use super::methods::METHODS;
 use super::{curves, research};
@@ -59,19 +59,8 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, panel: &mut ModelPanel, out: &mut
     {
         out.push(Command::SetDims(dims));
     }
-    let mut both = state.models().sfpca_both_starts();
-    if state.models().method() == Method::Sfpca
-        && ui
-            .checkbox(&mut both, "SFPCA from both starts")
-            .on_hover_text(
-                "fit the eq. 7 weights by full runs from all-ones and from the normalization \
-                 weights on every clip and keep the lower optimum, instead of the default (a \
-                 continuation from 250 clips; on primitives of at most 250 clips, one run from \
-                 the better start): about twice the time of one run",
-            )
-            .changed()
-    {
-        out.push(Command::SetSfpcaBothStarts(both));
+    if state.models().method() == Method::Sfpca {
+        sfpca_start_choice(ui, state.models().sfpca_start(), out);
     }
     build_controls(ui, state, out);
     ui.separator();
@@ -182,4 +171,23 @@ fn view_controls(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     {
         out.push(Command::SetColorByError(by_error));
     }
+}
+
+/// The SFPCA start choice (`--sfpca-start`); each entry's hover text says what it costs.
+fn sfpca_start_choice(ui: &mut egui::Ui, current: SfpcaStart, out: &mut Vec<Command>) {
+    ui.horizontal(|ui| {
+        ui.label("SFPCA start").on_hover_text(
+            "where the eq. 7 weight fit starts; more starts land in a poor basin less often",
+        );
+        for start in [SfpcaStart::Default, SfpcaStart::Both, SfpcaStart::Oracle] {
+            if ui
+                .selectable_label(current == start, start.name())
+                .on_hover_text(start.cost())
+                .clicked()
+                && start != current
+            {
+                out.push(Command::SetSfpcaStart(start));
+            }
+        }
+    });
 }

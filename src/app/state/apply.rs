@@ -51,8 +51,8 @@ impl AppState {
                 self.models.choose_dims(d, clips);
                 self.update_sample();
             }
-            SetSfpcaBothStarts(on) => {
-                self.models.set_sfpca_both_starts(on);
+            SetSfpcaStart(start) => {
+                self.models.set_sfpca_start(start);
                 self.update_sample();
             }
             BuildModel => {

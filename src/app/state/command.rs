@@ -40,7 +40,7 @@ pub enum Command {
     // ---- models -------------------------------------------------------------------------
     SetMethod(Method),
     SetDims(usize),
-    SetSfpcaBothStarts(bool),
+    SetSfpcaStart(crate::reduce::SfpcaStart),
     BuildModel,
     ComputeCurves,
     SetCurvesGplvm(bool),
@@ -126,7 +126,7 @@ impl Command {
         use Command::*;
         match self {
             SelectPrimitive(_) | SelectClip { .. } | SelectClips(_) | CloseTake => true,
-            SetMethod(_) | SetDims(_) | SetSfpcaBothStarts(_) => true,
+            SetMethod(_) | SetDims(_) | SetSfpcaStart(_) => true,
             SetCompare(_) | SetColorByError(_) | SetShowSample(_) => true,
             SetComponent(_) | SetLatent(_) | RandomSample | ResetSample | SetFootLock(_) => true,
             ShowGallery { .. } | HideGallery | ShowWalk(_) | Pick(_) => true,

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use crate::analysis::{CurveParams, CurveSummary, kfold_splits, make_folds, summarize};
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::database::{PreparedDatabase, Primitive};
-use crate::reduce::{FunctionalSet, Method, MethodParams, ReductionParams};
+use crate::reduce::{FunctionalSet, Method, MethodParams, ReductionParams, SfpcaStart};
 use crate::stats::{ModelParams, MotionModel};
 
 /// What the model panel builds.
@@ -17,23 +17,19 @@ pub struct ModelKey {
     pub primitive: usize,
     pub method: Method,
     pub dims: usize,
-    /// SFPCA only: the weights fitted by full runs from both start points on every clip, the
-    /// lower optimum kept ([`crate::reduce::SfpcaParams::both_starts`]), instead of the default
-    /// continuation from 250 clips (at most 250 clips: one run from the better start); false
-    /// for the other methods.
-    pub sfpca_both_starts: bool,
+    /// SFPCA only: where the weight fit starts ([`crate::reduce::SfpcaParams::start`]); the
+    /// default for the other methods.
+    pub sfpca_start: SfpcaStart,
 }
 
 impl ModelKey {
     /// The build settings this key stands for.
     pub fn params(&self) -> ModelParams {
         let mut params = ModelParams::new(self.method, self.dims);
-        if self.sfpca_both_starts {
-            params.reduction.method = params
-                .reduction
-                .method
-                .with_sfpca(|s| *s = s.clone().with_both_starts());
-        }
+        params.reduction.method = params
+            .reduction
+            .method
+            .with_sfpca(|s| s.start = self.sfpca_start);
         params
     }
 }
@@ -67,7 +63,7 @@ pub struct ModelPart {
     dims: usize,
     /// The dims the user chose last (kept when a small primitive clamps `dims`).
     chosen_dims: usize,
-    sfpca_both_starts: bool,
+    sfpca_start: SfpcaStart,
     models: HashMap<ModelKey, Arc<MotionModel>>,
     insights: HashMap<ModelKey, ModelInsight>,
     job: Option<(ModelKey, Job<BuiltModel>)>,
@@ -86,7 +82,7 @@ impl Default for ModelPart {
             method: Method::Sfpca,
             dims: DEFAULT_DIMS,
             chosen_dims: DEFAULT_DIMS,
-            sfpca_both_starts: false,
+            sfpca_start: SfpcaStart::Default,
             models: HashMap::new(),
             insights: HashMap::new(),
             job: None,
@@ -107,8 +103,8 @@ impl ModelPart {
         self.dims
     }
 
-    pub fn sfpca_both_starts(&self) -> bool {
-        self.sfpca_both_starts
+    pub fn sfpca_start(&self) -> SfpcaStart {
+        self.sfpca_start
     }
 
     pub fn curves_max_dims(&self) -> usize {
@@ -125,7 +121,10 @@ impl ModelPart {
             primitive,
             method: self.method,
             dims: self.dims,
-            sfpca_both_starts: self.method == Method::Sfpca && self.sfpca_both_starts,
+            sfpca_start: match self.method {
+                Method::Sfpca => self.sfpca_start,
+                _ => SfpcaStart::Default,
+            },
         }
     }
 
@@ -208,8 +207,8 @@ impl ModelPart {
         };
     }
 
-    pub(super) fn set_sfpca_both_starts(&mut self, on: bool) {
-        self.sfpca_both_starts = on;
+    pub(super) fn set_sfpca_start(&mut self, start: SfpcaStart) {
+        self.sfpca_start = start;
     }
 
     pub(super) fn set_curves_max_dims(&mut self, dims: usize) {

@@ -1,15 +1,14 @@
 //! [`SfpcaReport`]: what an SFPCA fit did.
 
-use super::WeightSource;
-use super::sfpca_params::SfpcaSelection;
+use super::params::SfpcaSelection;
+use crate::reduce::WeightSource;
 
 /// What an SFPCA fit did.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SfpcaReport {
     pub dims: usize,
-    /// Eq. 7 objective at the start point of the kept run (the better of ones and
-    /// normalization weights, or with [`super::SfpcaParams::both_starts`] the start of the lower
-    /// optimum, or with a screening the start of the screened run that won), on the fit's clips.
+    /// Eq. 7 objective at the start point of the kept run (the start of the lowest optimum of
+    /// the fit's plan, [`super::SfpcaStudy`]), on the fit's clips.
     pub objective_initial: f64,
     /// Eq. 7 objective at the kept weights.
     pub objective: f64,
@@ -18,8 +17,8 @@ pub struct SfpcaReport {
     /// Objective evaluations.
     pub evaluations: usize,
     pub seconds: f64,
-    /// The start point: [`WeightSource::Ones`] or [`WeightSource::Normalization`] (or, with a
-    /// screening's random starts, [`WeightSource::Random`]).
+    /// The start point of the kept run: [`WeightSource::Ones`], [`WeightSource::Normalization`],
+    /// or one of a plan's other starts ([`WeightSource::Segment`], [`WeightSource::Random`]).
     pub start: WeightSource,
     /// The kept weights: [`WeightSource::Optimum`], or with [`SfpcaSelection::BestOf`] possibly
     /// a start point.

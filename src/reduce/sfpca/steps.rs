@@ -1,7 +1,8 @@
 //! The variables of the eq. 7 weight fit's L-BFGS-B runs ([`WeightSteps`]): the weights or
 //! their logarithms, one per feature dimension or shared per joint ([`WeightSharing`]).
 
-use super::sfpca_params::{LOG_STEP_BOX, WeightSharing, WeightSteps};
+use super::params::WeightSharing;
+use super::study::{LOG_STEP_BOX, WeightSteps};
 
 /// The optimizer's variables θ of one run ([`WeightSteps`]): the shared weights or their
 /// logarithms.

@@ -8,13 +8,13 @@ use glam::DVec3;
 use pulp::WithSimd;
 use rayon::prelude::*;
 
-use super::data::FunctionalSet;
-use super::error::ReduceError;
-use super::pca::coordinates;
-use super::spectrum::{
+use crate::motion::{LaneFrames, features};
+use crate::reduce::data::FunctionalSet;
+use crate::reduce::error::ReduceError;
+use crate::reduce::pca::coordinates;
+use crate::reduce::spectrum::{
     EigenvectorForm, Spectrum, gram_lower, numerical_rank, spectrum_from_column_gram, thin_spectrum,
 };
-use crate::motion::{LaneFrames, features};
 
 /// The eq. 7 objective on a fixed training set, with its analytic gradient.
 pub struct SfpcaObjective<'a> {
@@ -88,7 +88,7 @@ impl SfpcaObjective<'_> {
     /// of Z Zᵀ is written in that basis: the directions u_j (p ≤ j < r) through
     /// uⱼᵀ E u_i / (λ_i − λ_j), the null space of Z Zᵀ (when N > M) through the residual of
     /// E u_i off the range of U, divided by λ_i. No N × N matrix is formed, nor U when N > M
-    /// (its products go through Z and V, [`super::spectrum::LeftBasis`]): the cost per
+    /// (its products go through Z and V, [`crate::reduce::spectrum::LeftBasis`]): the cost per
     /// evaluation is O(M³) for the eigendecomposition of W (Āᵀ Ā) W (O(N² M) for that of
     /// Z Zᵀ when N ≤ M) and O(N M p) for the rest, linear in the clips.
     pub fn evaluate(

@@ -1,11 +1,11 @@
 //! The N × N form of the SFPCA gradient (eigenvectors of Z Zᵀ, all N of them), kept as the
-//! test oracle of the thin-SVD form in `sfpca.rs`: same objective, same gradient.
+//! test oracle of the thin-SVD form in `objective.rs`: same objective, same gradient.
 
 use faer::Mat;
 
-use super::error::ReduceError;
-use super::sfpca::SfpcaObjective;
-use super::spectrum::top_eigen;
+use super::objective::SfpcaObjective;
+use crate::reduce::error::ReduceError;
+use crate::reduce::spectrum::top_eigen;
 
 impl SfpcaObjective<'_> {
     pub(super) fn evaluate_dense(&self, w: &[f64]) -> Result<(f64, Vec<f64>), ReduceError> {
