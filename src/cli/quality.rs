@@ -21,7 +21,7 @@ pub struct QualityArgs {
     /// The feet as `LEFT,RIGHT` joint names (default: found by name).
     #[arg(long, value_delimiter = ',', num_args = 1, value_name = "L,R")]
     pub feet: Option<Vec<String>>,
-    /// Print JSON (keys in the README, "Motion quality").
+    /// Print JSON (keys in docs/cli.md and docs/method.md, "Motion quality").
     #[arg(long)]
     pub json: bool,
 }

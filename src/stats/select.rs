@@ -56,7 +56,7 @@ pub struct BicSearch {
     /// The k-means++ clusterings whose lowest inertia starts each candidate's first EM run
     /// (every later run starts from one; 0 counts as 1): 10, as [`Gmm::fit`]. 1 starts every
     /// run from one clustering, as scikit-learn's `GaussianMixture` does: a quarter less search
-    /// time on the paper-scale primitives, but not the default (the README's `--kmeans-starts`
+    /// time on the paper-scale primitives, but not the default (docs/method.md's `--kmeans-starts`
     /// figures: it picked another component count on one of three full models checked, 0.6
     /// nats per held-out clip lower on raise_rightHand).
     pub first_kmeans_starts: usize,
@@ -133,13 +133,13 @@ pub fn select_by_bic(
 /// the loose stop. Screened-only candidates keep the BIC of their loose runs.
 ///
 /// Why confirm neighbours: a screening run can rank the best count below the top three, and
-/// then the top three alone pick a worse mixture (the README's paper-scale figures, from
+/// then the top three alone pick a worse mixture (docs/method.md's paper-scale figures, from
 /// `motion-atlas bench bounded-fits … --mixture-only`).
 ///
 /// With `search.max_points` below the number of points, the candidates are fitted on a seeded
 /// random subset and scored on every point, and the winner is refined on all points. That is
 /// not the default, because on the paper-scale walk steps it supports far fewer components and
-/// loses held-out log-likelihood (README): a mixture of many components needs the points to
+/// loses held-out log-likelihood (docs/method.md): a mixture of many components needs the points to
 /// fit them.
 pub fn select_by_bic_with(
     data: &[f64],

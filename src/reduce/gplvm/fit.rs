@@ -24,7 +24,7 @@ pub struct GplvmParams {
     pub prior: bool,
     /// L-BFGS-B iterations (and objective evaluations) at most. The default is 1,500, half
     /// as many again as GPy's 1,000: at 1,000 some fits ended above GPy's objective, at 1,500
-    /// none did (the `bench gplvm --peer` figures are in the README).
+    /// none did (the `bench gplvm --peer` figures are in docs/method.md).
     pub max_iterations: usize,
     /// Seed of the inducing-input permutation and of k-means++.
     pub seed: u64,
