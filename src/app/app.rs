@@ -98,6 +98,14 @@ impl MotionAtlasApp {
                 if ui.checkbox(&mut follow, "follow root").changed() {
                     out.push(Command::SetFollowRoot(follow));
                 }
+                let mut shot = state.view().follow_shot;
+                if ui
+                    .checkbox(&mut shot, "follow walks and scenes")
+                    .on_hover_text("the camera follows a walk's or a scene's root while it plays")
+                    .changed()
+                {
+                    out.push(Command::SetFollowShot(shot));
+                }
                 let mut sample = state.view().show_sample;
                 if ui.checkbox(&mut sample, "show the sample").changed() {
                     out.push(Command::SetShowSample(sample));
@@ -222,6 +230,7 @@ impl MotionAtlasApp {
             _ => None,
         };
         let mut waypoints = state.walk().waypoints().to_vec();
+        let targets = state.walk().reach_targets();
         let mut options = state.view().draw;
         let r = self.viewport.ui(
             ui,
@@ -229,7 +238,9 @@ impl MotionAtlasApp {
                 scene: state.scene().shown(),
                 fraction,
                 follow_root: state.view().follow_root,
+                follow_shot: state.view().follow_shot && state.walk().shown().is_some(),
                 marker,
+                targets: &targets,
                 path: state.walk().path_mode().then_some(&mut waypoints),
                 options: &mut options,
             },
@@ -260,7 +271,9 @@ impl MotionAtlasApp {
             out.push(Command::Pick(pick));
         }
         if self.state.take_frame_request() {
-            self.viewport.frame_whole(self.state.scene().shown());
+            let targets = self.state.walk().reach_targets();
+            self.viewport
+                .frame_new_shot(self.state.scene().shown(), &targets);
         }
     }
 }

@@ -316,3 +316,151 @@ fn a_walk_with_warnings_keeps_the_panels_still_and_the_camera_frames_it() {
         assert!(rect.contains(at), "{p:?} at {at:?} is outside {rect:?}");
     }
 }
+
+/// A demo scene (a walk, a reach, a stand) solved and shown, framed tight on its first pose
+/// ("frame", F), as a newcomer would after a click.
+fn a_scene_framed_on_its_first_pose() -> Harness<'static, MotionAtlasApp> {
+    let mut h = demo_on_the_walk_tab();
+    h.step();
+    h.state_mut().state.apply(Command::SetWaypoints(vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(0.0, 0.0, 400.0),
+        glam::DVec3::new(300.0, 0.0, 400.0),
+    ]));
+    h.step();
+    h.get_by_label("+ Reach").click();
+    h.step();
+    h.step();
+    h.get_by_label("Synthesize scene").click();
+    step_until(&mut h, "the scene", |a| {
+        a.state.walk().result().is_some()
+            && a.state.walk().running().is_none()
+            && !a.state.scene().pending()
+    });
+    {
+        let playback = h.state_mut().state.playback_mut();
+        playback.playing = false;
+        playback.time = 0.0;
+    }
+    for _ in 0..3 {
+        h.step();
+    }
+    press_in_viewport(&mut h, egui::Modifiers::NONE);
+    h
+}
+
+/// Presses F over the viewport: "frame" (the current pose) with no modifier, "frame all" with
+/// shift.
+fn press_in_viewport(h: &mut Harness<'static, MotionAtlasApp>, modifiers: egui::Modifiers) {
+    let c = h.state().viewport.last_rect.unwrap().center();
+    h.event(egui::Event::PointerMoved(c));
+    h.event(egui::Event::ModifiersChanged(modifiers));
+    h.step();
+    h.event(egui::Event::Key {
+        key: egui::Key::F,
+        physical_key: None,
+        pressed: true,
+        repeat: false,
+        modifiers,
+    });
+    h.step();
+    h.event(egui::Event::ModifiersChanged(egui::Modifiers::NONE));
+    for _ in 0..3 {
+        h.step();
+    }
+}
+
+/// The frames (every `every`-th) at which the scene's root projects outside the viewport,
+/// stepping the paused playhead through the scene.
+fn frames_with_the_root_outside(
+    h: &mut Harness<'static, MotionAtlasApp>,
+    every: usize,
+) -> Vec<usize> {
+    let walk = h.state().state.walk().result().cloned().unwrap();
+    let frames = walk.take.num_frames();
+    assert_eq!(
+        h.state().state.playback().frames,
+        frames,
+        "the playhead runs over the scene"
+    );
+    let mut outside = Vec::new();
+    for f in (0..frames).step_by(every) {
+        h.state_mut().state.playback_mut().time = f as f64;
+        h.step();
+        let viewport = &h.state().viewport;
+        let rect = viewport.last_rect.unwrap();
+        let root = walk.take.root_translation[f];
+        if !viewport.screen_of(root).is_some_and(|p| rect.contains(p)) {
+            outside.push(f);
+        }
+    }
+    outside
+}
+
+/// While a scene plays the camera follows its root (View ▸ follow walks and scenes, on by
+/// default): the root stays inside the viewport on every frame, from a view framed tight on
+/// the first pose. Without following it leaves that view.
+#[test]
+fn a_playing_scene_keeps_its_root_in_the_viewport() {
+    let mut h = a_scene_framed_on_its_first_pose();
+    assert!(h.state().state.view().follow_shot, "on by default");
+    let outside = frames_with_the_root_outside(&mut h, 1);
+    assert!(
+        outside.is_empty(),
+        "the root left the view at frames {outside:?}"
+    );
+    // The same from the same tight view with the following switched off.
+    h.state_mut().state.apply(Command::SetFollowShot(false));
+    h.state_mut().state.playback_mut().time = 0.0;
+    h.step();
+    press_in_viewport(&mut h, egui::Modifiers::NONE);
+    let outside = frames_with_the_root_outside(&mut h, 10);
+    assert!(
+        !outside.is_empty(),
+        "a fixed tight view should lose the walking root"
+    );
+}
+
+/// "frame all" frames the whole scene: every waypoint and every reach target projects inside
+/// the viewport, from a view framed tight on the first pose; following waits until the user
+/// frames the pose again.
+#[test]
+fn frame_all_shows_every_waypoint_and_target() {
+    let mut h = a_scene_framed_on_its_first_pose();
+    let inside = |h: &Harness<'static, MotionAtlasApp>| {
+        let (viewport, state) = (&h.state().viewport, &h.state().state);
+        let rect = viewport.last_rect.unwrap();
+        let floor = state.scene().shown().floor;
+        let waypoints = state
+            .walk()
+            .waypoints()
+            .iter()
+            .map(|w| glam::DVec3::new(w.x, floor, w.z));
+        let points: Vec<glam::DVec3> = waypoints.chain(state.walk().reach_targets()).collect();
+        assert_eq!(points.len(), 4, "three waypoints and a target");
+        points
+            .iter()
+            .filter(|p| viewport.screen_of(**p).is_some_and(|s| rect.contains(s)))
+            .count()
+    };
+    assert!(
+        inside(&h) < 4,
+        "the tight view does not show the whole scene"
+    );
+    h.get_by_label("frame all").click();
+    for _ in 0..5 {
+        h.step();
+    }
+    assert_eq!(inside(&h), 4, "frame all shows every waypoint and target");
+    // Shift+F does the same from the tight view.
+    press_in_viewport(&mut h, egui::Modifiers::NONE);
+    assert!(inside(&h) < 4, "F frames the pose again");
+    press_in_viewport(&mut h, egui::Modifiers::SHIFT);
+    assert_eq!(inside(&h), 4, "shift+F shows every waypoint and target");
+    // Playing on does not pull the camera back to the root.
+    h.state_mut().state.playback_mut().time = 100.0;
+    for _ in 0..20 {
+        h.step();
+    }
+    assert_eq!(inside(&h), 4, "the whole scene stays framed");
+}

@@ -78,6 +78,7 @@ impl AppState {
             SetColorByError(on) => self.view.color_by_error = on,
             SetShowSample(on) => self.view.show_sample = on,
             SetFollowRoot(on) => self.view.follow_root = on,
+            SetFollowShot(on) => self.view.follow_shot = on,
             SetShowLog(on) => self.view.show_log = on,
             SetDrawOptions(o) => self.view.draw = o,
             SetComponent(c) => {

@@ -53,6 +53,7 @@ pub enum Command {
     SetColorByError(bool),
     SetShowSample(bool),
     SetFollowRoot(bool),
+    SetFollowShot(bool),
     SetShowLog(bool),
     /// The viewport's toolbar: shaded or wireframe, trails, onion skin, in place, contacts
     /// (drawn from the scene each frame; nothing to rebuild).
@@ -143,7 +144,8 @@ impl Command {
                 false
             }
             SetCurvesMaxDims(_) => false,
-            ComputeLatent | SetFollowRoot(_) | SetShowLog(_) | SetDrawOptions(_) => false,
+            ComputeLatent | SetFollowRoot(_) | SetFollowShot(_) | SetShowLog(_)
+            | SetDrawOptions(_) => false,
             SetSeed(_) | SetSampleCount(_) | PlayFromStart => false,
             SetConstraint(_) | SetTarget(_) | Synthesize | SynthesizeWalk => false,
             SetExportDir(_) | ExportSampleInto(_) | ExportSampleTo(_) | ExportRandom(_) => false,

@@ -52,6 +52,9 @@ pub struct ViewSettings {
     pub compare: Compare,
     pub color_by_error: bool,
     pub follow_root: bool,
+    /// The camera follows the root of a walk or scene while it is shown, whatever
+    /// `follow_root` says (on by default: a walk leaves any fixed view within a few steps).
+    pub follow_shot: bool,
     pub show_sample: bool,
     pub show_log: bool,
     /// How the skeletons are drawn (shaded or wireframe, trails, onion skin, in place).
@@ -66,6 +69,7 @@ impl Default for ViewSettings {
             compare: Compare::Overlay,
             color_by_error: true,
             follow_root: false,
+            follow_shot: true,
             show_sample: true,
             show_log: true,
             draw: DrawOptions::default(),

@@ -105,6 +105,17 @@ impl WalkPart {
             .filter(|i| matches!(self.after.get(*i), Some(AfterWalk::Reach { .. })))
     }
 
+    /// Every reach's target, in scene order.
+    pub fn reach_targets(&self) -> Vec<DVec3> {
+        self.after
+            .iter()
+            .filter_map(|a| match a {
+                AfterWalk::Reach { target } => Some(*target),
+                AfterWalk::Stand { .. } => None,
+            })
+            .collect()
+    }
+
     /// The selected reach's target (the viewport's marker on the Scene tab).
     pub fn reach_target(&self) -> Option<DVec3> {
         match self.after.get(self.selected_reach()?) {

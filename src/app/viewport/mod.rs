@@ -45,6 +45,24 @@ pub struct Viewport {
     last_view_proj: Option<(glam::DMat4, DVec3)>,
     /// The floor height of the last frame.
     last_floor: f64,
+    /// The user took the camera (a pan, or "frame all"): a walk or scene is no longer
+    /// followed until F, a reset or the next new walk.
+    shot_follow_paused: bool,
+    /// The camera is catching up with a walk's root that neared the edge of the view.
+    shot_catching_up: bool,
+}
+
+/// Where a followed walk's root starts pulling the camera: its larger normalized screen
+/// coordinate (0 the centre, 1 the edge) beyond this.
+const CATCH_UP_FROM: f64 = 0.7;
+/// Where the camera stops catching up: the root back within this of the centre.
+const CAUGHT_UP_AT: f64 = 0.15;
+
+/// How far from the centre `p` projects: the larger of |x| and |y| in normalized device
+/// coordinates, `None` behind the camera.
+fn root_offset(view_proj: glam::DMat4, p: DVec3) -> Option<f64> {
+    let c = view_proj * p.extend(1.0);
+    (c.w > 1e-9).then(|| (c.x / c.w).abs().max((c.y / c.w).abs()))
 }
 
 /// What the user did in the viewport this frame.
@@ -72,7 +90,14 @@ const PICK_PIXELS: f32 = 12.0;
 pub struct ViewportInput<'a> {
     pub scene: &'a Scene,
     pub fraction: f64,
+    /// The camera follows the first actor's root (smoothed): View ▸ follow root.
     pub follow_root: bool,
+    /// The same while a walk or scene is shown (View ▸ follow walks and scenes), unless the
+    /// user took the camera.
+    pub follow_shot: bool,
+    /// Points beside the actors and the path that "frame all" includes (a scene's reach
+    /// targets).
+    pub targets: &'a [DVec3],
     /// A constraint target, drawn as a cross; ctrl-click or ctrl-drag moves it.
     pub marker: Option<DVec3>,
     /// Path mode: the waypoints to edit.
@@ -91,6 +116,8 @@ impl Viewport {
             marker_dragging: false,
             last_view_proj: None,
             last_floor: 0.0,
+            shot_follow_paused: false,
+            shot_catching_up: false,
         }
     }
 
@@ -117,13 +144,20 @@ impl Viewport {
     }
 
     /// Camera presets, framing and display toggles, drawn above the viewport.
-    fn toolbar(&mut self, ui: &mut egui::Ui, scene: &Scene, fraction: f64, o: &mut DrawOptions) {
+    fn toolbar(
+        &mut self,
+        ui: &mut egui::Ui,
+        scene: &Scene,
+        fraction: f64,
+        targets: &[DVec3],
+        o: &mut DrawOptions,
+    ) {
         let frame = egui::Frame::new()
             .fill(ui.visuals().panel_fill)
             .inner_margin(egui::Margin::symmetric(6, 3));
         frame.show(ui, |ui| {
             ui.set_width(ui.available_width());
-            ui.horizontal_wrapped(|ui| self.toolbar_row(ui, scene, fraction, o));
+            ui.horizontal_wrapped(|ui| self.toolbar_row(ui, scene, fraction, targets, o));
         });
     }
 
@@ -132,6 +166,7 @@ impl Viewport {
         ui: &mut egui::Ui,
         scene: &Scene,
         fraction: f64,
+        targets: &[DVec3],
         o: &mut DrawOptions,
     ) {
         {
@@ -141,6 +176,15 @@ impl Viewport {
                 .clicked()
             {
                 self.frame_all(scene, fraction, o.in_place);
+                self.shot_follow_paused = false;
+            }
+            if ui
+                .button("frame all")
+                .on_hover_text("frame the whole clip, walk or scene: every frame, the path and the targets (shift+F)")
+                .clicked()
+            {
+                self.frame_whole(scene, targets);
+                self.shot_follow_paused = true;
             }
             for (preset, name) in [
                 (CameraPreset::Front, "front"),
@@ -163,8 +207,19 @@ impl Viewport {
     }
 
     /// Points the camera at everything the scene shows over its whole time: every actor at
-    /// every frame and the path (a new walk, which leaves the view of its first pose).
-    pub fn frame_whole(&mut self, scene: &Scene) {
+    /// every frame, the path and `targets` (a new walk, which leaves the view of its first
+    /// pose; "frame all", shift+F).
+    pub fn frame_whole(&mut self, scene: &Scene, targets: &[DVec3]) {
+        self.frame_box_of(scene, targets);
+    }
+
+    /// [`Self::frame_whole`] for a new walk or scene, which is then followed as it plays.
+    pub fn frame_new_shot(&mut self, scene: &Scene, targets: &[DVec3]) {
+        self.frame_box_of(scene, targets);
+        self.shot_follow_paused = false;
+    }
+
+    fn frame_box_of(&mut self, scene: &Scene, targets: &[DVec3]) {
         let (Some(sk), Some(camera)) = (&scene.skeleton, &mut self.camera) else {
             return;
         };
@@ -173,7 +228,8 @@ impl Viewport {
             .actors
             .iter()
             .flat_map(|a| a.positions.iter().map(move |p| *p + a.offset))
-            .chain(scene.path.iter().map(|p| scene.on_floor(*p)));
+            .chain(scene.path.iter().map(|p| scene.on_floor(*p)))
+            .chain(targets.iter().copied());
         for p in points {
             lo = lo.min(p);
             hi = hi.max(p);
@@ -220,6 +276,8 @@ impl Viewport {
             scene,
             fraction,
             follow_root,
+            follow_shot,
+            targets,
             marker,
             path,
             options,
@@ -227,7 +285,7 @@ impl Viewport {
         ui.painter()
             .rect_filled(ui.max_rect(), 0.0, ui.visuals().panel_fill);
         if scene.skeleton.is_some() {
-            self.toolbar(ui, scene, fraction, options);
+            self.toolbar(ui, scene, fraction, targets, options);
         }
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), Sense::click_and_drag());
         self.last_rect = Some(rect);
@@ -277,6 +335,7 @@ impl Viewport {
         {
             let d = response.drag_delta();
             camera.pan(d.x as f64, d.y as f64, rect.height() as f64);
+            self.shot_follow_paused = true;
         }
         if response.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
@@ -287,22 +346,47 @@ impl Viewport {
         if response.double_clicked() {
             *camera = OrbitCamera::framing(sk.height.max(1e-6), up);
             camera.target += up * scene.floor;
+            self.shot_follow_paused = false;
         }
-        if follow_root && let Some(a) = scene.actors.first() {
+        let shot = follow_shot && !self.shot_follow_paused;
+        if (follow_root || shot)
+            && let Some(a) = scene.actors.first()
+        {
             let mut pose = Vec::new();
             a.shown_pose_at(fraction, sk.num_joints(), up, options.in_place, &mut pose);
             let r = pose[0];
-            let height = camera.target.dot(up);
-            let goal = sk.up.on_ground(r) + up * height;
-            let dt = ui.input(|i| i.stable_dt).min(0.1) as f64;
-            camera.follow(goal, dt);
-            if camera.target.distance(goal) > 1e-3 * sk.height {
-                ui.ctx().request_repaint();
+            let aspect = (rect.width() / rect.height().max(1.0)) as f64;
+            // Following the root: always centred (View ▸ follow root), or for a walk or scene
+            // only once the root nears the edge, until it is near the centre again, so that a
+            // view that shows the whole shot stays still.
+            let offset = root_offset(camera.view_projection(aspect), r);
+            self.shot_catching_up = match (self.shot_catching_up, offset) {
+                (_, None) => true,
+                (false, Some(o)) => o > CATCH_UP_FROM,
+                (true, Some(o)) => o > CAUGHT_UP_AT,
+            };
+            if follow_root || self.shot_catching_up {
+                let height = camera.target.dot(up);
+                let goal = sk.up.on_ground(r) + up * height;
+                let dt = ui.input(|i| i.stable_dt).min(0.1) as f64;
+                camera.follow(goal, dt);
+                if camera.target.distance(goal) > 1e-3 * sk.height {
+                    ui.ctx().request_repaint();
+                }
             }
         }
         let keys_to_us = response.hovered() || response.has_focus();
         if keys_to_us && ui.input(|i| i.key_pressed(egui::Key::F) && i.modifiers.is_none()) {
             self.frame_all(scene, fraction, options.in_place);
+            self.shot_follow_paused = false;
+        }
+        if keys_to_us
+            && ui.input(|i| {
+                i.key_pressed(egui::Key::F) && i.modifiers.matches_exact(egui::Modifiers::SHIFT)
+            })
+        {
+            self.frame_whole(scene, targets);
+            self.shot_follow_paused = true;
         }
         let camera = self.camera.as_mut().expect("set above");
         let grid = grid_spacing(sk);
