@@ -316,3 +316,94 @@ fn a_planted_pop_is_marked_on_the_timeline_and_a_click_goes_to_it() {
     assert!(!pb.playing);
     let _ = h.get_by_label_contains("1 pop (marked on the timeline)");
 }
+
+/// A rule change keeps the selection in its skeleton group: the primitive of the same name
+/// there, else the group's first, never the first group's first primitive.
+#[test]
+fn a_rule_change_keeps_the_selection_in_its_group() {
+    let toml = demo_toml();
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("two-groups");
+    std::fs::create_dir_all(root.join("a-walks")).unwrap();
+    std::fs::create_dir_all(root.join("b-walks")).unwrap();
+    // Two skeletons that walk: the demo's, and the same with its root joint renamed.
+    for f in motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains("walk"))
+        .take(3)
+    {
+        let name = f.file_name().unwrap();
+        std::fs::copy(&f, root.join("a-walks").join(name)).unwrap();
+        let text = std::fs::read_to_string(&f).unwrap();
+        std::fs::write(
+            root.join("b-walks").join(name),
+            text.replace("Hips", "RootBone"),
+        )
+        .unwrap();
+    }
+    let mut h = harness(DataSource::Files(vec![root.clone()]));
+    step_until(&mut h, "the folder", |a| {
+        a.state.data().loading().is_none() && a.state.data().folder().is_some()
+    });
+    let group_of = |h: &Harness<'static, MotionAtlasApp>| {
+        let data = h.state().state.data();
+        let folder = data.folder().unwrap();
+        let g = folder.primitive_groups[data.primitive_index()];
+        folder.scan.groups[g].name.clone()
+    };
+    let folder = h.state().state.data().folder().cloned().unwrap();
+    assert_eq!(
+        folder.scan.groups.len(),
+        2,
+        "{:?}",
+        h.state().state.log().messages
+    );
+    // Select a primitive of the group that does not come first.
+    let second = folder
+        .primitive_groups
+        .iter()
+        .position(|&g| g != folder.primitive_groups[0])
+        .expect("a primitive of the other group");
+    h.state_mut().state.apply(Command::SelectPrimitive(second));
+    h.step();
+    let before = group_of(&h);
+    h.state_mut()
+        .state
+        .apply(Command::SetRule(motion_atlas::database::Rule::Steps));
+    h.step();
+    step_until(&mut h, "the steps", |a| {
+        a.state.data().loading().is_none()
+            && a.state.data().db().is_some_and(|d| d.primitives.len() > 2)
+    });
+    h.step();
+    assert_eq!(group_of(&h), before, "the selection stayed in its group");
+    // Cut again (the same rule, rebuilt) with another step primitive of that group selected:
+    // it stays selected, though walk primitives of the same name are in both groups.
+    let folder = h.state().state.data().folder().cloned().unwrap();
+    let group = folder
+        .scan
+        .groups
+        .iter()
+        .position(|g| g.name == before)
+        .unwrap();
+    let current = h.state().state.data().primitive_index();
+    let other = folder
+        .group_primitives(group)
+        .into_iter()
+        .find(|&i| i != current)
+        .expect("a second step primitive");
+    h.state_mut().state.apply(Command::SelectPrimitive(other));
+    h.step();
+    let chosen = h.state().state.data().current().unwrap().name.clone();
+    h.state_mut()
+        .state
+        .apply(Command::SetRule(motion_atlas::database::Rule::Steps));
+    h.step();
+    step_until(&mut h, "the steps again", |a| {
+        a.state.data().loading().is_none()
+            && a.state.data().db().is_some_and(|d| d.primitives.len() > 2)
+    });
+    h.step();
+    assert_eq!(group_of(&h), before);
+    assert_eq!(h.state().state.data().current().unwrap().name, chosen);
+}

@@ -269,16 +269,27 @@ impl DataPart {
             Err(e) => return Some((name, seconds, Err(e))),
         };
         let keep = self.current().map(|p| p.name.clone());
+        let keep_group = self.current_group_name();
         self.config = Some(loaded.config);
         self.folder = loaded.folder.map(Arc::new);
         self.floors = loaded.floors;
         let db = Arc::new(loaded.db);
-        let index = keep
-            .and_then(|n| db.primitives.iter().position(|p| p.name == n))
-            .unwrap_or(0);
+        let index = kept_primitive(
+            &db,
+            self.folder.as_deref(),
+            keep.as_deref(),
+            keep_group.as_deref(),
+        );
         self.db = Some(db);
         self.primitive = usize::MAX;
         Some((name, seconds, Ok(index)))
+    }
+
+    /// The skeleton group of the selected primitive, by name (opened files and folders).
+    fn current_group_name(&self) -> Option<String> {
+        let folder = self.folder.as_ref()?;
+        let group = *folder.primitive_groups.get(self.primitive)?;
+        Some(folder.scan.groups.get(group)?.name.clone())
     }
 
     /// Replaces the data by prepared data (a model opened on its own: one primitive).
@@ -365,4 +376,34 @@ impl DataPart {
             }),
         ))
     }
+}
+
+/// The primitive to select after new data arrived (a rule changed, say): the one of the same
+/// name in the same skeleton group, else that group's first, else the first of that name,
+/// else the first.
+fn kept_primitive(
+    db: &PreparedDatabase,
+    folder: Option<&FolderReport>,
+    name: Option<&str>,
+    group: Option<&str>,
+) -> usize {
+    let in_group: Vec<usize> = match (folder, group) {
+        (Some(f), Some(g)) => f
+            .scan
+            .groups
+            .iter()
+            .position(|x| x.name == g)
+            .map(|g| f.group_primitives(g))
+            .unwrap_or_default(),
+        _ => Vec::new(),
+    };
+    let named =
+        |i: &usize| name.is_some_and(|n| db.primitives.get(*i).is_some_and(|p| p.name == n));
+    in_group
+        .iter()
+        .copied()
+        .find(named)
+        .or_else(|| in_group.first().copied())
+        .or_else(|| (0..db.primitives.len()).find(named))
+        .unwrap_or(0)
 }
