@@ -378,7 +378,7 @@ fn a_rule_change_keeps_the_selection_in_its_group() {
     h.step();
     assert_eq!(group_of(&h), before, "the selection stayed in its group");
     // Cut again (the same rule, rebuilt) with another step primitive of that group selected:
-    // it stays selected, though walk primitives of the same name are in both groups.
+    // it stays selected, though it is not its group's first.
     let folder = h.state().state.data().folder().cloned().unwrap();
     let group = folder
         .scan
@@ -406,4 +406,39 @@ fn a_rule_change_keeps_the_selection_in_its_group() {
     h.step();
     assert_eq!(group_of(&h), before);
     assert_eq!(h.state().state.data().current().unwrap().name, chosen);
+    // A walk uses that group's forward steps and stand only (the Scene tab names them).
+    let data = h.state().state.data();
+    let folder = data.folder().unwrap();
+    let group = folder
+        .scan
+        .groups
+        .iter()
+        .position(|g| g.name == before)
+        .unwrap();
+    let used = data.walk_primitives();
+    let names: Vec<&str> = used
+        .iter()
+        .map(|&i| data.db().unwrap().primitives[i].name.as_str())
+        .collect();
+    assert!(
+        used.iter().all(|&i| folder.primitive_groups[i] == group),
+        "{names:?}"
+    );
+    let prefix = folder.scan.prefix(group);
+    for stem in ["walk_leftStance", "walk_rightStance"] {
+        assert!(
+            names.contains(&format!("{prefix}{stem}").as_str()),
+            "{names:?}"
+        );
+    }
+    assert!(
+        names.iter().all(|n| {
+            let n = n.strip_prefix(&prefix).unwrap();
+            n.starts_with("walk_")
+                || n.starts_with("walkStart_")
+                || n.starts_with("walkEnd_")
+                || n == "stand"
+        }),
+        "{names:?}"
+    );
 }

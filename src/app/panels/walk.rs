@@ -13,8 +13,9 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
         return;
     };
     let names: Vec<&str> = state
-        .step_primitives()
+        .walk_primitives()
         .into_iter()
+        .filter(|&i| db.primitives[i].steps.is_some())
         .map(|i| db.primitives[i].name.as_str())
         .collect();
     if names.is_empty() {

@@ -474,9 +474,9 @@ impl AppState {
         let db = self.data.db().cloned().ok_or("no database loaded")?;
         let base = self.model_key();
         let reach = self.reach_model();
-        // The step primitives, `stand` and the reach primitive, each with its cached model.
-        let mut primitives = self.data.step_primitives();
-        primitives.extend(db.primitives.iter().position(|p| p.name == "stand"));
+        // The walk's step primitives and `stand`, and the reach primitive, each with its
+        // cached model.
+        let mut primitives = self.data.walk_primitives();
         primitives.extend(reach.as_ref().map(|r| r.primitive));
         // A primitive of one clip (a scarce start or end step) cannot make a model.
         primitives.retain(|&i| db.primitives[i].num_clips() >= 2);

@@ -181,6 +181,45 @@ impl DataPart {
         })
     }
 
+    /// The primitives a walk or scene uses: with opened files and folders, the forward steps
+    /// (cycle, start and end, both sides) and `stand` of the selected primitive's skeleton
+    /// group; with a database description, every step primitive and `stand`. Ascending.
+    pub fn walk_primitives(&self) -> Vec<usize> {
+        let Some(db) = self.db.as_ref() else {
+            return Vec::new();
+        };
+        let is_stand = |name: &str| name == "stand";
+        let mut out: Vec<usize> = match (self.folder.as_ref(), self.current_group()) {
+            (Some(folder), Some(group)) => {
+                let prefix = folder.scan.prefix(group);
+                folder
+                    .group_primitives(group)
+                    .into_iter()
+                    .filter(|&i| {
+                        let name = db.primitives[i].name.strip_prefix(&prefix).unwrap_or("");
+                        let forward = ["walk_", "walkStart_", "walkEnd_"]
+                            .iter()
+                            .any(|stem| name.starts_with(stem));
+                        (forward && db.primitives[i].steps.is_some()) || is_stand(name)
+                    })
+                    .collect()
+            }
+            _ => (0..db.primitives.len())
+                .filter(|&i| db.primitives[i].steps.is_some() || is_stand(&db.primitives[i].name))
+                .collect(),
+        };
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    /// The skeleton group of the selected primitive (opened files and folders).
+    fn current_group(&self) -> Option<usize> {
+        let folder = self.folder.as_ref()?;
+        let group = *folder.primitive_groups.get(self.primitive)?;
+        (group < folder.scan.groups.len()).then_some(group)
+    }
+
     /// Clips of the current primitive that match the filter.
     pub fn filtered_clips(&self) -> Vec<usize> {
         let Some(p) = self.current() else {
@@ -287,9 +326,8 @@ impl DataPart {
 
     /// The skeleton group of the selected primitive, by name (opened files and folders).
     fn current_group_name(&self) -> Option<String> {
-        let folder = self.folder.as_ref()?;
-        let group = *folder.primitive_groups.get(self.primitive)?;
-        Some(folder.scan.groups.get(group)?.name.clone())
+        let group = self.current_group()?;
+        Some(self.folder.as_ref()?.scan.groups[group].name.clone())
     }
 
     /// Replaces the data by prepared data (a model opened on its own: one primitive).

@@ -163,6 +163,11 @@ impl AppState {
         self.data.step_primitives()
     }
 
+    /// The primitives a walk or scene uses ([`DataPart::walk_primitives`]).
+    pub fn walk_primitives(&self) -> Vec<usize> {
+        self.data.walk_primitives()
+    }
+
     /// The clips a gallery shows (clip indices), for clip and cluster galleries.
     pub fn gallery_clips(&self, gallery: Gallery) -> Vec<usize> {
         let Some(p) = self.current_primitive() else {
