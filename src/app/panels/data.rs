@@ -98,7 +98,9 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     if let Some(job) = data.loading() {
         ui.horizontal(|ui| {
             ui.spinner();
-            ui.label(format!("{}: {}", job.name, job.progress.stage()));
+            // Truncated: a long stage (a file's name) must not widen the resizable panel and
+            // push the viewport.
+            ui.add(egui::Label::new(format!("{}: {}", job.name, job.progress.stage())).truncate());
         });
         ui.add(egui::ProgressBar::new(job.progress.fraction()).show_percentage());
     }
