@@ -189,15 +189,6 @@ impl Bvh {
         }
     }
 
-    /// Indices of the ROOT and JOINT nodes (End Sites excluded), in file order.
-    pub fn joint_indices(&self) -> impl Iterator<Item = usize> + '_ {
-        self.nodes
-            .iter()
-            .enumerate()
-            .filter(|(_, n)| n.kind != NodeKind::EndSite)
-            .map(|(i, _)| i)
-    }
-
     /// Serializes to BVH text (see [`write_bvh`]).
     pub fn to_bvh_string(&self) -> String {
         let mut out = Vec::new();

@@ -1,5 +1,5 @@
-//! The temporal model: a PCA of the time warps kept by the alignment (METHOD.md, "Time
-//! alignment"), in a representation that guarantees monotonic time.
+//! The temporal model: a PCA of the time warps kept by the alignment (docs/method.md, "Motion
+//! databases"), in a representation that guarantees monotonic time.
 //!
 //! A warp `w` maps canonical frame `i` (0..T) to source time `w_i` (frames from the clip's
 //! start). It is stored as `[w_0, log(w_1 − w_0), …, log(w_{T−1} − w_{T−2})]`, with each

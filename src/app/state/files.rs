@@ -106,10 +106,6 @@ impl FilesPart {
         &self.recent
     }
 
-    pub fn dialog_open(&self) -> bool {
-        self.dialog.is_some()
-    }
-
     /// The animator's character, when one is loaded.
     pub fn character(&self) -> Option<&LoadedCharacter> {
         self.character.as_ref()

@@ -47,8 +47,8 @@ pub struct FrameCount {
 }
 
 /// The whole explorer state: its parts. Each part is read through its accessor; it changes
-/// only through [`AppState::apply`] (and the playback bar and view settings, which are plain
-/// settings their panels edit in place).
+/// only through [`AppState::apply`] (and the playhead, which the playback bar moves in place
+/// through [`AppState::playback_mut`]).
 pub struct AppState {
     /// Every background job, started and listed in one place.
     jobs: JobRegistry,
@@ -107,10 +107,6 @@ impl AppState {
     /// The playback bar changes its own part (play, pause, scrub, speed).
     pub fn playback_mut(&mut self) -> &mut Playback {
         &mut self.playback
-    }
-    /// The view settings are plain settings their panels edit in place.
-    pub fn view_mut(&mut self) -> &mut ViewSettings {
-        &mut self.view
     }
 }
 

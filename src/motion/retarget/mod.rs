@@ -97,19 +97,6 @@ impl Character {
         }
         Ok(character)
     }
-
-    /// The character standing in its rest pose for `frames` frames (a still take).
-    pub fn rest_take(&self, frames: usize, frame_time: f64) -> Take {
-        Take {
-            skeleton: self.skeleton.clone(),
-            frame_time,
-            root_translation: vec![DVec3::ZERO; frames],
-            rotations: (0..frames)
-                .flat_map(|_| self.rest.iter().copied())
-                .collect(),
-            varying: Vec::new(),
-        }
-    }
 }
 
 /// Why a character file cannot be used.
