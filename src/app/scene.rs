@@ -272,6 +272,20 @@ pub const ACTOR_COLORS: [Color32; 8] = [
     Color32::from_rgb(230, 130, 200),
 ];
 
+/// The one colour of each reduction method: its curves and bars in the plots, its
+/// reconstruction in the viewport's compare row. None is the original clip's blue
+/// ([`ACTOR_COLORS`]`[0]`), which the compare row shows beside them.
+pub fn method_color(method: crate::reduce::Method) -> Color32 {
+    use crate::reduce::Method;
+    match method {
+        Method::Fpca => Color32::from_rgb(110, 220, 120),
+        Method::Nfpca => Color32::from_rgb(190, 140, 255),
+        Method::Sfpca => Color32::from_rgb(255, 160, 60),
+        Method::Pca => Color32::from_rgb(200, 200, 200),
+        Method::Gplvm => Color32::from_rgb(90, 220, 220),
+    }
+}
+
 /// Blue (0) → green → red (`max`) for an error value.
 pub fn error_color(e: f64, max: f64) -> Color32 {
     let t = if max > 0.0 {
@@ -287,4 +301,30 @@ pub fn error_color(e: f64, max: f64) -> Color32 {
         (0.1 + 0.9 * s, 0.9 - 0.7 * s, 0.2)
     };
     Color32::from_rgb((r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reduce::Method;
+
+    /// One colour per method, each unlike the others and unlike the original clip's beside
+    /// them in the compare row.
+    #[test]
+    fn method_colours_are_distinct_and_not_the_original_s() {
+        let methods = [
+            Method::Fpca,
+            Method::Nfpca,
+            Method::Sfpca,
+            Method::Pca,
+            Method::Gplvm,
+        ];
+        let colours: Vec<Color32> = methods.iter().map(|&m| method_color(m)).collect();
+        for (i, a) in colours.iter().enumerate() {
+            assert_ne!(*a, ACTOR_COLORS[0], "{:?}", methods[i]);
+            for b in &colours[i + 1..] {
+                assert_ne!(a, b);
+            }
+        }
+    }
 }

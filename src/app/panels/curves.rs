@@ -8,7 +8,8 @@ use crate::app::jobs::JobKind;
 use crate::app::state::Command;
 use crate::app::state::{AppState, CURVE_FOLDS};
 
-use super::methods::{CURVE_METHODS, METHOD_COLORS};
+use super::methods::CURVE_METHODS;
+use crate::app::scene::method_color;
 
 pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
     let index = state.data().primitive_index();
@@ -72,7 +73,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
             .height(height)
             .x_axis_label("dims")
             .show(ui, |plot| {
-                for (method, color) in CURVE_METHODS.iter().zip(METHOD_COLORS) {
+                for (method, color) in CURVE_METHODS.iter().map(|m| (m, method_color(*m))) {
                     for split in [Split::Train, Split::Test] {
                         let mine: Vec<(f64, MeanSd)> = rows
                             .iter()
@@ -112,7 +113,7 @@ pub fn ui(ui: &mut egui::Ui, state: &AppState, out: &mut Vec<Command>) {
 /// row above the plots so that no curve is hidden under it.
 fn legend(ui: &mut egui::Ui, rows: &[CurveSummary]) {
     ui.horizontal_wrapped(|ui| {
-        for (method, color) in CURVE_METHODS.iter().zip(METHOD_COLORS) {
+        for (method, color) in CURVE_METHODS.iter().map(|m| (m, method_color(*m))) {
             if !rows.iter().any(|r| r.method == *method) {
                 continue;
             }

@@ -7,7 +7,8 @@ use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points};
 use crate::app::state::AppState;
 use crate::reduce::{Method, WeightSource};
 
-use super::methods::{METHOD_COLORS, METHODS};
+use super::methods::METHODS;
+use crate::app::scene::method_color;
 
 /// `log10(w / geometric mean of w)`: PCA of `W Y` does not change when every weight is scaled
 /// alike, so only these ratios matter.
@@ -71,13 +72,13 @@ pub fn weights(ui: &mut egui::Ui, state: &AppState) {
         (
             format!("{} ({})", model.reduction.label(), source.name()),
             relative_log_weights(w),
-            METHOD_COLORS[2],
+            method_color(Method::Sfpca),
             -0.2,
         ),
         (
             "normalization".to_string(),
             relative_log_weights(&insight.normalization_weights),
-            METHOD_COLORS[1],
+            method_color(Method::Nfpca),
             0.2,
         ),
     ];
@@ -181,8 +182,7 @@ pub fn explained_variance(ui: &mut egui::Ui, state: &AppState) {
         .y_axis_label("explained variance (%)")
         .show(ui, |plot| {
             for (method, ratios) in &insight.explained {
-                let color =
-                    METHOD_COLORS[Method::ALL.iter().position(|m| m == method).unwrap_or(0)];
+                let color = method_color(*method);
                 let pts: Vec<[f64; 2]> = ratios
                     .iter()
                     .enumerate()

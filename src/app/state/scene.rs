@@ -8,10 +8,10 @@ use std::sync::{Arc, Condvar, Mutex};
 use glam::DVec3;
 
 use super::{AppState, Compare, Gallery, GallerySource, TakeView};
-use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Scene};
+use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Scene, method_color};
 use crate::database::{PreparedDatabase, Primitive};
 use crate::motion::retarget::{Character, RetargetParams, retarget};
-use crate::reduce::{FunctionalSet, Method};
+use crate::reduce::FunctionalSet;
 use crate::stats::{MotionModel, SampledClip, Walk};
 
 /// Everything a scene is built from: a snapshot of the state.
@@ -243,17 +243,6 @@ impl ScenePart {
         self.poll();
     }
 }
-/// The colour of each method in the compare row (the original keeps the clip's hue).
-fn method_color(method: Method) -> egui::Color32 {
-    match method {
-        Method::Pca => egui::Color32::from_rgb(200, 200, 200),
-        Method::Fpca => egui::Color32::from_rgb(110, 220, 120),
-        Method::Nfpca => egui::Color32::from_rgb(190, 140, 255),
-        Method::Sfpca => egui::Color32::from_rgb(255, 160, 60),
-        Method::Gplvm => egui::Color32::from_rgb(90, 220, 220),
-    }
-}
-
 /// Clip `i` reconstructed by `model`, with its per-joint errors against the clip's spline
 /// fit (the curves the model was built on), from [`crate::analysis::clip_reconstruction`].
 fn reconstruction(
