@@ -9,7 +9,7 @@
 
 #[allow(clippy::module_inception)]
 mod app;
-pub mod bench;
+pub(crate) mod bench;
 pub mod dialogs;
 pub mod jobs;
 pub mod log;

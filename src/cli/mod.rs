@@ -2,14 +2,6 @@
 //! what the CLI does can be scripted and tested.
 
 mod bench;
-mod bench_bounded;
-mod bench_database;
-mod bench_model;
-mod bench_retarget;
-mod bench_robustness;
-mod bench_scene;
-mod bench_sfpca;
-mod bench_walk;
 mod database;
 mod evaluate;
 mod evaluate_npz;
@@ -19,7 +11,6 @@ mod info;
 mod latent;
 mod model;
 mod npz;
-mod paper_scale;
 mod positions;
 mod quality;
 mod reduction_args;

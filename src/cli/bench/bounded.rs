@@ -7,8 +7,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use super::CliResult;
 use crate::analysis::{reconstruction_errors, train_test_split};
+use crate::cli::CliResult;
 use crate::progress::NoProgress;
 use crate::reduce::{FittedReduction, FunctionalSet, SfpcaParams, WEIGHT_FIT_CLIPS, fit_sfpca_on};
 use crate::stats::{BicSearch, GmmParams, default_component_range, select_by_bic_with};
@@ -41,13 +41,13 @@ pub fn bench_bounded_fits(
     rows: &BoundedRows,
 ) -> CliResult {
     let (test_fraction, seed) = (rows.test_fraction, rows.seed);
-    super::bench_model::check_kmeans_starts(&rows.kmeans_starts)?;
+    super::model::check_kmeans_starts(&rows.kmeans_starts)?;
     if let Some(bad) = rows.factr.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
         return Err(
             format!("--factr {bad}: expected positive finite values, e.g. 1e7,1e10").into(),
         );
     }
-    let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
+    let (db, _) = crate::cli::database::prepare(db, &crate::cli::database::CacheArgs::default())?;
     let p = db.primitive(primitive)?;
     let (train, test) = train_test_split(p.num_clips(), test_fraction, seed);
     if test.is_empty() || train.len() < dims + 2 {

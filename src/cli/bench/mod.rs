@@ -1,9 +1,19 @@
 //! `motion-atlas bench …`: every benchmark's arguments and their dispatch; the benchmarks
-//! themselves live in the `bench_*` files beside this one.
+//! themselves live in the files of this folder, one per hot path.
+
+mod bounded;
+mod database;
+mod model;
+mod paper_scale;
+mod retarget;
+mod robustness;
+mod scene;
+mod sfpca;
+mod walk;
 
 use std::path::PathBuf;
 
-use super::CliResult;
+use crate::cli::CliResult;
 
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
@@ -38,7 +48,7 @@ pub enum BenchWhat {
         #[arg(long, default_value = "walk_leftStance")]
         primitive: String,
         #[arg(long, default_value = "5,10")]
-        dims: super::DimsList,
+        dims: crate::cli::DimsList,
         #[arg(long, default_value_t = 20)]
         repeat: usize,
         /// Cost growth instead of fits: one objective + gradient evaluation on sets of these
@@ -133,7 +143,7 @@ pub enum BenchWhat {
         mocap: PathBuf,
         /// How the SFPCA models' weight fits start, as `build`'s `--sfpca-start`.
         #[command(flatten)]
-        sfpca_start: super::sfpca_start::SfpcaStartArgs,
+        sfpca_start: crate::cli::sfpca_start::SfpcaStartArgs,
     },
     /// A 10 m walk with a 90° turn on SFPCA stance-step models: time per step and per walk on
     /// one core, foot skating captured / unlocked / locked, waypoint errors.
@@ -166,7 +176,7 @@ pub enum BenchWhat {
         #[arg(long, default_value = "walk_leftStance")]
         primitive: String,
         #[arg(long, default_value = "2,5,10")]
-        dims: super::DimsList,
+        dims: crate::cli::DimsList,
         /// L-BFGS-B evaluations at most (the default fit's 1500; GPy's peer: 1000).
         #[arg(long, default_value_t = 1500)]
         max_iterations: usize,
@@ -180,7 +190,7 @@ pub enum BenchWhat {
         #[arg(long, requires = "peer", default_value_t = 1000)]
         peer_max_iterations: usize,
         /// Where both fits start: `standardized` (GPy's own start, the default) or `raw`.
-        #[arg(long, default_value = "standardized", value_parser = super::model::parse_gplvm_init)]
+        #[arg(long, default_value = "standardized", value_parser = crate::cli::model::parse_gplvm_init)]
         init: crate::reduce::gplvm::GplvmInit,
     },
     /// The bounded fits of large primitives, against fitting on every training clip: SFPCA
@@ -231,7 +241,7 @@ pub enum BenchWhat {
         seeds: Vec<u64>,
         /// Latent dims, e.g. `5,10,20` or `1..4`.
         #[arg(long, default_value = "20")]
-        dims: super::DimsList,
+        dims: crate::cli::DimsList,
         #[arg(long, default_value_t = 0.2)]
         test_fraction: f64,
         /// The fits (comma-separated).
@@ -241,10 +251,10 @@ pub enum BenchWhat {
             value_delimiter = ',',
             default_value = "single,default,oracle"
         )]
-        fits: Vec<super::bench_robustness::Fit>,
+        fits: Vec<robustness::Fit>,
         /// The plan of the `study` fit.
         #[command(flatten)]
-        study: super::bench_robustness::StudyArgs,
+        study: robustness::StudyArgs,
     },
     /// Retargeting a take onto other rigs (ms per take and µs per frame, with and without
     /// the foot pins) and writing the result as BVH and as `.glb` (ms per file).
@@ -281,24 +291,22 @@ pub enum BenchWhat {
 
 pub fn run(args: &BenchArgs) -> CliResult {
     match &args.what {
-        BenchWhat::Parse { dir, repeat } => super::bench_database::bench_parse(dir, *repeat),
-        BenchWhat::BuildDb { db, repeat } => super::bench_database::bench_build_db(db, *repeat),
+        BenchWhat::Parse { dir, repeat } => database::bench_parse(dir, *repeat),
+        BenchWhat::BuildDb { db, repeat } => database::bench_build_db(db, *repeat),
         BenchWhat::Sfpca {
             db,
             primitive,
             dims,
             repeat,
             clips,
-        } if !clips.is_empty() => {
-            super::bench_sfpca::bench_sfpca_growth(db, primitive, &dims.0, clips, *repeat)
-        }
+        } if !clips.is_empty() => sfpca::bench_sfpca_growth(db, primitive, &dims.0, clips, *repeat),
         BenchWhat::Sfpca {
             db,
             primitive,
             dims,
             repeat,
             ..
-        } => super::bench_sfpca::bench_sfpca(db, primitive, &dims.0, *repeat),
+        } => sfpca::bench_sfpca(db, primitive, &dims.0, *repeat),
         BenchWhat::SfpcaRobustness {
             db,
             primitives,
@@ -307,17 +315,15 @@ pub fn run(args: &BenchArgs) -> CliResult {
             test_fraction,
             fits,
             study,
-        } => super::bench_robustness::bench_sfpca_robustness(
-            &super::bench_robustness::RobustnessBench {
-                db,
-                primitives,
-                seeds,
-                dims: &dims.0,
-                test_fraction: *test_fraction,
-                fits,
-                study: study.study()?,
-            },
-        ),
+        } => robustness::bench_sfpca_robustness(&robustness::RobustnessBench {
+            db,
+            primitives,
+            seeds,
+            dims: &dims.0,
+            test_fraction: *test_fraction,
+            fits,
+            study: study.study()?,
+        }),
         BenchWhat::BoundedFits {
             db,
             primitive,
@@ -329,11 +335,11 @@ pub fn run(args: &BenchArgs) -> CliResult {
             weight_clips,
             factr,
             kmeans_starts,
-        } => super::bench_bounded::bench_bounded_fits(
+        } => bounded::bench_bounded_fits(
             db,
             primitive,
             *dims,
-            &super::bench_bounded::BoundedRows {
+            &bounded::BoundedRows {
                 test_fraction: *test_fraction,
                 seed: *seed,
                 mixture_only: *mixture_only,
@@ -351,7 +357,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             peer,
             peer_max_iterations,
             init,
-        } => super::gplvm::bench_gplvm(&super::gplvm::GplvmBench {
+        } => crate::cli::gplvm::bench_gplvm(&crate::cli::gplvm::GplvmBench {
             db,
             primitive,
             dims: &dims.0,
@@ -364,38 +370,34 @@ pub fn run(args: &BenchArgs) -> CliResult {
             models,
             dims,
             repeat,
-        } => super::bench_walk::bench_walk(db, models.as_deref(), *dims, *repeat),
+        } => walk::bench_walk(db, models.as_deref(), *dims, *repeat),
         BenchWhat::Retarget {
             take,
             characters,
             repeat,
-        } => super::bench_retarget::bench_retarget(take, characters, *repeat),
-        BenchWhat::Scene { source, repeat } => {
-            super::bench_scene::bench_scene(source.as_deref(), *repeat)
-        }
+        } => retarget::bench_retarget(take, characters, *repeat),
+        BenchWhat::Scene { source, repeat } => scene::bench_scene(source.as_deref(), *repeat),
         BenchWhat::Sample {
             db,
             primitive,
             dims,
             n,
             kmeans_starts,
-        } => super::bench_model::bench_sample(db, primitive, *dims, *n, kmeans_starts),
+        } => model::bench_sample(db, primitive, *dims, *n, kmeans_starts),
         BenchWhat::Tsne {
             points,
             dims,
             perplexity,
             iterations,
             npy,
-        } => {
-            super::bench_model::bench_tsne(*points, *dims, *perplexity, *iterations, npy.as_deref())
-        }
+        } => model::bench_tsne(*points, *dims, *perplexity, *iterations, npy.as_deref()),
         BenchWhat::Mixture {
             points,
             dims,
             components,
             iterations,
             search,
-        } => super::bench_model::bench_mixture(*points, *dims, *components, *iterations, *search),
+        } => model::bench_mixture(*points, *dims, *components, *iterations, *search),
         #[cfg(not(feature = "gui"))]
         BenchWhat::Gui { .. } => {
             Err("bench gui needs the `gui` feature (a build with default features)".into())
@@ -492,13 +494,13 @@ pub fn run(args: &BenchArgs) -> CliResult {
             out,
             mocap,
             sfpca_start,
-        } => super::paper_scale::bench_paper_scale(*frames, out, mocap, sfpca_start),
+        } => paper_scale::bench_paper_scale(*frames, out, mocap, sfpca_start),
         BenchWhat::Synthesis {
             db,
             primitive,
             joint,
             dims,
             count,
-        } => super::bench_model::bench_synthesis(db, primitive, joint, *dims, *count),
+        } => model::bench_synthesis(db, primitive, joint, *dims, *count),
     }
 }

@@ -6,9 +6,9 @@ use std::time::Instant;
 
 use rand::SeedableRng as _;
 
-use super::CliResult;
-use super::database::{CacheArgs, prepare};
 use crate::analysis::train_test_split;
+use crate::cli::CliResult;
+use crate::cli::database::{CacheArgs, prepare};
 use crate::progress::NoProgress;
 use crate::reduce::{FunctionalSet, Method};
 use crate::stats::{

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 
-use super::CliResult;
+use crate::cli::CliResult;
 use crate::database::{DatabaseConfig, build_database};
 use crate::motion::features;
 use crate::progress::NoProgress;
@@ -21,7 +21,7 @@ use crate::stats::{
 /// demo by default).
 fn models(source: Option<&Path>) -> Result<Vec<MotionModel>, Box<dyn std::error::Error>> {
     if let Some(dir) = source.filter(|p| p.is_dir()) {
-        return Ok(super::walk::load_models(dir)?
+        return Ok(crate::cli::walk::load_models(dir)?
             .into_iter()
             .map(|(_, m)| m)
             .collect());

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use super::CliResult;
 use crate::bvh::Bvh;
+use crate::cli::CliResult;
 use crate::motion::{Pose, Take};
 
 pub(super) fn bench_parse(dir: &std::path::Path, repeat: usize) -> CliResult {

@@ -5,10 +5,10 @@ use std::time::Instant;
 
 use rand::SeedableRng as _;
 
-use super::CliResult;
 use crate::analysis::{
     CapturedSteps, FootSkate, SkateParams, captured_steps, foot_skate, joint_tracks,
 };
+use crate::cli::CliResult;
 use crate::motion::{Side, Take, find_foot};
 use crate::progress::NoProgress;
 use crate::reduce::Method;
@@ -107,12 +107,13 @@ fn figures(s: &FootSkate, cm: f64) -> String {
 
 pub fn bench_walk(db: &Path, models_dir: Option<&Path>, dims: usize, repeat: usize) -> CliResult {
     let models: Vec<MotionModel> = match models_dir {
-        Some(dir) => super::walk::load_models(dir)?
+        Some(dir) => crate::cli::walk::load_models(dir)?
             .into_iter()
             .map(|(_, m)| m)
             .collect(),
         None => {
-            let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
+            let (db, _) =
+                crate::cli::database::prepare(db, &crate::cli::database::CacheArgs::default())?;
             let started = Instant::now();
             let primitives: Vec<&crate::database::Primitive> = db.primitives.iter().collect();
             let progress: Vec<&dyn crate::progress::Progress> = primitives

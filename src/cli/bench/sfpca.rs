@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use super::CliResult;
+use crate::cli::CliResult;
 
 /// The fastest of `repeat` SFPCA evaluations at `w`, in seconds.
 fn best_time(
@@ -31,7 +31,7 @@ pub(super) fn bench_sfpca_growth(
     repeat: usize,
 ) -> CliResult {
     use crate::reduce::{FunctionalSet, sfpca_objective};
-    let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
+    let (db, _) = crate::cli::database::prepare(db, &crate::cli::database::CacheArgs::default())?;
     let p = db.primitive(primitive)?;
     let base = FunctionalSet::from_primitive(p, None);
     println!(
@@ -83,7 +83,7 @@ pub(super) fn bench_sfpca(
 ) -> CliResult {
     use crate::progress::NoProgress;
     use crate::reduce::{FunctionalSet, Method, ReductionParams, sfpca_objective};
-    let (db, _) = super::database::prepare(db, &super::database::CacheArgs::default())?;
+    let (db, _) = crate::cli::database::prepare(db, &crate::cli::database::CacheArgs::default())?;
     let p = db.primitive(primitive)?;
     let set = FunctionalSet::from_primitive(p, None);
     println!(

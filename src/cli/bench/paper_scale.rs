@@ -13,9 +13,9 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::CliResult;
-use super::sfpca_start::SfpcaStartArgs;
 use crate::bvh::Bvh;
+use crate::cli::CliResult;
+use crate::cli::sfpca_start::SfpcaStartArgs;
 use crate::database::{DatabaseConfig, NoProgress, PreparedDatabase, build_database};
 use crate::reduce::{FunctionalSet, Method, sfpca_objective};
 use crate::stats::{ModelParams, MotionModel};

@@ -7,8 +7,8 @@
 use std::path::Path;
 use std::time::Instant;
 
-use super::CliResult;
 use crate::analysis::{reconstruction_errors, train_test_split};
+use crate::cli::CliResult;
 use crate::progress::NoProgress;
 use crate::reduce::{
     CheckedStudy, FittedReduction, FunctionalSet, ReduceError, Reduction, Screening,
@@ -207,7 +207,8 @@ pub fn bench_sfpca_robustness(bench: &RobustnessBench) -> CliResult {
     let mut chosen = bench.fits.to_vec();
     chosen.sort_unstable();
     chosen.dedup();
-    let (db, _) = super::database::prepare(bench.db, &super::database::CacheArgs::default())?;
+    let (db, _) =
+        crate::cli::database::prepare(bench.db, &crate::cli::database::CacheArgs::default())?;
     let names: Vec<String> = if bench.primitives.is_empty() {
         db.primitives.iter().map(|p| p.name.clone()).collect()
     } else {

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::CliResult;
+use crate::cli::CliResult;
 use crate::export::{GlbOptions, bvh_bytes, glb_bytes};
 use crate::motion::retarget::{RetargetParams, retarget};
 
@@ -20,7 +20,7 @@ fn time(repeat: usize, mut f: impl FnMut()) -> (f64, f64) {
 }
 
 pub fn bench_retarget(take: &Path, characters: &[PathBuf], repeat: usize) -> CliResult {
-    let source = super::export::read_take(take)?;
+    let source = crate::cli::export::read_take(take)?;
     let n = source.num_frames();
     println!(
         "{}: {n} frames, {} joints; {repeat} runs each (best / mean)",
@@ -28,7 +28,7 @@ pub fn bench_retarget(take: &Path, characters: &[PathBuf], repeat: usize) -> Cli
         source.skeleton.num_joints()
     );
     for path in characters {
-        let character = super::export::read_character(path, &Default::default())?;
+        let character = crate::cli::export::read_character(path, &Default::default())?;
         let params = RetargetParams::default();
         let unpinned = RetargetParams {
             foot_lock: false,
