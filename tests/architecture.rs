@@ -527,7 +527,25 @@ struct Crate {
 }
 
 fn read_crate() -> Crate {
-    let files = load();
+    crate_of(load())
+}
+
+/// A crate of in-memory files (`(path under src/, text)`), read as [`load`] reads `src/`: the
+/// fixtures of the checks' own tests.
+fn fixture(sources: &[(&str, &str)]) -> Crate {
+    let files = sources
+        .iter()
+        .map(|(rel, text)| SourceFile {
+            rel: format!("src/{rel}"),
+            module: module_path(Path::new(rel)),
+            lines: text.lines().map(String::from).collect(),
+            code: blank_test_items(&blank_comments_and_strings(text)),
+        })
+        .collect();
+    crate_of(files)
+}
+
+fn crate_of(files: Vec<SourceFile>) -> Crate {
     let by_module: BTreeMap<Vec<String>, usize> = files
         .iter()
         .enumerate()
@@ -597,36 +615,92 @@ fn is_ancestor(a: &SourceFile, b: &SourceFile) -> bool {
     a.rel.ends_with("mod.rs") && b.module.len() > a.module.len() && b.module.starts_with(&a.module)
 }
 
-/// Pairs of files that use each other, with a line of each.
+/// Groups of files that use each other, directly or through others (the strongly connected
+/// components of the file graph with more than one file, found by Tarjan's algorithm), each
+/// with a line of every use inside it. A parent `mod.rs` and its child files are not an edge.
 fn file_cycles(c: &Crate) -> Vec<String> {
+    let n = c.files.len();
     let mut edges: BTreeMap<(usize, usize), usize> = BTreeMap::new();
     for (i, targets) in c.resolved.iter().enumerate() {
         for (r, t) in c.refs[i].iter().zip(targets) {
             if let Some(t) = *t
                 && t != i
+                && !is_ancestor(&c.files[i], &c.files[t])
+                && !is_ancestor(&c.files[t], &c.files[i])
             {
                 edges.entry((i, t)).or_insert(r.line);
             }
         }
     }
-    let mut seen = BTreeSet::new();
+    let mut out: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for &(a, b) in edges.keys() {
+        out[a].push(b);
+    }
+    let components = strongly_connected(&out);
     let mut bad = Vec::new();
-    for (&(a, b), &line) in &edges {
-        let (fa, fb) = (&c.files[a], &c.files[b]);
-        if is_ancestor(fa, fb) || is_ancestor(fb, fa) || !seen.insert((a.min(b), a.max(b))) {
-            continue;
+    for component in components.into_iter().filter(|c| c.len() > 1) {
+        let inside: BTreeSet<usize> = component.iter().copied().collect();
+        let names: Vec<&str> = component.iter().map(|&f| c.files[f].rel.as_str()).collect();
+        let mut text = names.join(" → ");
+        for (&(a, b), &line) in &edges {
+            if inside.contains(&a) && inside.contains(&b) {
+                text.push_str(&format!("\n    {}", c.cite(a, line)));
+            }
         }
-        if let Some(&back) = edges.get(&(b, a)) {
-            bad.push(format!(
-                "{} ↔ {}\n    {}\n    {}",
-                fa.rel,
-                fb.rel,
-                c.cite(a, line),
-                c.cite(b, back)
-            ));
-        }
+        bad.push(text);
     }
     bad
+}
+
+/// The strongly connected components of a graph given by its out-edges (Tarjan, iterative).
+fn strongly_connected(out: &[Vec<usize>]) -> Vec<Vec<usize>> {
+    let n = out.len();
+    let (mut index, mut low) = (vec![usize::MAX; n], vec![0; n]);
+    let (mut on_stack, mut stack) = (vec![false; n], Vec::new());
+    let mut next = 0;
+    let mut components = Vec::new();
+    for root in 0..n {
+        if index[root] != usize::MAX {
+            continue;
+        }
+        // (node, the next out-edge to look at)
+        let mut work = vec![(root, 0)];
+        while let Some(&mut (v, ref mut edge)) = work.last_mut() {
+            if *edge == 0 && index[v] == usize::MAX {
+                index[v] = next;
+                low[v] = next;
+                next += 1;
+                stack.push(v);
+                on_stack[v] = true;
+            }
+            if let Some(&w) = out[v].get(*edge) {
+                *edge += 1;
+                if index[w] == usize::MAX {
+                    work.push((w, 0));
+                } else if on_stack[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+                continue;
+            }
+            work.pop();
+            if let Some(&(parent, _)) = work.last() {
+                low[parent] = low[parent].min(low[v]);
+            }
+            if low[v] == index[v] {
+                let mut component = Vec::new();
+                while let Some(w) = stack.pop() {
+                    on_stack[w] = false;
+                    component.push(w);
+                    if w == v {
+                        break;
+                    }
+                }
+                component.sort_unstable();
+                components.push(component);
+            }
+        }
+    }
+    components
 }
 
 #[test]
@@ -656,14 +730,47 @@ fn no_module_uses_one_above_it() {
 }
 
 #[test]
-fn no_two_files_use_each_other() {
+fn no_files_use_each_other_directly_or_through_others() {
     let c = read_crate();
     let bad = file_cycles(&c);
     assert!(
         bad.is_empty(),
-        "files that use each other:\n{}",
+        "files that use each other (directly or through others):\n{}",
         bad.join("\n")
     );
+}
+
+/// The checks flag what they are for: an upward import (the format using the statistics),
+/// and a cycle of three files, while a chain of the same files and a parent's use of its
+/// child pass.
+#[test]
+fn the_checks_flag_an_upward_import_and_a_cycle_of_three_files() {
+    let upward = fixture(&[
+        ("bvh/mod.rs", "use crate::stats::Gmm;\npub struct Bvh;\n"),
+        ("stats/mod.rs", "pub struct Gmm;\n"),
+    ]);
+    let bad = upward_imports(&upward);
+    assert_eq!(bad.len(), 1, "{bad:?}");
+    assert!(bad[0].contains("src/bvh/mod.rs:1") && bad[0].contains("bvh may not use stats"));
+    let downward = fixture(&[
+        ("bvh/mod.rs", "pub struct Bvh;\n"),
+        ("stats/mod.rs", "use crate::bvh::Bvh;\n"),
+    ]);
+    assert!(upward_imports(&downward).is_empty());
+    let three = |last: &str| {
+        fixture(&[
+            ("stats/mod.rs", "mod a;\nmod b;\nmod c;\n"),
+            ("stats/a.rs", "use crate::stats::b::B;\npub struct A;\n"),
+            ("stats/b.rs", "use crate::stats::c::C;\npub struct B;\n"),
+            ("stats/c.rs", &format!("{last}pub struct C;\n")),
+        ])
+    };
+    let cycle = file_cycles(&three("use crate::stats::a::A;\n"));
+    assert_eq!(cycle.len(), 1, "{cycle:?}");
+    for file in ["src/stats/a.rs", "src/stats/b.rs", "src/stats/c.rs"] {
+        assert!(cycle[0].contains(file), "{cycle:?}");
+    }
+    assert!(file_cycles(&three("")).is_empty(), "a chain is no cycle");
 }
 
 /// The reader itself: what it must see and what it must skip.
