@@ -95,7 +95,7 @@ impl Progress for BarProgress {
 pub fn prepare(
     db: &std::path::Path,
     cache: &CacheArgs,
-) -> Result<(PreparedDatabase, CacheOutcome), Box<dyn std::error::Error>> {
+) -> anyhow::Result<(PreparedDatabase, CacheOutcome)> {
     let config = DatabaseConfig::from_path(db)?;
     let dir = (!cache.no_cache).then(|| cache.cache_dir.clone().unwrap_or_else(default_cache_dir));
     let progress = BarProgress::new();
@@ -109,11 +109,10 @@ pub fn build_db(args: &BuildDbArgs) -> CliResult {
         return build_folder_db(args);
     }
     if args.rule.is_some() {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "{}: --rule applies to folders; a database description sets `rule` per primitive",
             args.db.display()
-        )
-        .into());
+        ));
     }
     let started = Instant::now();
     let (db, outcome) = prepare(&args.db, &args.cache)?;
@@ -270,7 +269,7 @@ fn print_primitives(db: &PreparedDatabase) {
 pub fn export_npz(args: &ExportNpzArgs) -> CliResult {
     let (db, _) = prepare(&args.db, &args.cache)?;
     let p = db.primitive(&args.primitive)?;
-    write_npz(p, &args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    write_npz(p, &args.out).map_err(|e| anyhow::anyhow!("{}: {e}", args.out.display()))?;
     println!(
         "wrote {}: {} clips × {} frames × {} dims, {} joints",
         args.out.display(),

@@ -55,11 +55,11 @@ pub struct EvaluateArgs {
 type IndexSplit = (Vec<usize>, Vec<usize>);
 
 /// The index pairs of a single split or of k folds, checked against `n` clips.
-fn splits(args: &EvaluateArgs, n: usize) -> Result<Vec<IndexSplit>, String> {
+fn splits(args: &EvaluateArgs, n: usize) -> anyhow::Result<Vec<IndexSplit>> {
     match (args.folds, args.test_fraction) {
         (Some(k), _) => {
             if k < 2 || k > n {
-                return Err(format!(
+                return Err(anyhow::anyhow!(
                     "--folds must be between 2 and the {n} clips, got {k}"
                 ));
             }
@@ -68,7 +68,9 @@ fn splits(args: &EvaluateArgs, n: usize) -> Result<Vec<IndexSplit>, String> {
         (None, fraction) => {
             let f = fraction.unwrap_or(DEFAULT_TEST_FRACTION);
             if !(0.0..1.0).contains(&f) {
-                return Err(format!("--test-fraction must be in [0, 1), got {f}"));
+                return Err(anyhow::anyhow!(
+                    "--test-fraction must be in [0, 1), got {f}"
+                ));
             }
             Ok(vec![train_test_split(n, f, args.seed)])
         }
@@ -77,9 +79,9 @@ fn splits(args: &EvaluateArgs, n: usize) -> Result<Vec<IndexSplit>, String> {
 
 pub fn run(args: &EvaluateArgs) -> CliResult {
     if args.folds.is_some() && args.test_fraction.is_some() {
-        return Err(
-            "--folds and --test-fraction exclude each other (k folds hold out 1/k each)".into(),
-        );
+        return Err(anyhow::Error::msg(
+            "--folds and --test-fraction exclude each other (k folds hold out 1/k each)",
+        ));
     }
     let (db, _) = prepare(&args.db, &args.cache)?;
     let primitive = db.primitive(&args.primitive)?;
@@ -109,7 +111,7 @@ pub fn run(args: &EvaluateArgs) -> CliResult {
             seconds: false,
         };
         crate::fsio::write_atomic(out, curves_csv(&rows, columns).as_bytes())
-            .map_err(|e| format!("{}: {e}", out.display()))?;
+            .map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
         println!("wrote {}", out.display());
     }
     if let Some(out) = &args.plot {

@@ -57,26 +57,25 @@ pub fn run(args: &EvaluateNpzArgs) -> CliResult {
         };
     }
     let path = &args.npz;
-    let mut npz =
-        npyz::npz::NpzArchive::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut npz = npyz::npz::NpzArchive::open(path)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let (shape, frames) =
-        read_f64(&mut npz, "frames").map_err(|e| format!("{}: {e}", path.display()))?;
+        read_f64(&mut npz, "frames").map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let (_, offsets) =
-        read_f64(&mut npz, "offsets").map_err(|e| format!("{}: {e}", path.display()))?;
+        read_f64(&mut npz, "offsets").map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let parents: Vec<i64> = npz
         .by_name("parents")?
-        .ok_or_else(|| format!("{}: no array `parents`", path.display()))?
+        .ok_or_else(|| anyhow::anyhow!("{}: no array `parents`", path.display()))?
         .into_vec::<i64>()?;
     if shape.len() != 3
         || shape[2] as usize != 3 + 4 * parents.len()
         || offsets.len() != 3 * parents.len()
     {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "{}: frames must be (N, T, 3 + 4 J) with J = {} joints; got {shape:?}",
             path.display(),
             parents.len()
-        )
-        .into());
+        ));
     }
     let (n, t) = (shape[0] as usize, shape[1] as usize);
     let joints = parents
@@ -142,7 +141,7 @@ pub fn run(args: &EvaluateNpzArgs) -> CliResult {
     }
     match &args.csv {
         Some(out) => crate::fsio::write_atomic(out, csv.as_bytes())
-            .map_err(|e| format!("{}: {e}", out.display()))?,
+            .map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?,
         None if !args.json => print!("{csv}"),
         None => {}
     }

@@ -22,9 +22,9 @@ pub struct OutputArgs {
 
 impl OutputArgs {
     /// Checks the options before any work is done.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> anyhow::Result<()> {
         match self.fps {
-            Some(f) if !(f.is_finite() && f > 0.0) => Err(format!(
+            Some(f) if !(f.is_finite() && f > 0.0) => Err(anyhow::anyhow!(
                 "--fps {f}: expected a positive number of frames per second"
             )),
             _ => Ok(()),
@@ -45,7 +45,7 @@ pub struct CharacterOption {
 
 impl CharacterOption {
     /// The character, read once.
-    pub fn load(&self) -> Result<Option<Character>, String> {
+    pub fn load(&self) -> anyhow::Result<Option<Character>> {
         self.character
             .as_ref()
             .map(|p| read_character(p, &self.read))
@@ -54,21 +54,23 @@ impl CharacterOption {
 }
 
 /// Retargets `take` onto `character` (when given).
-pub fn on_character(take: Take, character: Option<&Character>) -> Result<Take, String> {
+pub fn on_character(take: Take, character: Option<&Character>) -> anyhow::Result<Take> {
     match character {
         Some(c) => retarget(&take, c, &RetargetParams::default())
             .map(|r| r.take)
-            .map_err(|e| format!("retargeting onto the character: {e}")),
+            .map_err(|e| anyhow::anyhow!("retargeting onto the character: {e}")),
         None => Ok(take),
     }
 }
 
 /// Resamples (with `--fps`) and writes a take in the format of `path`'s extension; returns
 /// the take as written.
-pub fn write_output(take: &Take, path: &Path, args: &OutputArgs) -> Result<Take, String> {
+pub fn write_output(take: &Take, path: &Path, args: &OutputArgs) -> anyhow::Result<Take> {
     args.check()?;
     let take = match args.fps {
-        Some(fps) => take.resampled(fps).map_err(|e| format!("--fps: {e}"))?,
+        Some(fps) => take
+            .resampled(fps)
+            .map_err(|e| anyhow::anyhow!("--fps: {e}"))?,
         None => take.clone(),
     };
     let options = ExportOptions {
@@ -76,7 +78,7 @@ pub fn write_output(take: &Take, path: &Path, args: &OutputArgs) -> Result<Take,
             mesh: args.mesh == "on",
         },
     };
-    write_take(&take, path, &options).map_err(|e| e.to_string())?;
+    write_take(&take, path, &options)?;
     Ok(take)
 }
 
@@ -92,21 +94,21 @@ pub struct CharacterArgs {
 }
 
 /// Reads a BVH file as a take (a static `joint_Root` above moving hips re-rooted).
-pub(super) fn read_take(path: &Path) -> Result<Take, String> {
-    let bvh = Bvh::from_path(path).map_err(|e| e.to_string())?;
-    let take = Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", path.display()))?;
+pub(super) fn read_take(path: &Path) -> anyhow::Result<Take> {
+    let bvh = Bvh::from_path(path)?;
+    let take = Take::from_bvh(&bvh).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     Ok(take.promote_moving_child_root().unwrap_or(take))
 }
 
 /// Reads a character file.
-pub(super) fn read_character(path: &Path, args: &CharacterArgs) -> Result<Character, String> {
+pub(super) fn read_character(path: &Path, args: &CharacterArgs) -> anyhow::Result<Character> {
     let units = args
         .units
         .as_ref()
         .map(|u| {
             Units::from_short_name(u)
                 .filter(|u| *u != Units::Unknown)
-                .ok_or_else(|| format!("--units {u}: expected m, cm, mm, in or cmu"))
+                .ok_or_else(|| anyhow::anyhow!("--units {u}: expected m, cm, mm, in or cmu"))
         })
         .transpose()?;
     let rest = if args.rest == "first-frame" {
@@ -114,5 +116,5 @@ pub(super) fn read_character(path: &Path, args: &CharacterArgs) -> Result<Charac
     } else {
         RestPose::Zero
     };
-    Character::read(path, rest, units).map_err(|e| e.to_string())
+    Ok(Character::read(path, rest, units)?)
 }

@@ -9,15 +9,15 @@ use crate::reduce::gplvm::{DiscriminativePrior, GplvmParameters, Observations, o
 
 use super::npz::{Npz, read_f64};
 
-fn array(npz: &mut Npz, path: &Path, name: &str) -> Result<(Vec<u64>, Vec<f64>), String> {
-    read_f64(npz, name).map_err(|e| format!("{}: {e}", path.display()))
+fn array(npz: &mut Npz, path: &Path, name: &str) -> anyhow::Result<(Vec<u64>, Vec<f64>)> {
+    read_f64(npz, name).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
-fn scalar(npz: &mut Npz, path: &Path, name: &str) -> Result<f64, String> {
+fn scalar(npz: &mut Npz, path: &Path, name: &str) -> anyhow::Result<f64> {
     let (_, v) = array(npz, path, name)?;
     v.first()
         .copied()
-        .ok_or_else(|| format!("{}: `{name}` is empty", path.display()))
+        .ok_or_else(|| anyhow::anyhow!("{}: `{name}` is empty", path.display()))
 }
 
 /// What `gplvm_peer.py --save-params` wrote: the centred observations, GPy's optimum and
@@ -33,8 +33,8 @@ struct Saved {
     objective: f64,
 }
 
-fn read_saved(path: &Path) -> Result<Saved, Box<dyn std::error::Error>> {
-    let mut npz = Npz::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
+fn read_saved(path: &Path) -> anyhow::Result<Saved> {
+    let mut npz = Npz::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     let (yshape, y) = array(&mut npz, path, "Y")?;
     let (xshape, mean) = array(&mut npz, path, "X_mean")?;
     let (_, variance) = array(&mut npz, path, "X_variance")?;
@@ -48,11 +48,10 @@ fn read_saved(path: &Path) -> Result<Saved, Box<dyn std::error::Error>> {
     let sigma2 = scalar(&mut npz, path, "sigma2")?;
     let objective = scalar(&mut npz, path, "objective")?;
     if yshape.len() != 2 || xshape.len() != 2 || xshape[0] != yshape[0] {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "{}: Y must be (N, P) and X_mean (N, Q); got {yshape:?} and {xshape:?}",
             path.display()
-        )
-        .into());
+        ));
     }
     let (n, p, q) = (yshape[0] as usize, yshape[1] as usize, xshape[1] as usize);
     let params = GplvmParameters {
@@ -109,7 +108,8 @@ pub fn compare_at_saved_parameters(path: &Path) -> CliResult {
 /// training clips' latent means for scale.
 pub fn compare_inference(saved_path: &Path, new_path: &Path) -> CliResult {
     let saved = read_saved(saved_path)?;
-    let mut npz = Npz::open(new_path).map_err(|e| format!("{}: {e}", new_path.display()))?;
+    let mut npz =
+        Npz::open(new_path).map_err(|e| anyhow::anyhow!("{}: {e}", new_path.display()))?;
     let (shape, y_new) = array(&mut npz, new_path, "Y_new")?;
     let (_, gpy_mean) = array(&mut npz, new_path, "X_mean")?;
     let (_, gpy_variance) = array(&mut npz, new_path, "X_variance")?;
@@ -122,11 +122,10 @@ pub fn compare_inference(saved_path: &Path, new_path: &Path) -> CliResult {
         || gpy_mean.len() != k * q
         || gpy_variance.len() != k * q
     {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "{}: Y_new must be (points, {p}) with X_mean and X_variance (points, {q}) and one bound per point",
             new_path.display()
-        )
-        .into());
+        ));
     }
     // The saved observations are centred; the model's coordinates are those observations
     // themselves (identity basis).
@@ -145,12 +144,12 @@ pub fn compare_inference(saved_path: &Path, new_path: &Path) -> CliResult {
             &gpy_mean[i * q..(i + 1) * q],
             &gpy_variance[i * q..(i + 1) * q],
         );
-        let at_gpy = model
-            .new_point_bound_at(y, gm, gv)
-            .ok_or("the model at the saved parameters cannot be evaluated")?;
-        let ours = model
-            .infer(y)
-            .ok_or("the model at the saved parameters cannot be evaluated")?;
+        let at_gpy = model.new_point_bound_at(y, gm, gv).ok_or_else(|| {
+            anyhow::Error::msg("the model at the saved parameters cannot be evaluated")
+        })?;
+        let ours = model.infer(y).ok_or_else(|| {
+            anyhow::Error::msg("the model at the saved parameters cannot be evaluated")
+        })?;
         let distance = ours
             .mean
             .iter()
@@ -325,18 +324,17 @@ fn side_by_side_with_gpy(
         .args(["--init", init.name()])
         .envs(["OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"].map(|v| (v, "1")))
         .output()
-        .map_err(|e| format!("{}: {e}", Path::new(&python).display()))?;
+        .map_err(|e| anyhow::anyhow!("{}: {e}", Path::new(&python).display()))?;
     if !out.status.success() {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "the GPy peer failed:\n{}",
             String::from_utf8_lossy(&out.stderr)
-        )
-        .into());
+        ));
     }
     let json: serde_json::Value = serde_json::from_slice(&out.stdout)?;
     let runs = json["gplvm"]
         .as_array()
-        .ok_or("the GPy peer printed no `gplvm` runs")?;
+        .ok_or_else(|| anyhow::Error::msg("the GPy peer printed no `gplvm` runs"))?;
     println!(
         "{:>5} {:>16} {:>16} {:>10} {:>8} {:>8} {:>12} {:>9}",
         "dims", "ours", "GPy", "ours−GPy", "ours s", "GPy s", "GPy evals", "speed-up"

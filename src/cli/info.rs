@@ -41,23 +41,23 @@ pub struct FileInfo {
 }
 
 pub fn run(args: &InfoArgs) -> CliResult {
-    let units = match &args.units {
-        Some(u) => Some(
-            Units::from_short_name(u)
-                .ok_or_else(|| format!("--units: `{u}` is not one of m, cm, mm, in, cmu"))?,
-        ),
-        None => None,
-    };
+    let units =
+        match &args.units {
+            Some(u) => Some(Units::from_short_name(u).ok_or_else(|| {
+                anyhow::anyhow!("--units: `{u}` is not one of m, cm, mm, in, cmu")
+            })?),
+            None => None,
+        };
     let up = match &args.up {
-        Some(u) => {
-            Some(UpAxis::from_name(u).ok_or_else(|| format!("--up: `{u}` is not x, y or z"))?)
-        }
+        Some(u) => Some(
+            UpAxis::from_name(u).ok_or_else(|| anyhow::anyhow!("--up: `{u}` is not x, y or z"))?,
+        ),
         None => None,
     };
     let mut infos = Vec::new();
     for path in &args.files {
         let bvh = Bvh::from_path(path)?;
-        let take = Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", path.display()))?;
+        let take = Take::from_bvh(&bvh).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         let sk = &take.skeleton;
         let units = units.unwrap_or(sk.units);
         let up = up.unwrap_or(sk.up);

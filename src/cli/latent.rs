@@ -89,7 +89,11 @@ pub fn run(args: &LatentArgs) -> CliResult {
                     .collect(),
             );
         }
-        other => return Err(format!("--labels `{other}`: expected kmeans or source").into()),
+        other => {
+            return Err(anyhow::anyhow!(
+                "--labels `{other}`: expected kmeans or source"
+            ));
+        }
     }
     let progress = BarProgress::new();
     let report = latent_maps(&set, &params, &progress);
@@ -149,14 +153,14 @@ pub fn run(args: &LatentArgs) -> CliResult {
             }
         }
         crate::fsio::write_atomic(out, csv.as_bytes())
-            .map_err(|e| format!("{}: {e}", out.display()))?;
+            .map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
         let stem = out
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
         let scores_path = out.with_file_name(format!("{stem}_scores.csv"));
         crate::fsio::write_atomic(&scores_path, scores.as_bytes())
-            .map_err(|e| format!("{}: {e}", scores_path.display()))?;
+            .map_err(|e| anyhow::anyhow!("{}: {e}", scores_path.display()))?;
         println!("wrote {} and {}", out.display(), scores_path.display());
     }
     if let Some(out) = &args.plot {

@@ -145,18 +145,17 @@ pub struct GuiArgs {
 
 #[cfg(not(feature = "gui"))]
 fn gui(_: &GuiArgs) -> CliResult {
-    Err(
+    Err(anyhow::Error::msg(
         "this build has no explorer window (built without the `gui` feature); \
-         rebuild with default features"
-            .into(),
-    )
+         rebuild with default features",
+    ))
 }
 
 #[cfg(feature = "gui")]
 fn gui(args: &GuiArgs) -> CliResult {
     use crate::app::DataSource;
     let source = DataSource::from_paths(&args.paths);
-    crate::app::run(source).map_err(Into::into)
+    crate::app::run(source).map_err(anyhow::Error::msg)
 }
 
 #[derive(clap::Args, Debug)]
@@ -171,14 +170,14 @@ fn demo(args: &DemoArgs) -> CliResult {
         .out
         .clone()
         .unwrap_or_else(crate::demo::default_demo_dir);
-    let toml =
-        crate::demo::write_demo_database(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let toml = crate::demo::write_demo_database(&dir)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     println!("wrote {}", toml.display());
     Ok(())
 }
 
 /// A CLI failure: a message for the user.
-pub type CliResult = Result<(), Box<dyn std::error::Error>>;
+pub type CliResult = anyhow::Result<()>;
 
 /// The largest number of latent dimensions a list may name.
 pub const MAX_DIMS: usize = 10_000;
@@ -189,15 +188,15 @@ pub const MAX_DIMS: usize = 10_000;
 pub struct DimsList(pub Vec<usize>);
 
 impl std::str::FromStr for DimsList {
-    type Err = String;
+    type Err = anyhow::Error;
 
-    fn from_str(s: &str) -> Result<DimsList, String> {
+    fn from_str(s: &str) -> anyhow::Result<DimsList> {
         let number = |t: &str| {
             t.trim()
                 .parse::<usize>()
                 .ok()
                 .filter(|&n| n >= 1)
-                .ok_or_else(|| format!("`{t}` is not a number of dimensions ≥ 1"))
+                .ok_or_else(|| anyhow::anyhow!("`{t}` is not a number of dimensions ≥ 1"))
         };
         let mut dims = Vec::new();
         for part in s.split(',').filter(|p| !p.trim().is_empty()) {
@@ -205,10 +204,10 @@ impl std::str::FromStr for DimsList {
                 Some((a, b)) => {
                     let (a, b) = (number(a)?, number(b.trim_start_matches('='))?);
                     if a > b {
-                        return Err(format!("empty range `{part}`"));
+                        return Err(anyhow::anyhow!("empty range `{part}`"));
                     }
                     if b > MAX_DIMS {
-                        return Err(format!(
+                        return Err(anyhow::anyhow!(
                             "range `{part}`: at most {MAX_DIMS} dimensions are supported"
                         ));
                     }
@@ -218,12 +217,12 @@ impl std::str::FromStr for DimsList {
             }
         }
         if dims.is_empty() {
-            return Err("no dimensions given".into());
+            return Err(anyhow::Error::msg("no dimensions given"));
         }
         if let Some(&big) = dims.iter().max()
             && big > MAX_DIMS
         {
-            return Err(format!(
+            return Err(anyhow::anyhow!(
                 "{big} dimensions: at most {MAX_DIMS} are supported"
             ));
         }
@@ -246,14 +245,25 @@ mod tests {
         assert!(
             p("0")
                 .unwrap_err()
+                .to_string()
                 .contains("`0` is not a number of dimensions")
         );
-        assert!(p("3..1").unwrap_err().contains("empty range"));
-        assert!(p("a,2").unwrap_err().contains("`a`"));
-        assert!(p("").unwrap_err().contains("no dimensions"));
+        assert!(p("3..1").unwrap_err().to_string().contains("empty range"));
+        assert!(p("a,2").unwrap_err().to_string().contains("`a`"));
+        assert!(p("").unwrap_err().to_string().contains("no dimensions"));
         // Bounded before anything is allocated.
-        assert!(p("1..4000000000").unwrap_err().contains("at most 10000"));
-        assert!(p("20000").unwrap_err().contains("at most 10000"));
+        assert!(
+            p("1..4000000000")
+                .unwrap_err()
+                .to_string()
+                .contains("at most 10000")
+        );
+        assert!(
+            p("20000")
+                .unwrap_err()
+                .to_string()
+                .contains("at most 10000")
+        );
     }
 
     /// `bench paper-scale` takes `build`'s `--sfpca-start`, and its header names the choice.

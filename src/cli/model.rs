@@ -49,19 +49,19 @@ pub struct BuildArgs {
     pub cache: CacheArgs,
 }
 
-pub(super) fn parse_method(s: &str) -> Result<Method, String> {
+pub(super) fn parse_method(s: &str) -> anyhow::Result<Method> {
     Method::from_name(s)
-        .ok_or_else(|| format!("unknown method `{s}` (fpca, nfpca, sfpca, pca, gplvm)"))
+        .ok_or_else(|| anyhow::anyhow!("unknown method `{s}` (fpca, nfpca, sfpca, pca, gplvm)"))
 }
 
-pub(super) fn parse_gplvm_init(s: &str) -> Result<crate::reduce::gplvm::GplvmInit, String> {
+pub(super) fn parse_gplvm_init(s: &str) -> anyhow::Result<crate::reduce::gplvm::GplvmInit> {
     crate::reduce::gplvm::GplvmInit::from_name(s)
-        .ok_or_else(|| format!("unknown GPLVM start `{s}` (standardized, raw)"))
+        .ok_or_else(|| anyhow::anyhow!("unknown GPLVM start `{s}` (standardized, raw)"))
 }
 
-pub(super) fn parse_selection(s: &str) -> Result<SfpcaSelection, String> {
+pub(super) fn parse_selection(s: &str) -> anyhow::Result<SfpcaSelection> {
     SfpcaSelection::from_name(s)
-        .ok_or_else(|| format!("unknown SFPCA selection `{s}` (optimum, best)"))
+        .ok_or_else(|| anyhow::anyhow!("unknown SFPCA selection `{s}` (optimum, best)"))
 }
 
 /// The model file of a primitive in a folder.
@@ -95,7 +95,8 @@ pub fn build(args: &BuildArgs) -> CliResult {
             .map(|n| db.primitive(n))
             .collect::<Result<_, _>>()?
     };
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.out.display()))?;
     let group = indicatif::MultiProgress::new();
     let bars: Vec<BarProgress> = primitives
         .iter()
@@ -186,7 +187,7 @@ pub fn build(args: &BuildArgs) -> CliResult {
     if failures.is_empty() {
         Ok(())
     } else {
-        Err(failures.join("\n").into())
+        Err(anyhow::Error::msg(failures.join("\n")))
     }
 }
 
@@ -227,11 +228,11 @@ pub struct SampleArgs {
 }
 
 /// `on` / `off`.
-pub(super) fn parse_on_off(s: &str) -> Result<bool, String> {
+pub(super) fn parse_on_off(s: &str) -> anyhow::Result<bool> {
     match s {
         "on" => Ok(true),
         "off" => Ok(false),
-        other => Err(format!("`{other}`: expected on or off")),
+        other => Err(anyhow::anyhow!("`{other}`: expected on or off")),
     }
 }
 
@@ -240,36 +241,40 @@ const MAX_SAMPLES: usize = 100_000;
 
 pub fn sample(args: &SampleArgs) -> CliResult {
     if args.n == 0 || args.n > MAX_SAMPLES {
-        return Err(format!("--n must be between 1 and {MAX_SAMPLES}, got {}", args.n).into());
+        return Err(anyhow::anyhow!(
+            "--n must be between 1 and {MAX_SAMPLES}, got {}",
+            args.n
+        ));
     }
     if args.latent.is_some() && args.n > 1 {
-        return Err(
-            "--latent gives one clip; --n must be 1 with it (vary --latent instead)".into(),
-        );
+        return Err(anyhow::Error::msg(
+            "--latent gives one clip; --n must be 1 with it (vary --latent instead)",
+        ));
     }
     if args.latent.is_some() && !args.constrain.is_empty() {
-        return Err("--latent and --constrain exclude each other (constrained synthesis chooses the latent)".into());
+        return Err(anyhow::Error::msg(
+            "--latent and --constrain exclude each other (constrained synthesis chooses the latent)",
+        ));
     }
     if args.component.is_some() && (args.latent.is_some() || !args.constrain.is_empty()) {
-        return Err(
+        return Err(anyhow::Error::msg(
             "--component picks the mixture component of random samples; it does not apply to \
-             --latent or --constrain"
-                .into(),
-        );
+             --latent or --constrain",
+        ));
     }
     args.output.check()?;
     let character = args.character.load()?;
     let model = load_model(&args.model)?;
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.out.display()))?;
     if let Some(c) = args.component
         && c >= model.gmm.components()
     {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "--component {c}: the model has {} components (0..{})",
             model.gmm.components(),
             model.gmm.components() - 1
-        )
-        .into());
+        ));
     }
     let constraints: Vec<Constraint> = args
         .constrain
@@ -302,13 +307,14 @@ pub fn sample(args: &SampleArgs) -> CliResult {
                 .split(',')
                 .map(|v| v.trim().parse::<f64>())
                 .collect::<Result<_, _>>()
-                .map_err(|_| format!("--latent `{text}`: expected comma-separated numbers"))?;
+                .map_err(|_| {
+                    anyhow::anyhow!("--latent `{text}`: expected comma-separated numbers")
+                })?;
             if units.len() > model.latent_dims() || units.iter().any(|u| !u.is_finite()) {
-                return Err(format!(
+                return Err(anyhow::anyhow!(
                     "--latent: at most {} finite values (the model's latent dimensions)",
                     model.latent_dims()
-                )
-                .into());
+                ));
             }
             (model.decode(&model.latent_from_std(&units)), String::new())
         } else {

@@ -16,19 +16,18 @@ pub struct PositionsArgs {
 
 pub fn run(args: &PositionsArgs) -> CliResult {
     let bvh = Bvh::from_path(&args.file)?;
-    let take = Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", args.file.display()))?;
+    let take = Take::from_bvh(&bvh).map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;
     let n = take.num_frames();
     let frames: Vec<usize> = match &args.frames {
         Some(f) => f.clone(),
         None => (0..n).collect(),
     };
     if let Some(&bad) = frames.iter().find(|&&f| f >= n) {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "{}: frame {bad} does not exist (the file has {n} frames, 0..{})",
             args.file.display(),
             n.saturating_sub(1)
-        )
-        .into());
+        ));
     }
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());

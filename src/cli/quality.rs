@@ -37,7 +37,7 @@ pub fn run(args: &QualityArgs) -> CliResult {
     let mut params = QualityParams::default();
     if let Some(feet) = &args.feet {
         let [left, right] = <[String; 2]>::try_from(feet.clone()).map_err(|_| {
-            format!(
+            anyhow::anyhow!(
                 "--feet expects two joint names, LEFT,RIGHT; got {}",
                 feet.join(",")
             )
@@ -48,7 +48,7 @@ pub fn run(args: &QualityArgs) -> CliResult {
         .capture
         .iter()
         .map(|p| Ok((p.display().to_string(), TakeMotion::measure(&read(p)?))))
-        .collect::<Result<Vec<_>, Box<dyn std::error::Error>>>()?;
+        .collect::<anyhow::Result<Vec<_>>>()?;
     let figures = if captures.is_empty() {
         None
     } else {
@@ -90,9 +90,9 @@ pub fn run(args: &QualityArgs) -> CliResult {
     Ok(())
 }
 
-fn read(path: &Path) -> Result<Take, Box<dyn std::error::Error>> {
+fn read(path: &Path) -> anyhow::Result<Take> {
     let bvh = Bvh::from_path(path)?;
-    Ok(Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", path.display()))?)
+    Take::from_bvh(&bvh).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
 fn print_peaks(name: &str, per: &str, p: &Peaks, ratio: Option<(f64, f64)>) {

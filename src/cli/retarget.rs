@@ -35,9 +35,10 @@ pub struct RetargetArgs {
 }
 
 /// Reads a joint table file.
-pub(super) fn read_map(path: &Path) -> Result<Vec<(String, String, usize)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    parse_joint_map(&text).map_err(|e| format!("{}: {e}", path.display()))
+pub(super) fn read_map(path: &Path) -> anyhow::Result<Vec<(String, String, usize)>> {
+    let text =
+        std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    parse_joint_map(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
 /// Mean ankle slide per contact frame (cm) and share of fast contact frames, both feet.
@@ -80,9 +81,9 @@ pub fn run(args: &RetargetArgs) -> CliResult {
                 crate::motion::retarget::RetargetError::UnknownJoint { .. }
             ) =>
         {
-            format!("{}: {e}", p.display())
+            anyhow::anyhow!("{}: {e}", p.display())
         }
-        _ => format!("{} onto {}: {e}", args.input.display(), args.to.display()),
+        _ => anyhow::anyhow!("{} onto {}: {e}", args.input.display(), args.to.display()),
     })?;
     let written = super::export::write_output(&done.take, &args.out, &args.output)?;
     if args.json {

@@ -22,13 +22,14 @@ pub struct SegmentArgs {
 
 pub fn run(args: &SegmentArgs) -> CliResult {
     let bvh = Bvh::from_path(&args.file)?;
-    let take = Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", args.file.display()))?;
+    let take = Take::from_bvh(&bvh).map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;
     let params = StepParams {
         left_foot: args.left_foot.clone(),
         right_foot: args.right_foot.clone(),
         ..StepParams::default()
     };
-    let seg = segment_steps(&take, &params).map_err(|e| format!("{}: {e}", args.file.display()))?;
+    let seg = segment_steps(&take, &params)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&seg)?);
         return Ok(());

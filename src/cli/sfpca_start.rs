@@ -15,9 +15,9 @@ pub struct SfpcaStartArgs {
     pub sfpca_start: SfpcaStart,
 }
 
-fn parse_start(s: &str) -> Result<SfpcaStart, String> {
+fn parse_start(s: &str) -> anyhow::Result<SfpcaStart> {
     SfpcaStart::from_name(s)
-        .ok_or_else(|| format!("unknown SFPCA start `{s}` (default, single, both, oracle)"))
+        .ok_or_else(|| anyhow::anyhow!("unknown SFPCA start `{s}` (default, single, both, oracle)"))
 }
 
 impl SfpcaStartArgs {

@@ -53,7 +53,7 @@ pub struct SynthesizeArgs {
 }
 
 /// Parses `"X,Z X,Z …"` into ground points of `up`.
-pub fn parse_path(text: &str, up: UpAxis) -> Result<Vec<DVec3>, String> {
+pub fn parse_path(text: &str, up: UpAxis) -> anyhow::Result<Vec<DVec3>> {
     let axes = up.ground_indices().map(|i| ["X", "Y", "Z"][i]).join(",");
     let points = text
         .split_whitespace()
@@ -64,14 +64,14 @@ pub fn parse_path(text: &str, up: UpAxis) -> Result<Vec<DVec3>, String> {
                 .map(|s| s.trim().parse::<f64>())
                 .collect::<Result<_, _>>()
                 .map_err(|_| {
-                    format!(
+                    anyhow::anyhow!(
                         "--path: waypoint {} `{pair}`: expected {axes} (two numbers)",
                         i + 1
                     )
                 })?;
             match v[..] {
                 [a, b] if a.is_finite() && b.is_finite() => Ok(ground_point(up, a, b)),
-                _ => Err(format!(
+                _ => Err(anyhow::anyhow!(
                     "--path: waypoint {} `{pair}`: expected {axes} (two finite numbers)",
                     i + 1
                 )),
@@ -79,7 +79,7 @@ pub fn parse_path(text: &str, up: UpAxis) -> Result<Vec<DVec3>, String> {
         })
         .collect::<Result<Vec<_>, _>>()?;
     if points.len() < 2 {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "--path: at least 2 waypoints are needed (`{axes} {axes} …`), got {}",
             points.len()
         ));
@@ -88,22 +88,25 @@ pub fn parse_path(text: &str, up: UpAxis) -> Result<Vec<DVec3>, String> {
 }
 
 /// Every model file in `dir`, sorted by file name.
-pub fn load_models(dir: &Path) -> Result<Vec<(PathBuf, MotionModel)>, String> {
-    let entries = std::fs::read_dir(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+pub fn load_models(dir: &Path) -> anyhow::Result<Vec<(PathBuf, MotionModel)>> {
+    let entries = std::fs::read_dir(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     let mut paths: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|e| e == MODEL_EXTENSION))
         .collect();
     paths.sort();
     if paths.is_empty() {
-        return Err(format!("{}: no .{MODEL_EXTENSION} files", dir.display()));
+        return Err(anyhow::anyhow!(
+            "{}: no .{MODEL_EXTENSION} files",
+            dir.display()
+        ));
     }
     paths
         .into_iter()
         .map(|p| {
             load_model(&p)
                 .map(|m| (p.clone(), m))
-                .map_err(|e| e.to_string())
+                .map_err(anyhow::Error::from)
         })
         .collect()
 }
@@ -113,13 +116,13 @@ pub fn walk_models<'a>(
     models: &'a [(PathBuf, MotionModel)],
     sequence: &[String],
     dir: &Path,
-) -> Result<WalkModels<'a>, String> {
+) -> anyhow::Result<WalkModels<'a>> {
     let names: Vec<&str> = models.iter().map(|(_, m)| m.name.as_str()).collect();
     if sequence.is_empty() {
         let all: Vec<&MotionModel> = models.iter().map(|(_, m)| m).collect();
         let walk = WalkModels::from_models(&all);
         if walk.cycle.is_empty() {
-            return Err(format!(
+            return Err(anyhow::anyhow!(
                 "{}: no models of stance cycle steps (models: {}); build them from `steps` \
                  primitives or name them with --sequence",
                 dir.display(),
@@ -136,7 +139,7 @@ pub fn walk_models<'a>(
                 .map(|(_, m)| m)
                 .find(|m| &m.name == name)
                 .ok_or_else(|| {
-                    format!(
+                    anyhow::anyhow!(
                         "{}: no model of primitive `{name}` (models: {})",
                         dir.display(),
                         names.join(", ")
@@ -189,7 +192,7 @@ pub fn run(args: &SynthesizeArgs) -> CliResult {
             }
             (scene, scene_models)
         }
-        (None, None) => return Err("give --path or --scene".into()),
+        (None, None) => return Err(anyhow::Error::msg("give --path or --scene")),
     };
     let params = SceneParams {
         walk: WalkParams {
@@ -201,8 +204,8 @@ pub fn run(args: &SynthesizeArgs) -> CliResult {
     };
     let shot = synthesize_scene(scene_models, &scene, &params, &crate::progress::NoProgress)
         .map_err(|e| match &args.scene {
-            Some(file) => format!("{}: {e}", file.display()),
-            None => e.to_string(),
+            Some(file) => anyhow::anyhow!("{}: {e}", file.display()),
+            None => anyhow::Error::from(e),
         })?;
     for w in &shot.warnings {
         eprintln!("warning: {w}");

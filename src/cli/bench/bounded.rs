@@ -43,21 +43,20 @@ pub fn bench_bounded_fits(
     let (test_fraction, seed) = (rows.test_fraction, rows.seed);
     super::model::check_kmeans_starts(&rows.kmeans_starts)?;
     if let Some(bad) = rows.factr.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
-        return Err(
-            format!("--factr {bad}: expected positive finite values, e.g. 1e7,1e10").into(),
-        );
+        return Err(anyhow::anyhow!(
+            "--factr {bad}: expected positive finite values, e.g. 1e7,1e10"
+        ));
     }
     let (db, _) = crate::cli::database::prepare(db, &crate::cli::database::CacheArgs::default())?;
     let p = db.primitive(primitive)?;
     let (train, test) = train_test_split(p.num_clips(), test_fraction, seed);
     if test.is_empty() || train.len() < dims + 2 {
-        return Err(format!(
+        return Err(anyhow::anyhow!(
             "{primitive}: {} training and {} held-out clips; {dims} dims need at least {} training clips and one held out",
             train.len(),
             test.len(),
             dims + 2
-        )
-        .into());
+        ));
     }
     let train_set = FunctionalSet::from_primitive(p, Some(&train));
     let test_set = FunctionalSet::from_primitive(p, Some(&test));

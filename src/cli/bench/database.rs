@@ -11,7 +11,7 @@ use crate::motion::{Pose, Take};
 pub(super) fn bench_parse(dir: &std::path::Path, repeat: usize) -> CliResult {
     let files = crate::fsio::find_bvh_files(dir);
     if files.is_empty() {
-        return Err(format!("no .bvh files under {}", dir.display()).into());
+        return Err(anyhow::anyhow!("no .bvh files under {}", dir.display()));
     }
     let mut loaded: Vec<(PathBuf, Vec<u8>)> = files
         .iter()
@@ -26,7 +26,7 @@ pub(super) fn bench_parse(dir: &std::path::Path, repeat: usize) -> CliResult {
         let mut best = f64::INFINITY;
         for _ in 0..repeat.max(1) {
             let t = Instant::now();
-            let bvh = Bvh::parse(bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+            let bvh = Bvh::parse(bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
             std::hint::black_box(&bvh);
             best = best.min(t.elapsed().as_secs_f64());
         }
@@ -44,8 +44,8 @@ pub(super) fn bench_parse(dir: &std::path::Path, repeat: usize) -> CliResult {
     let mut joint_frames = 0usize;
     let mut checksum = 0.0;
     for (path, bytes) in &loaded {
-        let bvh = Bvh::parse(bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-        let take = Take::from_bvh(&bvh).map_err(|e| format!("{}: {e}", path.display()))?;
+        let bvh = Bvh::parse(bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        let take = Take::from_bvh(&bvh).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         let mut pose = Pose::new(&take.skeleton);
         for f in 0..take.num_frames() {
             pose.compute(&take, f);

@@ -122,10 +122,9 @@ pub fn bench_sample(
 /// `--kmeans-starts`: every count at least 1 (a clear error before any work otherwise).
 pub(super) fn check_kmeans_starts(starts: &[usize]) -> CliResult {
     if starts.contains(&0) {
-        return Err(
-            "--kmeans-starts 0: expected counts of k-means++ clusterings of at least 1, e.g. 10,1"
-                .into(),
-        );
+        return Err(anyhow::Error::msg(
+            "--kmeans-starts 0: expected counts of k-means++ clusterings of at least 1, e.g. 10,1",
+        ));
     }
     Ok(())
 }
@@ -149,7 +148,7 @@ pub fn bench_synthesis(
     let j = model
         .skeleton
         .joint_index(joint)
-        .ok_or_else(|| format!("no joint `{joint}`"))?;
+        .ok_or_else(|| anyhow::anyhow!("no joint `{joint}`"))?;
     let set = FunctionalSet::from_primitive(p, None);
     let last = set.frames() - 1;
     let cm = model.skeleton.units.cm_per_unit().unwrap_or(1.0);
@@ -194,7 +193,8 @@ pub fn bench_tsne(
     let (x, labels) = crate::analysis::clustered_points(points, dims, 11);
     if let Some(path) = npy {
         use npyz::WriterBuilder as _;
-        let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let file =
+            std::fs::File::create(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
         let mut w = npyz::WriteOptions::<f64>::new()
             .default_dtype()
             .shape(&[points as u64, dims as u64])

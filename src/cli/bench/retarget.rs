@@ -34,7 +34,7 @@ pub fn bench_retarget(take: &Path, characters: &[PathBuf], repeat: usize) -> Cli
             foot_lock: false,
             ..RetargetParams::default()
         };
-        let out = retarget(&source, &character, &params).map_err(|e| e.to_string())?;
+        let out = retarget(&source, &character, &params)?;
         let (best, mean) = time(repeat, || {
             let _ = retarget(&source, &character, &params);
         });

@@ -75,13 +75,13 @@ pub struct StudyArgs {
 #[derive(Clone, Copy, Debug)]
 pub struct ClipsArg(Option<usize>);
 
-fn parse_clips(s: &str) -> Result<ClipsArg, String> {
+fn parse_clips(s: &str) -> anyhow::Result<ClipsArg> {
     match s {
         "all" => Ok(ClipsArg(None)),
         _ => s
             .parse()
             .map(|n| ClipsArg(Some(n)))
-            .map_err(|_| format!("`{s}`: expected a number of clips or `all`")),
+            .map_err(|_| anyhow::anyhow!("`{s}`: expected a number of clips or `all`")),
     }
 }
 

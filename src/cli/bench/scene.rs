@@ -19,7 +19,7 @@ use crate::stats::{
 
 /// The models: a folder of model files, or SFPCA (10 dims) models of a database (the built-in
 /// demo by default).
-fn models(source: Option<&Path>) -> Result<Vec<MotionModel>, Box<dyn std::error::Error>> {
+fn models(source: Option<&Path>) -> anyhow::Result<Vec<MotionModel>> {
     if let Some(dir) = source.filter(|p| p.is_dir()) {
         return Ok(crate::cli::walk::load_models(dir)?
             .into_iter()
@@ -120,7 +120,7 @@ pub fn bench_scene(source: Option<&Path>, repeat: usize) -> CliResult {
     let first = refs
         .iter()
         .find(|m| m.steps.is_some())
-        .ok_or("no stance-step models")?;
+        .ok_or_else(|| anyhow::Error::msg("no stance-step models"))?;
     let sk = &first.skeleton;
     let cm = sk.units.cm_per_unit().unwrap_or(1.0);
     let at = |x: f64, z: f64| ground_point(sk.up, x / cm, z / cm);
@@ -129,12 +129,12 @@ pub fn bench_scene(source: Option<&Path>, repeat: usize) -> CliResult {
     let reach = refs
         .iter()
         .find(|m| m.name == "reach_rightHand")
-        .ok_or("no `reach_rightHand` model")?;
+        .ok_or_else(|| anyhow::Error::msg("no `reach_rightHand` model"))?;
     let hand = reach
         .skeleton
         .joint_index("Hand_R")
         .or_else(|| reach.skeleton.joint_index("RightHand"))
-        .ok_or("no right-hand joint")?;
+        .ok_or_else(|| anyhow::Error::msg("no right-hand joint"))?;
     let hand_name = reach.skeleton.joints[hand].name.clone();
     // The scene: about 6 m with two 90° turns, then a reach 10 cm from the mean reach's apex
     // where the walk ends, then 1 s standing.

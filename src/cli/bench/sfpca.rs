@@ -11,7 +11,7 @@ fn best_time(
     w: &[f64],
     gradient: bool,
     repeat: usize,
-) -> Result<f64, Box<dyn std::error::Error>> {
+) -> anyhow::Result<f64> {
     let mut best = f64::INFINITY;
     for _ in 0..repeat.max(1) {
         let t = Instant::now();
@@ -102,7 +102,9 @@ pub(super) fn bench_sfpca(
         let value = best_time(&objective, &w, false, repeat)?;
         let with_gradient = best_time(&objective, &w, true, repeat)?;
         let fitted = ReductionParams::new(Method::Sfpca, d).fit(&set, &NoProgress)?;
-        let report = fitted.sfpca_report().ok_or("SFPCA fits report")?;
+        let report = fitted
+            .sfpca_report()
+            .ok_or_else(|| anyhow::Error::msg("SFPCA fits report"))?;
         println!(
             "dims {d:>3}: objective {:.3} ms, objective + gradient {:.3} ms (best of {repeat}); \
              fit {:.3} s, {} iterations, {} evaluations, objective {:.6} -> {:.6} ({}; from {}, kept {})",

@@ -81,14 +81,13 @@ pub fn sample_skate(
 }
 
 /// The captured steps of every stance model, pooled.
-pub fn models_captured(models: &[&MotionModel]) -> Result<CapturedSteps, String> {
+pub fn models_captured(models: &[&MotionModel]) -> anyhow::Result<CapturedSteps> {
     let mut all = CapturedSteps::default();
     for m in models {
         let Some(steps) = &m.steps else { continue };
         let files: Vec<PathBuf> = m.source.files.iter().map(PathBuf::from).collect();
         let cm = m.skeleton.units.cm_per_unit().unwrap_or(1.0);
-        let c =
-            captured_steps(&files, steps.stance, &steps.kinds, cm).map_err(|e| e.to_string())?;
+        let c = captured_steps(&files, steps.stance, &steps.kinds, cm)?;
         all.steps += c.steps;
         all.skate.add(c.skate);
         all.displacements.extend(c.displacements);
@@ -141,7 +140,7 @@ pub fn bench_walk(db: &Path, models_dir: Option<&Path>, dims: usize, repeat: usi
     let first = *walk_models
         .cycle
         .first()
-        .ok_or("no stance cycle-step models")?;
+        .ok_or_else(|| anyhow::Error::msg("no stance cycle-step models"))?;
     let sk = &first.skeleton;
     let cm = sk.units.cm_per_unit().unwrap_or(1.0);
     let unit = |cm_value: f64| cm_value / cm;
