@@ -130,10 +130,13 @@ pub(super) fn search(
             .map(|(j, s)| (s.w.clone(), s.f, j))
             .collect(),
         Some(screening) => {
-            let mut ends = screen(
-                fit_set,
+            let fit = FitClips {
+                set: fit_set,
                 objective,
                 dims,
+            };
+            let mut ends = screen(
+                &fit,
                 starts,
                 params,
                 study,
@@ -210,12 +213,16 @@ struct End {
     start: usize,
 }
 
-/// Every start's screening run(s) on its subset(s), each end measured on the fit's clips.
-#[allow(clippy::too_many_arguments)]
-fn screen(
-    fit_set: &FunctionalSet,
-    objective: &SfpcaObjective,
+/// The clips a weight fit runs on: the set, its eq. 7 objective, and the dims.
+struct FitClips<'a> {
+    set: &'a FunctionalSet,
+    objective: &'a SfpcaObjective<'a>,
     dims: usize,
+}
+
+/// Every start's screening run(s) on its subset(s), each end measured on the fit's clips.
+fn screen(
+    fit: &FitClips<'_>,
     starts: &[Start],
     params: &SfpcaParams,
     study: &CheckedStudy,
@@ -234,6 +241,11 @@ fn screen(
         ScreeningSubsets::PerStart => all.iter().map(|&j| (j as u64, vec![j])).collect(),
         ScreeningSubsets::Two => vec![(0, all.clone()), (1, all)],
     };
+    let FitClips {
+        set: fit_set,
+        objective,
+        dims,
+    } = *fit;
     let mut ends = Vec::new();
     for (seed, on_it) in plan {
         let subset = screening

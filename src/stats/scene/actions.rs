@@ -15,20 +15,34 @@ use crate::stats::model::MotionModel;
 use crate::stats::walk::track::{Continuation, Track, join, place, resample};
 use crate::stats::walk::{WalkEnds, WalkError, WalkStep, skeleton_difference};
 
+/// What every action of a scene is solved with: its index in the scene, the pose the scene
+/// stands in before it (none for the first), the settings, the latents of a warm start, the
+/// scene's random numbers and the track the action extends.
+pub(super) struct ActionInputs<'a> {
+    pub action: usize,
+    pub from: Option<&'a Continuation>,
+    pub params: &'a SceneParams,
+    pub warm: Option<&'a [Vec<f64>]>,
+    pub rng: &'a mut rand_xoshiro::Xoshiro256PlusPlus,
+    pub track: &'a mut Track,
+}
+
 impl<'a> SceneContext<'a> {
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn walk_action(
         &self,
-        action: usize,
+        inputs: ActionInputs<'_>,
         waypoints: &[DVec3],
-        from: Option<&Continuation>,
         ends: WalkEnds,
-        params: &SceneParams,
-        warm: Option<&[Vec<f64>]>,
-        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
-        track: &mut Track,
         progress: &dyn Progress,
     ) -> Result<ActionPart, SceneError> {
+        let ActionInputs {
+            action,
+            from,
+            params,
+            warm,
+            rng,
+            track,
+        } = inputs;
         let walk_err = |source| SceneError::Walk {
             action: action + 1,
             source,
@@ -109,17 +123,19 @@ impl<'a> SceneContext<'a> {
         Ok(model)
     }
 
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn reach_action(
         &self,
-        action: usize,
+        inputs: ActionInputs<'_>,
         (name, joint_name, target, at): (&str, &str, DVec3, ReachAt),
-        from: Option<&Continuation>,
-        params: &SceneParams,
-        warm: Option<&[Vec<f64>]>,
-        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
-        track: &mut Track,
     ) -> Result<ActionPart, SceneError> {
+        let ActionInputs {
+            action,
+            from,
+            params,
+            warm,
+            rng,
+            track,
+        } = inputs;
         let model = self.model_for(action, name)?;
         if model.steps.is_some() {
             let reaches: Vec<&str> = self
@@ -185,7 +201,7 @@ impl<'a> SceneContext<'a> {
             rng,
         )?;
         let start = track.frames(features::dims(sk));
-        self.push_clip(model, &x, rotation, offset, from, params, track);
+        self.push_clip(model, &x, (rotation, offset), from, params, track);
         let report = ActionReport {
             kind: "reach",
             primitive: Some(name.to_string()),
@@ -212,18 +228,20 @@ impl<'a> SceneContext<'a> {
         })
     }
 
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn stand_action(
         &self,
-        action: usize,
+        inputs: ActionInputs<'_>,
         seconds: f64,
         primitive: Option<&str>,
-        from: Option<&Continuation>,
-        params: &SceneParams,
-        warm: Option<&[Vec<f64>]>,
-        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
-        track: &mut Track,
     ) -> Result<ActionPart, SceneError> {
+        let ActionInputs {
+            action,
+            from,
+            params,
+            warm,
+            rng,
+            track,
+        } = inputs;
         let sk = &self.first.skeleton;
         let d = features::dims(sk);
         let frame_time = self.first.frame_time;
@@ -326,14 +344,13 @@ impl<'a> SceneContext<'a> {
         }
     }
 
-    /// Decodes, places and joins one clip onto the track with both feet planted.
-    #[allow(clippy::too_many_arguments)]
+    /// Decodes, places (`rotation`, then `offset`) and joins one clip onto the track with both
+    /// feet planted.
     fn push_clip(
         &self,
         model: &MotionModel,
         x: &[f64],
-        rotation: glam::DQuat,
-        offset: DVec3,
+        (rotation, offset): (glam::DQuat, DVec3),
         from: Option<&Continuation>,
         params: &SceneParams,
         track: &mut Track,

@@ -27,6 +27,7 @@ use glam::DVec3;
 use rand::SeedableRng as _;
 
 mod actions;
+use actions::ActionInputs;
 mod file;
 mod posed;
 
@@ -370,42 +371,27 @@ impl<'a> SceneContext<'a> {
                 .filter(|p| std::mem::discriminant(&p.action) == std::mem::discriminant(action))
                 .map(|p| p.latents.as_slice());
             let start_frame = track.frames(d);
+            let inputs = ActionInputs {
+                action: i,
+                from: from.as_ref(),
+                params,
+                warm: warm_latents,
+                rng: &mut rng,
+                track: &mut track,
+            };
             let part = match action {
-                Action::Walk { waypoints } => self.walk_action(
-                    i,
-                    waypoints,
-                    from.as_ref(),
-                    WalkEnds { from_rest, to_rest },
-                    params,
-                    warm_latents,
-                    &mut rng,
-                    &mut track,
-                    progress,
-                )?,
+                Action::Walk { waypoints } => {
+                    self.walk_action(inputs, waypoints, WalkEnds { from_rest, to_rest }, progress)?
+                }
                 Action::Reach {
                     primitive,
                     joint,
                     target,
                     at,
-                } => self.reach_action(
-                    i,
-                    (primitive, joint, *target, *at),
-                    from.as_ref(),
-                    params,
-                    warm_latents,
-                    &mut rng,
-                    &mut track,
-                )?,
-                Action::Stand { seconds, primitive } => self.stand_action(
-                    i,
-                    *seconds,
-                    primitive.as_deref(),
-                    from.as_ref(),
-                    params,
-                    warm_latents,
-                    &mut rng,
-                    &mut track,
-                )?,
+                } => self.reach_action(inputs, (primitive, joint, *target, *at))?,
+                Action::Stand { seconds, primitive } => {
+                    self.stand_action(inputs, *seconds, primitive.as_deref())?
+                }
             };
             let mut report = part.report;
             report.start_frame = start_frame;
