@@ -57,13 +57,7 @@ fn file_operations_run_in_the_background_and_can_be_cancelled() {
 
 #[test]
 fn opened_files_cut_into_steps_give_both_stance_sides() {
-    let toml = demo_toml();
-    let files: Vec<PathBuf> = motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
-        .into_iter()
-        .filter(|p| p.to_string_lossy().contains("walk"))
-        .take(3)
-        .collect();
-    assert!(!files.is_empty());
+    let files = demo_walks(3);
     let mut h = harness(DataSource::Files(files));
     step_until(&mut h, "the files", |a| a.state.data().db().is_some());
     h.state_mut()
@@ -98,16 +92,11 @@ fn opened_files_cut_into_steps_give_both_stance_sides() {
 
 #[test]
 fn an_opened_folder_of_two_skeletons_shows_both_groups_and_the_files_not_used() {
-    let toml = demo_toml();
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path().join("mixed");
     std::fs::create_dir_all(root.join("demo")).unwrap();
     std::fs::create_dir_all(root.join("other")).unwrap();
-    for f in motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
-        .into_iter()
-        .filter(|p| p.to_string_lossy().contains("walk"))
-        .take(2)
-    {
+    for f in demo_walks(2) {
         std::fs::copy(&f, root.join("demo").join(f.file_name().unwrap())).unwrap();
     }
     // A second skeleton: a two-joint rig.
@@ -276,11 +265,7 @@ fn cancel_all_stops_a_job_of_every_kind() {
 #[test]
 fn a_planted_pop_is_marked_on_the_timeline_and_a_click_goes_to_it() {
     use motion_atlas::bvh::{Bvh, Channel, write_bvh};
-    let toml = demo_toml();
-    let walk = motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
-        .into_iter()
-        .find(|p| p.to_string_lossy().contains("walk"))
-        .unwrap();
+    let walk = demo_walks(1).remove(0);
     let mut bvh = Bvh::from_path(&walk).unwrap();
     let root = &bvh.nodes[0];
     let x = root.first_channel
@@ -321,17 +306,12 @@ fn a_planted_pop_is_marked_on_the_timeline_and_a_click_goes_to_it() {
 /// there, else the group's first, never the first group's first primitive.
 #[test]
 fn a_rule_change_keeps_the_selection_in_its_group() {
-    let toml = demo_toml();
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path().join("two-groups");
     std::fs::create_dir_all(root.join("a-walks")).unwrap();
     std::fs::create_dir_all(root.join("b-walks")).unwrap();
     // Two skeletons that walk: the demo's, and the same with its root joint renamed.
-    for f in motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
-        .into_iter()
-        .filter(|p| p.to_string_lossy().contains("walk"))
-        .take(3)
-    {
+    for f in demo_walks(3) {
         let name = f.file_name().unwrap();
         std::fs::copy(&f, root.join("a-walks").join(name)).unwrap();
         let text = std::fs::read_to_string(&f).unwrap();

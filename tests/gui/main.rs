@@ -26,6 +26,18 @@ fn demo_toml() -> PathBuf {
     motion_atlas::demo::write_demo_database(&dir).unwrap()
 }
 
+/// The first `n` walk takes of the demo database.
+fn demo_walks(n: usize) -> Vec<PathBuf> {
+    let toml = demo_toml();
+    let walks: Vec<PathBuf> = motion_atlas::fsio::find_bvh_files(toml.parent().unwrap())
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains("walk"))
+        .take(n)
+        .collect();
+    assert_eq!(walks.len(), n, "the demo has {n} walks");
+    walks
+}
+
 fn harness(source: DataSource) -> Harness<'static, MotionAtlasApp> {
     Harness::builder()
         .with_size([1440.0, 900.0])

@@ -330,3 +330,39 @@ fn the_replaced_sfpca_flags_name_sfpca_start() {
         "{stderr}"
     );
 }
+
+/// `bench sfpca-robustness`'s study flags are checked before any work: a study part that does
+/// nothing and a subset size that is no number are refused with the reason.
+#[test]
+fn sfpca_robustness_refuses_a_study_that_does_nothing() {
+    let run = |flags: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_motion-atlas"))
+            .args([
+                "bench",
+                "sfpca-robustness",
+                "no-such-db.toml",
+                "--fits",
+                "study",
+            ])
+            .args(flags)
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{flags:?}");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let keep = run(&["--study-keep", "0"]);
+    assert!(keep.contains("keeps no end point"), "{keep}");
+    let subsets = run(&["--study-subsets", "two"]);
+    assert!(subsets.contains("fewer clips than the fit's"), "{subsets}");
+    let clips = run(&["--study-clips", "many"]);
+    assert!(
+        clips.contains("expected a number of clips or `all`"),
+        "{clips}"
+    );
+    for stderr in [keep, subsets, clips] {
+        assert!(
+            !stderr.contains("panicked") && !stderr.contains("no-such-db"),
+            "{stderr}"
+        );
+    }
+}

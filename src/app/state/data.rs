@@ -172,15 +172,6 @@ impl DataPart {
         self.take_job.is_some()
     }
 
-    /// The primitives of stance steps in the open database (indices).
-    pub fn step_primitives(&self) -> Vec<usize> {
-        self.db.as_ref().map_or_else(Vec::new, |db| {
-            (0..db.primitives.len())
-                .filter(|&i| db.primitives[i].steps.is_some())
-                .collect()
-        })
-    }
-
     /// The primitives a walk or scene uses: with opened files and folders, the forward steps
     /// (cycle, start and end, both sides) and `stand` of the selected primitive's skeleton
     /// group; with a database description, every step primitive and `stand`. Ascending.

@@ -154,11 +154,6 @@ impl AppState {
         self.models.at_dims(self.data.primitive_index())
     }
 
-    /// The primitives of stance steps in the open database (indices).
-    pub fn step_primitives(&self) -> Vec<usize> {
-        self.data.step_primitives()
-    }
-
     /// The primitives a walk or scene uses ([`DataPart::walk_primitives`]).
     pub fn walk_primitives(&self) -> Vec<usize> {
         self.data.walk_primitives()

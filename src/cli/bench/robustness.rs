@@ -105,13 +105,7 @@ impl StudyArgs {
     pub fn study(&self) -> Result<CheckedStudy, crate::reduce::StudyError> {
         let base = SfpcaStudy::small_fit();
         let screening = (!self.study_no_screening).then(|| {
-            let s = base.screening.clone().unwrap_or(Screening {
-                clips: None,
-                subsets: ScreeningSubsets::Shared,
-                iterations: 10,
-                keep: 1,
-                keep_within: None,
-            });
+            let s = base.screening.clone().unwrap_or_else(Screening::small_fit);
             Screening {
                 clips: self.study_clips.map_or(s.clips, |c| c.0),
                 subsets: self.study_subsets.map_or(s.subsets, |a| match a {

@@ -66,8 +66,16 @@ pub fn fit_sfpca_study(
     let ones = vec![1.0; set.dims];
     let norm = method_weights(set, Method::Nfpca);
     let two = better_first(&objective, ones.clone(), norm.clone())?;
-    let starts = start_points(&two, study, params);
-    let found = search(fit_set, &objective, dims, &starts, params, study, progress)?;
+    let mut starts = start_points(&two, study, params);
+    let found = search(
+        fit_set,
+        &objective,
+        dims,
+        &mut starts,
+        params,
+        study,
+        progress,
+    )?;
     let run = found.run;
     let (w_kept, kept) = match params.selection {
         SfpcaSelection::Optimum => (run.w_best, WeightSource::Optimum),

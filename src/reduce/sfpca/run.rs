@@ -14,6 +14,14 @@ pub(super) struct RunCounts {
     pub gradients: usize,
 }
 
+impl RunCounts {
+    /// Adds another run's counts.
+    pub fn add(&mut self, other: RunCounts) {
+        self.evaluations += other.evaluations;
+        self.gradients += other.gradients;
+    }
+}
+
 /// One L-BFGS-B run of eq. 7 and the best weights it evaluated.
 pub(super) struct WeightRun {
     pub f_best: f64,

@@ -111,7 +111,7 @@ pub(super) fn search(
     fit_set: &FunctionalSet,
     objective: &SfpcaObjective,
     dims: usize,
-    starts: &[Start],
+    starts: &mut [Start],
     params: &SfpcaParams,
     study: &CheckedStudy,
     progress: &dyn Progress,
@@ -153,8 +153,8 @@ pub(super) fn search(
             };
             if full.max_iterations == 0 {
                 let end = ends.swap_remove(0);
+                let f_start = objective_of(objective, &mut starts[end.start], &mut counts)?;
                 let start = &starts[end.start];
-                let f_start = known_or_evaluated(objective, start, &mut counts)?;
                 return Ok(Found {
                     run: WeightRun {
                         f_best: end.f,
@@ -178,7 +178,7 @@ pub(super) fn search(
     for (w, f, j) in survivors {
         let f = match f {
             Some(f) => f,
-            None => known_or_evaluated(objective, &starts[j], &mut counts)?,
+            None => objective_of(objective, &mut starts[j], &mut counts)?,
         };
         let run = optimize_weights(
             objective,
@@ -188,15 +188,14 @@ pub(super) fn search(
             progress,
             counts.gradients,
         )?;
-        counts.evaluations += run.counts.evaluations;
-        counts.gradients += run.counts.gradients;
+        counts.add(run.counts);
         if kept.as_ref().is_none_or(|(k, _)| run.f_best < k.f_best) {
             kept = Some((run, j));
         }
     }
     let (mut run, j) = kept.ok_or_else(|| ReduceError::Optimizer("no start point".into()))?;
     // The report's initial objective is that of the named start, on the fit's clips.
-    let f_start = known_or_evaluated(objective, &starts[j], &mut counts)?;
+    let f_start = objective_of(objective, &mut starts[j], &mut counts)?;
     run.counts = counts;
     Ok(Found {
         run,
@@ -223,7 +222,7 @@ struct FitClips<'a> {
 /// Every start's screening run(s) on its subset(s), each end measured on the fit's clips.
 fn screen(
     fit: &FitClips<'_>,
-    starts: &[Start],
+    starts: &mut [Start],
     params: &SfpcaParams,
     study: &CheckedStudy,
     screening: &Screening,
@@ -254,14 +253,16 @@ fn screen(
         let small = subset.as_ref().map(|s| sfpca_objective(s, dims));
         let run_objective = small.as_ref().unwrap_or(objective);
         for j in on_it {
-            let start = &starts[j];
-            let f0 = match (&small, start.f) {
-                (None, Some(f)) => f,
-                _ => {
+            // The start's objective on the clips this run uses (kept where those are the
+            // fit's clips: the report and the runs after need it there).
+            let f0 = match &small {
+                None => objective_of(objective, &mut starts[j], counts)?,
+                Some(small) => {
                     counts.evaluations += 1;
-                    run_objective.evaluate(&start.w, false)?.0
+                    small.evaluate(&starts[j].w, false)?.0
                 }
             };
+            let start = &starts[j];
             let run = optimize_weights(
                 run_objective,
                 (&start.w, f0),
@@ -270,8 +271,7 @@ fn screen(
                 progress,
                 counts.gradients,
             )?;
-            counts.evaluations += run.counts.evaluations;
-            counts.gradients += run.counts.gradients;
+            counts.add(run.counts);
             let f = if small.is_some() {
                 counts.evaluations += 1;
                 objective.evaluate(&run.w_best, false)?.0
@@ -288,19 +288,19 @@ fn screen(
     Ok(ends)
 }
 
-/// The start's objective on the fit's clips: known, or evaluated (and counted).
-fn known_or_evaluated(
+/// The start's objective on the fit's clips: known, or evaluated (counted) and kept in it.
+fn objective_of(
     objective: &SfpcaObjective,
-    start: &Start,
+    start: &mut Start,
     counts: &mut RunCounts,
 ) -> Result<f64, ReduceError> {
-    match start.f {
-        Some(f) => Ok(f),
-        None => {
-            counts.evaluations += 1;
-            Ok(objective.evaluate(&start.w, false)?.0)
-        }
+    if let Some(f) = start.f {
+        return Ok(f);
     }
+    counts.evaluations += 1;
+    let f = objective.evaluate(&start.w, false)?.0;
+    start.f = Some(f);
+    Ok(f)
 }
 
 /// A random subset (seed `seed`) of at most `clips` of `set`'s clips (at least `dims + 2`), or

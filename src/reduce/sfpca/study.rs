@@ -68,6 +68,20 @@ pub struct Screening {
     pub keep_within: Option<f64>,
 }
 
+impl Screening {
+    /// [`SfpcaStudy::small_fit`]'s: 10 iterations of every start on the fit's own clips, the
+    /// 2 lowest end points go on.
+    pub fn small_fit() -> Screening {
+        Screening {
+            clips: None,
+            subsets: ScreeningSubsets::Shared,
+            iterations: 10,
+            keep: 2,
+            keep_within: None,
+        }
+    }
+}
+
 /// A plan of the eq. 7 weight fit. Start points: the better of all-ones and normalization on
 /// the fit's clips, the other with `both_starts`, `segment_starts` points between them on the
 /// geometric segment (`w = w_better^(1−t) · w_other^t`, t = i / (n + 1)), and `random_starts`
@@ -216,13 +230,7 @@ impl SfpcaStudy {
             segment_starts: 2,
             random_starts: 2,
             seed: 1,
-            screening: Some(Screening {
-                clips: None,
-                subsets: ScreeningSubsets::Shared,
-                iterations: 10,
-                keep: 2,
-                keep_within: None,
-            }),
+            screening: Some(Screening::small_fit()),
             full_iterations: None,
             steps: WeightSteps::Log,
         }
