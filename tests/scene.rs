@@ -392,7 +392,8 @@ fn a_bandai_reach_meets_its_target_with_the_feet_still() {
     let travel = feet_travel(&take, range, 1.0);
     eprintln!("feet travel during the reach and the stand: {travel:.3?} cm");
     assert!(travel.iter().all(|t| *t < 0.5), "{travel:?}");
-    // How still the stands are (asserted in `bandai_stands_keep_every_joint_still`).
+    // Stands that stand: every joint slower than the rest speed in both (the takes' still
+    // stretches hold the hand up, so there is no stand model and each stand holds a pose).
     for i in [0, 2] {
         let a = &json["actions"][i];
         assert_eq!(a["kind"], "stand");
@@ -400,35 +401,14 @@ fn a_bandai_reach_meets_its_target_with_the_feet_still() {
             a["start_frame"].as_u64().unwrap() as usize..a["end_frame"].as_u64().unwrap() as usize;
         let fastest = fastest_joint(&take, range.clone());
         eprintln!("stand {range:?}: fastest joint {fastest:.1} cm/s");
+        assert!(
+            fastest < motion_atlas::motion::REST_SPEED_CM,
+            "stand {range:?}: a joint at {fastest} cm/s"
+        );
     }
     let captured = common::captured_steps_of(models, 1.0);
     let p99 = captured.displacement_quantile(0.99);
     assert_joins_within(&take, &json, p99, 1.0);
-}
-
-/// Stands that stand: stand 0.5 s → stand 1 s on the Bandai models, every joint slower than
-/// 20 cm/s. Not yet met: the stand clip's first frames still carry the hand coming to rest
-/// (43.5 cm/s on the first frame, under 20 cm/s from the fourth).
-#[test]
-#[ignore = "issue 47: a stand clip's first frames still move the hand (43.5 cm/s)"]
-fn bandai_stands_keep_every_joint_still() {
-    let Some(_) = common::shared_dir() else {
-        return;
-    };
-    let (dir, _) = bandai_models();
-    let out = tempfile::tempdir().unwrap();
-    let (json, take) = synthesize(
-        dir,
-        "[[action]]\nstand = 0.5\n[[action]]\nstand = 1.0\n",
-        out.path(),
-    );
-    for a in json["actions"].as_array().unwrap() {
-        let range =
-            a["start_frame"].as_u64().unwrap() as usize..a["end_frame"].as_u64().unwrap() as usize;
-        let fastest = fastest_joint(&take, range.clone());
-        eprintln!("stand {range:?}: fastest joint {fastest:.1} cm/s");
-        assert!(fastest < 20.0, "stand {range:?}: a joint at {fastest} cm/s");
-    }
 }
 
 /// Walk → reach on the Bandai models (no end steps there): what the join does.

@@ -10,8 +10,9 @@
 //! ground speed (over ±0.1 s) is below `still_speed_fraction × H` per second; gaps shorter than
 //! `min_gap_s` are closed. Rests of at least `min_rest_s` join walks to standing; those of at
 //! least `min_stand_s` in which, besides, every joint moves slower than `stand_speed_cm`
-//! (over ±0.1 s) are the take's *standing* stretches: the whole body still, not a hand raise
-//! over planted feet.
+//! (over ±0.1 s) and both arms hang (each hand below its elbow) are the take's *standing*
+//! stretches: the whole body still and at ease, not a hand raise over planted feet nor a raised
+//! hand held still.
 //!
 //! **Steps (our convention).** A heel strike is the first frame of a contact (contacts already
 //! under way on frame 0 have no heel strike). A *left-stance* step runs from a left heel strike
@@ -29,8 +30,8 @@
 use glam::DVec3;
 
 use super::Pose;
-use super::names::{Side, find_foot};
-use super::skeleton::Take;
+use super::names::{Side, find_foot, find_hand};
+use super::skeleton::{Skeleton, Take};
 use super::steps::{
     Interval, Step, StepDirection, StepParams, clean_intervals, intervals, rest_intervals,
     steps_from_contacts,
@@ -92,6 +93,28 @@ fn whole_body_still(
         .collect()
 }
 
+/// Per frame: whether both arms hang, each hand (found by name) no higher than its elbow (the
+/// hand's parent). A hand held up still is a gesture, not standing; a rig without hands
+/// passes.
+fn arms_hang(positions: &[DVec3], skeleton: &Skeleton) -> Vec<bool> {
+    let joints = skeleton.num_joints().max(1);
+    let up = skeleton.up.vector();
+    let arms: Vec<(usize, usize)> = [Side::Left, Side::Right]
+        .into_iter()
+        .filter_map(|side| {
+            let hand = find_hand(skeleton, side)?;
+            Some((hand, skeleton.joints[hand].parent?))
+        })
+        .collect();
+    positions
+        .chunks_exact(joints)
+        .map(|pose| {
+            arms.iter()
+                .all(|&(hand, elbow)| pose[hand].dot(up) <= pose[elbow].dot(up))
+        })
+        .collect()
+}
+
 /// Finds contacts and steps in a take.
 pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, SegmentError> {
     let sk = &take.skeleton;
@@ -148,10 +171,11 @@ pub fn segment_steps(take: &Take, params: &StepParams) -> Result<Segmentation, S
         frames_of(0.1).max(1),
         params.stand_speed_cm / cm_per_unit,
     );
+    let hanging = arms_hang(&all, sk);
     let standing: Vec<Interval> = rests
         .iter()
         .flat_map(|&(s, e)| {
-            let inside: Vec<bool> = (s..e).map(|f| still[f]).collect();
+            let inside: Vec<bool> = (s..e).map(|f| still[f] && hanging[f]).collect();
             intervals(&inside)
                 .into_iter()
                 .map(move |(a, b)| (s + a, s + b))

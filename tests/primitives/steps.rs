@@ -417,3 +417,37 @@ fn a_mirrored_take_swaps_the_stance_sides_of_every_step() {
         assert_eq!(x.side, y.side.other());
     }
 }
+
+/// A raised hand held still is a gesture, not standing: the Bandai right-hand raises hold the
+/// hand up for 0.5–1.7 s over planted feet, every joint slower than 20 cm/s, and give no
+/// standing stretch, since the hand is above its elbow there.
+#[test]
+fn a_raised_hand_held_still_is_not_standing() {
+    let Some(shared) = common::shared_dir() else {
+        return;
+    };
+    let data = shared.join("mocap/bandai-namco/dataset-2/data");
+    for name in [
+        "dataset-2_raise-up-right-hand_normal_001.bvh",
+        "dataset-2_raise-up-right-hand_elderly_002.bvh",
+    ] {
+        let raise = take(&data.join(name));
+        let seg = segment_steps(&raise, &StepParams::default()).unwrap();
+        assert!(seg.standing.is_empty(), "{name}: {:?}", seg.standing);
+        // The hold is still: some 0.5 s with every joint under 20 cm/s, the hand up.
+        let half_second = (0.5 * seg.fps).round() as usize;
+        let speeds = fastest_joint_cm_s(&raise, 0..raise.num_frames());
+        let hold = (0..speeds.len().saturating_sub(half_second))
+            .find(|&f| speeds[f..f + half_second].iter().all(|v| *v < 20.0))
+            .unwrap_or_else(|| panic!("{name}: no still 0.5 s"));
+        let sk = &raise.skeleton;
+        let hand = sk.joint_index("Hand_R").unwrap();
+        let elbow = sk.joints[hand].parent.unwrap();
+        let mut pose = motion_atlas::motion::Pose::new(sk);
+        pose.compute(&raise, hold + half_second / 2);
+        let up = sk.up.vector();
+        let (h, e) = (pose.positions[hand].dot(up), pose.positions[elbow].dot(up));
+        eprintln!("{name}: still from frame {hold}, hand {h:.0} cm, elbow {e:.0} cm high");
+        assert!(h > e, "{name}: the hand hangs in the still stretch");
+    }
+}

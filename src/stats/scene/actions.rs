@@ -7,7 +7,8 @@ use glam::DVec3;
 use super::posed::{
     self, PosedGoal, PosedSearch, apex, canonical_time_of_mean_frame, frame_nearest, solve_posed,
 };
-use super::{ActionReport, BOTH, ReachAt, SceneContext, SceneError, SceneParams};
+use super::{Action, ActionReport, BOTH, ReachAt, SceneContext, SceneError, SceneParams};
+use crate::motion::Skeleton;
 use crate::motion::features;
 use crate::progress::Progress;
 use crate::stats::affine::AffineCurves;
@@ -202,6 +203,7 @@ impl<'a> SceneContext<'a> {
         )?;
         let start = track.frames(features::dims(sk));
         self.push_clip(model, &x, (rotation, offset), from, params, track);
+        come_to_rest(track, sk, model.frame_time, params.walk.blend_seconds);
         let report = ActionReport {
             kind: "reach",
             primitive: Some(name.to_string()),
@@ -233,6 +235,7 @@ impl<'a> SceneContext<'a> {
         inputs: ActionInputs<'_>,
         seconds: f64,
         primitive: Option<&str>,
+        then: Option<&Action>,
     ) -> Result<ActionPart, SceneError> {
         let ActionInputs {
             action,
@@ -255,15 +258,22 @@ impl<'a> SceneContext<'a> {
                 .transpose()?,
         };
         let Some(model) = model else {
-            // No stand model: the last pose held (or the first model's mean pose at the start).
+            // No stand model: the pose the motion comes to rest in held (or the first model's mean
+            // pose at the start).
             let still = match from {
-                Some(c) => Continuation {
-                    velocity: vec![0.0; d],
-                    ..c.clone()
-                },
+                Some(c) => c.coming_to_rest(sk, frame_time, params.walk.blend_seconds),
                 None => {
-                    let mean = posed::mixture_mean(self.first);
-                    let clip = self.first.decode(&mean);
+                    // The pose the next action starts from, where it is a reach or a stand of
+                    // its own primitive; else the first model's.
+                    let opening = match then {
+                        Some(Action::Reach { primitive, .. })
+                        | Some(Action::Stand {
+                            primitive: Some(primitive),
+                            ..
+                        }) => self.model_for(action + 1, primitive)?,
+                        _ => self.first,
+                    };
+                    let clip = opening.decode(&posed::mixture_mean(opening));
                     Continuation::at_rest(sk, &clip.features[..d])
                 }
             };
@@ -310,7 +320,14 @@ impl<'a> SceneContext<'a> {
             // This clip's share of the stand's frames.
             let share = frames * (c + 1) / count - frames * c / count;
             let decoded = model.decode(&x);
-            let local = resample(&decoded.features, d, share.max(1));
+            // Slower than captured where the stand is longer than the clip, never quicker:
+            // a shorter stand plays the clip's first frames.
+            let share = share.max(1);
+            let local = if share < decoded.num_frames {
+                decoded.features[..share * d].to_vec()
+            } else {
+                resample(&decoded.features, d, share)
+            };
             let mut world = place(&local, d, rotation, offset);
             if let Some(p) = &previous {
                 join(p, &mut world, d, frame_time, params.walk.blend_seconds);
@@ -369,6 +386,22 @@ impl<'a> SceneContext<'a> {
         }
         track.push(&world, d, BOTH);
     }
+}
+
+/// Brings the track's last motion to rest over `blend_seconds` with both feet planted (the
+/// frames appended): a reach ends standing, as the takes it comes from do, so what follows it
+/// (a stand, a start step) begins still instead of decelerating the hand in its own frames.
+fn come_to_rest(track: &mut Track, sk: &Skeleton, frame_time: f64, blend_seconds: f64) {
+    let d = features::dims(sk);
+    if track.frames(d) < 2 {
+        return;
+    }
+    let moving = Continuation::after(sk, &track.rows);
+    let rest = moving.coming_to_rest(sk, frame_time, blend_seconds);
+    let frames = (blend_seconds / frame_time).ceil() as usize + 2;
+    let mut world: Vec<f64> = std::iter::repeat_n(rest.next, frames).flatten().collect();
+    join(&moving, &mut world, d, frame_time, blend_seconds);
+    track.push(&world, d, BOTH);
 }
 
 /// What solving one action gives.

@@ -390,7 +390,8 @@ impl<'a> SceneContext<'a> {
                     at,
                 } => self.reach_action(inputs, (primitive, joint, *target, *at))?,
                 Action::Stand { seconds, primitive } => {
-                    self.stand_action(inputs, *seconds, primitive.as_deref())?
+                    let then = scene.actions.get(i + 1);
+                    self.stand_action(inputs, *seconds, primitive.as_deref(), then)?
                 }
             };
             let mut report = part.report;

@@ -47,6 +47,27 @@ impl Continuation {
         }
     }
 
+    /// Where a body moving as `self` comes to rest when [`join`] over `blend_seconds` stops it:
+    /// `blend_seconds / 5` beyond `next` along the velocity, the nearest rest from which the
+    /// quintic decay neither overshoots nor comes back (Bollo's bound `t1 ≤ −5 x0 / v0`).
+    /// Holding `next` instead would carry the body past it and pull it back.
+    pub fn coming_to_rest(
+        &self,
+        sk: &Skeleton,
+        frame_time: f64,
+        blend_seconds: f64,
+    ) -> Continuation {
+        let ahead = blend_seconds / (5.0 * frame_time.max(f64::EPSILON));
+        let mut row: Vec<f64> = self
+            .next
+            .iter()
+            .zip(&self.velocity)
+            .map(|(x, v)| x + v * ahead)
+            .collect();
+        normalize_quaternions(&mut row);
+        Continuation::at_rest(sk, &row)
+    }
+
     /// The continuation after the world rows `world` (frames × D).
     pub fn after(sk: &Skeleton, world: &[f64]) -> Continuation {
         let d = features::dims(sk);
