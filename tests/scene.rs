@@ -537,6 +537,15 @@ fn the_demo_makes_the_whole_scene() {
     let travel = feet_travel(&take, range, 1.0);
     eprintln!("feet travel during the reach and the stand: {travel:.3?} cm");
     assert!(travel.iter().all(|t| *t < 0.5), "{travel:?}");
+    // The demo's reaches hold the hand at the target; the stand with hanging arms after it
+    // lowers the hand over its second, not in one 0.25 s blend (517 cm/s).
+    let stand = &json["actions"][2];
+    assert_eq!(stand["kind"], "stand");
+    let range = stand["start_frame"].as_u64().unwrap() as usize
+        ..stand["end_frame"].as_u64().unwrap() as usize;
+    let fastest = fastest_joint(&take, range);
+    eprintln!("stand after the reach: fastest joint {fastest:.1} cm/s");
+    assert!(fastest < 150.0, "{fastest}");
     let p99 = captured.displacement_quantile(0.99);
     assert_joins_within(&take, &json, p99, 1.0);
 }

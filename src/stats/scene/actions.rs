@@ -10,10 +10,11 @@ use super::posed::{
 use super::{Action, ActionReport, BOTH, ReachAt, SceneContext, SceneError, SceneParams};
 use crate::motion::Skeleton;
 use crate::motion::features;
+use crate::motion::{Side, find_upper_leg};
 use crate::progress::Progress;
 use crate::stats::affine::AffineCurves;
 use crate::stats::model::MotionModel;
-use crate::stats::walk::track::{Continuation, Track, join, place, resample};
+use crate::stats::walk::track::{Continuation, Track, join, join_per_joint, place, resample};
 use crate::stats::walk::{WalkEnds, WalkError, WalkStep, skeleton_difference};
 
 /// What every action of a scene is solved with: its index in the scene, the pose the scene
@@ -330,7 +331,8 @@ impl<'a> SceneContext<'a> {
             };
             let mut world = place(&local, d, rotation, offset);
             if let Some(p) = &previous {
-                join(p, &mut world, d, frame_time, params.walk.blend_seconds);
+                let blends = self.settling_blends(p, &world[..d], params.walk.blend_seconds);
+                join_per_joint(p, &mut world, d, frame_time, &blends);
             }
             track.push(&world, d, BOTH);
             previous = Some(Continuation::after(sk, &track.rows));
@@ -351,6 +353,53 @@ impl<'a> SceneContext<'a> {
             latents,
             ..ActionPart::new(report)
         })
+    }
+
+    /// How long a join into a stand takes, per joint: `blend_seconds`, or for the joints above
+    /// the hips (spine, arms, head) longer where the stand's first pose is far from where the
+    /// body is (a reach that holds its hand up before a stand with hanging arms), so that no
+    /// joint moves faster than [`SETTLE_SPEED_CM`] (the quintic's peak speed is 1.875 × offset /
+    /// time). The root and the legs keep `blend_seconds`, so the planted feet stay put.
+    fn settling_blends(
+        &self,
+        from: &Continuation,
+        first_row: &[f64],
+        blend_seconds: f64,
+    ) -> Vec<f64> {
+        let sk = &self.first.skeleton;
+        let mut pose = vec![DVec3::ZERO; sk.num_joints()];
+        features::frame_positions(sk, first_row, &mut pose);
+        let offset = from
+            .pose
+            .iter()
+            .zip(&pose)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f64::max);
+        let slow = blend_seconds.max(1.875 * offset / self.to_units(SETTLE_SPEED_CM));
+        let legs: Vec<usize> = [Side::Left, Side::Right]
+            .into_iter()
+            .filter_map(|side| find_upper_leg(sk, side))
+            .collect();
+        let chain = |mut j: usize| {
+            let mut up = vec![j];
+            while let Some(p) = sk.joints[j].parent {
+                up.push(p);
+                j = p;
+            }
+            up
+        };
+        // The legs, and the joints from the root down to the pelvis, carry the feet.
+        let pelvis: Vec<usize> = legs.iter().flat_map(|&l| chain(l)).collect();
+        (0..sk.num_joints())
+            .map(|j| {
+                let below = chain(j).iter().any(|a| legs.contains(a));
+                if below || pelvis.contains(&j) {
+                    blend_seconds
+                } else {
+                    slow
+                }
+            })
+            .collect()
     }
 
     fn search(&self, params: &SceneParams) -> PosedSearch {
@@ -387,6 +436,9 @@ impl<'a> SceneContext<'a> {
         track.push(&world, d, BOTH);
     }
 }
+
+/// The fastest a join into a stand moves a joint (cm/s): about a relaxed arm's lowering.
+pub const SETTLE_SPEED_CM: f64 = 100.0;
 
 /// Brings the track's last motion to rest over `blend_seconds` with both feet planted (the
 /// frames appended): a reach ends standing, as the takes it comes from do, so what follows it

@@ -130,6 +130,19 @@ pub fn join(
     frame_time: f64,
     blend_seconds: f64,
 ) {
+    let nj = (d - 3) / 4;
+    join_per_joint(previous, world, d, frame_time, &vec![blend_seconds; nj]);
+}
+
+/// [`join`] with each joint's offsets inertialized over its own time (`blend_seconds[j]`; the
+/// root translation takes the root's).
+pub fn join_per_joint(
+    previous: &Continuation,
+    world: &mut [f64],
+    d: usize,
+    frame_time: f64,
+    blend_seconds: &[f64],
+) {
     let n = world.len() / d;
     if n == 0 {
         return;
@@ -147,7 +160,10 @@ pub fn join(
             }
         }
     }
-    let t1 = blend_seconds.min((n.saturating_sub(2)) as f64 * frame_time);
+    let longest = n.saturating_sub(2) as f64 * frame_time;
+    let t1: Vec<f64> = (0..d)
+        .map(|i| blend_seconds[i.saturating_sub(3) / 4].min(longest))
+        .collect();
     let x0: Vec<f64> = (0..d).map(|i| prev_row[i] - world[i]).collect();
     let v0: Vec<f64> = (0..d)
         .map(|i| {
@@ -158,7 +174,7 @@ pub fn join(
     for f in 0..n {
         let t = f as f64 * frame_time;
         for i in 0..d {
-            world[f * d + i] += inertialize(x0[i], v0[i], t1, t);
+            world[f * d + i] += inertialize(x0[i], v0[i], t1[i], t);
         }
         normalize_quaternions(&mut world[f * d..(f + 1) * d]);
     }
