@@ -8,8 +8,9 @@
 //!
 //! A Gaussian over the scores reaches paces no training clip has: a mixture of quick and slow
 //! takes (the Bandai reaches, normal and elderly) samples raises quicker than the quickest.
-//! Each log step of a decoded warp is therefore kept within the training warps' range at that
-//! canonical frame (`pace_low`, `pace_high`), as the whole clip's length is kept within theirs.
+//! A decoded warp's deviation from the mean is therefore shrunk, as a whole, until each log step
+//! lies within the training warps' range at that canonical frame (`pace_low`, `pace_high`), as
+//! the whole clip's length is kept within theirs.
 
 use faer::{Mat, Side};
 
@@ -199,9 +200,10 @@ impl TemporalModel {
         Ok(())
     }
 
-    /// The strictly increasing warp of some scores (missing scores count as 0). Each step is
-    /// kept within the training warps' steps at its canonical frame, and the length within the
-    /// training clips' range by scaling time about the first frame.
+    /// The strictly increasing warp of some scores (missing scores count as 0). The deviation
+    /// from the mean is shrunk until each step is within the training warps' steps at its
+    /// canonical frame, and the length kept within the training clips' range by scaling time
+    /// about the first frame.
     pub fn warp(&self, scores: &[f64]) -> Vec<f64> {
         let mut r = self.mean.clone();
         for (c, s) in self.components.iter().zip(scores) {
@@ -209,8 +211,23 @@ impl TemporalModel {
                 *v += s * cv;
             }
         }
-        for ((v, low), high) in r[1..].iter_mut().zip(&self.pace_low).zip(&self.pace_high) {
-            *v = v.clamp(*low, *high);
+        // The deviation from the mean shrunk as a whole until every step is within its bounds
+        // (the mean is: it lies between the training steps), so the warp keeps its shape;
+        // clamping each step alone would put corners in the pace.
+        let mut shrink: f64 = 1.0;
+        for ((v, m), (low, high)) in r[1..]
+            .iter()
+            .zip(&self.mean[1..])
+            .zip(self.pace_low.iter().zip(&self.pace_high))
+        {
+            let dev = v - m;
+            let room = if dev > 0.0 { high - m } else { m - low };
+            if dev.abs() > room.max(0.0) {
+                shrink = shrink.min(room.max(0.0) / dev.abs());
+            }
+        }
+        for (v, m) in r[1..].iter_mut().zip(&self.mean[1..]) {
+            *v = m + shrink * (*v - m);
         }
         let mut w = decode(&r);
         let (first, last) = (w[0], w[w.len() - 1]);
