@@ -4,7 +4,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::{AppState, Command, Compare, DataSource, GallerySource, MotionAtlasApp};
+use super::{AppError, AppState, Command, Compare, DataSource, GallerySource, MotionAtlasApp};
 use crate::progress::NoProgress;
 use crate::reduce::Method;
 use crate::stats::{ModelParams, MotionModel};
@@ -65,18 +65,17 @@ pub fn frame_times(
     layout: Layout,
     frames: usize,
     during_tsne: Option<usize>,
-) -> Result<FrameTimes, String> {
+) -> Result<FrameTimes, AppError> {
     let toml = crate::demo::write_demo_database(&crate::demo::default_demo_dir())
-        .map_err(|e| e.to_string())?;
-    let config = crate::database::DatabaseConfig::from_path(&toml).map_err(|e| e.to_string())?;
-    let db = crate::database::build_database(&config, &NoProgress).map_err(|e| e.to_string())?;
+        .map_err(AppError::Demo)?;
+    let config = crate::database::DatabaseConfig::from_path(&toml)?;
+    let db = crate::database::build_database(&config, &NoProgress)?;
     let ctx = egui::Context::default();
     let mut state = state_with(&ctx, DataSource::Demo, config, db);
     state.apply(Command::SetMethod(Method::Fpca));
     state.apply(Command::SetDims(10));
     let p = state.current_primitive().ok_or("no primitive")?.clone();
-    let model = MotionModel::build(&p, "demo", &ModelParams::new(Method::Fpca, 10), &NoProgress)
-        .map_err(|e| e.to_string())?;
+    let model = MotionModel::build(&p, "demo", &ModelParams::new(Method::Fpca, 10), &NoProgress)?;
     state.insert_model(state.model_key(), model);
     let (clips, compare) = match layout {
         Layout::Clips(n) => (n, Compare::Off),
@@ -129,7 +128,7 @@ pub fn switching_frame_times(
     database: &std::path::Path,
     frames: usize,
     switch_every: usize,
-) -> Result<(FrameTimes, usize), String> {
+) -> Result<(FrameTimes, usize), AppError> {
     let (config, db) = load_database(database)?;
     let primitives = db.primitives.len();
     let ctx = egui::Context::default();
@@ -164,7 +163,7 @@ pub fn gallery_switching_frame_times(
     frames: usize,
     switch_every: usize,
     gallery: usize,
-) -> Result<(FrameTimes, usize), String> {
+) -> Result<(FrameTimes, usize), AppError> {
     let (config, db) = load_database(database)?;
     let primitives = db.primitives.len();
     let ctx = egui::Context::default();
@@ -185,7 +184,7 @@ pub fn gallery_switching_frame_times(
             &ModelParams::new(Method::Fpca, dims),
             &NoProgress,
         )
-        .map_err(|e| format!("{}: {e}", p.name))?;
+        .map_err(|e| AppError::from(e).within(p.name.clone()))?;
         let key = super::state::ModelKey {
             primitive: i,
             method: Method::Fpca,
@@ -233,14 +232,16 @@ fn load_database(
         crate::database::DatabaseConfig,
         crate::database::PreparedDatabase,
     ),
-    String,
+    AppError,
 > {
-    let config = crate::database::DatabaseConfig::from_path(database).map_err(|e| e.to_string())?;
+    let config = crate::database::DatabaseConfig::from_path(database)?;
     let cache = crate::database::default_cache_dir();
-    let (db, _) = crate::database::load_or_build(&config, Some(&cache), &NoProgress)
-        .map_err(|e| e.to_string())?;
+    let (db, _) = crate::database::load_or_build(&config, Some(&cache), &NoProgress)?;
     if db.primitives.is_empty() {
-        return Err(format!("{}: no primitives", database.display()));
+        return Err(AppError::Refused(format!(
+            "{}: no primitives",
+            database.display()
+        )));
     }
     Ok((config, db))
 }
@@ -338,11 +339,15 @@ mod tests {
     fn a_missing_or_broken_database_is_a_clear_error() {
         let dir = tempfile::tempdir().unwrap();
         let missing = dir.path().join("nowhere.toml");
-        let e = super::switching_frame_times(&missing, 5, 2).unwrap_err();
+        let e = super::switching_frame_times(&missing, 5, 2)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("nowhere.toml"), "{e}");
         let broken = dir.path().join("broken.toml");
         std::fs::write(&broken, "name = [unclosed\n").unwrap();
         let e = super::switching_frame_times(&broken, 5, 2).unwrap_err();
+        assert!(matches!(e, crate::app::AppError::Database(_)), "{e:?}");
+        let e = e.to_string();
         assert!(e.contains("broken.toml") && e.contains("line 1"), "{e}");
     }
 }

@@ -27,8 +27,9 @@ impl Log {
         self.push(Level::Info, text.into());
     }
 
-    pub fn error(&mut self, text: impl Into<String>) {
-        self.push(Level::Error, text.into());
+    /// Logs an error: a message or any error's `Display` (an [`crate::app::AppError`]).
+    pub fn error(&mut self, text: impl std::fmt::Display) {
+        self.push(Level::Error, text.to_string());
     }
 
     fn push(&mut self, level: Level, text: String) {

@@ -11,6 +11,7 @@
 mod app;
 pub(crate) mod bench;
 pub mod dialogs;
+mod error;
 pub mod jobs;
 pub mod log;
 pub mod panels;
@@ -20,10 +21,11 @@ pub mod state;
 pub mod viewport;
 
 pub use app::{MotionAtlasApp, Tab};
+pub use error::{AppError, AppResult};
 pub use state::{AppState, Command, Compare, DataSource, Gallery, GallerySource};
 
 /// Opens the explorer window on `source` (blocks until it is closed).
-pub fn run(source: DataSource) -> Result<(), String> {
+pub fn run(source: DataSource) -> AppResult<()> {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title("Motion Atlas")
@@ -37,5 +39,5 @@ pub fn run(source: DataSource) -> Result<(), String> {
         options,
         Box::new(move |cc| Ok(Box::new(MotionAtlasApp::new(cc, source)))),
     )
-    .map_err(|e| format!("cannot open the window: {e}"))
+    .map_err(|e| AppError::Window(e.to_string()))
 }

@@ -155,7 +155,7 @@ fn gui(_: &GuiArgs) -> CliResult {
 fn gui(args: &GuiArgs) -> CliResult {
     use crate::app::DataSource;
     let source = DataSource::from_paths(&args.paths);
-    crate::app::run(source).map_err(anyhow::Error::msg)
+    Ok(crate::app::run(source)?)
 }
 
 #[derive(clap::Args, Debug)]

@@ -13,7 +13,7 @@
 //!         break r;
 //!     }
 //! };
-//! assert_eq!(result, Ok(2));
+//! assert_eq!(result.ok(), Some(2));
 //! assert!(!registry.any_running()); // collected jobs leave the registry
 //! ```
 
@@ -24,6 +24,7 @@ pub use registry::{JobKind, JobRegistry, JobStatus};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
+use super::AppError;
 use crate::progress::Progress;
 
 /// Progress shared between a job's thread and the UI.
@@ -112,7 +113,7 @@ impl Progress for JobProgress {
 pub struct Job<T> {
     pub name: String,
     pub progress: Arc<JobProgress>,
-    result: Arc<Mutex<Option<Result<T, String>>>>,
+    result: Arc<Mutex<Option<Result<T, AppError>>>>,
     started: std::time::Instant,
     /// The registry entry, removed on drop.
     entry: Option<registry::Entry>,
@@ -132,7 +133,7 @@ impl<T: Send + 'static> Job<T> {
     pub fn spawn(
         name: impl Into<String>,
         ctx: Option<&egui::Context>,
-        work: impl FnOnce(&JobProgress) -> Result<T, String> + Send + 'static,
+        work: impl FnOnce(&JobProgress) -> Result<T, AppError> + Send + 'static,
     ) -> Job<T> {
         let progress = Arc::new(JobProgress::default());
         if let Ok(mut c) = progress.ctx.lock() {
@@ -146,7 +147,7 @@ impl<T: Send + 'static> Job<T> {
             .spawn(move || {
                 // A panic in the work is a bug, but it must not take the UI down with it.
                 let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(&p)))
-                    .unwrap_or_else(|_| Err("internal error (the job panicked)".to_string()));
+                    .unwrap_or_else(|_| Err(AppError::Panicked));
                 if let Ok(mut slot) = r.lock() {
                     *slot = Some(outcome);
                 }
@@ -167,10 +168,10 @@ impl<T: Send + 'static> Job<T> {
     /// cancelled job's work returns early with its own error (what was done, say); should it
     /// finish anyway, its value is dropped for a "cancelled" error, so that nothing a
     /// cancelled job computed is applied.
-    pub fn take_result(&self) -> Option<Result<T, String>> {
+    pub fn take_result(&self) -> Option<Result<T, AppError>> {
         let result = self.result.lock().ok().and_then(|mut r| r.take())?;
         Some(match result {
-            Ok(_) if self.progress.is_cancelled() => Err("cancelled".into()),
+            Ok(_) if self.progress.is_cancelled() => Err(AppError::Cancelled),
             other => other,
         })
     }
@@ -187,7 +188,7 @@ impl<T: Send + 'static> Job<T> {
 /// [`poll`] for a job kept with a key (what it was started for).
 pub fn poll_keyed<K: Copy, T: Send + 'static>(
     slot: &mut Option<(K, Job<T>)>,
-) -> Option<(K, String, f64, Result<T, String>)> {
+) -> Option<(K, String, f64, Result<T, AppError>)> {
     let (key, job) = slot.as_ref()?;
     let key = *key;
     let result = job.take_result()?;
@@ -201,20 +202,20 @@ pub fn poll_keyed<K: Copy, T: Send + 'static>(
 pub fn poll_into<K: Copy + Eq + std::hash::Hash, T: Send + 'static>(
     slot: &mut Option<(K, Job<T>)>,
     cache: &mut std::collections::HashMap<K, T>,
-) -> Option<Result<(), String>> {
+) -> Option<Result<(), AppError>> {
     Some(match poll_keyed(slot)? {
         (key, _, _, Ok(value)) => {
             cache.insert(key, value);
             Ok(())
         }
-        (_, name, _, Err(e)) => Err(format!("{name}: {e}")),
+        (_, name, _, Err(e)) => Err(e.within(name)),
     })
 }
 
 /// Polls `slot`: when its job has finished, clears the slot and returns the result.
 pub fn poll<T: Send + 'static>(
     slot: &mut Option<Job<T>>,
-) -> Option<(String, f64, Result<T, String>)> {
+) -> Option<(String, f64, Result<T, AppError>)> {
     let job = slot.as_ref()?;
     let result = job.take_result()?;
     let (name, seconds) = (job.name.clone(), job.seconds());

@@ -112,7 +112,7 @@ impl JobRegistry {
         kind: JobKind,
         name: impl Into<String>,
         ctx: Option<&egui::Context>,
-        work: impl FnOnce(&JobProgress) -> Result<T, String> + Send + 'static,
+        work: impl FnOnce(&JobProgress) -> Result<T, super::AppError> + Send + 'static,
     ) -> Job<T> {
         let mut job = Job::spawn(name, ctx.or(self.ctx.as_ref()), work);
         if let Ok(mut e) = self.entries.lock() {
@@ -212,7 +212,10 @@ mod tests {
             std::thread::sleep(std::time::Duration::from_millis(1));
         };
         // The work returned Ok after noticing the cancel: dropped for an error.
-        assert_eq!(result, Err("cancelled".to_string()));
+        assert!(
+            matches!(result, Err(crate::app::AppError::Cancelled)),
+            "{result:?}"
+        );
         assert!(!registry.any_running());
         assert!(registry.status_line().is_none());
         drop(tx);

@@ -1,5 +1,6 @@
 //! [`AppState::apply`]: the one place where commands change the state.
 
+use crate::app::AppError;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -23,7 +24,7 @@ impl AppState {
         }
     }
 
-    fn carry_out(&mut self, command: Command) -> Result<(), String> {
+    fn carry_out(&mut self, command: Command) -> Result<(), AppError> {
         use Command::*;
         let jobs = self.jobs.clone();
         match command {
@@ -258,7 +259,7 @@ impl AppState {
 
     // ---- data -------------------------------------------------------------------------
 
-    fn open(&mut self, source: DataSource) -> Result<(), String> {
+    fn open(&mut self, source: DataSource) -> Result<(), AppError> {
         let jobs = self.jobs.clone();
         match &source {
             DataSource::Files(files) => {
@@ -277,7 +278,7 @@ impl AppState {
                 self.files.load_model(&jobs, path)?;
             }
             DataSource::Database(p) => {
-                let config = DatabaseConfig::from_path(p).map_err(|e| e.to_string())?;
+                let config = DatabaseConfig::from_path(p).map_err(AppError::from)?;
                 self.files.remember(p.clone());
                 self.data.set_source(source);
                 let line = self.data.load_database(&jobs, config);
@@ -285,8 +286,8 @@ impl AppState {
             }
             DataSource::Demo => {
                 let config = crate::demo::write_demo_database(&crate::demo::default_demo_dir())
-                    .map_err(|e| format!("cannot write the demo data: {e}"))
-                    .and_then(|p| DatabaseConfig::from_path(&p).map_err(|e| e.to_string()))?;
+                    .map_err(AppError::Demo)
+                    .and_then(|p| DatabaseConfig::from_path(&p).map_err(AppError::from))?;
                 self.data.set_source(source);
                 let line = self.data.load_database(&jobs, config);
                 self.log.info(line);
@@ -295,7 +296,7 @@ impl AppState {
         Ok(())
     }
 
-    fn set_rule(&mut self, rule: Rule) -> Result<(), String> {
+    fn set_rule(&mut self, rule: Rule) -> Result<(), AppError> {
         let jobs = self.jobs.clone();
         // Opened files and folders: every group cut by the rule (steps: both stance sides,
         // each direction its own primitive).
@@ -367,7 +368,7 @@ impl AppState {
 
     // ---- files ------------------------------------------------------------------------
 
-    fn export_sample(&mut self, path: &Path) -> Result<(), String> {
+    fn export_sample(&mut self, path: &Path) -> Result<(), AppError> {
         let no_sample = "no sample to export: build a model and sample first";
         let model = self.current_model().ok_or(no_sample)?;
         let clip = self.sampling.sample().cloned().ok_or(no_sample)?;
@@ -377,7 +378,12 @@ impl AppState {
     }
 
     /// `count` random samples into `dir`, from `seed` (the sampler's when `None`).
-    fn export_random(&mut self, dir: &Path, count: usize, seed: Option<u64>) -> Result<(), String> {
+    fn export_random(
+        &mut self,
+        dir: &Path,
+        count: usize,
+        seed: Option<u64>,
+    ) -> Result<(), AppError> {
         let model = self
             .current_model()
             .ok_or("no model to sample: build one first")?;
@@ -389,7 +395,7 @@ impl AppState {
 
     /// Every clip of the gallery into `dir`: its samples (as "export random" would with the
     /// gallery's seed) or its clips of the primitive.
-    fn export_gallery(&mut self, dir: &Path) -> Result<(), String> {
+    fn export_gallery(&mut self, dir: &Path) -> Result<(), AppError> {
         let gallery = self
             .sampling
             .gallery()
@@ -470,7 +476,7 @@ impl AppState {
 
     // ---- walk -------------------------------------------------------------------------
 
-    fn synthesize_walk(&mut self) -> Result<(), String> {
+    fn synthesize_walk(&mut self) -> Result<(), AppError> {
         let db = self.data.db().cloned().ok_or("no database loaded")?;
         let base = self.model_key();
         let reach = self.reach_model();

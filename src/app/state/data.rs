@@ -2,6 +2,7 @@
 //! the primitive and clips selected, the clip filter, and the whole source take when it is
 //! played; with the jobs that load them.
 
+use crate::app::AppError;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -255,7 +256,7 @@ impl DataPart {
             move |progress| {
                 crate::database::build_folder(&files, &params, progress)
                     .map(|f| LoadedData::new(f.config, f.db, Some(f.report)))
-                    .map_err(|e| e.to_string())
+                    .map_err(AppError::from)
             },
         ));
         Some(format!("loading {name}…"))
@@ -272,7 +273,7 @@ impl DataPart {
             move |progress| {
                 crate::database::load_or_build(&config, Some(&dir), progress)
                     .map(|(db, _)| LoadedData::new(config, db, None))
-                    .map_err(|e| e.to_string())
+                    .map_err(AppError::from)
             },
         ));
         format!("loading {name}…")
@@ -292,7 +293,7 @@ impl DataPart {
 
     /// Collects a finished load: the new data (the primitive of the same name kept selected
     /// where there is one), or the error. Returns the primitive to select.
-    pub(super) fn poll_load(&mut self) -> Option<(String, f64, Result<usize, String>)> {
+    pub(super) fn poll_load(&mut self) -> Option<(String, f64, Result<usize, AppError>)> {
         let (name, seconds, result) = crate::app::jobs::poll(&mut self.job)?;
         let loaded = match result {
             Ok(l) => l,
@@ -363,7 +364,7 @@ impl DataPart {
     }
 
     /// Loads the first selected clip's whole source take in the background.
-    pub(super) fn play_take(&mut self, jobs: &JobRegistry) -> Result<(), String> {
+    pub(super) fn play_take(&mut self, jobs: &JobRegistry) -> Result<(), AppError> {
         let (Some(config), Some(p), Some(&first)) = (
             self.config.clone(),
             self.current().cloned(),
@@ -379,7 +380,7 @@ impl DataPart {
                 std::path::Path::new(&source),
                 &p.skeleton,
             )
-            .map_err(|e| e.to_string())?;
+            .map_err(AppError::from)?;
             let quality = super::ShownQuality::measure(&take, &source, None).map(Arc::new);
             Ok(TakeView {
                 source,
@@ -395,7 +396,7 @@ impl DataPart {
     }
 
     /// Collects a loaded take (shown from now on).
-    pub(super) fn poll_take(&mut self) -> Option<(String, f64, Result<(), String>)> {
+    pub(super) fn poll_take(&mut self) -> Option<(String, f64, Result<(), AppError>)> {
         let (name, seconds, result) = crate::app::jobs::poll(&mut self.take_job)?;
         Some((
             name,

@@ -4,6 +4,7 @@
 //! The UI thread only starts them and collects the outcome. With a character loaded, every
 //! export is retargeted onto it; `.glb` paths are written as binary glTF.
 
+use crate::app::AppError;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -47,15 +48,16 @@ pub struct FilesPart {
 }
 
 /// Writes a take (BVH or `.glb` by the extension), retargeted onto `character` when given.
-fn write_on(take: &Take, character: Option<&Character>, path: &Path) -> Result<(), String> {
-    let shown = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    match character {
+fn write_on(take: &Take, character: Option<&Character>, path: &Path) -> Result<(), AppError> {
+    let take = match character {
         Some(c) => {
-            let r = retarget(take, c, &RetargetParams::default()).map_err(|e| shown(&e))?;
-            write_take(&r.take, path).map_err(|e| shown(&e))
+            retarget(take, c, &RetargetParams::default())
+                .map_err(|e| AppError::from(e).within(path.display().to_string()))?
+                .take
         }
-        None => write_take(take, path).map_err(|e| shown(&e)),
-    }
+        None => take.clone(),
+    };
+    write_take(&take, path).map_err(|e| AppError::io(path, e))
 }
 
 /// Writes a clip, its stance foot locked when `foot_lock`.
@@ -65,7 +67,7 @@ fn write_clip(
     foot_lock: bool,
     character: Option<&Character>,
     path: &Path,
-) -> Result<(), String> {
+) -> Result<(), AppError> {
     let take = if foot_lock {
         model.foot_locked_take(clip)
     } else {
@@ -74,8 +76,8 @@ fn write_clip(
     write_on(&take, character, path)
 }
 
-fn create_dir(dir: &Path) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))
+fn create_dir(dir: &Path) -> Result<(), AppError> {
+    std::fs::create_dir_all(dir).map_err(|e| AppError::io(dir, e))
 }
 
 impl Default for FilesPart {
@@ -120,12 +122,16 @@ impl FilesPart {
     }
 
     /// Reads a character file in the background.
-    pub(super) fn load_character(&mut self, jobs: &JobRegistry, path: &Path) -> Result<(), String> {
+    pub(super) fn load_character(
+        &mut self,
+        jobs: &JobRegistry,
+        path: &Path,
+    ) -> Result<(), AppError> {
         let path = path.to_path_buf();
         self.spawn(jobs, "load character", move |_| {
             let character = Character::read(&path, RestPose::Zero, None)
                 .map(Arc::new)
-                .map_err(|e| e.to_string())?;
+                .map_err(AppError::from)?;
             Ok(FileOutcome::Character { path, character })
         })
     }
@@ -163,8 +169,8 @@ impl FilesPart {
         &mut self,
         jobs: &JobRegistry,
         name: &str,
-        work: impl FnOnce(&JobProgress) -> Result<FileOutcome, String> + Send + 'static,
-    ) -> Result<(), String> {
+        work: impl FnOnce(&JobProgress) -> Result<FileOutcome, AppError> + Send + 'static,
+    ) -> Result<(), AppError> {
         if self.job.is_some() {
             return Err("another file operation is running; wait for it or cancel it".into());
         }
@@ -180,7 +186,7 @@ impl FilesPart {
         clip: SampledClip,
         foot_lock: bool,
         path: &Path,
-    ) -> Result<(), String> {
+    ) -> Result<(), AppError> {
         let path = path.to_path_buf();
         if let Some(dir) = path.parent() {
             self.export_dir = dir.display().to_string();
@@ -202,14 +208,18 @@ impl FilesPart {
         p: Primitive,
         clips: Vec<usize>,
         dir: &Path,
-    ) -> Result<(), String> {
+    ) -> Result<(), AppError> {
         let dir = dir.to_path_buf();
         let character = self.character_rig();
         self.spawn(jobs, "export the gallery", move |progress| {
             create_dir(&dir)?;
             for (n, &i) in clips.iter().enumerate() {
                 if progress.is_cancelled() {
-                    return Err(format!("cancelled after {n} of {} clips", clips.len()));
+                    return Err(AppError::CancelledAfter {
+                        done: n,
+                        total: clips.len(),
+                        what: "clips",
+                    });
                 }
                 progress.report("export", n, clips.len());
                 let take = crate::motion::features::take_from_features(
@@ -239,14 +249,18 @@ impl FilesPart {
         (seed, component, foot_lock): (u64, Option<usize>, bool),
         dir: &Path,
         count: usize,
-    ) -> Result<(), String> {
+    ) -> Result<(), AppError> {
         let dir = dir.to_path_buf();
         let character = self.character_rig();
         self.spawn(jobs, "export random samples", move |progress| {
             create_dir(&dir)?;
             for i in 0..count {
                 if progress.is_cancelled() {
-                    return Err(format!("cancelled after {i} of {count} samples"));
+                    return Err(AppError::CancelledAfter {
+                        done: i,
+                        total: count,
+                        what: "samples",
+                    });
                 }
                 progress.report("export", i, count);
                 let seed = seed.wrapping_add(i as u64);
@@ -273,7 +287,7 @@ impl FilesPart {
         jobs: &JobRegistry,
         walk: Arc<Walk>,
         path: &Path,
-    ) -> Result<(), String> {
+    ) -> Result<(), AppError> {
         let path = path.to_path_buf();
         let character = self.character_rig();
         self.spawn(jobs, "export walk", move |_| {
@@ -291,10 +305,10 @@ impl FilesPart {
         jobs: &JobRegistry,
         model: Arc<MotionModel>,
         path: &Path,
-    ) -> Result<(), String> {
+    ) -> Result<(), AppError> {
         let path = path.to_path_buf();
         self.spawn(jobs, "save model", move |_| {
-            let bytes = crate::stats::save_model(&model, &path).map_err(|e| e.to_string())?;
+            let bytes = crate::stats::save_model(&model, &path).map_err(AppError::from)?;
             Ok(FileOutcome::Message(format!(
                 "saved {} ({bytes} bytes)",
                 path.display()
@@ -303,10 +317,10 @@ impl FilesPart {
     }
 
     /// Loads a model file in the background.
-    pub(super) fn load_model(&mut self, jobs: &JobRegistry, path: &Path) -> Result<(), String> {
+    pub(super) fn load_model(&mut self, jobs: &JobRegistry, path: &Path) -> Result<(), AppError> {
         let path = path.to_path_buf();
         self.spawn(jobs, "load model", move |_| {
-            let model = crate::stats::load_model(&path).map_err(|e| e.to_string())?;
+            let model = crate::stats::load_model(&path).map_err(AppError::from)?;
             Ok(FileOutcome::Model {
                 path,
                 model: Box::new(model),
@@ -320,21 +334,24 @@ impl FilesPart {
         jobs: &JobRegistry,
         config: &DatabaseConfig,
         path: &Path,
-    ) -> Result<(), String> {
+    ) -> Result<(), AppError> {
         let text = config.with_absolute_paths().to_toml();
         let path = path.to_path_buf();
         self.spawn(jobs, "save database", move |_| {
-            let text = text.map_err(|e| format!("{}: {e}", path.display()))?;
+            let text = text.map_err(|source| AppError::Toml {
+                path: path.clone(),
+                source,
+            })?;
             crate::fsio::write_atomic(&path, text.as_bytes())
-                .map_err(|e| format!("{}: {e}", path.display()))?;
+                .map_err(|e| AppError::io(&path, e))?;
             Ok(FileOutcome::Message(format!("saved {}", path.display())))
         })
     }
 
     /// Collects a finished file job.
-    pub(super) fn poll(&mut self) -> Option<Result<FileOutcome, String>> {
+    pub(super) fn poll(&mut self) -> Option<Result<FileOutcome, AppError>> {
         let (name, _, result) = crate::app::jobs::poll(&mut self.job)?;
-        Some(result.map_err(|e| format!("{name}: {e}")))
+        Some(result.map_err(|e| e.within(name)))
     }
 }
 

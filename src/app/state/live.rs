@@ -5,6 +5,7 @@
 //! [`crate::stats::SceneContext::solve`]) and sends each result back as it is made. It ends
 //! when cancelled or after a second without requests.
 
+use crate::app::AppError;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
@@ -35,7 +36,7 @@ pub struct LiveWalk {
     seed: Option<LiveSeed>,
     /// The newest scene not yet taken by the worker, and its wake-up.
     request: Arc<Slot>,
-    results: Option<Receiver<Result<LiveResult, String>>>,
+    results: Option<Receiver<Result<LiveResult, AppError>>>,
     job: Option<Job<()>>,
 }
 
@@ -111,7 +112,7 @@ impl LiveWalk {
     }
 
     /// The newest walk made since the last call, if any (older ones are dropped).
-    pub fn poll(&mut self) -> Option<Result<LiveResult, String>> {
+    pub fn poll(&mut self) -> Option<Result<LiveResult, AppError>> {
         let rx = self.results.as_ref()?;
         let mut newest = None;
         while let Ok(r) = rx.try_recv() {
@@ -138,7 +139,7 @@ impl LiveWalk {
 fn worker(
     seed: &LiveSeed,
     request: &Slot,
-    tx: &Sender<Result<LiveResult, String>>,
+    tx: &Sender<Result<LiveResult, AppError>>,
     progress: &dyn Progress,
 ) {
     let refs: Vec<&MotionModel> = seed.models.iter().map(|m| m.as_ref()).collect();
@@ -146,7 +147,7 @@ fn worker(
     let context = match SceneContext::new(SceneModels { walk, all: refs }) {
         Ok(c) => c,
         Err(e) => {
-            let _ = tx.send(Err(e.to_string()));
+            let _ = tx.send(Err(e.into()));
             return;
         }
     };
@@ -172,7 +173,7 @@ fn worker(
             }
             Err(crate::stats::SceneError::Cancelled) => return,
             Err(e) => {
-                let _ = tx.send(Err(e.to_string()));
+                let _ = tx.send(Err(e.into()));
             }
         }
         idle_since = Instant::now();

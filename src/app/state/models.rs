@@ -2,6 +2,7 @@
 //! built (cached per settings) with their researcher's insight, and the Fig. 3 error curves;
 //! with the jobs that compute them.
 
+use crate::app::AppError;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -258,7 +259,7 @@ impl ModelPart {
         let job = jobs.spawn(JobKind::Model, name, None, move |progress| {
             let primitive = &db.primitives[key.primitive];
             let model = MotionModel::build(primitive, &db.name, &params, progress)
-                .map_err(|e| e.to_string())?;
+                .map_err(AppError::from)?;
             let insight = model_insight(primitive, &model);
             Ok(BuiltModel { model, insight })
         });
@@ -267,7 +268,7 @@ impl ModelPart {
     }
 
     /// Collects a finished build: the key, the log line and whether it succeeded.
-    pub(super) fn poll_build(&mut self) -> Option<(ModelKey, Result<String, String>)> {
+    pub(super) fn poll_build(&mut self) -> Option<(ModelKey, Result<String, AppError>)> {
         let (key, name, seconds, result) = crate::app::jobs::poll_keyed(&mut self.job)?;
         Some((
             key,
@@ -285,7 +286,7 @@ impl ModelPart {
                     self.insights.insert(key, insight);
                     Ok(line)
                 }
-                Err(e) => Err(format!("{name}: {e}")),
+                Err(e) => Err(e.within(name)),
             },
         ))
     }
@@ -311,7 +312,10 @@ impl ModelPart {
             let all = FunctionalSet::from_primitive(p, None);
             let folds = all.len().min(CURVE_FOLDS);
             if folds < 2 {
-                return Err(format!("{} clips are too few for error curves", all.len()));
+                return Err(AppError::Refused(format!(
+                    "{} clips are too few for error curves",
+                    all.len()
+                )));
             }
             let folds = make_folds(&all, &kfold_splits(all.len(), folds, 0));
             let max = crate::analysis::max_dims(&folds).min(max_dims);
@@ -321,13 +325,13 @@ impl ModelPart {
             };
             crate::analysis::error_curves(&folds, &params, progress)
                 .map(|rows| summarize(&rows))
-                .map_err(|e| e.to_string())
+                .map_err(AppError::from)
         });
         self.curves_job = Some((index, job));
     }
 
     /// Collects finished curves (an error is returned for the log).
-    pub(super) fn poll_curves(&mut self) -> Option<Result<(), String>> {
+    pub(super) fn poll_curves(&mut self) -> Option<Result<(), AppError>> {
         crate::app::jobs::poll_into(&mut self.curves_job, &mut self.curves)
     }
 }

@@ -1,5 +1,6 @@
 //! The small parts: view settings (how the viewport shows the clips) and the latent maps.
 
+use crate::app::AppError;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -124,13 +125,13 @@ impl LatentPart {
                 .chain([MethodParams::new(Method::Gplvm)])
                 .map(|m| m.with_sfpca(|s| s.max_iterations = super::models::GUI_SFPCA_ITERATIONS))
                 .collect();
-            crate::analysis::latent_maps(&set, &params, progress).map_err(|e| e.to_string())
+            crate::analysis::latent_maps(&set, &params, progress).map_err(AppError::from)
         });
         self.job = Some((key, job));
     }
 
     /// Collects finished maps (an error is returned for the log).
-    pub(super) fn poll(&mut self) -> Option<Result<(), String>> {
+    pub(super) fn poll(&mut self) -> Option<Result<(), AppError>> {
         crate::app::jobs::poll_into(&mut self.job, &mut self.maps)
     }
 }

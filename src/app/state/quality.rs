@@ -3,6 +3,7 @@
 //! on its own. Both are measured in the background jobs that make them (the UI only shows the
 //! figures); their pops become marks on the playback timeline.
 
+use crate::app::AppError;
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::Arc;
@@ -126,7 +127,7 @@ pub fn captures_of(
     config: &DatabaseConfig,
     db: &PreparedDatabase,
     primitives: &[usize],
-) -> Result<Captures, String> {
+) -> Result<Captures, AppError> {
     let mut seen = BTreeSet::new();
     let mut takes = Vec::new();
     for &i in primitives {
@@ -138,12 +139,12 @@ pub fn captures_of(
                 continue;
             }
             let take = load_source_take(config, &p.name, Path::new(&clip.source), &p.skeleton)
-                .map_err(|e| format!("{}: {e}", clip.source))?;
+                .map_err(|e| AppError::from(e).within(clip.source.clone()))?;
             takes.push((clip.source.clone(), TakeMotion::measure(&take)));
         }
     }
     let (figures, cm) =
-        capture_figures(&takes, &QualityParams::default()).map_err(|e| e.to_string())?;
+        capture_figures(&takes, &QualityParams::default()).map_err(AppError::from)?;
     Ok(Arc::new((figures, cm)))
 }
 

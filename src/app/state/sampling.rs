@@ -2,6 +2,7 @@
 //! decode, constrained synthesis (eq. 8) in the background, foot lock, and the gallery of
 //! samples or clips laid out on the ground.
 
+use crate::app::AppError;
 use glam::DVec3;
 
 use crate::app::jobs::{Job, JobKind, JobRegistry};
@@ -214,7 +215,7 @@ impl SamplingPart {
                 };
                 synthesize(&model, &[constraint], &params)
                     .map(|s| s.clip)
-                    .map_err(|e| e.to_string())
+                    .map_err(AppError::from)
             },
         ));
     }
@@ -224,7 +225,7 @@ impl SamplingPart {
     pub(super) fn poll_synthesis(
         &mut self,
         model: Option<&MotionModel>,
-    ) -> Option<Result<String, String>> {
+    ) -> Option<Result<String, AppError>> {
         let (name, seconds, result) = crate::app::jobs::poll(&mut self.job)?;
         Some(match result {
             Ok(clip) => {
@@ -234,7 +235,7 @@ impl SamplingPart {
                 }
                 Ok(format!("{name}: {seconds:.2} s"))
             }
-            Err(e) => Err(format!("{name}: {e}")),
+            Err(e) => Err(e.within(name)),
         })
     }
 }

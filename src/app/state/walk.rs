@@ -3,6 +3,7 @@
 //! current method and dims), live re-solves while a waypoint is dragged ([`LiveWalk`]), and
 //! whether the walk is shown.
 
+use crate::app::AppError;
 use std::sync::Arc;
 
 use glam::DVec3;
@@ -226,7 +227,7 @@ impl WalkPart {
     }
 
     /// The newest live walk, shown at once: true when one arrived.
-    pub(super) fn poll_live(&mut self) -> Option<Result<(), String>> {
+    pub(super) fn poll_live(&mut self) -> Option<Result<(), AppError>> {
         Some(match self.live.poll()? {
             Ok((walk, quality)) => {
                 self.result = Some(Arc::new(walk));
@@ -234,7 +235,7 @@ impl WalkPart {
                 self.show = true;
                 Ok(())
             }
-            Err(e) => Err(format!("live walk: {e}")),
+            Err(e) => Err(e.within("live walk")),
         })
     }
 
@@ -251,7 +252,7 @@ impl WalkPart {
         jobs: &JobRegistry,
         request: WalkRequest,
         reach: Option<&ReachModel>,
-    ) -> Result<(), String> {
+    ) -> Result<(), AppError> {
         let WalkRequest {
             db,
             config,
@@ -294,7 +295,7 @@ impl WalkPart {
                             ..base
                         };
                         let m = MotionModel::build(p, &db.name, &key.params(), progress)
-                            .map_err(|e| format!("{}: {e}", p.name))?;
+                            .map_err(|e| AppError::from(e).within(p.name.clone()))?;
                         built.push((key, m.clone()));
                         Arc::new(m)
                     }
@@ -312,7 +313,7 @@ impl WalkPart {
                 all: refs.clone(),
             };
             let shot = synthesize_scene(scene_models, &scene, &params, progress)
-                .map_err(|e| e.to_string())?;
+                .map_err(AppError::from)?;
             // The captures are the takes the walk's primitives were cut from; a database
             // without its description (or with a take that no longer reads) is measured alone.
             let captures = known.or_else(|| {
@@ -343,7 +344,7 @@ impl WalkPart {
 
     /// Collects a finished walk (shown from now on): the models built on the way and the log
     /// line, or the error.
-    pub(super) fn poll(&mut self) -> Option<Result<(BuiltModels, String), String>> {
+    pub(super) fn poll(&mut self) -> Option<Result<(BuiltModels, String), AppError>> {
         let (name, seconds, result) = crate::app::jobs::poll(&mut self.job)?;
         Some(match result {
             Ok(WalkOutcome {
@@ -365,7 +366,7 @@ impl WalkPart {
                 self.show = true;
                 Ok((built, line))
             }
-            Err(e) => Err(format!("{name}: {e}")),
+            Err(e) => Err(e.within(name)),
         })
     }
 }

@@ -423,8 +423,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
                 runs.push((Layout::Clips(*skeletons), Some(*during_tsne)));
             }
             for (layout, tsne) in runs {
-                let t = crate::app::bench::frame_times(layout, *frames, tsne)
-                    .map_err(anyhow::Error::msg)?;
+                let t = crate::app::bench::frame_times(layout, *frames, tsne)?;
                 let during = match (tsne, t.tsne_running_to_the_end) {
                     (Some(n), Some(running)) => format!(
                         ", during a t-SNE of {n} points (still running at the last frame: {})",
@@ -451,8 +450,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             }
             if let Some(database) = database {
                 let (t, primitives) =
-                    crate::app::bench::switching_frame_times(database, *frames, *switch_every)
-                        .map_err(anyhow::Error::msg)?;
+                    crate::app::bench::switching_frame_times(database, *frames, *switch_every)?;
                 let cpu = t.cpu_mean_ms.map_or(String::new(), |c| {
                     format!("; UI-thread CPU {c:.2} ms per frame")
                 });
@@ -473,8 +471,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
                     *frames,
                     *gallery_switch_every,
                     *gallery,
-                )
-                .map_err(anyhow::Error::msg)?;
+                )?;
                 let cpu = t.cpu_mean_ms.map_or(String::new(), |c| {
                     format!("; UI-thread CPU {c:.2} ms per frame")
                 });
