@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use crate::bvh::Bvh;
 use crate::export::{ExportOptions, GlbOptions, write_take};
-use crate::motion::retarget::{Character, RestPose, RetargetParams, retarget};
+use crate::motion::retarget::{Character, RestPose, onto_character};
 use crate::motion::{Take, Units};
 
 /// Output options of a written take.
@@ -56,10 +56,9 @@ impl CharacterOption {
 /// Retargets `take` onto `character` (when given).
 pub fn on_character(take: Take, character: Option<&Character>) -> anyhow::Result<Take> {
     match character {
-        Some(c) => retarget(&take, c, &RetargetParams::default())
-            .map(|r| r.take)
-            .map_err(|e| anyhow::anyhow!("retargeting onto the character: {e}")),
         None => Ok(take),
+        Some(_) => onto_character(&take, character)
+            .map_err(|e| anyhow::anyhow!("retargeting onto the character: {e}")),
     }
 }
 

@@ -11,17 +11,71 @@ pub fn dims(skeleton: &Skeleton) -> usize {
     3 + 4 * skeleton.num_joints()
 }
 
+/// J of feature rows of `d` dims.
+pub fn joints_of_dims(d: usize) -> usize {
+    d.saturating_sub(3) / 4
+}
+
+/// The indices of joint `j`'s quaternion (w, x, y, z) in a feature frame.
+pub fn quat_range(j: usize) -> std::ops::Range<usize> {
+    3 + 4 * j..7 + 4 * j
+}
+
+/// What feature dimension `i` is.
+///
+/// ```
+/// use motion_atlas::motion::features::Feature;
+/// assert_eq!(Feature::of(1), Feature::Root { axis: 1 });
+/// assert_eq!(Feature::of(8), Feature::Quat { joint: 1, component: 1 });
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Feature {
+    /// The root translation's `axis` (x, y, z).
+    Root { axis: usize },
+    /// Component `component` (w, x, y, z) of joint `joint`'s quaternion.
+    Quat { joint: usize, component: usize },
+}
+
+impl Feature {
+    pub fn of(i: usize) -> Feature {
+        if i < 3 {
+            Feature::Root { axis: i }
+        } else {
+            Feature::Quat {
+                joint: (i - 3) / 4,
+                component: (i - 3) % 4,
+            }
+        }
+    }
+
+    /// Its group: 0 for the root translation, 1 + j for joint j's quaternion.
+    pub fn group(self) -> usize {
+        match self {
+            Feature::Root { .. } => 0,
+            Feature::Quat { joint, .. } => 1 + joint,
+        }
+    }
+
+    /// The joint whose motion the feature drives (the root translation is joint 0's).
+    pub fn joint(self) -> usize {
+        match self {
+            Feature::Root { .. } => 0,
+            Feature::Quat { joint, .. } => joint,
+        }
+    }
+}
+
 /// Writes one frame's features.
 pub fn write_frame(root: DVec3, rotations: &[DQuat], out: &mut [f64]) {
     out[..3].copy_from_slice(&root.to_array());
     for (j, q) in rotations.iter().enumerate() {
-        out[3 + 4 * j..7 + 4 * j].copy_from_slice(&[q.w, q.x, q.y, q.z]);
+        out[quat_range(j)].copy_from_slice(&[q.w, q.x, q.y, q.z]);
     }
 }
 
 /// The quaternion of joint `j` in a feature frame (not normalized).
 pub fn quat(frame: &[f64], j: usize) -> DQuat {
-    let q = &frame[3 + 4 * j..7 + 4 * j];
+    let q = &frame[quat_range(j)];
     DQuat::from_xyzw(q[1], q[2], q[3], q[0])
 }
 

@@ -5,6 +5,7 @@
 use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points};
 
 use crate::app::state::AppState;
+use crate::motion::features::Feature;
 use crate::reduce::{Method, WeightSource};
 
 use super::methods::METHODS;
@@ -20,13 +21,13 @@ fn relative_log_weights(w: &[f64]) -> Vec<f64> {
 /// Feature dimension `i` of a skeleton of joints `names`: (group, label). Group 0 is the root
 /// translation, group 1 + j joint j's quaternion.
 fn feature_label(i: usize, names: &[String]) -> (usize, String) {
-    if i < 3 {
-        (0, format!("root translation {}", ["x", "y", "z"][i]))
-    } else {
-        let j = (i - 3) / 4;
-        let c = ["w", "x", "y", "z"][(i - 3) % 4];
-        let name = names.get(j).map_or("?", String::as_str);
-        (1 + j, format!("{name} q{c}"))
+    match Feature::of(i) {
+        Feature::Root { axis } => (0, format!("root translation {}", ["x", "y", "z"][axis])),
+        Feature::Quat { joint, component } => {
+            let c = ["w", "x", "y", "z"][component];
+            let name = names.get(joint).map_or("?", String::as_str);
+            (1 + joint, format!("{name} q{c}"))
+        }
     }
 }
 
@@ -136,10 +137,9 @@ pub fn weights(ui: &mut egui::Ui, state: &AppState) {
 /// The row of feature `i` in the weights chart: 3 rows for the root translation, then 4 per
 /// joint with one empty row between groups.
 fn feature_slot(i: usize) -> usize {
-    if i < 3 {
-        i
-    } else {
-        4 + 5 * ((i - 3) / 4) + (i - 3) % 4
+    match Feature::of(i) {
+        Feature::Root { axis } => axis,
+        Feature::Quat { joint, component } => 4 + 5 * joint + component,
     }
 }
 

@@ -163,11 +163,8 @@ impl AppState {
             }
             SynthesizeWalk => self.synthesize_walk()?,
             ShowWalk(show) => {
-                if self.walk.set_show(show)
-                    && let Some(walk) = self.walk.result()
-                {
-                    let fps = 1.0 / walk.take.frame_time;
-                    self.playback.set_frames(walk.take.num_frames(), fps);
+                if self.walk.set_show(show) && self.walk.result().is_some() {
+                    self.walk_playback();
                 } else {
                     self.clips_playback();
                 }
@@ -243,9 +240,7 @@ impl AppState {
     ) {
         self.data.replace_with(source, db);
         self.data.set_config(config);
-        self.models.clear();
-        self.latent.clear();
-        self.select_primitive(0);
+        self.show_new_data(0);
     }
 
     /// Caches a model built elsewhere under `key` (benchmarks and tests).
@@ -323,6 +318,21 @@ impl AppState {
         self.clips_playback();
         self.sampling.clear();
         self.scene.invalidate();
+    }
+
+    /// After new data arrived: the models and latent maps of the old dropped, `index` selected.
+    pub(super) fn show_new_data(&mut self, index: usize) {
+        self.models.clear();
+        self.latent.clear();
+        self.select_primitive(index);
+    }
+
+    /// Playback over the walk (or scene) shown, when there is one.
+    pub(super) fn walk_playback(&mut self) {
+        if let Some(walk) = self.walk.result() {
+            let fps = 1.0 / walk.take.frame_time;
+            self.playback.set_frames(walk.take.num_frames(), fps);
+        }
     }
 
     /// Playback over the current primitive's clips.
@@ -467,9 +477,7 @@ impl AppState {
                 primitives: vec![primitive],
             },
         );
-        self.models.clear();
-        self.latent.clear();
-        self.select_primitive(0);
+        self.show_new_data(0);
         self.use_model(model);
         self.log.info(format!("opened model {}", path.display()));
     }

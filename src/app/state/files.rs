@@ -12,7 +12,7 @@ use crate::app::dialogs::{self, DialogAction};
 use crate::app::jobs::{Job, JobKind, JobProgress, JobRegistry};
 use crate::database::{DatabaseConfig, Primitive};
 use crate::motion::Take;
-use crate::motion::retarget::{Character, RestPose, RetargetParams, retarget};
+use crate::motion::retarget::{Character, RestPose, onto_character};
 use crate::progress::Progress as _;
 use crate::stats::{MotionModel, SampledClip, Walk, write_take};
 
@@ -49,14 +49,8 @@ pub struct FilesPart {
 
 /// Writes a take (BVH or `.glb` by the extension), retargeted onto `character` when given.
 fn write_on(take: &Take, character: Option<&Character>, path: &Path) -> Result<(), AppError> {
-    let take = match character {
-        Some(c) => {
-            retarget(take, c, &RetargetParams::default())
-                .map_err(|e| AppError::from(e).within(path.display().to_string()))?
-                .take
-        }
-        None => take.clone(),
-    };
+    let take = onto_character(take, character)
+        .map_err(|e| AppError::from(e).within(path.display().to_string()))?;
     write_take(&take, path).map_err(|e| AppError::io(path, e))
 }
 

@@ -28,11 +28,9 @@ impl AppState {
                         self.log
                             .info(format!("{name}: {n} file(s) not used (see the data panel)"));
                     }
-                    self.models.clear();
-                    self.latent.clear();
-                    self.select_primitive(index);
+                    self.show_new_data(index);
                 }
-                Err(e) => self.log.error(format!("{name}: {e}")),
+                Err(e) => self.log.error(e.within(name)),
             }
         }
         if let Some((key, result)) = self.models.poll_build() {
@@ -76,15 +74,12 @@ impl AppState {
                 }
                 self.scene.invalidate();
             }
-            Some((name, _, Err(e))) => self.log.error(format!("{name}: {e}")),
+            Some((name, _, Err(e))) => self.log.error(e.within(name)),
             None => {}
         }
         match self.walk.poll_live() {
             Some(Ok(())) => {
-                if let Some(walk) = self.walk.result() {
-                    let fps = 1.0 / walk.take.frame_time;
-                    self.playback.set_frames(walk.take.num_frames(), fps);
-                }
+                self.walk_playback();
                 self.scene.invalidate();
             }
             Some(Err(e)) => self.log.error(e),
@@ -94,11 +89,8 @@ impl AppState {
             Some(Ok((built, line))) => {
                 self.models.insert_built(built);
                 self.log.info(line);
-                if let Some(walk) = self.walk.result() {
-                    let fps = 1.0 / walk.take.frame_time;
-                    self.playback.set_frames(walk.take.num_frames(), fps);
-                    self.playback.time = 0.0;
-                }
+                self.walk_playback();
+                self.playback.time = 0.0;
                 // The walk may leave the view: the camera frames it once it is shown.
                 self.view.frame_request = true;
                 self.scene.invalidate();

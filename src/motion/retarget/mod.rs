@@ -193,6 +193,15 @@ pub struct Retargeted {
     pub max_residual: f64,
 }
 
+/// The take as the animator's character plays it (retargeted with the default parameters), or
+/// the take itself where there is no character: what every export onto the character writes.
+pub fn onto_character(source: &Take, character: Option<&Character>) -> Result<Take, RetargetError> {
+    match character {
+        Some(c) => retarget(source, c, &RetargetParams::default()).map(|r| r.take),
+        None => Ok(source.clone()),
+    }
+}
+
 /// Retargets `source` onto `character`.
 pub fn retarget(
     source: &Take,

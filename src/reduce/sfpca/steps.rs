@@ -3,6 +3,7 @@
 
 use super::params::WeightSharing;
 use super::study::{LOG_STEP_BOX, WeightSteps};
+use crate::motion::features::{Feature, joints_of_dims, quat_range};
 
 /// The optimizer's variables θ of one run ([`WeightSteps`]): the shared weights or their
 /// logarithms.
@@ -59,15 +60,7 @@ impl StepVariables {
 fn expand(theta: &[f64], sharing: WeightSharing, d: usize) -> Vec<f64> {
     match sharing {
         WeightSharing::PerDimension => theta.to_vec(),
-        WeightSharing::PerJoint => (0..d)
-            .map(|i| {
-                if i < 3 {
-                    theta[0]
-                } else {
-                    theta[1 + (i - 3) / 4]
-                }
-            })
-            .collect(),
+        WeightSharing::PerJoint => (0..d).map(|i| theta[Feature::of(i).group()]).collect(),
     }
 }
 
@@ -75,10 +68,9 @@ fn reduce_gradient(g: &[f64], sharing: WeightSharing) -> Vec<f64> {
     match sharing {
         WeightSharing::PerDimension => g.to_vec(),
         WeightSharing::PerJoint => {
-            let nj = (g.len() - 3) / 4;
-            let mut out = vec![0.0; 1 + nj];
+            let mut out = vec![0.0; 1 + joints_of_dims(g.len())];
             for (i, v) in g.iter().enumerate() {
-                out[if i < 3 { 0 } else { 1 + (i - 3) / 4 }] += v;
+                out[Feature::of(i).group()] += v;
             }
             out
         }
@@ -89,9 +81,8 @@ fn compress(w: &[f64], sharing: WeightSharing) -> Vec<f64> {
     match sharing {
         WeightSharing::PerDimension => w.to_vec(),
         WeightSharing::PerJoint => {
-            let nj = (w.len() - 3) / 4;
             let mut out = vec![w[0]];
-            out.extend((0..nj).map(|j| w[3 + 4 * j]));
+            out.extend((0..joints_of_dims(w.len())).map(|j| w[quat_range(j).start]));
             out
         }
     }

@@ -130,7 +130,7 @@ pub fn join(
     frame_time: f64,
     blend_seconds: f64,
 ) {
-    let nj = (d - 3) / 4;
+    let nj = features::joints_of_dims(d);
     join_per_joint(previous, world, d, frame_time, &vec![blend_seconds; nj]);
 }
 
@@ -147,22 +147,22 @@ pub fn join_per_joint(
     if n == 0 {
         return;
     }
-    let nj = (d - 3) / 4;
+    let nj = features::joints_of_dims(d);
     let prev_row = &previous.next;
     for j in 0..nj {
-        let k = 3 + 4 * j;
-        let dot: f64 = (0..4).map(|c| prev_row[k + c] * world[k + c]).sum();
+        let q = features::quat_range(j);
+        let dot: f64 = q.clone().map(|k| prev_row[k] * world[k]).sum();
         if dot < 0.0 {
             for f in 0..n {
-                for c in 0..4 {
-                    world[f * d + k + c] = -world[f * d + k + c];
+                for k in q.clone() {
+                    world[f * d + k] = -world[f * d + k];
                 }
             }
         }
     }
     let longest = n.saturating_sub(2) as f64 * frame_time;
     let t1: Vec<f64> = (0..d)
-        .map(|i| blend_seconds[i.saturating_sub(3) / 4].min(longest))
+        .map(|i| blend_seconds[features::Feature::of(i).joint()].min(longest))
         .collect();
     let x0: Vec<f64> = (0..d).map(|i| prev_row[i] - world[i]).collect();
     let v0: Vec<f64> = (0..d)
