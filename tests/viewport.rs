@@ -419,7 +419,7 @@ fn trails_and_onion_skin_draw_over_the_clip() {
 
 #[test]
 fn the_contact_rings_of_a_bandai_walk_are_the_segmenters_contacts() {
-    use motion_atlas::app::scene::{Actor, Scene};
+    use motion_atlas::app::scene::{Actor, Stage};
     use motion_atlas::motion::{StepParams, Take, segment_steps};
     let Some(shared) = common::shared_dir() else {
         return;
@@ -428,7 +428,7 @@ fn the_contact_rings_of_a_bandai_walk_are_the_segmenters_contacts() {
     let bvh = motion_atlas::bvh::Bvh::from_path(&path).unwrap();
     let take = Take::from_bvh(&bvh).unwrap();
     let segmentation = segment_steps(&take, &StepParams::default()).unwrap();
-    let mut scene = Scene::for_skeleton(take.skeleton.clone(), take.frame_time);
+    let mut scene = Stage::for_skeleton(take.skeleton.clone(), take.frame_time);
     scene
         .actors
         .push(Actor::from_take(&take, "walk".into(), egui::Color32::WHITE));

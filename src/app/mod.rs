@@ -1,7 +1,7 @@
 //! The desktop explorer (eframe + egui, skeletons drawn by wgpu). Layers, after rerun's viewer,
 //! each importing only those before it:
 //! - [`jobs`], [`log`], [`playback`]: background work with one registry, messages, the playhead;
-//! - [`scene`]: what the viewport draws (actors, skeleton style, the floor);
+//! - [`scene`]: what the viewport draws, the [`scene::Stage`] (actors, skeleton style, the floor);
 //! - [`state`]: one owned part per feature, changed only by [`state::Command`]s and finished
 //!   jobs; it builds scenes on a worker thread and never draws;
 //! - [`viewport`], [`panels`]: draw from the state and push commands;

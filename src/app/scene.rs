@@ -32,7 +32,7 @@ pub struct Actor {
     /// Added to every position (side-by-side layouts).
     pub offset: DVec3,
     /// Per frame, whether the left and right foot are in contact (filled by
-    /// [`Scene::finish`]).
+    /// [`Stage::finish`]).
     pub contacts: Vec<[bool; 2]>,
     /// What a click on this actor selects.
     pub pick: Option<Pick>,
@@ -154,9 +154,10 @@ impl Actor {
     }
 }
 
-/// Everything the viewport draws.
+/// Everything the viewport draws: the stage (actors, path, footprints, floor). Not to be
+/// confused with [`crate::stats::Scene`], the actions a shot is solved from.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct Scene {
+pub struct Stage {
     pub skeleton: Option<Skeleton>,
     pub actors: Vec<Actor>,
     /// Error that maps to the hottest colour (file units).
@@ -174,10 +175,10 @@ pub struct Scene {
     pub style: SkeletonStyle,
 }
 
-impl Scene {
-    /// An empty scene of one skeleton, its floor at 0 until [`Scene::finish`] measures it.
-    pub fn for_skeleton(skeleton: Skeleton, frame_time: f64) -> Scene {
-        Scene {
+impl Stage {
+    /// An empty scene of one skeleton, its floor at 0 until [`Stage::finish`] measures it.
+    pub fn for_skeleton(skeleton: Skeleton, frame_time: f64) -> Stage {
+        Stage {
             style: SkeletonStyle::new(&skeleton),
             max_error: skeleton
                 .units
@@ -189,7 +190,7 @@ impl Scene {
             } else {
                 30.0
             },
-            ..Scene::default()
+            ..Stage::default()
         }
     }
 
@@ -218,7 +219,7 @@ impl Scene {
         }
     }
 
-    /// [`Scene::finish_with_floor`] with the floor measured from the actors.
+    /// [`Stage::finish_with_floor`] with the floor measured from the actors.
     pub fn finish(&mut self) {
         self.finish_with_floor(None);
     }

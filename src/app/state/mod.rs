@@ -26,7 +26,7 @@ pub use models::{BuiltModel, CURVE_FOLDS, ModelInsight, ModelKey, ModelPart};
 pub use parts::{Compare, DrawOptions, LatentPart, ViewSettings};
 pub use quality::{CapturedFrom, Captures, ShownQuality, TimelineMark, pop_marks};
 pub use sampling::{ConstraintInput, Gallery, GallerySource, SamplingPart};
-pub use scene::{SceneInputs, ScenePart};
+pub use scene::{StageInputs, StagePart};
 pub use walk::{AfterWalk, ReachModel, WalkOutcome, WalkPart};
 
 pub use command::Command;
@@ -62,7 +62,7 @@ pub struct AppState {
     playback: Playback,
     files: FilesPart,
     /// What the viewport shows, built off the UI thread.
-    scene: ScenePart,
+    scene: StagePart,
     frames: FrameCount,
 }
 
@@ -98,7 +98,7 @@ impl AppState {
     pub fn files(&self) -> &FilesPart {
         &self.files
     }
-    pub fn scene(&self) -> &ScenePart {
+    pub fn scene(&self) -> &StagePart {
         &self.scene
     }
     pub fn frames(&self) -> FrameCount {
@@ -112,7 +112,7 @@ impl AppState {
 
 impl AppState {
     pub fn new(ctx: Option<egui::Context>) -> AppState {
-        let mut scene = ScenePart::default();
+        let mut scene = StagePart::default();
         scene.set_context(ctx.clone());
         AppState {
             jobs: JobRegistry::new(ctx),

@@ -1,5 +1,5 @@
 //! The scene part: what the viewport shows, built on a worker thread from a snapshot of the
-//! state ([`SceneInputs`]) whenever it changed; the newest request replaces a stale one that
+//! state ([`StageInputs`]) whenever it changed; the newest request replaces a stale one that
 //! has not started, and the scene shown is swapped when a newer one arrives. The UI thread
 //! only takes the snapshot (cheap: shared pointers and small settings) and draws.
 
@@ -8,7 +8,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use glam::DVec3;
 
 use super::{AppState, Compare, Gallery, GallerySource, TakeView};
-use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Scene, method_color};
+use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Stage, method_color};
 use crate::database::{PreparedDatabase, Primitive};
 use crate::motion::retarget::{Character, RetargetParams, retarget};
 use crate::reduce::FunctionalSet;
@@ -16,7 +16,7 @@ use crate::stats::{MotionModel, SampledClip, Walk};
 
 /// Everything a scene is built from: a snapshot of the state.
 #[derive(Clone)]
-pub struct SceneInputs {
+pub struct StageInputs {
     pub db: Option<Arc<PreparedDatabase>>,
     pub primitive: usize,
     pub selected: Vec<usize>,
@@ -41,9 +41,9 @@ pub struct SceneInputs {
 
 impl AppState {
     /// The snapshot the next scene is built from.
-    pub fn scene_inputs(&self) -> SceneInputs {
+    pub fn scene_inputs(&self) -> StageInputs {
         let gallery = self.sampling.gallery().map(|g| (g, self.gallery_clips(g)));
-        SceneInputs {
+        StageInputs {
             db: self.data.db().cloned(),
             primitive: self.data.primitive_index(),
             selected: self.data.selected().iter().copied().collect(),
@@ -71,9 +71,9 @@ impl AppState {
 #[derive(Default)]
 struct Slot {
     /// The newest request not yet started, and the context to repaint when it is built.
-    queued: Option<(u64, SceneInputs, Option<egui::Context>)>,
+    queued: Option<(u64, StageInputs, Option<egui::Context>)>,
     /// The newest scene built and not yet shown.
-    done: Option<(u64, Scene)>,
+    done: Option<(u64, Stage)>,
     /// Generation of the newest scene built (shown or not).
     built: u64,
     shutdown: bool,
@@ -81,13 +81,13 @@ struct Slot {
 
 struct Shared {
     slot: Mutex<Slot>,
-    /// Signals a new request to the worker and a finished scene to [`ScenePart::wait`].
+    /// Signals a new request to the worker and a finished scene to [`StagePart::wait`].
     changed: Condvar,
 }
 
 /// What the viewport shows, and the worker that builds it.
-pub struct ScenePart {
-    shown: Scene,
+pub struct StagePart {
+    shown: Stage,
     /// The state changed since the last request.
     dirty: bool,
     /// Generation of the newest request and of the scene shown.
@@ -97,8 +97,8 @@ pub struct ScenePart {
     ctx: Option<egui::Context>,
 }
 
-impl Default for ScenePart {
-    fn default() -> ScenePart {
+impl Default for StagePart {
+    fn default() -> StagePart {
         let shared = Arc::new(Shared {
             slot: Mutex::new(Slot::default()),
             changed: Condvar::new(),
@@ -113,8 +113,8 @@ impl Default for ScenePart {
                 s.shutdown = true;
             }
         }
-        ScenePart {
-            shown: Scene::default(),
+        StagePart {
+            shown: Stage::default(),
             dirty: true,
             requested: 0,
             shown_generation: 0,
@@ -124,7 +124,7 @@ impl Default for ScenePart {
     }
 }
 
-impl Drop for ScenePart {
+impl Drop for StagePart {
     fn drop(&mut self) {
         if let Ok(mut s) = self.shared.slot.lock() {
             s.shutdown = true;
@@ -154,7 +154,7 @@ fn run_worker(shared: &Shared) {
         };
         // A panic while building is a bug, but it must not take the viewport down: an empty
         // scene is shown instead.
-        let scene = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| build_scene(&inputs)))
+        let scene = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| build_stage(&inputs)))
             .unwrap_or_default();
         if let Ok(mut slot) = shared.slot.lock() {
             if generation > slot.built {
@@ -169,9 +169,9 @@ fn run_worker(shared: &Shared) {
     }
 }
 
-impl ScenePart {
+impl StagePart {
     /// The scene shown now.
-    pub fn shown(&self) -> &Scene {
+    pub fn shown(&self) -> &Stage {
         &self.shown
     }
 
@@ -194,7 +194,7 @@ impl ScenePart {
     }
 
     /// Asks the worker for the scene of `inputs` (replacing a request it has not started).
-    pub(super) fn request(&mut self, inputs: SceneInputs) {
+    pub(super) fn request(&mut self, inputs: StageInputs) {
         self.dirty = false;
         self.requested += 1;
         let generation = self.requested;
@@ -205,7 +205,7 @@ impl ScenePart {
         if slot.shutdown {
             // No worker thread: build here.
             drop(slot);
-            self.shown = build_scene(&inputs);
+            self.shown = build_stage(&inputs);
             self.shown_generation = generation;
             return;
         }
@@ -265,17 +265,17 @@ fn reconstruction(
 
 /// The actors for `inputs`: the walk, the whole take, the gallery, the compare-scalings row,
 /// or the selected clips with their reconstructions and the sample.
-pub fn build_scene(inputs: &SceneInputs) -> Scene {
+pub fn build_stage(inputs: &StageInputs) -> Stage {
     let Some(p) = inputs
         .db
         .as_ref()
         .and_then(|db| db.primitives.get(inputs.primitive))
     else {
-        return Scene::default();
+        return Stage::default();
     };
     let sk = &p.skeleton;
     let nj = sk.num_joints();
-    let mut scene = Scene::for_skeleton(sk.clone(), p.frame_time);
+    let mut scene = Stage::for_skeleton(sk.clone(), p.frame_time);
     scene.path = inputs.path.clone();
     if let (Some(walk), Some(character)) = (&inputs.walk, &inputs.character)
         && let Some(scene) = walk_on_character(walk, character, &inputs.path)
@@ -327,7 +327,7 @@ pub fn build_scene(inputs: &SceneInputs) -> Scene {
 /// its units, so the path, the footprints and waypoint editing keep their coordinates; `None`
 /// when it cannot be retargeted or the rigs' up axes differ (the walk is then shown on its own
 /// skeleton).
-fn walk_on_character(walk: &Walk, character: &Character, path: &[DVec3]) -> Option<Scene> {
+fn walk_on_character(walk: &Walk, character: &Character, path: &[DVec3]) -> Option<Stage> {
     let from = &walk.take.skeleton;
     if from.up != character.skeleton.up {
         return None;
@@ -341,7 +341,7 @@ fn walk_on_character(walk: &Walk, character: &Character, path: &[DVec3]) -> Opti
     sk.end_sites.iter_mut().for_each(|e| e.offset *= k);
     sk.height *= k;
     take.root_translation.iter_mut().for_each(|t| *t *= k);
-    let mut scene = Scene::for_skeleton(take.skeleton.clone(), walk.take.frame_time);
+    let mut scene = Stage::for_skeleton(take.skeleton.clone(), walk.take.frame_time);
     scene.path = path.to_vec();
     scene.footprints = walk.footprints.clone();
     scene.actors.push(Actor::from_take(
@@ -354,7 +354,7 @@ fn walk_on_character(walk: &Walk, character: &Character, path: &[DVec3]) -> Opti
 }
 
 /// The selected clips, with their reconstructions overlaid or beside them, and the sample.
-fn selection_actors(inputs: &SceneInputs, p: &Primitive, scene: &mut Scene) {
+fn selection_actors(inputs: &StageInputs, p: &Primitive, scene: &mut Stage) {
     let sk = &p.skeleton;
     let side = DVec3::X * 0.6 * sk.height;
     for (n, &i) in inputs.selected.iter().take(50).enumerate() {
@@ -400,7 +400,7 @@ fn selection_actors(inputs: &SceneInputs, p: &Primitive, scene: &mut Scene) {
 
 /// Compare scalings: the first selected clip, then its reconstruction by every method built
 /// at the current dims, side by side, each labelled with its mean joint error.
-fn compare_row(inputs: &SceneInputs, p: &Primitive, scene: &mut Scene) {
+fn compare_row(inputs: &StageInputs, p: &Primitive, scene: &mut Stage) {
     let sk = &p.skeleton;
     let Some(&i) = inputs.selected.first() else {
         return;
@@ -434,11 +434,11 @@ fn compare_row(inputs: &SceneInputs, p: &Primitive, scene: &mut Scene) {
 
 /// A grid of clips or samples on the ground, all playing in sync.
 fn gallery_actors(
-    inputs: &SceneInputs,
+    inputs: &StageInputs,
     p: &Primitive,
     gallery: Gallery,
     clips: &[usize],
-    scene: &mut Scene,
+    scene: &mut Stage,
 ) {
     let sk = &p.skeleton;
     let mut actors = Vec::new();

@@ -1,4 +1,4 @@
-//! One frame of the viewport as GPU-ready batches, built on the CPU from the [`Scene`]: the
+//! One frame of the viewport as GPU-ready batches, built on the CPU from the [`Stage`]: the
 //! ground, blob shadows, shaded bones and joints (capsule instances), onion-skin ghosts and
 //! lines (trails, path, footprints, wireframe bones). Nothing here touches the GPU; the
 //! renderer uploads the batches and issues exactly [`FrameBatch::draw_calls`].
@@ -9,7 +9,7 @@
 
 use glam::DVec3;
 
-use crate::app::scene::{Actor, Scene, error_color};
+use crate::app::scene::{Actor, Stage, error_color};
 use crate::app::state::DrawOptions;
 use crate::motion::{Side, Skeleton};
 
@@ -149,7 +149,7 @@ const TIME_AIDS_MAX_ACTORS: usize = 8;
 /// Builds the frame at `fraction` of the clips. `grid_centre` is where the camera looks (the
 /// ground is centred under it and snapped to the grid).
 pub fn build(
-    scene: &Scene,
+    scene: &Stage,
     fraction: f64,
     options: &DrawOptions,
     grid_spacing: f64,
@@ -291,7 +291,7 @@ fn capsule(a: DVec3, ra: f64, b: DVec3, rb: f64, color: [f32; 4]) -> Capsule {
 fn shaded_skeleton(
     out: &mut FrameBatch,
     sk: &Skeleton,
-    scene: &Scene,
+    scene: &Stage,
     pose: &[DVec3],
     actor: &Actor,
     errors: Option<&[f64]>,
@@ -361,7 +361,7 @@ fn wire_skeleton(
 }
 
 /// Polylines of the root, hands and feet over the whole clip, brighter near the current frame.
-fn trails(out: &mut FrameBatch, scene: &Scene, actor: &Actor, frame: usize, in_place: bool) {
+fn trails(out: &mut FrameBatch, scene: &Stage, actor: &Actor, frame: usize, in_place: bool) {
     let Some(sk) = &scene.skeleton else { return };
     let (nj, up) = (sk.num_joints(), sk.up.vector());
     let style = &scene.style;
@@ -390,7 +390,7 @@ fn trails(out: &mut FrameBatch, scene: &Scene, actor: &Actor, frame: usize, in_p
 }
 
 /// Ghost poses every `frames / 8` frames, fading with their distance from the current frame.
-fn ghosts(out: &mut FrameBatch, scene: &Scene, actor: &Actor, frame: usize, in_place: bool) {
+fn ghosts(out: &mut FrameBatch, scene: &Stage, actor: &Actor, frame: usize, in_place: bool) {
     let Some(sk) = &scene.skeleton else { return };
     let (nj, up, h) = (sk.num_joints(), sk.up.vector(), sk.height.max(1e-9));
     let step = (actor.frames / 8).max(1);
@@ -426,9 +426,9 @@ mod tests {
     use super::*;
     use crate::app::scene::ACTOR_COLORS;
 
-    fn scene_of(actors: usize) -> Scene {
+    fn scene_of(actors: usize) -> Stage {
         let take = crate::demo::walk_take(&crate::demo::demo_takes().0[0]);
-        let mut scene = Scene::for_skeleton(take.skeleton.clone(), 1.0 / 60.0);
+        let mut scene = Stage::for_skeleton(take.skeleton.clone(), 1.0 / 60.0);
         for n in 0..actors {
             let mut a = Actor::from_take(&take, format!("a{n}"), ACTOR_COLORS[n % 8]);
             a.offset = DVec3::X * n as f64 * 100.0;

@@ -20,7 +20,7 @@ use std::sync::Arc;
 use egui::{Color32, Pos2, Rect, Sense};
 use glam::DVec3;
 
-use super::scene::{Pick, Scene};
+use super::scene::{Pick, Stage};
 use super::state::DrawOptions;
 use batch::FrameBatch;
 use camera::{CameraPreset, OrbitCamera};
@@ -88,7 +88,7 @@ const PICK_PIXELS: f32 = 12.0;
 
 /// What the viewport is asked to draw and edit this frame.
 pub struct ViewportInput<'a> {
-    pub scene: &'a Scene,
+    pub scene: &'a Stage,
     pub fraction: f64,
     /// The camera follows the first actor's root (smoothed): View ▸ follow root.
     pub follow_root: bool,
@@ -147,7 +147,7 @@ impl Viewport {
     fn toolbar(
         &mut self,
         ui: &mut egui::Ui,
-        scene: &Scene,
+        scene: &Stage,
         fraction: f64,
         targets: &[DVec3],
         o: &mut DrawOptions,
@@ -164,7 +164,7 @@ impl Viewport {
     fn toolbar_row(
         &mut self,
         ui: &mut egui::Ui,
-        scene: &Scene,
+        scene: &Stage,
         fraction: f64,
         targets: &[DVec3],
         o: &mut DrawOptions,
@@ -209,17 +209,17 @@ impl Viewport {
     /// Points the camera at everything the scene shows over its whole time: every actor at
     /// every frame, the path and `targets` (a new walk, which leaves the view of its first
     /// pose; "frame all", shift+F).
-    pub fn frame_whole(&mut self, scene: &Scene, targets: &[DVec3]) {
+    pub fn frame_whole(&mut self, scene: &Stage, targets: &[DVec3]) {
         self.frame_box_of(scene, targets);
     }
 
     /// [`Self::frame_whole`] for a new walk or scene, which is then followed as it plays.
-    pub fn frame_new_shot(&mut self, scene: &Scene, targets: &[DVec3]) {
+    pub fn frame_new_shot(&mut self, scene: &Stage, targets: &[DVec3]) {
         self.frame_box_of(scene, targets);
         self.shot_follow_paused = false;
     }
 
-    fn frame_box_of(&mut self, scene: &Scene, targets: &[DVec3]) {
+    fn frame_box_of(&mut self, scene: &Stage, targets: &[DVec3]) {
         let (Some(sk), Some(camera)) = (&scene.skeleton, &mut self.camera) else {
             return;
         };
@@ -243,7 +243,7 @@ impl Viewport {
     }
 
     /// Points the camera at every actor's current pose.
-    pub fn frame_all(&mut self, scene: &Scene, fraction: f64, in_place: bool) {
+    pub fn frame_all(&mut self, scene: &Stage, fraction: f64, in_place: bool) {
         let (Some(sk), Some(camera)) = (&scene.skeleton, &mut self.camera) else {
             return;
         };
@@ -458,7 +458,7 @@ impl Viewport {
 
     /// The pickable actor nearest a click (within a quarter of a figure's projected height
     /// of the line from its root down to the floor).
-    fn pick(&self, scene: &Scene, fraction: f64, in_place: bool, at: Pos2) -> Option<Pick> {
+    fn pick(&self, scene: &Stage, fraction: f64, in_place: bool, at: Pos2) -> Option<Pick> {
         let sk = scene.skeleton.as_ref()?;
         let (nj, up, h) = (sk.num_joints(), sk.up.vector(), sk.height);
         let mut pose = Vec::new();

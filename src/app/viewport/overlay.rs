@@ -8,14 +8,14 @@ use glam::DVec3;
 use super::Viewport;
 use super::batch::FrameBatch;
 use super::projection::project;
-use crate::app::scene::{Scene, error_color};
+use crate::app::scene::{Stage, error_color};
 
 impl Viewport {
     /// Labels over the heads of the actors that ask for one (with their mean joint error).
     fn floating_labels(
         &self,
         painter: &egui::Painter,
-        scene: &Scene,
+        scene: &Stage,
         sk: &crate::motion::Skeleton,
         fraction: f64,
         in_place: bool,
@@ -43,7 +43,7 @@ impl Viewport {
         &self,
         painter: &egui::Painter,
         rect: Rect,
-        scene: &Scene,
+        scene: &Stage,
         sk: &crate::motion::Skeleton,
         grid: f64,
         fraction: f64,
