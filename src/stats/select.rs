@@ -55,10 +55,9 @@ pub struct BicSearch {
     pub finished_runs: usize,
     /// The k-means++ clusterings whose lowest inertia starts each candidate's first EM run
     /// (every later run starts from one; 0 counts as 1): 10, as [`Gmm::fit`]. 1 starts every
-    /// run from one clustering, as scikit-learn's `GaussianMixture` does: a quarter less search
-    /// time on the paper-scale primitives, but not the default (docs/method.md's `--kmeans-starts`
-    /// figures: it picked another component count on one of three full models checked, 0.6
-    /// nats per held-out clip lower on raise_rightHand).
+    /// run from one clustering, as scikit-learn's `GaussianMixture` does: less search time, but
+    /// not the default, as it picked other component counts and lost held-out likelihood on a
+    /// paper-scale model (docs/results.md, "Mixture search").
     pub first_kmeans_starts: usize,
 }
 
