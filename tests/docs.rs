@@ -119,3 +119,62 @@ fn the_readme_is_a_short_guide_without_dates() {
     // The two commands are the contract with a new user.
     assert!(text.contains("cargo run --release") && text.contains("cargo test"));
 }
+
+/// The `bench …` invocations the documents quote (inline code starting `bench ` or
+/// `motion-atlas bench `), as argument lists with whether some were elided: `…` and `[…]` dropped, the placeholders `DB`, `P`
+/// and `MODELS` given a value; `bench WHAT` and `bench …` (the family, not an invocation) left
+/// out.
+fn bench_invocations(text: &str) -> Vec<(Vec<String>, bool)> {
+    let mut out = Vec::new();
+    for span in text.split('`').skip(1).step_by(2) {
+        let span = span.strip_prefix("motion-atlas ").unwrap_or(span);
+        if !span.starts_with("bench ") || span.contains("WHAT") || span.contains('|') {
+            continue;
+        }
+        let args: Vec<String> = span
+            .split_whitespace()
+            .filter(|t| !t.contains('…') && !t.starts_with('['))
+            .map(|t| match t {
+                "DB" | "P" | "MODELS" => "x".to_string(),
+                other => other.to_string(),
+            })
+            .collect();
+        if args.len() > 1 {
+            // `bench sfpca-robustness` alone names the command rather than running it.
+            let partial = span.contains('…') || args.len() == 2;
+            out.push((args, partial));
+        }
+    }
+    out
+}
+
+/// Every `bench` invocation the documents quote parses with today's flags (a renamed or
+/// removed flag fails here instead of in a reader's shell); one with elided arguments may lack
+/// a required one, nothing else.
+#[test]
+fn every_documented_bench_invocation_parses() {
+    use clap::Parser;
+    let mut checked = 0;
+    let mut broken: Vec<String> = Vec::new();
+    for doc in documents() {
+        let text = std::fs::read_to_string(&doc).unwrap();
+        for (args, elided) in bench_invocations(&text) {
+            let argv = std::iter::once("motion-atlas".to_string()).chain(args.iter().cloned());
+            match motion_atlas::cli::Cli::try_parse_from(argv) {
+                Ok(_) => {}
+                // `bench bounded-fits … --sfpca-only` leaves the database out on purpose.
+                Err(e) if elided && e.kind() == clap::error::ErrorKind::MissingRequiredArgument => {
+                }
+                Err(e) => panic!(
+                    "{}: `{}` does not parse:\n{e}",
+                    doc.display(),
+                    args.join(" ")
+                ),
+            }
+            checked += 1;
+        }
+    }
+    assert!(broken.is_empty(), "{}", broken.join("\n"));
+    eprintln!("{checked} documented bench invocations parse");
+    assert!(checked >= 10, "{checked}");
+}
