@@ -155,7 +155,6 @@ fn bench_invocations(text: &str) -> Vec<(Vec<String>, bool)> {
 fn every_documented_bench_invocation_parses() {
     use clap::Parser;
     let mut checked = 0;
-    let mut broken: Vec<String> = Vec::new();
     for doc in documents() {
         let text = std::fs::read_to_string(&doc).unwrap();
         for (args, elided) in bench_invocations(&text) {
@@ -174,7 +173,6 @@ fn every_documented_bench_invocation_parses() {
             checked += 1;
         }
     }
-    assert!(broken.is_empty(), "{}", broken.join("\n"));
     eprintln!("{checked} documented bench invocations parse");
     assert!(checked >= 10, "{checked}");
 }
