@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use glam::DVec3;
 
 use super::data::DataSource;
-use super::parts::{Compare, DrawOptions};
 use super::sampling::{ConstraintInput, GallerySource};
+use super::view::{Compare, DrawOptions};
 use crate::app::dialogs::DialogAction;
 use crate::app::jobs::JobKind;
 use crate::app::scene::Pick;

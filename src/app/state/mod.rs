@@ -11,22 +11,24 @@ mod apply;
 mod command;
 mod data;
 mod files;
+mod latent;
 mod live;
 mod models;
-mod parts;
 mod quality;
 mod sampling;
 mod scene;
 mod tick;
+mod view;
 mod walk;
 
 pub use data::{DataPart, DataSource, LoadedData, TakeView};
 pub use files::{FileOutcome, FilesPart};
+pub use latent::LatentPart;
 pub use models::{BuiltModel, CURVE_FOLDS, ModelInsight, ModelKey, ModelPart};
-pub use parts::{Compare, DrawOptions, LatentPart, ViewSettings};
 pub use quality::{CapturedFrom, Captures, ShownQuality, TimelineMark, pop_marks};
 pub use sampling::{ConstraintInput, Gallery, GallerySource, SamplingPart};
 pub use scene::{StageInputs, StagePart};
+pub use view::{Compare, DrawOptions, ViewSettings};
 pub use walk::{AfterWalk, ReachModel, WalkOutcome, WalkPart};
 
 pub use command::Command;
