@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use super::config::{
     BasisSetting, DatabaseConfig, PrimitiveConfig, ReferenceChoice, Rule, side_name,
 };
-use super::sources::{Loaded, at_rate, cut, load_take, sources};
+use super::sources::{Loaded, Source, at_rate, cut, load_take, sources};
 use super::{DatabaseError, Progress};
 use crate::functional::{BSplineBasis, KneeChoice, SplineFitter, choose_basis_size, smooth_warp};
 use crate::motion::{
@@ -207,74 +207,10 @@ pub fn build_primitive(
         Some(f) => Some(f),
         None => config.target_fps()?,
     };
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    progress.report(&format!("{}: reading", p.name), 0, total);
     // 1. Load and cut, in parallel.
-    let loaded: Vec<Loaded> = sources
-        .par_iter()
-        .map(|(path, segments)| {
-            if progress.is_cancelled() {
-                return Err(DatabaseError::Cancelled);
-            }
-            let (take, segments) = at_rate(load_take(path, p)?, fps, segments);
-            let segments = &segments;
-            let ranges = cut(&take, path, p, segments)?;
-            let mut out = Vec::new();
-            if p.mirror {
-                let mirror = crate::motion::mirrored(&take).map_err(|e| DatabaseError::Motion {
-                    path: path.clone(),
-                    message: format!("mirror = true: {e}"),
-                })?;
-                let ranges = cut(&mirror, path, p, segments)?
-                    .into_iter()
-                    .map(|(s, e, name)| (s, e, format!("{name}~mirror")))
-                    .collect();
-                out.push((path.clone(), mirror, ranges));
-            }
-            out.insert(0, (path.clone(), take, ranges));
-            let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress.report(&format!("{}: reading", p.name), d, total);
-            Ok(out)
-        })
-        .collect::<Result<Vec<Vec<Loaded>>, DatabaseError>>()?
-        .into_iter()
-        .flatten()
-        .collect();
+    let mut loaded = load_and_cut(p, &sources, fps, progress)?;
     // 2. One skeleton per primitive.
-    let (first_path, first_take, _) = loaded
-        .first()
-        .ok_or_else(|| DatabaseError::primitive(&p.name, "no source files"))?;
-    let (first_path, skeleton, frame_time) = (
-        first_path.clone(),
-        first_take.skeleton.clone(),
-        first_take.frame_time,
-    );
-    let names = config.name_map();
-    let mut max_bone_difference: f64 = 0.0;
-    let mut loaded = loaded;
-    for (path, take, _) in &mut loaded[1..] {
-        let mismatch = names
-            .topology_difference(&skeleton, &take.skeleton)
-            .map_or_else(
-                || {
-                    take.convert_units(skeleton.units)
-                        .err()
-                        .map(|e| e.to_string())
-                },
-                Some,
-            );
-        if let Some(reason) = mismatch {
-            return Err(DatabaseError::MixedSkeletons {
-                primitive: p.name.clone(),
-                first: first_path.clone(),
-                file: path.clone(),
-                reason,
-            });
-        }
-        for (a, b) in skeleton.joints.iter().zip(&take.skeleton.joints).skip(1) {
-            max_bone_difference = max_bone_difference.max((a.bone - b.bone).length());
-        }
-    }
+    let (skeleton, frame_time, max_bone_difference) = one_skeleton(config, p, &mut loaded)?;
     let nj = skeleton.num_joints();
     // 3. Clips: continuity within, root normalization.
     let mut clips: Vec<Clip> = Vec::new();
@@ -302,33 +238,8 @@ pub fn build_primitive(
     if progress.is_cancelled() {
         return Err(DatabaseError::Cancelled);
     }
-    // 4. Reference clip.
-    progress.report(&format!("{}: aligning", p.name), 0, clips.len());
-    let positions: Vec<Vec<DVec3>> = clips.par_iter().map(|c| c.positions(&skeleton)).collect();
-    let reference = choose_reference(&clips, &positions, nj, p.reference, progress)?;
-    let frames = clips[reference].num_frames();
-    if frames < 4 {
-        return Err(DatabaseError::primitive(
-            &p.name,
-            format!("the reference clip has {frames} frames; cubic B-splines need at least 4"),
-        ));
-    }
-    // 5. DTW onto the reference, the warp made smooth (DTW's staircase would repeat and skip
-    //    source frames), and resampling along it.
-    let aligned: Vec<Aligned> = clips
-        .par_iter()
-        .zip(&positions)
-        .map(|(clip, pos)| {
-            let a = align(&positions[reference], pos, nj);
-            let last = clip.num_frames().saturating_sub(1) as f64;
-            let warp = smooth_warp(&a.warp, last);
-            let (root, rot) = resample(&clip.root, &clip.rotations, nj, &warp);
-            (root, rot, warp, a.cost)
-        })
-        .collect();
-    let mut rotations: Vec<Vec<DQuat>> = aligned.iter().map(|a| a.1.clone()).collect();
-    // 6. Continuity across clips, towards the mean.
-    align_across_clips(&mut rotations, nj, reference);
+    // 4–6. Reference clip, DTW onto it, continuity across clips.
+    let (reference, frames, aligned, rotations) = align_clips(p, &skeleton, &clips, progress)?;
     // 7. Features N × T × D.
     let dims = features::dims(&skeleton);
     let mut feature_data = vec![0.0; clips.len() * frames * dims];
@@ -395,6 +306,135 @@ pub fn build_primitive(
             _ => None,
         },
     })
+}
+
+/// Stage 1: every source read (at the database's rate), cut into clip ranges, and mirrored
+/// where asked, in parallel.
+fn load_and_cut(
+    p: &PrimitiveConfig,
+    sources: &[Source],
+    fps: Option<f64>,
+    progress: &dyn Progress,
+) -> Result<Vec<Loaded>, DatabaseError> {
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = sources.len();
+    progress.report(&format!("{}: reading", p.name), 0, total);
+    let loaded: Vec<Loaded> = sources
+        .par_iter()
+        .map(|(path, segments)| {
+            if progress.is_cancelled() {
+                return Err(DatabaseError::Cancelled);
+            }
+            let (take, segments) = at_rate(load_take(path, p)?, fps, segments);
+            let segments = &segments;
+            let ranges = cut(&take, path, p, segments)?;
+            let mut out = Vec::new();
+            if p.mirror {
+                let mirror = crate::motion::mirrored(&take).map_err(|e| DatabaseError::Motion {
+                    path: path.clone(),
+                    message: format!("mirror = true: {e}"),
+                })?;
+                let ranges = cut(&mirror, path, p, segments)?
+                    .into_iter()
+                    .map(|(s, e, name)| (s, e, format!("{name}~mirror")))
+                    .collect();
+                out.push((path.clone(), mirror, ranges));
+            }
+            out.insert(0, (path.clone(), take, ranges));
+            let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress.report(&format!("{}: reading", p.name), d, total);
+            Ok(out)
+        })
+        .collect::<Result<Vec<Vec<Loaded>>, DatabaseError>>()?
+        .into_iter()
+        .flatten()
+        .collect();
+    Ok(loaded)
+}
+
+/// Stage 2: the first take's skeleton for the whole primitive; every other take must have its
+/// topology (through the name map) and is converted to its units. Returns the skeleton, the
+/// frame time and the largest bone-length difference between the takes.
+fn one_skeleton(
+    config: &DatabaseConfig,
+    p: &PrimitiveConfig,
+    loaded: &mut [Loaded],
+) -> Result<(crate::motion::Skeleton, f64, f64), DatabaseError> {
+    let (first_path, first_take, _) = loaded
+        .first()
+        .ok_or_else(|| DatabaseError::primitive(&p.name, "no source files"))?;
+    let (first_path, skeleton, frame_time) = (
+        first_path.clone(),
+        first_take.skeleton.clone(),
+        first_take.frame_time,
+    );
+    let names = config.name_map();
+    let mut max_bone_difference: f64 = 0.0;
+    for (path, take, _) in &mut loaded[1..] {
+        let mismatch = names
+            .topology_difference(&skeleton, &take.skeleton)
+            .map_or_else(
+                || {
+                    take.convert_units(skeleton.units)
+                        .err()
+                        .map(|e| e.to_string())
+                },
+                Some,
+            );
+        if let Some(reason) = mismatch {
+            return Err(DatabaseError::MixedSkeletons {
+                primitive: p.name.clone(),
+                first: first_path.clone(),
+                file: path.clone(),
+                reason,
+            });
+        }
+        for (a, b) in skeleton.joints.iter().zip(&take.skeleton.joints).skip(1) {
+            max_bone_difference = max_bone_difference.max((a.bone - b.bone).length());
+        }
+    }
+    Ok((skeleton, frame_time, max_bone_difference))
+}
+
+/// Stages 4–6: the reference clip, every clip time-aligned onto it by DTW (the warp made
+/// smooth: DTW's staircase would repeat and skip source frames) and resampled along it, and
+/// the rotations made continuous across clips. Returns the reference, its frames, the aligned
+/// clips and their rotations.
+#[allow(clippy::type_complexity)]
+fn align_clips(
+    p: &PrimitiveConfig,
+    skeleton: &crate::motion::Skeleton,
+    clips: &[Clip],
+    progress: &dyn Progress,
+) -> Result<(usize, usize, Vec<Aligned>, Vec<Vec<DQuat>>), DatabaseError> {
+    let nj = skeleton.num_joints();
+    progress.report(&format!("{}: aligning", p.name), 0, clips.len());
+    let positions: Vec<Vec<DVec3>> = clips.par_iter().map(|c| c.positions(skeleton)).collect();
+    let reference = choose_reference(clips, &positions, nj, p.reference, progress)?;
+    let frames = clips[reference].num_frames();
+    if frames < 4 {
+        return Err(DatabaseError::primitive(
+            &p.name,
+            format!("the reference clip has {frames} frames; cubic B-splines need at least 4"),
+        ));
+    }
+    // 5. DTW onto the reference, the warp made smooth (DTW's staircase would repeat and skip
+    //    source frames), and resampling along it.
+    let aligned: Vec<Aligned> = clips
+        .par_iter()
+        .zip(&positions)
+        .map(|(clip, pos)| {
+            let a = align(&positions[reference], pos, nj);
+            let last = clip.num_frames().saturating_sub(1) as f64;
+            let warp = smooth_warp(&a.warp, last);
+            let (root, rot) = resample(&clip.root, &clip.rotations, nj, &warp);
+            (root, rot, warp, a.cost)
+        })
+        .collect();
+    let mut rotations: Vec<Vec<DQuat>> = aligned.iter().map(|a| a.1.clone()).collect();
+    // 6. Continuity across clips, towards the mean.
+    align_across_clips(&mut rotations, nj, reference);
+    Ok((reference, frames, aligned, rotations))
 }
 
 /// Up to this many clips the medoid is exact: each clip's DTW cost summed over all others.
