@@ -284,8 +284,10 @@ fn run_frames(
         input.time = Some(f as f64 / 60.0);
         let started = Instant::now();
         before(app, f);
-        let output = ctx.run_ui(input.take(), |ui| app.draw(ui));
+        let mut output = ctx.run_ui(input.take(), |ui| app.draw(ui));
         let _ = ctx.tessellate(output.shapes, output.pixels_per_point);
+        // No GPU here: the font atlas's uploads are dropped on purpose.
+        output.textures_delta.clear();
         let elapsed = started.elapsed();
         if f >= 10 {
             times.push(elapsed.as_secs_f64() * 1e3);

@@ -3,6 +3,8 @@
 
 mod bounded;
 mod database;
+#[cfg(feature = "gui")]
+mod gui;
 mod model;
 mod paper_scale;
 mod retarget;
@@ -412,83 +414,16 @@ pub fn run(args: &BenchArgs) -> CliResult {
             switch_every,
             gallery_database,
             gallery_switch_every,
-        } => {
-            use crate::app::bench::Layout;
-            let mut runs = vec![
-                (Layout::Clips(*skeletons), None),
-                (Layout::ClipsAndReconstructions(*skeletons), None),
-                (Layout::Gallery(*gallery), None),
-            ];
-            if *during_tsne > 0 {
-                runs.push((Layout::Clips(*skeletons), Some(*during_tsne)));
-            }
-            for (layout, tsne) in runs {
-                let t = crate::app::bench::frame_times(layout, *frames, tsne)?;
-                let during = match (tsne, t.tsne_running_to_the_end) {
-                    (Some(n), Some(running)) => format!(
-                        ", during a t-SNE of {n} points (still running at the last frame: {})",
-                        if running { "yes" } else { "no" }
-                    ),
-                    _ => String::new(),
-                };
-                let cpu = t.cpu_mean_ms.map_or(String::new(), |c| {
-                    format!("; UI-thread CPU {c:.2} ms per frame")
-                });
-                println!(
-                    "UI frame with {} animated skeletons ({}{during}): mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames{cpu}; {} capsules, {} shadows, {} line vertices in {} draw calls (CPU: egui pass + viewport batches + tessellation)",
-                    t.skeletons,
-                    layout.describe(),
-                    t.mean_ms,
-                    t.p95_ms,
-                    t.max_ms,
-                    t.frames,
-                    t.capsules,
-                    t.shadows,
-                    t.line_vertices,
-                    t.draw_calls,
-                );
-            }
-            if let Some(database) = database {
-                let (t, primitives) =
-                    crate::app::bench::switching_frame_times(database, *frames, *switch_every)?;
-                let cpu = t.cpu_mean_ms.map_or(String::new(), |c| {
-                    format!("; UI-thread CPU {c:.2} ms per frame")
-                });
-                println!(
-                    "UI frame on {} switching among {primitives} primitives every {} frames: mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames{cpu}",
-                    database.display(),
-                    switch_every.max(&1),
-                    t.mean_ms,
-                    t.p95_ms,
-                    t.max_ms,
-                    t.frames,
-                );
-            }
-            if gallery_database != "none" {
-                let path = std::path::Path::new(gallery_database);
-                let (t, primitives) = crate::app::bench::gallery_switching_frame_times(
-                    path,
-                    *frames,
-                    *gallery_switch_every,
-                    *gallery,
-                )?;
-                let cpu = t.cpu_mean_ms.map_or(String::new(), |c| {
-                    format!("; UI-thread CPU {c:.2} ms per frame")
-                });
-                println!(
-                    "UI frame on {} with a gallery of {} / {} samples, primitive ({primitives}) and gallery size switched every {} frames: mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames{cpu}",
-                    path.display(),
-                    gallery,
-                    (gallery / 4).max(1),
-                    gallery_switch_every.max(&1),
-                    t.mean_ms,
-                    t.p95_ms,
-                    t.max_ms,
-                    t.frames,
-                );
-            }
-            Ok(())
-        }
+        } => gui::bench_gui(&gui::GuiBench {
+            skeletons: *skeletons,
+            frames: *frames,
+            gallery: *gallery,
+            during_tsne: *during_tsne,
+            database: database.as_deref(),
+            switch_every: *switch_every,
+            gallery_database,
+            gallery_switch_every: *gallery_switch_every,
+        }),
         BenchWhat::PaperScale {
             frames,
             out,
