@@ -51,8 +51,8 @@ pub use synthesis::{
 };
 pub use temporal::{TemporalError, TemporalModel, TemporalParams, output_times};
 pub use walk::{
-    Walk, WalkContext, WalkEnds, WalkError, WalkModels, WalkParams, WalkStep, WalkedPath,
-    ground_point, synthesize_walk,
+    Walk, WalkContext, WalkEnds, WalkError, WalkInputs, WalkModels, WalkParams, WalkStep,
+    WalkedPath, ground_point, synthesize_walk,
 };
 
 /// Why a statistical model cannot be fitted or used.

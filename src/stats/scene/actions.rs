@@ -15,7 +15,7 @@ use crate::progress::Progress;
 use crate::stats::affine::AffineCurves;
 use crate::stats::model::MotionModel;
 use crate::stats::walk::track::{Continuation, Track, join, join_per_joint, place, resample};
-use crate::stats::walk::{WalkEnds, WalkError, WalkStep, skeleton_difference};
+use crate::stats::walk::{WalkEnds, WalkError, WalkInputs, WalkStep, skeleton_difference};
 
 /// What every action of a scene is solved with: its index in the scene, the pose the scene
 /// stands in before it (none for the first), the settings, the latents of a warm start, the
@@ -70,7 +70,18 @@ impl<'a> SceneContext<'a> {
             None => waypoints.to_vec(),
         };
         let walked = context
-            .walk_into(&path, from, ends, &params.walk, warm, rng, track, progress)
+            .walk_into(
+                &path,
+                ends,
+                WalkInputs {
+                    from,
+                    params: &params.walk,
+                    warm,
+                    rng,
+                    track,
+                },
+                progress,
+            )
             .map_err(|e| match e {
                 WalkError::Cancelled => SceneError::Cancelled,
                 e => walk_err(e),

@@ -22,6 +22,17 @@ pub struct WalkContext<'a> {
     pub(crate) frame_time: f64,
 }
 
+/// What a walk continues from and writes into: the previous action's continuation (if any),
+/// the settings, a warm start (one latent vector per planned step), the random source of the
+/// search, and the track its rows are appended to.
+pub struct WalkInputs<'a> {
+    pub from: Option<&'a Continuation>,
+    pub params: &'a WalkParams,
+    pub warm: Option<&'a [Vec<f64>]>,
+    pub rng: &'a mut rand_xoshiro::Xoshiro256PlusPlus,
+    pub track: &'a mut Track,
+}
+
 /// Where a walk begins and ends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct WalkEnds {
@@ -106,22 +117,24 @@ impl<'a> WalkContext<'a> {
         special.unwrap_or(cyc)
     }
 
-    /// Walks `waypoints` (ground points; see [`super::ground_point`]) onto `track`, from
-    /// `from` (continuous with its pose; the walk starts from its root and heading) or, with
-    /// none, from the first waypoint facing the second. `warm`, when it has one latent vector
-    /// per planned step, replaces the search's starting points (a live re-solve).
-    #[allow(clippy::too_many_arguments)]
+    /// Walks `waypoints` (ground points; see [`super::ground_point`]) onto the inputs' track,
+    /// from their continuation (continuous with its pose; the walk starts from its root and
+    /// heading) or, with none, from the first waypoint facing the second. A warm start with one
+    /// latent vector per planned step replaces the search's starting points (a live re-solve).
     pub fn walk_into(
         &self,
         waypoints: &[DVec3],
-        from: Option<&Continuation>,
         ends: WalkEnds,
-        params: &WalkParams,
-        warm: Option<&[Vec<f64>]>,
-        rng: &mut rand_xoshiro::Xoshiro256PlusPlus,
-        track: &mut Track,
+        inputs: WalkInputs<'_>,
         progress: &dyn Progress,
     ) -> Result<WalkedPath, WalkError> {
+        let WalkInputs {
+            from,
+            params,
+            warm,
+            rng,
+            track,
+        } = inputs;
         if waypoints.len() < 2 {
             return Err(WalkError::TooFewWaypoints(waypoints.len()));
         }

@@ -35,7 +35,7 @@ use super::StatsError;
 use super::model::MotionModel;
 use crate::motion::{FootLockParams, Side, StepKind, Take, UpAxis, features, lock_feet};
 use crate::progress::Progress;
-pub use context::{WalkContext, WalkEnds, WalkedPath, skeleton_difference};
+pub use context::{WalkContext, WalkEnds, WalkInputs, WalkedPath, skeleton_difference};
 
 pub(crate) use footprints::footprints;
 pub(crate) use step::{minimize_in_box, pullback};
@@ -230,9 +230,14 @@ pub fn synthesize_walk(
         from_rest: true,
         to_rest: true,
     };
-    let walked = context.walk_into(
-        waypoints, None, ends, params, None, &mut rng, &mut track, progress,
-    )?;
+    let inputs = WalkInputs {
+        from: None,
+        params,
+        warm: None,
+        rng: &mut rng,
+        track: &mut track,
+    };
+    let walked = context.walk_into(waypoints, ends, inputs, progress)?;
     let stance: Vec<Option<Side>> = walked
         .steps
         .iter()
