@@ -6,7 +6,6 @@
 //! use motion_atlas::app::AppError;
 //! let e = AppError::refused("no .bvh files to open").within("open");
 //! assert_eq!(e.to_string(), "open: no .bvh files to open");
-//! assert!(!e.is_cancel());
 //! ```
 
 use std::path::PathBuf;
@@ -103,15 +102,6 @@ impl AppError {
         AppError::Within {
             context: context.into(),
             source: Box::new(self),
-        }
-    }
-
-    /// Whether the user cancelled (nothing to report as a failure).
-    pub fn is_cancel(&self) -> bool {
-        match self {
-            AppError::Cancelled | AppError::CancelledAfter { .. } => true,
-            AppError::Within { source, .. } => source.is_cancel(),
-            _ => false,
         }
     }
 }

@@ -1,12 +1,12 @@
 //! [`AppState::apply`]: the one place where commands change the state.
 
-use crate::app::AppError;
 use std::path::Path;
 use std::sync::Arc;
 
 use super::walk::WalkRequest;
 use super::{AfterWalk, ReachModel};
 use super::{AppState, Command, DataSource, Gallery, GallerySource, ModelKey};
+use crate::app::AppError;
 use crate::app::dialogs::DialogAction;
 use crate::app::scene::Pick;
 use crate::database::{DatabaseConfig, Rule, bvh_files};
@@ -273,7 +273,7 @@ impl AppState {
                 self.files.load_model(&jobs, path)?;
             }
             DataSource::Database(p) => {
-                let config = DatabaseConfig::from_path(p).map_err(AppError::from)?;
+                let config = DatabaseConfig::from_path(p)?;
                 self.files.remember(p.clone());
                 self.data.set_source(source);
                 let line = self.data.load_database(&jobs, config);

@@ -2,11 +2,11 @@
 //! the primitive and clips selected, the clip filter, and the whole source take when it is
 //! played; with the jobs that load them.
 
-use crate::app::AppError;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use crate::app::AppError;
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::database::{
     DatabaseConfig, FolderParams, FolderReport, PreparedDatabase, Primitive, Rule,
@@ -379,8 +379,7 @@ impl DataPart {
                 &p.name,
                 std::path::Path::new(&source),
                 &p.skeleton,
-            )
-            .map_err(AppError::from)?;
+            )?;
             let quality = super::ShownQuality::measure(&take, &source, None).map(Arc::new);
             Ok(TakeView {
                 source,

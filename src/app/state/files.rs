@@ -4,10 +4,10 @@
 //! The UI thread only starts them and collects the outcome. With a character loaded, every
 //! export is retargeted onto it; `.glb` paths are written as binary glTF.
 
-use crate::app::AppError;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use crate::app::AppError;
 use crate::app::dialogs::{self, DialogAction};
 use crate::app::jobs::{Job, JobKind, JobProgress, JobRegistry};
 use crate::database::{DatabaseConfig, Primitive};
@@ -123,9 +123,7 @@ impl FilesPart {
     ) -> Result<(), AppError> {
         let path = path.to_path_buf();
         self.spawn(jobs, "load character", move |_| {
-            let character = Character::read(&path, RestPose::Zero, None)
-                .map(Arc::new)
-                .map_err(AppError::from)?;
+            let character = Character::read(&path, RestPose::Zero, None).map(Arc::new)?;
             Ok(FileOutcome::Character { path, character })
         })
     }
@@ -302,7 +300,7 @@ impl FilesPart {
     ) -> Result<(), AppError> {
         let path = path.to_path_buf();
         self.spawn(jobs, "save model", move |_| {
-            let bytes = crate::stats::save_model(&model, &path).map_err(AppError::from)?;
+            let bytes = crate::stats::save_model(&model, &path)?;
             Ok(FileOutcome::Message(format!(
                 "saved {} ({bytes} bytes)",
                 path.display()
@@ -314,7 +312,7 @@ impl FilesPart {
     pub(super) fn load_model(&mut self, jobs: &JobRegistry, path: &Path) -> Result<(), AppError> {
         let path = path.to_path_buf();
         self.spawn(jobs, "load model", move |_| {
-            let model = crate::stats::load_model(&path).map_err(AppError::from)?;
+            let model = crate::stats::load_model(&path)?;
             Ok(FileOutcome::Model {
                 path,
                 model: Box::new(model),

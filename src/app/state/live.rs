@@ -5,12 +5,12 @@
 //! [`crate::stats::SceneContext::solve`]) and sends each result back as it is made. It ends
 //! when cancelled or after a second without requests.
 
-use crate::app::AppError;
 use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use super::quality::{CapturedFrom, ShownQuality};
+use crate::app::AppError;
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::progress::Progress;
 use crate::stats::{

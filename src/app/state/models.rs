@@ -2,11 +2,11 @@
 //! built (cached per settings) with their researcher's insight, and the Fig. 3 error curves;
 //! with the jobs that compute them.
 
-use crate::app::AppError;
 use std::collections::HashMap;
 use std::sync::Arc;
 
 use crate::analysis::{CurveParams, CurveSummary, kfold_splits, make_folds, summarize};
+use crate::app::AppError;
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::database::{PreparedDatabase, Primitive};
 use crate::reduce::{FunctionalSet, Method, MethodParams, ReductionParams, SfpcaStart};
@@ -258,8 +258,7 @@ impl ModelPart {
         let message = format!("building {name}…");
         let job = jobs.spawn(JobKind::Model, name, None, move |progress| {
             let primitive = &db.primitives[key.primitive];
-            let model = MotionModel::build(primitive, &db.name, &params, progress)
-                .map_err(AppError::from)?;
+            let model = MotionModel::build(primitive, &db.name, &params, progress)?;
             let insight = model_insight(primitive, &model);
             Ok(BuiltModel { model, insight })
         });

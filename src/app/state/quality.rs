@@ -3,12 +3,12 @@
 //! on its own. Both are measured in the background jobs that make them (the UI only shows the
 //! figures); their pops become marks on the playback timeline.
 
-use crate::app::AppError;
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::Arc;
 
 use crate::analysis::{CaptureFigures, MotionQuality, QualityParams, TakeMotion, capture_figures};
+use crate::app::AppError;
 use crate::database::{DatabaseConfig, PreparedDatabase, load_source_take};
 use crate::motion::Take;
 
@@ -143,8 +143,7 @@ pub fn captures_of(
             takes.push((clip.source.clone(), TakeMotion::measure(&take)));
         }
     }
-    let (figures, cm) =
-        capture_figures(&takes, &QualityParams::default()).map_err(AppError::from)?;
+    let (figures, cm) = capture_figures(&takes, &QualityParams::default())?;
     Ok(Arc::new((figures, cm)))
 }
 

@@ -2,9 +2,9 @@
 //! decode, constrained synthesis (eq. 8) in the background, foot lock, and the gallery of
 //! samples or clips laid out on the ground.
 
-use crate::app::AppError;
 use glam::DVec3;
 
+use crate::app::AppError;
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::database::Primitive;
 use crate::stats::{Constraint, FrameRef, MotionModel, SampledClip, SynthesisParams, synthesize};

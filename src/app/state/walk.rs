@@ -3,7 +3,6 @@
 //! current method and dims), live re-solves while a waypoint is dragged ([`LiveWalk`]), and
 //! whether the walk is shown.
 
-use crate::app::AppError;
 use std::sync::Arc;
 
 use glam::DVec3;
@@ -11,6 +10,7 @@ use glam::DVec3;
 use super::ModelKey;
 use super::live::{LiveSeed, LiveWalk};
 use super::quality::{CapturedFrom, ShownQuality, captures_of};
+use crate::app::AppError;
 use crate::app::jobs::{Job, JobKind, JobRegistry};
 use crate::database::{DatabaseConfig, PreparedDatabase};
 use crate::stats::{
@@ -312,8 +312,7 @@ impl WalkPart {
                 walk: walk_models,
                 all: refs.clone(),
             };
-            let shot = synthesize_scene(scene_models, &scene, &params, progress)
-                .map_err(AppError::from)?;
+            let shot = synthesize_scene(scene_models, &scene, &params, progress)?;
             // The captures are the takes the walk's primitives were cut from; a database
             // without its description (or with a take that no longer reads) is measured alone.
             let captures = known.or_else(|| {

@@ -289,12 +289,7 @@ impl<'a> SceneContext<'a> {
                     Continuation::at_rest(sk, &clip.features[..d])
                 }
             };
-            let mut world: Vec<f64> = std::iter::repeat_n(still.next.clone(), frames)
-                .flatten()
-                .collect();
-            if let Some(c) = from {
-                join(c, &mut world, d, frame_time, params.walk.blend_seconds);
-            }
+            let world = held_rows(&still, from, frames, frame_time, params.walk.blend_seconds);
             track.push(&world, d, BOTH);
             let report = ActionReport {
                 kind: "stand",
@@ -462,9 +457,27 @@ fn come_to_rest(track: &mut Track, sk: &Skeleton, frame_time: f64, blend_seconds
     let moving = Continuation::after(sk, &track.rows);
     let rest = moving.coming_to_rest(sk, frame_time, blend_seconds);
     let frames = (blend_seconds / frame_time).ceil() as usize + 2;
-    let mut world: Vec<f64> = std::iter::repeat_n(rest.next, frames).flatten().collect();
-    join(&moving, &mut world, d, frame_time, blend_seconds);
+    let world = held_rows(&rest, Some(&moving), frames, frame_time, blend_seconds);
     track.push(&world, d, BOTH);
+}
+
+/// `frames` world rows holding `still`'s pose, joined onto `from` (where there is one) over
+/// `blend_seconds`.
+fn held_rows(
+    still: &Continuation,
+    from: Option<&Continuation>,
+    frames: usize,
+    frame_time: f64,
+    blend_seconds: f64,
+) -> Vec<f64> {
+    let d = still.next.len();
+    let mut world: Vec<f64> = std::iter::repeat_n(still.next.clone(), frames)
+        .flatten()
+        .collect();
+    if let Some(c) = from {
+        join(c, &mut world, d, frame_time, blend_seconds);
+    }
+    world
 }
 
 /// What solving one action gives.
