@@ -6,7 +6,8 @@
 //!
 //! - support, used anywhere: [`progress`] (progress and cancellation), [`fsio`] (atomic
 //!   writes), [`vector_exp`] (vectorized exponential, log-sum-exp), [`cluster`] (k-means++);
-//! - [`bvh`]: the BVH file format, read and written;
+//! - [`bvh`]: the BVH file format, read and written; [`gltf_asset`]: glTF characters read
+//!   whole (skeleton, meshes, materials) for retargeting onto and writing back;
 //! - [`motion`]: skeletons, forward kinematics, rotations, units, segmentation, foot locking;
 //! - [`functional`]: B-spline curves of the motion and its registration (warps); [`export`]:
 //!   takes written as BVH or binary glTF;
@@ -32,6 +33,7 @@ pub mod export;
 pub mod fsio;
 pub mod functional;
 pub mod fuzzing;
+pub mod gltf_asset;
 pub mod motion;
 #[cfg(feature = "cli")]
 pub mod plot;

@@ -18,8 +18,8 @@ const LEVELS: &[&[&str]] = &[
     // Support with no crate dependencies: progress reports, atomic files, the vectorized
     // exponential, k-means on plain rows.
     &["progress", "fsio", "vector_exp", "cluster"],
-    // The file format; `motion` builds skeletons and takes from it.
-    &["bvh"],
+    // The file formats; `motion` builds skeletons and takes from them.
+    &["bvh", "gltf_asset"],
     // Skeletons, forward kinematics, rotations, segmentation.
     &["motion"],
     // Splines, registration (warps); takes written as BVH or glTF.

@@ -105,16 +105,7 @@ fn mixamo_rig(pymo: &Path, out: &Path) {
     std::fs::write(out, bytes).unwrap();
 }
 
-fn read(path: &Path) -> Take {
-    let take = Take::from_bvh(&Bvh::from_path(path).unwrap()).unwrap();
-    take.promote_moving_child_root().unwrap_or(take)
-}
-
-fn index(take: &Take, name: &str) -> usize {
-    take.skeleton
-        .joint_index(name)
-        .unwrap_or_else(|| panic!("no joint {name}"))
-}
+use common::{joint_named as index, read_take as read};
 
 /// World positions (cm) of every joint on every frame.
 fn positions(take: &Take) -> Vec<Vec<DVec3>> {

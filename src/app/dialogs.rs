@@ -45,7 +45,7 @@ pub fn open(action: DialogAction, jobs: &JobRegistry) -> Job<Vec<PathBuf>> {
                 .into_iter()
                 .collect(),
             DialogAction::OpenCharacter => d
-                .add_filter("character (BVH)", &["bvh"])
+                .add_filter("character (BVH, glTF)", &["bvh", "glb", "gltf"])
                 .pick_file()
                 .into_iter()
                 .collect(),

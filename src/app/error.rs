@@ -74,6 +74,8 @@ pub enum AppError {
     Character(#[from] CharacterError),
     #[error(transparent)]
     Retarget(#[from] RetargetError),
+    #[error(transparent)]
+    Export(#[from] crate::export::ExportError),
     /// An error with what it happened in (a job's name, a primitive, a file).
     #[error("{context}: {source}")]
     Within {

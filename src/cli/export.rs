@@ -15,9 +15,11 @@ pub struct OutputArgs {
     /// Write at this frame rate (frames per second; the duration is kept).
     #[arg(long, allow_hyphen_values = true)]
     pub fps: Option<f64>,
-    /// In a `.glb`, a skinned capsule per bone so that a viewer shows a figure.
-    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
-    pub mesh: String,
+    /// What a `.glb` shows the motion on: the glTF character's own meshes (`character`, the
+    /// default with such a character), a skinned capsule per bone (`capsules`, the default
+    /// otherwise; `on` is its old name), or the skeleton alone (`off`).
+    #[arg(long, value_parser = ["character", "capsules", "off", "on"])]
+    pub mesh: Option<String>,
 }
 
 impl OutputArgs {
@@ -35,8 +37,8 @@ impl OutputArgs {
 /// The animator's character for `sample` and `synthesize`.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct CharacterOption {
-    /// Retarget the output onto this character (a BVH file whose hierarchy and offsets define
-    /// the rig) before writing.
+    /// Retarget the output onto this character before writing: a BVH file whose hierarchy and
+    /// offsets define the rig, or a glTF character (`.glb`, `.gltf`) with its skin and meshes.
     #[arg(long)]
     pub character: Option<PathBuf>,
     #[command(flatten)]
@@ -62,10 +64,32 @@ pub fn on_character(take: Take, character: Option<&Character>) -> anyhow::Result
     }
 }
 
-/// Resamples (with `--fps`) and writes a take in the format of `path`'s extension; returns
-/// the take as written.
-pub fn write_output(take: &Take, path: &Path, args: &OutputArgs) -> anyhow::Result<Take> {
+/// Resamples (with `--fps`) and writes a take in the format of `path`'s extension (a `.glb`
+/// onto a glTF character's own asset where `--mesh` asks for it); returns the take as written.
+pub fn write_output(
+    take: &Take,
+    path: &Path,
+    args: &OutputArgs,
+    character: Option<&Character>,
+) -> anyhow::Result<Take> {
     args.check()?;
+    let body = character
+        .and_then(|c| c.body.clone())
+        .filter(|b| b.asset.has_meshes());
+    let (capsules, body) = match args.mesh.as_deref() {
+        Some("character") => match body {
+            Some(b) => (false, Some(b)),
+            None => {
+                return Err(anyhow::anyhow!(
+                    "--mesh character: the character has no meshes of its own (a BVH character, \
+                     or a glTF without meshes); use --mesh capsules or off"
+                ));
+            }
+        },
+        Some("capsules" | "on") => (true, None),
+        Some(_) => (false, None),
+        None => (body.is_none(), body),
+    };
     let take = match args.fps {
         Some(fps) => take
             .resampled(fps)
@@ -73,9 +97,8 @@ pub fn write_output(take: &Take, path: &Path, args: &OutputArgs) -> anyhow::Resu
         None => take.clone(),
     };
     let options = ExportOptions {
-        glb: GlbOptions {
-            mesh: args.mesh == "on",
-        },
+        glb: GlbOptions { mesh: capsules },
+        body,
     };
     write_take(&take, path, &options)?;
     Ok(take)
@@ -99,7 +122,8 @@ pub(super) fn read_take(path: &Path) -> anyhow::Result<Take> {
     Ok(take.promote_moving_child_root().unwrap_or(take))
 }
 
-/// Reads a character file.
+/// Reads a character file (BVH or glTF), printing on stderr what the user should know about
+/// how it was read.
 pub(super) fn read_character(path: &Path, args: &CharacterArgs) -> anyhow::Result<Character> {
     let units = args
         .units
@@ -115,5 +139,9 @@ pub(super) fn read_character(path: &Path, args: &CharacterArgs) -> anyhow::Resul
     } else {
         RestPose::Zero
     };
-    Ok(Character::read(path, rest, units)?)
+    let character = Character::read(path, rest, units)?;
+    for note in character.notes() {
+        eprintln!("warning: {}: {note}", path.display());
+    }
+    Ok(character)
 }

@@ -330,7 +330,7 @@ pub fn sample(args: &SampleArgs) -> CliResult {
             model.to_take(&clip)
         };
         let take = super::export::on_character(take, character.as_ref())?;
-        let written = super::export::write_output(&take, &path, &args.output)?;
+        let written = super::export::write_output(&take, &path, &args.output, character.as_ref())?;
         println!(
             "wrote {}: {} frames, component {}, log-likelihood {:.3} {extra}",
             path.display(),

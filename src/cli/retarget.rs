@@ -12,7 +12,8 @@ use crate::motion::{Side, Take, find_foot};
 pub struct RetargetArgs {
     /// The take to retarget (BVH).
     pub input: PathBuf,
-    /// The character: a BVH file whose hierarchy and offsets define the rig.
+    /// The character: a BVH file whose hierarchy and offsets define the rig, or a glTF
+    /// character (`.glb`, `.gltf`: the skin's joints, its meshes kept for a `.glb` out).
     #[arg(long = "to")]
     pub to: PathBuf,
     /// The output, `.bvh` or `.glb` (binary glTF 2.0).
@@ -85,12 +86,34 @@ pub fn run(args: &RetargetArgs) -> CliResult {
         }
         _ => anyhow::anyhow!("{} onto {}: {e}", args.input.display(), args.to.display()),
     })?;
-    let written = super::export::write_output(&done.take, &args.out, &args.output)?;
+    if !done.missing.is_empty() {
+        let missing: Vec<String> = done.missing.iter().map(|l| l.describe()).collect();
+        let at_rest = &done.unmapped_target;
+        let shown: Vec<&str> = at_rest.iter().take(12).map(String::as_str).collect();
+        let more = at_rest.len().saturating_sub(shown.len());
+        eprintln!(
+            "warning: {}: the character has no {}: the bones beyond follow their parents at rest \
+             ({} bones keep their rest rotation: {}{})",
+            args.to.display(),
+            missing.join(", "),
+            at_rest.len(),
+            shown.join(", "),
+            if more > 0 {
+                format!(" and {more} more")
+            } else {
+                String::new()
+            }
+        );
+    }
+    let written =
+        super::export::write_output(&done.take, &args.out, &args.output, Some(&character))?;
     if args.json {
         let json = serde_json::json!({
             "map": done.pairs.iter().map(|(s, t)| serde_json::json!({"source": s, "target": t})).collect::<Vec<_>>(),
             "unmapped_source": done.unmapped_source,
             "unmapped_target": done.unmapped_target,
+            "missing_landmarks": done.missing.iter().map(|l| l.describe()).collect::<Vec<_>>(),
+            "notes": character.notes(),
             "scale": done.scale,
             "floor": done.floor,
             "max_pin_residual": done.max_residual,

@@ -211,7 +211,7 @@ pub fn run(args: &SynthesizeArgs) -> CliResult {
         eprintln!("warning: {w}");
     }
     let take = super::export::on_character(shot.take.clone(), character.as_ref())?;
-    let written = super::export::write_output(&take, &args.out, &args.output)?;
+    let written = super::export::write_output(&take, &args.out, &args.output, character.as_ref())?;
     if args.json {
         let mut json = shot_json(&shot);
         json["written_frames"] = written.num_frames().into();

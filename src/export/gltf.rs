@@ -42,6 +42,8 @@ pub enum GltfError {
     NonFinite,
     #[error("the take has no frames")]
     NoFrames,
+    #[error("the take is not on the character's skeleton (retarget it onto the character first)")]
+    NotOnCharacter,
     #[error("glTF JSON: {0}")]
     Json(#[from] serde_json::Error),
 }
@@ -152,28 +154,14 @@ impl Builder {
         )
     }
 
-    /// The GLB container: header, JSON chunk (space-padded), BIN chunk (zero-padded).
+    /// The GLB container of the document and its buffer.
     fn finish(mut self) -> Result<Vec<u8>, GltfError> {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
+        crate::gltf_asset::pad4(&mut self.bin);
         self.root.buffers[self.buffer.value()].byte_length = USize64(self.bin.len() as u64);
-        let mut text = self.root.to_vec()?;
-        while !text.len().is_multiple_of(4) {
-            text.push(b' ');
-        }
-        let total = 12 + 8 + text.len() + 8 + self.bin.len();
-        let mut out = Vec::with_capacity(total);
-        out.extend_from_slice(b"glTF");
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&(total as u32).to_le_bytes());
-        out.extend_from_slice(&(text.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"JSON");
-        out.extend_from_slice(&text);
-        out.extend_from_slice(&(self.bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&self.bin);
-        Ok(out)
+        Ok(crate::gltf_asset::glb_container(
+            &self.root.to_vec()?,
+            &self.bin,
+        ))
     }
 }
 

@@ -7,12 +7,16 @@
 //! write_take(&take, "walk.glb".as_ref(), &ExportOptions::default()).unwrap();
 //! ```
 
+mod character_glb;
 mod gltf;
 
 use std::path::Path;
+use std::sync::Arc;
 
+pub use character_glb::{ANIMATION_NAME, character_glb_bytes};
 pub use gltf::{GlbOptions, GltfError, glb_bytes};
 
+use crate::motion::retarget::CharacterBody;
 use crate::motion::{RotationOrder, Take};
 
 /// The file formats a take can be written in.
@@ -38,6 +42,9 @@ impl TakeFormat {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ExportOptions {
     pub glb: GlbOptions,
+    /// A `.glb` written onto this glTF character's own asset (its meshes and skin) instead of
+    /// a skeleton of our own; the take must be on the character's skeleton.
+    pub body: Option<Arc<CharacterBody>>,
 }
 
 /// Why a take was not written.
@@ -88,12 +95,14 @@ pub fn write_take(take: &Take, path: &Path, options: &ExportOptions) -> Result<(
             path: name(),
             source,
         })?,
-        Some(TakeFormat::Glb) => {
-            glb_bytes(take, &options.glb).map_err(|source| ExportError::Gltf {
-                path: name(),
-                source,
-            })?
+        Some(TakeFormat::Glb) => match &options.body {
+            Some(body) => character_glb_bytes(take, body),
+            None => glb_bytes(take, &options.glb),
         }
+        .map_err(|source| ExportError::Gltf {
+            path: name(),
+            source,
+        })?,
         None => return Err(ExportError::Extension { path: name() }),
     };
     crate::fsio::write_atomic(path, &bytes).map_err(|source| ExportError::Io {

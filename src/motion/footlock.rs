@@ -322,6 +322,32 @@ pub(crate) fn two_bone_ik(
     wh.inverse() * normal
 }
 
+/// [`two_bone_ik`] towards `goal`, taking the leg only the share `w` of the way: the hip, knee
+/// and ankle rotations are interpolated between the pose's and the solved ones. Blending the
+/// rotations, not the goal, makes a lock fade in and out continuously: the solver is not the
+/// identity even for a goal at the ankle (a straight knee is softened, its bend plane may be
+/// carried from the frame before), so a solve at a goal blended near zero still jumps.
+pub(crate) fn two_bone_ik_share(
+    sk: &Skeleton,
+    leg: Leg,
+    pose: &Pose,
+    goal: DVec3,
+    local: &mut [DQuat],
+    previous_normal: Option<DVec3>,
+    w: f64,
+) -> DVec3 {
+    let joints = [leg.hip, leg.knee, leg.ankle];
+    let before = joints.map(|j| local[j]);
+    let normal = two_bone_ik(sk, leg, pose, goal, local, previous_normal);
+    if w < 1.0 {
+        for (j, q) in joints.into_iter().zip(before) {
+            let q = if q.dot(local[j]) < 0.0 { -q } else { q };
+            local[j] = q.slerp(local[j], w.max(0.0)).normalize();
+        }
+    }
+    normal
+}
+
 /// Within this many degrees of a straight leg the knee keeps the previous frame's bend plane;
 /// from twice as many on it takes the pose's own, blended smoothly between.
 const STRAIGHT_KNEE_DEGREES: f64 = 10.0;

@@ -82,6 +82,21 @@ pub fn find_hand(skeleton: &Skeleton, side: Side) -> Option<usize> {
     find(skeleton, side, &[&["hand"], &["wrist"]])
 }
 
+/// The forearm (elbow) joint of one side, for arms that end without a hand.
+pub fn find_forearm(skeleton: &Skeleton, side: Side) -> Option<usize> {
+    find(
+        skeleton,
+        side,
+        &[
+            &["forearm"],
+            &["fore", "arm"],
+            &["lower", "arm"],
+            &["lowerarm"],
+            &["elbow"],
+        ],
+    )
+}
+
 /// The upper-leg joint of one side (thigh, up leg, upper leg, then hip).
 pub fn find_upper_leg(skeleton: &Skeleton, side: Side) -> Option<usize> {
     find(

@@ -127,6 +127,21 @@ pub fn captured_steps_of(
 }
 
 /// Validates glTF files with the Khronos glTF validator: `tests/node/validate_gltf.cjs` run by
+/// A BVH file as a take (a static `joint_Root` above moving hips re-rooted, as the CLI reads
+/// it).
+pub fn read_take(path: &std::path::Path) -> motion_atlas::motion::Take {
+    use motion_atlas::motion::Take;
+    let take = Take::from_bvh(&motion_atlas::bvh::Bvh::from_path(path).unwrap()).unwrap();
+    take.promote_moving_child_root().unwrap_or(take)
+}
+
+/// The index of the joint named `name` (a panic naming it where there is none).
+pub fn joint_named(take: &motion_atlas::motion::Take, name: &str) -> usize {
+    take.skeleton
+        .joint_index(name)
+        .unwrap_or_else(|| panic!("no joint {name}"))
+}
+
 /// `node` with the npm package from `$MOTION_ATLAS_GLTF_VALIDATOR` (a `node_modules` folder;
 /// CI sets it, and then the check must run). Returns the report per file, or `None` outside CI
 /// when the validator is not installed.
@@ -185,7 +200,8 @@ pub fn assert_valid_gltf(files: &[&std::path::Path]) {
 }
 
 /// A `.glb` read back with `gltf-json`: per animated frame, every joint node's world position
-/// (metres), by the node hierarchy and the animation's samplers (one key per frame).
+/// (metres), by the node hierarchy (translation, rotation, scale) and the first animation's
+/// samplers (one key per frame).
 pub struct GlbPoses {
     pub names: Vec<String>,
     pub frames: usize,
@@ -253,6 +269,12 @@ impl GlbPoses {
                 glam::Quat::from_array(q).as_dquat()
             })
             .collect();
+        let scale: Vec<glam::DVec3> = self
+            .root
+            .nodes
+            .iter()
+            .map(|node| glam::Vec3::from_array(node.scale.unwrap_or([1.0; 3])).as_dvec3())
+            .collect();
         let anim = &self.root.animations[0];
         for c in &anim.channels {
             let s = &anim.samplers[c.sampler.value()];
@@ -277,7 +299,7 @@ impl GlbPoses {
         let world = |mut i: usize| {
             let mut p = glam::DVec3::ZERO;
             loop {
-                p = r[i] * p + t[i];
+                p = r[i] * (scale[i] * p) + t[i];
                 match parent[i] {
                     Some(q) => i = q,
                     None => return p,
@@ -300,6 +322,15 @@ pub fn blender_bone_heads(
     fps: u32,
     frames: &[usize],
 ) -> Option<serde_json::Value> {
+    blender_import(glb, fps, frames).map(|(heads, _)| heads)
+}
+
+/// [`blender_bone_heads`], and the vertex count of every mesh object Blender made (by name).
+pub fn blender_import(
+    glb: &std::path::Path,
+    fps: u32,
+    frames: &[usize],
+) -> Option<(serde_json::Value, serde_json::Value)> {
     let blender = match std::env::var_os("MOTION_ATLAS_BLENDER") {
         Some(b) => b,
         None if std::env::var("CI").is_ok_and(|v| v == "true") => {
@@ -326,9 +357,12 @@ pub fn blender_bone_heads(
         .output()
         .expect("run blender");
     let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout.lines().find_map(|l| l.strip_prefix("HEADS"));
-    match line {
-        Some(json) if out.status.success() => Some(serde_json::from_str(json).expect("heads JSON")),
+    let line = |prefix: &str| stdout.lines().find_map(|l| l.strip_prefix(prefix));
+    match (line("HEADS"), line("MESHES")) {
+        (Some(heads), Some(meshes)) if out.status.success() => Some((
+            serde_json::from_str(heads).expect("heads JSON"),
+            serde_json::from_str(meshes).expect("meshes JSON"),
+        )),
         _ => panic!(
             "Blender did not import {}:\n{stdout}\n{}",
             glb.display(),

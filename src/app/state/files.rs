@@ -14,7 +14,7 @@ use crate::database::{DatabaseConfig, Primitive};
 use crate::motion::Take;
 use crate::motion::retarget::{Character, RestPose, onto_character};
 use crate::progress::Progress as _;
-use crate::stats::{MotionModel, SampledClip, Walk, write_take};
+use crate::stats::{MotionModel, SampledClip, Walk};
 
 /// What a finished file job hands back.
 pub enum FileOutcome {
@@ -51,7 +51,15 @@ pub struct FilesPart {
 fn write_on(take: &Take, character: Option<&Character>, path: &Path) -> Result<(), AppError> {
     let take = onto_character(take, character)
         .map_err(|e| AppError::from(e).within(path.display().to_string()))?;
-    write_take(&take, path).map_err(|e| AppError::io(path, e))
+    // A `.glb` onto a glTF character carries the character's own meshes.
+    let options = crate::export::ExportOptions {
+        body: character
+            .and_then(|c| c.body.clone())
+            .filter(|b| b.asset.has_meshes()),
+        ..Default::default()
+    };
+    crate::export::write_take(&take, path, &options)?;
+    Ok(())
 }
 
 /// Writes a clip, its stance foot locked when `foot_lock`.

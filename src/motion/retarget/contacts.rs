@@ -1,12 +1,18 @@
 //! The source's foot contacts kept on the character: on every contact frame of the source, the
-//! character's ankle is pinned, with the foot lock's two-bone IK, to one ground position per
-//! contact (the mean of its own over the contact) at the height that puts its foot's lowest
-//! point where the source's is (scaled); blended in and out around each contact.
+//! character's ankle is moved, with the foot lock's two-bone IK, onto the source's ankle track
+//! (scaled) plus one ground offset per contact (the mean over the contact of the character's
+//! ankle from the source's), at the height that puts its foot's lowest point where the
+//! source's is (scaled); blended in and out around each contact.
+//!
+//! Following the source's track, not one fixed point, keeps what the source's foot does in a
+//! contact (the heel rising, the foot rolling over the toes) and removes only what the rigs'
+//! proportions add; a fixed point held the ankle back through the roll and let it go at the
+//! contact's end, a jerk of the toes.
 
 use glam::DVec3;
 
 use crate::motion::fk::Pose;
-use crate::motion::footlock::{Leg, blend_weight, two_bone_ik};
+use crate::motion::footlock::{Leg, blend_weight, two_bone_ik_share};
 use crate::motion::skeleton::{Skeleton, Take};
 use crate::motion::steps::Interval;
 
@@ -34,13 +40,15 @@ pub(crate) fn foot_joints(sk: &Skeleton, ankle: usize) -> Vec<usize> {
     out
 }
 
-/// Pins the character's feet on the source's contacts. `lowest[side][f]` is the height the
-/// foot's lowest point should have on frame `f` (the source's, scaled). Returns the largest
-/// distance between an IK goal and the ankle reached.
+/// Pins the character's feet on the source's contacts. `source_ankles[side][f]` is the
+/// source's ankle on frame `f` and `lowest[side][f]` the height the foot's lowest point should
+/// have (both the source's, scaled, in the character's axes). Returns the largest distance
+/// between an IK goal and the ankle reached.
 pub(crate) fn pin_contacts(
     take: &mut Take,
     legs: [Leg; 2],
     contacts: &[Vec<Interval>; 2],
+    source_ankles: &[Vec<DVec3>; 2],
     lowest: &[Vec<f64>; 2],
     blend: usize,
 ) -> f64 {
@@ -64,14 +72,17 @@ pub(crate) fn pin_contacts(
     let nj = sk.num_joints();
     let mut residual: f64 = 0.0;
     for side in 0..2 {
-        // Per frame: (weight, pinned ground position, height change of the sole).
+        // Per frame: (weight, ground offset from the source's ankle, height change of the sole).
         let mut goals = vec![(0.0, DVec3::ZERO, 0.0); n];
         for &(a, b) in &contacts[side] {
             let (a, b) = (a.min(n), b.min(n));
             if a >= b {
                 continue;
             }
-            let pin = ankles[side][a..b].iter().map(|p| flat(*p)).sum::<DVec3>() / (b - a) as f64;
+            let pin = (a..b)
+                .map(|f| flat(ankles[side][f] - source_ankles[side][f]))
+                .sum::<DVec3>()
+                / (b - a) as f64;
             // Outside the contact the height change is the nearest contact frame's.
             for (f, goal) in goals.iter_mut().enumerate() {
                 let w = weight(f, (a, b));
@@ -82,17 +93,25 @@ pub(crate) fn pin_contacts(
             }
         }
         let mut normal = None;
-        for (f, &(w, pin, lift)) in goals.iter().enumerate() {
+        for (f, &(w, offset, lift)) in goals.iter().enumerate() {
             if w <= 0.0 {
+                // The knee's bend plane is carried from frame to frame within a pin only: one
+                // from the last contact would swing a straight knee into a stale plane.
+                normal = None;
                 continue;
             }
             let ankle = ankles[side][f];
-            let goal = ankle + (pin - flat(ankle)) * w + up * (lift * w);
+            let pin = flat(source_ankles[side][f]) + offset;
+            let goal = ankle + (pin - flat(ankle)) + up * lift;
             pose.compute(take, f);
             let rotations = &mut take.rotations[f * nj..(f + 1) * nj];
-            normal = Some(two_bone_ik(&sk, legs[side], &pose, goal, rotations, normal));
-            pose.compute(take, f);
-            residual = residual.max(pose.positions[legs[side].ankle].distance(goal));
+            normal = Some(two_bone_ik_share(
+                &sk, legs[side], &pose, goal, rotations, normal, w,
+            ));
+            if w >= 1.0 {
+                pose.compute(take, f);
+                residual = residual.max(pose.positions[legs[side].ankle].distance(goal));
+            }
         }
     }
     residual

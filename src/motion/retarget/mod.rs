@@ -15,6 +15,7 @@
 //! println!("scale {:.3}, {} joints mapped", out.scale, out.pairs.len());
 //! ```
 
+mod character;
 mod contacts;
 mod joint_map;
 mod plan;
@@ -22,6 +23,7 @@ mod rig;
 
 use glam::{DQuat, DVec3};
 
+pub use character::{Character, CharacterBody, CharacterError, RestPose};
 pub use joint_map::{JointMapError, parse_joint_map};
 pub use rig::{BodyRig, Landmark, RigError};
 
@@ -34,94 +36,6 @@ use super::segment::foot_contacts;
 use super::skeleton::{Skeleton, Take};
 use super::steps::{Interval, StepParams};
 use super::units::Units;
-
-/// Which pose of the character file is its rest pose.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum RestPose {
-    /// Every rotation zero (the hierarchy's offsets as they are).
-    #[default]
-    Zero,
-    /// The file's first frame.
-    FirstFrame,
-}
-
-/// The rig to retarget onto: a skeleton and its rest pose (local rotations).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Character {
-    pub skeleton: Skeleton,
-    pub rest: Vec<DQuat>,
-}
-
-impl Character {
-    /// The character of a BVH file's take; its motion is ignored except for `FirstFrame`.
-    pub fn from_take(take: &Take, rest: RestPose) -> Character {
-        let nj = take.skeleton.num_joints();
-        let rest = match rest {
-            RestPose::FirstFrame if take.num_frames() > 0 => take.frame_rotations(0).to_vec(),
-            _ => vec![DQuat::IDENTITY; nj],
-        };
-        Character {
-            skeleton: take.skeleton.clone(),
-            rest,
-        }
-    }
-
-    /// Reads a character file (a BVH; a static `joint_Root` above moving hips re-rooted) and
-    /// checks that it can be retargeted onto: its legs are found and its units are known
-    /// (`units` overrides the guess).
-    pub fn read(
-        path: &std::path::Path,
-        rest: RestPose,
-        units: Option<Units>,
-    ) -> Result<Character, CharacterError> {
-        let shown = || path.display().to_string();
-        let bvh = crate::bvh::Bvh::from_path(path)?;
-        let take = Take::from_bvh(&bvh).map_err(|source| CharacterError::Motion {
-            path: shown(),
-            source,
-        })?;
-        let mut take = take.promote_moving_child_root().unwrap_or(take);
-        if let Some(u) = units {
-            take.skeleton.units = u;
-        }
-        let character = Character::from_take(&take, rest);
-        BodyRig::find(&character.skeleton).map_err(|source| CharacterError::Rig {
-            path: shown(),
-            source,
-        })?;
-        if character.skeleton.units.cm_per_unit().is_none() {
-            return Err(CharacterError::UnknownUnits {
-                path: shown(),
-                height: character.skeleton.height,
-            });
-        }
-        Ok(character)
-    }
-}
-
-/// Why a character file cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum CharacterError {
-    #[error(transparent)]
-    Bvh(#[from] crate::bvh::BvhError),
-    #[error("{path}: {source}")]
-    Motion {
-        path: String,
-        #[source]
-        source: super::skeleton::MotionError,
-    },
-    #[error("{path}: the character: {source}")]
-    Rig {
-        path: String,
-        #[source]
-        source: RigError,
-    },
-    #[error(
-        "{path}: the character's units are unknown (standing height {height:.3} file units); \
-         give them with --units m|cm|mm|in|cmu"
-    )]
-    UnknownUnits { path: String, height: f64 },
-}
 
 /// Retargeting settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -183,6 +97,9 @@ pub struct Retargeted {
     pub unmapped_source: Vec<String>,
     /// Character joints that keep their rest rotation.
     pub unmapped_target: Vec<String>,
+    /// Landmarks of the source that the character does not have (an arm without a hand):
+    /// the bones beyond them follow their parents at rest.
+    pub missing: Vec<Landmark>,
     /// Character leg length over the source's (both in centimetres).
     pub scale: f64,
     /// The source's foot contacts (left, right), pinned where `foot_lock` is on.
@@ -344,7 +261,11 @@ pub fn retarget(
         });
         if let [Some(l), Some(r)] = legs {
             let blend = ((params.blend_seconds * fps).round() as usize).max(1);
-            max_residual = pin_contacts(&mut take, [l, r], &contacts, &wanted_soles, blend);
+            let tracks = ankle_tracks
+                .clone()
+                .map(|track| track.into_iter().map(|p| to_target(p) * scale).collect());
+            max_residual =
+                pin_contacts(&mut take, [l, r], &contacts, &tracks, &wanted_soles, blend);
         }
     }
     let name = |sk: &Skeleton, j: usize| sk.joints[j].name.clone();
@@ -361,6 +282,12 @@ pub fn retarget(
         unmapped_target: (0..nj)
             .filter(|&j| matches!(plan.rules[j], plan::Rule::Keep))
             .map(|j| name(tsk, j))
+            .collect(),
+        missing: srig
+            .landmarks
+            .keys()
+            .filter(|l| trig.get(**l).is_none())
+            .copied()
             .collect(),
         take,
         scale,

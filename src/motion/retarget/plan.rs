@@ -46,9 +46,10 @@ pub(crate) enum Rule {
     },
     /// The world rotation, since rest, of the frame joint `0`.
     Follow(usize),
-    /// The bone to `child` turned onto the source direction `from` → `to`.
+    /// The joint's `bone` (a vector in its frame: to its child on the chain, or to its tip
+    /// where the chain ends at it) turned onto the source direction `from` → `to`.
     Direction {
-        child: usize,
+        bone: DVec3,
         from: SourcePoint,
         to: SourcePoint,
     },
@@ -116,7 +117,7 @@ fn chains(source: &BodyRig, target: &BodyRig) -> Vec<(Landmark, Landmark)> {
         out.push((Landmark::Hips, Landmark::Thigh(s)));
         out.push((Landmark::Thigh(s), Landmark::Knee(s)));
         out.push((Landmark::Knee(s), Landmark::Ankle(s)));
-        if both(Landmark::Toe(s)) {
+        if source.get(Landmark::Toe(s)).is_some() {
             out.push((Landmark::Ankle(s), Landmark::Toe(s)));
         }
         if both(Landmark::Chest) && both(Landmark::UpperArm(s)) {
@@ -173,12 +174,33 @@ impl Plan {
     ) -> Plan {
         let (ssk, srig, spos) = source;
         let (tsk, trig, rest) = target;
-        let mut children: BTreeMap<usize, Vec<(usize, SourcePoint, SourcePoint)>> = BTreeMap::new();
+        // Per character joint: the bones it turns (child joint, or none for a tip) and where.
+        type Aim = (Option<usize>, DVec3, SourcePoint, SourcePoint);
+        let mut children: BTreeMap<usize, Vec<Aim>> = BTreeMap::new();
         let mut source_used = vec![false; ssk.num_joints()];
         for (a, b) in chains(srig, trig) {
-            let (Some(sa), Some(sb), Some(ta), Some(tb)) =
-                (srig.get(a), srig.get(b), trig.get(a), trig.get(b))
-            else {
+            let (Some(sa), Some(sb), Some(ta)) = (srig.get(a), srig.get(b), trig.get(a)) else {
+                continue;
+            };
+            let Some(tb) = trig.get(b) else {
+                // A chain that ends early on the character (an arm without a hand, a leg
+                // without a toe): its last joint's tip follows the source's bone.
+                if let (Some(tip), Some(sp)) = (leaf_tip(tsk, ta), path_down(ssk, sa, sb)) {
+                    sp.iter().for_each(|&j| source_used[j] = true);
+                    let (from, to) = (
+                        SourcePoint {
+                            a: sa,
+                            b: sa,
+                            t: 0.0,
+                        },
+                        SourcePoint {
+                            a: sb,
+                            b: sb,
+                            t: 0.0,
+                        },
+                    );
+                    children.entry(ta).or_default().push((None, tip, from, to));
+                }
                 continue;
             };
             let (Some(sp), Some(tp)) = (path_down(ssk, sa, sb), path_down(tsk, ta, tb)) else {
@@ -189,7 +211,8 @@ impl Plan {
             let tf = fractions(&tp.iter().map(|&j| rest.positions[j]).collect::<Vec<_>>());
             for i in 0..tp.len() - 1 {
                 let entry = (
-                    tp[i + 1],
+                    Some(tp[i + 1]),
+                    tsk.joints[tp[i + 1]].bone,
                     point_at(&sp, &sf, tf[i]),
                     point_at(&sp, &sf, tf[i + 1]),
                 );
@@ -201,9 +224,9 @@ impl Plan {
         }
         let mut rules = vec![Rule::Keep; tsk.num_joints()];
         for (j, list) in &children {
-            if let [(child, from, to)] = list.as_slice() {
+            if let [(_, bone, from, to)] = list.as_slice() {
                 rules[*j] = Rule::Direction {
-                    child: *child,
+                    bone: *bone,
                     from: *from,
                     to: *to,
                 };
@@ -265,7 +288,7 @@ impl Plan {
             };
             if let (Some(sc), Some(tc)) = (first_child(ssk, s), first_child(tsk, t)) {
                 rules[t] = Rule::Direction {
-                    child: tc,
+                    bone: tsk.joints[tc].bone,
                     from: SourcePoint { a: s, b: s, t: 0.0 },
                     to: SourcePoint {
                         a: sc,
@@ -322,11 +345,9 @@ impl Plan {
                         _ => candidate,
                     }
                 }
-                Rule::Direction { child, from, to } => turned(
-                    candidate,
-                    tsk.joints[*child].bone,
-                    to.at(source) - from.at(source),
-                ),
+                Rule::Direction { bone, from, to } => {
+                    turned(candidate, *bone, to.at(source) - from.at(source))
+                }
                 Rule::Upright { child } => {
                     turned(candidate, tsk.joints[*child].bone, tsk.up.vector())
                 }
@@ -335,6 +356,18 @@ impl Plan {
             local[j] = (parent.inverse() * world[j]).normalize();
         }
     }
+}
+
+/// The tip of a joint with no child joint: its End Site (the longest where it has several).
+fn leaf_tip(sk: &Skeleton, j: usize) -> Option<DVec3> {
+    if sk.joints.iter().any(|c| c.parent == Some(j)) {
+        return None;
+    }
+    sk.end_sites
+        .iter()
+        .filter(|e| e.parent == j && e.offset.length() > 1e-9)
+        .map(|e| e.offset)
+        .max_by(|a, b| a.length().total_cmp(&b.length()))
 }
 
 /// `rotation` turned by the smallest rotation that takes `bone` (in its frame) onto `wanted`

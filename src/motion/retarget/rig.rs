@@ -18,7 +18,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::motion::names::{Side, find_foot, find_hand, joint_side, words};
+use crate::motion::names::{Side, find_foot, find_forearm, find_hand, joint_side, words};
 use crate::motion::skeleton::Skeleton;
 
 /// A body landmark: a joint whose place in the body both rigs share.
@@ -117,15 +117,24 @@ impl BodyRig {
         }
         let mut uppers = Vec::new();
         for side in [Side::Left, Side::Right] {
-            let arm = find_hand(sk, side).and_then(|wrist| {
-                let elbow = limb_parent(sk, wrist)?;
-                let upper = limb_parent(sk, elbow)?;
-                Some((upper, elbow, wrist))
-            });
+            // From the hand up; an arm that ends at the forearm from there.
+            let arm = find_hand(sk, side)
+                .and_then(|wrist| {
+                    let elbow = limb_parent(sk, wrist)?;
+                    let upper = limb_parent(sk, elbow)?;
+                    Some((upper, elbow, Some(wrist)))
+                })
+                .or_else(|| {
+                    let elbow = find_forearm(sk, side)?;
+                    let upper = limb_parent(sk, elbow)?;
+                    Some((upper, elbow, None))
+                });
             if let Some((upper, elbow, wrist)) = arm {
                 landmarks.insert(Landmark::UpperArm(side), upper);
                 landmarks.insert(Landmark::Elbow(side), elbow);
-                landmarks.insert(Landmark::Wrist(side), wrist);
+                if let Some(wrist) = wrist {
+                    landmarks.insert(Landmark::Wrist(side), wrist);
+                }
                 if let Some(clavicle) =
                     limb_parent(sk, upper).filter(|&c| joint_side(&sk.joints[c].name) == Some(side))
                 {
@@ -151,6 +160,15 @@ impl BodyRig {
                 && w.iter().any(|x| x == "head")
                 && joint_side(&joint.name).is_none()
                 && is_ancestor(sk, above, j)
+        });
+        // Rigify names the head as the spine's last segment (`spine.006` above the chest
+        // `spine.003`): the deepest joint below the chest named as the chest is.
+        let head = head.or_else(|| {
+            let chest = landmarks.get(&Landmark::Chest).copied()?;
+            let base = words(&sk.joints[chest].name);
+            (chest + 1..sk.num_joints())
+                .filter(|&j| words(&sk.joints[j].name) == base && is_ancestor(sk, chest, j))
+                .max_by_key(|&j| depth(sk, j))
         });
         if let Some(head) = head {
             landmarks.insert(Landmark::Head, head);
@@ -220,6 +238,11 @@ pub(crate) fn is_ancestor(sk: &Skeleton, a: usize, b: usize) -> bool {
         j = sk.joints[x].parent;
     }
     false
+}
+
+/// The number of joints above `j`.
+fn depth(sk: &Skeleton, j: usize) -> usize {
+    std::iter::successors(sk.joints[j].parent, |&p| sk.joints[p].parent).count()
 }
 
 /// The deepest joint that is an ancestor of (or equal to) every joint of `joints`.
@@ -416,6 +439,34 @@ mod tests {
                 midline: "{n}",
             },
             Family {
+                family: "vrm",
+                bases: [
+                    "Hips",
+                    "Spine",
+                    "UpperChest",
+                    "Head",
+                    "Shoulder",
+                    "UpperArm",
+                    "LowerArm",
+                    "Hand",
+                    "UpperLeg",
+                    "LowerLeg",
+                    "Foot",
+                    "ToeBase",
+                ],
+                sided: "J_Bip_{s}_{n}",
+                midline: "J_Bip_C_{n}",
+            },
+            Family {
+                family: "unity",
+                bases: [
+                    "Hips", "Spine", "Chest", "Head", "Shoulder", "UpperArm", "LowerArm", "Hand",
+                    "UpperLeg", "LowerLeg", "Foot", "Toes",
+                ],
+                sided: "{Side}{n}",
+                midline: "{n}",
+            },
+            Family {
                 family: "anatomical",
                 bases: [
                     "Pelvis", "Spine", "Chest", "Head", "Clavicle", "Shoulder", "Elbow", "Wrist",
@@ -484,6 +535,62 @@ mod tests {
         let legless = rig_without_legs();
         let e = BodyRig::find(&legless).unwrap_err().to_string();
         assert!(e.contains("no left leg") && e.contains("LeftArm"), "{e}");
+    }
+
+    #[test]
+    fn an_arm_without_a_hand_is_found_from_its_forearm() {
+        let name = |part: &str, side: &str| {
+            let base = match part {
+                "hips" => "spine",
+                "spine" => "spine.001",
+                "chest" => "spine.003",
+                "head" => "spine.006",
+                "clavicle" => "shoulder",
+                "upperarm" => "upper_arm",
+                "forearm" => "forearm",
+                "hand" => "hand",
+                "thigh" => "thigh",
+                "shin" => "shin",
+                "foot" => "foot",
+                _ => "toe",
+            };
+            if side.is_empty() {
+                base.to_string()
+            } else {
+                format!("{base}.{side}")
+            }
+        };
+        let mut sk = body(name, &[]);
+        // Drop the hands (leaves of the arms).
+        for side in ["L", "R"] {
+            let hand = sk.joint_index(&format!("hand.{side}")).unwrap();
+            sk.joints.remove(hand);
+            for j in &mut sk.joints {
+                j.parent = j.parent.map(|p| if p > hand { p - 1 } else { p });
+            }
+        }
+        let rig = BodyRig::find(&sk).unwrap();
+        for side in [Side::Left, Side::Right] {
+            let s = if side == Side::Left { "L" } else { "R" };
+            assert_eq!(
+                named(&sk, &rig, Landmark::Elbow(side)),
+                Some(format!("forearm.{s}"))
+            );
+            assert_eq!(
+                named(&sk, &rig, Landmark::UpperArm(side)),
+                Some(format!("upper_arm.{s}"))
+            );
+            assert_eq!(rig.get(Landmark::Wrist(side)), None);
+        }
+        // The chest still found (where the arms meet), and Rigify's head by the spine's name.
+        assert_eq!(
+            named(&sk, &rig, Landmark::Chest).as_deref(),
+            Some("spine.003")
+        );
+        assert_eq!(
+            named(&sk, &rig, Landmark::Head).as_deref(),
+            Some("spine.006")
+        );
     }
 
     fn rig_without_legs() -> Skeleton {
