@@ -316,12 +316,32 @@ fn render_scene_screenshot() {
 #[test]
 #[ignore = "renders screenshots/character.png; run with UPDATE_SCREENSHOTS=1"]
 fn render_character_screenshot() {
-    let out = screenshot_dir();
     let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/mocap");
     let rig = shared.join("cmu-iclone/002_01.bvh");
     assert!(rig.exists(), "the screenshots need ../shared");
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("shot-character-demo");
-    let toml = motion_atlas::demo::write_demo_database(&dir).unwrap();
+    walk_on_character_screenshot(rig, "shot-character-demo", "character.png");
+}
+
+/// The demo's scene walk on a glTF character with its skinned mesh (the Unity-named A-pose
+/// test character of `tests/common/characters.rs`, authored in cm under a 0.01-scaled
+/// armature), loaded with File → Character….
+#[test]
+#[ignore = "renders screenshots/character-mesh.png; run with UPDATE_SCREENSHOTS=1"]
+fn render_character_mesh_screenshot() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("shot-character-mesh");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (_, unity) = common::characters::characters().remove(3);
+    let rig = dir.join("unity.glb");
+    common::characters::write_rig(&unity, &rig, false);
+    walk_on_character_screenshot(rig, "shot-character-mesh", "character-mesh.png");
+}
+
+/// The demo (SFPCA, 10 dims) with `rig` loaded as the character, a scene walked with two
+/// turns and shown on it, paused near its middle, saved as `name`.
+fn walk_on_character_screenshot(rig: PathBuf, work: &str, name: &str) {
+    let out = screenshot_dir();
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(work);
+    let toml = motion_atlas::demo::write_demo_database(&dir.join("demo")).unwrap();
     let mut h = harness(DataSource::Database(toml));
     step_until(&mut h, "the demo", |a| a.state.data().db().is_some());
     {
@@ -360,5 +380,5 @@ fn render_character_screenshot() {
         s.playback_mut().time = 0.45 * s.playback().last_frame();
         s.settle();
     }
-    save(&mut h, &out.join("character.png"));
+    save(&mut h, &out.join(name));
 }

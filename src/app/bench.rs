@@ -22,6 +22,8 @@ pub struct FrameTimes {
     pub capsules: usize,
     pub shadows: usize,
     pub line_vertices: usize,
+    /// Vertices of the skinned character meshes drawn.
+    pub skinned_vertices: usize,
     pub draw_calls: usize,
     /// CPU time of the UI thread per frame (Linux: from `/proc/thread-self/schedstat`).
     pub cpu_mean_ms: Option<f64>,
@@ -45,6 +47,8 @@ pub enum Layout {
     ClipsAndReconstructions(usize),
     /// A gallery of N samples.
     Gallery(usize),
+    /// The demo's first walk take played on the built-in glTF character of N mesh vertices.
+    Character(usize),
 }
 
 impl Layout {
@@ -53,6 +57,9 @@ impl Layout {
             Layout::Clips(_) => "clips".into(),
             Layout::ClipsAndReconstructions(_) => "clips + reconstructions".into(),
             Layout::Gallery(n) => format!("gallery of {n} samples"),
+            Layout::Character(n) => {
+                format!("a whole take on a skinned glTF character of {n} vertices")
+            }
         }
     }
 }
@@ -80,7 +87,7 @@ pub fn frame_times(
     let (clips, compare) = match layout {
         Layout::Clips(n) => (n, Compare::Off),
         Layout::ClipsAndReconstructions(n) => (n, Compare::Overlay),
-        Layout::Gallery(_) => (1, Compare::Off),
+        Layout::Gallery(_) | Layout::Character(_) => (1, Compare::Off),
     };
     state.apply(Command::SelectClips(
         (0..clips.min(p.num_clips())).collect(),
@@ -92,11 +99,23 @@ pub fn frame_times(
             count: n,
         });
     }
+    if let Layout::Character(vertices) = layout {
+        let path = crate::demo::default_demo_dir().join(format!("character-{vertices}.glb"));
+        crate::fsio::write_atomic(&path, &crate::demo::demo_character_glb(vertices))
+            .map_err(|e| AppError::io(&path, e))?;
+        state.apply(Command::LoadCharacter(path));
+        let start = Instant::now();
+        while state.files().character().is_none() {
+            if start.elapsed().as_secs() > 60 {
+                return Err("the demo character did not load".into());
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+            state.tick(0.0);
+        }
+        state.apply(Command::PlayTake);
+    }
     let mut app = MotionAtlasApp::headless(state, true);
-    let skeletons = {
-        app.state.settle();
-        app.state.scene().shown().actors.len()
-    };
+    app.state.settle();
     let background = during_tsne.map(|n| {
         std::thread::spawn(move || {
             let (x, _) = crate::analysis::clustered_points(n, 20, 11);
@@ -109,6 +128,7 @@ pub fn frame_times(
         let _ = t.join();
         running
     });
+    let skeletons = app.state.scene().shown().actors.len();
     Ok(summary(
         &app,
         skeletons,
@@ -329,6 +349,13 @@ fn summary(
         capsules: app.viewport.batch().capsules.len(),
         shadows: app.viewport.batch().blobs.len(),
         line_vertices: app.viewport.vertex_count(),
+        skinned_vertices: app
+            .viewport
+            .batch()
+            .skins
+            .iter()
+            .map(|s| s.mesh.positions.len())
+            .sum(),
         draw_calls: app.viewport.batch().draw_calls().len(),
         cpu_mean_ms,
         tsne_running_to_the_end,

@@ -3,9 +3,12 @@
 //! floor, and what a click on an actor picks. The viewport's batches are built from it
 //! each frame ([`super::viewport::batch`]).
 
-use egui::Color32;
-use glam::DVec3;
+use std::sync::Arc;
 
+use egui::Color32;
+use glam::{DMat4, DQuat, DVec3};
+
+use crate::gltf_asset::SkinnedMesh;
 use crate::motion::{Side, Skeleton, StepParams, features, foot_contacts};
 
 /// What clicking an actor selects.
@@ -38,6 +41,57 @@ pub struct Actor {
     pub pick: Option<Pick>,
     /// Drawn as a label over the actor's head (gallery, compare row).
     pub floating_label: bool,
+    /// The character's skinned mesh over the skeleton, where the actor is on a glTF
+    /// character.
+    pub skin: Option<ActorSkin>,
+}
+
+/// A character's skinned mesh over an actor: per frame every joint's world rotation, and per
+/// joint the scale its bind pose is drawn at.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActorSkin {
+    pub mesh: Arc<SkinnedMesh>,
+    /// frames × joints world rotations.
+    pub rotations: Vec<DQuat>,
+    /// Per joint, the stage's units per the mesh's times the rig's own scale at the joint.
+    pub scales: Vec<f64>,
+}
+
+impl ActorSkin {
+    /// Linear blend skinning's joint matrices (stage from bind space) for the shown `pose` at
+    /// `fraction` of `frames`: each joint at its drawn position, turned by its rotation
+    /// (slerped between frames as the positions are interpolated), times its inverse bind
+    /// matrix.
+    pub fn joint_matrices(
+        &self,
+        fraction: f64,
+        frames: usize,
+        pose: &[DVec3],
+        out: &mut Vec<[f32; 16]>,
+    ) {
+        out.clear();
+        let nj = pose.len();
+        if frames == 0 || self.rotations.len() < frames * nj {
+            return;
+        }
+        let x = fraction.clamp(0.0, 1.0) * (frames - 1) as f64;
+        let (a, t) = (x.floor() as usize, x.fract());
+        let b = (a + 1).min(frames - 1);
+        for (j, p) in pose.iter().enumerate() {
+            let (qa, qb) = (self.rotations[a * nj + j], self.rotations[b * nj + j]);
+            let qb = if qa.dot(qb) < 0.0 { -qb } else { qb };
+            let q = qa.slerp(qb, t).normalize();
+            let scale = self.scales.get(j).copied().unwrap_or(1.0);
+            let world = DMat4::from_scale_rotation_translation(DVec3::splat(scale), q, *p);
+            let bind = self
+                .mesh
+                .inverse_bind
+                .get(j)
+                .copied()
+                .unwrap_or(DMat4::IDENTITY);
+            out.push((world * bind).as_mat4().to_cols_array());
+        }
+    }
 }
 
 impl Actor {
@@ -61,6 +115,7 @@ impl Actor {
             contacts: Vec::new(),
             pick: None,
             floating_label: false,
+            skin: None,
         }
     }
 
@@ -83,6 +138,7 @@ impl Actor {
             contacts: Vec::new(),
             pick: None,
             floating_label: false,
+            skin: None,
         }
     }
 

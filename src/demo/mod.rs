@@ -7,9 +7,11 @@
 //! println!("{}", toml.display());
 //! ```
 
+mod character;
 mod motion;
 mod skeleton;
 
+pub use character::demo_character_glb;
 pub use motion::{FPS, ReachParams, WalkParams, reach_take, walk_take};
 pub use skeleton::{ANKLE_HEIGHT, HIP_HEIGHT, LEG, demo_skeleton};
 

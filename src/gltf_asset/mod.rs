@@ -13,6 +13,7 @@
 //! println!("{} joints, {} mesh vertices", rig.nodes.len(), asset.mesh_vertices());
 //! ```
 
+mod mesh;
 mod skin;
 
 use std::path::Path;
@@ -20,6 +21,7 @@ use std::path::Path;
 use base64::Engine;
 use serde_json::{Value, json};
 
+pub use mesh::SkinnedMesh;
 pub use skin::{RigNode, Similarity, SkinRig};
 
 /// A glTF asset: its JSON document and its one binary buffer.

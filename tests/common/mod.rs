@@ -1,6 +1,8 @@
 //! Shared helpers of the integration tests.
 #![allow(dead_code)]
 
+pub mod characters;
+
 use std::path::PathBuf;
 
 /// The `shared/` folder beside the repository (or `$MOTION_ATLAS_SHARED`), when present.

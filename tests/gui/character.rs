@@ -137,3 +137,127 @@ fn a_character_shows_the_walk_on_its_rig_and_every_export_is_on_it() {
             .unwrap();
     assert_eq!(take.skeleton.joints[0].name, "Hips");
 }
+
+/// The largest distance of a skinned box's vertex from the bone it was made around (the
+/// segment from its joint to one of that joint's children), in stage units.
+fn farthest_from_its_bone(
+    skeleton: &motion_atlas::motion::Skeleton,
+    pose: &[glam::DVec3],
+    draw: &motion_atlas::app::viewport::batch::SkinDraw,
+) -> f64 {
+    use glam::{DVec3, Mat4, Vec3, Vec4};
+    let mesh = &draw.mesh;
+    let mut worst: f64 = 0.0;
+    for (i, p) in mesh.positions.iter().enumerate() {
+        // Linear blend skinning on the CPU with the frame's joint matrices.
+        let v = Vec4::from((Vec3::from_array(*p), 1.0));
+        let skinned: Vec3 = (0..4)
+            .map(|k| {
+                let j = mesh.joints[i][k] as usize;
+                (Mat4::from_cols_array(&draw.joints[j]) * v).truncate() * mesh.weights[i][k]
+            })
+            .sum();
+        let s = skinned.as_dvec3();
+        let joint = mesh.joints[i][0] as usize;
+        let distance = |c: usize| {
+            let (a, b) = (pose[joint], pose[c]);
+            let t = ((s - a).dot(b - a) / (b - a).length_squared().max(1e-12)).clamp(0.0, 1.0);
+            s.distance(a + (b - a) * t)
+        };
+        let nearest = (0..skeleton.num_joints())
+            .filter(|&c| skeleton.joints[c].parent == Some(joint))
+            .map(distance)
+            .fold(f64::INFINITY, f64::min);
+        worst = worst.max(if nearest.is_finite() {
+            nearest
+        } else {
+            s.distance(DVec3::ZERO)
+        });
+    }
+    worst
+}
+
+#[test]
+fn a_gltf_character_plays_its_skinned_mesh_and_exports_its_own_body() {
+    use motion_atlas::app::state::{BodyShown, DrawOptions};
+    use motion_atlas::app::viewport::batch::{FrameBatch, build};
+    let dir = tempfile::tempdir().unwrap();
+    // Unity names, an A-pose authored in cm and Z-up under a 0.01-scaled, turned armature.
+    let (_, unity) = common::characters::characters().remove(3);
+    let rig = dir.path().join("unity.glb");
+    let vertices = common::characters::write_rig(&unity, &rig, false);
+    let mut h = demo_on_the_walk_tab();
+    h.step();
+    h.state_mut()
+        .state
+        .apply(Command::LoadCharacter(rig.clone()));
+    step_until(&mut h, "the character", |a| {
+        a.state.files().character().is_some()
+    });
+    h.state_mut().state.apply(Command::SetWaypoints(vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::new(0.0, 0.0, 300.0),
+    ]));
+    h.get_by_label("Synthesize scene").click();
+    step_until(&mut h, "the walk on the character", |a| {
+        a.state.walk().running().is_none()
+            && !a.state.scene().pending()
+            && a.state
+                .scene()
+                .shown()
+                .actors
+                .first()
+                .is_some_and(|x| x.label.ends_with("on the character"))
+    });
+    let scene = h.state().state.scene().shown().clone();
+    let actor = &scene.actors[0];
+    let skin = actor
+        .skin
+        .as_ref()
+        .expect("the character's mesh over the walk");
+    assert_eq!(skin.mesh.positions.len(), vertices);
+    let sk = scene.skeleton.as_ref().unwrap();
+    let nj = sk.num_joints();
+    // Every frame's mesh stays on its bones: the boxes were 2 × 2 cm around each bone.
+    let mut options = DrawOptions::default();
+    let mut batch = FrameBatch::default();
+    let mut pose = Vec::new();
+    let mut worst: f64 = 0.0;
+    for k in 0..=20 {
+        let fraction = k as f64 / 20.0;
+        build(
+            &scene,
+            fraction,
+            &options,
+            50.0,
+            glam::DVec3::ZERO,
+            &mut batch,
+        );
+        assert_eq!(batch.skins.len(), 1);
+        assert!(batch.capsules.is_empty(), "the mesh alone by default");
+        actor.shown_pose_at(fraction, nj, sk.up.vector(), false, &mut pose);
+        worst = worst.max(farthest_from_its_bone(sk, &pose, &batch.skins[0]));
+    }
+    // The walk is drawn at the demo's leg length (stage units: cm).
+    eprintln!("skinned vertices at most {worst:.3} stage units from their bones");
+    assert!(worst < 3.5, "the skinned mesh leaves its bones: {worst:.2}");
+    options.body = BodyShown::Bones;
+    build(&scene, 0.5, &options, 50.0, glam::DVec3::ZERO, &mut batch);
+    assert!(batch.skins.is_empty() && !batch.capsules.is_empty());
+    options.body = BodyShown::Both;
+    build(&scene, 0.5, &options, 50.0, glam::DVec3::ZERO, &mut batch);
+    assert!(!batch.skins.is_empty() && !batch.capsules.is_empty());
+    // The walk exported as glTF is the character's own file with the motion added.
+    let glb = dir.path().join("walk.glb");
+    h.state_mut().state.apply(Command::ExportWalk(glb.clone()));
+    step_until(&mut h, "the export", |a| {
+        a.state.files().running().is_none()
+    });
+    let written = motion_atlas::gltf_asset::GltfAsset::read(&glb).unwrap();
+    assert_eq!(written.mesh_vertices(), vertices);
+    assert_eq!(
+        written.json["animations"][0]["name"],
+        motion_atlas::export::ANIMATION_NAME
+    );
+    common::assert_valid_gltf(&[&glb]);
+}

@@ -28,7 +28,7 @@ pub use models::{BuiltModel, CURVE_FOLDS, ModelInsight, ModelKey, ModelPart};
 pub use quality::{CapturedFrom, Captures, ShownQuality, TimelineMark, pop_marks};
 pub use sampling::{ConstraintInput, Gallery, GallerySource, SamplingPart};
 pub use scene::{StageInputs, StagePart};
-pub use view::{Compare, DrawOptions, ViewSettings};
+pub use view::{BodyShown, Compare, DrawOptions, ViewSettings};
 pub use walk::{AfterWalk, ReachModel, WalkOutcome, WalkPart};
 
 pub use command::Command;

@@ -8,8 +8,9 @@ use std::sync::{Arc, Condvar, Mutex};
 use glam::DVec3;
 
 use super::{AppState, Compare, Gallery, GallerySource, TakeView};
-use crate::app::scene::{ACTOR_COLORS, Actor, Pick, Stage, method_color};
+use crate::app::scene::{ACTOR_COLORS, Actor, ActorSkin, Pick, Stage, method_color};
 use crate::database::{PreparedDatabase, Primitive};
+use crate::motion::Take;
 use crate::motion::retarget::{Character, RetargetParams, retarget};
 use crate::reduce::FunctionalSet;
 use crate::stats::{MotionModel, SampledClip, Walk};
@@ -298,6 +299,17 @@ pub fn build_stage(inputs: &StageInputs) -> Stage {
         let name = std::path::Path::new(&view.source)
             .file_name()
             .map_or(view.source.clone(), |f| f.to_string_lossy().into_owned());
+        if let Some(character) = &inputs.character
+            && let Some(mut on) = take_on_character(
+                &view.take,
+                character,
+                format!("{name} (whole take), on the character"),
+                ACTOR_COLORS[0],
+            )
+        {
+            on.finish();
+            return on;
+        }
         scene.actors.push(Actor::from_take(
             &view.take,
             format!("{name} (whole take)"),
@@ -323,17 +335,40 @@ pub fn build_stage(inputs: &StageInputs) -> Stage {
     scene
 }
 
-/// The walk retargeted onto the animator's character, drawn at the walk's leg length and in
-/// its units, so the path, the footprints and waypoint editing keep their coordinates; `None`
-/// when it cannot be retargeted or the rigs' up axes differ (the walk is then shown on its own
-/// skeleton).
+/// The walk retargeted onto the animator's character ([`take_on_character`]) with its path
+/// and footprints; `None` when it cannot be.
 fn walk_on_character(walk: &Walk, character: &Character, path: &[DVec3]) -> Option<Stage> {
-    let from = &walk.take.skeleton;
+    let mut scene = take_on_character(
+        &walk.take,
+        character,
+        format!("walk: {} steps, on the character", walk.steps.len()),
+        egui::Color32::from_rgb(255, 200, 80),
+    )?;
+    scene.path = path.to_vec();
+    scene.footprints = walk.footprints.clone();
+    scene.finish();
+    Some(scene)
+}
+
+/// A take retargeted onto the animator's character, drawn at the take's leg length and in its
+/// units, so the path, the footprints and waypoint editing keep their coordinates; with the
+/// character's skinned mesh where it is a glTF character with meshes. `None` when it cannot be
+/// retargeted or the rigs' up axes differ (the take is then shown on its own skeleton). The
+/// stage is not finished (its caller adds what it shows beside the actor).
+fn take_on_character(
+    source: &Take,
+    character: &Character,
+    label: String,
+    color: egui::Color32,
+) -> Option<Stage> {
+    let from = &source.skeleton;
     if from.up != character.skeleton.up {
         return None;
     }
-    let r = retarget(&walk.take, character, &RetargetParams::default()).ok()?;
+    let r = retarget(source, character, &RetargetParams::default()).ok()?;
     let mut take = r.take;
+    let to_stage = |cm: Option<f64>| Some(cm? / from.units.cm_per_unit()?);
+    let stage_per_unit = to_stage(take.skeleton.units.cm_per_unit())?;
     take.convert_units(from.units).ok()?;
     let k = 1.0 / r.scale.max(1e-9);
     let sk = &mut take.skeleton;
@@ -341,16 +376,36 @@ fn walk_on_character(walk: &Walk, character: &Character, path: &[DVec3]) -> Opti
     sk.end_sites.iter_mut().for_each(|e| e.offset *= k);
     sk.height *= k;
     take.root_translation.iter_mut().for_each(|t| *t *= k);
-    let mut scene = Stage::for_skeleton(take.skeleton.clone(), walk.take.frame_time);
-    scene.path = path.to_vec();
-    scene.footprints = walk.footprints.clone();
-    scene.actors.push(Actor::from_take(
-        &take,
-        format!("walk: {} steps, on the character", walk.steps.len()),
-        egui::Color32::from_rgb(255, 200, 80),
-    ));
-    scene.finish();
+    let mut scene = Stage::for_skeleton(take.skeleton.clone(), source.frame_time);
+    let mut actor = Actor::from_take(&take, label, color);
+    actor.skin = character_skin(character, &take, stage_per_unit * k);
+    scene.actors.push(actor);
     Some(scene)
+}
+
+/// The character's skinned mesh over `take` (on the character's skeleton, drawn at
+/// `stage_per_unit` stage units per character unit), where it is a glTF character with meshes.
+fn character_skin(character: &Character, take: &Take, stage_per_unit: f64) -> Option<ActorSkin> {
+    let body = character.body.as_ref()?;
+    let mesh = body.mesh.clone()?;
+    let nj = take.skeleton.num_joints();
+    let mut pose = crate::motion::Pose::new(&take.skeleton);
+    let mut rotations = Vec::with_capacity(take.num_frames() * nj);
+    for f in 0..take.num_frames() {
+        pose.compute(take, f);
+        rotations.extend_from_slice(&pose.rotations);
+    }
+    let scales = body
+        .rig
+        .world()
+        .iter()
+        .map(|w| w.scale * stage_per_unit)
+        .collect();
+    Some(ActorSkin {
+        mesh,
+        rotations,
+        scales,
+    })
 }
 
 /// The selected clips, with their reconstructions overlaid or beside them, and the sample.

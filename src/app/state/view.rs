@@ -25,6 +25,20 @@ pub struct DrawOptions {
     pub in_place: bool,
     /// Feet in contact highlighted (the segmenter's contact rule).
     pub contacts: bool,
+    /// On a glTF character: its skinned mesh, its bones, or both.
+    pub body: BodyShown,
+}
+
+/// What is drawn of an actor on a glTF character with meshes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BodyShown {
+    /// The character's skinned mesh.
+    #[default]
+    Mesh,
+    /// The skeleton's bones (capsules), as for every other actor.
+    Bones,
+    /// The mesh with the bones inside it.
+    Both,
 }
 
 impl Default for DrawOptions {
@@ -35,6 +49,7 @@ impl Default for DrawOptions {
             onion: false,
             in_place: false,
             contacts: true,
+            body: BodyShown::Mesh,
         }
     }
 }

@@ -7,10 +7,13 @@
 //! lighter, right darker, the centre line between); per-joint error colours replace the hue
 //! when the actor has errors.
 
+use std::sync::Arc;
+
 use glam::DVec3;
 
 use crate::app::scene::{Actor, Stage, error_color};
-use crate::app::state::DrawOptions;
+use crate::app::state::{BodyShown, DrawOptions};
+use crate::gltf_asset::SkinnedMesh;
 use crate::motion::{Side, Skeleton};
 
 /// A bone (a tapered capsule from `a` to `b`) or a joint (a sphere: `a == b`), instanced.
@@ -56,6 +59,14 @@ pub struct Ground {
     pub extent: f64,
 }
 
+/// A character's skinned mesh in this frame's pose: its joint matrices (stage from bind space,
+/// column-major).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkinDraw {
+    pub mesh: Arc<SkinnedMesh>,
+    pub joints: Vec<[f32; 16]>,
+}
+
 /// What the GPU draws this frame, in order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DrawCall {
@@ -65,6 +76,8 @@ pub enum DrawCall {
     Blobs(u32),
     /// Opaque shaded bones and joints of every skeleton (instances).
     Capsules(u32),
+    /// One character's skinned mesh ([`FrameBatch::skins`]'s index).
+    Skin(usize),
     /// Lines (vertices).
     Lines(u32),
     /// Translucent onion-skin bones (instances, after the capsules in the same buffer).
@@ -79,6 +92,7 @@ pub struct FrameBatch {
     pub capsules: Vec<Capsule>,
     pub ghosts: Vec<Capsule>,
     pub lines: Vec<LineVertex>,
+    pub skins: Vec<SkinDraw>,
 }
 
 impl FrameBatch {
@@ -95,6 +109,7 @@ impl FrameBatch {
         if !self.capsules.is_empty() {
             calls.push(DrawCall::Capsules(n(self.capsules.len())));
         }
+        calls.extend((0..self.skins.len()).map(DrawCall::Skin));
         if !self.lines.is_empty() {
             calls.push(DrawCall::Lines(n(self.lines.len())));
         }
@@ -110,6 +125,7 @@ impl FrameBatch {
         self.capsules.clear();
         self.ghosts.clear();
         self.lines.clear();
+        self.skins.clear();
     }
 
     fn line(&mut self, p: DVec3, q: DVec3, color: [f32; 4]) {
@@ -219,9 +235,22 @@ pub fn build(
         } else {
             [false; 2]
         };
+        // A glTF character's mesh over the skeleton (wireframe shows the bones alone).
+        let skin = actor
+            .skin
+            .as_ref()
+            .filter(|_| !options.wireframe && options.body != BodyShown::Bones);
+        if let Some(skin) = skin {
+            let mut joints = Vec::with_capacity(nj);
+            skin.joint_matrices(fraction, actor.frames, &pose, &mut joints);
+            out.skins.push(SkinDraw {
+                mesh: skin.mesh.clone(),
+                joints,
+            });
+        }
         if options.wireframe {
             wire_skeleton(out, sk, &pose, actor, errors, scene.max_error, a, up);
-        } else {
+        } else if skin.is_none() || options.body == BodyShown::Both {
             shaded_skeleton(out, sk, scene, &pose, actor, errors, contacts);
         }
         // Shadows under the feet (stronger near the ground) and the root.

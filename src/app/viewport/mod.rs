@@ -21,7 +21,7 @@ use egui::{Color32, Pos2, Rect, Sense};
 use glam::DVec3;
 
 use super::scene::{Pick, Stage};
-use super::state::DrawOptions;
+use super::state::{BodyShown, DrawOptions};
 use batch::FrameBatch;
 use camera::{CameraPreset, OrbitCamera};
 use overlay::paint_batch;
@@ -203,6 +203,21 @@ impl Viewport {
             ui.toggle_value(&mut o.onion, "onion skin");
             ui.toggle_value(&mut o.in_place, "in place");
             ui.toggle_value(&mut o.contacts, "contacts");
+            if scene.actors.iter().any(|a| a.skin.is_some()) {
+                ui.separator();
+                for (body, name, hover) in [
+                    (BodyShown::Mesh, "mesh", "the character's own skinned mesh"),
+                    (
+                        BodyShown::Bones,
+                        "bones",
+                        "the skeleton's bones, as for a capture",
+                    ),
+                    (BodyShown::Both, "both", "the mesh with the bones inside it"),
+                ] {
+                    ui.selectable_value(&mut o.body, body, name)
+                        .on_hover_text(hover);
+                }
+            }
         }
     }
 

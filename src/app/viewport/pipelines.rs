@@ -7,7 +7,8 @@ use wgpu::util::DeviceExt as _;
 
 use super::batch::{Blob, Capsule, LineVertex};
 use super::render::{
-    BLIT_SHADER, COLOR_FORMAT, DEPTH_FORMAT, FrameUniform, GrowBuffer, SHADER, ViewportGpu,
+    BLIT_SHADER, COLOR_FORMAT, DEPTH_FORMAT, FrameUniform, GrowBuffer, SHADER, SkinGpu, SkinVertex,
+    ViewportGpu,
 };
 
 /// A unit capsule: a sphere split at its equator, `end` 0 for the lower half (at `a`) and
@@ -49,6 +50,7 @@ fn capsule_mesh(rings_per_half: u32, segments: u32) -> (Vec<MeshVertex>, Vec<u32
 
 struct PipelineSpec<'a> {
     label: &'static str,
+    layout: &'a wgpu::PipelineLayout,
     vs: &'static str,
     fs: &'static str,
     buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
@@ -114,7 +116,7 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
     let make = |spec: PipelineSpec<'_>| {
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(spec.label),
-            layout: Some(&layout),
+            layout: Some(spec.layout),
             vertex: wgpu::VertexState {
                 module: &module,
                 entry_point: Some(spec.vs),
@@ -193,6 +195,7 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
     };
     let ground = make(PipelineSpec {
         label: "motion-atlas ground",
+        layout: &layout,
         vs: "ground_vs",
         fs: "ground_fs",
         buffers: &[],
@@ -202,6 +205,7 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
     });
     let blobs = make(PipelineSpec {
         label: "motion-atlas shadows",
+        layout: &layout,
         vs: "blob_vs",
         fs: "blob_fs",
         buffers: &blob_buffers,
@@ -211,6 +215,7 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
     });
     let capsules = make(PipelineSpec {
         label: "motion-atlas bones",
+        layout: &layout,
         vs: "capsule_vs",
         fs: "capsule_fs",
         buffers: &capsule_buffers,
@@ -220,6 +225,7 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
     });
     let ghosts = make(PipelineSpec {
         label: "motion-atlas ghosts",
+        layout: &layout,
         vs: "capsule_vs",
         fs: "capsule_fs",
         buffers: &capsule_buffers,
@@ -229,6 +235,7 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
     });
     let lines = make(PipelineSpec {
         label: "motion-atlas lines",
+        layout: &layout,
         vs: "line_vs",
         fs: "line_fs",
         buffers: &line_buffers,
@@ -236,6 +243,44 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
         blend: wgpu::BlendState::ALPHA_BLENDING,
         depth_write: false,
     });
+    // Skinned meshes: the joint matrices in a storage buffer (group 1).
+    let skin_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("motion-atlas joint matrices"),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let skin_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("motion-atlas skinned meshes"),
+        bind_group_layouts: &[Some(&frame_layout), Some(&skin_layout)],
+        immediate_size: 0,
+    });
+    let skin_attributes = wgpu::vertex_attr_array![
+        0 => Float32x3, 1 => Float32x3, 2 => Uint16x4, 3 => Float32x4, 4 => Float32x4
+    ];
+    let skin_buffers = [Some(wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<SkinVertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &skin_attributes,
+    })];
+    let skin_pipeline = make(PipelineSpec {
+        label: "motion-atlas skinned meshes",
+        layout: &skin_pipeline_layout,
+        vs: "skin_vs",
+        fs: "capsule_fs",
+        buffers: &skin_buffers,
+        topology: wgpu::PrimitiveTopology::TriangleList,
+        blend: wgpu::BlendState::REPLACE,
+        depth_write: true,
+    });
+    let skin = SkinGpu::new(device, skin_pipeline, skin_layout);
     let (blit, blit_layout) = blit_pipeline(device, render_state.target_format);
     let (mesh_vertices, mesh_indices) = capsule_mesh(6, 16);
     let mesh = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -271,6 +316,7 @@ pub fn install(render_state: &egui_wgpu::RenderState) {
         capsule_instances: GrowBuffer::new(device, "motion-atlas capsule instances"),
         blob_instances: GrowBuffer::new(device, "motion-atlas shadow instances"),
         line_vertices: GrowBuffer::new(device, "motion-atlas line vertices"),
+        skin,
         targets: None,
     };
     render_state.renderer.write().callback_resources.insert(gpu);

@@ -1,15 +1,17 @@
 //! The wgpu renderer behind the 3-D viewport. Each frame's [`FrameBatch`] is drawn into an
 //! offscreen multisampled colour + depth target (4× MSAA where the adapter supports it) in
 //! the egui-wgpu callback's `prepare`, with one draw call per batch (ground, shadows, every
-//! skeleton's bones and joints as instanced capsules, lines, ghosts); `paint` then blits the
-//! resolved image into egui's pass.
+//! skeleton's bones and joints as instanced capsules, lines, ghosts) and one per glTF
+//! character's skinned mesh (linear blend skinning in the vertex shader); `paint` then blits
+//! the resolved image into egui's pass.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use eframe::egui_wgpu::{self, wgpu};
 
-use super::batch::{DrawCall, FrameBatch};
+use super::batch::{DrawCall, FrameBatch, SkinDraw};
+use crate::gltf_asset::SkinnedMesh;
 
 pub(super) const SHADER: &str = include_str!("viewport.wgsl");
 pub(super) const BLIT_SHADER: &str = include_str!("blit.wgsl");
@@ -78,6 +80,139 @@ impl GrowBuffer {
     }
 }
 
+/// One vertex of a skinned mesh (see `skin_vs` in `viewport.wgsl`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+pub(super) struct SkinVertex {
+    position: [f32; 3],
+    normal: [f32; 3],
+    joints: [u16; 4],
+    weights: [f32; 4],
+    color: [f32; 4],
+}
+
+/// A skinned mesh on the GPU, kept while frames draw it.
+struct GpuMesh {
+    mesh: Arc<SkinnedMesh>,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    count: u32,
+}
+
+/// The skinned meshes' pipeline, their vertex buffers (uploaded once per mesh) and this
+/// frame's joint matrices (every mesh's, one after the other; a draw finds its own from its
+/// instance index).
+pub(super) struct SkinGpu {
+    pipeline: wgpu::RenderPipeline,
+    layout: wgpu::BindGroupLayout,
+    joints: wgpu::Buffer,
+    capacity: u64,
+    group: wgpu::BindGroup,
+    meshes: Vec<GpuMesh>,
+}
+
+impl SkinGpu {
+    pub(super) fn new(
+        device: &wgpu::Device,
+        pipeline: wgpu::RenderPipeline,
+        layout: wgpu::BindGroupLayout,
+    ) -> SkinGpu {
+        let capacity = 64 * 1024;
+        let (joints, group) = Self::joint_buffer(device, &layout, capacity);
+        SkinGpu {
+            pipeline,
+            layout,
+            joints,
+            capacity,
+            group,
+            meshes: Vec::new(),
+        }
+    }
+
+    fn joint_buffer(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        size: u64,
+    ) -> (wgpu::Buffer, wgpu::BindGroup) {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("motion-atlas joint matrices"),
+            size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("motion-atlas joint matrices"),
+            layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: buffer.as_entire_binding(),
+            }],
+        });
+        (buffer, group)
+    }
+
+    /// Uploads the frame's joint matrices and any mesh not yet on the GPU (meshes no longer
+    /// drawn are dropped); returns each skin's first joint matrix.
+    fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        skins: &[SkinDraw],
+    ) -> Vec<u32> {
+        use wgpu::util::DeviceExt as _;
+        self.meshes
+            .retain(|g| skins.iter().any(|s| Arc::ptr_eq(&s.mesh, &g.mesh)));
+        for s in skins {
+            if self.meshes.iter().any(|g| Arc::ptr_eq(&s.mesh, &g.mesh)) {
+                continue;
+            }
+            let m = &s.mesh;
+            let vertices: Vec<SkinVertex> = (0..m.positions.len())
+                .map(|i| SkinVertex {
+                    position: m.positions[i],
+                    normal: m.normals[i],
+                    joints: m.joints[i],
+                    weights: m.weights[i],
+                    color: m.colors[i],
+                })
+                .collect();
+            self.meshes.push(GpuMesh {
+                mesh: s.mesh.clone(),
+                vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("motion-atlas character mesh"),
+                    contents: bytemuck::cast_slice(&vertices),
+                    usage: wgpu::BufferUsages::VERTEX,
+                }),
+                indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("motion-atlas character indices"),
+                    contents: bytemuck::cast_slice(&m.indices),
+                    usage: wgpu::BufferUsages::INDEX,
+                }),
+                count: m.indices.len() as u32,
+            });
+        }
+        let mut firsts = Vec::with_capacity(skins.len());
+        let mut all: Vec<f32> = Vec::new();
+        for s in skins {
+            firsts.push((all.len() / 16) as u32);
+            all.extend(s.joints.iter().flatten());
+        }
+        let needed = (all.len() * 4) as u64;
+        if needed > self.capacity {
+            self.capacity = needed.next_power_of_two();
+            (self.joints, self.group) = Self::joint_buffer(device, &self.layout, self.capacity);
+        }
+        if !all.is_empty() {
+            queue.write_buffer(&self.joints, 0, bytemuck::cast_slice(&all));
+        }
+        firsts
+    }
+
+    fn mesh(&self, mesh: &Arc<SkinnedMesh>) -> Option<&GpuMesh> {
+        self.meshes.iter().find(|g| Arc::ptr_eq(&g.mesh, mesh))
+    }
+}
+
 /// The offscreen targets of one viewport size.
 pub(super) struct Targets {
     size: [u32; 2],
@@ -106,6 +241,7 @@ pub struct ViewportGpu {
     pub(super) capsule_instances: GrowBuffer,
     pub(super) blob_instances: GrowBuffer,
     pub(super) line_vertices: GrowBuffer,
+    pub(super) skin: SkinGpu,
     pub(super) targets: Option<Targets>,
 }
 
@@ -213,6 +349,7 @@ impl egui_wgpu::CallbackTrait for ViewportCallback {
             .write(device, queue, &[bytemuck::cast_slice(&b.blobs)]);
         gpu.line_vertices
             .write(device, queue, &[bytemuck::cast_slice(&b.lines)]);
+        let first_joints = gpu.skin.prepare(device, queue, &b.skins);
         let Some(t) = &gpu.targets else {
             return Vec::new();
         };
@@ -273,6 +410,17 @@ impl egui_wgpu::CallbackTrait for ViewportCallback {
                     pass.set_vertex_buffer(1, gpu.capsule_instances.buffer.slice(..));
                     pass.set_index_buffer(gpu.mesh_indices.slice(..), wgpu::IndexFormat::Uint32);
                     pass.draw_indexed(0..gpu.mesh_index_count, 0, first..first + n);
+                }
+                DrawCall::Skin(i) => {
+                    let Some(m) = gpu.skin.mesh(&b.skins[i].mesh) else {
+                        continue;
+                    };
+                    let first = first_joints[i];
+                    pass.set_pipeline(&gpu.skin.pipeline);
+                    pass.set_bind_group(1, &gpu.skin.group, &[]);
+                    pass.set_vertex_buffer(0, m.vertices.slice(..));
+                    pass.set_index_buffer(m.indices.slice(..), wgpu::IndexFormat::Uint32);
+                    pass.draw_indexed(0..m.count, 0, first..first + 1);
                 }
                 DrawCall::Lines(n) => {
                     pass.set_pipeline(&gpu.lines);

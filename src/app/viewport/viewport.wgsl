@@ -1,5 +1,5 @@
 // The viewport's shaders: ground with grid, blob shadows, shaded capsules (bones and joints),
-// lines, and the blit of the multisampled offscreen image into egui's pass.
+// skinned character meshes, lines, and the blit of the multisampled offscreen image into egui's pass.
 //
 // Colours in and out are gamma-space (as egui's); lighting is computed in linear space.
 
@@ -160,6 +160,35 @@ fn shade(albedo: vec3<f32>, n: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
 fn capsule_fs(i: CapsuleOut) -> @location(0) vec4<f32> {
     let c = shade(i.color.rgb, normalize(i.normal), i.world);
     return vec4<f32>(to_gamma(c), i.color.a);
+}
+
+// ---- skinned meshes -----------------------------------------------------------------------
+
+// Every skinned mesh's joint matrices this frame; a draw's first is its instance index.
+@group(1) @binding(0) var<storage, read> joint_matrices: array<mat4x4<f32>>;
+
+// Linear blend skinning: up to four joints per vertex, their matrices (world from bind space)
+// weighted.
+@vertex
+fn skin_vs(
+    @builtin(instance_index) first: u32,
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) joints: vec4<u32>,
+    @location(3) weights: vec4<f32>,
+    @location(4) color: vec4<f32>,
+) -> CapsuleOut {
+    let m = joint_matrices[first + joints.x] * weights.x
+        + joint_matrices[first + joints.y] * weights.y
+        + joint_matrices[first + joints.z] * weights.z
+        + joint_matrices[first + joints.w] * weights.w;
+    let world = (m * vec4<f32>(position, 1.0)).xyz;
+    var o: CapsuleOut;
+    o.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    o.normal = normalize((m * vec4<f32>(normal, 0.0)).xyz);
+    o.world = world;
+    o.color = color;
+    return o;
 }
 
 // ---- lines --------------------------------------------------------------------------------

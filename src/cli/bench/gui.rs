@@ -1,5 +1,6 @@
 //! `bench gui`: UI frame times of the explorer on the demo (clips, reconstructions, the
-//! gallery, during a t-SNE) and, optionally, switching primitives on a database.
+//! gallery, during a t-SNE, a take on a skinned glTF character) and, optionally, switching
+//! primitives on a database.
 
 use crate::cli::CliResult;
 
@@ -13,6 +14,7 @@ pub struct GuiBench<'a> {
     pub switch_every: usize,
     pub gallery_database: &'a str,
     pub gallery_switch_every: usize,
+    pub character_vertices: usize,
 }
 
 /// Prints the frame times of each layout and switching case.
@@ -25,6 +27,9 @@ pub fn bench_gui(b: &GuiBench<'_>) -> CliResult {
     ];
     if b.during_tsne > 0 {
         runs.push((Layout::Clips(b.skeletons), Some(b.during_tsne)));
+    }
+    if b.character_vertices > 0 {
+        runs.push((Layout::Character(b.character_vertices), None));
     }
     for (layout, tsne) in runs {
         let t = crate::app::bench::frame_times(layout, b.frames, tsne)?;
@@ -39,7 +44,7 @@ pub fn bench_gui(b: &GuiBench<'_>) -> CliResult {
             format!("; UI-thread CPU {c:.2} ms per frame")
         });
         println!(
-            "UI frame with {} animated skeletons ({}{during}): mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames{cpu}; {} capsules, {} shadows, {} line vertices in {} draw calls (CPU: egui pass + viewport batches + tessellation)",
+            "UI frame with {} animated skeletons ({}{during}): mean {:.2} ms, p95 {:.2} ms, max {:.2} ms over {} frames{cpu}; {} capsules, {} shadows, {} line vertices, {} skinned mesh vertices in {} draw calls (CPU: egui pass + viewport batches + tessellation)",
             t.skeletons,
             layout.describe(),
             t.mean_ms,
@@ -49,6 +54,7 @@ pub fn bench_gui(b: &GuiBench<'_>) -> CliResult {
             t.capsules,
             t.shadows,
             t.line_vertices,
+            t.skinned_vertices,
             t.draw_calls,
         );
     }

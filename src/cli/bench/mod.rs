@@ -129,6 +129,10 @@ pub enum BenchWhat {
         gallery_database: String,
         #[arg(long, default_value_t = 10)]
         gallery_switch_every: usize,
+        /// Also play the demo's first walk take on the built-in glTF character with this many
+        /// mesh vertices (skinned on the GPU); 0 skips it.
+        #[arg(long, default_value_t = 20000)]
+        character_vertices: usize,
     },
     /// The paper's database size: a generated database of 10 primitives from the shared
     /// captures (replicated with perturbed rotations up to `--frames`), its `build-db` and
@@ -414,6 +418,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             switch_every,
             gallery_database,
             gallery_switch_every,
+            character_vertices,
         } => gui::bench_gui(&gui::GuiBench {
             skeletons: *skeletons,
             frames: *frames,
@@ -423,6 +428,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             switch_every: *switch_every,
             gallery_database,
             gallery_switch_every: *gallery_switch_every,
+            character_vertices: *character_vertices,
         }),
         BenchWhat::PaperScale {
             frames,

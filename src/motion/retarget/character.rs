@@ -7,7 +7,7 @@ use std::sync::Arc;
 use glam::{DQuat, DVec3};
 
 use super::rig::{BodyRig, RigError};
-use crate::gltf_asset::{GltfAsset, GltfReadError, SkinRig};
+use crate::gltf_asset::{GltfAsset, GltfReadError, SkinRig, SkinnedMesh};
 use crate::motion::skeleton::{EndSite, Joint, MotionError, Skeleton, Take};
 use crate::motion::units::{Units, UpAxis};
 
@@ -32,11 +32,13 @@ pub struct Character {
     pub body: Option<Arc<CharacterBody>>,
 }
 
-/// A glTF character's asset and the skeleton of its skin.
+/// A glTF character's asset, the skeleton of its skin and the meshes bound to it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CharacterBody {
     pub asset: GltfAsset,
     pub rig: SkinRig,
+    /// The skinned meshes for drawing (`None` where no mesh uses the skin).
+    pub mesh: Option<Arc<SkinnedMesh>>,
 }
 
 /// Why a character file cannot be used.
@@ -85,7 +87,7 @@ impl Character {
     /// above it, its rest rotation the node's rotation (the top joint's turned by the
     /// armature's). A leaf joint gets a tip along its local +Y (Blender's bone axis), half as
     /// long as its bone, so that its direction can be followed.
-    pub fn from_gltf(asset: GltfAsset, rig: SkinRig) -> Character {
+    pub fn from_gltf(asset: GltfAsset, rig: SkinRig, mesh: Option<SkinnedMesh>) -> Character {
         let world = rig.world();
         let mut joints = Vec::with_capacity(rig.nodes.len());
         let mut rest = Vec::with_capacity(rig.nodes.len());
@@ -141,7 +143,11 @@ impl Character {
         Character {
             skeleton,
             rest,
-            body: Some(Arc::new(CharacterBody { asset, rig })),
+            body: Some(Arc::new(CharacterBody {
+                asset,
+                rig,
+                mesh: mesh.map(Arc::new),
+            })),
         }
     }
 
@@ -158,7 +164,8 @@ impl Character {
         let mut character = if is_gltf(path) {
             let asset = GltfAsset::read(path)?;
             let rig = asset.skin_rig()?;
-            Character::from_gltf(asset, rig)
+            let mesh = asset.skinned_mesh(&rig)?;
+            Character::from_gltf(asset, rig, mesh)
         } else {
             let bvh = crate::bvh::Bvh::from_path(path)?;
             let take = Take::from_bvh(&bvh).map_err(|source| CharacterError::Motion {
