@@ -406,4 +406,26 @@ fn gltf_characters_with_external_buffers_load_and_bad_ones_are_refused() {
     });
     let e = refused(&two_trees, d);
     assert!(e.contains("not one tree"), "{e}");
+
+    // Nodes moved away from the pose the skin was bound in: read, and said.
+    let moved = edit("moved.glb", &|j| {
+        let nodes = j["nodes"].as_array().unwrap();
+        let fore = nodes.iter().position(|n| n["name"] == "forearm.L").unwrap();
+        j["nodes"][fore]["translation"][1] = json!(0.33);
+    });
+    let out = d.join("moved-out.bvh");
+    let r = run(&[
+        "retarget".as_ref(),
+        d.join("source.bvh").as_os_str(),
+        "--to".as_ref(),
+        moved.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("inverse bind matrices") && stderr.contains("forearm.L"),
+        "{stderr}"
+    );
 }

@@ -366,12 +366,9 @@ fn walk_on_character_screenshot(rig: PathBuf, work: &str, name: &str) {
     step_until(&mut h, "the walk on the character", |a| {
         a.state.walk().running().is_none()
             && !a.state.scene().pending()
-            && a.state
-                .scene()
-                .shown()
-                .actors
-                .first()
-                .is_some_and(|x| x.label.ends_with("on the character"))
+            && a.state.scene().shown().actors.first().is_some_and(|x| {
+                x.label.starts_with("walk") && x.label.ends_with("on the character")
+            })
     });
     h.state_mut().viewport.camera = None;
     {

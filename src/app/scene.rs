@@ -44,6 +44,9 @@ pub struct Actor {
     /// The character's skinned mesh over the skeleton, where the actor is on a glTF
     /// character.
     pub skin: Option<ActorSkin>,
+    /// The motion the positions came from (its frame time not meaningful for feature clips),
+    /// so that the actor can be moved onto the animator's character.
+    pub motion: Option<Arc<crate::motion::Take>>,
 }
 
 /// A character's skinned mesh over an actor: per frame every joint's world rotation, and per
@@ -104,6 +107,7 @@ impl Actor {
     ) -> Actor {
         let d = features::dims(skeleton);
         let frames = feature_frames.len() / d;
+        let motion = features::take_from_features(skeleton, 1.0 / 30.0, feature_frames);
         Actor {
             label,
             frames,
@@ -116,6 +120,7 @@ impl Actor {
             pick: None,
             floating_label: false,
             skin: None,
+            motion: Some(Arc::new(motion)),
         }
     }
 
@@ -139,6 +144,7 @@ impl Actor {
             pick: None,
             floating_label: false,
             skin: None,
+            motion: Some(Arc::new(take.clone())),
         }
     }
 

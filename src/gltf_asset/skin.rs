@@ -269,17 +269,28 @@ impl GltfAsset {
             .collect();
         let (_, first) = products.first()?;
         let scale = first.x_axis.truncate().length().max(1e-12);
-        let mut worst = (0.0, 0.0, String::new());
-        for (name, m) in &products {
-            let d = (m.w_axis.truncate() - first.w_axis.truncate()).length() / scale;
-            let a = (m.x_axis.truncate() - first.x_axis.truncate())
-                .length()
-                .max((m.y_axis.truncate() - first.y_axis.truncate()).length())
-                / scale;
-            if d * 100.0 + a.to_degrees() > worst.0 * 100.0 + worst.1 {
-                worst = (d, a.to_degrees(), name.clone());
-            }
-        }
+        // Per joint: how far (metres, degrees) its product is from the first joint's.
+        let apart: Vec<(f64, f64, &String)> = products
+            .iter()
+            .map(|(name, m)| {
+                let d = (m.w_axis.truncate() - first.w_axis.truncate()).length() / scale;
+                let a = (m.x_axis.truncate() - first.x_axis.truncate())
+                    .length()
+                    .max((m.y_axis.truncate() - first.y_axis.truncate()).length())
+                    / scale;
+                (d, a.to_degrees(), name)
+            })
+            .collect();
+        let score = |(d, a, _): &(f64, f64, &String)| d * 100.0 + a;
+        let top = apart.iter().map(score).fold(0.0, f64::max);
+        // Named at the highest joint where it is largest (the children of a moved joint move
+        // with it): the nodes are in tree order, parents first.
+        let at = rig.nodes.iter().find_map(|n| {
+            apart
+                .iter()
+                .find(|x| x.2 == &n.name && score(x) >= top - 1e-3)
+        })?;
+        let worst = (at.0, at.1, at.2.clone());
         (worst.0 * 100.0 > 0.1 || worst.1 > 0.5).then(|| {
             format!(
                 "the nodes' rest pose differs from the one the skin's inverse bind matrices bound \

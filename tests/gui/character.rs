@@ -104,12 +104,9 @@ fn a_character_shows_the_walk_on_its_rig_and_every_export_is_on_it() {
     });
     step_until(&mut h, "the walk on the character", |a| {
         !a.state.scene().pending()
-            && a.state
-                .scene()
-                .shown()
-                .actors
-                .first()
-                .is_some_and(|x| x.label.ends_with("on the character"))
+            && a.state.scene().shown().actors.first().is_some_and(|x| {
+                x.label.starts_with("walk") && x.label.ends_with("on the character")
+            })
     });
     let scene = h.state().state.scene().shown();
     assert_eq!(scene.skeleton.as_ref().unwrap().num_joints(), joints);
@@ -194,6 +191,17 @@ fn a_gltf_character_plays_its_skinned_mesh_and_exports_its_own_body() {
     step_until(&mut h, "the character", |a| {
         a.state.files().character().is_some()
     });
+    // The selected clip plays on the character's mesh too.
+    h.state_mut().state.apply(Command::SelectClips(vec![0]));
+    step_until(&mut h, "the clip on the character", |a| {
+        !a.state.scene().pending()
+            && a.state
+                .scene()
+                .shown()
+                .actors
+                .first()
+                .is_some_and(|x| x.label.ends_with("on the character") && x.skin.is_some())
+    });
     h.state_mut().state.apply(Command::SetWaypoints(vec![
         glam::DVec3::ZERO,
         glam::DVec3::new(0.0, 0.0, 300.0),
@@ -202,12 +210,9 @@ fn a_gltf_character_plays_its_skinned_mesh_and_exports_its_own_body() {
     step_until(&mut h, "the walk on the character", |a| {
         a.state.walk().running().is_none()
             && !a.state.scene().pending()
-            && a.state
-                .scene()
-                .shown()
-                .actors
-                .first()
-                .is_some_and(|x| x.label.ends_with("on the character"))
+            && a.state.scene().shown().actors.first().is_some_and(|x| {
+                x.label.starts_with("walk") && x.label.ends_with("on the character")
+            })
     });
     let scene = h.state().state.scene().shown().clone();
     let actor = &scene.actors[0];

@@ -325,6 +325,15 @@ pub fn build_stage(inputs: &StageInputs) -> Stage {
     } else {
         selection_actors(inputs, p, &mut scene);
     }
+    // Clips, their reconstructions, samples and the gallery on the character (the methods'
+    // row compares joint errors on the captures' skeleton, so it stays there).
+    if let Some(character) = &inputs.character
+        && inputs.compare != Compare::Methods
+        && let Some(mut on) = stage_on_character(&scene, character)
+    {
+        on.finish();
+        return on;
+    }
     debug_assert!(
         scene
             .actors
@@ -348,6 +357,32 @@ fn walk_on_character(walk: &Walk, character: &Character, path: &[DVec3]) -> Opti
     scene.footprints = walk.footprints.clone();
     scene.finish();
     Some(scene)
+}
+
+/// Every actor of `stage` moved onto the character ([`take_on_character`]), with its label,
+/// colour, offset and pick; `None` when any cannot be.
+fn stage_on_character(stage: &Stage, character: &Character) -> Option<Stage> {
+    let frame_time = 1.0 / stage.fps.max(1e-9);
+    let mut out: Option<Stage> = None;
+    for actor in &stage.actors {
+        let mut take = (**actor.motion.as_ref()?).clone();
+        take.frame_time = frame_time;
+        let label = format!("{}, on the character", actor.label);
+        let mut one = take_on_character(&take, character, label, actor.color)?;
+        let mut moved = one.actors.pop()?;
+        moved.offset = actor.offset;
+        moved.pick = actor.pick;
+        moved.floating_label = actor.floating_label;
+        match &mut out {
+            Some(s) => s.actors.push(moved),
+            None => {
+                one.actors.push(moved);
+                one.title = stage.title.clone();
+                out = Some(one);
+            }
+        }
+    }
+    out
 }
 
 /// A take retargeted onto the animator's character, drawn at the take's leg length and in its
