@@ -1,4 +1,4 @@
-//! glTF characters (`retarget … --to CHARACTER.glb`): four rigs made here in code as an
+//! glTF characters (`retarget … --to CHARACTER.glb`): five rigs made in code as an
 //! animator's tool would write them (nodes whose local +Y runs along the bone, as Blender's,
 //! an armature node above the skeleton, a skinned box per bone), a real Bandai walk retargeted
 //! onto each, and the written files measured: limb directions against the source, the root
@@ -82,7 +82,7 @@ fn run(args: &[&std::ffi::OsStr]) -> std::process::Output {
 }
 
 #[test]
-fn a_bandai_walk_retargets_onto_four_gltf_characters() {
+fn a_bandai_walk_retargets_onto_every_test_character() {
     let Some(shared) = common::shared_dir() else {
         return;
     };
@@ -197,12 +197,18 @@ fn a_bandai_walk_retargets_onto_four_gltf_characters() {
             qs.acceleration.max_frame
         );
         assert!(p99 <= 1.25 && max <= 1.25, "{stem}: acceleration");
-        if build.hands {
+        // A partial map is a warning naming what is missing; a whole one says nothing.
+        let missing: Vec<&str> = [(!build.hands, "left wrist"), (!build.toes, "left toe")]
+            .into_iter()
+            .filter_map(|(m, name)| m.then_some(name))
+            .collect();
+        if missing.is_empty() {
             assert!(!stderr.contains("warning"), "{stem}: {stderr}");
-        } else {
+        }
+        for m in missing {
             assert!(
-                stderr.contains("warning") && stderr.contains("left wrist"),
-                "{stem}: the missing hands are not named: {stderr}"
+                stderr.contains("warning") && stderr.contains(m),
+                "{stem}: the missing {m} is not named: {stderr}"
             );
         }
         // The .glb: the character's mesh as it was, our animation added.

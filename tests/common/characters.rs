@@ -31,6 +31,8 @@ pub struct Names {
 pub struct Build {
     pub names: Names,
     pub hands: bool,
+    /// Toe bones below the feet.
+    pub toes: bool,
     /// Finger bones under each hand, face bones under the head, helpers on the spine.
     pub extras: bool,
     /// Arms lowered by this many degrees from the T-pose.
@@ -101,7 +103,9 @@ pub fn bones(b: &Build) -> Vec<Bone> {
         let foot = add(name(6), Some(shin), DVec3::new(0.09 * x, 0.08, -0.02));
         // The foot as long for the leg as a person's (the Bandai captures': 0.15 of the leg),
         // so that the toes' accelerations compare with the source's by the size ratio alone.
-        add(name(7), Some(foot), DVec3::new(0.09 * x, 0.03, 0.10));
+        if b.toes {
+            add(name(7), Some(foot), DVec3::new(0.09 * x, 0.03, 0.10));
+        }
         if b.extras {
             add(
                 format!("heel.02.{}", n.sides[side]),
@@ -326,6 +330,16 @@ pub const UNITY: Names = Names {
     sides: ["Left", "Right"],
 };
 
+/// Unity names with a spine of one bone and no neck.
+pub const SHORT_SPINE: Names = Names {
+    hips: "Hips",
+    spine: &["Chest"],
+    neck: None,
+    head: Some("Head"),
+    sided: UNITY.sided,
+    sides: UNITY.sides,
+};
+
 /// The test characters: (file stem, how it is built).
 pub fn characters() -> Vec<(&'static str, Build)> {
     vec![
@@ -334,6 +348,7 @@ pub fn characters() -> Vec<(&'static str, Build)> {
             Build {
                 names: RIGIFY,
                 hands: true,
+                toes: true,
                 extras: true,
                 a_pose_deg: 0.0,
                 armature_scale: 1.0,
@@ -345,6 +360,7 @@ pub fn characters() -> Vec<(&'static str, Build)> {
             Build {
                 names: RIGIFY,
                 hands: false,
+                toes: true,
                 extras: false,
                 a_pose_deg: 0.0,
                 armature_scale: 1.0,
@@ -356,6 +372,7 @@ pub fn characters() -> Vec<(&'static str, Build)> {
             Build {
                 names: VRM,
                 hands: true,
+                toes: true,
                 extras: false,
                 a_pose_deg: 0.0,
                 armature_scale: 1.0,
@@ -367,11 +384,24 @@ pub fn characters() -> Vec<(&'static str, Build)> {
             Build {
                 names: UNITY,
                 hands: true,
+                toes: true,
                 extras: false,
                 a_pose_deg: 45.0,
                 // Authored in centimetres, Z-up: the armature scales and turns it.
                 armature_scale: 0.01,
                 armature_rotation: DQuat::from_rotation_x(-std::f64::consts::FRAC_PI_2),
+            },
+        ),
+        (
+            "short-spine-no-toes",
+            Build {
+                names: SHORT_SPINE,
+                hands: true,
+                toes: false,
+                extras: false,
+                a_pose_deg: 0.0,
+                armature_scale: 1.0,
+                armature_rotation: DQuat::IDENTITY,
             },
         ),
     ]
