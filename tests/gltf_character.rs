@@ -20,7 +20,7 @@ fn bin() -> &'static str {
 }
 
 use common::characters::{characters, write_rig};
-use common::{joint_named as index, read_take as read};
+use common::{ground_path, joint_named as index, read_take as read};
 
 /// Joint positions with End Sites after the joints, per frame.
 fn points(take: &Take) -> Vec<Vec<DVec3>> {
@@ -47,15 +47,6 @@ fn point_index(take: &Take, name: &str) -> usize {
         .position(|e| take.skeleton.joints[e.parent].name == name.trim_end_matches(" tip"))
         .unwrap_or_else(|| panic!("no joint or tip {name}"));
     take.skeleton.num_joints() + e
-}
-
-fn ground_path(p: &[Vec<DVec3>], hips: usize) -> f64 {
-    p.windows(2)
-        .map(|w| {
-            let d = w[1][hips] - w[0][hips];
-            (d.x * d.x + d.z * d.z).sqrt()
-        })
-        .sum()
 }
 
 /// Mean slide per contact frame of both ankles (cm) and the share of fast contact frames.
@@ -361,6 +352,14 @@ fn gltf_characters_with_external_buffers_load_and_bad_ones_are_refused() {
     );
     common::assert_valid_gltf(&[demo_character.as_path()]);
 
+    // A percent-encoded buffer URI (`my%20rig.bin`) names the file `my rig.bin`.
+    let spaced = d.join("my rig.gltf");
+    write_rig(&build(), &spaced, true);
+    let mut doc: Value = serde_json::from_slice(&std::fs::read(&spaced).unwrap()).unwrap();
+    doc["buffers"][0]["uri"] = json!("my%20rig.bin");
+    std::fs::write(&spaced, serde_json::to_vec(&doc).unwrap()).unwrap();
+    assert_eq!(GltfAsset::read(&spaced).unwrap().mesh_vertices(), vertices);
+
     // Its buffer missing.
     std::fs::remove_file(d.join("external.bin")).unwrap();
     let e = refused(&gltf, d);
@@ -412,6 +411,12 @@ fn gltf_characters_with_external_buffers_load_and_bad_ones_are_refused() {
     });
     let e = refused(&two_trees, d);
     assert!(e.contains("not one tree"), "{e}");
+    let flat = edit("zero-scale.glb", &|j| {
+        let armature = j["nodes"].as_array().unwrap().len() - 2;
+        j["nodes"][armature]["scale"] = json!([0.0, 0.0, 0.0]);
+    });
+    let e = refused(&flat, d);
+    assert!(e.contains("positive"), "{e}");
 
     // Nodes moved away from the pose the skin was bound in: read, and said.
     let moved = edit("moved.glb", &|j| {

@@ -105,7 +105,7 @@ fn mixamo_rig(pymo: &Path, out: &Path) {
     std::fs::write(out, bytes).unwrap();
 }
 
-use common::{joint_named as index, read_take as read};
+use common::{ground_path, joint_named as index, read_take as read};
 
 /// World positions (cm) of every joint on every frame.
 fn positions(take: &Take) -> Vec<Vec<DVec3>> {
@@ -179,15 +179,6 @@ fn skate(take: &Take, j: &Joints) -> FootSkate {
         ));
     }
     total
-}
-
-fn ground_path(p: &[Vec<DVec3>], hips: usize) -> f64 {
-    p.windows(2)
-        .map(|w| {
-            let d = w[1][hips] - w[0][hips];
-            (d.x * d.x + d.z * d.z).sqrt()
-        })
-        .sum()
 }
 
 struct Figures {

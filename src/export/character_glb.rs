@@ -95,6 +95,9 @@ pub fn character_glb_bytes(take: &Take, body: &CharacterBody) -> Result<Vec<u8>,
         .iter()
         .flat_map(|p| armature.unapply(*p * metres).as_vec3().to_array())
         .collect();
+    if !translation.iter().all(|v| v.is_finite()) {
+        return Err(GltfError::NonFinite);
+    }
     let output = add(&mut json, &translation, "VEC3", 3, false);
     channel(output, rig.nodes[0].node, "translation");
     for (j, node) in rig.nodes.iter().enumerate() {

@@ -78,9 +78,20 @@ impl GltfAsset {
                     return Err(self.content(what(), "JOINTS_0 or WEIGHTS_0 of the wrong length"));
                 }
                 for (j, w) in joints.iter().zip(&weights) {
-                    let mapped = j.map(|k| {
-                        skin_joints.get(k as usize).copied().flatten().unwrap_or(0) as u16
-                    });
+                    // A weighted slot must name a joint of the skin; an unweighted one is padding.
+                    let mut mapped = [0u16; 4];
+                    for ((m, &k), &weight) in mapped.iter_mut().zip(j).zip(w) {
+                        match skin_joints.get(k as usize).copied().flatten() {
+                            Some(i) => *m = i as u16,
+                            None if weight > 0.0 => {
+                                return Err(self.content(
+                                    what(),
+                                    format!("vertex weight on joint {k}, which the skin lacks"),
+                                ));
+                            }
+                            None => {}
+                        }
+                    }
                     let sum: f32 = w.iter().sum();
                     let w = if sum > 1e-6 {
                         w.map(|x| x / sum)

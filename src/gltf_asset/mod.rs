@@ -126,8 +126,8 @@ impl GltfAsset {
                 });
             }
         }
-        // The crate checks the container and the document (indices, types) first.
-        gltf::Gltf::from_slice(bytes).map_err(parse)?;
+        // The crate reads the container here and checks the document (indices, types) once
+        // its buffers are merged.
         let (json_bytes, blob) = if bytes.starts_with(b"glTF") {
             let glb = gltf::binary::Glb::from_slice(bytes).map_err(parse)?;
             (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
@@ -217,8 +217,9 @@ impl Files<'_> {
         let Some(dir) = self.dir else {
             return Err(missing(std::io::Error::from(std::io::ErrorKind::NotFound)));
         };
-        let decoded = uri.replace("%20", " ");
-        std::fs::read(dir.join(&decoded)).map_err(missing)
+        // A relative URI's reserved characters are percent-encoded (`my%20skin.png`).
+        let decoded = percent_encoding::percent_decode_str(uri).decode_utf8_lossy();
+        std::fs::read(dir.join(decoded.as_ref())).map_err(missing)
     }
 
     fn content(&self, what: &str, detail: impl Into<String>) -> GltfReadError {

@@ -97,7 +97,16 @@ impl SkinRig {
 fn similarity(asset: &GltfAsset, node: &gltf::Node) -> Result<Similarity, GltfReadError> {
     let (t, r, s) = node.transform().decomposed();
     let s = DVec3::from_array(s.map(f64::from));
-    let largest = s.abs().max_element().max(1e-12);
+    let largest = s.abs().max_element();
+    if !(s.is_finite() && largest > 1e-9) {
+        return Err(asset.content(
+            format!("node `{}`", node_name(node)),
+            format!(
+                "a scale of ({}, {}, {}): a skeleton needs a positive one",
+                s.x, s.y, s.z
+            ),
+        ));
+    }
     if (s.x - s.y).abs() > 1e-4 * largest || (s.y - s.z).abs() > 1e-4 * largest {
         return Err(asset.content(
             format!("node `{}`", node_name(node)),

@@ -137,6 +137,16 @@ pub fn read_take(path: &std::path::Path) -> motion_atlas::motion::Take {
     take.promote_moving_child_root().unwrap_or(take)
 }
 
+/// The ground (X–Z) length of joint `hips`'s path over frames of world positions (Y-up).
+pub fn ground_path(p: &[Vec<glam::DVec3>], hips: usize) -> f64 {
+    p.windows(2)
+        .map(|w| {
+            let d = w[1][hips] - w[0][hips];
+            (d.x * d.x + d.z * d.z).sqrt()
+        })
+        .sum()
+}
+
 /// The index of the joint named `name` (a panic naming it where there is none).
 pub fn joint_named(take: &motion_atlas::motion::Take, name: &str) -> usize {
     take.skeleton

@@ -79,7 +79,7 @@ pub(crate) fn pin_contacts(
             if a >= b {
                 continue;
             }
-            let pin = (a..b)
+            let offset = (a..b)
                 .map(|f| flat(ankles[side][f] - source_ankles[side][f]))
                 .sum::<DVec3>()
                 / (b - a) as f64;
@@ -88,7 +88,7 @@ pub(crate) fn pin_contacts(
                 let w = weight(f, (a, b));
                 if w > goal.0 {
                     let g = f.clamp(a, b - 1);
-                    *goal = (w, pin, lowest[side][g] - soles[side][g]);
+                    *goal = (w, offset, lowest[side][g] - soles[side][g]);
                 }
             }
         }

@@ -262,8 +262,8 @@ pub fn retarget(
         if let [Some(l), Some(r)] = legs {
             let blend = ((params.blend_seconds * fps).round() as usize).max(1);
             let tracks = ankle_tracks
-                .clone()
-                .map(|track| track.into_iter().map(|p| to_target(p) * scale).collect());
+                .each_ref()
+                .map(|track| track.iter().map(|p| to_target(*p) * scale).collect());
             max_residual =
                 pin_contacts(&mut take, [l, r], &contacts, &tracks, &wanted_soles, blend);
         }

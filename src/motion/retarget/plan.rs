@@ -28,6 +28,11 @@ pub(crate) struct SourcePoint {
 }
 
 impl SourcePoint {
+    /// The point at joint `j`.
+    fn joint(j: usize) -> SourcePoint {
+        SourcePoint { a: j, b: j, t: 0.0 }
+    }
+
     fn at(self, positions: &[DVec3]) -> DVec3 {
         positions[self.a].lerp(positions[self.b], self.t)
     }
@@ -187,18 +192,7 @@ impl Plan {
                 // without a toe): its last joint's tip follows the source's bone.
                 if let (Some(tip), Some(sp)) = (leaf_tip(tsk, ta), path_down(ssk, sa, sb)) {
                     sp.iter().for_each(|&j| source_used[j] = true);
-                    let (from, to) = (
-                        SourcePoint {
-                            a: sa,
-                            b: sa,
-                            t: 0.0,
-                        },
-                        SourcePoint {
-                            a: sb,
-                            b: sb,
-                            t: 0.0,
-                        },
-                    );
+                    let (from, to) = (SourcePoint::joint(sa), SourcePoint::joint(sb));
                     children.entry(ta).or_default().push((None, tip, from, to));
                 }
                 continue;
@@ -289,12 +283,8 @@ impl Plan {
             if let (Some(sc), Some(tc)) = (first_child(ssk, s), first_child(tsk, t)) {
                 rules[t] = Rule::Direction {
                     bone: tsk.joints[tc].bone,
-                    from: SourcePoint { a: s, b: s, t: 0.0 },
-                    to: SourcePoint {
-                        a: sc,
-                        b: sc,
-                        t: 0.0,
-                    },
+                    from: SourcePoint::joint(s),
+                    to: SourcePoint::joint(sc),
                 };
                 source_used[s] = true;
             }
