@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use super::jobs::{Job, JobKind, JobRegistry};
+use super::jobs::{Finished, JobKind, JobRegistry, Ticket};
 
 /// What the picked paths are for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -21,9 +21,13 @@ pub enum DialogAction {
     OpenCharacter,
 }
 
-/// Opens the dialog for `action`; the job yields the chosen paths (empty if cancelled).
-pub fn open(action: DialogAction, jobs: &JobRegistry) -> Job<Vec<PathBuf>> {
-    jobs.spawn(JobKind::Dialog, "file dialog", None, move |_| {
+/// Opens the dialog for `action`; `done` gets the chosen paths (empty if cancelled).
+pub fn open<S: 'static>(
+    action: DialogAction,
+    jobs: &JobRegistry,
+    done: impl FnOnce(&mut S, Finished<Vec<PathBuf>>) + Send + 'static,
+) -> Ticket {
+    let work = move |_: &super::jobs::JobProgress| {
         let d = rfd::FileDialog::new();
         let paths = match action {
             DialogAction::OpenFiles => d
@@ -76,5 +80,6 @@ pub fn open(action: DialogAction, jobs: &JobRegistry) -> Job<Vec<PathBuf>> {
                 .collect(),
         };
         Ok(paths)
-    })
+    };
+    jobs.spawn_for(JobKind::Dialog, "file dialog", work, done)
 }

@@ -52,166 +52,42 @@ pub(super) fn parse(bytes: &[u8], options: &ParseOptions) -> Result<Bvh, ParseEr
     if !c.is(first, "HIERARCHY") {
         return Err(c.unexpected(first, "`HIERARCHY`"));
     }
-    let mut nodes: Vec<BvhNode> = Vec::new();
-    let mut num_channels = 0usize;
-    let mut stack: Vec<Open> = Vec::new();
-
+    let mut h = Hierarchy::default();
     loop {
         let Some(t) = c.next_token() else {
-            return Err(match stack.last() {
+            return Err(match h.stack.last() {
                 Some(open) => at(open.brace, ParseErrorKind::UnclosedBrace),
-                None if nodes.is_empty() => c.eof_error("`ROOT`"),
+                None if h.nodes.is_empty() => c.eof_error("`ROOT`"),
                 None => c.error_here(ParseErrorKind::MissingMotion),
             });
         };
-        let current = stack.last().map(|o| o.node);
         if c.is(t, "ROOT") || c.is(t, "JOINT") {
-            let is_root = c.is(t, "ROOT");
-            if is_root && current.is_some() {
-                return Err(c.unexpected(t, "`JOINT`, `End Site`, `OFFSET`, `CHANNELS` or `}`"));
-            }
-            if !is_root && current.is_none() {
-                return Err(c.unexpected(t, "`ROOT` or `MOTION`"));
-            }
-            if let Some(p) = current
-                && nodes[p].kind == NodeKind::EndSite
-            {
-                return Err(c.unexpected(t, "`OFFSET` or `}` inside an End Site"));
-            }
-            let name_tok = c.rest_of_line();
-            let mut name = c.lossy(name_tok);
-            let mut brace_on_line = None;
-            if let Some(stripped) = name.strip_suffix('{') {
-                brace_on_line = Some(Token {
-                    start: name_tok.end - 1,
-                    end: name_tok.end,
-                    line: name_tok.line,
-                    column: name_tok.column + name.len() - 1,
-                });
-                name = stripped.trim_end().to_string();
-            }
-            if name.is_empty() {
-                return Err(at(
-                    name_tok,
-                    ParseErrorKind::MissingName { name: c.lossy(t) },
-                ));
-            }
-            // A brace left in the name would be written back as the node's own brace.
-            if name.contains(['{', '}']) {
-                return Err(at(
-                    name_tok,
-                    ParseErrorKind::BraceInName {
-                        name: truncate(&name),
-                    },
-                ));
-            }
-            let brace = match brace_on_line {
-                Some(b) => b,
-                None => open_brace(&mut c)?,
-            };
-            push_node(
-                &mut nodes,
-                &mut stack,
-                options,
-                BvhNode {
-                    name,
-                    kind: if is_root {
-                        NodeKind::Root
-                    } else {
-                        NodeKind::Joint
-                    },
-                    parent: current,
-                    offset: [0.0; 3],
-                    channels: Vec::new(),
-                    first_channel: num_channels,
-                    line: t.line,
-                },
-                brace,
-            )?;
+            h.read_joint(&mut c, t, options)?;
         } else if c.is(t, "End") {
-            let Some(p) = current else {
-                return Err(c.unexpected(t, "`ROOT` or `MOTION`"));
-            };
-            if nodes[p].kind == NodeKind::EndSite {
-                return Err(c.unexpected(t, "`OFFSET` or `}` inside an End Site"));
-            }
-            c.expect_keyword("Site")?;
-            let brace = open_brace(&mut c)?;
-            let name = format!("{} End", nodes[p].name);
-            push_node(
-                &mut nodes,
-                &mut stack,
-                options,
-                BvhNode {
-                    name,
-                    kind: NodeKind::EndSite,
-                    parent: Some(p),
-                    offset: [0.0; 3],
-                    channels: Vec::new(),
-                    first_channel: num_channels,
-                    line: t.line,
-                },
-                brace,
-            )?;
+            h.read_end_site(&mut c, t, options)?;
         } else if c.is(t, "OFFSET") {
-            let Some(p) = current else {
-                return Err(c.unexpected(t, "`ROOT` or `MOTION`"));
-            };
+            let p = h.open_node(&c, t)?;
             for k in 0..3 {
-                nodes[p].offset[k] = c.expect_number("an OFFSET coordinate")?;
+                h.nodes[p].offset[k] = c.expect_number("an OFFSET coordinate")?;
             }
         } else if c.is(t, "CHANNELS") {
-            let Some(p) = current else {
-                return Err(c.unexpected(t, "`ROOT` or `MOTION`"));
-            };
-            if nodes[p].kind == NodeKind::EndSite {
-                return Err(c.unexpected(t, "`OFFSET` or `}` inside an End Site"));
-            }
-            let count_tok = c.expect_token("a channel count")?;
-            let declared = c.count(count_tok, "a channel count")?;
-            let mut channels = Vec::with_capacity(declared.min(6));
-            for found in 0..declared {
-                let ct = c.expect_token("a channel name")?;
-                match Channel::from_name(c.text(ct)) {
-                    Some(ch) => channels.push(ch),
-                    None if is_structural(&c, ct) => {
-                        return Err(at(
-                            ct,
-                            ParseErrorKind::ChannelCountMismatch { declared, found },
-                        ));
-                    }
-                    None => {
-                        return Err(at(
-                            ct,
-                            ParseErrorKind::UnknownChannel {
-                                name: truncate(&c.lossy(ct)),
-                            },
-                        ));
-                    }
-                }
-            }
-            // A second CHANNELS line on one joint replaces the first.
-            let old = std::mem::replace(&mut nodes[p].channels, channels);
-            if !old.is_empty() || nodes[p].first_channel != num_channels {
-                return Err(c.unexpected(t, "one CHANNELS line per joint, before its children"));
-            }
-            num_channels += nodes[p].channels.len();
+            h.read_channels(&mut c, t)?;
         } else if c.is(t, "}") {
-            if stack.pop().is_none() {
+            if h.stack.pop().is_none() {
                 return Err(at(t, ParseErrorKind::UnmatchedCloseBrace));
             }
         } else if c.is(t, "MOTION") {
-            if let Some(open) = stack.last() {
+            if let Some(open) = h.stack.last() {
                 return Err(at(open.brace, ParseErrorKind::UnclosedBrace));
             }
-            if nodes.is_empty() {
+            if h.nodes.is_empty() {
                 return Err(at(t, ParseErrorKind::NoRoot));
             }
             break;
         } else {
-            let expected = match current {
+            let expected = match h.current() {
                 None => "`ROOT` or `MOTION`",
-                Some(p) if nodes[p].kind == NodeKind::EndSite => "`OFFSET` or `}`",
+                Some(p) if h.nodes[p].kind == NodeKind::EndSite => "`OFFSET` or `}`",
                 Some(_) => "`JOINT`, `End Site`, `OFFSET`, `CHANNELS` or `}`",
             };
             return Err(c.unexpected(t, expected));
@@ -220,14 +96,181 @@ pub(super) fn parse(bytes: &[u8], options: &ParseOptions) -> Result<Bvh, ParseEr
 
     let declared = read_frames_header(&mut c)?;
     let frame_time = read_frame_time(&mut c)?;
-    let (values, frames) = read_motion(&mut c, num_channels, declared, options.frame_count)?;
+    let (values, frames) = read_motion(&mut c, h.num_channels, declared, options.frame_count)?;
     Ok(Bvh {
-        nodes,
+        nodes: h.nodes,
         frame_time,
-        num_channels,
+        num_channels: h.num_channels,
         frames,
         values,
     })
+}
+
+/// The hierarchy read so far: its nodes, the channels they declare and the braces open.
+#[derive(Default)]
+struct Hierarchy {
+    nodes: Vec<BvhNode>,
+    num_channels: usize,
+    stack: Vec<Open>,
+}
+
+impl Hierarchy {
+    /// The node whose braces the cursor is in.
+    fn current(&self) -> Option<usize> {
+        self.stack.last().map(|o| o.node)
+    }
+
+    /// The node keyword `t` belongs to: an error outside every node.
+    fn open_node(&self, c: &Cursor<'_>, t: Token) -> Result<usize, ParseError> {
+        self.current()
+            .ok_or_else(|| c.unexpected(t, "`ROOT` or `MOTION`"))
+    }
+
+    /// The node keyword `t` belongs to, which must not be an End Site.
+    fn open_joint(&self, c: &Cursor<'_>, t: Token) -> Result<usize, ParseError> {
+        let p = self.open_node(c, t)?;
+        if self.nodes[p].kind == NodeKind::EndSite {
+            return Err(c.unexpected(t, "`OFFSET` or `}` inside an End Site"));
+        }
+        Ok(p)
+    }
+
+    /// `ROOT name {` or `JOINT name {` (the brace on the name's line or the next).
+    fn read_joint(
+        &mut self,
+        c: &mut Cursor<'_>,
+        t: Token,
+        options: &ParseOptions,
+    ) -> Result<(), ParseError> {
+        let is_root = c.is(t, "ROOT");
+        let current = self.current();
+        if is_root && current.is_some() {
+            return Err(c.unexpected(t, "`JOINT`, `End Site`, `OFFSET`, `CHANNELS` or `}`"));
+        }
+        if !is_root {
+            self.open_joint(c, t)?;
+        }
+        let name_tok = c.rest_of_line();
+        let mut name = c.lossy(name_tok);
+        let mut brace_on_line = None;
+        if let Some(stripped) = name.strip_suffix('{') {
+            brace_on_line = Some(Token {
+                start: name_tok.end - 1,
+                end: name_tok.end,
+                line: name_tok.line,
+                column: name_tok.column + name.len() - 1,
+            });
+            name = stripped.trim_end().to_string();
+        }
+        if name.is_empty() {
+            return Err(at(
+                name_tok,
+                ParseErrorKind::MissingName { name: c.lossy(t) },
+            ));
+        }
+        // A brace left in the name would be written back as the node's own brace.
+        if name.contains(['{', '}']) {
+            return Err(at(
+                name_tok,
+                ParseErrorKind::BraceInName {
+                    name: truncate(&name),
+                },
+            ));
+        }
+        let brace = match brace_on_line {
+            Some(b) => b,
+            None => open_brace(c)?,
+        };
+        let kind = if is_root {
+            NodeKind::Root
+        } else {
+            NodeKind::Joint
+        };
+        self.push(options, name, kind, current, t, brace)
+    }
+
+    /// `End Site {`.
+    fn read_end_site(
+        &mut self,
+        c: &mut Cursor<'_>,
+        t: Token,
+        options: &ParseOptions,
+    ) -> Result<(), ParseError> {
+        let p = self.open_joint(c, t)?;
+        c.expect_keyword("Site")?;
+        let brace = open_brace(c)?;
+        let name = format!("{} End", self.nodes[p].name);
+        self.push(options, name, NodeKind::EndSite, Some(p), t, brace)
+    }
+
+    /// `CHANNELS n name…`: once per joint, before its children.
+    fn read_channels(&mut self, c: &mut Cursor<'_>, t: Token) -> Result<(), ParseError> {
+        let p = self.open_joint(c, t)?;
+        let count_tok = c.expect_token("a channel count")?;
+        let declared = c.count(count_tok, "a channel count")?;
+        let mut channels = Vec::with_capacity(declared.min(6));
+        for found in 0..declared {
+            let ct = c.expect_token("a channel name")?;
+            match Channel::from_name(c.text(ct)) {
+                Some(ch) => channels.push(ch),
+                None if is_structural(c, ct) => {
+                    return Err(at(
+                        ct,
+                        ParseErrorKind::ChannelCountMismatch { declared, found },
+                    ));
+                }
+                None => {
+                    return Err(at(
+                        ct,
+                        ParseErrorKind::UnknownChannel {
+                            name: truncate(&c.lossy(ct)),
+                        },
+                    ));
+                }
+            }
+        }
+        // A second CHANNELS line on one joint replaces the first.
+        let old = std::mem::replace(&mut self.nodes[p].channels, channels);
+        if !old.is_empty() || self.nodes[p].first_channel != self.num_channels {
+            return Err(c.unexpected(t, "one CHANNELS line per joint, before its children"));
+        }
+        self.num_channels += self.nodes[p].channels.len();
+        Ok(())
+    }
+
+    /// Opens a new node at `brace` (no deeper than `options.max_depth`).
+    fn push(
+        &mut self,
+        options: &ParseOptions,
+        name: String,
+        kind: NodeKind,
+        parent: Option<usize>,
+        keyword: Token,
+        brace: Token,
+    ) -> Result<(), ParseError> {
+        if self.stack.len() >= options.max_depth {
+            return Err(at(
+                brace,
+                ParseErrorKind::TooDeep {
+                    limit: options.max_depth,
+                },
+            ));
+        }
+        self.stack.push(Open {
+            node: self.nodes.len(),
+            brace,
+        });
+        self.nodes.push(BvhNode {
+            name,
+            kind,
+            parent,
+            offset: [0.0; 3],
+            channels: Vec::new(),
+            first_channel: self.num_channels,
+            line: keyword.line,
+        });
+        Ok(())
+    }
 }
 
 fn is_structural(c: &Cursor<'_>, t: Token) -> bool {
@@ -245,29 +288,6 @@ fn open_brace(c: &mut Cursor<'_>) -> Result<Token, ParseError> {
     } else {
         Err(c.unexpected(b, "`{`"))
     }
-}
-
-fn push_node(
-    nodes: &mut Vec<BvhNode>,
-    stack: &mut Vec<Open>,
-    options: &ParseOptions,
-    node: BvhNode,
-    brace: Token,
-) -> Result<(), ParseError> {
-    if stack.len() >= options.max_depth {
-        return Err(at(
-            brace,
-            ParseErrorKind::TooDeep {
-                limit: options.max_depth,
-            },
-        ));
-    }
-    stack.push(Open {
-        node: nodes.len(),
-        brace,
-    });
-    nodes.push(node);
-    Ok(())
 }
 
 /// `Frames: n`, also `Frames:n`, `Frames :n` and `Frames:<TAB>n`, any keyword case.

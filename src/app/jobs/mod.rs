@@ -1,25 +1,38 @@
 //! Background jobs: long work (database builds, model fits, t-SNE, synthesis, file I/O) runs on
-//! its own thread; the UI polls a [`Job`] every frame for progress and the result, and can
-//! cancel it. Every job is started through one [`JobRegistry`], from which "is anything
-//! running", "cancel everything", the progress list and the status line are derived.
+//! its own thread, reports progress through a [`JobProgress`] and can be cancelled. Every job
+//! is started through one [`JobRegistry`], from which "is anything running", "cancel
+//! everything", the progress list and the status line are derived.
+//!
+//! A job's result goes back to its owner (the explorer's state) by one path: the job is started
+//! with what to do with its result ([`JobRegistry::spawn_for`]); when its work returns, the
+//! registry queues that as a delivery, and the owner applies the deliveries in order on its own
+//! thread ([`JobRegistry::deliver_to`]). A job whose [`Ticket`] is dropped first is abandoned:
+//! its delivery is never applied.
 //!
 //! ```
-//! use motion_atlas::app::jobs::{JobKind, JobRegistry, poll};
+//! use motion_atlas::app::jobs::{JobKind, JobRegistry, Ticket};
+//! #[derive(Default)]
+//! struct Sums {
+//!     total: i32,
+//!     job: Option<Ticket>,
+//! }
 //! let registry = JobRegistry::default();
-//! let mut slot = Some(registry.spawn(JobKind::File, "add", None, |_| Ok(1 + 1)));
+//! let mut sums = Sums::default();
+//! sums.job = Some(registry.spawn_for(JobKind::File, "add", |_| Ok(1 + 1), |s: &mut Sums, done| {
+//!     s.job = None;
+//!     s.total += done.result.unwrap_or(0);
+//! }));
 //! assert!(registry.any_running());
-//! let result = loop {
-//!     if let Some((_, _, r)) = poll(&mut slot) {
-//!         break r;
-//!     }
-//! };
-//! assert_eq!(result.ok(), Some(2));
-//! assert!(!registry.any_running()); // collected jobs leave the registry
+//! while sums.job.is_some() {
+//!     registry.deliver_to(&mut sums);
+//! }
+//! assert_eq!(sums.total, 2);
+//! assert!(!registry.any_running()); // delivered jobs leave the registry
 //! ```
 
 mod registry;
 
-pub use registry::{JobKind, JobRegistry, JobStatus};
+pub use registry::{JobKind, JobRegistry, JobStatus, Outbox};
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -108,18 +121,27 @@ impl Progress for JobProgress {
     }
 }
 
-/// A computation running on a background thread. Dropping the handle (after its result is
-/// taken, or to abandon it) takes it off the registry it was started from.
-pub struct Job<T> {
+/// What a job's work returned, handed to its owner with the job's name and running time. A
+/// cancelled job's work returns early with its own error (what was done, say); should it finish
+/// anyway, its value is replaced by a "cancelled" error, so that nothing a cancelled job
+/// computed is applied.
+pub struct Finished<T> {
+    pub name: String,
+    pub seconds: f64,
+    pub result: Result<T, AppError>,
+}
+
+/// The owner's handle on a running job: its name and progress for the panels, and its place in
+/// the registry. Dropping it abandons the job (it leaves the list, and its result is dropped).
+pub struct Ticket {
     pub name: String,
     pub progress: Arc<JobProgress>,
-    result: Arc<Mutex<Option<Result<T, AppError>>>>,
     started: std::time::Instant,
     /// The registry entry, removed on drop.
     entry: Option<registry::Entry>,
 }
 
-impl<T> Drop for Job<T> {
+impl Drop for Ticket {
     fn drop(&mut self) {
         if let Some(entry) = self.entry.take() {
             entry.remove();
@@ -127,57 +149,10 @@ impl<T> Drop for Job<T> {
     }
 }
 
-impl<T: Send + 'static> Job<T> {
-    /// Starts `work` on a new thread, outside any registry (the explorer starts its jobs
-    /// through [`JobRegistry::spawn`]). `ctx` (if any) is repainted on progress and completion.
-    pub fn spawn(
-        name: impl Into<String>,
-        ctx: Option<&egui::Context>,
-        work: impl FnOnce(&JobProgress) -> Result<T, AppError> + Send + 'static,
-    ) -> Job<T> {
-        let progress = Arc::new(JobProgress::default());
-        if let Ok(mut c) = progress.ctx.lock() {
-            *c = ctx.cloned();
-        }
-        let result = Arc::new(Mutex::new(None));
-        let (p, r) = (progress.clone(), result.clone());
-        let name = name.into();
-        std::thread::Builder::new()
-            .name(format!("job: {name}"))
-            .spawn(move || {
-                // A panic in the work is a bug, but it must not take the UI down with it.
-                let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(&p)))
-                    .unwrap_or_else(|_| Err(AppError::Panicked));
-                if let Ok(mut slot) = r.lock() {
-                    *slot = Some(outcome);
-                }
-                p.finished.store(true, Ordering::Release);
-                p.repaint();
-            })
-            .expect("spawn a job thread");
-        Job {
-            name,
-            progress,
-            result,
-            started: std::time::Instant::now(),
-            entry: None,
-        }
-    }
-
-    /// The result once the job's work has returned (taken: later calls return `None`). A
-    /// cancelled job's work returns early with its own error (what was done, say); should it
-    /// finish anyway, its value is dropped for a "cancelled" error, so that nothing a
-    /// cancelled job computed is applied.
-    pub fn take_result(&self) -> Option<Result<T, AppError>> {
-        let result = self.result.lock().ok().and_then(|mut r| r.take())?;
-        Some(match result {
-            Ok(_) if self.progress.is_cancelled() => Err(AppError::Cancelled),
-            other => other,
-        })
-    }
-
+impl Ticket {
+    /// Whether the job's work has returned (its result may not be delivered yet).
     pub fn is_finished(&self) -> bool {
-        self.result.lock().map(|r| r.is_some()).unwrap_or(true)
+        self.progress.thread_finished()
     }
 
     pub fn seconds(&self) -> f64 {
@@ -185,40 +160,23 @@ impl<T: Send + 'static> Job<T> {
     }
 }
 
-/// [`poll`] for a job kept with a key (what it was started for).
-pub fn poll_keyed<K: Copy, T: Send + 'static>(
-    slot: &mut Option<(K, Job<T>)>,
-) -> Option<(K, String, f64, Result<T, AppError>)> {
-    let (key, job) = slot.as_ref()?;
-    let key = *key;
-    let result = job.take_result()?;
-    let (name, seconds) = (job.name.clone(), job.seconds());
-    *slot = None;
-    Some((key, name, seconds, result))
-}
-
-/// [`poll_keyed`] into a cache: a finished job's value is stored under its key; its error
-/// comes back (named after the job) for the log.
-pub fn poll_into<K: Copy + Eq + std::hash::Hash, T: Send + 'static>(
-    slot: &mut Option<(K, Job<T>)>,
-    cache: &mut std::collections::HashMap<K, T>,
-) -> Option<Result<(), AppError>> {
-    Some(match poll_keyed(slot)? {
-        (key, _, _, Ok(value)) => {
-            cache.insert(key, value);
-            Ok(())
-        }
-        (_, name, _, Err(e)) => Err(e.within(name)),
-    })
-}
-
-/// Polls `slot`: when its job has finished, clears the slot and returns the result.
-pub fn poll<T: Send + 'static>(
-    slot: &mut Option<Job<T>>,
-) -> Option<(String, f64, Result<T, AppError>)> {
-    let job = slot.as_ref()?;
-    let result = job.take_result()?;
-    let (name, seconds) = (job.name.clone(), job.seconds());
-    *slot = None;
-    Some((name, seconds, result))
+/// Runs `work` on a new thread named after the job; `finish` gets its result (a panic in the
+/// work becomes [`AppError::Panicked`]: a bug, but it must not take the UI down with it).
+fn run_on_thread<T: Send + 'static>(
+    name: &str,
+    progress: Arc<JobProgress>,
+    work: impl FnOnce(&JobProgress) -> Result<T, AppError> + Send + 'static,
+    finish: impl FnOnce(Result<T, AppError>) + Send + 'static,
+) {
+    std::thread::Builder::new()
+        .name(format!("job: {name}"))
+        .spawn(move || {
+            let outcome =
+                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| work(&progress)))
+                    .unwrap_or_else(|_| Err(AppError::Panicked));
+            finish(outcome);
+            progress.finished.store(true, Ordering::Release);
+            progress.repaint();
+        })
+        .expect("spawn a job thread");
 }

@@ -6,8 +6,9 @@ use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use super::AppState;
 use crate::app::AppError;
-use crate::app::jobs::{Job, JobKind, JobRegistry};
+use crate::app::jobs::{Finished, JobKind, JobRegistry, Ticket};
 use crate::database::{
     DatabaseConfig, FolderParams, FolderReport, PreparedDatabase, Primitive, Rule,
 };
@@ -98,10 +99,10 @@ pub struct DataPart {
     filter: String,
     /// Each primitive's floor height (from its clips' feet), measured with the data.
     floors: Vec<f64>,
-    job: Option<Job<LoadedData>>,
+    job: Option<Ticket>,
     /// The whole source take of the first selected clip, when it is played.
     take: Option<TakeView>,
-    take_job: Option<Job<TakeView>>,
+    take_job: Option<Ticket>,
 }
 
 impl Default for DataPart {
@@ -161,7 +162,7 @@ impl DataPart {
     }
 
     /// The load running, if any.
-    pub fn loading(&self) -> Option<&Job<LoadedData>> {
+    pub fn loading(&self) -> Option<&Ticket> {
         self.job.as_ref()
     }
 
@@ -249,15 +250,15 @@ impl DataPart {
             cache_dir: Some(crate::database::default_cache_dir()),
             ..FolderParams::default()
         };
-        self.job = Some(jobs.spawn(
+        self.job = Some(jobs.spawn_for(
             JobKind::Database,
             format!("load {name}"),
-            None,
             move |progress| {
                 crate::database::build_folder(&files, &params, progress)
                     .map(|f| LoadedData::new(f.config, f.db, Some(f.report)))
                     .map_err(AppError::from)
             },
+            AppState::data_loaded,
         ));
         Some(format!("loading {name}…"))
     }
@@ -266,15 +267,15 @@ impl DataPart {
     pub(super) fn load_database(&mut self, jobs: &JobRegistry, config: DatabaseConfig) -> String {
         let name = config.display_name();
         let dir = crate::database::default_cache_dir();
-        self.job = Some(jobs.spawn(
+        self.job = Some(jobs.spawn_for(
             JobKind::Database,
             format!("load {name}"),
-            None,
             move |progress| {
                 crate::database::load_or_build(&config, Some(&dir), progress)
                     .map(|(db, _)| LoadedData::new(config, db, None))
                     .map_err(AppError::from)
             },
+            AppState::data_loaded,
         ));
         format!("loading {name}…")
     }
@@ -291,14 +292,9 @@ impl DataPart {
         Some(config)
     }
 
-    /// Collects a finished load: the new data (the primitive of the same name kept selected
-    /// where there is one), or the error. Returns the primitive to select.
-    pub(super) fn poll_load(&mut self) -> Option<(String, f64, Result<usize, AppError>)> {
-        let (name, seconds, result) = crate::app::jobs::poll(&mut self.job)?;
-        let loaded = match result {
-            Ok(l) => l,
-            Err(e) => return Some((name, seconds, Err(e))),
-        };
+    /// Takes loaded data in (the primitive of the same name kept selected where there is
+    /// one). Returns the primitive to select.
+    fn take_loaded(&mut self, loaded: LoadedData) -> usize {
         let keep = self.current().map(|p| p.name.clone());
         let keep_group = self.current_group_name();
         self.config = Some(loaded.config);
@@ -313,7 +309,7 @@ impl DataPart {
         );
         self.db = Some(db);
         self.primitive = usize::MAX;
-        Some((name, seconds, Ok(index)))
+        index
     }
 
     /// The skeleton group of the selected primitive, by name (opened files and folders).
@@ -373,37 +369,82 @@ impl DataPart {
             return Err("the whole take needs a database description and a selected clip".into());
         };
         let source = p.clips[first].source.clone();
-        self.take_job = Some(jobs.spawn(JobKind::Take, "load the take", None, move |_| {
-            let take = crate::database::load_source_take(
-                &config,
-                &p.name,
-                std::path::Path::new(&source),
-                &p.skeleton,
-            )?;
-            let quality = super::ShownQuality::measure(&take, &source, None).map(Arc::new);
-            Ok(TakeView {
-                source,
-                take: Arc::new(take),
-                quality,
-            })
-        }));
+        self.take_job = Some(jobs.spawn_for(
+            JobKind::Take,
+            "load the take",
+            move |_| {
+                let take = crate::database::load_source_take(
+                    &config,
+                    &p.name,
+                    std::path::Path::new(&source),
+                    &p.skeleton,
+                )?;
+                let quality = super::ShownQuality::measure(&take, &source, None).map(Arc::new);
+                Ok(TakeView {
+                    source,
+                    take: Arc::new(take),
+                    quality,
+                })
+            },
+            AppState::take_loaded,
+        ));
         Ok(())
     }
 
     pub(super) fn close_take(&mut self) {
         self.take = None;
     }
+}
 
-    /// Collects a loaded take (shown from now on).
-    pub(super) fn poll_take(&mut self) -> Option<(String, f64, Result<(), AppError>)> {
-        let (name, seconds, result) = crate::app::jobs::poll(&mut self.take_job)?;
-        Some((
+/// What the data part's finished jobs change.
+impl AppState {
+    /// A finished load: the new data shown (or the error logged).
+    fn data_loaded(&mut self, done: Finished<LoadedData>) {
+        self.data.job = None;
+        let Finished {
             name,
             seconds,
-            result.map(|view| {
-                self.take = Some(view);
-            }),
-        ))
+            result,
+        } = done;
+        let loaded = match result {
+            Ok(loaded) => loaded,
+            Err(e) => return self.log.error(e.within(name)),
+        };
+        let index = self.data.take_loaded(loaded);
+        if let Some(db) = self.data.db() {
+            let line = format!(
+                "{name}: {} primitives in {seconds:.1} s",
+                db.primitives.len()
+            );
+            self.log.info(line);
+        }
+        if let Some(f) = self.data.folder()
+            && !f.scan.unplaced.is_empty()
+        {
+            let n = f.scan.unplaced.len();
+            self.log
+                .info(format!("{name}: {n} file(s) not used (see the data panel)"));
+        }
+        self.show_new_data(index);
+    }
+
+    /// A loaded take, played from its start (shown from now on).
+    fn take_loaded(&mut self, done: Finished<TakeView>) {
+        self.data.take_job = None;
+        let name = done.name;
+        match done.result {
+            Ok(view) => {
+                let t = &view.take;
+                let line = format!("{name}: {} frames in {:.1} s", t.num_frames(), done.seconds);
+                self.log.info(line);
+                self.playback
+                    .set_frames(t.num_frames(), 1.0 / t.frame_time.max(1e-6));
+                self.playback.time = 0.0;
+                self.data.take = Some(view);
+                self.scene.invalidate();
+            }
+            Err(e) => self.log.error(e.within(name)),
+        }
     }
 }
 

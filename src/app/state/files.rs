@@ -7,9 +7,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use super::AppState;
 use crate::app::AppError;
 use crate::app::dialogs::{self, DialogAction};
-use crate::app::jobs::{Job, JobKind, JobProgress, JobRegistry};
+use crate::app::jobs::{Finished, JobKind, JobProgress, JobRegistry, Ticket};
 use crate::database::{DatabaseConfig, Primitive};
 use crate::motion::Take;
 use crate::motion::retarget::{Character, RestPose, onto_character};
@@ -38,11 +39,11 @@ pub type LoadedCharacter = (PathBuf, Arc<Character>);
 /// The files part.
 pub struct FilesPart {
     /// The file operation running (export, model file, database description).
-    job: Option<Job<FileOutcome>>,
+    job: Option<Ticket>,
     export_dir: String,
     recent: Vec<PathBuf>,
     /// The native dialog open, and what its paths are for.
-    dialog: Option<(DialogAction, Job<Vec<PathBuf>>)>,
+    dialog: Option<Ticket>,
     /// The animator's character, when one is loaded.
     character: Option<LoadedCharacter>,
 }
@@ -98,7 +99,7 @@ impl Default for FilesPart {
 }
 
 impl FilesPart {
-    pub fn running(&self) -> Option<&Job<FileOutcome>> {
+    pub fn running(&self) -> Option<&Ticket> {
         self.job.as_ref()
     }
 
@@ -151,17 +152,12 @@ impl FilesPart {
     /// Opens the native dialog for `action` (unless one is open).
     pub(super) fn open_dialog(&mut self, jobs: &JobRegistry, action: DialogAction) {
         if self.dialog.is_none() {
-            self.dialog = Some((action, dialogs::open(action, jobs)));
+            let done = move |state: &mut AppState, done: Finished<Vec<PathBuf>>| {
+                state.files.dialog = None;
+                state.dialog_done(action, done.result.unwrap_or_default());
+            };
+            self.dialog = Some(dialogs::open(action, jobs, done));
         }
-    }
-
-    /// The paths picked in a closed dialog (none when it was cancelled).
-    pub(super) fn poll_dialog(&mut self) -> Option<(DialogAction, Vec<PathBuf>)> {
-        let (action, job) = self.dialog.as_ref()?;
-        let action = *action;
-        let paths = job.take_result()?;
-        self.dialog = None;
-        Some((action, paths.unwrap_or_default()))
     }
 
     /// Starts a file job unless one is running.
@@ -174,7 +170,7 @@ impl FilesPart {
         if self.job.is_some() {
             return Err("another file operation is running; wait for it or cancel it".into());
         }
-        self.job = Some(jobs.spawn(JobKind::File, name, None, work));
+        self.job = Some(jobs.spawn_for(JobKind::File, name, work, AppState::file_done));
         Ok(())
     }
 
@@ -347,11 +343,27 @@ impl FilesPart {
             Ok(FileOutcome::Message(format!("saved {}", path.display())))
         })
     }
+}
 
-    /// Collects a finished file job.
-    pub(super) fn poll(&mut self) -> Option<Result<FileOutcome, AppError>> {
-        let (name, _, result) = crate::app::jobs::poll(&mut self.job)?;
-        Some(result.map_err(|e| e.within(name)))
+impl AppState {
+    /// A finished file job: its message logged, a model file attached to its primitive, a
+    /// character shown and used for exports from now on; or the error logged.
+    fn file_done(&mut self, done: Finished<FileOutcome>) {
+        self.files.job = None;
+        match done.result {
+            Ok(FileOutcome::Message(m)) => self.log.info(m),
+            Ok(FileOutcome::Model { path, model }) => self.attach_model(&path, *model),
+            Ok(FileOutcome::Character { path, character }) => {
+                self.log.info(format!(
+                    "character {} ({} joints): exports and the walk shown are retargeted onto it",
+                    path.display(),
+                    character.skeleton.num_joints()
+                ));
+                self.files.set_character(Some((path, character)));
+                self.scene.invalidate();
+            }
+            Err(e) => self.log.error(e.within(done.name)),
+        }
     }
 }
 

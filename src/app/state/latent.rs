@@ -3,9 +3,10 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use super::AppState;
 use crate::analysis::{LatentParams, LatentReport};
 use crate::app::AppError;
-use crate::app::jobs::{Job, JobKind, JobRegistry};
+use crate::app::jobs::{Finished, JobKind, JobRegistry, Ticket};
 use crate::database::PreparedDatabase;
 use crate::reduce::{FunctionalSet, Method, MethodParams};
 
@@ -13,7 +14,7 @@ use crate::reduce::{FunctionalSet, Method, MethodParams};
 #[derive(Default)]
 pub struct LatentPart {
     maps: HashMap<(usize, usize), LatentReport>,
-    job: Option<((usize, usize), Job<LatentReport>)>,
+    job: Option<Ticket>,
 }
 
 impl LatentPart {
@@ -25,8 +26,8 @@ impl LatentPart {
         self.maps.is_empty()
     }
 
-    pub fn running(&self) -> Option<&Job<LatentReport>> {
-        self.job.as_ref().map(|(_, j)| j)
+    pub fn running(&self) -> Option<&Ticket> {
+        self.job.as_ref()
     }
 
     pub(super) fn clear(&mut self) {
@@ -45,7 +46,7 @@ impl LatentPart {
             return;
         }
         let key = (index, dims);
-        let job = jobs.spawn(JobKind::Latent, "latent maps", None, move |progress| {
+        let work = move |progress: &crate::app::jobs::JobProgress| {
             let set = FunctionalSet::from_primitive(&db.primitives[key.0], None);
             let mut params = LatentParams::new(key.1, 3);
             params.cache_dir = Some(crate::database::default_cache_dir());
@@ -56,12 +57,24 @@ impl LatentPart {
                 .map(|m| m.with_sfpca(|s| s.max_iterations = super::models::GUI_SFPCA_ITERATIONS))
                 .collect();
             crate::analysis::latent_maps(&set, &params, progress).map_err(AppError::from)
-        });
-        self.job = Some((key, job));
+        };
+        self.job = Some(
+            jobs.spawn_for(JobKind::Latent, "latent maps", work, move |s, done| {
+                AppState::latent_done(s, key, done)
+            }),
+        );
     }
+}
 
-    /// Collects finished maps (an error is returned for the log).
-    pub(super) fn poll(&mut self) -> Option<Result<(), AppError>> {
-        crate::app::jobs::poll_into(&mut self.job, &mut self.maps)
+impl AppState {
+    /// Finished maps of (primitive, dims), kept (or the error logged).
+    fn latent_done(&mut self, key: (usize, usize), done: Finished<LatentReport>) {
+        self.latent.job = None;
+        match done.result {
+            Ok(maps) => {
+                self.latent.maps.insert(key, maps);
+            }
+            Err(e) => self.log.error(e.within(done.name)),
+        }
     }
 }

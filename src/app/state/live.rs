@@ -5,13 +5,13 @@
 //! [`crate::stats::SceneContext::solve`]) and sends each result back as it is made. It ends
 //! when cancelled or after a second without requests.
 
-use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
+use super::AppState;
 use super::quality::{CapturedFrom, ShownQuality};
 use crate::app::AppError;
-use crate::app::jobs::{Job, JobKind, JobRegistry};
+use crate::app::jobs::{Finished, JobKind, JobRegistry, Outbox, Ticket};
 use crate::progress::Progress;
 use crate::stats::{
     MotionModel, Scene, SceneContext, SceneModels, SceneParams, SceneSolution, Walk, WalkModels,
@@ -36,8 +36,7 @@ pub struct LiveWalk {
     seed: Option<LiveSeed>,
     /// The newest scene not yet taken by the worker, and its wake-up.
     request: Arc<Slot>,
-    results: Option<Receiver<Result<LiveResult, AppError>>>,
-    job: Option<Job<()>>,
+    job: Option<Ticket>,
 }
 
 /// A request slot: the newest scene, and the condition the worker waits on.
@@ -97,41 +96,60 @@ impl LiveWalk {
             self.job = None;
         }
         if self.job.is_none() {
-            let (tx, rx) = channel();
-            self.results = Some(rx);
             let seed = seed.clone();
             let request = self.request.clone();
-            self.job = Some(
-                jobs.spawn(JobKind::Walk, "live walk", None, move |progress| {
-                    worker(&seed, &request, &tx, progress);
-                    Ok(())
-                }),
-            );
+            let work = move |progress: &crate::app::jobs::JobProgress,
+                             outbox: &Outbox<AppState>| {
+                worker(&seed, &request, progress, &|walk| {
+                    outbox.send(move |state: &mut AppState| state.live_walk_arrived(walk));
+                });
+                Ok(())
+            };
+            self.job = Some(jobs.spawn_streaming(
+                JobKind::Walk,
+                "live walk",
+                work,
+                AppState::live_walk_ended,
+            ));
         }
         true
     }
 
-    /// The newest walk made since the last call, if any (older ones are dropped).
-    pub fn poll(&mut self) -> Option<Result<LiveResult, AppError>> {
-        let rx = self.results.as_ref()?;
-        let mut newest = None;
-        while let Ok(r) = rx.try_recv() {
-            newest = Some(r);
-        }
-        if self.job.as_ref().is_some_and(|j| j.is_finished()) {
-            self.job = None;
-        }
-        newest
+    /// Forgets the worker once it has ended.
+    pub(super) fn ended(&mut self) {
+        self.job = None;
     }
 
-    /// Cancels the worker (a full solve follows, or the walk was cleared).
+    /// Cancels the worker (a full solve follows, or the walk was cleared); walks it made
+    /// and not yet shown are dropped.
     pub fn stop(&mut self) {
         if let Some(job) = &self.job {
             job.progress.cancel();
         }
         self.job = None;
-        self.results = None;
         self.request.put(None);
+    }
+}
+
+impl AppState {
+    /// A live re-solve's walk, shown at once (or its error logged).
+    fn live_walk_arrived(&mut self, walk: Result<LiveResult, AppError>) {
+        match walk {
+            Ok(walk) => {
+                self.walk.show_live(walk);
+                self.walk_playback();
+                self.scene.invalidate();
+            }
+            Err(e) => self.log.error(e.within("live walk")),
+        }
+    }
+
+    /// The live worker ended (idle, cancelled, or a bug).
+    fn live_walk_ended(&mut self, done: Finished<()>) {
+        self.walk.live_ended();
+        if let Err(e @ AppError::Panicked) = done.result {
+            self.log.error(e.within(done.name));
+        }
     }
 }
 
@@ -139,15 +157,15 @@ impl LiveWalk {
 fn worker(
     seed: &LiveSeed,
     request: &Slot,
-    tx: &Sender<Result<LiveResult, AppError>>,
     progress: &dyn Progress,
+    emit: &dyn Fn(Result<LiveResult, AppError>),
 ) {
     let refs: Vec<&MotionModel> = seed.models.iter().map(|m| m.as_ref()).collect();
     let walk = WalkModels::from_models(&refs);
     let context = match SceneContext::new(SceneModels { walk, all: refs }) {
         Ok(c) => c,
         Err(e) => {
-            let _ = tx.send(Err(e.into()));
+            emit(Err(e.into()));
             return;
         }
     };
@@ -167,14 +185,10 @@ fn worker(
                 let captures = seed.captures.as_ref().map(|c| &c.figures);
                 let quality = ShownQuality::measure(&walk.take, "walk", captures);
                 solution = shot.solution;
-                if tx.send(Ok((walk, quality))).is_err() {
-                    return;
-                }
+                emit(Ok((walk, quality)));
             }
             Err(crate::stats::SceneError::Cancelled) => return,
-            Err(e) => {
-                let _ = tx.send(Err(e.into()));
-            }
+            Err(e) => emit(Err(e.into())),
         }
         idle_since = Instant::now();
     }

@@ -5,9 +5,10 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use super::AppState;
 use crate::analysis::{CurveParams, CurveSummary, kfold_splits, make_folds, summarize};
 use crate::app::AppError;
-use crate::app::jobs::{Job, JobKind, JobRegistry};
+use crate::app::jobs::{Finished, JobKind, JobRegistry, Ticket};
 use crate::database::{PreparedDatabase, Primitive};
 use crate::reduce::{FunctionalSet, Method, MethodParams, ReductionParams, SfpcaStart};
 use crate::stats::{ModelParams, MotionModel};
@@ -67,10 +68,10 @@ pub struct ModelPart {
     sfpca_start: SfpcaStart,
     models: HashMap<ModelKey, Arc<MotionModel>>,
     insights: HashMap<ModelKey, ModelInsight>,
-    job: Option<(ModelKey, Job<BuiltModel>)>,
+    job: Option<(ModelKey, Ticket)>,
     /// Fig. 3 per primitive: mean ± sd over [`CURVE_FOLDS`] folds.
     curves: HashMap<usize, Vec<CurveSummary>>,
-    curves_job: Option<(usize, Job<Vec<CurveSummary>>)>,
+    curves_job: Option<(usize, Ticket)>,
     /// Largest dims of the error curves.
     curves_max_dims: usize,
     /// Whether the error curves include the DP-BGPLVM (the slowest method to fit).
@@ -154,7 +155,7 @@ impl ModelPart {
     }
 
     /// The build running: its key and job.
-    pub fn building(&self) -> Option<&(ModelKey, Job<BuiltModel>)> {
+    pub fn building(&self) -> Option<&(ModelKey, Ticket)> {
         self.job.as_ref()
     }
 
@@ -166,7 +167,7 @@ impl ModelPart {
         !self.curves.is_empty()
     }
 
-    pub fn curves_running(&self) -> Option<&Job<Vec<CurveSummary>>> {
+    pub fn curves_running(&self) -> Option<&Ticket> {
         self.curves_job.as_ref().map(|(_, j)| j)
     }
 
@@ -256,38 +257,35 @@ impl ModelPart {
             key.dims
         );
         let message = format!("building {name}…");
-        let job = jobs.spawn(JobKind::Model, name, None, move |progress| {
-            let primitive = &db.primitives[key.primitive];
-            let model = MotionModel::build(primitive, &db.name, &params, progress)?;
-            let insight = model_insight(primitive, &model);
-            Ok(BuiltModel { model, insight })
-        });
+        let job = jobs.spawn_for(
+            JobKind::Model,
+            name,
+            move |progress| {
+                let primitive = &db.primitives[key.primitive];
+                let model = MotionModel::build(primitive, &db.name, &params, progress)?;
+                let insight = model_insight(primitive, &model);
+                Ok(BuiltModel { model, insight })
+            },
+            move |state: &mut AppState, done| state.model_built(key, done),
+        );
         self.job = Some((key, job));
         Some(message)
     }
 
-    /// Collects a finished build: the key, the log line and whether it succeeded.
-    pub(super) fn poll_build(&mut self) -> Option<(ModelKey, Result<String, AppError>)> {
-        let (key, name, seconds, result) = crate::app::jobs::poll_keyed(&mut self.job)?;
-        Some((
-            key,
-            match result {
-                Ok(BuiltModel { model, insight }) => {
-                    let weights = match model.reduction.method() {
-                        Method::Gplvm => "no feature weights (a GPLVM)".to_string(),
-                        _ => format!("{} weights", model.reduction.weight_source().name()),
-                    };
-                    let line = format!(
-                        "{name}: built in {seconds:.1} s, {weights}, {} mixture components",
-                        model.gmm.components()
-                    );
-                    self.models.insert(key, Arc::new(model));
-                    self.insights.insert(key, insight);
-                    Ok(line)
-                }
-                Err(e) => Err(e.within(name)),
-            },
-        ))
+    /// Keeps a built model; returns the log line.
+    fn keep_built(&mut self, key: ModelKey, built: BuiltModel, name: &str, seconds: f64) -> String {
+        let BuiltModel { model, insight } = built;
+        let weights = match model.reduction.method() {
+            Method::Gplvm => "no feature weights (a GPLVM)".to_string(),
+            _ => format!("{} weights", model.reduction.weight_source().name()),
+        };
+        let line = format!(
+            "{name}: built in {seconds:.1} s, {weights}, {} mixture components",
+            model.gmm.components()
+        );
+        self.models.insert(key, Arc::new(model));
+        self.insights.insert(key, insight);
+        line
     }
 
     /// Fig. 3 curves for `index`: 5-fold cross-validation of FPCA, normalized FPCA, SFPCA,
@@ -306,7 +304,7 @@ impl ModelPart {
         if self.curves_gplvm {
             methods.push(MethodParams::new(Method::Gplvm));
         }
-        let job = jobs.spawn(JobKind::Curves, "error curves", None, move |progress| {
+        let work = move |progress: &crate::app::jobs::JobProgress| {
             let p = &db.primitives[index];
             let all = FunctionalSet::from_primitive(p, None);
             let folds = all.len().min(CURVE_FOLDS);
@@ -325,13 +323,41 @@ impl ModelPart {
             crate::analysis::error_curves(&folds, &params, progress)
                 .map(|rows| summarize(&rows))
                 .map_err(AppError::from)
+        };
+        let job = jobs.spawn_for(JobKind::Curves, "error curves", work, move |s, done| {
+            AppState::curves_done(s, index, done)
         });
         self.curves_job = Some((index, job));
     }
+}
 
-    /// Collects finished curves (an error is returned for the log).
-    pub(super) fn poll_curves(&mut self) -> Option<Result<(), AppError>> {
-        crate::app::jobs::poll_into(&mut self.curves_job, &mut self.curves)
+/// What the model part's finished jobs change.
+impl AppState {
+    /// A finished build: kept and logged; the sample starts over where it is the model shown.
+    fn model_built(&mut self, key: ModelKey, done: Finished<BuiltModel>) {
+        self.models.job = None;
+        match done.result {
+            Ok(built) => {
+                let line = self.models.keep_built(key, built, &done.name, done.seconds);
+                self.log.info(line);
+                if key == self.model_key() {
+                    self.reset_sample();
+                }
+            }
+            Err(e) => self.log.error(e.within(done.name)),
+        }
+        self.scene.invalidate();
+    }
+
+    /// Finished error curves of primitive `index`, kept (or the error logged).
+    fn curves_done(&mut self, index: usize, done: Finished<Vec<CurveSummary>>) {
+        self.models.curves_job = None;
+        match done.result {
+            Ok(curves) => {
+                self.models.curves.insert(index, curves);
+            }
+            Err(e) => self.log.error(e.within(done.name)),
+        }
     }
 }
 

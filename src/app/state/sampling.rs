@@ -4,8 +4,9 @@
 
 use glam::DVec3;
 
+use super::AppState;
 use crate::app::AppError;
-use crate::app::jobs::{Job, JobKind, JobRegistry};
+use crate::app::jobs::{Finished, JobKind, JobRegistry, Ticket};
 use crate::database::Primitive;
 use crate::stats::{Constraint, FrameRef, MotionModel, SampledClip, SynthesisParams, synthesize};
 
@@ -61,7 +62,7 @@ pub struct SamplingPart {
     constraint: ConstraintInput,
     /// Pin the stance foot of samples and walks (shown and exported).
     foot_lock: bool,
-    job: Option<Job<SampledClip>>,
+    job: Option<Ticket>,
     /// The gallery, when shown (it replaces the selection in the viewport).
     gallery: Option<Gallery>,
 }
@@ -204,10 +205,9 @@ impl SamplingPart {
             orientation: None,
         };
         let seed = self.seed;
-        self.job = Some(jobs.spawn(
+        self.job = Some(jobs.spawn_for(
             JobKind::Synthesis,
             "constrained synthesis",
-            None,
             move |_| {
                 let params = SynthesisParams {
                     seed,
@@ -217,26 +217,28 @@ impl SamplingPart {
                     .map(|s| s.clip)
                     .map_err(AppError::from)
             },
+            AppState::synthesis_done,
         ));
     }
+}
 
-    /// Collects a finished synthesis: the sample shown (with `model`'s sliders), or the
-    /// error. Returns the log line.
-    pub(super) fn poll_synthesis(
-        &mut self,
-        model: Option<&MotionModel>,
-    ) -> Option<Result<String, AppError>> {
-        let (name, seconds, result) = crate::app::jobs::poll(&mut self.job)?;
-        Some(match result {
+impl AppState {
+    /// A finished synthesis: the sample shown (with the current model's sliders), or the
+    /// error logged.
+    fn synthesis_done(&mut self, done: Finished<SampledClip>) {
+        self.sampling.job = None;
+        let name = done.name;
+        match done.result {
             Ok(clip) => {
-                match model {
-                    Some(m) => self.show(m, clip),
-                    None => self.sample = Some(clip),
+                match self.current_model() {
+                    Some(m) => self.sampling.show(&m, clip),
+                    None => self.sampling.sample = Some(clip),
                 }
-                Ok(format!("{name}: {seconds:.2} s"))
+                self.log.info(format!("{name}: {:.2} s", done.seconds));
+                self.scene.invalidate();
             }
-            Err(e) => Err(e.within(name)),
-        })
+            Err(e) => self.log.error(e.within(name)),
+        }
     }
 }
 

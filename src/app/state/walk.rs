@@ -7,11 +7,12 @@ use std::sync::Arc;
 
 use glam::DVec3;
 
+use super::AppState;
 use super::ModelKey;
-use super::live::{LiveSeed, LiveWalk};
+use super::live::{LiveResult, LiveSeed, LiveWalk};
 use super::quality::{CapturedFrom, ShownQuality, captures_of};
 use crate::app::AppError;
-use crate::app::jobs::{Job, JobKind, JobRegistry};
+use crate::app::jobs::{Finished, JobKind, JobRegistry, Ticket};
 use crate::database::{DatabaseConfig, PreparedDatabase};
 use crate::stats::{
     Action, MotionModel, ReachAt, Scene, SceneModels, SceneParams, Walk, WalkModels, WalkParams,
@@ -61,7 +62,7 @@ pub struct WalkPart {
     path_mode: bool,
     /// Ground waypoints in file units.
     waypoints: Vec<DVec3>,
-    job: Option<Job<WalkOutcome>>,
+    job: Option<Ticket>,
     result: Option<Arc<Walk>>,
     /// How the shown walk moves (live re-solves measure theirs too).
     quality: Option<Arc<ShownQuality>>,
@@ -181,7 +182,7 @@ impl WalkPart {
         }
     }
 
-    pub fn running(&self) -> Option<&Job<WalkOutcome>> {
+    pub fn running(&self) -> Option<&Ticket> {
         self.job.as_ref()
     }
 
@@ -226,17 +227,15 @@ impl WalkPart {
         }
     }
 
-    /// The newest live walk, shown at once: true when one arrived.
-    pub(super) fn poll_live(&mut self) -> Option<Result<(), AppError>> {
-        Some(match self.live.poll()? {
-            Ok((walk, quality)) => {
-                self.result = Some(Arc::new(walk));
-                self.quality = quality.map(Arc::new);
-                self.show = true;
-                Ok(())
-            }
-            Err(e) => Err(e.within("live walk")),
-        })
+    /// A live re-solve's walk, shown from now on.
+    pub(super) fn show_live(&mut self, (walk, quality): LiveResult) {
+        self.result = Some(Arc::new(walk));
+        self.quality = quality.map(Arc::new);
+        self.show = true;
+    }
+
+    pub(super) fn live_ended(&mut self) {
+        self.live.ended();
     }
 
     /// Shows or hides the walk; false when there is none to show.
@@ -282,7 +281,7 @@ impl WalkPart {
             .as_ref()
             .filter(|c| c.is_of(&db, &primitives))
             .map(|c| c.figures.clone());
-        self.job = Some(jobs.spawn(JobKind::Walk, "walk", None, move |progress| {
+        let work = move |progress: &crate::app::jobs::JobProgress| {
             let mut built = Vec::new();
             let mut models: Vec<Arc<MotionModel>> = Vec::new();
             for (i, model) in cached {
@@ -337,35 +336,51 @@ impl WalkPart {
                 seed,
                 quality,
             })
-        }));
+        };
+        self.job = Some(jobs.spawn_for(JobKind::Walk, "walk", work, AppState::walk_done));
         Ok(())
     }
 
-    /// Collects a finished walk (shown from now on): the models built on the way and the log
-    /// line, or the error.
-    pub(super) fn poll(&mut self) -> Option<Result<(BuiltModels, String), AppError>> {
-        let (name, seconds, result) = crate::app::jobs::poll(&mut self.job)?;
-        Some(match result {
-            Ok(WalkOutcome {
-                walk,
-                built,
-                seed,
-                quality,
-            }) => {
-                self.captures = seed.captures.clone();
-                self.quality = quality.map(Arc::new);
-                self.live.set_seed(Some(seed));
-                let line = format!(
-                    "{name}: {} steps, {} frames in {seconds:.1} s; largest waypoint error {:.2}",
-                    walk.steps.len(),
-                    walk.take.num_frames(),
-                    walk.waypoint_errors.iter().fold(0.0f64, |a, b| a.max(*b))
-                );
-                self.result = Some(Arc::new(walk));
-                self.show = true;
-                Ok((built, line))
+    /// Keeps a finished walk (shown from now on) and the live re-solver's seed; returns the
+    /// models built on the way and the log line.
+    fn keep(&mut self, outcome: WalkOutcome, name: &str, seconds: f64) -> (BuiltModels, String) {
+        let WalkOutcome {
+            walk,
+            built,
+            seed,
+            quality,
+        } = outcome;
+        self.captures = seed.captures.clone();
+        self.quality = quality.map(Arc::new);
+        self.live.set_seed(Some(seed));
+        let line = format!(
+            "{name}: {} steps, {} frames in {seconds:.1} s; largest waypoint error {:.2}",
+            walk.steps.len(),
+            walk.take.num_frames(),
+            walk.waypoint_errors.iter().fold(0.0f64, |a, b| a.max(*b))
+        );
+        self.result = Some(Arc::new(walk));
+        self.show = true;
+        (built, line)
+    }
+}
+
+impl AppState {
+    /// A finished walk: shown from its start and framed by the camera (it may leave the
+    /// view), the models built on the way kept; or the error logged.
+    fn walk_done(&mut self, done: Finished<WalkOutcome>) {
+        self.walk.job = None;
+        match done.result {
+            Ok(outcome) => {
+                let (built, line) = self.walk.keep(outcome, &done.name, done.seconds);
+                self.models.insert_built(built);
+                self.log.info(line);
+                self.walk_playback();
+                self.playback.time = 0.0;
+                self.view.frame_request = true;
+                self.scene.invalidate();
             }
-            Err(e) => Err(e.within(name)),
-        })
+            Err(e) => self.log.error(e.within(done.name)),
+        }
     }
 }
