@@ -171,16 +171,15 @@ pub fn glb_bytes(take: &Take, options: &GlbOptions) -> Result<Vec<u8>, GltfError
     if n == 0 {
         return Err(GltfError::NoFrames);
     }
-    let metres = take
-        .skeleton
-        .units
-        .cm_per_unit()
-        .ok_or(GltfError::UnknownUnits)?
-        / 100.0;
-    // glTF is Y-up: every vector turned by `axes`, every rotation conjugated by it.
-    let axes = DQuat::from_rotation_arc(take.skeleton.up.vector(), DVec3::Y);
-    let point = |v: DVec3| axes * v * metres;
-    let turn = |q: DQuat| (axes * q * axes.inverse()).normalize();
+    let frame = GltfFrame {
+        metres: take
+            .skeleton
+            .units
+            .cm_per_unit()
+            .ok_or(GltfError::UnknownUnits)?
+            / 100.0,
+        axes: DQuat::from_rotation_arc(take.skeleton.up.vector(), DVec3::Y),
+    };
     let finite = take.root_translation.iter().all(|t| t.is_finite())
         && take.rotations.iter().all(|q| q.is_finite())
         && take.skeleton.joints.iter().all(|j| j.bone.is_finite());
@@ -188,19 +187,66 @@ pub fn glb_bytes(take: &Take, options: &GlbOptions) -> Result<Vec<u8>, GltfError
         return Err(GltfError::NonFinite);
     }
     let sk = &take.skeleton;
-    let nj = sk.num_joints();
     let mut b = Builder::new();
-    // Nodes: one per joint, at the zero pose with the root where it is on frame 0.
+    let joint_nodes = joint_nodes(&mut b, sk, frame.point(take.root_translation[0]), &frame);
+    let bind_positions = bind_positions(take, &frame);
+    let skin = skin(&mut b, &joint_nodes, &bind_positions);
+    let mut scene_nodes = vec![joint_nodes[0]];
+    if options.mesh
+        && let Some(mesh) = capsule_mesh(&mut b, sk, &bind_positions)
+    {
+        scene_nodes.push(b.root.push(json::Node {
+            name: Some("figure".into()),
+            mesh: Some(mesh),
+            skin: Some(skin),
+            ..Default::default()
+        }));
+    }
+    let scene = b.root.push(json::Scene {
+        extensions: None,
+        extras: Default::default(),
+        name: None,
+        nodes: scene_nodes,
+    });
+    b.root.scene = Some(scene);
+    animation(&mut b, take, &joint_nodes, &frame);
+    b.finish()
+}
+
+/// glTF's frame: metres, Y up. Every vector is turned by `axes`, every rotation conjugated
+/// by it.
+struct GltfFrame {
+    metres: f64,
+    axes: DQuat,
+}
+
+impl GltfFrame {
+    fn point(&self, v: DVec3) -> DVec3 {
+        self.axes * v * self.metres
+    }
+
+    fn turn(&self, q: DQuat) -> DQuat {
+        (self.axes * q * self.axes.inverse()).normalize()
+    }
+}
+
+/// One node per joint, at the zero pose with the root at `root`.
+fn joint_nodes(
+    b: &mut Builder,
+    sk: &crate::motion::Skeleton,
+    root: DVec3,
+    frame: &GltfFrame,
+) -> Vec<json::Index<json::Node>> {
     let mut nodes: Vec<json::Node> = sk
         .joints
         .iter()
         .map(|j| json::Node {
             name: Some(j.name.clone()),
-            translation: Some(point(j.bone).as_vec3().to_array()),
+            translation: Some(frame.point(j.bone).as_vec3().to_array()),
             ..Default::default()
         })
         .collect();
-    nodes[0].translation = Some(point(take.root_translation[0]).as_vec3().to_array());
+    nodes[0].translation = Some(root.as_vec3().to_array());
     for (j, joint) in sk.joints.iter().enumerate() {
         if let Some(p) = joint.parent {
             nodes[p]
@@ -209,19 +255,33 @@ pub fn glb_bytes(take: &Take, options: &GlbOptions) -> Result<Vec<u8>, GltfError
                 .push(json::Index::new(j as u32));
         }
     }
-    let joint_nodes: Vec<json::Index<json::Node>> =
-        nodes.into_iter().map(|node| b.root.push(node)).collect();
-    // The bind pose: zero rotations, so each joint's world transform is a translation.
-    let mut bind = Take {
+    nodes.into_iter().map(|node| b.root.push(node)).collect()
+}
+
+/// The joints' world positions in the bind pose (zero rotations, the root where it is on
+/// frame 0), in glTF's frame.
+fn bind_positions(take: &Take, frame: &GltfFrame) -> Vec<Vec3> {
+    let bind = Take {
         root_translation: vec![take.root_translation[0]],
-        rotations: vec![DQuat::IDENTITY; nj],
+        rotations: vec![DQuat::IDENTITY; take.skeleton.num_joints()],
         varying: Vec::new(),
         ..take.clone()
     };
-    bind.frame_time = take.frame_time;
-    let mut pose = Pose::new(sk);
+    let mut pose = Pose::new(&take.skeleton);
     pose.compute(&bind, 0);
-    let bind_positions: Vec<Vec3> = pose.positions.iter().map(|p| point(*p).as_vec3()).collect();
+    pose.positions
+        .iter()
+        .map(|p| frame.point(*p).as_vec3())
+        .collect()
+}
+
+/// The skin: in the bind pose each joint's world transform is a translation, so each inverse
+/// bind matrix is the opposite translation.
+fn skin(
+    b: &mut Builder,
+    joint_nodes: &[json::Index<json::Node>],
+    bind_positions: &[Vec3],
+) -> json::Index<json::Skin> {
     let inverse_bind: Vec<f32> = bind_positions
         .iter()
         .flat_map(|p| {
@@ -231,34 +291,25 @@ pub fn glb_bytes(take: &Take, options: &GlbOptions) -> Result<Vec<u8>, GltfError
         })
         .collect();
     let ibm = b.floats(&inverse_bind, json::accessor::Type::Mat4, 16, None, false);
-    let skin = b.root.push(json::Skin {
+    b.root.push(json::Skin {
         extensions: None,
         extras: Default::default(),
         inverse_bind_matrices: Some(ibm),
-        joints: joint_nodes.clone(),
+        joints: joint_nodes.to_vec(),
         name: Some("skeleton".into()),
         skeleton: Some(joint_nodes[0]),
-    });
-    let mut scene_nodes = vec![joint_nodes[0]];
-    if options.mesh {
-        let mesh = capsule_mesh(&mut b, sk, &bind_positions);
-        if let Some(mesh) = mesh {
-            scene_nodes.push(b.root.push(json::Node {
-                name: Some("figure".into()),
-                mesh: Some(mesh),
-                skin: Some(skin),
-                ..Default::default()
-            }));
-        }
-    }
-    let scene = b.root.push(json::Scene {
-        extensions: None,
-        extras: Default::default(),
-        name: None,
-        nodes: scene_nodes,
-    });
-    b.root.scene = Some(scene);
-    // The animation: one time accessor shared by every sampler.
+    })
+}
+
+/// The animation `take`: one time accessor shared by every sampler, the root's (and every
+/// varying joint's) translation, a rotation per joint kept in one hemisphere.
+fn animation(
+    b: &mut Builder,
+    take: &Take,
+    joint_nodes: &[json::Index<json::Node>],
+    frame: &GltfFrame,
+) {
+    let (n, nj) = (take.num_frames(), take.skeleton.num_joints());
     let times: Vec<f32> = (0..n)
         .map(|f| (f as f64 * take.frame_time) as f32)
         .collect();
@@ -302,33 +353,29 @@ pub fn glb_bytes(take: &Take, options: &GlbOptions) -> Result<Vec<u8>, GltfError
             extras: Default::default(),
         });
     };
-    let root_track: Vec<f32> = take
-        .root_translation
-        .iter()
-        .flat_map(|t| point(*t).as_vec3().to_array())
-        .collect();
-    add(&mut b, 0, root_track, false);
-    for v in &take.varying {
-        let track = v
-            .values
+    let track = |values: &[DVec3]| -> Vec<f32> {
+        values
             .iter()
-            .flat_map(|t| point(*t).as_vec3().to_array())
-            .collect();
-        add(&mut b, v.joint, track, false);
+            .flat_map(|t| frame.point(*t).as_vec3().to_array())
+            .collect()
+    };
+    add(b, 0, track(&take.root_translation), false);
+    for v in &take.varying {
+        add(b, v.joint, track(&v.values), false);
     }
     for j in 0..nj {
         let mut last = DQuat::IDENTITY;
-        let mut track = Vec::with_capacity(n * 4);
+        let mut rotations = Vec::with_capacity(n * 4);
         for f in 0..n {
-            let mut q = turn(take.rotations[f * nj + j]);
+            let mut q = frame.turn(take.rotations[f * nj + j]);
             // Linear interpolation between q and -q goes the long way: keep one hemisphere.
             if q.dot(last) < 0.0 {
                 q = -q;
             }
             last = q;
-            track.extend(q.as_quat().normalize().to_array());
+            rotations.extend(q.as_quat().normalize().to_array());
         }
-        add(&mut b, j, track, true);
+        add(b, j, rotations, true);
     }
     b.root.push(json::Animation {
         extensions: None,
@@ -337,7 +384,6 @@ pub fn glb_bytes(take: &Take, options: &GlbOptions) -> Result<Vec<u8>, GltfError
         name: Some("take".into()),
         samplers,
     });
-    b.finish()
 }
 
 /// A skinned capsule (an eight-sided tube with pointed ends) along every bone, weighted to

@@ -24,7 +24,29 @@ impl AppState {
         }
     }
 
+    /// Carries out `command`: each group of commands has its own function, which hands back
+    /// those that are not its own.
     fn carry_out(&mut self, command: Command) -> Result<(), AppError> {
+        let steps: [CommandGroup; 5] = [
+            Self::data_command,
+            Self::model_command,
+            Self::sampling_command,
+            Self::walk_command,
+            Self::file_command,
+        ];
+        let mut command = command;
+        for step in steps {
+            match step(self, command)? {
+                Some(other) => command = other,
+                None => return Ok(()),
+            }
+        }
+        debug_assert!(false, "a command no group carries out: {command:?}");
+        Ok(())
+    }
+
+    /// Commands on data, clips and playback; others are handed back.
+    fn data_command(&mut self, command: Command) -> Result<Option<Command>, AppError> {
         use Command::*;
         let jobs = self.jobs.clone();
         match command {
@@ -43,6 +65,16 @@ impl AppState {
                 self.data.close_take();
                 self.clips_playback();
             }
+            other => return Ok(Some(other)),
+        }
+        Ok(None)
+    }
+
+    /// Commands on models, curves, latent maps and the view; others are handed back.
+    fn model_command(&mut self, command: Command) -> Result<Option<Command>, AppError> {
+        use Command::*;
+        let jobs = self.jobs.clone();
+        match command {
             SetMethod(m) => {
                 self.models.set_method(m);
                 self.update_sample();
@@ -82,6 +114,16 @@ impl AppState {
             SetFollowShot(on) => self.view.follow_shot = on,
             SetShowLog(on) => self.view.show_log = on,
             SetDrawOptions(o) => self.view.draw = o,
+            other => return Ok(Some(other)),
+        }
+        Ok(None)
+    }
+
+    /// Commands on sampling, synthesis and the gallery; others are handed back.
+    fn sampling_command(&mut self, command: Command) -> Result<Option<Command>, AppError> {
+        use Command::*;
+        let jobs = self.jobs.clone();
+        match command {
             SetComponent(c) => {
                 self.sampling.set_component(c);
                 self.update_sample();
@@ -119,6 +161,15 @@ impl AppState {
                 }));
             }
             HideGallery => self.sampling.set_gallery(None),
+            other => return Ok(Some(other)),
+        }
+        Ok(None)
+    }
+
+    /// Commands on the walk and what follows it; others are handed back.
+    fn walk_command(&mut self, command: Command) -> Result<Option<Command>, AppError> {
+        use Command::*;
+        match command {
             SetPathMode(on) => self.walk.set_path_mode(on),
             SetWaypoints(w) => {
                 self.scene.set_path(w.clone());
@@ -169,6 +220,16 @@ impl AppState {
                     self.clips_playback();
                 }
             }
+            other => return Ok(Some(other)),
+        }
+        Ok(None)
+    }
+
+    /// Commands on files, dialogs, picks and jobs; others are handed back.
+    fn file_command(&mut self, command: Command) -> Result<Option<Command>, AppError> {
+        use Command::*;
+        let jobs = self.jobs.clone();
+        match command {
             SetExportDir(d) => self.files.set_export_dir(d),
             ExportSampleInto(dir) => {
                 let name = self.current_model().map(|m| m.name.clone());
@@ -204,8 +265,9 @@ impl AppState {
             Pick(pick) => self.pick(pick),
             Cancel(kind) => self.jobs.cancel(kind),
             CancelAll => self.jobs.cancel_all(),
+            other => return Ok(Some(other)),
         }
-        Ok(())
+        Ok(None)
     }
 
     /// What the paths picked in a dialog are for.
@@ -554,3 +616,6 @@ impl AppState {
         sk.up.on_ground(end) + dir * (35.0 / cm) + up * (0.8 * sk.height)
     }
 }
+
+/// Carries out the commands of one group, handing back the others.
+type CommandGroup = fn(&mut AppState, Command) -> Result<Option<Command>, AppError>;

@@ -20,6 +20,8 @@ use std::sync::Arc;
 use egui::{Color32, Pos2, Rect, Sense};
 use glam::DVec3;
 
+use crate::motion::Skeleton;
+
 use super::scene::{Pick, Stage};
 use super::state::{BodyShown, DrawOptions};
 use batch::FrameBatch;
@@ -333,76 +335,14 @@ impl Viewport {
             self.camera = Some(camera);
             self.frame_all(scene, fraction, options.in_place);
         }
-        let camera = self.camera.as_mut().expect("set above");
-        camera.up = up;
         let ctrl = ui.input(|i| i.modifiers.command);
-        if response.dragged_by(egui::PointerButton::Primary)
-            && !ui.input(|i| i.modifiers.shift)
-            && !(ctrl && marker.is_some() || path_mode)
-        {
-            let d = response.drag_delta();
-            camera.orbit(d.x as f64, d.y as f64);
-        }
-        if response.dragged_by(egui::PointerButton::Secondary)
-            || response.dragged_by(egui::PointerButton::Middle)
-            || (response.dragged_by(egui::PointerButton::Primary)
-                && ui.input(|i| i.modifiers.shift))
-        {
-            let d = response.drag_delta();
-            camera.pan(d.x as f64, d.y as f64, rect.height() as f64);
-            self.shot_follow_paused = true;
-        }
-        if response.hovered() {
-            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-            if scroll != 0.0 {
-                camera.zoom((-scroll as f64 * 0.002).exp());
-            }
-        }
-        if response.double_clicked() {
-            *camera = OrbitCamera::framing(sk.height.max(1e-6), up);
-            camera.target += up * scene.floor;
-            self.shot_follow_paused = false;
-        }
+        let primary_orbits = !(ctrl && marker.is_some() || path_mode);
+        self.navigate(ui, &response, rect, sk, scene.floor, primary_orbits);
         let shot = follow_shot && !self.shot_follow_paused;
-        if (follow_root || shot)
-            && let Some(a) = scene.actors.first()
-        {
-            let mut pose = Vec::new();
-            a.shown_pose_at(fraction, sk.num_joints(), up, options.in_place, &mut pose);
-            let r = pose[0];
-            let aspect = (rect.width() / rect.height().max(1.0)) as f64;
-            // Following the root: always centred (View ▸ follow root), or for a walk or scene
-            // only once the root nears the edge, until it is near the centre again, so that a
-            // view that shows the whole shot stays still.
-            let offset = root_offset(camera.view_projection(aspect), r);
-            self.shot_catching_up = match (self.shot_catching_up, offset) {
-                (_, None) => true,
-                (false, Some(o)) => o > CATCH_UP_FROM,
-                (true, Some(o)) => o > CAUGHT_UP_AT,
-            };
-            if follow_root || self.shot_catching_up {
-                let height = camera.target.dot(up);
-                let goal = sk.up.on_ground(r) + up * height;
-                let dt = ui.input(|i| i.stable_dt).min(0.1) as f64;
-                camera.follow(goal, dt);
-                if camera.target.distance(goal) > 1e-3 * sk.height {
-                    ui.ctx().request_repaint();
-                }
-            }
+        if follow_root || shot {
+            self.follow_first_root(ui, rect, scene, fraction, options.in_place, follow_root);
         }
-        let keys_to_us = response.hovered() || response.has_focus();
-        if keys_to_us && ui.input(|i| i.key_pressed(egui::Key::F) && i.modifiers.is_none()) {
-            self.frame_all(scene, fraction, options.in_place);
-            self.shot_follow_paused = false;
-        }
-        if keys_to_us
-            && ui.input(|i| {
-                i.key_pressed(egui::Key::F) && i.modifiers.matches_exact(egui::Modifiers::SHIFT)
-            })
-        {
-            self.frame_whole(scene, targets);
-            self.shot_follow_paused = true;
-        }
+        self.frame_keys(ui, &response, scene, fraction, targets, options.in_place);
         let camera = self.camera.as_mut().expect("set above");
         let grid = grid_spacing(sk);
         let target = camera.target;
@@ -468,6 +408,112 @@ impl Viewport {
             marker_dragging: self.marker_dragging,
             marker_released: was_marker_dragging && !self.marker_dragging,
             picked,
+        }
+    }
+
+    /// Orbit (primary drag, where it orbits), pan (secondary or middle drag, shift-drag;
+    /// the user then has the camera and following a shot pauses), zoom (scroll) and reset
+    /// (double-click).
+    fn navigate(
+        &mut self,
+        ui: &egui::Ui,
+        response: &egui::Response,
+        rect: Rect,
+        sk: &Skeleton,
+        floor: f64,
+        primary_orbits: bool,
+    ) {
+        let up = sk.up.vector();
+        let camera = self.camera.as_mut().expect("set by ui");
+        camera.up = up;
+        let shift = ui.input(|i| i.modifiers.shift);
+        if response.dragged_by(egui::PointerButton::Primary) && !shift && primary_orbits {
+            let d = response.drag_delta();
+            camera.orbit(d.x as f64, d.y as f64);
+        }
+        if response.dragged_by(egui::PointerButton::Secondary)
+            || response.dragged_by(egui::PointerButton::Middle)
+            || (response.dragged_by(egui::PointerButton::Primary) && shift)
+        {
+            let d = response.drag_delta();
+            camera.pan(d.x as f64, d.y as f64, rect.height() as f64);
+            self.shot_follow_paused = true;
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                camera.zoom((-scroll as f64 * 0.002).exp());
+            }
+        }
+        if response.double_clicked() {
+            *camera = OrbitCamera::framing(sk.height.max(1e-6), up);
+            camera.target += up * floor;
+            self.shot_follow_paused = false;
+        }
+    }
+
+    /// Moves the camera after the first actor's root (smoothed): always centred with
+    /// `always` (View ▸ follow root), else (a walk or scene) only once the root nears the
+    /// edge, until it is near the centre again, so that a view showing the whole shot stays
+    /// still.
+    fn follow_first_root(
+        &mut self,
+        ui: &egui::Ui,
+        rect: Rect,
+        scene: &Stage,
+        fraction: f64,
+        in_place: bool,
+        always: bool,
+    ) {
+        let (Some(sk), Some(a)) = (&scene.skeleton, scene.actors.first()) else {
+            return;
+        };
+        let up = sk.up.vector();
+        let camera = self.camera.as_mut().expect("set by ui");
+        let mut pose = Vec::new();
+        a.shown_pose_at(fraction, sk.num_joints(), up, in_place, &mut pose);
+        let r = pose[0];
+        let aspect = (rect.width() / rect.height().max(1.0)) as f64;
+        let offset = root_offset(camera.view_projection(aspect), r);
+        self.shot_catching_up = match (self.shot_catching_up, offset) {
+            (_, None) => true,
+            (false, Some(o)) => o > CATCH_UP_FROM,
+            (true, Some(o)) => o > CAUGHT_UP_AT,
+        };
+        if always || self.shot_catching_up {
+            let height = camera.target.dot(up);
+            let goal = sk.up.on_ground(r) + up * height;
+            let dt = ui.input(|i| i.stable_dt).min(0.1) as f64;
+            camera.follow(goal, dt);
+            if camera.target.distance(goal) > 1e-3 * sk.height {
+                ui.ctx().request_repaint();
+            }
+        }
+    }
+
+    /// F frames the pose shown (and resumes following the shot); shift+F frames the whole
+    /// walk or scene, path and targets included.
+    fn frame_keys(
+        &mut self,
+        ui: &egui::Ui,
+        response: &egui::Response,
+        scene: &Stage,
+        fraction: f64,
+        targets: &[DVec3],
+        in_place: bool,
+    ) {
+        if !(response.hovered() || response.has_focus()) {
+            return;
+        }
+        if ui.input(|i| i.key_pressed(egui::Key::F) && i.modifiers.is_none()) {
+            self.frame_all(scene, fraction, in_place);
+            self.shot_follow_paused = false;
+        }
+        if ui.input(|i| {
+            i.key_pressed(egui::Key::F) && i.modifiers.matches_exact(egui::Modifiers::SHIFT)
+        }) {
+            self.frame_whole(scene, targets);
+            self.shot_follow_paused = true;
         }
     }
 

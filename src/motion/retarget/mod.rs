@@ -130,17 +130,8 @@ pub fn retarget(
         return Err(RetargetError::NoFrames);
     }
     let (ssk, tsk) = (&source.skeleton, &character.skeleton);
-    let cm = |sk: &Skeleton, which| {
-        sk.units
-            .cm_per_unit()
-            .filter(|_| sk.units != Units::Unknown)
-            .ok_or(RetargetError::UnknownUnits {
-                which,
-                height: sk.height,
-            })
-    };
     // Source lengths in character units.
-    let units = cm(ssk, "source")? / cm(tsk, "character")?;
+    let units = cm_per_unit(ssk, "source")? / cm_per_unit(tsk, "character")?;
     let rig_error = |which| move |source| RetargetError::Rig { which, source };
     let mut srig = BodyRig::find(ssk).map_err(rig_error("source"))?;
     let mut trig = BodyRig::find(tsk).map_err(rig_error("character"))?;
@@ -152,121 +143,40 @@ pub fn retarget(
         (tsk, &trig, &rest),
         &direct,
     );
-    let leg_length = |rig: &BodyRig, p: &[DVec3]| {
-        let part = |a: Landmark, b: Landmark| match (rig.get(a), rig.get(b)) {
-            (Some(a), Some(b)) => p[a].distance(p[b]),
-            _ => 0.0,
-        };
-        [Side::Left, Side::Right]
-            .iter()
-            .map(|&s| {
-                part(Landmark::Thigh(s), Landmark::Knee(s))
-                    + part(Landmark::Knee(s), Landmark::Ankle(s))
-            })
-            .sum::<f64>()
-            / 2.0
-    };
     let scale = leg_length(&trig, &rest.positions)
         / (leg_length(&srig, &source_rest.positions) * units).max(1e-12);
-    let axes = DQuat::from_rotation_arc(ssk.up.vector(), tsk.up.vector());
-    let to_target = |p: DVec3| axes * (p * units);
-
-    // The source, frame by frame: its contacts, soles and the character's pose.
-    let nj = tsk.num_joints();
-    let mut take = Take {
-        skeleton: tsk.clone(),
-        frame_time: source.frame_time,
-        root_translation: vec![DVec3::ZERO; n],
-        rotations: vec![DQuat::IDENTITY; n * nj],
-        varying: Vec::new(),
+    let mapping = Mapping {
+        ssk,
+        tsk,
+        srig: &srig,
+        trig: &trig,
+        plan: &plan,
+        rest: &rest,
+        units,
+        scale,
+        axes: DQuat::from_rotation_arc(ssk.up.vector(), tsk.up.vector()),
     };
-    let sides = [Side::Left, Side::Right];
-    let ankle_of = |rig: &BodyRig, s| rig.get(Landmark::Ankle(s)).expect("legs are required");
-    let source_feet = sides.map(|s| foot_joints(ssk, ankle_of(&srig, s)));
-    let mut source_pose = Pose::new(ssk);
-    let mut ankle_tracks = [Vec::with_capacity(n), Vec::with_capacity(n)];
-    let mut wanted_soles = [Vec::with_capacity(n), Vec::with_capacity(n)];
-    let mut world = vec![DQuat::IDENTITY; nj];
-    let mut points = vec![DVec3::ZERO; ssk.num_joints()];
-    let hips_s = srig.get(Landmark::Hips).unwrap_or(0);
-    let hips_t = trig.get(Landmark::Hips).unwrap_or(0);
-    for f in 0..n {
-        source_pose.compute(source, f);
-        for side in 0..2 {
-            ankle_tracks[side].push(source_pose.positions[ankle_of(&srig, sides[side])]);
-            let sole = foot_lowest(ssk, &source_pose, &source_feet[side]);
-            wanted_soles[side].push(sole * units * scale);
-        }
-        for (p, s) in points.iter_mut().zip(&source_pose.positions) {
-            *p = to_target(*s);
-        }
-        let local = &mut take.rotations[f * nj..(f + 1) * nj];
-        plan.solve(tsk, &rest, &points, local, &mut world);
-        take.root_translation[f] = points[hips_s] * scale;
-    }
-    // The root: the character's hips where the source's are, scaled.
-    let mut pose = Pose::new(tsk);
-    for f in 0..n {
-        let wanted = take.root_translation[f];
-        take.root_translation[f] = DVec3::ZERO;
-        pose.compute(&take, f);
-        take.root_translation[f] = wanted - pose.positions[hips_t];
-    }
+    let Traced {
+        mut take,
+        ankle_tracks,
+        wanted_soles,
+    } = mapping.trace(source);
+    mapping.place_hips(&mut take);
     let fps = 1.0 / source.frame_time.max(1e-9);
     let contacts = foot_contacts(&ankle_tracks, fps, ssk.up, ssk.height, &params.contacts).contacts;
-    // The feet on the floor: the character's soles where the source's are (scaled), by a
-    // vertical shift of the whole take (the median over contact frames), then per contact by
-    // the pins.
-    let target_feet = sides.map(|s| foot_joints(tsk, ankle_of(&trig, s)));
-    let mut gaps = Vec::new();
-    for f in 0..n {
-        pose.compute(&take, f);
-        for ((runs, wanted), feet) in contacts.iter().zip(&wanted_soles).zip(&target_feet) {
-            if runs.iter().any(|&(a, b)| f >= a && f < b) {
-                gaps.push(wanted[f] - foot_lowest(tsk, &pose, feet));
-            }
-        }
-    }
-    let shift = median(&mut gaps);
-    let up_t = tsk.up.vector();
-    take.root_translation
-        .iter_mut()
-        .for_each(|t| *t += up_t * shift);
-    let mut all: Vec<f64> = (0..2)
-        .flat_map(|side| {
-            contacts[side]
-                .iter()
-                .flat_map(|&(a, b)| (a..b.min(n)).map(move |f| (side, f)))
-                .collect::<Vec<_>>()
-        })
-        .map(|(side, f)| wanted_soles[side][f])
-        .collect();
-    all.sort_by(f64::total_cmp);
-    let floor = all.first().copied().unwrap_or(0.0);
+    let floor = mapping.feet_on_the_floor(&mut take, &contacts, &wanted_soles);
     let mut max_residual = 0.0;
-    if params.foot_lock {
-        let legs = sides.map(|s| {
-            let (hip, knee, ankle) = (
-                trig.get(Landmark::Thigh(s))?,
-                trig.get(Landmark::Knee(s))?,
-                trig.get(Landmark::Ankle(s))?,
-            );
-            (tsk.joints[knee].parent == Some(hip) && tsk.joints[ankle].parent == Some(knee))
-                .then_some(Leg {
-                    hip,
-                    knee,
-                    ankle,
-                    toe: trig.get(Landmark::Toe(s)),
-                })
+    if params.foot_lock
+        && let Some(legs) = mapping.character_legs()
+    {
+        let blend = ((params.blend_seconds * fps).round() as usize).max(1);
+        let tracks = ankle_tracks.each_ref().map(|track| {
+            track
+                .iter()
+                .map(|p| mapping.to_target(*p) * scale)
+                .collect()
         });
-        if let [Some(l), Some(r)] = legs {
-            let blend = ((params.blend_seconds * fps).round() as usize).max(1);
-            let tracks = ankle_tracks
-                .each_ref()
-                .map(|track| track.iter().map(|p| to_target(*p) * scale).collect());
-            max_residual =
-                pin_contacts(&mut take, [l, r], &contacts, &tracks, &wanted_soles, blend);
-        }
+        max_residual = pin_contacts(&mut take, legs, &contacts, &tracks, &wanted_soles, blend);
     }
     let name = |sk: &Skeleton, j: usize| sk.joints[j].name.clone();
     Ok(Retargeted {
@@ -279,7 +189,7 @@ pub fn retarget(
             .filter(|&j| !plan.source_used[j])
             .map(|j| name(ssk, j))
             .collect(),
-        unmapped_target: (0..nj)
+        unmapped_target: (0..tsk.num_joints())
             .filter(|&j| matches!(plan.rules[j], plan::Rule::Keep))
             .map(|j| name(tsk, j))
             .collect(),
@@ -295,6 +205,186 @@ pub fn retarget(
         floor,
         max_residual,
     })
+}
+
+/// Centimetres per unit of `sk` (an error naming `which` where its units are unknown).
+fn cm_per_unit(sk: &Skeleton, which: &'static str) -> Result<f64, RetargetError> {
+    sk.units
+        .cm_per_unit()
+        .filter(|_| sk.units != Units::Unknown)
+        .ok_or(RetargetError::UnknownUnits {
+            which,
+            height: sk.height,
+        })
+}
+
+/// The mean of both legs' thigh → knee → ankle lengths at `positions`.
+fn leg_length(rig: &BodyRig, positions: &[DVec3]) -> f64 {
+    let part = |a: Landmark, b: Landmark| match (rig.get(a), rig.get(b)) {
+        (Some(a), Some(b)) => positions[a].distance(positions[b]),
+        _ => 0.0,
+    };
+    [Side::Left, Side::Right]
+        .iter()
+        .map(|&s| {
+            part(Landmark::Thigh(s), Landmark::Knee(s))
+                + part(Landmark::Knee(s), Landmark::Ankle(s))
+        })
+        .sum::<f64>()
+        / 2.0
+}
+
+/// How the source maps onto the character: both skeletons and rigs, the plan of joint rules,
+/// the character's rest, the units and the scale between them.
+struct Mapping<'a> {
+    ssk: &'a Skeleton,
+    tsk: &'a Skeleton,
+    srig: &'a BodyRig,
+    trig: &'a BodyRig,
+    plan: &'a Plan,
+    rest: &'a Rest,
+    /// Source units per character unit.
+    units: f64,
+    /// Character leg length over the source's.
+    scale: f64,
+    /// The rotation from the source's up axis to the character's.
+    axes: DQuat,
+}
+
+/// The character's take before its feet are placed, with what the source's feet did.
+struct Traced {
+    take: Take,
+    /// The source's ankles, per side (source units).
+    ankle_tracks: [Vec<DVec3>; 2],
+    /// Where the character's soles should be, per side (the source's, scaled).
+    wanted_soles: [Vec<f64>; 2],
+}
+
+const SIDES: [Side; 2] = [Side::Left, Side::Right];
+
+impl Mapping<'_> {
+    /// A source point in the character's units and axes (not yet scaled).
+    fn to_target(&self, p: DVec3) -> DVec3 {
+        self.axes * (p * self.units)
+    }
+
+    fn ankle(rig: &BodyRig, side: Side) -> usize {
+        rig.get(Landmark::Ankle(side)).expect("legs are required")
+    }
+
+    /// The source, frame by frame: its contacts, soles and the character's pose (the root
+    /// translation holding the scaled source hips until [`Mapping::place_hips`]).
+    fn trace(&self, source: &Take) -> Traced {
+        let (ssk, tsk) = (self.ssk, self.tsk);
+        let (n, nj) = (source.num_frames(), tsk.num_joints());
+        let mut take = Take {
+            skeleton: tsk.clone(),
+            frame_time: source.frame_time,
+            root_translation: vec![DVec3::ZERO; n],
+            rotations: vec![DQuat::IDENTITY; n * nj],
+            varying: Vec::new(),
+        };
+        let source_feet = SIDES.map(|s| foot_joints(ssk, Self::ankle(self.srig, s)));
+        let mut source_pose = Pose::new(ssk);
+        let mut ankle_tracks = [Vec::with_capacity(n), Vec::with_capacity(n)];
+        let mut wanted_soles = [Vec::with_capacity(n), Vec::with_capacity(n)];
+        let mut world = vec![DQuat::IDENTITY; nj];
+        let mut points = vec![DVec3::ZERO; ssk.num_joints()];
+        let hips = self.srig.get(Landmark::Hips).unwrap_or(0);
+        for f in 0..n {
+            source_pose.compute(source, f);
+            for side in 0..2 {
+                let ankle = Self::ankle(self.srig, SIDES[side]);
+                ankle_tracks[side].push(source_pose.positions[ankle]);
+                let sole = foot_lowest(ssk, &source_pose, &source_feet[side]);
+                wanted_soles[side].push(sole * self.units * self.scale);
+            }
+            for (p, s) in points.iter_mut().zip(&source_pose.positions) {
+                *p = self.to_target(*s);
+            }
+            let local = &mut take.rotations[f * nj..(f + 1) * nj];
+            self.plan.solve(tsk, self.rest, &points, local, &mut world);
+            take.root_translation[f] = points[hips] * self.scale;
+        }
+        Traced {
+            take,
+            ankle_tracks,
+            wanted_soles,
+        }
+    }
+
+    /// The root: the character's hips where the source's are, scaled.
+    fn place_hips(&self, take: &mut Take) {
+        let hips = self.trig.get(Landmark::Hips).unwrap_or(0);
+        let mut pose = Pose::new(self.tsk);
+        for f in 0..take.num_frames() {
+            let wanted = take.root_translation[f];
+            take.root_translation[f] = DVec3::ZERO;
+            pose.compute(take, f);
+            take.root_translation[f] = wanted - pose.positions[hips];
+        }
+    }
+
+    /// The feet on the floor: the character's soles where the source's are (scaled), by a
+    /// vertical shift of the whole take (the median over contact frames); the pins then hold
+    /// each contact. Returns the floor (the lowest wanted sole in contact).
+    fn feet_on_the_floor(
+        &self,
+        take: &mut Take,
+        contacts: &[Vec<Interval>; 2],
+        wanted_soles: &[Vec<f64>; 2],
+    ) -> f64 {
+        let tsk = self.tsk;
+        let n = take.num_frames();
+        let target_feet = SIDES.map(|s| foot_joints(tsk, Self::ankle(self.trig, s)));
+        let mut pose = Pose::new(tsk);
+        let mut gaps = Vec::new();
+        for f in 0..n {
+            pose.compute(take, f);
+            for ((runs, wanted), feet) in contacts.iter().zip(wanted_soles).zip(&target_feet) {
+                if runs.iter().any(|&(a, b)| f >= a && f < b) {
+                    gaps.push(wanted[f] - foot_lowest(tsk, &pose, feet));
+                }
+            }
+        }
+        let shift = median(&mut gaps);
+        let up = tsk.up.vector();
+        take.root_translation
+            .iter_mut()
+            .for_each(|t| *t += up * shift);
+        (0..2)
+            .flat_map(|side| {
+                contacts[side]
+                    .iter()
+                    .flat_map(move |&(a, b)| (a..b.min(n)).map(move |f| wanted_soles[side][f]))
+            })
+            .min_by(f64::total_cmp)
+            .unwrap_or(0.0)
+    }
+
+    /// The character's legs where each is a hip → knee → ankle chain (the pins' IK needs
+    /// one on both sides).
+    fn character_legs(&self) -> Option<[Leg; 2]> {
+        let (tsk, trig) = (self.tsk, self.trig);
+        let legs = SIDES.map(|s| {
+            let (hip, knee, ankle) = (
+                trig.get(Landmark::Thigh(s))?,
+                trig.get(Landmark::Knee(s))?,
+                trig.get(Landmark::Ankle(s))?,
+            );
+            (tsk.joints[knee].parent == Some(hip) && tsk.joints[ankle].parent == Some(knee))
+                .then_some(Leg {
+                    hip,
+                    knee,
+                    ankle,
+                    toe: trig.get(Landmark::Toe(s)),
+                })
+        });
+        match legs {
+            [Some(l), Some(r)] => Some([l, r]),
+            _ => None,
+        }
+    }
 }
 
 fn median(values: &mut [f64]) -> f64 {

@@ -211,178 +211,244 @@ fn evaluate(
     if !finite || !positive {
         return Err(BoundError::BadParameter);
     }
-    let (n, dd, q, m) = (obs.num_points(), obs.dims(), p.dims, p.num_inducing());
-    let (nf, df) = (n as f64, dd as f64);
-    // GPy floors the noise variance at 1e-8.
-    let beta = 1.0 / p.noise_variance.max(1e-8);
-    let psi0 = nf * (p.rbf_variance + p.white_variance);
-    let psi1 = psi1(p);
-    let (psi2, psi2_per_point) = psi2(p);
-    let rbf = rbf_kmm(p);
-    let mut kmm = rbf.clone();
-    for i in 0..m {
-        kmm[(i, i)] += p.white_variance + KMM_JITTER;
-    }
-    jittered(&mut kmm).ok_or(BoundError::KmmNotPositiveDefinite)?;
-    // As GPy's VarDTC: Kmm = Lm Lmᵀ, B = I + β Lm⁻¹ Ψ2 Lm⁻ᵀ = LB LBᵀ, so that
-    // Σ = Kmm + βΨ2 = Lm B Lmᵀ, log|Σ| − log|Kmm| = log|B| and Σ⁻¹ = Lm⁻ᵀ B⁻¹ Lm⁻¹ stay
-    // accurate when β is large.
-    let lm = kmm
-        .llt(Side::Lower)
-        .map_err(|_| BoundError::KmmNotPositiveDefinite)?;
-    let lm_l = lm.L().to_owned();
-    // Everything below is computed in the whitened coordinates of Lm, as GPy's VarDTC does:
-    // with W = Lm⁻¹, A = β W Ψ2 Wᵀ and B = I + A, the terms that cancel when β is large
-    // (β K⁻¹ against β Σ⁻¹ against β³ Σ⁻¹ H Σ⁻¹) are subtracted while they are O(1), before
-    // the back-substitution, instead of after it.
-    let w = lower_inverse(&lm_l);
-    let mut a_mat = mul(
-        mul(w.as_ref(), psi2.as_ref(), beta).as_ref(),
-        w.transpose(),
-        1.0,
-    );
-    symmetrize(&mut a_mat);
-    let tr_a: f64 = (0..m).map(|i| a_mat[(i, i)]).sum();
-    let mut bmat = a_mat.clone();
-    for i in 0..m {
-        bmat[(i, i)] += 1.0;
-    }
-    jittered(&mut bmat).ok_or(BoundError::SigmaNotPositiveDefinite)?;
-    let lb = bmat
-        .llt(Side::Lower)
-        .map_err(|_| BoundError::SigmaNotPositiveDefinite)?;
-    let lb_l = lb.L().to_owned();
-    let logdet_b = 2.0 * (0..m).map(|i| lb_l[(i, i)].ln()).sum::<f64>();
-    // GPy's back-substitutions: G = LB⁻¹ Lm⁻¹ Ψ1ᵀ (β F), the data fit is ‖G‖², and
-    // Σ⁻¹ Ψ1ᵀ β F = Lm⁻ᵀ LB⁻ᵀ G, all by triangular solves (the error grows with √cond(B)).
-    let mut lbi_lmi_psi1 = psi1.transpose().to_owned(); // M × N
-    solve_lower(&lm_l, &mut lbi_lmi_psi1);
-    solve_lower(&lb_l, &mut lbi_lmi_psi1);
-    let vf = obs.gram_factor();
-    let g_mat = mul(lbi_lmi_psi1.as_ref(), vf.as_ref(), beta); // M × r
-    let fit = mul(g_mat.as_ref(), g_mat.transpose(), 1.0); // M × M
-    let data_fit: f64 = (0..m).map(|i| fit[(i, i)]).sum();
-    let kl: f64 = p
-        .mean
-        .iter()
-        .zip(&p.variance)
-        .map(|(mu, s)| 0.5 * (mu * mu + s - s.ln() - 1.0))
-        .sum();
-    let f = -0.5 * nf * df * (2.0 * std::f64::consts::PI).ln() + 0.5 * nf * df * beta.ln()
-        - 0.5 * df * logdet_b
-        - 0.5 * beta * obs.trace_yty
-        + 0.5 * data_fit
-        - 0.5 * df * (beta * psi0 - tr_a)
-        - kl;
+    let factors = Factors::new(obs, p)?;
+    let f = factors.bound(obs, p);
     if !f.is_finite() {
         return Err(BoundError::BadParameter);
     }
-    let posterior = want_posterior.then(|| {
-        let mut v = mul(lbi_lmi_psi1.as_ref(), obs.y.as_ref(), beta);
-        solve_lower_transposed(&lb_l, &mut v);
-        solve_lower_transposed(&lm_l, &mut v);
+    let posterior = want_posterior.then(|| factors.posterior(obs));
+    if let Some(grad) = gradient {
+        factors.gradient(obs, p, grad);
+    }
+    Ok((f, posterior))
+}
+
+/// The bound's shared quantities: the Ψ statistics, the Cholesky factors and the whitened
+/// matrices from which the bound, the posterior and the gradient are read.
+struct Factors {
+    beta: f64,
+    psi0: f64,
+    psi1: Mat<f64>,
+    /// Per-point Ψ2 terms, reweighted in place by the gradient.
+    psi2_per_point: Mat<f64>,
+    /// The RBF part of Kmm (without white noise and jitter).
+    rbf: Mat<f64>,
+    lm_l: Mat<f64>,
+    lb_l: Mat<f64>,
+    /// A = β W Ψ2 Wᵀ (W = Lm⁻¹) and its trace.
+    a_mat: Mat<f64>,
+    tr_a: f64,
+    /// LB⁻¹ Lm⁻¹ Ψ1ᵀ (M × N).
+    lbi_lmi_psi1: Mat<f64>,
+    /// G = β LB⁻¹ Lm⁻¹ Ψ1ᵀ F (F the observations' factor, Y Yᵀ = F Fᵀ), G Gᵀ and the data
+    /// fit ‖G‖².
+    g_mat: Mat<f64>,
+    fit: Mat<f64>,
+    data_fit: f64,
+    logdet_b: f64,
+}
+
+impl Factors {
+    fn new(obs: &Observations, p: &GplvmParameters) -> Result<Factors, BoundError> {
+        let (n, m) = (obs.num_points(), p.num_inducing());
+        // GPy floors the noise variance at 1e-8.
+        let beta = 1.0 / p.noise_variance.max(1e-8);
+        let psi0 = n as f64 * (p.rbf_variance + p.white_variance);
+        let psi1 = psi1(p);
+        let (psi2, psi2_per_point) = psi2(p);
+        let rbf = rbf_kmm(p);
+        let mut kmm = rbf.clone();
+        for i in 0..m {
+            kmm[(i, i)] += p.white_variance + KMM_JITTER;
+        }
+        jittered(&mut kmm).ok_or(BoundError::KmmNotPositiveDefinite)?;
+        // As GPy's VarDTC: Kmm = Lm Lmᵀ, B = I + β Lm⁻¹ Ψ2 Lm⁻ᵀ = LB LBᵀ, so that
+        // Σ = Kmm + βΨ2 = Lm B Lmᵀ, log|Σ| − log|Kmm| = log|B| and Σ⁻¹ = Lm⁻ᵀ B⁻¹ Lm⁻¹ stay
+        // accurate when β is large.
+        let lm = kmm
+            .llt(Side::Lower)
+            .map_err(|_| BoundError::KmmNotPositiveDefinite)?;
+        let lm_l = lm.L().to_owned();
+        // Everything below is computed in the whitened coordinates of Lm, as GPy's VarDTC
+        // does: with W = Lm⁻¹, A = β W Ψ2 Wᵀ and B = I + A, the terms that cancel when β is
+        // large (β K⁻¹ against β Σ⁻¹ against β³ Σ⁻¹ H Σ⁻¹) are subtracted while they are
+        // O(1), before the back-substitution, instead of after it.
+        let w = lower_inverse(&lm_l);
+        let mut a_mat = mul(
+            mul(w.as_ref(), psi2.as_ref(), beta).as_ref(),
+            w.transpose(),
+            1.0,
+        );
+        symmetrize(&mut a_mat);
+        let tr_a: f64 = (0..m).map(|i| a_mat[(i, i)]).sum();
+        let mut bmat = a_mat.clone();
+        for i in 0..m {
+            bmat[(i, i)] += 1.0;
+        }
+        jittered(&mut bmat).ok_or(BoundError::SigmaNotPositiveDefinite)?;
+        let lb = bmat
+            .llt(Side::Lower)
+            .map_err(|_| BoundError::SigmaNotPositiveDefinite)?;
+        let lb_l = lb.L().to_owned();
+        let logdet_b = 2.0 * (0..m).map(|i| lb_l[(i, i)].ln()).sum::<f64>();
+        // GPy's back-substitutions: G = LB⁻¹ Lm⁻¹ Ψ1ᵀ (β F), the data fit is ‖G‖², and
+        // Σ⁻¹ Ψ1ᵀ β F = Lm⁻ᵀ LB⁻ᵀ G, all by triangular solves (the error grows with √cond(B)).
+        let mut lbi_lmi_psi1 = psi1.transpose().to_owned(); // M × N
+        solve_lower(&lm_l, &mut lbi_lmi_psi1);
+        solve_lower(&lb_l, &mut lbi_lmi_psi1);
+        let vf = obs.gram_factor();
+        let g_mat = mul(lbi_lmi_psi1.as_ref(), vf.as_ref(), beta); // M × r
+        let fit = mul(g_mat.as_ref(), g_mat.transpose(), 1.0); // M × M
+        let data_fit: f64 = (0..m).map(|i| fit[(i, i)]).sum();
+        Ok(Factors {
+            beta,
+            psi0,
+            psi1,
+            psi2_per_point,
+            rbf,
+            lm_l,
+            lb_l,
+            a_mat,
+            tr_a,
+            lbi_lmi_psi1,
+            g_mat,
+            fit,
+            data_fit,
+            logdet_b,
+        })
+    }
+
+    /// The bound F (GPy's VarDTC log marginal likelihood minus the KL of q(X)).
+    fn bound(&self, obs: &Observations, p: &GplvmParameters) -> f64 {
+        let (nf, df) = (obs.num_points() as f64, obs.dims() as f64);
+        let beta = self.beta;
+        let kl: f64 = p
+            .mean
+            .iter()
+            .zip(&p.variance)
+            .map(|(mu, s)| 0.5 * (mu * mu + s - s.ln() - 1.0))
+            .sum();
+        -0.5 * nf * df * (2.0 * std::f64::consts::PI).ln() + 0.5 * nf * df * beta.ln()
+            - 0.5 * df * self.logdet_b
+            - 0.5 * beta * obs.trace_yty
+            + 0.5 * self.data_fit
+            - 0.5 * df * (beta * self.psi0 - self.tr_a)
+            - kl
+    }
+
+    /// The posterior over the inducing outputs, as GPy's Woodbury vector and inverse.
+    fn posterior(&self, obs: &Observations) -> Posterior {
+        let m = self.lm_l.nrows();
+        let mut v = mul(self.lbi_lmi_psi1.as_ref(), obs.y.as_ref(), self.beta);
+        solve_lower_transposed(&self.lb_l, &mut v);
+        solve_lower_transposed(&self.lm_l, &mut v);
         // Kmm⁻¹ − Σ⁻¹ = Lm⁻ᵀ (I − B⁻¹) Lm⁻¹.
-        let lb_inv = lower_inverse(&lb_l);
+        let lb_inv = lower_inverse(&self.lb_l);
         let mut i_minus_bi = lb_inv.transpose() * &lb_inv * faer::Scale(-1.0);
         for i in 0..m {
             i_minus_bi[(i, i)] += 1.0;
         }
         Posterior {
             woodbury_vector: v,
-            woodbury_inv: backsub_both_sides(&lm_l, &i_minus_bi),
+            woodbury_inv: backsub_both_sides(&self.lm_l, &i_minus_bi),
         }
-    });
-    let Some(grad) = gradient else {
-        return Ok((f, posterior));
-    };
-    // ∂F with respect to the statistics (GPy's `_compute_dL_dpsi`, `dL_dKmm`, `dL_dR`), with
-    // P = LB⁻ᵀ (D I + G Gᵀ) LB⁻¹ = D B⁻¹ + β² B⁻¹ W H Wᵀ B⁻¹ (whitened, H = Ψ1ᵀ Y Yᵀ Ψ1):
-    //   ∂F/∂Ψ1 = β² Y Yᵀ Ψ1 Σ⁻¹,  ∂F/∂Ψ2 = ½β Wᵀ (D I − P) W,
-    //   ∂F/∂Kmm = Wᵀ (D I − ½P − ½D B) W,
-    //   ∂F/∂σ² = −½NDβ + ½β² tr(YᵀY) + ½D(β² ψ0 − β tr A) + β(½ Σ A∘P − data fit).
-    let mut dbp = fit.clone();
-    for i in 0..m {
-        dbp[(i, i)] += df;
     }
-    let dbp = backsub_both_sides(&lb_l, &dbp);
-    let mut cpsi1vf = g_mat.clone();
-    solve_lower_transposed(&lb_l, &mut cpsi1vf);
-    solve_lower_transposed(&lm_l, &mut cpsi1vf);
-    let g_psi1 = mul(vf.as_ref(), cpsi1vf.transpose(), beta); // N × M
-    let inner_psi2 = Mat::from_fn(m, m, |i, j| {
-        let eye = if i == j { df } else { 0.0 };
-        0.5 * beta * (eye - dbp[(i, j)])
-    });
-    let g_psi2 = backsub_both_sides(&lm_l, &inner_psi2);
-    let inner_kmm = Mat::from_fn(m, m, |i, j| {
-        let b = if i == j {
-            1.0 + a_mat[(i, i)]
-        } else {
-            a_mat[(i, j)]
-        };
-        let eye = if i == j { df } else { 0.0 };
-        eye - 0.5 * dbp[(i, j)] - 0.5 * df * b
-    });
-    let g_kmm = backsub_both_sides(&lm_l, &inner_kmm);
-    let a_dot_p: f64 = (0..m)
-        .map(|i| (0..m).map(|j| a_mat[(i, j)] * dbp[(i, j)]).sum::<f64>())
-        .sum();
-    let g_noise = -0.5 * nf * df * beta
-        + 0.5 * beta * beta * obs.trace_yty
-        + 0.5 * df * (beta * beta * psi0 - beta * tr_a)
-        + beta * (0.5 * a_dot_p - data_fit);
-    let g_psi0 = -0.5 * beta * df;
 
-    grad.iter_mut().for_each(|g| *g = 0.0);
-    let (o_var, o_z) = (n * q, 2 * n * q);
-    let o_rbf = o_z + m * q;
-    let o_len = o_rbf + 1;
-    let o_white = o_len + q;
-    let o_noise = o_white + 1;
-    let l2: Vec<f64> = p.lengthscale.iter().map(|l| l * l).collect();
-    let mut g_l2 = vec![0.0; q];
-    let mut g_rbf = g_psi0 * nf;
-    // KL.
-    for i in 0..n * q {
-        grad[i] -= p.mean[i];
-        grad[o_var + i] -= 0.5 * (1.0 - 1.0 / p.variance[i]);
-    }
-    g_rbf += psi_gradient(
-        p,
-        PsiGradient {
-            psi1: &psi1,
-            g_psi1: &g_psi1,
-            psi2_per_point,
-            g_psi2: &g_psi2,
-        },
-        grad,
-        &mut g_l2,
-    );
-    // Kmm.
-    let mut g_white = g_psi0 * nf;
-    for a in 0..m {
-        g_white += g_kmm[(a, a)];
-        for b in 0..m {
-            let w = g_kmm[(a, b)] * rbf[(a, b)];
-            g_rbf += w / p.rbf_variance;
-            for k in 0..q {
-                let d = p.inducing[a * q + k] - p.inducing[b * q + k];
-                // ∂K_ab/∂z_a = −K d/ℓ², ∂K_ab/∂z_b = +K d/ℓ².
-                grad[o_z + a * q + k] -= w * d / l2[k];
-                grad[o_z + b * q + k] += w * d / l2[k];
-                g_l2[k] += w * 0.5 * d * d / (l2[k] * l2[k]);
+    /// ∂F with respect to every parameter, in [`GplvmParameters::to_vector`]'s order, into
+    /// `grad`.
+    fn gradient(self, obs: &Observations, p: &GplvmParameters, grad: &mut [f64]) {
+        let (n, q, m) = (obs.num_points(), p.dims, p.num_inducing());
+        let (nf, df) = (n as f64, obs.dims() as f64);
+        let (beta, a_mat) = (self.beta, &self.a_mat);
+        // ∂F with respect to the statistics (GPy's `_compute_dL_dpsi`, `dL_dKmm`, `dL_dR`),
+        // with P = LB⁻ᵀ (D I + G Gᵀ) LB⁻¹ = D B⁻¹ + β² B⁻¹ W H Wᵀ B⁻¹ (whitened,
+        // H = Ψ1ᵀ Y Yᵀ Ψ1):
+        //   ∂F/∂Ψ1 = β² Y Yᵀ Ψ1 Σ⁻¹,  ∂F/∂Ψ2 = ½β Wᵀ (D I − P) W,
+        //   ∂F/∂Kmm = Wᵀ (D I − ½P − ½D B) W,
+        //   ∂F/∂σ² = −½NDβ + ½β² tr(YᵀY) + ½D(β² ψ0 − β tr A) + β(½ Σ A∘P − data fit).
+        let mut dbp = self.fit.clone();
+        for i in 0..m {
+            dbp[(i, i)] += df;
+        }
+        let dbp = backsub_both_sides(&self.lb_l, &dbp);
+        let mut cpsi1vf = self.g_mat.clone();
+        solve_lower_transposed(&self.lb_l, &mut cpsi1vf);
+        solve_lower_transposed(&self.lm_l, &mut cpsi1vf);
+        let g_psi1 = mul(obs.gram_factor().as_ref(), cpsi1vf.transpose(), beta); // N × M
+        let inner_psi2 = Mat::from_fn(m, m, |i, j| {
+            let eye = if i == j { df } else { 0.0 };
+            0.5 * beta * (eye - dbp[(i, j)])
+        });
+        let g_psi2 = backsub_both_sides(&self.lm_l, &inner_psi2);
+        let inner_kmm = Mat::from_fn(m, m, |i, j| {
+            let b = if i == j {
+                1.0 + a_mat[(i, i)]
+            } else {
+                a_mat[(i, j)]
+            };
+            let eye = if i == j { df } else { 0.0 };
+            eye - 0.5 * dbp[(i, j)] - 0.5 * df * b
+        });
+        let g_kmm = backsub_both_sides(&self.lm_l, &inner_kmm);
+        let a_dot_p: f64 = (0..m)
+            .map(|i| (0..m).map(|j| a_mat[(i, j)] * dbp[(i, j)]).sum::<f64>())
+            .sum();
+        let g_noise = -0.5 * nf * df * beta
+            + 0.5 * beta * beta * obs.trace_yty
+            + 0.5 * df * (beta * beta * self.psi0 - beta * self.tr_a)
+            + beta * (0.5 * a_dot_p - self.data_fit);
+        let g_psi0 = -0.5 * beta * df;
+
+        grad.iter_mut().for_each(|g| *g = 0.0);
+        let (o_var, o_z) = (n * q, 2 * n * q);
+        let o_rbf = o_z + m * q;
+        let o_len = o_rbf + 1;
+        let o_white = o_len + q;
+        let o_noise = o_white + 1;
+        let l2: Vec<f64> = p.lengthscale.iter().map(|l| l * l).collect();
+        let mut g_l2 = vec![0.0; q];
+        let mut g_rbf = g_psi0 * nf;
+        // KL.
+        for i in 0..n * q {
+            grad[i] -= p.mean[i];
+            grad[o_var + i] -= 0.5 * (1.0 - 1.0 / p.variance[i]);
+        }
+        g_rbf += psi_gradient(
+            p,
+            PsiGradient {
+                psi1: &self.psi1,
+                g_psi1: &g_psi1,
+                psi2_per_point: self.psi2_per_point,
+                g_psi2: &g_psi2,
+            },
+            grad,
+            &mut g_l2,
+        );
+        // Kmm.
+        let mut g_white = g_psi0 * nf;
+        for a in 0..m {
+            g_white += g_kmm[(a, a)];
+            for b in 0..m {
+                let w = g_kmm[(a, b)] * self.rbf[(a, b)];
+                g_rbf += w / p.rbf_variance;
+                for k in 0..q {
+                    let d = p.inducing[a * q + k] - p.inducing[b * q + k];
+                    // ∂K_ab/∂z_a = −K d/ℓ², ∂K_ab/∂z_b = +K d/ℓ².
+                    grad[o_z + a * q + k] -= w * d / l2[k];
+                    grad[o_z + b * q + k] += w * d / l2[k];
+                    g_l2[k] += w * 0.5 * d * d / (l2[k] * l2[k]);
+                }
             }
         }
+        grad[o_rbf] = g_rbf;
+        for k in 0..q {
+            grad[o_len + k] = g_l2[k] * 2.0 * p.lengthscale[k];
+        }
+        grad[o_white] = g_white;
+        grad[o_noise] = if p.noise_variance > 1e-8 {
+            g_noise
+        } else {
+            0.0
+        };
     }
-    grad[o_rbf] = g_rbf;
-    for k in 0..q {
-        grad[o_len + k] = g_l2[k] * 2.0 * p.lengthscale[k];
-    }
-    grad[o_white] = g_white;
-    grad[o_noise] = if p.noise_variance > 1e-8 {
-        g_noise
-    } else {
-        0.0
-    };
-    Ok((f, posterior))
 }
