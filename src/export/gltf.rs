@@ -79,7 +79,6 @@ impl Builder {
     }
 
     /// Appends `bytes` as a buffer view (4-byte aligned) and returns one accessor on it.
-    #[allow(clippy::too_many_arguments)]
     fn accessor(
         &mut self,
         bytes: &[u8],

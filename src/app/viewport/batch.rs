@@ -249,7 +249,8 @@ pub fn build(
             });
         }
         if options.wireframe {
-            wire_skeleton(out, sk, &pose, actor, errors, scene.max_error, a, up);
+            let errors = errors.map(|e| (e, scene.max_error));
+            wire_skeleton(out, sk, &pose, actor, errors, a, up);
         } else if skin.is_none() || options.body == BodyShown::Both {
             shaded_skeleton(out, sk, scene, &pose, actor, errors, contacts);
         }
@@ -358,14 +359,14 @@ fn shaded_skeleton(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The skeleton as lines, coloured by `errors` (each joint's error and the largest) where
+/// given.
 fn wire_skeleton(
     out: &mut FrameBatch,
     sk: &Skeleton,
     pose: &[DVec3],
     actor: &Actor,
-    errors: Option<&[f64]>,
-    max_error: f64,
+    errors: Option<(&[f64], f64)>,
     a: DVec3,
     up: DVec3,
 ) {
@@ -373,7 +374,7 @@ fn wire_skeleton(
     for (j, joint) in sk.joints.iter().enumerate() {
         let Some(p) = joint.parent else { continue };
         let color = match errors {
-            Some(e) => rgba(rgb(error_color(e[j], max_error)), 1.0),
+            Some((e, max_error)) => rgba(rgb(error_color(e[j], max_error)), 1.0),
             None => rgba(hue, 1.0),
         };
         out.line(pose[p], pose[j], color);
@@ -381,7 +382,7 @@ fn wire_skeleton(
     let r = 0.012 * sk.height.max(1e-9);
     for (j, p) in pose.iter().enumerate() {
         let color = match errors {
-            Some(e) => rgba(rgb(error_color(e[j], max_error)), 1.0),
+            Some((e, max_error)) => rgba(rgb(error_color(e[j], max_error)), 1.0),
             None => [1.0, 1.0, 1.0, 0.9],
         };
         out.line(*p - a * r, *p + a * r, color);

@@ -399,7 +399,7 @@ impl Viewport {
         } else {
             paint_batch(&painter, rect, view_proj, &self.batch);
         }
-        self.overlay(&painter, rect, scene, sk, grid, fraction, options.in_place);
+        self.overlay(&painter, rect, scene, grid, fraction, options.in_place);
         ViewportResponse {
             marker: moved,
             path_changed,

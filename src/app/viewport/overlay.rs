@@ -38,17 +38,20 @@ impl Viewport {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// The labels over the actors, the grid's spacing and the legend (nothing without a
+    /// skeleton).
     pub(super) fn overlay(
         &self,
         painter: &egui::Painter,
         rect: Rect,
         scene: &Stage,
-        sk: &crate::motion::Skeleton,
         grid: f64,
         fraction: f64,
         in_place: bool,
     ) {
+        let Some(sk) = &scene.skeleton else {
+            return;
+        };
         self.floating_labels(painter, scene, sk, fraction, in_place);
         let font = egui::FontId::proportional(12.0);
         let units = sk.units.cm_per_unit();

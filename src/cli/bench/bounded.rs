@@ -34,6 +34,57 @@ pub struct BoundedRows {
     pub kmeans_starts: Vec<usize>,
 }
 
+/// The SFPCA rows: (label, clips the weights are fitted on, parameters). With
+/// `--weight-clips`, each count at each `--factr`; else the fixed comparison (only the bounded
+/// default with `--mixture-only`).
+fn sfpca_rows(rows: &BoundedRows) -> Vec<(String, usize, SfpcaParams)> {
+    let defaults = SfpcaParams::default();
+    let with_factr = |factr: f64| SfpcaParams {
+        factr,
+        ..defaults.clone()
+    };
+    let both = defaults.clone().with_start(crate::reduce::SfpcaStart::Both);
+    if !rows.weight_clips.is_empty() {
+        let factrs = if rows.factr.is_empty() {
+            vec![defaults.factr]
+        } else {
+            rows.factr.clone()
+        };
+        rows.weight_clips
+            .iter()
+            .flat_map(|&clips| {
+                factrs.iter().map(move |&factr| {
+                    let label = if factr == defaults.factr {
+                        "default".to_string()
+                    } else {
+                        format!("factr {factr:e}")
+                    };
+                    (label, clips, with_factr(factr))
+                })
+            })
+            .collect()
+    } else {
+        let fixed: Vec<(&str, usize, SfpcaParams)> = if rows.mixture_only {
+            vec![("bounded", WEIGHT_FIT_CLIPS, defaults.clone())]
+        } else {
+            vec![
+                ("all", usize::MAX, defaults.clone()),
+                ("bounded", WEIGHT_FIT_CLIPS, defaults.clone()),
+                ("half", WEIGHT_FIT_CLIPS / 2, defaults.clone()),
+                ("bounded, both starts", WEIGHT_FIT_CLIPS, both.clone()),
+                ("half, both starts", WEIGHT_FIT_CLIPS / 2, both.clone()),
+                ("bounded, factr 1e9", WEIGHT_FIT_CLIPS, with_factr(1e9)),
+                ("bounded, factr 1e10", WEIGHT_FIT_CLIPS, with_factr(1e10)),
+                ("bounded, factr 1e11", WEIGHT_FIT_CLIPS, with_factr(1e11)),
+            ]
+        };
+        fixed
+            .into_iter()
+            .map(|(label, clips, params)| (label.to_string(), clips, params))
+            .collect()
+    }
+}
+
 pub fn bench_bounded_fits(
     db: &Path,
     primitive: &str,
@@ -77,51 +128,7 @@ pub fn bench_bounded_fits(
     );
     let mut bounded = None;
     let defaults = SfpcaParams::default();
-    let with_factr = |factr: f64| SfpcaParams {
-        factr,
-        ..defaults.clone()
-    };
-    let both = defaults.clone().with_start(crate::reduce::SfpcaStart::Both);
-    let limits: Vec<(String, usize, SfpcaParams)> = if !rows.weight_clips.is_empty() {
-        let factrs = if rows.factr.is_empty() {
-            vec![defaults.factr]
-        } else {
-            rows.factr.clone()
-        };
-        rows.weight_clips
-            .iter()
-            .flat_map(|&clips| {
-                factrs.iter().map(move |&factr| {
-                    let label = if factr == defaults.factr {
-                        "default".to_string()
-                    } else {
-                        format!("factr {factr:e}")
-                    };
-                    (label, clips, with_factr(factr))
-                })
-            })
-            .collect()
-    } else {
-        let fixed: Vec<(&str, usize, SfpcaParams)> = if rows.mixture_only {
-            vec![("bounded", WEIGHT_FIT_CLIPS, defaults.clone())]
-        } else {
-            vec![
-                ("all", usize::MAX, defaults.clone()),
-                ("bounded", WEIGHT_FIT_CLIPS, defaults.clone()),
-                ("half", WEIGHT_FIT_CLIPS / 2, defaults.clone()),
-                ("bounded, both starts", WEIGHT_FIT_CLIPS, both.clone()),
-                ("half, both starts", WEIGHT_FIT_CLIPS / 2, both.clone()),
-                ("bounded, factr 1e9", WEIGHT_FIT_CLIPS, with_factr(1e9)),
-                ("bounded, factr 1e10", WEIGHT_FIT_CLIPS, with_factr(1e10)),
-                ("bounded, factr 1e11", WEIGHT_FIT_CLIPS, with_factr(1e11)),
-            ]
-        };
-        fixed
-            .into_iter()
-            .map(|(label, clips, params)| (label.to_string(), clips, params))
-            .collect()
-    };
-    for (label, limit, params) in limits {
+    for (label, limit, params) in sfpca_rows(rows) {
         let started = Instant::now();
         let reduction = fit_sfpca_on(&train_set, dims, &params, &NoProgress, limit)?;
         let seconds = started.elapsed().as_secs_f64();

@@ -113,6 +113,63 @@ fn warm_run(
     Ok(())
 }
 
+/// The `reach_rightHand` model and its right hand.
+fn reach_and_hand<'a>(refs: &[&'a MotionModel]) -> anyhow::Result<(&'a MotionModel, usize)> {
+    let reach = refs
+        .iter()
+        .find(|m| m.name == "reach_rightHand")
+        .ok_or_else(|| anyhow::Error::msg("no `reach_rightHand` model"))?;
+    let hand = reach
+        .skeleton
+        .joint_index("Hand_R")
+        .or_else(|| reach.skeleton.joint_index("RightHand"))
+        .ok_or_else(|| anyhow::Error::msg("no right-hand joint"))?;
+    Ok((reach, hand))
+}
+
+/// The apex of the first captured reach (its hand farthest from where it starts), in the
+/// reach's own frame.
+fn reach_apex(reach: &MotionModel, hand: usize) -> DVec3 {
+    let x = &reach.training_latent[..reach.latent_dims()];
+    let clip = reach.decode(x);
+    let d = features::dims(&reach.skeleton);
+    let mut positions = vec![DVec3::ZERO; reach.skeleton.num_joints()];
+    let mut start = None;
+    let mut best = (f64::NEG_INFINITY, DVec3::ZERO);
+    for row in clip.features.chunks_exact(d) {
+        features::frame_positions(&reach.skeleton, row, &mut positions);
+        let s = *start.get_or_insert(positions[hand]);
+        if positions[hand].distance(s) > best.0 {
+            best = (positions[hand].distance(s), positions[hand]);
+        }
+    }
+    best.1
+}
+
+/// `apex` (in the reach's frame) moved 6 cm up and 8 cm forward, placed where the shot is on
+/// `frame` (its root on the ground, its heading).
+fn at_walk_end(shot: &crate::stats::Shot, frame: usize, apex: DVec3, cm: f64) -> DVec3 {
+    let sk = &shot.take.skeleton;
+    let mut pose = crate::motion::Pose::new(sk);
+    pose.compute(&shot.take, frame);
+    let up = sk.up.vector();
+    let forward = crate::motion::heading(
+        sk,
+        &pose.positions,
+        shot.take.rotations[frame * sk.num_joints()],
+    );
+    let canonical = crate::motion::canonical_forward(sk.up);
+    let rotation = glam::DQuat::from_axis_angle(
+        up,
+        canonical
+            .cross(forward)
+            .dot(up)
+            .atan2(canonical.dot(forward)),
+    );
+    let offset = sk.up.on_ground(shot.take.root_translation[frame]);
+    rotation * (apex + (up * 6.0 + canonical * 8.0) / cm) + offset
+}
+
 pub fn bench_scene(source: Option<&Path>, repeat: usize) -> CliResult {
     let models = models(source)?;
     let refs: Vec<&MotionModel> = models.iter().collect();
@@ -126,15 +183,7 @@ pub fn bench_scene(source: Option<&Path>, repeat: usize) -> CliResult {
     let at = |x: f64, z: f64| ground_point(sk.up, x / cm, z / cm);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     let params = SceneParams::default();
-    let reach = refs
-        .iter()
-        .find(|m| m.name == "reach_rightHand")
-        .ok_or_else(|| anyhow::Error::msg("no `reach_rightHand` model"))?;
-    let hand = reach
-        .skeleton
-        .joint_index("Hand_R")
-        .or_else(|| reach.skeleton.joint_index("RightHand"))
-        .ok_or_else(|| anyhow::Error::msg("no right-hand joint"))?;
+    let (reach, hand) = reach_and_hand(&refs)?;
     let hand_name = reach.skeleton.joints[hand].name.clone();
     // The scene: about 6 m with two 90° turns, then a reach 10 cm from the mean reach's apex
     // where the walk ends, then 1 s standing.
@@ -160,44 +209,11 @@ pub fn bench_scene(source: Option<&Path>, repeat: usize) -> CliResult {
             },
         ],
     };
-    // The apex of the first captured reach (its hand farthest from where it starts), in the
-    // reach's own frame, placed where the walk ends.
-    let apex = {
-        let x = &reach.training_latent[..reach.latent_dims()];
-        let clip = reach.decode(x);
-        let d = features::dims(&reach.skeleton);
-        let mut positions = vec![DVec3::ZERO; reach.skeleton.num_joints()];
-        let mut start = None;
-        let mut best = (f64::NEG_INFINITY, DVec3::ZERO);
-        for row in clip.features.chunks_exact(d) {
-            features::frame_positions(&reach.skeleton, row, &mut positions);
-            let s = *start.get_or_insert(positions[hand]);
-            if positions[hand].distance(s) > best.0 {
-                best = (positions[hand].distance(s), positions[hand]);
-            }
-        }
-        best.1
-    };
+    // The apex of the first captured reach, placed where the walk ends.
+    let apex = reach_apex(reach, hand);
     let probe = pool.install(|| context.solve(&scene, &params, None, &NoProgress))?;
-    let reach_start = probe.actions[1].start_frame;
-    let mut pose = crate::motion::Pose::new(sk);
-    pose.compute(&probe.take, reach_start);
+    let target = at_walk_end(&probe, probe.actions[1].start_frame, apex, cm);
     let up = sk.up.vector();
-    let forward = crate::motion::heading(
-        sk,
-        &pose.positions,
-        probe.take.rotations[reach_start * sk.num_joints()],
-    );
-    let canonical = crate::motion::canonical_forward(sk.up);
-    let rotation = glam::DQuat::from_axis_angle(
-        up,
-        canonical
-            .cross(forward)
-            .dot(up)
-            .atan2(canonical.dot(forward)),
-    );
-    let offset = sk.up.on_ground(probe.take.root_translation[reach_start]);
-    let target = rotation * (apex + (up * 6.0 + canonical * 8.0) / cm) + offset;
     if let Action::Reach { target: t, .. } = &mut scene.actions[1] {
         *t = target;
     }

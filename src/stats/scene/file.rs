@@ -14,6 +14,7 @@
 //!
 //! Errors name the file, the line and the key.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
@@ -85,14 +86,6 @@ impl Scene {
             path: path.to_path_buf(),
             message: e.to_string().trim_end().to_string(),
         })?;
-        let line_of = |offset: usize| text[..offset.min(text.len())].matches('\n').count() + 1;
-        let invalid =
-            |span: std::ops::Range<usize>, key: &str, message: String| SceneFileError::Invalid {
-                path: path.to_path_buf(),
-                line: line_of(span.start),
-                key: key.to_string(),
-                message,
-            };
         if raw.action.is_empty() {
             return Err(SceneFileError::Syntax {
                 path: path.to_path_buf(),
@@ -101,136 +94,169 @@ impl Scene {
                     .into(),
             });
         }
+        let file = SceneText { text, path };
         let mut actions = Vec::new();
         for spanned in &raw.action {
-            let span = spanned.span();
             let a = spanned.get_ref();
             let kinds = [a.walk.is_some(), a.reach.is_some(), a.stand.is_some()];
             if kinds.iter().filter(|k| **k).count() != 1 {
-                return Err(invalid(
-                    span,
+                return Err(file.invalid(
+                    spanned.span(),
                     "action",
                     "expected exactly one of `walk`, `reach` and `stand`".into(),
                 ));
             }
-            let stray = |key: &str, at: Option<std::ops::Range<usize>>| {
-                at.map_or(Ok(()), |at| {
-                    Err(invalid(
-                        at,
-                        key,
-                        format!("`{key}` belongs to a reach action"),
-                    ))
-                })
-            };
-            let reach_keys = [
-                ("joint", a.joint.as_ref().map(Spanned::span)),
-                ("target", a.target.as_ref().map(Spanned::span)),
-                ("at", a.at.as_ref().map(Spanned::span)),
-            ];
-            if let Some(walk) = &a.walk {
-                for (key, at) in reach_keys.clone() {
-                    stray(key, at)?;
-                }
-                if let Some(primitive) = &a.primitive {
-                    return Err(invalid(
-                        primitive.span(),
-                        "primitive",
-                        "a walk takes its steps from the folder's step models".into(),
-                    ));
-                }
-                let axes = up.ground_indices().map(|i| ["x", "y", "z"][i]).join(", ");
-                let mut waypoints = Vec::new();
-                for (i, w) in walk.get_ref().iter().enumerate() {
-                    match w.get_ref()[..] {
-                        [a, b] if a.is_finite() && b.is_finite() => {
-                            waypoints.push(ground_point(up, a, b))
-                        }
-                        _ => {
-                            return Err(invalid(
-                                w.span(),
-                                "walk",
-                                format!("waypoint {}: expected [{axes}] (two numbers)", i + 1),
-                            ));
-                        }
-                    }
-                }
-                if waypoints.is_empty() {
-                    return Err(invalid(
-                        walk.span(),
-                        "walk",
-                        "expected at least one waypoint ([[x, z], …])".into(),
-                    ));
-                }
-                actions.push(Action::Walk { waypoints });
+            actions.push(if let Some(walk) = &a.walk {
+                file.walk(a, walk, up)?
             } else if let Some(reach) = &a.reach {
-                let joint = a.joint.as_ref().ok_or_else(|| {
-                    invalid(
-                        reach.span(),
-                        "joint",
-                        "a reach needs `joint = \"NAME\"` (the joint put at the target)".into(),
-                    )
-                })?;
-                let target = a.target.as_ref().ok_or_else(|| {
-                    invalid(
-                        reach.span(),
-                        "target",
-                        "a reach needs `target = [x, y, z]` (world position, file units)".into(),
-                    )
-                })?;
-                let t = target.get_ref();
-                if t.len() != 3 || t.iter().any(|v| !v.is_finite()) {
-                    return Err(invalid(
-                        target.span(),
-                        "target",
-                        "expected [x, y, z] (three numbers)".into(),
-                    ));
-                }
-                let at = match a.at.as_ref().map(|a| (a.span(), a.get_ref())) {
-                    None => ReachAt::Apex,
-                    Some((_, RawAt::Word(w))) if w == "apex" => ReachAt::Apex,
-                    Some((_, RawAt::Seconds(s))) if s.is_finite() && *s >= 0.0 => {
-                        ReachAt::Seconds(*s)
-                    }
-                    Some((span, _)) => {
-                        return Err(invalid(
-                            span,
-                            "at",
-                            "expected \"apex\" or a time in seconds ≥ 0".into(),
-                        ));
-                    }
-                };
-                if let Some(primitive) = &a.primitive {
-                    return Err(invalid(
-                        primitive.span(),
-                        "primitive",
-                        "a reach names its primitive in `reach`".into(),
-                    ));
-                }
-                actions.push(Action::Reach {
-                    primitive: reach.get_ref().clone(),
-                    joint: joint.get_ref().clone(),
-                    target: DVec3::new(t[0], t[1], t[2]),
-                    at,
-                });
+                file.reach(a, reach)?
             } else if let Some(stand) = &a.stand {
-                for (key, at) in reach_keys {
-                    stray(key, at)?;
-                }
-                let seconds = *stand.get_ref();
-                if !(seconds.is_finite() && seconds > 0.0) {
-                    return Err(invalid(
-                        stand.span(),
-                        "stand",
-                        format!("expected a time in seconds > 0, got {seconds}"),
-                    ));
-                }
-                actions.push(Action::Stand {
-                    seconds,
-                    primitive: a.primitive.as_ref().map(|p| p.get_ref().clone()),
-                });
-            }
+                file.stand(a, stand)?
+            } else {
+                unreachable!("exactly one kind, checked above")
+            });
         }
         Ok(Scene { actions })
+    }
+}
+
+/// A scene file's text, for errors that name its path and the line of a key.
+struct SceneText<'a> {
+    text: &'a str,
+    path: &'a Path,
+}
+
+impl SceneText<'_> {
+    fn invalid(&self, span: Range<usize>, key: &str, message: String) -> SceneFileError {
+        let start = span.start.min(self.text.len());
+        SceneFileError::Invalid {
+            path: self.path.to_path_buf(),
+            line: self.text[..start].matches('\n').count() + 1,
+            key: key.to_string(),
+            message,
+        }
+    }
+
+    /// An error at the first key of a reach (`joint`, `target`, `at`) in another action.
+    fn no_reach_keys(&self, a: &RawAction) -> Result<(), SceneFileError> {
+        let reach_keys = [
+            ("joint", a.joint.as_ref().map(Spanned::span)),
+            ("target", a.target.as_ref().map(Spanned::span)),
+            ("at", a.at.as_ref().map(Spanned::span)),
+        ];
+        match reach_keys.into_iter().find_map(|(k, at)| Some((k, at?))) {
+            Some((key, at)) => {
+                Err(self.invalid(at, key, format!("`{key}` belongs to a reach action")))
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// `walk = [[x, z], …]`: ground coordinates along the skeleton's ground axes.
+    fn walk(
+        &self,
+        a: &RawAction,
+        walk: &Spanned<Vec<Spanned<Vec<f64>>>>,
+        up: UpAxis,
+    ) -> Result<Action, SceneFileError> {
+        self.no_reach_keys(a)?;
+        if let Some(primitive) = &a.primitive {
+            return Err(self.invalid(
+                primitive.span(),
+                "primitive",
+                "a walk takes its steps from the folder's step models".into(),
+            ));
+        }
+        let axes = up.ground_indices().map(|i| ["x", "y", "z"][i]).join(", ");
+        let mut waypoints = Vec::new();
+        for (i, w) in walk.get_ref().iter().enumerate() {
+            match w.get_ref()[..] {
+                [a, b] if a.is_finite() && b.is_finite() => waypoints.push(ground_point(up, a, b)),
+                _ => {
+                    return Err(self.invalid(
+                        w.span(),
+                        "walk",
+                        format!("waypoint {}: expected [{axes}] (two numbers)", i + 1),
+                    ));
+                }
+            }
+        }
+        if waypoints.is_empty() {
+            return Err(self.invalid(
+                walk.span(),
+                "walk",
+                "expected at least one waypoint ([[x, z], …])".into(),
+            ));
+        }
+        Ok(Action::Walk { waypoints })
+    }
+
+    /// `reach = "PRIMITIVE"` with `joint`, `target` and (optionally) `at`.
+    fn reach(&self, a: &RawAction, reach: &Spanned<String>) -> Result<Action, SceneFileError> {
+        let joint = a.joint.as_ref().ok_or_else(|| {
+            self.invalid(
+                reach.span(),
+                "joint",
+                "a reach needs `joint = \"NAME\"` (the joint put at the target)".into(),
+            )
+        })?;
+        let target = a.target.as_ref().ok_or_else(|| {
+            self.invalid(
+                reach.span(),
+                "target",
+                "a reach needs `target = [x, y, z]` (world position, file units)".into(),
+            )
+        })?;
+        let t = target.get_ref();
+        if t.len() != 3 || t.iter().any(|v| !v.is_finite()) {
+            return Err(self.invalid(
+                target.span(),
+                "target",
+                "expected [x, y, z] (three numbers)".into(),
+            ));
+        }
+        let at = match a.at.as_ref().map(|a| (a.span(), a.get_ref())) {
+            None => ReachAt::Apex,
+            Some((_, RawAt::Word(w))) if w == "apex" => ReachAt::Apex,
+            Some((_, RawAt::Seconds(s))) if s.is_finite() && *s >= 0.0 => ReachAt::Seconds(*s),
+            Some((span, _)) => {
+                return Err(self.invalid(
+                    span,
+                    "at",
+                    "expected \"apex\" or a time in seconds ≥ 0".into(),
+                ));
+            }
+        };
+        if let Some(primitive) = &a.primitive {
+            return Err(self.invalid(
+                primitive.span(),
+                "primitive",
+                "a reach names its primitive in `reach`".into(),
+            ));
+        }
+        Ok(Action::Reach {
+            primitive: reach.get_ref().clone(),
+            joint: joint.get_ref().clone(),
+            target: DVec3::new(t[0], t[1], t[2]),
+            at,
+        })
+    }
+
+    /// `stand = SECONDS`, optionally with the `primitive` it is taken from.
+    fn stand(&self, a: &RawAction, stand: &Spanned<f64>) -> Result<Action, SceneFileError> {
+        self.no_reach_keys(a)?;
+        let seconds = *stand.get_ref();
+        if !(seconds.is_finite() && seconds > 0.0) {
+            return Err(self.invalid(
+                stand.span(),
+                "stand",
+                format!("expected a time in seconds > 0, got {seconds}"),
+            ));
+        }
+        Ok(Action::Stand {
+            seconds,
+            primitive: a.primitive.as_ref().map(|p| p.get_ref().clone()),
+        })
     }
 }
 
