@@ -4,6 +4,7 @@
 mod bounded;
 mod database;
 #[cfg(feature = "gui")]
+mod gplvm;
 mod gui;
 mod model;
 mod paper_scale;
@@ -305,14 +306,10 @@ pub fn run(args: &BenchArgs) -> CliResult {
             dims,
             repeat,
             clips,
-        } if !clips.is_empty() => sfpca::bench_sfpca_growth(db, primitive, &dims.0, clips, *repeat),
-        BenchWhat::Sfpca {
-            db,
-            primitive,
-            dims,
-            repeat,
-            ..
-        } => sfpca::bench_sfpca(db, primitive, &dims.0, *repeat),
+        } => match clips.is_empty() {
+            true => sfpca::bench_sfpca(db, primitive, &dims.0, *repeat),
+            false => sfpca::bench_sfpca_growth(db, primitive, &dims.0, clips, *repeat),
+        },
         BenchWhat::SfpcaRobustness {
             db,
             primitives,
@@ -363,7 +360,7 @@ pub fn run(args: &BenchArgs) -> CliResult {
             peer,
             peer_max_iterations,
             init,
-        } => crate::cli::gplvm::bench_gplvm(&crate::cli::gplvm::GplvmBench {
+        } => gplvm::bench_gplvm(&gplvm::GplvmBench {
             db,
             primitive,
             dims: &dims.0,
