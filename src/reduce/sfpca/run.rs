@@ -56,6 +56,17 @@ pub(super) fn optimize_weights(
     control.maxit = params.max_iterations;
     control.factr = params.factr;
     control.pgtol = params.pgtol;
+    // L-BFGS-B stops when an iteration lowers f by less than factr·ε·max(|f|, 1): relative
+    // above 1, absolute below. Eq. 7's objective is in file units², so a primitive that
+    // barely moves (a stand: f ≈ 1e-4 cm²) would stop after a step or two. Where f0 < 1 the
+    // optimizer sees f / f0, which starts at 1: the test is then as strict, relative to the
+    // start, as it is for a fit whose objective is above 1 (those are left as they are). The
+    // quasi-Newton steps do not depend on the scale.
+    let scale = if f0.is_finite() && f0 > 0.0 && f0 < 1.0 {
+        1.0 / f0
+    } else {
+        1.0
+    };
     let cancelled = std::cell::Cell::new(false);
     let failure = std::cell::RefCell::new(None);
     let evaluations = std::cell::Cell::new(0usize);
@@ -84,13 +95,17 @@ pub(super) fn optimize_weights(
                 if f < b.0 {
                     *b = (f, w);
                 }
-                f
+                f * scale
             }
             Err(e) => {
                 *failure.borrow_mut() = Some(e);
                 f64::NAN
             }
         }
+    };
+    let scaled = |mut g: Vec<f64>| {
+        g.iter_mut().for_each(|v| *v *= scale);
+        g
     };
     let grad = |theta: &[f64]| -> Vec<f64> {
         if cancelled.get() {
@@ -102,7 +117,7 @@ pub(super) fn optimize_weights(
             if !on_iter(gradients.get(), f) {
                 cancelled.set(true);
             }
-            return steps.gradient(theta, &g);
+            return scaled(steps.gradient(theta, &g));
         }
         let w = steps.weights(theta);
         match objective.evaluate(&w, true) {
@@ -110,7 +125,7 @@ pub(super) fn optimize_weights(
                 if !on_iter(gradients.get(), f) {
                     cancelled.set(true);
                 }
-                steps.gradient(theta, &g)
+                scaled(steps.gradient(theta, &g))
             }
             Ok(_) => vec![0.0; theta.len()],
             Err(e) => {
