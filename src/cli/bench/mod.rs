@@ -3,8 +3,8 @@
 
 mod bounded;
 mod database;
-#[cfg(feature = "gui")]
 mod gplvm;
+#[cfg(feature = "gui")]
 mod gui;
 mod model;
 mod paper_scale;
