@@ -3,6 +3,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
+use super::command::CommandGroup;
 use super::walk::WalkRequest;
 use super::{AfterWalk, ReachModel};
 use super::{AppState, Command, DataSource, Gallery, GallerySource, ModelKey};
@@ -24,28 +25,22 @@ impl AppState {
         }
     }
 
-    /// Carries out `command`: each group of commands has its own function, which hands back
-    /// those that are not its own.
+    /// Carries out `command` through the function of its group ([`Command::group`]).
     fn carry_out(&mut self, command: Command) -> Result<(), AppError> {
-        let steps: [CommandGroup; 5] = [
-            Self::data_command,
-            Self::model_command,
-            Self::sampling_command,
-            Self::walk_command,
-            Self::file_command,
-        ];
-        let mut command = command;
-        for step in steps {
-            match step(self, command)? {
-                Some(other) => command = other,
-                None => return Ok(()),
-            }
+        let unhandled = match command.group() {
+            CommandGroup::Data => self.data_command(command),
+            CommandGroup::Models => self.model_command(command),
+            CommandGroup::Sampling => self.sampling_command(command),
+            CommandGroup::Walk => self.walk_command(command),
+            CommandGroup::Files => self.file_command(command),
+        }?;
+        if let Some(command) = unhandled {
+            debug_assert!(false, "{command:?} is not carried out by its group");
         }
-        debug_assert!(false, "a command no group carries out: {command:?}");
         Ok(())
     }
 
-    /// Commands on data, clips and playback; others are handed back.
+    /// Commands on data, clips and playback; any other is handed back.
     fn data_command(&mut self, command: Command) -> Result<Option<Command>, AppError> {
         use Command::*;
         let jobs = self.jobs.clone();
@@ -70,7 +65,7 @@ impl AppState {
         Ok(None)
     }
 
-    /// Commands on models, curves, latent maps and the view; others are handed back.
+    /// Commands on models, curves, latent maps and the view; any other is handed back.
     fn model_command(&mut self, command: Command) -> Result<Option<Command>, AppError> {
         use Command::*;
         let jobs = self.jobs.clone();
@@ -119,7 +114,7 @@ impl AppState {
         Ok(None)
     }
 
-    /// Commands on sampling, synthesis and the gallery; others are handed back.
+    /// Commands on sampling, synthesis and the gallery; any other is handed back.
     fn sampling_command(&mut self, command: Command) -> Result<Option<Command>, AppError> {
         use Command::*;
         let jobs = self.jobs.clone();
@@ -166,7 +161,7 @@ impl AppState {
         Ok(None)
     }
 
-    /// Commands on the walk and what follows it; others are handed back.
+    /// Commands on the walk and what follows it; any other is handed back.
     fn walk_command(&mut self, command: Command) -> Result<Option<Command>, AppError> {
         use Command::*;
         match command {
@@ -225,7 +220,7 @@ impl AppState {
         Ok(None)
     }
 
-    /// Commands on files, dialogs, picks and jobs; others are handed back.
+    /// Commands on files, dialogs, picks and jobs; any other is handed back.
     fn file_command(&mut self, command: Command) -> Result<Option<Command>, AppError> {
         use Command::*;
         let jobs = self.jobs.clone();
@@ -616,6 +611,3 @@ impl AppState {
         sk.up.on_ground(end) + dir * (35.0 / cm) + up * (0.8 * sk.height)
     }
 }
-
-/// Carries out the commands of one group, handing back the others.
-type CommandGroup = fn(&mut AppState, Command) -> Result<Option<Command>, AppError>;

@@ -154,3 +154,90 @@ impl Command {
         }
     }
 }
+
+/// The part of the explorer a command is about; [`AppState::apply`](super::AppState::apply)
+/// carries each group out in its own function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum CommandGroup {
+    /// Data, clips and playback.
+    Data,
+    /// Models, error curves, latent maps and view settings.
+    Models,
+    /// Sampling, synthesis and the gallery.
+    Sampling,
+    /// The walk and what follows it.
+    Walk,
+    /// Files, dialogs, picks and jobs.
+    Files,
+}
+
+impl Command {
+    /// The command's group (an exhaustive match: a new command must be given one).
+    pub(super) fn group(&self) -> CommandGroup {
+        match self {
+            Command::Open { .. }
+            | Command::SetRule { .. }
+            | Command::SelectPrimitive { .. }
+            | Command::SelectClip { .. }
+            | Command::SelectClips { .. }
+            | Command::SetFilter { .. }
+            | Command::PlayFromStart
+            | Command::PlayTake
+            | Command::CloseTake => CommandGroup::Data,
+            Command::SetMethod { .. }
+            | Command::SetDims { .. }
+            | Command::SetSfpcaStart { .. }
+            | Command::BuildModel
+            | Command::ComputeCurves
+            | Command::SetCurvesGplvm { .. }
+            | Command::SetCurvesMaxDims { .. }
+            | Command::ComputeLatent
+            | Command::SetCompare { .. }
+            | Command::SetColorByError { .. }
+            | Command::SetShowSample { .. }
+            | Command::SetFollowRoot { .. }
+            | Command::SetFollowShot { .. }
+            | Command::SetShowLog { .. }
+            | Command::SetDrawOptions { .. } => CommandGroup::Models,
+            Command::SetComponent { .. }
+            | Command::SetLatent { .. }
+            | Command::RandomSample
+            | Command::ResetSample
+            | Command::SetSeed { .. }
+            | Command::SetSampleCount { .. }
+            | Command::SetConstraint { .. }
+            | Command::SetTarget { .. }
+            | Command::Synthesize
+            | Command::SetFootLock { .. }
+            | Command::ShowGallery { .. }
+            | Command::HideGallery => CommandGroup::Sampling,
+            Command::SetPathMode { .. }
+            | Command::SetWaypoints { .. }
+            | Command::DragWaypoints { .. }
+            | Command::AddReach
+            | Command::AddStand
+            | Command::RemoveAfterWalk { .. }
+            | Command::MoveAfterWalkUp { .. }
+            | Command::SetStandSeconds { .. }
+            | Command::SelectReach { .. }
+            | Command::DragReachTarget { .. }
+            | Command::SynthesizeWalk
+            | Command::ShowWalk { .. } => CommandGroup::Walk,
+            Command::SetExportDir { .. }
+            | Command::ExportSampleInto { .. }
+            | Command::ExportSampleTo { .. }
+            | Command::ExportRandom { .. }
+            | Command::ExportGallery { .. }
+            | Command::ExportWalk { .. }
+            | Command::SaveModel { .. }
+            | Command::LoadModel { .. }
+            | Command::LoadCharacter { .. }
+            | Command::ClearCharacter
+            | Command::SaveDatabase { .. }
+            | Command::OpenDialog { .. }
+            | Command::Pick { .. }
+            | Command::Cancel { .. }
+            | Command::CancelAll => CommandGroup::Files,
+        }
+    }
+}

@@ -294,7 +294,7 @@ impl DataPart {
 
     /// Takes loaded data in (the primitive of the same name kept selected where there is
     /// one). Returns the primitive to select.
-    fn take_loaded(&mut self, loaded: LoadedData) -> usize {
+    fn keep_loaded(&mut self, loaded: LoadedData) -> usize {
         let keep = self.current().map(|p| p.name.clone());
         let keep_group = self.current_group_name();
         self.config = Some(loaded.config);
@@ -410,7 +410,7 @@ impl AppState {
             Ok(loaded) => loaded,
             Err(e) => return self.log.error(e.within(name)),
         };
-        let index = self.data.take_loaded(loaded);
+        let index = self.data.keep_loaded(loaded);
         if let Some(db) = self.data.db() {
             let line = format!(
                 "{name}: {} primitives in {seconds:.1} s",
